@@ -1,0 +1,5 @@
+"""`python -m symbolctl`."""
+
+from symbolctl.cli import main
+
+main()

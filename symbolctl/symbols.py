@@ -1,0 +1,117 @@
+"""Relative-position and relative-orientation symbols (paper section 4), vectorised over N poses.
+
+A symbol is a flat bin index `(ix·n + iy)·n + iz` (0-based) of a 3-D partition; −1 means the
+symbol is inactive. Positions are binned equally over [−ρ, ρ] and only inside that cube;
+orientations through a named partition (`symbolctl.partitions`), and for a relation only when its
+position symbol is active. A coordinate on a boundary goes to the upper bin
+(`searchsorted(interior_boundaries, value, side="right")`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from symbolctl import so3
+from symbolctl.config import Relation
+from symbolctl.partitions import get_partition
+
+INACTIVE = -1
+
+
+def position_predicate(k: int) -> str:
+    return f"isInRelativePosition_{k}"
+
+
+def orientation_predicate(k: int) -> str:
+    return f"isInRelativeOrientation_{k}"
+
+
+def type_predicate(type_name: str) -> str:
+    return f"isA{type_name}"
+
+
+def flat_index(ix: np.ndarray, iy: np.ndarray, iz: np.ndarray, n: int) -> np.ndarray:
+    return (ix * n + iy) * n + iz
+
+
+def unflatten_index(k: int | np.ndarray, n: int) -> tuple:
+    """(ix, iy, iz) of a flat index."""
+    k = np.asarray(k)
+    return k // (n * n), (k // n) % n, k % n
+
+
+@lru_cache(maxsize=256)
+def position_boundaries(threshold: float, bins: int) -> np.ndarray:
+    """The bins + 1 boundaries per axis of a relation's position partition (read-only)."""
+    b = np.linspace(-threshold, threshold, bins + 1)
+    b.flags.writeable = False
+    return b
+
+
+def bin_index(values: np.ndarray, boundaries: np.ndarray) -> np.ndarray:
+    """Per-coordinate bin of `values` (any shape) for `boundaries` (n + 1 values), upper bin on ties."""
+    n = len(boundaries) - 1
+    idx = np.searchsorted(boundaries[1:-1], values, side="right")
+    return np.minimum(idx, n - 1)
+
+
+def position_symbol(positions: np.ndarray, threshold: float, bins: int) -> np.ndarray:
+    """Position symbols of relative positions (N, 3): flat bin index, or −1 outside `[−ρ, ρ]³`."""
+    p = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
+    active = np.max(np.abs(p), axis=1) <= threshold
+    i = bin_index(p, position_boundaries(float(threshold), int(bins)))
+    k = flat_index(i[:, 0], i[:, 1], i[:, 2], bins)
+    return np.where(active, k, INACTIVE).astype(np.int64)
+
+
+def orientation_symbol(quaternions_xyzw: np.ndarray, bins: int,
+                       partition: str = "stretched-adjusted") -> np.ndarray:
+    """Orientation symbols of relative orientations given as unit quaternions (N, 4), x y z w."""
+    part = get_partition(partition)
+    c = part.to_cube(so3.as_quaternions(quaternions_xyzw))
+    i = bin_index(c, part.boundaries(int(bins)))
+    return flat_index(i[:, 0], i[:, 1], i[:, 2], bins).astype(np.int64)
+
+
+def relative_pose(p_ref: np.ndarray, q_ref: np.ndarray, p_target: np.ndarray,
+                  q_target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The target's pose in the reference frame: `p = R_refᵀ(p_t − p_ref)`, `R = R_refᵀ R_t`."""
+    q_ref_inv = so3.conjugate(q_ref)
+    p = so3.rotate(q_ref_inv, np.asarray(p_target, dtype=np.float64) - p_ref)
+    q = so3.multiply(q_ref_inv, q_target)
+    return p, q
+
+
+@dataclass(frozen=True)
+class RelationSymbols:
+    """Both symbols of one relation for N pose pairs (−1 where inactive), and the relative pose."""
+
+    position: np.ndarray
+    orientation: np.ndarray
+    relative_position: np.ndarray
+    relative_orientation: np.ndarray
+
+
+def relation_symbols(relation: Relation, p_ref: np.ndarray, q_ref: np.ndarray, p_target: np.ndarray,
+                     q_target: np.ndarray, partition: str = "stretched-adjusted") -> RelationSymbols:
+    """Ground one relation over N pose pairs at once (positions (N, 3), quaternions (N, 4))."""
+    p, q = relative_pose(p_ref, q_ref, p_target, q_target)
+    p = p.reshape(-1, 3)
+    q = q.reshape(-1, 4)
+    pos = position_symbol(p, relation.threshold, relation.position_bins)
+    ori = orientation_symbol(q, relation.orientation_bins, partition)
+    ori = np.where(pos >= 0, ori, INACTIVE)
+    return RelationSymbols(position=pos, orientation=ori, relative_position=p, relative_orientation=q)
+
+
+def relation_atoms(relation: Relation, position: int, orientation: int) -> list[tuple[str, str, str]]:
+    """The predicates `(name, reference, target)` a relation contributes for one pair of symbols."""
+    atoms = []
+    if position >= 0 and relation.emits_position:
+        atoms.append((position_predicate(int(position)), relation.reference, relation.target))
+    if orientation >= 0 and relation.emits_orientation:
+        atoms.append((orientation_predicate(int(orientation)), relation.reference, relation.target))
+    return atoms
