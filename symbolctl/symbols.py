@@ -115,3 +115,53 @@ def relation_atoms(relation: Relation, position: int, orientation: int) -> list[
     if orientation >= 0 and relation.emits_orientation:
         atoms.append((orientation_predicate(int(orientation)), relation.reference, relation.target))
     return atoms
+
+
+def _fibonacci_directions(n: int) -> np.ndarray:
+    i = np.arange(n) + 0.5
+    z = 1 - 2 * i / n
+    r = np.sqrt(1 - z * z)
+    phi = np.pi * (1 + 5 ** 0.5) * i
+    return np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+
+
+def orientation_margin_deg(quaternions_xyzw: np.ndarray, bins: int, partition: str = "stretched-adjusted",
+                           max_deg: float = 45.0, directions: int = 256) -> np.ndarray:
+    """The smallest rotation (degrees) that changes each orientation's symbol.
+
+    Searched along `directions` rotation axes spread over the sphere, in 0.25° steps up to
+    `max_deg` and refined by bisection; the result is an upper bound on the true margin that is
+    tight to the spacing of the axes. Returns `max_deg` where no change was found.
+    """
+    q = so3.as_quaternions(quaternions_xyzw)
+    axes = _fibonacci_directions(directions)
+    steps = np.arange(0.25, max_deg + 1e-9, 0.25)
+    out = np.full(len(q), max_deg)
+    for i, qi in enumerate(q):
+        k0 = orientation_symbol(qi, bins, partition)[0]
+        rot = so3.from_axis_angle(np.repeat(axes, len(steps), 0), np.deg2rad(np.tile(steps, len(axes))))
+        k = orientation_symbol(so3.multiply(qi[None], rot), bins, partition).reshape(len(axes), len(steps))
+        changed = k != k0
+        hit = changed.any(axis=1)
+        if not hit.any():
+            continue
+        first = changed.argmax(axis=1)[hit]
+        hit_axes = axes[hit]
+        lo = np.where(first > 0, steps[np.maximum(first - 1, 0)], 0.0)
+        hi = steps[first]
+        for _ in range(20):
+            mid = (lo + hi) / 2
+            km = orientation_symbol(so3.multiply(qi[None], so3.from_axis_angle(hit_axes, np.deg2rad(mid))), bins,
+                                    partition)
+            same = km == k0
+            lo = np.where(same, mid, lo)
+            hi = np.where(same, hi, mid)
+        out[i] = hi.min()
+    return out
+
+
+def position_margin(positions: np.ndarray, threshold: float, bins: int) -> np.ndarray:
+    """Distance (m) from each relative position to the nearest face of its bin (or of the cube)."""
+    p = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
+    b = position_boundaries(float(threshold), int(bins))
+    return np.min(np.abs(p[:, :, None] - b[None, None, :]), axis=(1, 2))
