@@ -14,6 +14,7 @@ from functools import lru_cache
 import numpy as np
 
 from symbolctl import cubochoric, so3
+from symbolctl.haar import haar_percentile_boundaries
 
 
 @dataclass(frozen=True)
@@ -67,7 +68,7 @@ PARTITIONS: dict[str, OrientationPartition] = {
             PI, _stretch_of_rotation_vector, stretched_adjusted_boundaries, paper_std=24.63),
         OrientationPartition(
             "haar-percentile", "radial stretching, bins at the quantiles of c's Haar marginal",
-            PI, _stretch_of_rotation_vector, cubochoric.haar_percentile_boundaries),
+            PI, _stretch_of_rotation_vector, haar_percentile_boundaries),
         OrientationPartition(
             "cubochoric", "equal-volume map of SO(3) to a cube (Roşca et al. 2014), constant bins",
             cubochoric.HALF_EDGE, cubochoric.to_cube, _uniform(cubochoric.HALF_EDGE)),
