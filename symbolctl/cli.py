@@ -51,6 +51,84 @@ def _not_built(command: str, issue: str) -> None:
     raise NotBuiltError(f"'symbolctl {command}' is not built yet ({issue})")
 
 
+@app.command(
+    "evaluate-partition",
+    epilog="Examples:\n\n"
+    "  symbolctl evaluate-partition configs/machine_tending.yaml --examples configs/machine_tending.examples.yaml\n\n"
+    "  symbolctl evaluate-partition --uniformity --samples 10000000 --partition cubochoric --json",
+)
+def evaluate_partition_command(
+    config: Optional[Path] = typer.Argument(None, help="Relations config (YAML) to report on.", show_default=False),
+    examples: Optional[Path] = typer.Option(None, "--examples", help="Labelled example scenes (YAML)."),
+    tolerance_mm: float = typer.Option(2.0, "--tolerance-mm", help="Warn when an example is closer to a "
+                                       "position bin boundary than this."),
+    tolerance_deg: float = typer.Option(2.0, "--tolerance-deg", help="Warn when an example is closer to an "
+                                        "orientation bin boundary (or to the 180 deg flip) than this."),
+    uniformity: bool = typer.Option(False, "--uniformity", help="Run the paper's Table 2 protocol instead: "
+                                    "activation counts of Haar-random rotations."),
+    bins: int = typer.Option(100, "--bins", min=1, help="--uniformity: bins per axis (100 = 10^6 symbols)."),
+    samples: int = typer.Option(10**8, "--samples", min=1, help="--uniformity: number of random rotations."),
+    partition: Optional[list[str]] = typer.Option(None, "--partition", help="--uniformity: partition to "
+                                                  "evaluate (repeatable; default all five)."),
+    seed: int = typer.Option(0, "--seed", help="--uniformity: random seed."),
+    plot: Optional[Path] = typer.Option(None, "--plot", help="Write a PNG: the partition with the examples, "
+                                        "or with --uniformity the activation histograms."),
+    as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+) -> None:
+    """Is a partition fine enough? The tuning report of a config, or the uniformity of a partition.
+
+    With CONFIG: per relation the symbols and bin boundaries; with --examples the symbol each
+    labelled example activates, labels that share a symbol (errors), margins to the nearest bin
+    boundary and to the 180 deg flip, and the suggested bin count. Exit 1 on a tuning error.
+    With --uniformity: the paper's Table 2 (std of activation counts; lower is more uniform).
+    """
+    from symbolctl import display
+
+    if uniformity:
+        from symbolctl.partitions import PARTITIONS, get_partition
+        from symbolctl.uniformity import evaluate_uniformity
+
+        names = partition or list(PARTITIONS)
+        for name in names:
+            try:
+                get_partition(name)
+            except ValueError as exc:
+                raise typer.BadParameter(str(exc), param_hint="--partition") from None
+        with display.progress_bar(f"{samples:,} rotations x {len(names)} partitions", samples) as advance:
+            results = evaluate_uniformity(names, bins=bins, samples=samples, seed=seed, progress=advance,
+                                          keep_counts=plot is not None)
+        if plot is not None:
+            from symbolctl.uniformity import plot_uniformity
+
+            plot_uniformity(results, plot)
+        if as_json:
+            print_json([r.to_dict() for r in results])
+        else:
+            display.print_uniformity(results, display.console())
+        return
+
+    if config is None:
+        raise typer.BadParameter("give a CONFIG file, or --uniformity", param_hint="CONFIG")
+    from symbolctl.config import load_config
+    from symbolctl.tuning import load_examples, tuning_report
+
+    cfg = load_config(config)
+    example_list = load_examples(examples, cfg) if examples is not None else []
+    report = tuning_report(cfg, example_list, tolerance_mm=tolerance_mm, tolerance_deg=tolerance_deg)
+    if plot is not None:
+        if not example_list:
+            raise typer.BadParameter("--plot needs --examples", param_hint="--plot")
+        from symbolctl.plots import plot_tuning
+
+        plot_tuning(cfg, example_list, plot)
+    if as_json:
+        print_json(report.to_dict())
+    else:
+        display.print_tuning_report(report, display.console())
+    if report.errors:
+        raise typer.Exit(1)
+
+
 @app.command("ground")
 def ground_command() -> None:
     """Ground MCAP pose logs or scene files into symbolic state traces (not built yet)."""

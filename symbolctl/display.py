@@ -1,0 +1,77 @@
+"""Text output for people: tables and progress bars (rich), quiet and plain when piped."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+
+def console(stderr: bool = False) -> Console:
+    """A console that draws on a terminal and prints plain, wide text when piped."""
+    stream = sys.stderr if stderr else sys.stdout
+    if stream.isatty():
+        return Console(file=stream)
+    return Console(file=stream, width=160, no_color=True, highlight=False, soft_wrap=False)
+
+
+@contextmanager
+def progress_bar(description: str, total: int) -> Iterator[Callable[[int], None]]:
+    """Yield `advance(n)`; draws a bar on stderr only when it is a terminal."""
+    if not sys.stderr.isatty():
+        yield lambda n: None
+        return
+    columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
+               TimeElapsedColumn(), TimeRemainingColumn())
+    with Progress(*columns, console=Console(file=sys.stderr), transient=True) as progress:
+        task = progress.add_task(description, total=total)
+        yield lambda n: progress.advance(task, n)
+
+
+def _fmt(values: list[float], digits: int = 3) -> str:
+    return "[" + ", ".join(f"{v:.{digits}f}" for v in values) + "]"
+
+
+def print_tuning_report(report: Any, out: Console) -> None:
+    out.print(f"Tuning report for config '{report.config}' (orientation partition: {report.partition})")
+    for rel in report.relations:
+        out.print()
+        out.print(f"({rel.reference}, {rel.target}): threshold {rel.threshold_m:g} m, "
+                  f"{rel.position_bins}/axis position bins ({rel.position_symbols} symbols), "
+                  f"{rel.orientation_bins}/axis orientation bins ({rel.orientation_symbols} symbols)")
+        out.print(f"  position boundaries (m): {_fmt(rel.position_boundaries_m)}")
+        if rel.orientation_bins > 1:
+            out.print(f"  orientation boundaries (cube): {_fmt(rel.orientation_boundaries)}")
+            out.print(f"  orientation boundaries (deg about an axis): {_fmt(rel.orientation_boundaries_deg, 2)}")
+        if rel.examples:
+            table = Table(show_edge=False, pad_edge=False, box=None)
+            for col in ("example", "symbols", "pos margin mm", "ori margin deg", "to 180° flip deg"):
+                table.add_column(col)
+            for ex in rel.examples:
+                table.add_row(ex.name if ex.label == ex.name else f"{ex.name} [{ex.label}]",
+                              " ".join(ex.atoms) or "(none active)",
+                              f"{ex.position_margin_mm:.1f}",
+                              "-" if ex.orientation_margin_deg is None else f"{ex.orientation_margin_deg:.2f}",
+                              "-" if ex.flip_margin_deg is None else f"{ex.flip_margin_deg:.1f}")
+            out.print(table)
+        for msg in rel.collisions + rel.splits:
+            out.print(f"  ERROR {msg}")
+        for ex in rel.examples:
+            for w in ex.warnings:
+                out.print(f"  warning {w}")
+        for s in rel.suggestions:
+            sweep = ", ".join(f"{r.bins}:{'-' if r.margin is None else f'{r.margin:g}'}" for r in s.rows)
+            verdict = (f"suggested {s.suggested} bins/axis" if s.suggested is not None
+                       else "no bin count up to the sweep separates the labels")
+            current = " (the current setting)" if s.suggested == s.current else f" (now {s.current})"
+            out.print(f"  {s.family} bins sweep, min margin {s.unit} where the labels separate: {sweep}")
+            out.print(f"  {verdict}{current if s.suggested is not None else ''}")
+    out.print()
+    errors, warnings = report.errors, report.warnings
+    out.print(f"{len(errors)} tuning error(s), {len(warnings)} warning(s) "
+              f"(tolerance {report.tolerance_mm:g} mm / {report.tolerance_deg:g} deg)")

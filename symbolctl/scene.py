@@ -1,0 +1,74 @@
+"""Scene files: the world pose of each entity at one instant (DESIGN.md's scene YAML).
+
+```yaml
+Workpiece: {position: [0.4, -0.3, 0.055], orientation: [0.4248, -0.8562, -0.0588, 0.2881]}
+MachineDoor: {position: [0.35, 0.35, 0.35], orientation: [0, 0, 0, 1]}
+```
+
+Positions in metres, orientations as quaternions x y z w (ROS order), all in the world frame. The
+world entity itself may be left out (it is the identity).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any
+
+import numpy as np
+
+from symbolctl.config import Config
+from symbolctl.files import KeyPath, YamlDoc, load_yaml
+
+Pose = tuple[np.ndarray, np.ndarray]
+Scene = dict[str, Pose]
+
+IDENTITY_QUATERNION = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def parse_pose(doc: YamlDoc, at: KeyPath, value: Any) -> Pose:
+    """A `{position, orientation}` mapping as (position (3,), unit quaternion (4,))."""
+    if not isinstance(value, dict):
+        raise doc.error(at, "a pose must be a mapping with 'position' and 'orientation'")
+    for key in value:
+        if key not in ("position", "orientation"):
+            raise doc.error(at + (key,), f"unknown key {key!r}; a pose has 'position' and 'orientation'")
+    for key in ("position", "orientation"):
+        if key not in value:
+            raise doc.error(at, f"missing field {key!r}")
+    position = _vector(doc, at + ("position",), value["position"], 3, "[x, y, z] in metres")
+    q = _vector(doc, at + ("orientation",), value["orientation"], 4, "a quaternion [x, y, z, w]")
+    norm = float(np.linalg.norm(q))
+    if norm < 1e-9:
+        raise doc.error(at + ("orientation",), "zero quaternion: not a rotation")
+    return position, q / norm
+
+
+def _vector(doc: YamlDoc, at: KeyPath, value: Any, size: int, what: str) -> np.ndarray:
+    if (not isinstance(value, list) or len(value) != size
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+        raise doc.error(at, f"must be {what}, got {value!r}")
+    if not all(math.isfinite(v) for v in value):
+        raise doc.error(at, f"must be finite numbers, got {value!r}")
+    return np.asarray(value, dtype=np.float64)
+
+
+def parse_scene(doc: YamlDoc, at: KeyPath, data: Any, config: Config | None = None) -> Scene:
+    """A mapping entity name → pose, checked against the config's entities when given."""
+    if not isinstance(data, dict) or not data:
+        raise doc.error(at, "a scene must be a mapping from entity names to poses")
+    names = {e.name for e in config.entities} if config is not None else None
+    scene: Scene = {}
+    for name, value in data.items():
+        if names is not None and name not in names:
+            raise doc.error(at + (name,), f"unknown entity {name!r}; the config has: {', '.join(sorted(names))}")
+        scene[str(name)] = parse_pose(doc, at + (name,), value)
+    if config is not None:
+        scene.setdefault(config.world.name, (np.zeros(3), IDENTITY_QUATERNION.copy()))
+    return scene
+
+
+def load_scene(path: str | os.PathLike[str], config: Config | None = None) -> Scene:
+    """Read a scene YAML file (errors name the file, line and key)."""
+    doc = load_yaml(path)
+    return parse_scene(doc, (), doc.data, config)

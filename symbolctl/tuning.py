@@ -1,0 +1,302 @@
+"""The tuning report: is each relation's partition fine enough for the labelled examples, with margin?
+
+For every relation of a config it lists the symbols and bin boundaries; with labelled example
+scenes it grounds each example, names the differently labelled examples that share a symbol (a
+tuning error), measures each example's margin to the nearest bin boundary (mm, degrees) and to the
+180° flip, and sweeps the bin count to suggest the one that separates the labels with the largest
+margin.
+
+Examples file (YAML):
+
+```yaml
+version: 1
+examples:
+  - name: Pose 0                       # the label, unless `label:` is given
+    relation: [Gripper, Workpiece]     # reference, target: a relation of the config
+    scene:                             # world poses (scene format); the world entity may be left out
+      Gripper: {position: [0.4, -0.3, 0.45], orientation: [1, 0, 0, 0]}
+      Workpiece: {position: [0.4, -0.3, 0.055], orientation: [0.4248, -0.8562, -0.0588, 0.2881]}
+```
+"""
+
+from __future__ import annotations
+
+import os
+from collections import defaultdict
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from symbolctl import so3, symbols
+from symbolctl.config import Config, Relation
+from symbolctl.files import load_yaml
+from symbolctl.partitions import get_partition
+from symbolctl.scene import Scene, parse_scene
+
+EXAMPLES_VERSION = 1
+MAX_SWEEP_BINS = 12
+
+
+@dataclass(frozen=True)
+class Example:
+    name: str
+    label: str
+    relation: tuple[str, str]
+    scene: Scene
+
+
+def load_examples(path: str | os.PathLike[str], config: Config) -> list[Example]:
+    """Read and validate a labelled examples file against a config."""
+    doc = load_yaml(path)
+    data = doc.data
+    if not isinstance(data, dict) or "examples" not in data:
+        raise doc.error((), "an examples file is a mapping with an 'examples' list")
+    for key in data:
+        if key not in ("version", "config", "examples"):
+            raise doc.error((key,), f"unknown key {key!r}; allowed: config, examples, version")
+    if data.get("version", EXAMPLES_VERSION) != EXAMPLES_VERSION:
+        raise doc.error(("version",), f"unsupported version {data['version']!r} (this symbolctl reads 1)")
+    items = data["examples"]
+    if not isinstance(items, list) or not items:
+        raise doc.error(("examples",), "must be a non-empty list")
+    pairs = {(r.reference, r.target) for r in config.relations}
+    examples = []
+    for i, item in enumerate(items):
+        at = ("examples", i)
+        if not isinstance(item, dict):
+            raise doc.error(at, "each example is a mapping with name, relation and scene")
+        for key in item:
+            if key not in ("name", "label", "relation", "scene"):
+                raise doc.error(at + (key,), f"unknown key {key!r}; allowed: label, name, relation, scene")
+        for key in ("name", "relation", "scene"):
+            if key not in item:
+                raise doc.error(at, f"missing field {key!r}")
+        name = item["name"]
+        if not isinstance(name, str) or not name:
+            raise doc.error(at + ("name",), "must be a non-empty string")
+        label = item.get("label", name)
+        if not isinstance(label, str) or not label:
+            raise doc.error(at + ("label",), "must be a non-empty string")
+        relation = item["relation"]
+        if (not isinstance(relation, list) or len(relation) != 2
+                or not all(isinstance(v, str) for v in relation)):
+            raise doc.error(at + ("relation",), "must be [reference, target]")
+        if tuple(relation) not in pairs:
+            raise doc.error(at + ("relation",), f"({relation[0]}, {relation[1]}) is not a relation of the config")
+        scene = parse_scene(doc, at + ("scene",), item["scene"], config)
+        for entity in relation:
+            if entity not in scene:
+                raise doc.error(at + ("scene",), f"the scene has no pose for {entity!r}")
+        examples.append(Example(name=name, label=label, relation=(relation[0], relation[1]), scene=scene))
+    return examples
+
+
+@dataclass
+class ExampleResult:
+    name: str
+    label: str
+    position_symbol: int
+    orientation_symbol: int
+    atoms: list[str]
+    position_margin_mm: float | None
+    orientation_margin_deg: float | None
+    flip_margin_deg: float | None
+    warnings: list[str] = field(default_factory=list)
+
+
+@dataclass
+class SweepRow:
+    bins: int
+    separated: bool
+    margin: float | None
+
+
+@dataclass
+class Suggestion:
+    family: str
+    unit: str
+    current: int
+    suggested: int | None
+    rows: list[SweepRow]
+
+
+@dataclass
+class RelationReport:
+    reference: str
+    target: str
+    threshold_m: float
+    position_bins: int
+    orientation_bins: int
+    position_symbols: int
+    orientation_symbols: int
+    position_boundaries_m: list[float]
+    orientation_boundaries: list[float]
+    orientation_boundaries_deg: list[float]
+    examples: list[ExampleResult]
+    collisions: list[str]
+    splits: list[str]
+    suggestions: list[Suggestion]
+
+
+@dataclass
+class TuningReport:
+    config: str
+    partition: str
+    tolerance_mm: float
+    tolerance_deg: float
+    relations: list[RelationReport]
+
+    @property
+    def errors(self) -> list[str]:
+        return [c for r in self.relations for c in r.collisions + r.splits]
+
+    @property
+    def warnings(self) -> list[str]:
+        return [w for r in self.relations for e in r.examples for w in e.warnings]
+
+    def to_dict(self) -> dict[str, Any]:
+        out = asdict(self)
+        out["errors"] = self.errors
+        out["warnings"] = self.warnings
+        return out
+
+
+def axis_angles_deg(partition: str, boundaries: np.ndarray) -> np.ndarray:
+    """For each cube coordinate b, the signed angle of the rotation about x whose coordinate is b.
+
+    Cube coordinates are not angles (and not the same for every partition): this gives each
+    boundary a meaning a person can check with a protractor.
+    """
+    part = get_partition(partition)
+    b = np.asarray(boundaries, dtype=np.float64)
+    lo = np.full(b.shape, -np.pi)
+    hi = np.full(b.shape, np.pi)
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        c = part.to_cube(so3.from_axis_angle(np.array([1.0, 0.0, 0.0]), mid).reshape(-1, 4))[:, 0]
+        below = c < b
+        lo = np.where(below, mid, lo)
+        hi = np.where(below, hi, mid)
+    return np.rad2deg((lo + hi) / 2)
+
+
+def _relative(example: Example, relation: Relation) -> tuple[np.ndarray, np.ndarray]:
+    p_ref, q_ref = example.scene[relation.reference]
+    p_t, q_t = example.scene[relation.target]
+    p, q = symbols.relative_pose(p_ref[None], q_ref[None], p_t[None], q_t[None])
+    return p.reshape(1, 3), q.reshape(1, 4)
+
+
+def _atoms(relation: Relation, pos: int, ori: int) -> list[str]:
+    return [f"{name}({a},{b})" for name, a, b in symbols.relation_atoms(relation, pos, ori)]
+
+
+def _ground(relation: Relation, p: np.ndarray, q: np.ndarray, partition: str) -> tuple[int, int]:
+    pos = int(symbols.position_symbol(p, relation.threshold, relation.position_bins)[0])
+    ori = int(symbols.orientation_symbol(q, relation.orientation_bins, partition)[0]) if pos >= 0 else -1
+    return pos, ori
+
+
+def _separation(labels: list[str], keys: list[tuple]) -> tuple[list[str], list[str]]:
+    by_key: dict[tuple, list[str]] = defaultdict(list)
+    by_label: dict[str, set[tuple]] = defaultdict(set)
+    for label, key in zip(labels, keys):
+        if label not in by_key[key]:
+            by_key[key].append(label)
+        by_label[label].add(key)
+    collisions = [labs for labs in by_key.values() if len(labs) > 1]
+    splits = [label for label, ks in by_label.items() if len(ks) > 1]
+    return [", ".join(c) for c in collisions], splits
+
+
+def evaluate_relation(relation: Relation, examples: list[Example], partition: str, tolerance_mm: float,
+                      tolerance_deg: float) -> RelationReport:
+    part = get_partition(partition)
+    ori_bounds = part.boundaries(relation.orientation_bins)
+    results = []
+    rel_poses = [_relative(e, relation) for e in examples]
+    keys = []
+    for example, (p, q) in zip(examples, rel_poses):
+        pos, ori = _ground(relation, p, q, partition)
+        pos_margin = float(symbols.position_margin(p, relation.threshold, relation.position_bins)[0]) * 1000
+        ori_margin = flip = None
+        warnings = []
+        if pos >= 0 and relation.emits_orientation:
+            ori_margin = float(symbols.orientation_margin_deg(q, relation.orientation_bins, partition)[0])
+            flip = float(np.rad2deg(np.pi - so3.angle(q)[0]))
+        where = f"{example.name} in ({relation.reference}, {relation.target})"
+        if pos_margin < tolerance_mm and (relation.emits_position or pos < 0):
+            warnings.append(f"{where}: {pos_margin:.1f} mm from a position bin boundary (< {tolerance_mm:g} mm)")
+        if ori_margin is not None and ori_margin < tolerance_deg:
+            warnings.append(f"{where}: {ori_margin:.2f} deg from an orientation bin boundary (< {tolerance_deg:g} deg)")
+        if flip is not None and flip < tolerance_deg:
+            warnings.append(f"{where}: {flip:.2f} deg from the 180 deg flip, where the symbol jumps across the cube")
+        atoms = _atoms(relation, pos, ori)
+        keys.append(tuple(atoms))
+        results.append(ExampleResult(example.name, example.label, pos, ori, atoms, round(pos_margin, 3),
+                                     None if ori_margin is None else round(ori_margin, 3),
+                                     None if flip is None else round(flip, 3), warnings))
+    labels = [e.label for e in examples]
+    collisions, splits = _separation(labels, keys)
+    where = f"({relation.reference}, {relation.target})"
+    collision_msgs = [f"{where}: differently labelled examples share a symbol: {c}" for c in collisions]
+    split_msgs = [f"{where}: examples labelled {s!r} fall in different symbols" for s in splits]
+    suggestions = _suggest(relation, examples, rel_poses, partition) if len(set(labels)) > 1 else []
+    return RelationReport(
+        reference=relation.reference, target=relation.target, threshold_m=relation.threshold,
+        position_bins=relation.position_bins, orientation_bins=relation.orientation_bins,
+        position_symbols=relation.position_bins ** 3, orientation_symbols=relation.orientation_bins ** 3,
+        position_boundaries_m=[round(float(v), 6) for v in symbols.position_boundaries(relation.threshold,
+                                                                                         relation.position_bins)],
+        orientation_boundaries=[round(float(v), 6) for v in ori_bounds],
+        orientation_boundaries_deg=[round(float(v), 3) for v in axis_angles_deg(partition, ori_bounds)],
+        examples=results, collisions=collision_msgs, splits=split_msgs, suggestions=suggestions)
+
+
+def _suggest(relation: Relation, examples: list[Example], rel_poses: list[tuple[np.ndarray, np.ndarray]],
+             partition: str) -> list[Suggestion]:
+    labels = [e.label for e in examples]
+    out = []
+    families = []
+    if relation.orientation_bins > 1 or relation.position_bins == 1:
+        families.append("orientation")
+    if relation.position_bins > 1:
+        families.append("position")
+    for family in families:
+        rows = []
+        for n in range(1, max(MAX_SWEEP_BINS, relation.orientation_bins if family == "orientation"
+                                else relation.position_bins) + 1):
+            trial = Relation(relation.reference, relation.target, relation.threshold,
+                             n if family == "position" else relation.position_bins,
+                             n if family == "orientation" else relation.orientation_bins)
+            keys = [tuple(_atoms(trial, *_ground(trial, p, q, partition))) for p, q in rel_poses]
+            collisions, splits = _separation(labels, keys)
+            separated = not collisions and not splits
+            margin = None
+            if separated:
+                if family == "orientation":
+                    margin = min(float(symbols.orientation_margin_deg(q, n, partition)[0]) for _, q in rel_poses)
+                else:
+                    margin = min(float(symbols.position_margin(p, relation.threshold, n)[0]) * 1000
+                                 for p, _ in rel_poses)
+                margin = round(margin, 3)
+            rows.append(SweepRow(n, separated, margin))
+        good = [r for r in rows if r.separated]
+        best = max(good, key=lambda r: (r.margin, -r.bins)).bins if good else None
+        out.append(Suggestion(family, "deg" if family == "orientation" else "mm",
+                              relation.orientation_bins if family == "orientation" else relation.position_bins,
+                              best, rows))
+    return out
+
+
+def tuning_report(config: Config, examples: list[Example] | None = None, tolerance_mm: float = 2.0,
+                  tolerance_deg: float = 2.0) -> TuningReport:
+    """The report for every relation; examples are matched to relations by (reference, target)."""
+    examples = examples or []
+    reports = []
+    for relation in config.relations:
+        mine = [e for e in examples if e.relation == (relation.reference, relation.target)]
+        reports.append(evaluate_relation(relation, mine, config.orientation_partition, tolerance_mm, tolerance_deg))
+    return TuningReport(config=config.name, partition=config.orientation_partition, tolerance_mm=tolerance_mm,
+                        tolerance_deg=tolerance_deg, relations=reports)
