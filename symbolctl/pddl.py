@@ -1,0 +1,431 @@
+"""STRIPS PDDL skill models: a small typed data model, a deterministic writer and its parser.
+
+We write untyped STRIPS (`(:requirements :strips)`): entity types are the unary `isA<Type>`
+predicates of the paper's Fig. 8, so nothing beyond STRIPS is needed and every planner reads it.
+An action renders exactly in the shape of Fig. 8 (one atom per line, adds before `not` deletes).
+
+PDDL identifiers are case-insensitive (Fast Downward lower-cases every token and prints plans in
+lower case), so the writer refuses names that only differ in case: a plan read back must map to
+exactly one entity, predicate and action. The parser keeps the case as written, so a file written
+here reads back to the same model and writes back byte-identically.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+from symbolctl.errors import ConfigError
+
+Atom = tuple[str, ...]
+"""(predicate, *arguments); lifted arguments are variables `?n0`, `?n1`, …"""
+
+REQUIREMENTS = ":strips"
+
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_\-]*\Z")
+_VARIABLE = re.compile(r"\?[A-Za-z][A-Za-z0-9_\-]*\Z")
+# Words the PDDL readers treat specially; an entity or predicate with such a name confuses them.
+_RESERVED = frozenset({"and", "or", "not", "imply", "either", "exists", "forall", "when",
+                       "define", "domain", "problem", "object", "number", "preference"})
+_DIGITS = re.compile(r"(\d+)")
+
+
+def parameter_name(i: int) -> str:
+    """The i-th lifted parameter, `?n<i>` (the learner's convention)."""
+    return f"?n{i}"
+
+
+@dataclass(frozen=True)
+class Action:
+    """A lifted STRIPS action: preconditions, add and delete effects over `parameters`."""
+
+    name: str
+    parameters: tuple[str, ...]
+    precondition: frozenset[Atom]
+    add: frozenset[Atom]
+    delete: frozenset[Atom]
+
+
+@dataclass(frozen=True)
+class Domain:
+    """A STRIPS domain: predicate arities, constants (e.g. the world frame) and actions."""
+
+    name: str
+    predicates: Mapping[str, int]
+    constants: tuple[str, ...]
+    actions: tuple[Action, ...]
+    _by_name: dict[str, Action] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_by_name", {a.name.lower(): a for a in self.actions})
+
+    def action(self, name: str) -> Action:
+        """The action called `name` (case-insensitive, as in PDDL)."""
+        try:
+            return self._by_name[name.lower()]
+        except KeyError:
+            raise ConfigError(f"domain {self.name}: no action {name!r}") from None
+
+
+@dataclass(frozen=True)
+class Problem:
+    """A STRIPS problem. `objects` excludes the domain's constants."""
+
+    name: str
+    domain_name: str
+    objects: tuple[str, ...]
+    init: frozenset[Atom]
+    goal: frozenset[Atom]
+
+
+def natural_key(text: str) -> tuple:
+    """Sort key that orders embedded numbers numerically (`_9` before `_16`, `?n2` before `?n10`)."""
+    return tuple(int(part) if part.isdigit() else part for part in _DIGITS.split(text))
+
+
+def atom_key(atom: Atom) -> tuple:
+    """The writer's atom order: by arity, then arguments, then predicate (type atoms first, in
+    parameter order, as in Fig. 8)."""
+    return (len(atom), tuple(natural_key(a) for a in atom[1:]), natural_key(atom[0]))
+
+
+def sorted_atoms(atoms: Iterable[Atom]) -> list[Atom]:
+    return sorted(atoms, key=atom_key)
+
+
+def format_atom(atom: Atom) -> str:
+    return "(" + " ".join(atom) + ")"
+
+
+def ground_action(action: Action, args: Sequence[str]) -> tuple[frozenset[Atom], frozenset[Atom],
+                                                                  frozenset[Atom]]:
+    """Substitute `args` for the action's parameters.
+
+    Returns:
+        (precondition, add, delete) as ground atoms; constants stay as they are.
+    """
+    if len(args) != len(action.parameters):
+        raise ConfigError(f"action {action.name} takes {len(action.parameters)} arguments, "
+                          f"got {len(args)}")
+    binding = dict(zip(action.parameters, args))
+
+    def ground(atoms: frozenset[Atom]) -> frozenset[Atom]:
+        return frozenset((a[0], *(binding.get(x, x) for x in a[1:])) for a in atoms)
+
+    return ground(action.precondition), ground(action.add), ground(action.delete)
+
+
+# --- checks --------------------------------------------------------------------------------------
+
+
+def _check_name(name: str, what: str) -> None:
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise ConfigError(f"{what} {name!r} is not a PDDL name (a letter, then letters, digits, "
+                          "'_' or '-')")
+    if name.lower() in _RESERVED:
+        raise ConfigError(f"{what} {name!r} is a PDDL keyword")
+
+
+def _check_atom(atom: Atom, predicates: Mapping[str, int], terms: set[str], where: str) -> None:
+    if not atom or atom[0] not in predicates:
+        raise ConfigError(f"{where}: undeclared predicate in {format_atom(atom)}")
+    if len(atom) - 1 != predicates[atom[0]]:
+        raise ConfigError(f"{where}: {atom[0]} takes {predicates[atom[0]]} arguments, "
+                          f"got {format_atom(atom)}")
+    for arg in atom[1:]:
+        if arg not in terms:
+            raise ConfigError(f"{where}: unknown argument {arg!r} in {format_atom(atom)}")
+
+
+def check_domain(domain: Domain) -> None:
+    """Raise `ConfigError` if the domain cannot be written as valid, unambiguous PDDL."""
+    _check_name(domain.name, "domain name")
+    for p, arity in domain.predicates.items():
+        _check_name(p, "predicate")
+        if not isinstance(arity, int) or arity < 0:
+            raise ConfigError(f"predicate {p}: arity must be a non-negative integer, got {arity!r}")
+    _check_distinct_list(list(domain.predicates), "predicate")
+    for c in domain.constants:
+        _check_name(c, "constant")
+    _check_distinct_list(domain.constants, "constant")
+    for action in domain.actions:
+        _check_name(action.name, "action")
+        for v in action.parameters:
+            if not _VARIABLE.match(v):
+                raise ConfigError(f"action {action.name}: parameter {v!r} is not a ?variable")
+        _check_distinct_list(action.parameters, f"action {action.name}: parameter")
+        terms = set(action.parameters) | set(domain.constants)
+        for atom in action.precondition | action.add | action.delete:
+            _check_atom(atom, domain.predicates, terms, f"action {action.name}")
+    _check_distinct_list([a.name for a in domain.actions], "action")
+
+
+def check_problem(problem: Problem, domain: Domain | None = None) -> None:
+    """Raise `ConfigError` if the problem is not valid PDDL (for `domain`, when given)."""
+    _check_name(problem.name, "problem name")
+    _check_name(problem.domain_name, "domain name")
+    for o in problem.objects:
+        _check_name(o, "object")
+    constants = domain.constants if domain is not None else ()
+    _check_distinct_list(list(constants) + list(problem.objects), "object")
+    if domain is None:
+        return
+    if problem.domain_name.lower() != domain.name.lower():
+        raise ConfigError(f"problem {problem.name} is for domain {problem.domain_name}, "
+                          f"not {domain.name}")
+    terms = set(problem.objects) | set(domain.constants)
+    for atom in problem.init:
+        _check_atom(atom, domain.predicates, terms, "initial state")
+    for atom in problem.goal:
+        _check_atom(atom, domain.predicates, terms, "goal")
+
+
+def _check_distinct_list(names: Sequence[str], what: str) -> None:
+    seen: dict[str, str] = {}
+    for name in names:
+        if name.lower() in seen:
+            other = seen[name.lower()]
+            if other == name:
+                raise ConfigError(f"{what} {name!r} is declared twice")
+            raise ConfigError(f"{what}s {other!r} and {name!r} differ only in case, "
+                              "and PDDL is case-insensitive")
+        seen[name.lower()] = name
+
+
+# --- writer --------------------------------------------------------------------------------------
+
+
+def action_pddl(action: Action) -> str:
+    """One action in the layout of the paper's Fig. 8."""
+    params = " ".join(action.parameters)
+    lines = [f"(:action {action.name}",
+             f":parameters ( {params} )" if params else ":parameters ( )",
+             ":precondition (and"]
+    lines += [format_atom(a) for a in sorted_atoms(action.precondition)]
+    lines += [")", ":effect (and"]
+    lines += [format_atom(a) for a in sorted_atoms(action.add)]
+    lines += [f"(not {format_atom(a)})" for a in sorted_atoms(action.delete)]
+    lines += [")", ")"]
+    return "\n".join(lines)
+
+
+def domain_pddl(domain: Domain) -> str:
+    """The domain as PDDL text: predicates sorted, actions in the given order; deterministic."""
+    check_domain(domain)
+    lines = [f"(define (domain {domain.name})", f"(:requirements {REQUIREMENTS})"]
+    if domain.constants:
+        lines.append("(:constants " + " ".join(domain.constants) + ")")
+    lines.append("(:predicates")
+    for p in sorted(domain.predicates, key=natural_key):
+        lines.append(format_atom((p, *(f"?a{i}" for i in range(domain.predicates[p])))))
+    lines.append(")")
+    lines += [action_pddl(a) for a in domain.actions]
+    lines.append(")")
+    return "\n".join(lines) + "\n"
+
+
+def problem_pddl(problem: Problem, domain: Domain | None = None) -> str:
+    """The problem as PDDL text (init and goal sorted); checked against `domain` when given."""
+    check_problem(problem, domain)
+    lines = [f"(define (problem {problem.name})", f"(:domain {problem.domain_name})"]
+    lines.append("(:objects" + "".join(" " + o for o in problem.objects) + ")")
+    lines.append("(:init")
+    lines += [format_atom(a) for a in sorted_atoms(problem.init)]
+    lines += [")", "(:goal (and"]
+    lines += [format_atom(a) for a in sorted_atoms(problem.goal)]
+    lines += ["))", ")"]
+    return "\n".join(lines) + "\n"
+
+
+# --- parser (the subset written above) -----------------------------------------------------------
+
+
+class _Tokens:
+    """Tokens of PDDL text with their line numbers, case preserved, `;` comments dropped."""
+
+    def __init__(self, text: str, source: str) -> None:
+        self.source = source
+        self.items: list[tuple[str, int]] = []
+        for number, line in enumerate(text.splitlines(), start=1):
+            line = line.split(";", 1)[0].replace("(", " ( ").replace(")", " ) ")
+            self.items += [(tok, number) for tok in line.split()]
+        self.pos = 0
+
+    def error(self, message: str, at: int | None = None) -> ConfigError:
+        """An error at token `at` (default: the current one), naming the source and line."""
+        at = self.pos if at is None else at
+        line = self.items[min(at, len(self.items) - 1)][1] if self.items else 1
+        return ConfigError(f"{self.source}:{line}: {message}")
+
+    def peek(self) -> str | None:
+        return self.items[self.pos][0] if self.pos < len(self.items) else None
+
+    def next(self) -> str:
+        if self.pos >= len(self.items):
+            raise self.error("unexpected end of file")
+        tok = self.items[self.pos][0]
+        self.pos += 1
+        return tok
+
+    def expect(self, word: str) -> None:
+        tok = self.next()
+        if tok.lower() != word:
+            self.pos -= 1
+            raise self.error(f"expected {word!r}, got {tok!r}")
+
+    def name(self, what: str) -> str:
+        tok = self.next()
+        if tok in ("(", ")"):
+            self.pos -= 1
+            raise self.error(f"expected {what}, got {tok!r}")
+        return tok
+
+    def names_until_close(self, what: str) -> list[str]:
+        out = []
+        while self.peek() != ")":
+            out.append(self.name(what))
+        self.next()
+        return out
+
+    def atom(self) -> Atom:
+        self.expect("(")
+        parts = self.names_until_close("a predicate or argument")
+        if not parts:
+            raise self.error("empty atom")
+        return tuple(parts)
+
+    def end(self) -> None:
+        if self.peek() is not None:
+            raise self.error(f"unexpected {self.peek()!r} after the end")
+
+
+def _conjunction(tokens: _Tokens, allow_not: bool) -> tuple[list[Atom], list[Atom]]:
+    """`(and atom… (not atom)…)` or a single atom: (positive, negated)."""
+    positive: list[Atom] = []
+    negated: list[Atom] = []
+    tokens.expect("(")
+    if (tokens.peek() or "").lower() != "and":
+        tokens.pos -= 1
+        positive.append(tokens.atom())
+        return positive, negated
+    tokens.next()
+    while tokens.peek() == "(":
+        tokens.next()
+        if (tokens.peek() or "").lower() == "not" and allow_not:
+            tokens.next()
+            negated.append(tokens.atom())
+            tokens.expect(")")
+        else:
+            tokens.pos -= 1
+            positive.append(tokens.atom())
+    tokens.expect(")")
+    return positive, negated
+
+
+def parse_domain(text: str, source: str = "domain.pddl") -> Domain:
+    """Parse a domain in the subset `domain_pddl` writes (untyped STRIPS).
+
+    Raises:
+        ConfigError: naming `source` and the line, on anything outside that subset.
+    """
+    t = _Tokens(text, source)
+    t.expect("(")
+    t.expect("define")
+    t.expect("(")
+    t.expect("domain")
+    name = t.name("the domain name")
+    t.expect(")")
+    predicates: dict[str, int] = {}
+    constants: list[str] = []
+    actions: list[Action] = []
+    while t.peek() == "(":
+        t.next()
+        section = t.next().lower()
+        if section == ":requirements":
+            at = t.pos
+            reqs = t.names_until_close("a requirement")
+            if any(r.lower() != REQUIREMENTS for r in reqs):
+                raise t.error(f"only {REQUIREMENTS} is supported, got {' '.join(reqs)}", at)
+        elif section == ":constants":
+            constants += t.names_until_close("a constant")
+        elif section == ":predicates":
+            while t.peek() == "(":
+                atom = t.atom()
+                if atom[0] in predicates:
+                    raise t.error(f"predicate {atom[0]} declared twice")
+                predicates[atom[0]] = len(atom) - 1
+            t.expect(")")
+        elif section == ":action":
+            actions.append(_parse_action(t))
+        else:
+            t.pos -= 1
+            raise t.error(f"unsupported section {section!r}")
+    t.expect(")")
+    t.end()
+    domain = Domain(name, predicates, tuple(constants), tuple(actions))
+    check_domain(domain)
+    return domain
+
+
+def _parse_action(t: _Tokens) -> Action:
+    name = t.name("the action name")
+    parameters: tuple[str, ...] = ()
+    pre: list[Atom] = []
+    add: list[Atom] = []
+    delete: list[Atom] = []
+    while t.peek() != ")":
+        key = t.next().lower()
+        if key == ":parameters":
+            t.expect("(")
+            parameters = tuple(t.names_until_close("a parameter"))
+        elif key == ":precondition":
+            pre, _ = _conjunction(t, allow_not=False)
+        elif key == ":effect":
+            add, delete = _conjunction(t, allow_not=True)
+        else:
+            t.pos -= 1
+            raise t.error(f"action {name}: unsupported key {key!r}")
+    t.next()
+    return Action(name, parameters, frozenset(pre), frozenset(add), frozenset(delete))
+
+
+def parse_problem(text: str, source: str = "problem.pddl",
+                  domain: Domain | None = None) -> Problem:
+    """Parse a problem in the subset `problem_pddl` writes; checked against `domain` when given."""
+    t = _Tokens(text, source)
+    t.expect("(")
+    t.expect("define")
+    t.expect("(")
+    t.expect("problem")
+    name = t.name("the problem name")
+    t.expect(")")
+    domain_name = ""
+    objects: list[str] = []
+    init: list[Atom] = []
+    goal: list[Atom] = []
+    while t.peek() == "(":
+        t.next()
+        section = t.next().lower()
+        if section == ":domain":
+            domain_name = t.name("the domain name")
+            t.expect(")")
+        elif section == ":objects":
+            objects += t.names_until_close("an object")
+        elif section == ":init":
+            while t.peek() == "(":
+                init.append(t.atom())
+            t.expect(")")
+        elif section == ":goal":
+            goal, _ = _conjunction(t, allow_not=False)
+            t.expect(")")
+        else:
+            t.pos -= 1
+            raise t.error(f"unsupported section {section!r}")
+    t.expect(")")
+    t.end()
+    if not domain_name:
+        raise ConfigError(f"{source}: no (:domain …)")
+    problem = Problem(name, domain_name, tuple(objects), frozenset(init), frozenset(goal))
+    check_problem(problem, domain)
+    return problem
