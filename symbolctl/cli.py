@@ -158,7 +158,9 @@ def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else argv
     debug = "--debug" in args
     try:
-        app(args=args, prog_name="symbolctl", standalone_mode=False)
+        result = app(args=args, prog_name="symbolctl", standalone_mode=False)
+        if isinstance(result, int) and result:  # typer.Exit(code) returns here without standalone mode
+            sys.exit(result)
     except SymbolctlError as exc:
         if debug:
             raise
