@@ -1,0 +1,481 @@
+"""Grounding: world poses of the config's entities → symbolic states, for pose logs and scenes alike.
+
+For a log, every relation is evaluated at each time an input pose changes (the stamp of a
+transform on any edge of a chain from the world to an entity), or on a regular grid with
+`rate_hz`, from the first time every entity has a pose. Each relation's symbol pair is debounced:
+a new value counts only once it has persisted `min_dwell` seconds, and is then dated to its
+onset, so pose noise near a bin boundary does not flicker. The default, 0.15 s, is between 4 and
+5 frames of a 30 Hz camera (enough to reject single-frame estimation noise and a few frames of
+boundary chatter) and well below the dwell of any deliberate motion (a grasp, a door stroke take
+seconds). A relation none of whose values persisted that long takes its last value.
+
+`start` and `end` are seconds from the log's first message; the trace covers [start, end] and its
+state at `start` uses the poses held from before it. Events are dated by their log time.
+
+A scene is one sample: `ground_scene` goes through the same `ground_poses` as the logs, without
+debouncing.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from symbolctl.config import Config, Entity
+from symbolctl.errors import GroundingError
+from symbolctl.files import load_yaml
+from symbolctl.poselog import PoseLogReader, RawEvent
+from symbolctl.symbols import relation_atoms, relation_symbols
+from symbolctl.tftree import BrokenChain, TransformTree
+from symbolctl.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, Pose, State, StateRecord, Trace
+
+DEFAULT_MIN_DWELL_S = 0.15
+# Transforms may be logged out of stamp order (a camera estimate is logged after later arm states);
+# a time is evaluated once the log has moved this far past it.
+REORDER_WINDOW_NS = 1_000_000_000
+
+Poses = dict[str, tuple[np.ndarray, np.ndarray]]
+
+
+class RelationCoder:
+    """Each relation's (position, orientation) symbol pair as one integer code, and back to atoms."""
+
+    def __init__(self, config: Config) -> None:
+        self.config = config
+        self.relations = config.relations
+        self.radix = [r.orientation_bins ** 3 + 1 for r in self.relations]
+        self._atoms: dict[tuple[int, int], tuple[Atom, ...]] = {}
+
+    def codes(self, poses: Poses) -> np.ndarray:
+        """Codes (R, N) from world poses {entity: (positions (N, 3), quaternions (N, 4))}."""
+        out = []
+        for r, radix in zip(self.relations, self.radix):
+            p_ref, q_ref = poses[r.reference]
+            p_t, q_t = poses[r.target]
+            s = relation_symbols(r, p_ref, q_ref, p_t, q_t, self.config.orientation_partition)
+            out.append((s.position + 1) * radix + (s.orientation + 1))
+        return np.stack(out)
+
+    def atoms(self, i: int, code: int) -> tuple[Atom, ...]:
+        key = (i, code)
+        if key not in self._atoms:
+            pos, ori = divmod(int(code), self.radix[i])
+            self._atoms[key] = tuple(relation_atoms(self.relations[i], pos - 1, ori - 1))
+        return self._atoms[key]
+
+    def state(self, codes: Sequence[int]) -> State:
+        return frozenset(a for i, c in enumerate(codes) for a in self.atoms(i, c))
+
+
+def ground_poses(config: Config, positions: Mapping[str, np.ndarray],
+                 quaternions: Mapping[str, np.ndarray]) -> list[State]:
+    """The state at each of N samples of world poses (the world entity defaults to the identity).
+
+    Args:
+        config: the relations config.
+        positions: entity → positions (N, 3) in the world frame.
+        quaternions: entity → unit quaternions (N, 4), x y z w.
+
+    Returns:
+        N states (frozensets of atoms), not debounced.
+    """
+    poses = _pose_arrays(config, positions, quaternions)
+    coder = RelationCoder(config)
+    codes = coder.codes(poses)
+    return [coder.state(codes[:, k]) for k in range(codes.shape[1])]
+
+
+def _pose_arrays(config: Config, positions: Mapping[str, Any], quaternions: Mapping[str, Any]) -> Poses:
+    needed = {r.reference for r in config.relations} | {r.target for r in config.relations}
+    n = None
+    poses: Poses = {}
+    for name in sorted(needed | set(positions)):
+        try:
+            entity = config.entity(name)
+        except KeyError:
+            raise GroundingError(f"unknown entity {name!r}; entities are: "
+                                 f"{', '.join(e.name for e in config.entities)}") from None
+        if name not in positions:
+            if entity.is_world:
+                continue
+            raise GroundingError(f"no pose for entity {name!r}")
+        p = np.asarray(positions[name], np.float64).reshape(-1, 3)
+        q = np.asarray(quaternions[name], np.float64).reshape(-1, 4)
+        norm = np.linalg.norm(q, axis=1)
+        if not np.all(norm > 1e-9) or not np.all(np.isfinite(norm)) or not np.all(np.isfinite(p)):
+            raise GroundingError(f"entity {name!r} has a zero or non-finite pose")
+        poses[name] = (p, q / norm[:, None])
+        n = len(p) if n is None else n
+        if len(p) != n or len(q) != n:
+            raise GroundingError(f"entity {name!r} has {len(p)} positions and {len(q)} orientations, "
+                                 f"others have {n}")
+    world = config.world.name
+    if world not in poses:
+        k = n or 1
+        poses[world] = (np.zeros((k, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (k, 1)))
+    return poses
+
+
+def load_scene(path: str | os.PathLike[str], config: Config) -> dict[str, Pose]:
+    """Read a scene YAML (entity → position [x, y, z], orientation [x, y, z, w], world frame)."""
+    doc = load_yaml(path)
+    data = doc.data
+    if not isinstance(data, dict) or not data:
+        raise doc.error((), "a scene maps entity names to {position: [x, y, z], orientation: [x, y, z, w]}")
+    names = [e.name for e in config.entities]
+    scene: dict[str, Pose] = {}
+    for name, item in data.items():
+        if name not in names:
+            raise doc.error((name,), f"unknown entity {name!r}; the config's entities are: {', '.join(names)}")
+        if not isinstance(item, dict) or set(item) != {"position", "orientation"}:
+            raise doc.error((name,), "must have exactly 'position' and 'orientation'")
+        values = []
+        for key, size in (("position", 3), ("orientation", 4)):
+            v = item[key]
+            if (not isinstance(v, list) or len(v) != size
+                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
+                raise doc.error((name, key), f"must be a list of {size} numbers")
+            if not np.all(np.isfinite(v)):
+                raise doc.error((name, key), "must be finite")
+            values.append(tuple(float(x) for x in v))
+        if np.linalg.norm(values[1]) < 1e-9:
+            raise doc.error((name, "orientation"), "is a zero quaternion")
+        scene[name] = (values[0], values[1])  # type: ignore[assignment]
+    needed = {r.reference for r in config.relations} | {r.target for r in config.relations}
+    missing = sorted(n for n in needed if n not in scene and not config.entity(n).is_world)
+    if missing:
+        raise doc.error((), f"no pose for entit{'ies' if len(missing) > 1 else 'y'} {', '.join(missing)} "
+                        "(used by the config's relations)")
+    return scene
+
+
+def ground_scene(scene: Mapping[str, Pose] | str | os.PathLike[str], config: Config) -> State:
+    """The state of one scene: a mapping entity → (position, quaternion), or a scene YAML path."""
+    if isinstance(scene, (str, os.PathLike)):
+        scene = load_scene(scene, config)
+    positions = {k: np.asarray(v[0], np.float64)[None] for k, v in scene.items()}
+    quaternions = {k: np.asarray(v[1], np.float64)[None] for k, v in scene.items()}
+    return ground_poses(config, positions, quaternions)[0]
+
+
+class _Debounce:
+    """One relation's code over time: accept a new value once it has lasted `dwell_ns`."""
+
+    def __init__(self, dwell_ns: int) -> None:
+        self.dwell_ns = dwell_ns
+        self.accepted: int | None = None
+        self.run_value: int | None = None
+        self.run_start = 0
+        self.changes: list[tuple[int, int, int]] = []
+
+    def feed(self, t: np.ndarray, c: np.ndarray) -> None:
+        starts = np.concatenate([[0], np.flatnonzero(c[1:] != c[:-1]) + 1])
+        for k in starts:
+            v, s = int(c[k]), int(t[k])
+            if v == self.run_value:
+                continue
+            if self.run_value is not None and s - self.run_start >= self.dwell_ns:
+                self._accept(self.run_value, self.run_start)
+            self.run_value, self.run_start = v, s
+
+    def finish(self, t_last: int) -> None:
+        if self.run_value is None:
+            return
+        if t_last - self.run_start >= self.dwell_ns or self.accepted is None:
+            self._accept(self.run_value, self.run_start)
+
+    def _accept(self, v: int, s: int) -> None:
+        if self.accepted is None:
+            self.accepted = v
+        elif v != self.accepted:
+            self.changes.append((s, self.accepted, v))
+            self.accepted = v
+
+    def initial(self) -> int:
+        return self.changes[0][1] if self.changes else int(self.accepted)  # type: ignore[arg-type]
+
+
+def ground_log(paths: Sequence[str | os.PathLike[str]], config: Config, *, topics: Sequence[str] | None = None,
+               start: float | None = None, end: float | None = None, rate_hz: float | None = None,
+               interpolate: bool = False, min_dwell: float = DEFAULT_MIN_DWELL_S,
+               events_topic: str | None = "/demo/events", skip_bad: bool = False, recover: bool = False,
+               pose_frames: Mapping[str, str] | None = None,
+               progress: Callable[[int, int], None] | None = None) -> Trace:
+    """Ground MCAP pose logs into a trace (see the module docstring and `symbolctl.trace`).
+
+    Args:
+        paths: MCAP files of one recording, in order.
+        config: the relations config; entity frames are frame ids in the logs.
+        topics: pose topics to read (None: every topic with a pose schema).
+        start: seconds from the log's first message where the trace starts.
+        end: seconds from the log's first message where the trace ends.
+        rate_hz: evaluate on a regular grid instead of at every pose change.
+        interpolate: blend transforms between samples (linear, slerp) instead of holding them.
+        min_dwell: seconds a symbol change must persist to count.
+        events_topic: the demonstration events topic.
+        skip_bad: drop transforms with zero or NaN quaternions instead of failing.
+        recover: ground what is intact of a truncated or corrupt file instead of failing.
+        pose_frames: child frame per pose topic (PoseStamped, PoseInFrame), overriding the default rule.
+        progress: called with (bytes read, total bytes) after each chunk.
+
+    Returns:
+        The trace; `trace.summary()` gives the counts for the CLI.
+    """
+    if min_dwell < 0:
+        raise GroundingError(f"min_dwell must be ≥ 0 s, got {min_dwell}")
+    if rate_hz is not None and not rate_hz > 0:
+        raise GroundingError(f"rate must be a positive frequency in Hz, got {rate_hz}")
+    if start is not None and end is not None and end < start:
+        raise GroundingError(f"end ({end} s) is before start ({start} s)")
+    g = _LogGrounding(paths, config, topics=topics, start=start, end=end, rate_hz=rate_hz,
+                      interpolate=interpolate, min_dwell=min_dwell, events_topic=events_topic,
+                      skip_bad=skip_bad, recover=recover, pose_frames=pose_frames)
+    return g.run(progress)
+
+
+class _LogGrounding:
+    def __init__(self, paths: Sequence[str | os.PathLike[str]], config: Config, **opts: Any) -> None:
+        self.paths = [Path(p) for p in paths]
+        self.config = config
+        self.opts = opts
+        self.reader = PoseLogReader(self.paths, topics=opts["topics"], events_topic=opts["events_topic"],
+                                    recover=opts["recover"], skip_bad=opts["skip_bad"],
+                                    pose_frames=opts["pose_frames"])
+        self.tree = TransformTree(self.reader.frames, interpolate=opts["interpolate"])
+        self.coder = RelationCoder(config)
+        self.debounce = [_Debounce(round(opts["min_dwell"] * 1e9)) for _ in config.relations]
+        used = {r.reference for r in config.relations} | {r.target for r in config.relations}
+        self.used = [e for e in config.entities if e.name in used and not e.is_world]
+        self.chains: dict[int, list[int]] | None = None
+        self.edges: list[int] = []
+        self.t_ready = 0
+        self.frontier = -(1 << 62)
+        self.t_first: int | None = None
+        self.t_last: int | None = None
+        self.pending: list[RawEvent] = []
+        self.events: list[tuple[RawEvent, dict[str, Pose]]] = []
+        self.grid_next = 0
+
+    def run(self, progress: Callable[[int, int], None] | None) -> Trace:
+        reader = self.reader
+        for batch in reader.batches():
+            self.tree.add(batch.transforms)
+            self.pending.extend(batch.events)
+            if self.opts["end"] is not None and reader.first_log_ns is not None:
+                reader.stop_after_ns = self._bound("end") + REORDER_WINDOW_NS
+            if batch.max_log_ns >= 0:
+                self._evaluate(batch.max_log_ns - REORDER_WINDOW_NS)
+            if progress is not None:
+                progress(reader.bytes_done, reader.bytes_total)
+        if reader.first_log_ns is None:
+            raise GroundingError(f"no pose messages in {', '.join(map(str, self.paths))}")
+        self._evaluate(1 << 62)
+        if self.chains is None:
+            self._raise_not_ready()
+        if self.t_first is None:
+            raise GroundingError(f"no poses between start and end in {', '.join(map(str, self.paths))}")
+        return self._trace()
+
+    def _bound(self, key: str) -> int:
+        value = self.opts[key]
+        base = self.reader.first_log_ns or 0
+        if value is None:
+            return base - (1 << 61) if key == "start" else 1 << 62
+        return base + round(value * 1e9)
+
+    def _resolve(self) -> bool:
+        """Find each used entity's chain to the world frame; False while a frame is missing."""
+        index = self.reader._frame_index
+        world = self.config.world.frame
+        if world not in index:
+            return False
+        chains = {}
+        for e in self.used:
+            if e.frame not in index:
+                return False
+            try:
+                chains[index[e.frame]] = self.tree.chain(index[e.frame], index[world])
+            except BrokenChain:
+                return False
+        edges = sorted({c for chain in chains.values() for c in chain})
+        ready = self.tree.ready_time(edges)
+        if ready is None:
+            return False
+        self.chains, self.edges, self.t_ready = chains, edges, ready
+        return True
+
+    def _evaluate(self, until: int) -> None:
+        if self.chains is None and not self._resolve():
+            self.tree.prune(until)
+            return
+        start, end = self._bound("start"), self._bound("end")
+        lo = max(self.frontier, self.t_ready - 1, start - 1)
+        hi = min(until, end)
+        if hi > lo:
+            times = self._times(lo, hi, start)
+            if len(times):
+                self._ground(times)
+        due = [e for e in self.pending if e.t_ns <= until]
+        if due:
+            self.pending = [e for e in self.pending if e.t_ns > until]
+            self._event_poses([e for e in due if start <= e.t_ns <= end])
+        self.frontier = max(self.frontier, until)
+        self.tree.prune(until)
+
+    def _times(self, lo: int, hi: int, start: int) -> np.ndarray:
+        rate = self.opts["rate_hz"]
+        first = max(self.t_ready, start)
+        if rate is not None:
+            step = 1e9 / rate
+            k0 = max(self.grid_next, 0)
+            k1 = int(np.floor((hi - first) / step))
+            times = first + np.round(np.arange(k0, k1 + 1) * step).astype(np.int64)
+            self.grid_next = k1 + 1
+            return times[times > lo]
+        times = self.tree.sample_times(self.edges, lo, hi)
+        if lo < first <= hi and (not len(times) or times[0] != first):
+            # The trace starts at `first` with the poses held from before it.
+            times = np.concatenate([[first], times[times > first]])
+        return times
+
+    def _ground(self, times: np.ndarray) -> None:
+        poses = self._entity_poses(times)
+        codes = self.coder.codes(poses)
+        for d, c in zip(self.debounce, codes):
+            d.feed(times, c)
+        if self.t_first is None:
+            self.t_first = int(times[0])
+        self.t_last = int(times[-1])
+
+    def _entity_poses(self, times: np.ndarray) -> Poses:
+        assert self.chains is not None
+        world = self.tree.world_poses(self.chains, times)
+        index = self.reader._frame_index
+        n = len(times)
+        poses: Poses = {}
+        for e in self.config.entities:
+            if e.is_world:
+                poses[e.name] = (np.zeros((n, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)))
+            elif e in self.used:
+                poses[e.name] = world[index[e.frame]]
+            else:
+                poses[e.name] = self._optional_pose(e, times)
+        return poses
+
+    def _optional_pose(self, e: Entity, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """An entity no relation uses: its pose if its chain is complete, else NaN."""
+        index = self.reader._frame_index
+        n = len(times)
+        nan = (np.full((n, 3), np.nan), np.full((n, 4), np.nan))
+        if e.frame not in index:
+            return nan
+        try:
+            chain = self.tree.chain(index[e.frame], index[self.config.world.frame])
+        except BrokenChain:
+            return nan
+        ready = self.tree.ready_time(chain)
+        if ready is None or ready > int(times[0]):
+            return nan
+        return self.tree.world_poses({index[e.frame]: chain}, times)[index[e.frame]]
+
+    def _event_poses(self, events: list[RawEvent]) -> None:
+        if not events:
+            return
+        times = np.array([e.t_ns for e in events], np.int64)
+        early = times < self.t_ready
+        if early.any():
+            e = events[int(np.flatnonzero(early)[0])]
+            raise GroundingError(f"event {e.kind!r} at t={e.t_ns} ns comes before every entity has a pose "
+                                 f"(all poses are known from t={self.t_ready} ns)")
+        poses = self._entity_poses(times)
+        for k, e in enumerate(events):
+            self.events.append((e, {name: (tuple(p[k].tolist()), tuple(q[k].tolist()))
+                                    for name, (p, q) in poses.items() if np.isfinite(p[k]).all()}))
+
+    def _raise_not_ready(self) -> None:
+        r = self.reader
+        index = r._frame_index
+        seen = ", ".join(sorted(r.frames)) or "none"
+        where = ", ".join(map(str, self.paths))
+        world = self.config.world
+        for e in [world] + self.used:
+            if e.frame not in index:
+                raise GroundingError(f"frame {e.frame!r} of entity {e.name} never appears in {where}; "
+                                     f"frames seen: {seen}")
+        for e in self.used:
+            try:
+                chain = self.tree.chain(index[e.frame], index[world.frame])
+            except BrokenChain as b:
+                names = [r.frames[f] for f in b.chain] + [r.frames[b.frame]]
+                first = self.tree.edges[b.chain[0]].first_ns if b.chain else None
+                at = f"; {e.frame!r} first placed at t={first} ns" if first is not None else \
+                    f"; {e.frame!r} only ever appears as a parent frame"
+                raise GroundingError(
+                    f"broken chain for entity {e.name}: no transform has child frame {r.frames[b.frame]!r} "
+                    f"(missing edge ? → {r.frames[b.frame]!r}), so {' → '.join(names)} never reaches the world "
+                    f"frame {world.frame!r}{at}")
+            for c in chain:
+                edge = self.tree.edges[c]
+                if not edge.static and not len(edge.t):
+                    raise GroundingError(f"no usable transform {r.frames[edge.parent]!r} → {r.frames[c]!r} "
+                                         f"for entity {e.name} in {where}")
+        raise GroundingError(f"no pose messages for the config's entities in {where}")
+
+    def _trace(self) -> Trace:
+        assert self.t_first is not None and self.t_last is not None
+        for d in self.debounce:
+            d.finish(self.t_last)
+        coder = self.coder
+        initial = [d.initial() for d in self.debounce]
+        state = coder.state(initial)
+        records: list[Any] = [StateRecord(self.t_first, state)]
+        changes = sorted((t, i, old, new) for i, d in enumerate(self.debounce) for t, old, new in d.changes)
+        k = 0
+        while k < len(changes):
+            t = changes[k][0]
+            add: set[Atom] = set()
+            remove: set[Atom] = set()
+            while k < len(changes) and changes[k][0] == t:
+                _, i, old, new = changes[k]
+                a_old, a_new = set(coder.atoms(i, old)), set(coder.atoms(i, new))
+                add |= a_new - a_old
+                remove |= a_old - a_new
+                k += 1
+            if add or remove:
+                records.append(ChangeRecord(t, frozenset(add), frozenset(remove)))
+        trace = Trace(header={}, records=records)
+        states = trace.states()
+        events = []
+        for raw, poses in self.events:
+            # The state at an event: the last state at or before it.
+            current = states[0][1]
+            for t, s in states:
+                if t > raw.t_ns:
+                    break
+                current = s
+            events.append(Event(raw.t_ns, raw.kind, raw.argument, current, poses))
+        order = {StateRecord: 0, ChangeRecord: 0, Event: 1}
+        trace.records = sorted(records + events, key=lambda r: (r.t_ns, order[type(r)]))
+        stats = self.reader.stats
+        seen = set(self.reader.frames)
+        trace.header = {
+            "format": FORMAT, "version": VERSION,
+            "config": {"name": self.config.name, "hash": self.config.hash,
+                       "path": str(self.config.path) if self.config.path else None},
+            "sources": [str(p) for p in self.paths],
+            "topics": sorted(self.reader.topics_read),
+            "time_range": [self.t_first, self.t_last],
+            "entities": [e.name for e in self.config.entities],
+            "min_dwell_s": float(self.opts["min_dwell"]),
+            "rate_hz": None if self.opts["rate_hz"] is None else float(self.opts["rate_hz"]),
+            "interpolate": bool(self.opts["interpolate"]),
+            "stats": {"renormalised": stats.renormalised, "skipped": stats.skipped, "truncated": stats.truncated,
+                      "entities_never_seen": [e.name for e in self.config.entities
+                                              if not e.is_world and e.frame not in seen]},
+        }
+        return trace
+

@@ -1,0 +1,377 @@
+"""The trace: a grounded demonstration as ordered, timestamped symbolic states and events.
+
+JSON Lines format, version 1 (one JSON object per line, UTF-8, `\\n` line ends):
+
+Line 1, the header::
+
+    {"format": "symbolctl-trace", "version": 1,
+     "config": {"name": ..., "hash": ..., "path": ...},   # Config.hash: the symbols' definition
+     "sources": ["demo.mcap", ...], "topics": ["/tf", "/tf_static", ...],
+     "time_range": [t0_ns, t1_ns], "entities": ["World", "Gripper", ...],
+     "min_dwell_s": 0.15, "rate_hz": null, "interpolate": false,
+     "stats": {"renormalised": 0, "skipped": 0, "truncated": null}}
+
+Then records in time order (t in nanoseconds, the log's clock):
+
+- `{"t": t, "type": "state", "atoms": [[pred, a, b], ...]}` — the full state; the first record.
+- `{"t": t, "type": "change", "add": [...], "remove": [...]}` — the state changed at t.
+- `{"t": t, "type": "event", "event": "start"|"stop"|"waypoint"|"grasp"|"release",
+  "argument": "<skill name>"|null, "atoms": [...], "poses": {entity: {"position": [x, y, z],
+  "orientation": [x, y, z, w]}}}` — a demonstration event, the full (debounced) state at that
+  instant and every entity's world pose (ROS quaternion order).
+
+An atom is `[predicate, reference, target]`; atom lists are sorted; type predicates (`isA<Type>`)
+are not in traces. Keys are written in the order above and floats as Python's shortest
+round-trip repr, so the same inputs give byte-identical files.
+
+MCAP format (`format="mcap"`): the header as metadata `symbolctl-trace` (key `header`), the state
+as JSON messages on `/symbolctl/state` (`{"atoms": full state, "add": [...], "remove": [...]}`,
+one per state or change record), events on `/symbolctl/events` (the JSONL event object), beside
+a copy of the source's pose and event topics, so Foxglove shows symbols next to the poses.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Union
+
+from symbolctl.errors import TraceError
+from symbolctl.files import atomic_path
+
+FORMAT = "symbolctl-trace"
+VERSION = 1
+STATE_TOPIC = "/symbolctl/state"
+EVENTS_TOPIC = "/symbolctl/events"
+EVENT_KINDS = ("start", "stop", "waypoint", "grasp", "release")
+
+Atom = tuple[str, str, str]
+State = frozenset[Atom]
+Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
+
+
+@dataclass(frozen=True)
+class StateRecord:
+    t_ns: int
+    atoms: State
+
+
+@dataclass(frozen=True)
+class ChangeRecord:
+    t_ns: int
+    add: State
+    remove: State
+
+
+@dataclass(frozen=True)
+class Event:
+    """A demonstration event with the debounced state and every entity's world pose at that instant."""
+
+    t_ns: int
+    kind: str
+    argument: str | None
+    state: State
+    poses: dict[str, Pose]
+
+
+Record = Union[StateRecord, ChangeRecord, Event]
+
+
+@dataclass
+class Trace:
+    """A header (see the module docstring) and time-ordered records."""
+
+    header: dict[str, Any]
+    records: list[Record] = field(default_factory=list)
+
+    def states(self) -> list[tuple[int, State]]:
+        """(t_ns, full state) at the first record and after each change."""
+        out: list[tuple[int, State]] = []
+        state: State = frozenset()
+        for r in self.records:
+            if isinstance(r, StateRecord):
+                state = r.atoms
+            elif isinstance(r, ChangeRecord):
+                state = (state - r.remove) | r.add
+            else:
+                continue
+            out.append((r.t_ns, state))
+        return out
+
+    def state_at(self, t_ns: int) -> State:
+        """The state in effect at `t_ns` (the last state or change at or before it)."""
+        states = self.states()
+        if not states or t_ns < states[0][0]:
+            raise TraceError(f"t={t_ns} ns is before the trace starts"
+                             + (f" (t={states[0][0]} ns)" if states else " (the trace has no states)"))
+        current = states[0][1]
+        for t, s in states:
+            if t > t_ns:
+                break
+            current = s
+        return current
+
+    def events(self) -> list[Event]:
+        return [r for r in self.records if isinstance(r, Event)]
+
+    def summary(self) -> dict[str, Any]:
+        """Counts for the CLI's summary (`--json`)."""
+        t0, t1 = self.header.get("time_range") or [0, 0]
+        stats = self.header.get("stats", {})
+        return {
+            "records": len(self.records),
+            "state_changes": sum(isinstance(r, ChangeRecord) for r in self.records),
+            "events": sum(isinstance(r, Event) for r in self.records),
+            "duration_s": (t1 - t0) / 1e9,
+            "entities_never_seen": list(stats.get("entities_never_seen", [])),
+            "renormalised_quaternions": int(stats.get("renormalised", 0)),
+            "skipped": int(stats.get("skipped", 0)),
+            "truncated": stats.get("truncated"),
+        }
+
+
+def _atoms(state: State) -> list[list[str]]:
+    return [list(a) for a in sorted(state)]
+
+
+def record_to_json(r: Record) -> dict[str, Any]:
+    """A record as its JSONL object (keys in the documented order)."""
+    if isinstance(r, StateRecord):
+        return {"t": r.t_ns, "type": "state", "atoms": _atoms(r.atoms)}
+    if isinstance(r, ChangeRecord):
+        return {"t": r.t_ns, "type": "change", "add": _atoms(r.add), "remove": _atoms(r.remove)}
+    return {"t": r.t_ns, "type": "event", "event": r.kind, "argument": r.argument, "atoms": _atoms(r.state),
+            "poses": {name: {"position": [float(v) for v in p], "orientation": [float(v) for v in q]}
+                      for name, (p, q) in r.poses.items()}}
+
+
+def _dumps(obj: Any) -> str:
+    return json.dumps(obj, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
+
+
+def write_trace(trace: Trace, path: str | os.PathLike[str], format: str = "jsonl") -> None:
+    """Write a trace atomically as JSON Lines or as MCAP (see the module docstring)."""
+    if format == "jsonl":
+        lines = [_dumps(trace.header)] + [_dumps(record_to_json(r)) for r in trace.records]
+        with atomic_path(path) as tmp:
+            tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    elif format == "mcap":
+        with atomic_path(path) as tmp:
+            _write_mcap(trace, tmp)
+    else:
+        raise TraceError(f"unknown trace format {format!r}; formats are: jsonl, mcap")
+
+
+_STATE_SCHEMA = {
+    "title": "symbolctl.State", "type": "object",
+    "properties": {"atoms": {"type": "array", "items": {"type": "array", "items": {"type": "string"}}},
+                   "add": {"type": "array"}, "remove": {"type": "array"}},
+}
+_EVENT_SCHEMA = {"title": "symbolctl.Event", "type": "object",
+                 "properties": {"event": {"type": "string"}, "argument": {"type": ["string", "null"]}}}
+
+
+def _write_mcap(trace: Trace, path: Path) -> None:
+    from mcap.writer import Writer
+
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start(profile="", library="symbolctl")
+        w.add_metadata("symbolctl-trace", {"header": _dumps(trace.header)})
+        _copy_sources(trace, w)
+        state_ch = w.register_channel(STATE_TOPIC, "json", w.register_schema(
+            "symbolctl.State", "jsonschema", _dumps(_STATE_SCHEMA).encode()))
+        event_ch = w.register_channel(EVENTS_TOPIC, "json", w.register_schema(
+            "symbolctl.Event", "jsonschema", _dumps(_EVENT_SCHEMA).encode()))
+        state: State = frozenset()
+        for r in trace.records:
+            if isinstance(r, Event):
+                w.add_message(event_ch, r.t_ns, _dumps(record_to_json(r)).encode(), r.t_ns)
+                continue
+            if isinstance(r, StateRecord):
+                state, add, remove = r.atoms, r.atoms, frozenset()
+            else:
+                state, add, remove = (state - r.remove) | r.add, r.add, r.remove
+            msg = {"atoms": _atoms(state), "add": _atoms(add), "remove": _atoms(remove)}
+            w.add_message(state_ch, r.t_ns, _dumps(msg).encode(), r.t_ns)
+        w.finish()
+
+
+def _copy_sources(trace: Trace, w: Any) -> None:
+    """Copy the pose and event topics of the source logs (up to any truncation) into `w`."""
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    topics = set(trace.header.get("topics", []))
+    for source in trace.header.get("sources", []):
+        schemas: dict[int, int] = {}
+        channels: dict[int, int | None] = {}
+        pending: dict[int, Schema] = {}
+        try:
+            with open(source, "rb") as f:
+                for rec in StreamReader(f).records:
+                    if isinstance(rec, Schema):
+                        pending[rec.id] = rec
+                    elif isinstance(rec, Channel) and rec.id not in channels:
+                        if rec.topic not in topics:
+                            channels[rec.id] = None
+                            continue
+                        if rec.schema_id and rec.schema_id not in schemas:
+                            s = pending[rec.schema_id]
+                            schemas[rec.schema_id] = w.register_schema(s.name, s.encoding, s.data)
+                        channels[rec.id] = w.register_channel(rec.topic, rec.message_encoding,
+                                                              schemas.get(rec.schema_id, 0))
+                    elif isinstance(rec, Message) and channels.get(rec.channel_id) is not None:
+                        w.add_message(channels[rec.channel_id], rec.log_time, rec.data, rec.publish_time,
+                                      rec.sequence)
+        except FileNotFoundError:
+            raise TraceError(f"{source}: the trace's source log is gone; cannot copy its pose topics") from None
+        except Exception:
+            # A truncated source was grounded with recover: copy what is intact, as grounding did.
+            pass
+
+
+def read_trace(path: str | os.PathLike[str]) -> Trace:
+    """Read a trace (JSON Lines or MCAP); any problem is a `TraceError` naming the file and line."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            magic = f.read(8)
+    except FileNotFoundError:
+        raise TraceError(f"{path}: no such file") from None
+    except OSError as exc:
+        raise TraceError(f"{path}: cannot read: {exc}") from None
+    if magic == b"\x89MCAP0\r\n":
+        return _read_mcap(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise TraceError(f"{path}: not a symbolctl trace (not UTF-8 text)") from None
+    return parse_trace_lines(path, text.splitlines())
+
+
+def parse_trace_lines(path: Path, lines: list[str]) -> Trace:
+    if not lines:
+        raise TraceError(f"{path}:1: empty file, not a symbolctl trace")
+    header = _json_line(path, 1, lines[0])
+    _check_header(path, 1, header)
+    trace = Trace(header=header)
+    have_state = False
+    last_t = None
+    for i, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        obj = _json_line(path, i, line)
+        record = _record(path, i, obj, not have_state)
+        if last_t is not None and record.t_ns < last_t:
+            raise TraceError(f"{path}:{i}: records out of time order (t={record.t_ns} after t={last_t})")
+        last_t = record.t_ns
+        have_state = True
+        trace.records.append(record)
+    return trace
+
+
+def _json_line(path: Path, line: int, text: str) -> Any:
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise TraceError(f"{path}:{line}: invalid JSON: {exc.msg} (column {exc.colno})") from None
+
+
+def _check_header(path: Path, line: int, header: Any) -> None:
+    if not isinstance(header, dict) or header.get("format") != FORMAT:
+        raise TraceError(f"{path}:{line}: not a symbolctl trace (the header must have \"format\": \"{FORMAT}\")")
+    if header.get("version") != VERSION:
+        raise TraceError(f"{path}:{line}: unsupported trace version {header.get('version')!r} "
+                         f"(this symbolctl reads version {VERSION})")
+    for key in ("config", "time_range", "entities"):
+        if key not in header:
+            raise TraceError(f"{path}:{line}: the header has no {key!r}")
+
+
+def _atom_list(path: Path, line: int, value: Any, key: str) -> State:
+    if not isinstance(value, list) or not all(
+            isinstance(a, list) and len(a) == 3 and all(isinstance(x, str) for x in a) for a in value):
+        raise TraceError(f"{path}:{line}: {key!r} must be a list of [predicate, argument, argument]")
+    return frozenset(tuple(a) for a in value)  # type: ignore[misc]
+
+
+def _record(path: Path, line: int, obj: Any, first: bool) -> Record:
+    if not isinstance(obj, dict):
+        raise TraceError(f"{path}:{line}: a record must be a JSON object")
+    t = obj.get("t")
+    if not isinstance(t, int) or isinstance(t, bool):
+        raise TraceError(f"{path}:{line}: 't' must be an integer time in nanoseconds")
+    kind = obj.get("type")
+    if first and kind != "state":
+        raise TraceError(f"{path}:{line}: the first record must be a full 'state', not {kind!r}")
+    if kind == "state":
+        return StateRecord(t, _atom_list(path, line, obj.get("atoms"), "atoms"))
+    if kind == "change":
+        return ChangeRecord(t, _atom_list(path, line, obj.get("add"), "add"),
+                            _atom_list(path, line, obj.get("remove"), "remove"))
+    if kind == "event":
+        event = obj.get("event")
+        if event not in EVENT_KINDS:
+            raise TraceError(f"{path}:{line}: unknown event {event!r}; events are: {', '.join(EVENT_KINDS)}")
+        argument = obj.get("argument")
+        if argument is not None and not isinstance(argument, str):
+            raise TraceError(f"{path}:{line}: 'argument' must be a string or null")
+        poses = obj.get("poses")
+        if not isinstance(poses, dict):
+            raise TraceError(f"{path}:{line}: 'poses' must map entities to poses")
+        out: dict[str, Pose] = {}
+        for name, pose in poses.items():
+            try:
+                p = tuple(float(v) for v in pose["position"])
+                q = tuple(float(v) for v in pose["orientation"])
+            except (TypeError, KeyError, ValueError):
+                raise TraceError(f"{path}:{line}: pose of {name!r} needs 'position' [x, y, z] and "
+                                 "'orientation' [x, y, z, w]") from None
+            if len(p) != 3 or len(q) != 4:
+                raise TraceError(f"{path}:{line}: pose of {name!r} needs 3 position and 4 orientation values")
+            out[name] = (p, q)  # type: ignore[assignment]
+        return Event(t, event, argument, _atom_list(path, line, obj.get("atoms"), "atoms"), out)
+    raise TraceError(f"{path}:{line}: unknown record type {kind!r} (state, change or event)")
+
+
+def _read_mcap(path: Path) -> Trace:
+    from mcap.reader import make_reader
+
+    header = None
+    rows: list[tuple[int, int, int, str]] = []
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            for meta in reader.iter_metadata():
+                if meta.name == "symbolctl-trace":
+                    header = meta.metadata.get("header")
+            f.seek(0)
+            reader = make_reader(f)
+            for _, channel, message in reader.iter_messages(topics=[STATE_TOPIC, EVENTS_TOPIC]):
+                obj = json.loads(message.data)
+                if channel.topic == EVENTS_TOPIC:
+                    rows.append((message.log_time, 1, len(rows), json.dumps(obj)))
+                else:
+                    rows.append((message.log_time, 0, len(rows), json.dumps(obj)))
+    except Exception as exc:
+        raise TraceError(f"{path}: cannot read the trace MCAP: {exc}") from None
+    # State before events at the same instant, as in the JSONL file.
+    rows.sort()
+    lines: list[str] = []
+    first = True
+    for t, kind, _, text in rows:
+        if kind == 1:
+            lines.append(text)
+            continue
+        obj = json.loads(text)
+        rec = ({"t": t, "type": "state", "atoms": obj["atoms"]} if first else
+               {"t": t, "type": "change", "add": obj["add"], "remove": obj["remove"]})
+        lines.append(json.dumps(rec))
+        first = False
+    if header is None:
+        raise TraceError(f"{path}: an MCAP without 'symbolctl-trace' metadata is not a symbolctl trace")
+    return parse_trace_lines(path, [header] + lines)
+
