@@ -1,0 +1,397 @@
+"""Why there is no plan: delete-relaxed reachability, symbol graphs and breadth-first search.
+
+All three work on the grounded task: the actions of a `Domain` instantiated over the objects, keeping
+only the instances whose preconditions are reachable when delete effects are ignored (the same
+relaxation Fast Downward's translator grounds with). A goal atom outside that relaxed closure can
+never hold; a symbol graph (e.g. the workpiece orientations seen from the gripper, as in the
+paper's Fig. 7 and Fig. 10) shows which groups of symbols no skill connects, i.e. which skill the
+user has to teach (the paper's Test 3).
+"""
+
+from __future__ import annotations
+
+import re
+from collections import deque
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+from symbolctl.errors import PlanningError
+from symbolctl.pddl import Atom, Domain, format_fact, ground_action, natural_key, sorted_atoms
+
+_FAMILY = re.compile(r"(.+)_(\d+)\Z")
+
+
+@dataclass(frozen=True)
+class GroundAction:
+    """One instance of a domain action over concrete objects."""
+
+    name: str
+    args: tuple[str, ...]
+    pre: frozenset[Atom]
+    add: frozenset[Atom]
+    delete: frozenset[Atom]
+
+    @property
+    def label(self) -> str:
+        """`name(arg, …)`, as shown to the user."""
+        return f"{self.name}({', '.join(self.args)})"
+
+
+@dataclass(frozen=True)
+class GroundTask:
+    """The relaxed-reachable atoms and the action instances applicable within that closure."""
+
+    reachable: frozenset[Atom]
+    actions: tuple[GroundAction, ...]
+
+
+def ground_task(domain: Domain, objects: Sequence[str], init: Iterable[Atom]) -> GroundTask:
+    """Ground `domain` over `objects` (plus its constants) by delete-relaxed exploration from init.
+
+    Semi-naive: an action is re-matched only against atoms that became reachable since, so a
+    library of a thousand skills over a hundred poses grounds in milliseconds.
+
+    Returns:
+        The reachable atoms and the applicable instances, in domain order then argument order.
+    """
+    universe = tuple(dict.fromkeys(tuple(domain.constants) + tuple(objects)))
+    reachable: set[Atom] = set()
+    by_predicate: dict[str, list[Atom]] = {}
+    # For each predicate, the (action index, precondition) pairs it can trigger.
+    triggers: dict[str, list[tuple[int, Atom]]] = {}
+    for i, action in enumerate(domain.actions):
+        for pre in action.precondition:
+            triggers.setdefault(pre[0], []).append((i, pre))
+    found: dict[tuple[int, tuple[str, ...]], GroundAction] = {}
+    queue: deque[Atom] = deque()
+
+    def reach(atom: Atom) -> None:
+        if atom not in reachable:
+            reachable.add(atom)
+            by_predicate.setdefault(atom[0], []).append(atom)
+            queue.append(atom)
+
+    def instantiate(i: int, binding: dict[str, str]) -> None:
+        action = domain.actions[i]
+        free = [p for p in action.parameters if p not in binding]
+        for values in _product(universe, len(free)):
+            full = {**binding, **dict(zip(free, values))}
+            args = tuple(full[p] for p in action.parameters)
+            if (i, args) in found:
+                continue
+            pre, add, delete = ground_action(action, args)
+            found[(i, args)] = GroundAction(action.name, args, pre, add, delete)
+            for atom in sorted_atoms(add):
+                reach(atom)
+
+    for atom in sorted_atoms(init):
+        reach(atom)
+    for i, action in enumerate(domain.actions):
+        if not action.precondition:
+            instantiate(i, {})
+    while queue:
+        atom = queue.popleft()
+        for i, pre in triggers.get(atom[0], ()):
+            binding = _unify(pre, atom, {}, set(domain.actions[i].parameters))
+            if binding is None:
+                continue
+            others = [p for p in domain.actions[i].precondition if p is not pre]
+            for full in _match(others, binding, by_predicate, set(domain.actions[i].parameters)):
+                instantiate(i, full)
+    ordered = sorted(found.items(), key=lambda kv: (kv[0][0], tuple(natural_key(a)
+                                                                    for a in kv[0][1])))
+    return GroundTask(frozenset(reachable), tuple(g for _, g in ordered))
+
+
+def _product(universe: tuple[str, ...], n: int) -> Iterable[tuple[str, ...]]:
+    if n == 0:
+        yield ()
+        return
+    for head in universe:
+        for tail in _product(universe, n - 1):
+            yield (head, *tail)
+
+
+def _unify(pattern: Atom, atom: Atom, binding: dict[str, str],
+           variables: set[str]) -> dict[str, str] | None:
+    if pattern[0] != atom[0] or len(pattern) != len(atom):
+        return None
+    out = dict(binding)
+    for p, a in zip(pattern[1:], atom[1:]):
+        if p in variables:
+            if out.setdefault(p, a) != a:
+                return None
+        elif p != a:
+            return None
+    return out
+
+
+def _match(patterns: list[Atom], binding: dict[str, str], by_predicate: dict[str, list[Atom]],
+           variables: set[str]) -> Iterable[dict[str, str]]:
+    if not patterns:
+        yield binding
+        return
+    first, rest = patterns[0], patterns[1:]
+    # Snapshot: atoms reached while matching are handled when they leave the queue.
+    for atom in list(by_predicate.get(first[0], ())):
+        extended = _unify(first, atom, binding, variables)
+        if extended is not None:
+            yield from _match(rest, extended, by_predicate, variables)
+
+
+def unreachable_goals(domain: Domain, objects: Sequence[str], init: Iterable[Atom],
+                      goal: Iterable[Atom]) -> list[Atom]:
+    """The goal atoms that no sequence of actions can make true, even ignoring deletes."""
+    reachable = ground_task(domain, objects, init).reachable
+    return [g for g in sorted_atoms(goal) if g not in reachable]
+
+
+# --- symbol graphs -------------------------------------------------------------------------------
+
+
+def symbol_family(predicate: str) -> tuple[str, int] | None:
+    """`("isInRelativeOrientation", 16)` for `isInRelativeOrientation_16`, else None."""
+    m = _FAMILY.match(predicate)
+    return (m.group(1), int(m.group(2))) if m else None
+
+
+@dataclass(frozen=True)
+class SymbolGraph:
+    """The symbols of one relation and the grounded actions that move between them.
+
+    Attributes:
+        family: the predicate family, e.g. `isInRelativeOrientation`.
+        ref, target: the relation's entities.
+        nodes: the symbol predicates seen in the task, in numeric order.
+        arcs: (from symbol, to symbol, action label).
+        groups: the weakly connected groups of nodes (what a drawing shows as separate parts).
+        initial: the symbol that holds initially, if any.
+        needed: the symbols the goal needs: in the goal, or preconditions of goal-relevant
+            actions that are not arcs of this graph (e.g. the only pose the load skill accepts).
+        reachable: the symbols reachable from `initial` along the arcs' directions.
+    """
+
+    family: str
+    ref: str
+    target: str
+    nodes: tuple[str, ...]
+    arcs: tuple[tuple[str, str, str], ...]
+    groups: tuple[tuple[str, ...], ...]
+    initial: str | None
+    needed: tuple[str, ...]
+    reachable: tuple[str, ...]
+
+    @property
+    def relation(self) -> str:
+        return f"{self.family}_*({self.ref}, {self.target})"
+
+    @property
+    def connected(self) -> bool:
+        """Whether the initial symbol reaches a needed one (or nothing is needed)."""
+        return not self.needed or any(n in self.reachable for n in self.needed)
+
+    def group_of(self, symbol: str) -> int | None:
+        return next((i for i, g in enumerate(self.groups) if symbol in g), None)
+
+    def describe(self) -> list[str]:
+        """Lines for the user: the groups, where the initial state is, what the goal needs."""
+        lines = [f"{self.relation}: {len(self.nodes)} symbols, {len(self.arcs)} skill arcs, "
+                 f"{len(self.groups)} group(s)"]
+        for i, group in enumerate(self.groups):
+            tags = []
+            if self.initial in group:
+                tags.append("initial state")
+            if any(n in group for n in self.needed):
+                tags.append("needed by the goal")
+            suffix = f"  <- {', '.join(tags)}" if tags else ""
+            lines.append(f"  group {i + 1}: {' '.join(_short(s) for s in group)}{suffix}")
+        if not self.connected:
+            start = _short(self.initial) if self.initial else "(none)"
+            lines.append(f"  no skill sequence leads from {start} to "
+                         f"{' or '.join(_short(n) for n in self.needed)}: teach a skill from one "
+                         f"of {' '.join(_short(s) for s in self.reachable) or start} to one of "
+                         f"{' '.join(_short(s) for s in self._can_reach_needed())}")
+        return lines
+
+    def _can_reach_needed(self) -> tuple[str, ...]:
+        back: dict[str, set[str]] = {}
+        for a, b, _ in self.arcs:
+            back.setdefault(b, set()).add(a)
+        return tuple(sorted(_closure(self.needed, back), key=natural_key))
+
+
+def _short(symbol: str) -> str:
+    fam = symbol_family(symbol)
+    return f"_{fam[1]}" if fam else symbol
+
+
+def _closure(start: Iterable[str], succ: dict[str, set[str]]) -> set[str]:
+    seen = set(start)
+    stack = list(seen)
+    while stack:
+        for nxt in succ.get(stack.pop(), ()):
+            if nxt not in seen:
+                seen.add(nxt)
+                stack.append(nxt)
+    return seen
+
+
+def symbol_graph(domain: Domain, objects: Sequence[str], init: Iterable[Atom],
+                 goal: Iterable[Atom], family: str, ref: str, target: str,
+                 task: GroundTask | None = None) -> SymbolGraph:
+    """The symbol graph of relation (`family`, `ref`, `target`) in the grounded task."""
+    init = frozenset(init)
+    goal = frozenset(goal)
+    task = task or ground_task(domain, objects, init)
+
+    def member(atom: Atom) -> bool:
+        fam = symbol_family(atom[0])
+        return fam is not None and fam[0] == family and atom[1:] == (ref, target)
+
+    nodes: set[str] = {a[0] for a in init | goal if member(a)}
+    arcs: set[tuple[str, str, str]] = set()
+    arc_actions: set[GroundAction] = set()
+    for g in task.actions:
+        dels = [a[0] for a in g.delete if member(a)]
+        adds = [a[0] for a in g.add if member(a)]
+        nodes.update(dels + adds + [a[0] for a in g.pre if member(a)])
+        for d in dels:
+            for a in adds:
+                arcs.add((d, a, g.label))
+                arc_actions.add(g)
+    needed = {a[0] for a in goal if member(a)}
+    needed |= {a[0] for g in _relevant(task.actions, goal, arc_actions) for a in g.pre if member(a)}
+    succ: dict[str, set[str]] = {}
+    undirected: dict[str, set[str]] = {}
+    for a, b, _ in arcs:
+        succ.setdefault(a, set()).add(b)
+        undirected.setdefault(a, set()).add(b)
+        undirected.setdefault(b, set()).add(a)
+    initial = next((a[0] for a in sorted_atoms(init) if member(a)), None)
+    groups: list[tuple[str, ...]] = []
+    left = set(nodes)
+    for node in sorted(nodes, key=natural_key):
+        if node in left:
+            group = _closure([node], undirected)
+            left -= group
+            groups.append(tuple(sorted(group, key=natural_key)))
+    reachable = _closure([initial], succ) if initial else set()
+    return SymbolGraph(family, ref, target, tuple(sorted(nodes, key=natural_key)),
+                       tuple(sorted(arcs, key=lambda t: (natural_key(t[0]), natural_key(t[1]),
+                                                         t[2]))),
+                       tuple(groups), initial, tuple(sorted(needed, key=natural_key)),
+                       tuple(sorted(reachable, key=natural_key)))
+
+
+def _relevant(actions: Sequence[GroundAction], goal: frozenset[Atom],
+              excluded: set[GroundAction]) -> list[GroundAction]:
+    """Actions (outside `excluded`) that add a goal atom or a precondition of a relevant one."""
+    wanted = set(goal)
+    relevant: list[GroundAction] = []
+    pending = [g for g in actions if g not in excluded]
+    changed = True
+    while changed:
+        changed = False
+        for g in list(pending):
+            if g.add & wanted:
+                relevant.append(g)
+                pending.remove(g)
+                wanted |= g.pre
+                changed = True
+    return relevant
+
+
+def relations_in(task: GroundTask) -> list[tuple[str, str, str]]:
+    """The (family, ref, target) relations some action moves between symbols, sorted."""
+    out: set[tuple[str, str, str]] = set()
+    for g in task.actions:
+        for d in g.delete:
+            fam = symbol_family(d[0])
+            if fam and len(d) == 3 and any(symbol_family(a[0]) and symbol_family(a[0])[0] == fam[0]
+                                           and a[1:] == d[1:] for a in g.add):
+                out.add((fam[0], d[1], d[2]))
+    return sorted(out)
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """Why a goal cannot be reached: the unreachable goal atoms and the disconnected graphs."""
+
+    unreachable: tuple[Atom, ...]
+    graphs: tuple[SymbolGraph, ...]
+
+    def describe(self) -> list[str]:
+        """Lines for the user (the library never prints)."""
+        lines = []
+        if self.unreachable:
+            lines.append("unreachable goal predicates: "
+                         + " ".join(format_fact(a) for a in self.unreachable))
+        else:
+            lines.append("every goal predicate is reachable on its own (ignoring deletes); "
+                         "they cannot all hold together")
+        for graph in self.graphs:
+            lines += graph.describe()
+        return lines
+
+
+def diagnose(domain: Domain, objects: Sequence[str], init: Iterable[Atom],
+             goal: Iterable[Atom], relations: Sequence[tuple[str, str, str]] | None = None
+             ) -> Diagnosis:
+    """Diagnose an unsolvable task.
+
+    Args:
+        relations: the (family, ref, target) graphs to report; by default every relation some
+            skill moves whose initial symbol does not reach a symbol the goal needs.
+    """
+    init = frozenset(init)
+    goal = frozenset(goal)
+    task = ground_task(domain, objects, init)
+    unreachable = tuple(g for g in sorted_atoms(goal) if g not in task.reachable)
+    graphs = [symbol_graph(domain, objects, init, goal, *rel, task=task)
+              for rel in (relations if relations is not None else relations_in(task))]
+    if relations is None:
+        graphs = [g for g in graphs if not g.connected]
+    return Diagnosis(unreachable, tuple(graphs))
+
+
+# --- breadth-first search ------------------------------------------------------------------------
+
+
+def shortest_plan_length_bfs(domain: Domain, objects: Sequence[str], init: Iterable[Atom],
+                             goal: Iterable[Atom], max_states: int = 1_000_000) -> int | None:
+    """Length of a shortest plan by breadth-first search over the explicit state space.
+
+    The reference the planner's optimality is checked against in tests (and the demo).
+
+    Returns:
+        The number of actions, or None if no state reached from init satisfies the goal.
+
+    Raises:
+        PlanningError: if more than `max_states` states are reachable.
+    """
+    init = frozenset(init)
+    goal = frozenset(goal)
+    actions = ground_task(domain, objects, init).actions
+    if goal <= init:
+        return 0
+    seen = {init}
+    frontier = [init]
+    depth = 0
+    while frontier:
+        depth += 1
+        nxt = []
+        for state in frontier:
+            for g in actions:
+                if g.pre <= state:
+                    succ = (state - g.delete) | g.add
+                    if succ not in seen:
+                        if goal <= succ:
+                            return depth
+                        seen.add(succ)
+                        nxt.append(succ)
+                        if len(seen) > max_states:
+                            raise PlanningError(f"breadth-first search: more than {max_states} "
+                                                "states")
+        frontier = nxt
+    return None
+

@@ -1,0 +1,230 @@
+"""Fast Downward in process: shortest plans (vs breadth-first search), validation, limits, errors."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from test_pddl import (DISTANCE_TO_POSE_0, ENTITIES, GOAL, POSE_SYMBOL, REORIENTATIONS,
+                       TEST3_MISSING, initial_state, machine_tending)
+
+from symbolctl.diagnosis import shortest_plan_length_bfs
+from symbolctl.errors import ConfigError, NoPlanError, PlanningError
+from symbolctl.pddl import Action, Domain, domain_pddl
+from symbolctl.planner import (Planner, alias_names, alias_search_options,
+                               plan_with_unified_planning, validate_plan)
+
+ROOT = Path(__file__).resolve().parents[1]
+OBJECTS = ENTITIES + ("WRF",)  # the world frame is a domain constant: the planner leaves it out
+
+
+@pytest.fixture(scope="module")
+def domain() -> Domain:
+    return machine_tending()
+
+
+@pytest.fixture(scope="module")
+def planners(domain):
+    return {t: Planner(domain, translator=t) for t in ("direct", "fast-downward")}
+
+
+@pytest.mark.parametrize("pose", sorted(POSE_SYMBOL))
+def test_plan_from_every_stable_pose_is_shortest_and_valid(pose, domain, planners):
+    init = initial_state(pose)
+    shortest = shortest_plan_length_bfs(domain, ENTITIES, init, GOAL)
+    assert shortest == DISTANCE_TO_POSE_0[pose] + 3  # + open door, load, close door
+    for translator, planner in planners.items():
+        result = planner.plan(OBJECTS, init, GOAL)
+        assert result.length == result.cost == shortest, translator
+        assert result.optimal
+        assert result.actions[-3:] == [("open_door", "MachineDoor"),
+                                       ("load", "Gripper", "Workpiece", "MachineDoor",
+                                        "MachineJaws"),
+                                       ("close_door", "MachineDoor")]
+        ok, reason = validate_plan(planner.domain_text, planner.problem_text(OBJECTS, init, GOAL),
+                                   result.actions)
+        assert ok, reason
+        assert result.raw_plan_text.splitlines()[-1] == f"; cost = {shortest} (unit cost)"
+        assert 0 < result.translate_ms and 0 < result.search_ms <= result.total_ms
+
+
+def test_direct_translator_matches_the_real_one_on_random_libraries():
+    """Random subsets of the skill graph and random start states: same solvability, same length."""
+    import random
+    rng = random.Random(5)
+    for _ in range(12):
+        edges = tuple(e for e in REORIENTATIONS if rng.random() < 0.6)
+        domain = machine_tending(edges)
+        init = initial_state(rng.choice(sorted(POSE_SYMBOL)), door_open=rng.random() < 0.5)
+        lengths = []
+        for translator in ("direct", "fast-downward"):
+            try:
+                lengths.append(Planner(domain, translator=translator).plan(OBJECTS, init,
+                                                                          GOAL).length)
+            except NoPlanError:
+                lengths.append(None)
+        assert lengths[0] == lengths[1] == shortest_plan_length_bfs(domain, ENTITIES, init, GOAL)
+
+
+def test_a_planner_is_reused_across_states_and_accepts_domain_text(domain, planners):
+    from_text = Planner(domain_pddl(domain))
+    assert from_text.domain == domain
+    for pose in (7, 0, 7):
+        assert from_text.plan(OBJECTS, initial_state(pose), GOAL).actions == \
+            planners["direct"].plan(OBJECTS, initial_state(pose), GOAL).actions
+
+
+def test_planning_does_not_import_unified_planning():
+    code = ("import sys; sys.path.insert(0, 'tests'); from test_pddl import *;"
+            "from symbolctl.planner import Planner;"
+            "r = Planner(machine_tending()).plan(ENTITIES, initial_state(3), GOAL);"
+            "assert r.length == 5;"
+            "assert not [m for m in sys.modules if m.startswith('unified_planning')], 'imported'")
+    subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True)
+
+
+def test_aliases_and_raw_search_strings(domain):
+    init = initial_state(8)
+    assert "lama-first" in alias_names() and "seq-opt-lmcut" in alias_names()
+    assert alias_search_options("seq-opt-lmcut") == ["--search", "astar(lmcut())"]
+    lama = Planner(domain, alias="lama-first").plan(OBJECTS, init, GOAL)
+    assert not lama.optimal and lama.planner == "fast-downward lama-first"
+    assert validate_plan(domain_pddl(domain), Planner(domain).problem_text(OBJECTS, init, GOAL),
+                         lama.actions)[0]
+    blind = Planner(domain, search="astar(blind())").plan(OBJECTS, init, GOAL)
+    assert blind.optimal and blind.length == 6
+    bjolp = Planner(domain, alias="seq-opt-bjolp").plan(OBJECTS, init, GOAL)
+    assert bjolp.optimal and bjolp.length == 6
+    greedy = Planner(domain, search="eager_greedy([ff()])")
+    assert not greedy.optimal and greedy.plan(OBJECTS, init, GOAL).length >= 6
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    (dict(alias="no-such-alias"), "unknown Fast Downward alias"),
+    (dict(alias="seq-opt-fdss-1"), "is a portfolio"),
+    (dict(alias="lama-first", search="astar(blind())"), "not both"),
+    (dict(translator="magic"), "unknown translator"),
+    (dict(search_time_limit=0), "must be positive"),
+])
+def test_bad_options_are_config_errors(domain, kwargs, message):
+    with pytest.raises(ConfigError, match=message):
+        Planner(domain, **kwargs)
+
+
+def test_unreachable_goal_is_no_plan(domain):
+    test3 = machine_tending(tuple(e for e in REORIENTATIONS if e not in TEST3_MISSING))
+    for translator in ("direct", "fast-downward"):
+        with pytest.raises(NoPlanError) as info:
+            Planner(test3, translator=translator).plan(OBJECTS, initial_state(1), GOAL)
+        assert info.value.exit_code == 3
+        assert str(info.value) == ("no plan: unreachable goal predicates: "
+                                   "isInRelativePosition_0(MachineJaws, Workpiece)")
+
+
+def test_search_proves_unsolvable_when_relaxation_cannot(domain):
+    """Without close_door the goal is reachable ignoring deletes, but load needs the door open."""
+    no_close = Domain(domain.name, domain.predicates, domain.constants,
+                      tuple(a for a in domain.actions if a.name != "close_door"))
+    for translator in ("direct", "fast-downward"):
+        with pytest.raises(NoPlanError, match="the search proved the task unsolvable"):
+            Planner(no_close, translator=translator).plan(OBJECTS, initial_state(0), GOAL)
+
+
+def switches(n: int) -> tuple[Domain, frozenset, frozenset]:
+    """n independent switches, all to be turned on: 2^n states, hard for blind search."""
+    actions, predicates = [], {}
+    for i in range(n):
+        on, off = (f"on_{i}",), (f"off_{i}",)
+        predicates.update({on[0]: 0, off[0]: 0})
+        actions.append(Action(f"turn_on_{i}", (), frozenset({off}), frozenset({on}),
+                              frozenset({off})))
+        actions.append(Action(f"turn_off_{i}", (), frozenset({on}), frozenset({off}),
+                              frozenset({on})))
+    return (Domain("switches", predicates, (), tuple(actions)),
+            frozenset((f"off_{i}",) for i in range(n)), frozenset((f"on_{i}",) for i in range(n)))
+
+
+def test_search_time_limit():
+    domain, init, goal = switches(20)  # blind search needs several seconds
+    planner = Planner(domain, search="astar(blind())", search_time_limit=0.3)
+    with pytest.raises(PlanningError, match=r"search out of time \(limit 0.3 s\)"):
+        planner.plan((), init, goal)
+
+
+def test_translate_time_limit():
+    domain, init, goal = switches(20)
+    planner = Planner(domain, translator="fast-downward", translate_time_limit=0.001)
+    with pytest.raises(PlanningError, match=r"translator out of time \(limit 0.001 s\)"):
+        planner.plan((), init, goal)
+
+
+def test_search_memory_limit():
+    domain, init, goal = switches(20)  # a million states do not fit in 25 MB
+    planner = Planner(domain, search="astar(blind())", memory_limit_mb=25)
+    with pytest.raises(PlanningError, match=r"search out of memory \(limit 25 MB\)"):
+        planner.plan((), init, goal)
+
+
+def fake_binary(tmp_path: Path, script: str) -> Path:
+    path = tmp_path / "downward"
+    path.write_text(script)
+    path.chmod(0o755)
+    return path
+
+
+def test_missing_corrupted_and_crashing_binaries(domain, tmp_path):
+    init = initial_state(0)
+    with pytest.raises(PlanningError, match="search binary not found: /nonexistent/downward"):
+        Planner(domain, binary="/nonexistent/downward").plan(OBJECTS, init, GOAL)
+    corrupted = fake_binary(tmp_path, "\x7fELF garbage")
+    with pytest.raises(PlanningError, match="cannot run the Fast Downward search binary"):
+        Planner(domain, binary=corrupted).plan(OBJECTS, init, GOAL)
+    segfault = fake_binary(tmp_path, "#!/bin/sh\nkill -SEGV $$\n")
+    with pytest.raises(PlanningError, match="crashed: killed by SIGSEGV"):
+        Planner(domain, binary=segfault).plan(OBJECTS, init, GOAL)
+    unsupported = fake_binary(tmp_path, "#!/bin/sh\necho 'no axioms here' >&2\nexit 34\n")
+    with pytest.raises(PlanningError, match="unsupported.*: no axioms here"):
+        Planner(domain, binary=unsupported).plan(OBJECTS, init, GOAL)
+    silent = fake_binary(tmp_path, "#!/bin/sh\ncat > /dev/null\nexit 0\n")
+    with pytest.raises(PlanningError, match="wrote no plan"):
+        Planner(domain, binary=silent).plan(OBJECTS, init, GOAL)
+
+
+def test_validate_plan_rejects_bad_plans(domain, planners):
+    problem = planners["direct"].problem_text(OBJECTS, initial_state(1), GOAL)
+    text = domain_pddl(domain)
+    skipped_door = [("reorient_1_to_0", "Gripper", "Workpiece"),
+                    ("load", "Gripper", "Workpiece", "MachineDoor", "MachineJaws")]
+    ok, reason = validate_plan(text, problem, skipped_door)
+    assert not ok and reason.startswith("inapplicable action: load(gripper")
+    ok, reason = validate_plan(text, problem, [("reorient_1_to_0", "Gripper", "Workpiece")])
+    assert not ok and reason == "unsatisfied goals"
+    assert validate_plan(text, problem, [("fly", "Gripper")]) == (False,
+                                                                  "step 1: unknown action fly")
+
+
+def test_unified_planning_engine_gives_a_plan_of_the_same_length(domain, planners):
+    init = initial_state(7)
+    problem = planners["direct"].problem_text(OBJECTS, init, GOAL)
+    result = plan_with_unified_planning(domain_pddl(domain), problem, "fast-downward-opt")
+    assert result.planner == "up:fast-downward-opt" and result.optimal
+    assert result.length == 6
+    assert validate_plan(domain_pddl(domain), problem, result.actions)[0]
+    with pytest.raises(PlanningError, match="unified-planning engine 'no-such-engine'"):
+        plan_with_unified_planning(domain_pddl(domain), problem, "no-such-engine")
+
+
+def test_plans_map_back_to_the_original_spelling(domain, planners):
+    result = planners["fast-downward"].plan(OBJECTS, initial_state(2), GOAL)
+    # Fast Downward prints lower case; the result keeps the domain's and the config's spelling.
+    assert "(reorient_2_to_0 gripper workpiece)" in result.raw_plan_text
+    assert result.actions[0] == ("reorient_2_to_0", "Gripper", "Workpiece")
+
+
+def test_no_files_left_in_the_working_directory(domain, planners, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    planners["direct"].plan(OBJECTS, initial_state(3), GOAL)
+    assert os.listdir(tmp_path) == []
