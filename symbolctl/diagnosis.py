@@ -139,6 +139,32 @@ def _match(patterns: list[Atom], binding: dict[str, str], by_predicate: dict[str
             yield from _match(rest, extended, by_predicate, variables)
 
 
+def ground_library(domain: Domain, objects: Sequence[str],
+                   init: Iterable[Atom]) -> tuple[GroundAction, ...]:
+    """Every instance whose *static* preconditions (predicates no action changes, e.g. the
+    `isA<Type>` ones) hold in init, reachable or not: the whole skill library, as a graph shows it.
+    """
+    init = frozenset(init)
+    changed = {a[0] for action in domain.actions for a in action.add | action.delete}
+    universe = tuple(dict.fromkeys(tuple(domain.constants) + tuple(objects)))
+    by_predicate: dict[str, list[Atom]] = {}
+    for atom in sorted_atoms(init):
+        by_predicate.setdefault(atom[0], []).append(atom)
+    out = []
+    for action in domain.actions:
+        variables = set(action.parameters)
+        static = sorted_atoms(a for a in action.precondition if a[0] not in changed)
+        instances = set()
+        for binding in _match(static, {}, by_predicate, variables):
+            free = [p for p in action.parameters if p not in binding]
+            for values in _product(universe, len(free)):
+                full = {**binding, **dict(zip(free, values))}
+                instances.add(tuple(full[p] for p in action.parameters))
+        for args in sorted(instances, key=lambda xs: tuple(natural_key(x) for x in xs)):
+            out.append(GroundAction(action.name, args, *ground_action(action, args)))
+    return tuple(out)
+
+
 def unreachable_goals(domain: Domain, objects: Sequence[str], init: Iterable[Atom],
                       goal: Iterable[Atom]) -> list[Atom]:
     """The goal atoms that no sequence of actions can make true, even ignoring deletes."""
@@ -166,8 +192,9 @@ class SymbolGraph:
         arcs: (from symbol, to symbol, action label).
         groups: the weakly connected groups of nodes (what a drawing shows as separate parts).
         initial: the symbol that holds initially, if any.
-        needed: the symbols the goal needs: in the goal, or preconditions of goal-relevant
-            actions that are not arcs of this graph (e.g. the only pose the load skill accepts).
+        in_goal: the symbols the goal names: all of them must hold at the end.
+        enabling: the symbols in preconditions of goal-relevant actions that are not arcs of
+            this graph (e.g. the only pose the load skill accepts): one of them must be reached.
         reachable: the symbols reachable from `initial` along the arcs' directions.
     """
 
@@ -178,7 +205,8 @@ class SymbolGraph:
     arcs: tuple[tuple[str, str, str], ...]
     groups: tuple[tuple[str, ...], ...]
     initial: str | None
-    needed: tuple[str, ...]
+    in_goal: tuple[str, ...]
+    enabling: tuple[str, ...]
     reachable: tuple[str, ...]
 
     @property
@@ -186,9 +214,22 @@ class SymbolGraph:
         return f"{self.family}_*({self.ref}, {self.target})"
 
     @property
+    def needed(self) -> tuple[str, ...]:
+        """The symbols the goal needs, directly or through a skill's precondition."""
+        return tuple(sorted(set(self.in_goal) | set(self.enabling), key=natural_key))
+
+    @property
+    def missing(self) -> tuple[str, ...]:
+        """What the initial symbol cannot reach: goal symbols, or every enabling symbol."""
+        out = [s for s in self.in_goal if s not in self.reachable]
+        if self.enabling and not any(s in self.reachable for s in self.enabling):
+            out += self.enabling
+        return tuple(sorted(set(out), key=natural_key))
+
+    @property
     def connected(self) -> bool:
-        """Whether the initial symbol reaches a needed one (or nothing is needed)."""
-        return not self.needed or any(n in self.reachable for n in self.needed)
+        """Whether the skills lead from the initial symbol to what the goal needs."""
+        return not self.missing
 
     def group_of(self, symbol: str) -> int | None:
         return next((i for i, g in enumerate(self.groups) if symbol in g), None)
@@ -208,7 +249,7 @@ class SymbolGraph:
         if not self.connected:
             start = _short(self.initial) if self.initial else "(none)"
             lines.append(f"  no skill sequence leads from {start} to "
-                         f"{' or '.join(_short(n) for n in self.needed)}: teach a skill from one "
+                         f"{' or '.join(_short(n) for n in self.missing)}: teach a skill from one "
                          f"of {' '.join(_short(s) for s in self.reachable) or start} to one of "
                          f"{' '.join(_short(s) for s in self._can_reach_needed())}")
         return lines
@@ -217,7 +258,7 @@ class SymbolGraph:
         back: dict[str, set[str]] = {}
         for a, b, _ in self.arcs:
             back.setdefault(b, set()).add(a)
-        return tuple(sorted(_closure(self.needed, back), key=natural_key))
+        return tuple(sorted(_closure(self.missing, back), key=natural_key))
 
 
 def _short(symbol: str) -> str:
@@ -238,11 +279,15 @@ def _closure(start: Iterable[str], succ: dict[str, set[str]]) -> set[str]:
 
 def symbol_graph(domain: Domain, objects: Sequence[str], init: Iterable[Atom],
                  goal: Iterable[Atom], family: str, ref: str, target: str,
-                 task: GroundTask | None = None) -> SymbolGraph:
-    """The symbol graph of relation (`family`, `ref`, `target`) in the grounded task."""
+                 library: Sequence[GroundAction] | None = None) -> SymbolGraph:
+    """The symbol graph of relation (`family`, `ref`, `target`) over the whole skill library.
+
+    Args:
+        library: `ground_library(domain, objects, init)`, when the caller already has it.
+    """
     init = frozenset(init)
     goal = frozenset(goal)
-    task = task or ground_task(domain, objects, init)
+    library = ground_library(domain, objects, init) if library is None else library
 
     def member(atom: Atom) -> bool:
         fam = symbol_family(atom[0])
@@ -251,7 +296,7 @@ def symbol_graph(domain: Domain, objects: Sequence[str], init: Iterable[Atom],
     nodes: set[str] = {a[0] for a in init | goal if member(a)}
     arcs: set[tuple[str, str, str]] = set()
     arc_actions: set[GroundAction] = set()
-    for g in task.actions:
+    for g in library:
         dels = [a[0] for a in g.delete if member(a)]
         adds = [a[0] for a in g.add if member(a)]
         nodes.update(dels + adds + [a[0] for a in g.pre if member(a)])
@@ -259,8 +304,8 @@ def symbol_graph(domain: Domain, objects: Sequence[str], init: Iterable[Atom],
             for a in adds:
                 arcs.add((d, a, g.label))
                 arc_actions.add(g)
-    needed = {a[0] for a in goal if member(a)}
-    needed |= {a[0] for g in _relevant(task.actions, goal, arc_actions) for a in g.pre if member(a)}
+    in_goal = {a[0] for a in goal if member(a)}
+    enabling = {a[0] for g in _relevant(library, goal, arc_actions) for a in g.pre if member(a)}
     succ: dict[str, set[str]] = {}
     undirected: dict[str, set[str]] = {}
     for a, b, _ in arcs:
@@ -279,7 +324,8 @@ def symbol_graph(domain: Domain, objects: Sequence[str], init: Iterable[Atom],
     return SymbolGraph(family, ref, target, tuple(sorted(nodes, key=natural_key)),
                        tuple(sorted(arcs, key=lambda t: (natural_key(t[0]), natural_key(t[1]),
                                                          t[2]))),
-                       tuple(groups), initial, tuple(sorted(needed, key=natural_key)),
+                       tuple(groups), initial, tuple(sorted(in_goal, key=natural_key)),
+                       tuple(sorted(enabling, key=natural_key)),
                        tuple(sorted(reachable, key=natural_key)))
 
 
@@ -301,10 +347,10 @@ def _relevant(actions: Sequence[GroundAction], goal: frozenset[Atom],
     return relevant
 
 
-def relations_in(task: GroundTask) -> list[tuple[str, str, str]]:
+def relations_in(library: Iterable[GroundAction]) -> list[tuple[str, str, str]]:
     """The (family, ref, target) relations some action moves between symbols, sorted."""
     out: set[tuple[str, str, str]] = set()
-    for g in task.actions:
+    for g in library:
         for d in g.delete:
             fam = symbol_family(d[0])
             if fam and len(d) == 3 and any(symbol_family(a[0]) and symbol_family(a[0])[0] == fam[0]
@@ -345,10 +391,11 @@ def diagnose(domain: Domain, objects: Sequence[str], init: Iterable[Atom],
     """
     init = frozenset(init)
     goal = frozenset(goal)
-    task = ground_task(domain, objects, init)
-    unreachable = tuple(g for g in sorted_atoms(goal) if g not in task.reachable)
-    graphs = [symbol_graph(domain, objects, init, goal, *rel, task=task)
-              for rel in (relations if relations is not None else relations_in(task))]
+    reachable = ground_task(domain, objects, init).reachable
+    unreachable = tuple(g for g in sorted_atoms(goal) if g not in reachable)
+    library = ground_library(domain, objects, init)
+    graphs = [symbol_graph(domain, objects, init, goal, *rel, library=library)
+              for rel in (relations if relations is not None else relations_in(library))]
     if relations is None:
         graphs = [g for g in graphs if not g.connected]
     return Diagnosis(unreachable, tuple(graphs))
