@@ -652,11 +652,16 @@ def _message_transforms(kind: str | None, m: Any) -> list[tuple[int, str, str | 
     raise ValueError(f"not a pose type: {kind}")
 
 
+def quaternion_norms(q: np.ndarray) -> np.ndarray:
+    """Euclidean norms of quaternions (N, 4); dividing by them is how transforms are normalised."""
+    return np.sqrt(np.einsum("ij,ij->i", q, q))
+
+
 def _sanitise(tr: Transforms, reader: PoseLogReader) -> Transforms:
     """Normalise quaternions (counting those off unit length); zero/NaN ones are errors or dropped."""
     if not len(tr):
         return tr
-    norm = np.sqrt(np.einsum("ij,ij->i", tr.rotation, tr.rotation))
+    norm = quaternion_norms(tr.rotation)
     bad = ~(norm > 1e-9) | ~np.isfinite(norm) | ~np.all(np.isfinite(tr.translation), axis=1)
     if bad.any():
         if not reader.skip_bad:

@@ -274,12 +274,13 @@ def static_transforms() -> list[Tf]:
             ("world", "camera_link", *CAMERA)]
 
 
-def camera_estimates(t_s: float, rng: np.random.Generator, noise_m: float) -> list[Tf]:
+def camera_estimates(t_s: float, rng: np.random.Generator, noise_m: float,
+                     door: Callable[[np.ndarray], np.ndarray] = door_y) -> list[Tf]:
     """Workpiece and door marker as seen from camera_link, with position noise."""
     cp, cq = np.array(CAMERA[0]), np.array(CAMERA[1])
     out = []
     for child, (p, q) in (("workpiece", WORKPIECE_WORLD),
-                          ("door_marker", ((DOOR_X, float(door_y(t_s)), DOOR_Z), (0.0, 0.0, 0.0, 1.0)))):
+                          ("door_marker", ((DOOR_X, float(door(t_s)), DOOR_Z), (0.0, 0.0, 0.0, 1.0)))):
         pc = so3.rotate(so3.conjugate(cq), np.array(p) - cp) + rng.normal(0, noise_m, 3)
         qc = so3.multiply(so3.conjugate(cq), np.array(q))
         out.append(("camera_link", child, tuple(pc.tolist()), tuple(qc.tolist())))
@@ -314,12 +315,13 @@ def write_cell_log(path: Path, *, duration_s: float = 6.0, arm_hz: float = 100.0
                    events: Sequence[tuple[float, str]] = ((0.5, "start open_door"), (2.5, "grasp"),
                                                           (4.5, "release"), (5.5, "stop")),
                    camera_latency_s: float = 0.05, static_split: bool = True,
+                   door: Callable[[np.ndarray], np.ndarray] = door_y, with_camera_static: bool = True,
                    extra: Callable[[Ros2Log, int], None] | None = None, **writer_kwargs: Any) -> Path:
     """Write the cell's ROS 2 log: statics (split over two /tf_static messages), arm at `arm_hz`,
     camera estimates at `camera_hz` stamped `camera_latency_s` before they are logged, events."""
     rng = np.random.default_rng(seed)
     with Ros2Log(path, **writer_kwargs) as log:
-        statics = static_transforms()
+        statics = static_transforms() if with_camera_static else static_transforms()[:3]
         if static_split:
             log.tf_static(t0_ns, statics[:2], stamp_ns=0)
             log.tf_static(t0_ns, statics[2:], stamp_ns=0)
@@ -337,7 +339,7 @@ def write_cell_log(path: Path, *, duration_s: float = 6.0, arm_hz: float = 100.0
             if kind == "arm":
                 log.tf(t, arm_transforms(dt / 1e9))
             elif kind == "cam":
-                for tf in camera_estimates(arg / 1e9, rng, noise_m):
+                for tf in camera_estimates(arg / 1e9, rng, noise_m, door):
                     log.tf(t, [tf], stamp_ns=t0_ns + arg)
             else:
                 log.event(t, arg)
@@ -350,3 +352,25 @@ def write_config(tmp_path: Path, text: str = CELL_CONFIG) -> Path:
     path = tmp_path / "cell.yaml"
     path.write_text(text)
     return path
+
+
+def rewrite(src: Path, dst: Path, **writer_options: Any) -> Path:
+    """Copy an MCAP's schemas, channels and messages with `mcap.writer.Writer` options
+    (e.g. `use_chunking=False`, `index_types=IndexType.NONE`, `use_summary_offsets=False`)."""
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap.writer import Writer
+    with open(src, "rb") as f, open(dst, "wb") as out:
+        w = Writer(out, **writer_options)
+        w.start(profile="ros2", library="fixtures")
+        schemas: dict[int, int] = {}
+        channels: dict[int, int] = {}
+        for rec in StreamReader(f).records:
+            if isinstance(rec, Schema) and rec.id not in schemas:
+                schemas[rec.id] = w.register_schema(rec.name, rec.encoding, rec.data)
+            elif isinstance(rec, Channel) and rec.id not in channels:
+                channels[rec.id] = w.register_channel(rec.topic, rec.message_encoding, schemas[rec.schema_id])
+            elif isinstance(rec, Message):
+                w.add_message(channels[rec.channel_id], rec.log_time, rec.data, rec.publish_time)
+        w.finish()
+    return dst
