@@ -1,0 +1,99 @@
+"""The transform tree: chains against 4x4 matrices, zero-order hold, interpolation, errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fixtures_mcap import world_pose_reference, write_cell_log
+
+from symbolctl import so3
+from symbolctl.errors import GroundingError
+from symbolctl.poselog import PoseLogReader, Transforms
+from symbolctl.tftree import BrokenChain, TransformTree, slerp
+
+T0 = 1_700_000_000_000_000_000
+
+
+def _tr(rows: list[tuple[int, int, int, tuple, tuple]], static: bool = False) -> Transforms:
+    n = len(rows)
+    return Transforms(np.array([r[0] for r in rows], np.int64), np.array([r[1] for r in rows], np.int32),
+                      np.array([r[2] for r in rows], np.int32), np.array([r[3] for r in rows], float),
+                      np.array([r[4] for r in rows], float), np.full(n, static), np.zeros(n, np.int32))
+
+
+def test_world_poses_of_the_arm_chain_match_matrix_composition(tmp_path: Path) -> None:
+    path = write_cell_log(tmp_path / "cell.mcap", duration_s=1.0)
+    reader = PoseLogReader([path])
+    tr, _ = reader.read_all()
+    tree = TransformTree(reader.frames)
+    tree.add(tr)
+    idx = {name: i for i, name in enumerate(reader.frames)}
+    chain = tree.chain(idx["tcp"], idx["world"])
+    assert [reader.frames[c] for c in chain] == ["tcp", "tool0", "link_6", "link_5", "link_4", "link_3",
+                                                 "link_2", "link_1", "base_link"]
+    times = T0 + np.arange(0, 1_000_000_000, 10_000_000)
+    p, q = tree.world_poses({idx["tcp"]: chain}, times)[idx["tcp"]]
+    for k in (0, 37, 99):
+        p_ref, q_ref = world_pose_reference("tcp", (times[k] - T0) / 1e9)
+        np.testing.assert_allclose(p[k], p_ref, atol=1e-12)
+        assert so3.angle(so3.multiply(so3.conjugate(q_ref), q[k]))[0] < 1e-9
+
+
+def test_zero_order_hold_and_interpolation() -> None:
+    names = ["world", "a"]
+    q1 = so3.from_axis_angle(np.array([0.0, 0.0, 1.0]), np.pi / 2)
+    rows = [(0, 0, 1, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)), (10, 0, 1, (1.0, 0.0, 0.0), tuple(q1))]
+    hold = TransformTree(names)
+    hold.add(_tr(rows))
+    p, q = hold.edge_at(1, np.array([0, 5, 10, 20]))
+    np.testing.assert_array_equal(p[:, 0], [0.0, 0.0, 1.0, 1.0])
+    lerp = TransformTree(names, interpolate=True)
+    lerp.add(_tr(rows))
+    p, q = lerp.edge_at(1, np.array([5, 20]))
+    np.testing.assert_allclose(p[:, 0], [0.5, 1.0])
+    np.testing.assert_allclose(so3.angle(q), [np.pi / 4, np.pi / 2], atol=1e-12)
+    with pytest.raises(GroundingError, match=r"no transform 'world' → 'a' at or before t=-1 ns"):
+        hold.edge_at(1, np.array([-1]))
+
+
+def test_slerp_is_shortest_path_and_unit() -> None:
+    q0 = np.array([[0.0, 0.0, 0.0, 1.0]])
+    q1 = -so3.from_axis_angle(np.array([[1.0, 0.0, 0.0]]), np.array([0.4]))
+    q = slerp(q0, q1, np.array([0.5]))
+    np.testing.assert_allclose(so3.angle(q), [0.2], atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0)
+
+
+def test_statics_merge_by_child_and_hold_at_all_times() -> None:
+    tree = TransformTree(["world", "a", "b"])
+    tree.add(_tr([(0, 0, 1, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))], static=True))
+    tree.add(_tr([(0, 1, 2, (0.0, 2.0, 0.0), (0.0, 0.0, 0.0, 1.0))], static=True))
+    tree.add(_tr([(5, 0, 1, (3.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))], static=True))  # replaces the first
+    chain = tree.chain(2, 0)
+    p, _ = tree.world_poses({2: chain}, np.array([-100, 10**18]))[2]
+    np.testing.assert_allclose(p, [[3.0, 2.0, 0.0]] * 2)
+    assert tree.ready_time(chain) == 0
+
+
+def test_broken_chain_reparenting_and_static_timed_conflicts() -> None:
+    tree = TransformTree(["world", "a", "b", "cam"])
+    tree.add(_tr([(0, 3, 2, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))]))
+    with pytest.raises(BrokenChain) as info:
+        tree.chain(2, 0)
+    assert info.value.frame == 3 and info.value.chain == [2]
+    with pytest.raises(GroundingError, match=r"frame 'b' changes parent from 'cam' to 'world' at t=7 ns"):
+        tree.add(_tr([(7, 0, 2, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))]))
+    with pytest.raises(GroundingError, match=r"'b' is published both as a static and as a timed"):
+        tree.add(_tr([(8, 3, 2, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))], static=True))
+
+
+def test_prune_keeps_the_sample_a_later_hold_needs() -> None:
+    tree = TransformTree(["world", "a"])
+    tree.add(_tr([(t, 0, 1, (float(t), 0.0, 0.0), (0.0, 0.0, 0.0, 1.0)) for t in range(0, 100, 10)]))
+    tree.prune(55)
+    assert tree.edges[1].t.tolist() == [50, 60, 70, 80, 90]
+    p, _ = tree.edge_at(1, np.array([55, 95]))
+    np.testing.assert_array_equal(p[:, 0], [50.0, 90.0])
+    assert tree.sample_times([1], 55, 80).tolist() == [60, 70, 80]
