@@ -135,10 +135,149 @@ def ground_command() -> None:
     _not_built("ground", "see the ground issue")
 
 
-@app.command("learn-skill")
-def learn_skill_command() -> None:
-    """Segment traces into skills and learn their PDDL action models (not built yet)."""
-    _not_built("learn-skill", "see the learn-skill issue")
+def _load_config(path: Path):
+    from symbolctl.config import load_config
+
+    return load_config(path)
+
+
+def _read_traces(paths: list[Path], config) -> list:
+    """Traces from .jsonl files, or grounded on the fly from .mcap logs, all made with `config`."""
+    from symbolctl import grounding, trace
+    from symbolctl.problem import check_trace_config
+
+    traces = []
+    for path in paths:
+        if path.suffix.lower() == ".mcap":
+            traces.append(grounding.ground_log([path], config))
+        else:
+            tr = trace.read_trace(path)
+            check_trace_config(tr, config, path)
+            traces.append(tr)
+    return traces
+
+
+def _example_labels(config, examples_path: Optional[Path], relation) -> dict[str, str]:
+    """predicate name → example names, for the relation's symbols (to label graph nodes)."""
+    if examples_path is None:
+        return {}
+    from symbolctl.tuning import evaluate_relation, load_examples
+
+    mine = [e for e in load_examples(examples_path, config) if e.relation == (relation.reference, relation.target)]
+    report = evaluate_relation(relation, mine, config.orientation_partition, 0.0, 0.0)
+    labels: dict[str, list[str]] = {}
+    for ex in report.examples:
+        for atom in ex.atoms:
+            labels.setdefault(atom.split("(")[0], []).append(ex.name)
+    return {k: " / ".join(v) for k, v in labels.items()}
+
+
+@app.command(
+    "learn-skill",
+    epilog="Examples:\n\n"
+    "  symbolctl learn-skill demos/out/*.jsonl --config configs/machine_tending.yaml\n\n"
+    "  symbolctl learn-skill new_demo.mcap --config configs/machine_tending.yaml "
+    "--library domains/machine_tending --graph graph.png --examples configs/machine_tending.examples.yaml",
+)
+def learn_skill_command(
+    traces: list[Path] = typer.Argument(..., help="Traces (.jsonl from `symbolctl ground`) or MCAP logs."),
+    config: Path = typer.Option(..., "--config", "-c", help="The relations config the traces were grounded with."),
+    task: Optional[str] = typer.Option(None, "--task", help="PDDL domain name (default: the config's name)."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Where to write skills.yaml and domain.pddl "
+                                       "(default: domains/<task>, or the --library directory)."),
+    library: Optional[Path] = typer.Option(None, "--library", help="An existing library to add the skills to."),
+    segmenter: str = typer.Option("events", "--segmenter", help="How to cut traces into skills: events "
+                                  "(start/stop) or rests (states held still)."),
+    rest_s: float = typer.Option(2.0, "--rest-s", help="--segmenter rests: how long a state must hold (s)."),
+    replace_name: Optional[str] = typer.Option(None, "--replace", help="Replace this skill of the library with "
+                                               "the one learnt (one demonstration)."),
+    problem_scene: Optional[Path] = typer.Option(None, "--problem", help="Also write problem.pddl from this "
+                                                 "scene (.yaml scene, .jsonl trace or .mcap log)..."),
+    goal: Optional[Path] = typer.Option(None, "--goal", help="...and this goal file (YAML)."),
+    graph: Optional[Path] = typer.Option(None, "--graph", help="Draw the skill graph (Fig. 7): FILE.png or FILE.dot."),
+    graph_relation: Optional[str] = typer.Option(None, "--graph-relation", help="REF,TARGET of the graph "
+                                                 "(default: the first relation with orientation bins)."),
+    examples: Optional[Path] = typer.Option(None, "--examples", help="Tuning examples: label graph nodes."),
+    as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+) -> None:
+    """Segment traces into skills, learn each skill's PDDL action model, write the library.
+
+    Each demonstration (start/stop events) gives one action: preconditions and effects from the
+    symbolic states at its start and stop (the paper's Fig. 8), and waypoints stored relative to
+    the entity they depend on. Writes DIR/skills.yaml and DIR/domain.pddl; nothing on an error.
+    """
+    from symbolctl import display, pddl
+    from symbolctl.errors import ConfigError, LearningError
+    from symbolctl.files import write_atomic
+    from symbolctl.learn import learn_skill
+    from symbolctl.segment import segment
+    from symbolctl.skills import SkillLibrary, add_skill, load_library, save_library
+
+    if (problem_scene is None) != (goal is None):
+        raise typer.BadParameter("--problem and --goal go together", param_hint="--problem/--goal")
+    cfg = _load_config(config)
+    if library is not None:
+        lib = load_library(library)
+        if lib.config_hash != cfg.hash:
+            raise ConfigError(f"{library}: the library was learnt with config {lib.config_name!r} "
+                              f"(hash {lib.config_hash}), not {cfg.name!r} (hash {cfg.hash})")
+    else:
+        lib = SkillLibrary(task=task or cfg.name, config_name=cfg.name, config_hash=cfg.hash,
+                           constants=(cfg.world.name,))
+    out_dir = out or library or Path("domains") / lib.task
+    learnt = []
+    for tr in _read_traces(traces, cfg):
+        for seg in segment(tr, segmenter, rest_s=rest_s):
+            learnt.append(learn_skill(seg, cfg))
+    if replace_name is not None and len(learnt) != 1:
+        raise LearningError(f"--replace {replace_name} needs exactly one demonstration, got {len(learnt)}")
+    rows = []
+    for skill in learnt:
+        outcome = add_skill(lib, skill, replace_name)
+        rows.append({"skill": skill.name, "outcome": outcome, "parameters": list(skill.demonstrated_with),
+                     "precondition": len(skill.action.precondition), "add": len(skill.action.add),
+                     "delete": len(skill.action.delete), "waypoints": len(skill.waypoints),
+                     "source": skill.demonstrations[0]["source"]})
+    domain = lib.domain()
+    pddl.domain_pddl(domain)  # validates before anything is written
+    problem_text = None
+    if problem_scene is not None and goal is not None:
+        from symbolctl.problem import build_problem, load_goal, state_from_scene_or_trace
+
+        state = state_from_scene_or_trace(problem_scene, cfg)
+        problem_text = pddl.problem_pddl(build_problem(domain, cfg, state, load_goal(goal, cfg)), domain)
+    graph_obj = None
+    if graph is not None:
+        from symbolctl.skillgraph import default_relation, find_relation, skill_graph
+
+        if graph.suffix.lower() not in (".png", ".dot"):
+            raise typer.BadParameter("the graph is FILE.png or FILE.dot", param_hint="--graph")
+        relation = find_relation(cfg, graph_relation) if graph_relation else default_relation(cfg)
+        graph_obj = skill_graph(lib, cfg, relation, _example_labels(cfg, examples, relation))
+    skills_path, domain_path = save_library(lib, out_dir)
+    written = [str(skills_path), str(domain_path)]
+    if problem_text is not None:
+        write_atomic(out_dir / "problem.pddl", problem_text)
+        written.append(str(out_dir / "problem.pddl"))
+    if graph_obj is not None and graph is not None:
+        from symbolctl.skillgraph import plot_skill_graph, to_dot
+
+        if graph.suffix.lower() == ".dot":
+            write_atomic(graph, to_dot(graph_obj))
+        else:
+            plot_skill_graph(graph_obj, graph)
+        written.append(str(graph))
+    if as_json:
+        print_json({"skills": rows, "library_size": len(lib.skills), "written": written,
+                    "graph_components": None if graph_obj is None else graph_obj.components()})
+        return
+    out_console = display.console()
+    display.print_rows(out_console, rows, ["skill", "outcome", "parameters", "precondition", "add", "delete",
+                                           "waypoints", "source"])
+    out_console.print(f"library: {len(lib.skills)} skills; wrote {', '.join(written)}")
+    if graph_obj is not None and len(graph_obj.components()) > 1:
+        out_console.print(f"the skill graph has {len(graph_obj.components())} disconnected parts: "
+                          + " | ".join(", ".join(graph_obj.labels.get(n, n) for n in g) for g in graph_obj.components()))
 
 
 @app.command("plan")

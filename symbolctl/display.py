@@ -75,3 +75,14 @@ def print_tuning_report(report: Any, out: Console) -> None:
     errors, warnings = report.errors, report.warnings
     out.print(f"{len(errors)} tuning error(s), {len(warnings)} warning(s) "
               f"(tolerance {report.tolerance_mm:g} mm / {report.tolerance_deg:g} deg)")
+
+
+def print_rows(out: Console, rows: list[dict[str, Any]], columns: list[str]) -> None:
+    """A plain table of dict rows."""
+    table = Table(show_edge=False, pad_edge=False, box=None)
+    for col in columns:
+        table.add_column(col)
+    for row in rows:
+        table.add_row(*(", ".join(map(str, v)) if isinstance(v, (list, tuple)) else str(v) for v in
+                        (row.get(c, "") for c in columns)))
+    out.print(table)

@@ -1,0 +1,197 @@
+"""Learning a skill's PDDL action model and waypoints from one demonstration (paper section 3.2).
+
+From the initial and final states of a segment: activated A = S1∖S0, deactivated D = S0∖S1,
+held H = S0∩S1. The parameters are the entities in A ∪ D (in config order), lifted to `?n0 ?n1 …`;
+the world frame stays a constant. Preconditions: the parameters' type predicates, D, and the
+held atoms whose arguments are all parameters or the constant. Effects: A, and `not` D.
+
+Waypoints: each `waypoint`, `grasp` and `release` event of the demonstration stores the TCP pose
+(the pose of the entity of type `Gripper`) in the frame of a reference entity, taken at the
+skill's start, chosen by this decision tree (after Zanchettin 2023):
+
+1. The *object* is the non-world, non-gripper entity in the most atoms of A ∪ D (ties: config
+   order); none → every waypoint is in the world frame (a free motion).
+2. The *place target* is another non-world, non-gripper entity that an activated atom relates to
+   the object (several: the relation with the smallest threshold, i.e. the tightest fit).
+3. Up to and including the grasp, waypoints are relative to the object (approach and grasp).
+4. After the grasp, relative to the place target if there is one (transport, place, retreat),
+   else to the object's pose at the start (a reorientation or a door moved along its rail).
+5. The demonstration's last pose (back at the scan pose) is a `home` waypoint in the world frame.
+
+At plan time each reference resolves to the grounded entity, whose pose in the scene observed
+before the step maps the waypoints back to the world.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Sequence
+
+import numpy as np
+
+from symbolctl import pddl, so3, symbols
+from symbolctl.config import Config
+from symbolctl.errors import LearningError
+from symbolctl.segment import Segment
+from symbolctl.skills import Skill, Waypoint
+from symbolctl.trace import Pose, State
+
+GRIPPER_TYPE = "Gripper"
+_GRIPPER_COMMAND = {"grasp": "close", "release": "open", "waypoint": None}
+
+
+def tool_entity(config: Config) -> str:
+    """The entity whose pose is the TCP: the one of type `Gripper`."""
+    tools = [e.name for e in config.entities if e.type == GRIPPER_TYPE]
+    if len(tools) != 1:
+        raise LearningError(f"config {config.name}: the learner needs exactly one entity of type {GRIPPER_TYPE} "
+                            f"(the TCP), found {len(tools)}")
+    return tools[0]
+
+
+def check_entities(config: Config, state: State, where: str) -> None:
+    names = {e.name for e in config.entities}
+    for atom in state:
+        for arg in atom[1:]:
+            if arg not in names:
+                raise LearningError(f"{where}: entity {arg!r} in {pddl.format_atom(atom)} is not in config "
+                                    f"{config.name}")
+
+
+def learn_skill(segment: Segment, config: Config, name: str | None = None) -> Skill:
+    """The action model and waypoints of one demonstration."""
+    where = segment.describe()
+    check_entities(config, segment.initial | segment.final, where)
+    s0, s1 = segment.initial, segment.final
+    activated, deactivated, held = s1 - s0, s0 - s1, s0 & s1
+    if not activated and not deactivated:
+        raise LearningError(f"{where}: no symbolic change between start and stop, nothing learnt; "
+                            f"{_coarsest_relation_hint(segment, config)}")
+    world = config.world.name
+    order = {e.name: i for i, e in enumerate(config.entities)}
+    involved = {arg for atom in activated | deactivated for arg in atom[1:] if arg != world}
+    entities = sorted(involved, key=order.__getitem__)
+    lift = {entity: pddl.parameter_name(i) for i, entity in enumerate(entities)}
+    lift[world] = world
+
+    def lifted(atoms: State) -> frozenset[pddl.Atom]:
+        return frozenset((a[0], *(lift[x] for x in a[1:])) for a in atoms)
+
+    types = frozenset((symbols.type_predicate(config.entity(e).type), lift[e]) for e in entities)
+    held_here = frozenset(a for a in held if all(x in lift for x in a[1:]))
+    skill_name = name or segment.name or generated_name(lifted(activated), lifted(deactivated))
+    action = pddl.Action(name=skill_name, parameters=tuple(lift[e] for e in entities),
+                         precondition=types | lifted(deactivated) | lifted(held_here),
+                         add=lifted(activated), delete=lifted(deactivated))
+
+    tool = tool_entity(config)
+    obj, target = _object_and_target(config, activated, deactivated, tool)
+    waypoints = _waypoints(segment, config, tool, obj, target, lift, where)
+    final = None
+    if obj is not None and obj in segment.final_poses:
+        ref = target if target is not None else obj
+        final = _relative_waypoint("final", lift[ref], segment.initial_poses, ref, segment.final_poses[obj], None,
+                                   where)
+    return Skill(name=skill_name, action=action, demonstrated_with=tuple(entities),
+                 object=None if obj is None else lift[obj], place_target=None if target is None else lift[target],
+                 waypoints=waypoints, object_final=final,
+                 demonstrations=({"source": segment.source, "t0_ns": segment.t0_ns, "t1_ns": segment.t1_ns},))
+
+
+def generated_name(add: frozenset[pddl.Atom], delete: frozenset[pddl.Atom]) -> str:
+    """A stable name from the effects, for demonstrations without a `start <name>` event."""
+    import hashlib
+
+    text = repr((pddl.sorted_atoms(add), pddl.sorted_atoms(delete)))
+    return "s_" + hashlib.sha256(text.encode()).hexdigest()[:8]
+
+
+def _object_and_target(config: Config, activated: State, deactivated: State, tool: str
+                       ) -> tuple[str | None, str | None]:
+    world = config.world.name
+    order = {e.name: i for i, e in enumerate(config.entities)}
+    counts: Counter[str] = Counter(arg for atom in activated | deactivated for arg in atom[1:]
+                                   if arg not in (world, tool))
+    if not counts:
+        return None, None
+    obj = min(counts, key=lambda e: (-counts[e], order[e]))
+    thresholds = {(r.reference, r.target): r.threshold for r in config.relations}
+    candidates = []
+    for atom in activated:
+        ends = atom[1:]
+        if obj in ends:
+            other = [x for x in ends if x != obj]
+            if other and other[0] not in (world, tool):
+                pair = tuple(ends)
+                candidates.append((thresholds.get(pair, np.inf), order[other[0]], other[0]))
+    target = min(candidates)[2] if candidates else None
+    return obj, target
+
+
+def _relative_waypoint(kind: str, reference: str, ref_poses: dict[str, Pose], ref_entity: str | None, pose: Pose,
+                       gripper: str | None, where: str) -> Waypoint:
+    p = np.asarray(pose[0], dtype=np.float64)
+    q = np.asarray(pose[1], dtype=np.float64)
+    if ref_entity is not None:
+        if ref_entity not in ref_poses:
+            raise LearningError(f"{where}: no pose of {ref_entity} at the start of the demonstration")
+        p_ref = np.asarray(ref_poses[ref_entity][0], dtype=np.float64)
+        q_ref = np.asarray(ref_poses[ref_entity][1], dtype=np.float64)
+        p, q = symbols.relative_pose(p_ref[None], q_ref[None], p[None], q[None])
+        p, q = p[0], q[0]
+    q = so3.canonical(q)[0]
+    return Waypoint(kind=kind, reference=reference, position=tuple(round(float(v), 6) for v in p),
+                    orientation=tuple(round(float(v), 6) for v in q), gripper=gripper)
+
+
+def _waypoints(segment: Segment, config: Config, tool: str, obj: str | None, target: str | None,
+               lift: dict[str, str], where: str) -> tuple[Waypoint, ...]:
+    world = config.world.name
+    out = []
+    grasped = False
+    for event in segment.waypoints:
+        if tool not in event.poses:
+            raise LearningError(f"{where}: the {event.kind} event at {event.t_ns / 1e9:.3f} s has no pose of {tool}")
+        if obj is None:
+            ref = None
+        elif not grasped:
+            ref = obj
+        else:
+            ref = target if target is not None else obj
+        out.append(_relative_waypoint(event.kind, lift[ref] if ref else world, segment.initial_poses, ref,
+                                      event.poses[tool], _GRIPPER_COMMAND[event.kind], where))
+        if event.kind == "grasp":
+            grasped = True
+    if tool in segment.final_poses:
+        out.append(_relative_waypoint("home", world, segment.initial_poses, None, segment.final_poses[tool], None,
+                                      where))
+    return tuple(out)
+
+
+def _coarsest_relation_hint(segment: Segment, config: Config) -> str:
+    """Which relation's relative pose changed most, relative to its bin size, between start and stop."""
+    a, b = segment.initial_poses, segment.final_poses
+    best = None
+    for r in config.relations:
+        if not all(e in a and e in b for e in (r.reference, r.target)):
+            continue
+        rel = []
+        for poses in (a, b):
+            p, q = symbols.relative_pose(np.asarray(poses[r.reference][0])[None], np.asarray(poses[r.reference][1])[None],
+                                         np.asarray(poses[r.target][0])[None], np.asarray(poses[r.target][1])[None])
+            rel.append((p[0], q[0]))
+        moved = float(np.linalg.norm(rel[1][0] - rel[0][0]))
+        turned = float(np.rad2deg(so3.angle(so3.multiply(so3.conjugate(rel[0][1]), rel[1][1]))[0]))
+        score = max(moved / (2 * r.threshold / r.position_bins), turned / (360.0 / r.orientation_bins))
+        if best is None or score > best[0]:
+            best = (score, r, moved, turned)
+    if best is None or best[0] < 1e-3:
+        return "no relative pose changed either: was anything demonstrated?"
+    _, r, moved, turned = best
+    return (f"the relative pose that changed most is ({r.reference}, {r.target}): moved {moved * 1000:.0f} mm, "
+            f"turned {turned:.1f} deg, with {r.position_bins} position and {r.orientation_bins} orientation "
+            "bins/axis: that relation may be too coarse")
+
+
+def learn_segments(segments: Sequence[Segment], config: Config) -> list[Skill]:
+    return [learn_skill(s, config) for s in segments]

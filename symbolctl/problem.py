@@ -1,0 +1,168 @@
+"""Planning problems: the initial state from a grounded scene, the goal from YAML.
+
+Goal file, either predicates:
+
+```yaml
+goal:
+  - isInRelativePosition_0(MachineJaws, Workpiece)
+  - isInRelativePosition_42(WRF, MachineDoor)
+```
+
+or a goal scene and the relations that must hold in it, grounded for the user so nobody has to
+know symbol indices:
+
+```yaml
+scene:                                    # world poses, as in a scene file
+  Workpiece: {position: [0.5, 0.5, 0.2], orientation: [0, 0, 0, 1]}
+  MachineDoor: {position: [0.35, 0.35, 0.35], orientation: [0, 0, 0, 1]}
+relations: [[MachineJaws, Workpiece], [WRF, MachineDoor]]
+```
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Iterable
+
+from symbolctl import pddl, symbols
+from symbolctl.config import Config
+from symbolctl.errors import ConfigError
+from symbolctl.files import load_yaml
+from symbolctl.scene import Scene, parse_scene
+
+_ATOM = re.compile(r"^\s*([A-Za-z][A-Za-z0-9_\-]*)\s*\(\s*([^()]*)\)\s*$")
+
+
+def parse_atom(text: str) -> pddl.Atom:
+    """`pred(a, b)` or `(pred a b)` → ('pred', 'a', 'b')."""
+    m = _ATOM.match(text)
+    if m:
+        args = [a.strip() for a in m.group(2).split(",") if a.strip()]
+        return (m.group(1), *args)
+    t = text.strip()
+    if t.startswith("(") and t.endswith(")") and "(" not in t[1:-1]:
+        parts = t[1:-1].split()
+        if parts:
+            return tuple(parts)
+    raise ValueError(f"not an atom: {text!r} (write pred(a, b) or (pred a b))")
+
+
+def type_atoms(config: Config) -> frozenset[pddl.Atom]:
+    """The static `isA<Type>(entity)` atoms of every non-world entity."""
+    return frozenset((symbols.type_predicate(e.type), e.name) for e in config.entities if not e.is_world)
+
+
+def objects(config: Config) -> tuple[str, ...]:
+    """The problem's objects: every entity but the world frame (a domain constant)."""
+    return tuple(e.name for e in config.entities if not e.is_world)
+
+
+def load_goal(path: str | os.PathLike[str], config: Config) -> frozenset[pddl.Atom]:
+    """Read a goal file (predicates, or a goal scene with relations)."""
+    doc = load_yaml(path)
+    data = doc.data
+    if not isinstance(data, dict) or not ({"goal"} <= set(data) or {"scene", "relations"} <= set(data)):
+        raise doc.error((), "a goal file has 'goal: [predicates]', or 'scene' and 'relations'")
+    allowed = {"goal"} if "goal" in data else {"scene", "relations"}
+    for key in data:
+        if key not in allowed:
+            raise doc.error((key,), f"unknown key {key!r}; allowed here: {', '.join(sorted(allowed))}")
+    names = {e.name for e in config.entities}
+    if "goal" in data:
+        items = data["goal"]
+        if not isinstance(items, list) or not items:
+            raise doc.error(("goal",), "must be a non-empty list of predicates like pred(a, b)")
+        goal = set()
+        for i, item in enumerate(items):
+            try:
+                atom = parse_atom(str(item))
+            except ValueError as exc:
+                raise doc.error(("goal", i), str(exc)) from None
+            for arg in atom[1:]:
+                if arg not in names:
+                    raise doc.error(("goal", i), f"unknown entity {arg!r}; entities are: {', '.join(sorted(names))}")
+            goal.add(atom)
+        return frozenset(goal)
+    scene = parse_scene(doc, ("scene",), data["scene"], config)
+    pairs = data["relations"]
+    if not isinstance(pairs, list) or not pairs:
+        raise doc.error(("relations",), "must be a non-empty list of [reference, target]")
+    relations = {(r.reference, r.target): r for r in config.relations}
+    goal = set()
+    for i, pair in enumerate(pairs):
+        if not isinstance(pair, list) or len(pair) != 2 or tuple(pair) not in relations:
+            raise doc.error(("relations", i), f"{pair!r} is not a relation [reference, target] of the config")
+        relation = relations[tuple(pair)]
+        for entity in pair:
+            if entity not in scene:
+                raise doc.error(("scene",), f"the goal scene has no pose for {entity!r}")
+        atoms = _ground_relation(relation, scene, config)
+        if not atoms:
+            raise doc.error(("relations", i), f"({pair[0]}, {pair[1]}) is not active in the goal scene "
+                            f"(farther than {relation.threshold:g} m): it cannot be a goal")
+        goal.update(atoms)
+    return frozenset(goal)
+
+
+def _ground_relation(relation, scene: Scene, config: Config) -> list[pddl.Atom]:
+    p_ref, q_ref = scene[relation.reference]
+    p_t, q_t = scene[relation.target]
+    s = symbols.relation_symbols(relation, p_ref[None], q_ref[None], p_t[None], q_t[None], config.orientation_partition)
+    return symbols.relation_atoms(relation, int(s.position[0]), int(s.orientation[0]))
+
+
+def build_problem(domain: pddl.Domain, config: Config, state: Iterable[pddl.Atom], goal: Iterable[pddl.Atom],
+                  name: str = "task") -> pddl.Problem:
+    """The problem for `domain`: the config's entities, the state plus type atoms, and the goal.
+
+    Atoms whose predicate no skill mentions can never change, so they are left out of the
+    initial state (the domain does not declare them); a goal atom no skill mentions either holds
+    already (it is dropped) or can never be reached (kept, so the planner and the diagnosis say so).
+    """
+    known = set(domain.predicates)
+    init = frozenset(a for a in frozenset(state) | type_atoms(config) if a[0] in known)
+    full_state = frozenset(state) | type_atoms(config)
+    goal = frozenset(a for a in goal if a[0] in known or a not in full_state)
+    unknown = sorted(a[0] for a in goal if a[0] not in known)
+    if unknown:
+        from symbolctl.errors import NoPlanError
+
+        raise NoPlanError(f"no skill in the library can make {', '.join(unknown)} true: teach one that does")
+    return pddl.Problem(name=name, domain_name=domain.name, objects=objects(config), init=init, goal=goal)
+
+
+def state_from_scene_or_trace(path: str | os.PathLike[str], config: Config, at_s: float | None = None
+                              ) -> frozenset[pddl.Atom]:
+    """The symbolic state of a scene YAML, a trace (its last state), or an MCAP log (at `at_s`, default its end)."""
+    from pathlib import Path
+
+    from symbolctl import grounding, trace
+
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in (".yaml", ".yml"):
+        return grounding.ground_scene(path, config)
+    if suffix == ".jsonl":
+        tr = trace.read_trace(path)
+        check_trace_config(tr, config, path)
+        states = tr.states()
+        if not states:
+            raise ConfigError(f"{path}: the trace has no states")
+        return states[-1][1]
+    if suffix == ".mcap":
+        tr = grounding.ground_log([path], config, end=at_s)
+        states = tr.states()
+        if not states:
+            raise ConfigError(f"{path}: no state could be grounded from the log")
+        return states[-1][1]
+    raise ConfigError(f"{path}: a scene is a .yaml scene, a .jsonl trace or an .mcap log")
+
+
+def check_trace_config(tr, config: Config, path) -> None:
+    """A trace made with another config has other symbols: refuse it."""
+    header = tr.header.get("config") or {}
+    if header.get("hash") != config.hash:
+        raise ConfigError(f"{path}: made with config {header.get('name')!r} (hash {header.get('hash')}), "
+                          f"not with {config.name!r} (hash {config.hash}): ground it again with this config")
+

@@ -1,0 +1,162 @@
+"""The skill graph of one relation (the paper's Fig. 7): its symbols as nodes, skills as arcs.
+
+A skill is an arc from symbol X to symbol Y of a relation when, bound to the entities it was
+demonstrated with, it deletes X and adds Y of that relation. Nodes are labelled with the names
+of the tuning examples that activate them (e.g. the stable poses), nodes that other skills need
+as a precondition (e.g. the only pose that can be loaded) are highlighted, and each weakly
+connected part gets its own colour, so a library that cannot get from one part to another is
+visible at a glance.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+
+from symbolctl import pddl
+from symbolctl.config import Config, Relation
+from symbolctl.errors import ConfigError
+from symbolctl.skills import SkillLibrary
+
+_PREFIX = {"orientation": "isInRelativeOrientation_", "position": "isInRelativePosition_"}
+
+
+@dataclass
+class SkillGraph:
+    relation: tuple[str, str]
+    family: str
+    nodes: list[str]
+    labels: dict[str, str]
+    arcs: list[tuple[str, str, str]]
+    highlight: set[str] = field(default_factory=set)
+
+    def components(self) -> list[list[str]]:
+        """Weakly connected groups of nodes, each in node order, the groups by their first node."""
+        parent = {n: n for n in self.nodes}
+
+        def find(x: str) -> str:
+            while parent[x] != x:
+                parent[x] = parent[parent[x]]
+                x = parent[x]
+            return x
+
+        for a, b, _ in self.arcs:
+            parent[find(a)] = find(b)
+        groups: dict[str, list[str]] = {}
+        for n in self.nodes:
+            groups.setdefault(find(n), []).append(n)
+        return list(groups.values())
+
+
+def default_relation(config: Config) -> Relation:
+    """The first relation with more than one orientation bin, else more than one position bin."""
+    for r in config.relations:
+        if r.orientation_bins > 1:
+            return r
+    for r in config.relations:
+        if r.position_bins > 1:
+            return r
+    return config.relations[0]
+
+
+def find_relation(config: Config, spec: str) -> Relation:
+    """`REF,TARGET` → the config's relation."""
+    parts = [p.strip() for p in spec.split(",")]
+    for r in config.relations:
+        if [r.reference, r.target] == parts:
+            return r
+    raise ConfigError(f"no relation ({spec}) in config {config.name}; relations are: "
+                      + ", ".join(f"{r.reference},{r.target}" for r in config.relations))
+
+
+def skill_graph(library: SkillLibrary, config: Config, relation: Relation | None = None,
+                labels: dict[str, str] | None = None) -> SkillGraph:
+    """The graph of `relation` (default: `default_relation`); `labels` maps predicate → example name."""
+    relation = relation or default_relation(config)
+    family = "orientation" if relation.emits_orientation else "position"
+    prefix = _PREFIX[family]
+    pair = (relation.reference, relation.target)
+    nodes: set[str] = set()
+    arcs = []
+    highlight: set[str] = set()
+    for skill in library.skills:
+        a = skill.action
+        binding = dict(zip(a.parameters, skill.demonstrated_with))
+
+        def mine(atoms: frozenset[pddl.Atom]) -> list[str]:
+            out = []
+            for atom in atoms:
+                args = tuple(binding.get(x, x) for x in atom[1:])
+                if atom[0].startswith(prefix) and args == pair:
+                    out.append(atom[0])
+            return sorted(out, key=pddl.natural_key)
+
+        deleted, added, needed = mine(a.delete), mine(a.add), mine(a.precondition)
+        nodes.update(deleted + added + needed)
+        for x in deleted:
+            for y in added:
+                arcs.append((x, y, skill.name))
+        if needed and not (deleted or added):
+            highlight.update(needed)
+    ordered = sorted(nodes, key=lambda n: (pddl.natural_key((labels or {}).get(n, "~")), pddl.natural_key(n)))
+    return SkillGraph(relation=pair, family=family, nodes=ordered, labels=dict(labels or {}),
+                      arcs=sorted(arcs, key=lambda t: tuple(pddl.natural_key(x) for x in t)), highlight=highlight)
+
+
+def _node_text(graph: SkillGraph, node: str) -> str:
+    k = node.rsplit("_", 1)[1]
+    return f"{graph.labels[node]}\\n({k})" if node in graph.labels else k
+
+
+def to_dot(graph: SkillGraph) -> str:
+    """Graphviz text (no dependency to write it; `dot -Tpng` renders it)."""
+    ref, target = graph.relation
+    lines = [f'digraph "{ref}_{target}" {{', f'  label="{graph.family} symbols of ({ref}, {target}) and the skills '
+             'between them";', "  node [shape=ellipse, style=filled];"]
+    palette = ["#cfe2f3", "#d9ead3", "#f4cccc", "#d9d2e9", "#fce5cd", "#d0e0e3"]
+    for i, group in enumerate(graph.components()):
+        for node in group:
+            color = "#ffe066" if node in graph.highlight else palette[i % len(palette)]
+            lines.append(f'  "{node}" [label="{_node_text(graph, node)}", fillcolor="{color}"];')
+    for a, b, name in graph.arcs:
+        lines.append(f'  "{a}" -> "{b}" [label="{name}"];')
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def plot_skill_graph(graph: SkillGraph, path: str | os.PathLike[str]) -> None:
+    """A PNG of the graph: nodes on a circle, coloured by connected part, arcs labelled by skill."""
+    import math
+
+    from symbolctl.plots import _pyplot, save_figure
+
+    plt = _pyplot()
+    n = max(len(graph.nodes), 1)
+    pos = {node: (math.cos(math.pi / 2 - 2 * math.pi * i / n), math.sin(math.pi / 2 - 2 * math.pi * i / n))
+           for i, node in enumerate(graph.nodes)}
+    fig, ax = plt.subplots(figsize=(9, 9))
+    palette = plt.get_cmap("Pastel1")
+    color = {}
+    groups = graph.components()
+    for i, group in enumerate(groups):
+        for node in group:
+            color[node] = "#ffe066" if node in graph.highlight else palette(i % 9)
+    for a, b, name in graph.arcs:
+        (x0, y0), (x1, y1) = pos[a], pos[b]
+        ax.annotate("", xy=(x1, y1), xytext=(x0, y0),
+                    arrowprops=dict(arrowstyle="-|>", color="0.3", lw=1.2, shrinkA=24, shrinkB=24,
+                                    connectionstyle="arc3,rad=0.12"))
+        ax.text(x0 + 0.55 * (x1 - x0) - 0.05 * (y1 - y0), y0 + 0.55 * (y1 - y0) + 0.05 * (x1 - x0), name,
+                fontsize=7, color="0.25", ha="center", va="center")
+    for node, (x, y) in pos.items():
+        ax.scatter([x], [y], s=2300, color=color[node], edgecolors="0.2", zorder=3)
+        ax.text(x, y, _node_text(graph, node).replace("\\n", "\n"), ha="center", va="center", fontsize=9, zorder=4)
+    ref, target = graph.relation
+    parts = f"{len(groups)} disconnected parts" if len(groups) > 1 else "connected"
+    ax.set_title(f"Skill graph: {graph.family} symbols of ({ref}, {target}); {len(graph.arcs)} skills, {parts}")
+    ax.set_xlim(-1.35, 1.35)
+    ax.set_ylim(-1.35, 1.35)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    save_figure(fig, path)
+    plt.close(fig)

@@ -1,0 +1,220 @@
+"""The skill library: learnt skills (PDDL action + waypoints) on disk as `skills.yaml` + `domain.pddl`.
+
+`skills.yaml`, format `symbolctl-skills` version 1:
+
+```yaml
+format: symbolctl-skills
+version: 1
+task: machine_tending                 # the PDDL domain name
+config: {name: machine_tending, hash: 3f0c...}
+constants: [WRF]                      # the world frame
+skills:
+  - name: reorient_p6_p1
+    parameters: ['?n0', '?n1']
+    demonstrated_with: [Gripper, Workpiece]
+    precondition: [[isAGripper, '?n0'], [isAWorkpiece, '?n1'], [isInRelativeOrientation_59, '?n0', '?n1']]
+    add: [[isInRelativeOrientation_77, '?n0', '?n1']]
+    delete: [[isInRelativeOrientation_59, '?n0', '?n1']]
+    object: '?n1'                     # the entity the skill manipulates (null: none)
+    place_target: null                # the entity the object ends in relation with (null: none)
+    waypoints:                        # the TCP pose in the frame of `reference` at the skill's start
+      - {kind: waypoint, reference: '?n1', position: [x, y, z], orientation: [x, y, z, w], gripper: null}
+      - {kind: grasp, reference: '?n1', position: [...], orientation: [...], gripper: close}
+      - ...
+      - {kind: home, reference: WRF, position: [...], orientation: [...], gripper: null}
+    object_final: {reference: '?n1', position: [...], orientation: [...]}   # where the object ends
+    demonstrations: [{source: demo.mcap, t0_ns: ..., t1_ns: ...}]
+```
+
+References are parameters or the world constant: at plan time they resolve to the grounded
+entity, whose pose in the scene before the step maps the waypoints back to the world.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from symbolctl import pddl
+from symbolctl.errors import LearningError
+from symbolctl.files import atomic_path, dump_yaml, load_yaml
+
+FORMAT = "symbolctl-skills"
+VERSION = 1
+SKILLS_FILE = "skills.yaml"
+DOMAIN_FILE = "domain.pddl"
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A TCP pose relative to a reference (a parameter or the world constant) and a gripper command."""
+
+    kind: str
+    reference: str
+    position: tuple[float, float, float]
+    orientation: tuple[float, float, float, float]
+    gripper: str | None = None
+
+
+@dataclass(frozen=True)
+class Skill:
+    name: str
+    action: pddl.Action
+    demonstrated_with: tuple[str, ...]
+    object: str | None
+    place_target: str | None
+    waypoints: tuple[Waypoint, ...]
+    object_final: Waypoint | None
+    demonstrations: tuple[dict[str, Any], ...] = field(default_factory=tuple)
+
+    @property
+    def signature(self) -> tuple[frozenset, frozenset, frozenset]:
+        a = self.action
+        return a.precondition, a.add, a.delete
+
+
+@dataclass
+class SkillLibrary:
+    task: str
+    config_name: str
+    config_hash: str
+    constants: tuple[str, ...]
+    skills: list[Skill] = field(default_factory=list)
+
+    def skill(self, name: str) -> Skill:
+        for s in self.skills:
+            if s.name.lower() == name.lower():
+                return s
+        raise LearningError(f"no skill named {name!r} in the library ({', '.join(s.name for s in self.skills)})")
+
+    def domain(self) -> pddl.Domain:
+        predicates: dict[str, int] = {}
+        for s in self.skills:
+            a = s.action
+            for atom in a.precondition | a.add | a.delete:
+                predicates[atom[0]] = len(atom) - 1
+        return pddl.Domain(name=self.task, predicates=predicates, constants=self.constants,
+                           actions=tuple(s.action for s in self.skills))
+
+
+def _atoms_yaml(atoms: Iterable[pddl.Atom]) -> list[list[str]]:
+    return [list(a) for a in pddl.sorted_atoms(atoms)]
+
+
+def _waypoint_yaml(w: Waypoint, with_kind: bool = True) -> dict[str, Any]:
+    out: dict[str, Any] = {"kind": w.kind} if with_kind else {}
+    out.update(reference=w.reference, position=[float(v) for v in w.position],
+               orientation=[float(v) for v in w.orientation])
+    if with_kind:
+        out["gripper"] = w.gripper
+    return out
+
+
+def library_to_yaml(lib: SkillLibrary) -> str:
+    skills = []
+    for s in lib.skills:
+        skills.append({
+            "name": s.name,
+            "parameters": list(s.action.parameters),
+            "demonstrated_with": list(s.demonstrated_with),
+            "precondition": _atoms_yaml(s.action.precondition),
+            "add": _atoms_yaml(s.action.add),
+            "delete": _atoms_yaml(s.action.delete),
+            "object": s.object,
+            "place_target": s.place_target,
+            "waypoints": [_waypoint_yaml(w) for w in s.waypoints],
+            "object_final": None if s.object_final is None else _waypoint_yaml(s.object_final, with_kind=False),
+            "demonstrations": [dict(d) for d in s.demonstrations],
+        })
+    data = {"format": FORMAT, "version": VERSION, "task": lib.task,
+            "config": {"name": lib.config_name, "hash": lib.config_hash},
+            "constants": list(lib.constants), "skills": skills}
+    return dump_yaml(data)
+
+
+def save_library(lib: SkillLibrary, directory: str | os.PathLike[str]) -> tuple[Path, Path]:
+    """Write skills.yaml and domain.pddl; both are complete or neither is replaced."""
+    directory = Path(directory)
+    domain_text = pddl.domain_pddl(lib.domain())
+    skills_text = library_to_yaml(lib)
+    skills_path, domain_path = directory / SKILLS_FILE, directory / DOMAIN_FILE
+    with atomic_path(skills_path) as tmp_skills, atomic_path(domain_path) as tmp_domain:
+        tmp_skills.write_text(skills_text, encoding="utf-8")
+        tmp_domain.write_text(domain_text, encoding="utf-8")
+    return skills_path, domain_path
+
+
+def load_library(directory: str | os.PathLike[str]) -> SkillLibrary:
+    """Read `directory/skills.yaml` (errors name the file and line)."""
+    path = Path(directory) / SKILLS_FILE
+    doc = load_yaml(path)
+    data = doc.data
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise doc.error((), f"not a skill library (expected format: {FORMAT})")
+    if data.get("version") != VERSION:
+        raise doc.error(("version",), f"unsupported version {data.get('version')!r} (this symbolctl reads {VERSION})")
+    try:
+        lib = SkillLibrary(task=data["task"], config_name=data["config"]["name"], config_hash=data["config"]["hash"],
+                           constants=tuple(data["constants"]))
+        for i, s in enumerate(data["skills"] or []):
+            at = ("skills", i)
+            try:
+                action = pddl.Action(
+                    name=s["name"], parameters=tuple(s["parameters"]),
+                    precondition=frozenset(tuple(a) for a in s["precondition"]),
+                    add=frozenset(tuple(a) for a in s["add"]), delete=frozenset(tuple(a) for a in s["delete"]))
+                final = s.get("object_final")
+                lib.skills.append(Skill(
+                    name=s["name"], action=action, demonstrated_with=tuple(s["demonstrated_with"]),
+                    object=s.get("object"), place_target=s.get("place_target"),
+                    waypoints=tuple(Waypoint(w["kind"], w["reference"], tuple(w["position"]), tuple(w["orientation"]),
+                                             w.get("gripper")) for w in s["waypoints"]),
+                    object_final=None if final is None else Waypoint("final", final["reference"],
+                                                                     tuple(final["position"]),
+                                                                     tuple(final["orientation"])),
+                    demonstrations=tuple(s.get("demonstrations") or ())))
+            except (KeyError, TypeError) as exc:
+                raise doc.error(at, f"malformed skill: missing or wrong field {exc}") from None
+    except (KeyError, TypeError) as exc:
+        raise doc.error((), f"malformed skill library: missing or wrong field {exc}") from None
+    pddl.check_domain(lib.domain())
+    return lib
+
+
+def add_skill(lib: SkillLibrary, skill: Skill, replace_name: str | None = None) -> str:
+    """Add a learnt skill; returns what happened: 'added', 'merged', 'replaced' or 'duplicate of <name>'.
+
+    The same name again is another demonstration of that skill: preconditions are intersected and
+    the effects must agree. Another name with the same preconditions and effects is a duplicate
+    and is not added. `replace_name` replaces that skill with this one.
+    """
+    if replace_name is not None:
+        old = lib.skill(replace_name)
+        lib.skills[lib.skills.index(old)] = replace(skill, name=old.name, action=replace(skill.action, name=old.name))
+        return "replaced"
+    for i, old in enumerate(lib.skills):
+        if old.name.lower() == skill.name.lower():
+            lib.skills[i] = merge_demonstrations(old, skill)
+            return "merged"
+    for old in lib.skills:
+        if old.signature == skill.signature:
+            return f"duplicate of {old.name}"
+    lib.skills.append(skill)
+    return "added"
+
+
+def merge_demonstrations(a: Skill, b: Skill) -> Skill:
+    """Two demonstrations of one skill: intersect preconditions; effects must agree."""
+    if (a.action.add, a.action.delete) != (b.action.add, b.action.delete):
+        def diff(x: frozenset, y: frozenset) -> str:
+            only_a = ", ".join(pddl.format_atom(t) for t in pddl.sorted_atoms(x - y)) or "-"
+            only_b = ", ".join(pddl.format_atom(t) for t in pddl.sorted_atoms(y - x)) or "-"
+            return f"{only_a} vs {only_b}"
+        raise LearningError(
+            f"skill {a.name}: the demonstrations disagree on the effects: add {diff(a.action.add, b.action.add)}; "
+            f"delete {diff(a.action.delete, b.action.delete)} (first vs new demonstration)")
+    action = replace(a.action, precondition=a.action.precondition & b.action.precondition)
+    return replace(a, action=action, demonstrations=a.demonstrations + b.demonstrations)
