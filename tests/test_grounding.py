@@ -1,0 +1,204 @@
+"""Grounding logs and scenes: the cell's states and events, debounce, filters, bad input."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fixtures_mcap import (CELL_CONFIG, DOOR_X, DOOR_Z, FoxgloveProtobufLog, Ros2Log, world_pose_reference,
+                           write_cell_log, write_config)
+
+from symbolctl.config import load_config
+from symbolctl.errors import ConfigError, GroundingError, PoseLogError
+from symbolctl.grounding import DEFAULT_MIN_DWELL_S, ground_log, ground_poses, ground_scene
+from symbolctl.trace import write_trace
+
+T0 = 1_700_000_000_000_000_000
+
+
+@pytest.fixture(scope="module")
+def cell(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, object]:
+    tmp = tmp_path_factory.mktemp("cell")
+    return write_cell_log(tmp / "cell.mcap"), load_config(write_config(tmp))
+
+
+def _door(state: frozenset) -> list[str]:
+    return sorted(p for p, a, b in state if b == "Door")
+
+
+def test_cell_log_grounds_door_opening_at_its_true_time(cell) -> None:
+    path, config = cell
+    trace = ground_log([path], config)
+    # World → Door: 4 bins of 0.55 m per axis; y crosses 0.55 at exactly t = 3 s.
+    door_changes = [r for r in trace.records if getattr(r, "add", None) and any(b == "Door" for _, _, b in r.add)]
+    assert len(door_changes) == 1
+    assert abs(door_changes[0].t_ns - (T0 + 3_000_000_000)) < 40_000_000  # within a camera frame or so
+    assert _door(trace.state_at(T0 + 1_000_000_000)) == ["isInRelativePosition_59"]
+    assert _door(trace.state_at(T0 + 5_000_000_000)) == ["isInRelativePosition_63"]
+    # The first camera estimate is logged 50 ms late but stamped at capture: its stamp counts.
+    assert trace.header["time_range"][0] == T0
+
+
+def test_cell_states_match_exact_poses_and_debounce_keeps_raw_onsets(cell) -> None:
+    path, config = cell
+    raw = ground_log([path], config, min_dwell=0.0)
+    states = raw.states()
+    checked = 0
+    for (t_a, state), (t_b, _) in zip(states, states[1:] + [(raw.header["time_range"][1], None)]):
+        if t_b - t_a < 60_000_000:
+            continue
+        t = (t_a + t_b) // 2
+        t_arm = (t - T0) // 10_000_000 * 10_000_000  # the arm's last sample (100 Hz, held)
+        poses = {name: world_pose_reference(frame, s) for name, frame, s in
+                 [("Gripper", "tcp", t_arm / 1e9), ("Workpiece", "workpiece", 0.0),
+                  ("Door", "door_marker", (t - T0) / 1e9)]}
+        expected = ground_poses(config, {k: v[0] for k, v in poses.items()}, {k: v[1] for k, v in poses.items()})[0]
+        assert state == expected
+        checked += 1
+    assert checked >= 10
+    debounced = ground_log([path], config)
+    raw_times = {t for t, _ in states}
+    for t, state in debounced.states()[1:]:
+        assert t in raw_times  # a change is dated to its onset
+        for r in debounced.records:
+            if getattr(r, "t_ns", None) == t and hasattr(r, "add"):
+                assert r.add <= raw.state_at(t)
+
+
+def test_events_carry_state_and_world_poses(cell) -> None:
+    path, config = cell
+    trace = ground_log([path], config)
+    events = trace.events()
+    assert [(e.kind, e.argument) for e in events] == [("start", "open_door"), ("grasp", None), ("release", None),
+                                                      ("stop", None)]
+    for e in events:
+        assert e.state == trace.state_at(e.t_ns)
+        assert set(e.poses) == {"World", "Gripper", "Workpiece", "Door"}
+        p_ref, _ = world_pose_reference("tcp", (e.t_ns - T0) / 1e9)
+        np.testing.assert_allclose(e.poses["Gripper"][0], p_ref, atol=1e-9)
+        assert abs(e.poses["Door"][0][0] - DOOR_X) < 0.01 and abs(e.poses["Door"][0][2] - DOOR_Z) < 0.01
+        assert abs(e.poses["Workpiece"][0][0] - 0.6) < 0.01  # camera noise is 1 mm
+    assert events[0].poses["World"] == ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+
+
+def test_debounce_suppresses_boundary_flicker(tmp_path: Path) -> None:
+    config = load_config(write_config(tmp_path))
+    path = write_cell_log(tmp_path / "hover.mcap", duration_s=4.0, noise_m=0.003,
+                          door=lambda t: 0.55 + 0.0 * np.asarray(t))
+    raw = ground_log([path], config, min_dwell=0.0)
+    debounced = ground_log([path], config)
+    door_flips = lambda tr: sum(1 for r in tr.records if any(b == "Door" for _, _, b in getattr(r, "add", ())))  # noqa: E731
+    assert door_flips(raw) > 10  # the camera noise straddles the 0.55 m boundary
+    assert door_flips(debounced) <= 2
+    assert DEFAULT_MIN_DWELL_S == 0.15
+
+
+def test_rate_interpolate_and_time_filters(cell) -> None:
+    path, config = cell
+    trace = ground_log([path], config, rate_hz=20.0, interpolate=True, start=1.0, end=4.0)
+    t0, t1 = trace.header["time_range"]
+    assert t0 == T0 + 1_000_000_000 and T0 + 3_900_000_000 <= t1 <= T0 + 4_000_000_000
+    assert all((r.t_ns - t0) % 50_000_000 == 0 for r in trace.records if not hasattr(r, "kind"))
+    assert [e.kind for e in trace.events()] == ["grasp"]  # 2.5 s; start (0.5 s), release (4.5 s) are outside
+    assert trace.header["rate_hz"] == 20.0 and trace.header["interpolate"] is True
+
+
+def test_grounding_is_deterministic(cell, tmp_path: Path) -> None:
+    path, config = cell
+    a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
+    write_trace(ground_log([path], config), a)
+    write_trace(ground_log([path], config), b)
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_split_recording_reads_like_one(tmp_path: Path) -> None:
+    config = load_config(write_config(tmp_path))
+    whole = ground_log([write_cell_log(tmp_path / "whole.mcap", duration_s=2.0, events=())], config)
+    first = write_cell_log(tmp_path / "p1.mcap", duration_s=2.0, events=())
+    assert ground_log([first, first], config).states() == whole.states()
+
+
+def test_frame_never_seen(tmp_path: Path) -> None:
+    config = load_config(write_config(tmp_path, CELL_CONFIG.replace("frame: door_marker", "frame: door")))
+    path = write_cell_log(tmp_path / "cell.mcap", duration_s=0.5)
+    with pytest.raises(GroundingError, match=r"frame 'door' of entity Door never appears in .*; frames seen: "
+                                             r"base_link, camera_link, door_marker, link_1"):
+        ground_log([path], config)
+
+
+def test_broken_chain_names_the_missing_edge_and_time(tmp_path: Path) -> None:
+    config = load_config(write_config(tmp_path))
+    path = write_cell_log(tmp_path / "cell.mcap", duration_s=0.5, with_camera_static=False)
+    with pytest.raises(GroundingError, match=r"broken chain for entity (Workpiece|Door): no transform has child "
+                                             r"frame 'camera_link' \(missing edge \? → 'camera_link'\), so "
+                                             r"\w+ → camera_link never reaches the world frame 'world'; "
+                                             rf"'\w+' first placed at t={T0} ns"):
+        ground_log([path], config)
+
+
+def test_bad_quaternions_error_or_skip_and_renormalised_count(tmp_path: Path) -> None:
+    config = load_config(write_config(tmp_path))
+    bad_at = T0 + 1_000_000_000
+
+    def extra(log: Ros2Log, t: int) -> None:
+        if t == bad_at:
+            log.tf(t, [("camera_link", "workpiece", (0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 0.0))], stamp_ns=t)
+        if t == bad_at + 10_000_000:
+            log.tf(t, [("camera_link", "workpiece", (0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 3.0))], stamp_ns=t)
+
+    path = write_cell_log(tmp_path / "bad.mcap", duration_s=2.0, extra=extra)
+    with pytest.raises(GroundingError, match=rf"zero quaternion .* on /tf for 'camera_link' → 'workpiece' at t={bad_at} ns"):
+        ground_log([path], config)
+    trace = ground_log([path], config, skip_bad=True)
+    summary = trace.summary()
+    assert summary["skipped"] == 1 and summary["renormalised_quaternions"] == 1
+
+
+def test_truncated_log_error_and_recover(tmp_path: Path) -> None:
+    config = load_config(write_config(tmp_path))
+    src = write_cell_log(tmp_path / "cell.mcap", duration_s=4.0, chunk_size=16384)
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(src.read_bytes()[: src.stat().st_size * 3 // 4])
+    with pytest.raises(PoseLogError, match=r"cut\.mcap: truncated at byte"):
+        ground_log([cut], config)
+    trace = ground_log([cut], config, recover=True)
+    assert trace.summary()["truncated"].startswith(str(cut))
+    assert 1.5 < trace.summary()["duration_s"] < 4.0
+
+
+def test_foxglove_log_grounds_like_the_scene_of_its_poses(tmp_path: Path) -> None:
+    config = load_config(write_config(tmp_path))
+    scene = {"Gripper": ((0.5, 0.1, 0.3), (0.0, 0.0, 0.0, 1.0)), "Workpiece": ((0.6, 0.1, 0.2), (0.0, 0.0, 0.0, 1.0)),
+             "Door": ((0.9, 0.8, 0.8), (0.0, 0.0, 0.0, 1.0))}
+    log = FoxgloveProtobufLog(tmp_path / "fox.mcap")
+    for k in range(10):
+        t = T0 + k * 100_000_000
+        log.frame_transforms("/tf", t, [("world", "tcp", *scene["Gripper"]), ("world", "door_marker", *scene["Door"])])
+        log.pose_in_frame("/workpiece/pose", t, "world", *scene["Workpiece"])
+    log.close()
+    trace = ground_log([tmp_path / "fox.mcap"], config)
+    assert trace.states() == [(T0, ground_scene(scene, config))]
+    assert ("isInRelativePosition_63", "World", "Door") in trace.states()[0][1]
+
+
+def test_ground_scene_yaml_and_its_errors(tmp_path: Path) -> None:
+    config = load_config(write_config(tmp_path))
+    good = tmp_path / "scene.yaml"
+    good.write_text("Gripper: {position: [0.5, 0.1, 0.3], orientation: [0, 0, 0, 1]}\n"
+                    "Workpiece: {position: [0.6, 0.1, 0.2], orientation: [0, 0, 0, 1]}\n"
+                    "Door: {position: [0.9, 0.2, 0.8], orientation: [0, 0, 0, 1]}\n")
+    state = ground_scene(good, config)
+    assert ("isInRelativePosition_59", "World", "Door") in state
+    assert not any(p.startswith("isA") for p, _, _ in state)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("Gripper: {position: [0.5, 0.1, 0.3], orientation: [0, 0, 0, 1]}\n"
+                   "Workpiece: {position: [0.6, 0.1], orientation: [0, 0, 0, 1]}\n")
+    with pytest.raises(ConfigError, match=r"bad\.yaml:2: Workpiece\.position: must be a list of 3 numbers"):
+        ground_scene(bad, config)
+    bad.write_text("Robot: {position: [0, 0, 0], orientation: [0, 0, 0, 1]}\n")
+    with pytest.raises(ConfigError, match=r"bad\.yaml:1: Robot: unknown entity 'Robot'"):
+        ground_scene(bad, config)
+    bad.write_text("Gripper: {position: [0.5, 0.1, 0.3], orientation: [0, 0, 0, 1]}\n")
+    with pytest.raises(ConfigError, match=r"no pose for entities Door, Workpiece"):
+        ground_scene(bad, config)
