@@ -52,7 +52,7 @@ NORM_TOLERANCE = 1e-6
 EVENT_KINDS = ("start", "stop", "waypoint", "grasp", "release")
 STATIC_TOPICS = ("/tf_static",)
 
-_OP_HEADER, _OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_DATA_END = 1, 2, 3, 4, 5, 6, 15
+_OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_DATA_END = 2, 3, 4, 5, 6, 15
 _RECORD = struct.Struct("<BQ")
 _MESSAGE_HEADER = 22  # channel u16, sequence u32, log_time u64, publish_time u64
 _CDR_LE = b"\x00\x01"
