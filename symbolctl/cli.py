@@ -129,10 +129,86 @@ def evaluate_partition_command(
         raise typer.Exit(1)
 
 
-@app.command("ground")
-def ground_command() -> None:
-    """Ground MCAP pose logs or scene files into symbolic state traces (not built yet)."""
-    _not_built("ground", "see the ground issue")
+@app.command(
+    "ground",
+    epilog="Examples:\n\n"
+    "  symbolctl ground demo.mcap --config configs/machine_tending.yaml -o demo.jsonl\n\n"
+    "  symbolctl ground demo.mcap -c configs/machine_tending.yaml --format mcap -o demo.symbols.mcap --json\n\n"
+    "  symbolctl ground scene.yaml -c configs/machine_tending.yaml",
+)
+def ground_command(
+    inputs: list[Path] = typer.Argument(..., help="MCAP pose logs of one recording (in order), or one scene .yaml."),
+    config: Path = typer.Option(..., "--config", "-c", help="The relations config."),
+    output: Optional[Path] = typer.Option(None, "--output", "-o", help="The trace file (default: the first "
+                                          "input with .jsonl, or .symbols.mcap with --format mcap)."),
+    fmt: str = typer.Option("jsonl", "--format", help="jsonl, or mcap (symbols beside the poses, for Foxglove)."),
+    topics: Optional[list[str]] = typer.Option(None, "--topics", help="Pose topics to read (repeatable; "
+                                               "default: every topic with a pose schema)."),
+    start: Optional[float] = typer.Option(None, "--start", help="Seconds from the log's start where the trace starts."),
+    end: Optional[float] = typer.Option(None, "--end", help="Seconds from the log's start where the trace ends."),
+    rate: Optional[float] = typer.Option(None, "--rate", help="Evaluate at this rate (Hz) instead of at every "
+                                         "pose change."),
+    interpolate: bool = typer.Option(False, "--interpolate", help="Linear/slerp between transform samples "
+                                     "instead of holding the latest."),
+    min_dwell: Optional[float] = typer.Option(None, "--min-dwell", help="Seconds a symbol change must persist "
+                                              "to count (default 0.15: ~5 camera frames at 30 Hz)."),
+    events_topic: str = typer.Option("/demo/events", "--events-topic", help="Demonstration events topic."),
+    skip_bad: bool = typer.Option(False, "--skip-bad", help="Skip zero or NaN quaternions instead of failing."),
+    recover: bool = typer.Option(False, "--recover", help="Ground what is intact of a truncated file."),
+    as_json: bool = typer.Option(False, "--json", help="Print the summary (or the scene's state) as JSON."),
+) -> None:
+    """Ground MCAP pose logs (ROS 2 /tf, Foxglove transforms) or a scene into symbolic states.
+
+    Every relation of the config is evaluated whenever an input pose changes; changes of the
+    symbolic state are kept once they persist --min-dwell seconds, with the demonstration events
+    and every entity's world pose at each event. Writes the trace atomically; prints a summary.
+    """
+    from symbolctl import display, grounding
+    from symbolctl.trace import write_trace
+
+    cfg = _load_config(config)
+    if fmt not in ("jsonl", "mcap"):
+        raise typer.BadParameter(f"unknown format {fmt!r}; jsonl or mcap", param_hint="--format")
+    if len(inputs) == 1 and inputs[0].suffix.lower() in (".yaml", ".yml"):
+        from symbolctl.problem import type_atoms
+
+        state = grounding.ground_scene(inputs[0], cfg)
+        atoms = sorted(state | type_atoms(cfg))
+        if as_json:
+            print_json({"scene": str(inputs[0]), "atoms": [list(a) for a in atoms]})
+        else:
+            for atom in atoms:
+                typer.echo(f"{atom[0]}({','.join(atom[1:])})")
+        return
+    total = sum(p.stat().st_size for p in inputs if p.exists())
+    options = {} if min_dwell is None else {"min_dwell": min_dwell}
+    with display.progress_bar(f"grounding {inputs[0].name}", max(total, 1)) as advance:
+        done = [0]
+
+        def progress(read: int, _total: int) -> None:
+            advance(read - done[0])
+            done[0] = read
+
+        tr = grounding.ground_log(inputs, cfg, topics=topics or None, start=start, end=end, rate_hz=rate,
+                                  interpolate=interpolate, events_topic=events_topic, skip_bad=skip_bad,
+                                  recover=recover, progress=progress, **options)
+    if output is None:
+        output = inputs[0].with_suffix(".jsonl" if fmt == "jsonl" else ".symbols.mcap")
+    write_trace(tr, output, format=fmt)
+    summary = {"output": str(output), **tr.summary()}
+    if summary.get("renormalised_quaternions"):
+        typer.echo(f"warning: {summary['renormalised_quaternions']} quaternions were not unit length "
+                   "and were normalised", err=True)
+    if summary.get("truncated"):
+        typer.echo(f"warning: {summary['truncated']}", err=True)
+    if as_json:
+        print_json(summary)
+        return
+    out = display.console()
+    out.print(f"wrote {output}: {summary['records']} records, {summary['state_changes']} state changes, "
+              f"{summary['events']} events over {summary['duration_s']:.2f} s")
+    if summary["entities_never_seen"]:
+        out.print(f"entities never seen: {', '.join(summary['entities_never_seen'])}")
 
 
 def _load_config(path: Path):
