@@ -249,7 +249,8 @@ class _FastDownwardTranslator:
 
 class _DirectTranslator:
     """SAS straight from our relaxed grounding: one binary variable per reachable atom that some
-    action deletes or that the goal needs; atoms never deleted are constant and dropped."""
+    action adds or deletes, or that the goal names; the other reachable atoms are in init and
+    never change, so they are dropped (and with them the preconditions on them)."""
 
     def __init__(self, domain: Domain) -> None:
         self._domain = domain
@@ -276,7 +277,7 @@ class _DirectTranslator:
         out += ["end_goal"]
         operators = []
         for g in task.actions:
-            # A precondition that is never deleted holds throughout (it was reachable): drop it.
+            # A precondition without a variable never changes and was reachable: always true.
             pre = {index[a]: 0 for a in g.pre if a in index}
             # PDDL semantics: when an atom is both added and deleted, the add wins.
             post = {index[a]: 1 for a in g.delete if a in index and a not in g.add}
@@ -317,7 +318,9 @@ class Planner:
         alias: a Fast Downward driver alias, e.g. `seq-opt-lmcut` (the default), `lama-first`.
         search: a raw `--search` string, e.g. `astar(blind())`; exclusive with `alias`.
         translator: `fast-downward` (default) or `direct` (see the module docstring).
-        translate_time_limit, search_time_limit: seconds of wall-clock time, or None.
+        translate_time_limit, search_time_limit: seconds of wall-clock time, or None. The
+            translate limit applies to the `fast-downward` translator (enforced by SIGALRM, so
+            only when planning from the main thread); the direct one takes milliseconds.
         memory_limit_mb: address-space limit of the search process, or None.
         binary: the `downward` binary (default: the up-fast-downward wheel's).
     """
