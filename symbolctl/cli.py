@@ -318,9 +318,9 @@ def learn_skill_command(
     pddl.domain_pddl(domain)  # validates before anything is written
     problem_text = None
     if problem_scene is not None and goal is not None:
-        from symbolctl.problem import build_problem, load_goal, state_from_scene_or_trace
+        from symbolctl.problem import build_problem, initial_scene, load_goal
 
-        state = state_from_scene_or_trace(problem_scene, cfg)
+        state, _ = initial_scene(problem_scene, cfg)
         problem_text = pddl.problem_pddl(build_problem(domain, cfg, state, load_goal(goal, cfg)), domain)
     graph_obj = None
     if graph is not None:
@@ -356,10 +356,103 @@ def learn_skill_command(
                           + " | ".join(", ".join(graph_obj.labels.get(n, n) for n in g) for g in graph_obj.components()))
 
 
-@app.command("plan")
-def plan_command() -> None:
-    """Plan with Fast Downward and write a waypoint plan (not built yet)."""
-    _not_built("plan", "see the plan issue")
+@app.command(
+    "plan",
+    epilog="Examples:\n\n"
+    "  symbolctl plan scene.yaml --library domains/machine_tending --goal configs/machine_tending.goal.yaml "
+    "-c configs/machine_tending.yaml -o plan.yaml\n\n"
+    "  symbolctl plan run.mcap --at 12.5 --library domains/machine_tending --goal goal.yaml -c config.yaml --json\n\n"
+    "  symbolctl plan scene.yaml ... --engine up:pyperplan --validate",
+)
+def plan_command(
+    scene: Path = typer.Argument(..., help="The initial scene: a scene .yaml, a trace .jsonl (its last state) "
+                                 "or an MCAP log."),
+    library: Path = typer.Option(..., "--library", "-l", help="Skill library directory (skills.yaml, domain.pddl)."),
+    goal: Path = typer.Option(..., "--goal", "-g", help="Goal file (YAML): predicates, or a goal scene."),
+    config: Path = typer.Option(..., "--config", "-c", help="The relations config."),
+    output: Path = typer.Option(Path("plan.yaml"), "--output", "-o", help="The waypoint plan; problem.pddl "
+                                "is written beside it."),
+    at: Optional[float] = typer.Option(None, "--at", help="MCAP scene: seconds from its start (default: its end)."),
+    alias: Optional[str] = typer.Option(None, "--alias", help="Fast Downward alias (default seq-opt-lmcut: "
+                                        "A* with LM-cut, optimal)."),
+    search: Optional[str] = typer.Option(None, "--search", help="A raw Fast Downward --search string."),
+    engine: Optional[str] = typer.Option(None, "--engine", help="up:NAME runs a unified-planning engine instead."),
+    translate_time_limit: Optional[float] = typer.Option(None, "--translate-time-limit", help="Seconds."),
+    search_time_limit: Optional[float] = typer.Option(None, "--search-time-limit", help="Seconds."),
+    memory_limit: Optional[int] = typer.Option(None, "--memory-limit", help="MiB for the search."),
+    validate: bool = typer.Option(False, "--validate", help="Check the plan with unified-planning's validator."),
+    as_json: bool = typer.Option(False, "--json", help="Print a summary as JSON."),
+) -> None:
+    """Plan with Fast Downward from a scene to a goal, and write the waypoint plan for the arm.
+
+    Exit 0 with a plan, 3 when the goal cannot be reached (with a diagnosis: which goal
+    predicates no skill reaches, and which groups of symbols no skill connects), 2 on errors.
+    """
+    import time
+
+    t_start = time.perf_counter()
+    from symbolctl import display, pddl
+    from symbolctl.errors import NoPlanError
+    from symbolctl.files import write_atomic
+    from symbolctl.planning import TaskPlanner, waypoint_plan, write_plan
+    from symbolctl.problem import initial_scene, load_goal
+    from symbolctl.skills import load_library
+
+    cfg = _load_config(config)
+    lib = load_library(library)
+    options = {"alias": alias, "search": search, "translate_time_limit": translate_time_limit,
+               "search_time_limit": search_time_limit, "memory_limit_mb": memory_limit}
+    planner = TaskPlanner(lib, cfg, **{k: v for k, v in options.items() if v is not None})
+    state, poses = initial_scene(scene, cfg, at)
+    goal_atoms = load_goal(goal, cfg)
+    problem_path = output.with_name("problem.pddl")
+    try:
+        problem = planner.problem(state, goal_atoms)
+        problem_text = pddl.problem_pddl(problem, planner.domain)
+        if engine is not None:
+            if not engine.startswith("up:"):
+                raise typer.BadParameter("--engine takes up:NAME, e.g. up:pyperplan", param_hint="--engine")
+            from symbolctl.planner import plan_with_unified_planning
+
+            result = plan_with_unified_planning(planner.planner.domain_text, problem_text, engine[3:],
+                                                timeout=search_time_limit)
+        else:
+            result = planner.planner.plan_problem(problem)
+    except NoPlanError as exc:
+        diagnosis = planner.diagnose(state, goal_atoms)
+        if as_json:
+            print_json({"plan": None, "reason": str(exc), "diagnosis": diagnosis.describe()})
+        else:
+            typer.echo(f"no plan: {exc}", err=True)
+            for line in diagnosis.describe():
+                typer.echo(line, err=True)
+        raise typer.Exit(NoPlanError.exit_code)
+    validation = None
+    if validate:
+        from symbolctl.planner import validate_plan
+
+        ok, reason = validate_plan(planner.planner.domain_text, problem_text, result.actions)
+        validation = {"valid": ok, "reason": reason}
+    document = waypoint_plan(planner, result, state, goal_atoms, poses, library_path=str(library))
+    write_atomic(problem_path, problem_text)
+    write_plan(document, output)
+    total_ms = (time.perf_counter() - t_start) * 1e3
+    summary = {"plan_length": result.length, "optimal": result.optimal, "planner": result.planner,
+               "planner_ms": round(result.translate_ms + result.search_ms, 3), "total_ms": round(total_ms, 1),
+               "actions": document["actions"], "output": str(output), "problem": str(problem_path),
+               "validation": validation}
+    if as_json:
+        print_json(summary)
+    else:
+        out = display.console()
+        for i, action in enumerate(document["actions"], 1):
+            out.print(f"{i:3d}. {action}")
+        out.print(f"{result.length} steps ({'optimal' if result.optimal else 'not proven optimal'}, "
+                  f"{result.planner}), planner {summary['planner_ms']:.1f} ms; wrote {output} and {problem_path}")
+        if validation is not None:
+            out.print("validated by unified-planning" if validation["valid"] else f"INVALID: {validation['reason']}")
+    if validation is not None and not validation["valid"]:
+        raise typer.Exit(1)
 
 
 @app.command("replay")

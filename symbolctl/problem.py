@@ -132,31 +132,40 @@ def build_problem(domain: pddl.Domain, config: Config, state: Iterable[pddl.Atom
     return pddl.Problem(name=name, domain_name=domain.name, objects=objects(config), init=init, goal=goal)
 
 
-def state_from_scene_or_trace(path: str | os.PathLike[str], config: Config, at_s: float | None = None
-                              ) -> frozenset[pddl.Atom]:
-    """The symbolic state of a scene YAML, a trace (its last state), or an MCAP log (at `at_s`, default its end)."""
+def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | None = None
+                  ) -> tuple[frozenset[pddl.Atom], dict | None]:
+    """The symbolic state, and world poses where known, of a scene YAML, a trace or an MCAP log.
+
+    A scene YAML gives both. A trace (.jsonl) gives its last state, and the poses of its last
+    event. An MCAP log is grounded up to `at_s` seconds from its start (default: its end).
+    """
     from pathlib import Path
 
     from symbolctl import grounding, trace
+    from symbolctl.scene import load_scene
 
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix in (".yaml", ".yml"):
-        return grounding.ground_scene(path, config)
+        scene = load_scene(path, config)
+        return grounding.ground_scene(scene, config), scene
     if suffix == ".jsonl":
         tr = trace.read_trace(path)
         check_trace_config(tr, config, path)
-        states = tr.states()
-        if not states:
-            raise ConfigError(f"{path}: the trace has no states")
-        return states[-1][1]
-    if suffix == ".mcap":
+    elif suffix == ".mcap":
         tr = grounding.ground_log([path], config, end=at_s)
-        states = tr.states()
-        if not states:
-            raise ConfigError(f"{path}: no state could be grounded from the log")
-        return states[-1][1]
-    raise ConfigError(f"{path}: a scene is a .yaml scene, a .jsonl trace or an .mcap log")
+    else:
+        raise ConfigError(f"{path}: a scene is a .yaml scene, a .jsonl trace or an .mcap log")
+    states = tr.states()
+    if not states:
+        raise ConfigError(f"{path}: no symbolic state in it")
+    events = tr.events()
+    poses = None
+    if events:
+        import numpy as np
+
+        poses = {k: (np.asarray(p, dtype=float), np.asarray(q, dtype=float)) for k, (p, q) in events[-1].poses.items()}
+    return states[-1][1], poses
 
 
 def check_trace_config(tr, config: Config, path) -> None:

@@ -1,0 +1,199 @@
+"""Planning with a skill library: states to Fast Downward plans to waypoint plans for the arm.
+
+`TaskPlanner` is the in-process API `replay` calls after every skill: the domain is built and
+parsed once; each call grounds nothing from disk and starts only the `downward` search binary.
+
+Waypoint plan (`plan.yaml`), format `symbolctl-plan` version 1:
+
+```yaml
+format: symbolctl-plan
+version: 1
+config: {name: machine_tending, hash: ...}
+library: domains/machine_tending
+planner: {name: fast-downward seq-opt-lmcut, optimal: true, translate_ms: 3.1, search_ms: 8.2, total_ms: 11.9}
+initial_state: [[isInRelativeOrientation_59, Gripper, Workpiece], ...]
+goal: [[isInRelativePosition_0, MachineJaws, Workpiece], ...]
+actions: ["(reorient_p6_p0 gripper workpiece)", ...]   # as Fast Downward prints them
+steps:
+  - skill: reorient_p6_p0
+    arguments: [Gripper, Workpiece]
+    expected_state: [...]                              # the symbolic state after the step
+    waypoints:                                         # TCP poses in the world frame, in order
+      - {kind: grasp, reference: Workpiece, position: [x, y, z], orientation: [x, y, z, w], gripper: close}
+    expected_poses:                                    # where the entities the step moves end up
+      Workpiece: {position: [...], orientation: [...]}
+```
+
+Waypoints resolve through the reference entity's pose before the step: the observed scene for the
+first step, and for an entity an earlier step moved, its expected pose.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from symbolctl import pddl, so3
+from symbolctl.config import Config
+from symbolctl.diagnosis import Diagnosis, diagnose
+from symbolctl.errors import ConfigError, NoPlanError
+from symbolctl.files import dump_yaml, load_yaml, write_atomic
+from symbolctl.planner import Planner, PlanResult
+from symbolctl.problem import build_problem
+from symbolctl.skills import SkillLibrary, Waypoint
+
+PLAN_FORMAT = "symbolctl-plan"
+PLAN_VERSION = 1
+Pose = tuple[np.ndarray, np.ndarray]
+State = frozenset[pddl.Atom]
+
+
+class TaskPlanner:
+    """A skill library and a config, ready to plan from any state (no re-reading per call)."""
+
+    def __init__(self, library: SkillLibrary, config: Config, **planner_options: Any) -> None:
+        if library.config_hash != config.hash:
+            raise ConfigError(f"the library was learnt with config {library.config_name!r} (hash {library.config_hash}), "
+                              f"not {config.name!r} (hash {config.hash})")
+        self.library = library
+        self.config = config
+        self.domain = library.domain()
+        self.planner = Planner(self.domain, **planner_options)
+
+    def problem(self, state: Iterable[pddl.Atom], goal: Iterable[pddl.Atom]) -> pddl.Problem:
+        return build_problem(self.domain, self.config, state, goal)
+
+    def plan(self, state: Iterable[pddl.Atom], goal: Iterable[pddl.Atom]) -> PlanResult:
+        """A plan from `state` to `goal`; `NoPlanError` (with what cannot be reached) if there is none."""
+        return self.planner.plan_problem(self.problem(state, goal))
+
+    def diagnose(self, state: Iterable[pddl.Atom], goal: Iterable[pddl.Atom]) -> Diagnosis:
+        p = self.problem(state, goal)
+        return diagnose(self.domain, p.objects, p.init, p.goal)
+
+
+def apply_step(library: SkillLibrary, state: State, step: tuple[str, ...]) -> State:
+    """The symbolic state after a grounded step (its effects on `state`)."""
+    skill = library.skill(step[0])
+    _, add, delete = pddl.ground_action(skill.action, step[1:])
+    return (frozenset(state) - delete) | add
+
+
+def _compose(ref: Pose, local: Waypoint) -> Pose:
+    p_ref, q_ref = ref
+    q_local = np.asarray(local.orientation, dtype=np.float64)
+    p = p_ref + so3.rotate(q_ref, np.asarray(local.position, dtype=np.float64))
+    q = so3.canonical(so3.multiply(q_ref, q_local))[0]
+    return p, q
+
+
+def _pose_yaml(pose: Pose) -> dict[str, list[float]]:
+    return {"position": [round(float(v), 6) for v in pose[0]],
+            "orientation": [round(float(v), 6) for v in pose[1]]}
+
+
+def resolve_step(library: SkillLibrary, config: Config, step: tuple[str, ...], poses: Mapping[str, Pose]
+                 ) -> tuple[list[dict[str, Any]], dict[str, Pose]]:
+    """A step's waypoints in the world frame, and the poses it is expected to leave its entities in."""
+    skill = library.skill(step[0])
+    binding = dict(zip(skill.action.parameters, step[1:]))
+    binding[config.world.name] = config.world.name
+
+    def reference_pose(reference: str) -> Pose:
+        entity = binding.get(reference, reference)
+        if entity == config.world.name:
+            return np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0])
+        if entity not in poses:
+            raise ConfigError(f"step {step[0]}: no pose of {entity} to resolve its waypoints")
+        p, q = poses[entity]
+        return np.asarray(p, dtype=np.float64), np.asarray(q, dtype=np.float64)
+
+    waypoints = []
+    for w in skill.waypoints:
+        p, q = _compose(reference_pose(w.reference), w)
+        waypoints.append({"kind": w.kind, "reference": binding.get(w.reference, w.reference),
+                          **_pose_yaml((p, q)), "gripper": w.gripper})
+    moved: dict[str, Pose] = {}
+    if skill.object is not None and skill.object_final is not None:
+        moved[binding[skill.object]] = _compose(reference_pose(skill.object_final.reference), skill.object_final)
+    return waypoints, moved
+
+
+def waypoint_plan(planner: TaskPlanner, result: PlanResult, state: State, goal: Iterable[pddl.Atom],
+                  poses: Mapping[str, Pose] | None, library_path: str | None = None) -> dict[str, Any]:
+    """The plan as the `plan.yaml` document (see the module docstring)."""
+    lib, config = planner.library, planner.config
+    current = dict(poses or {})
+    initial = frozenset(state)
+    steps = []
+    for step in result.actions:
+        state = apply_step(lib, state, step)
+        entry: dict[str, Any] = {"skill": step[0], "arguments": list(step[1:]),
+                                 "expected_state": [list(a) for a in pddl.sorted_atoms(state)]}
+        if poses is not None:
+            waypoints, moved = resolve_step(lib, config, step, current)
+            current.update(moved)
+            entry["waypoints"] = waypoints
+            entry["expected_poses"] = {k: _pose_yaml(v) for k, v in sorted(moved.items())}
+        steps.append(entry)
+    return {
+        "format": PLAN_FORMAT, "version": PLAN_VERSION,
+        "config": {"name": config.name, "hash": config.hash},
+        "library": library_path,
+        "planner": {"name": result.planner, "optimal": result.optimal,
+                    "translate_ms": round(result.translate_ms, 3), "search_ms": round(result.search_ms, 3),
+                    "total_ms": round(result.total_ms, 3)},
+        "initial_state": [list(a) for a in pddl.sorted_atoms(initial)],
+        "goal": [list(a) for a in pddl.sorted_atoms(goal)],
+        "actions": ["(" + " ".join(a.lower() for a in step) + ")" for step in result.actions],
+        "steps": steps,
+    }
+
+
+@dataclass(frozen=True)
+class WaypointPlan:
+    """A `plan.yaml` read back."""
+
+    path: Path
+    data: dict[str, Any]
+
+    @property
+    def steps(self) -> list[dict[str, Any]]:
+        return self.data["steps"]
+
+    @property
+    def goal(self) -> frozenset[pddl.Atom]:
+        return frozenset(tuple(a) for a in self.data["goal"])
+
+    @property
+    def library(self) -> str | None:
+        return self.data.get("library")
+
+
+def write_plan(document: dict[str, Any], path: str | os.PathLike[str]) -> None:
+    write_atomic(path, dump_yaml(document))
+
+
+def read_plan(path: str | os.PathLike[str]) -> WaypointPlan:
+    doc = load_yaml(path)
+    data = doc.data
+    if not isinstance(data, dict) or data.get("format") != PLAN_FORMAT:
+        raise doc.error((), f"not a waypoint plan (expected format: {PLAN_FORMAT})")
+    if data.get("version") != PLAN_VERSION:
+        raise doc.error(("version",), f"unsupported version {data.get('version')!r} (this symbolctl reads {PLAN_VERSION})")
+    for key in ("config", "goal", "steps"):
+        if key not in data:
+            raise doc.error((), f"missing field {key!r}")
+    return WaypointPlan(Path(path), data)
+
+
+def no_plan_message(error: NoPlanError, diagnosis: Diagnosis | None) -> str:
+    lines = [str(error)]
+    if diagnosis is not None:
+        lines += diagnosis.describe()
+    return "\n".join(lines)
