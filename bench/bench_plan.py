@@ -90,7 +90,8 @@ def median_ms(samples: list[float]) -> float:
     return statistics.median(samples)
 
 
-def time_planner(planner: Planner, starts: list[int], repeats: int) -> tuple[list[float], list[int]]:
+def time_planner(planner: Planner, starts: list[int],
+                 repeats: int) -> tuple[list[float], list[int]]:
     times, lengths = [], []
     for _ in range(repeats):
         for pose in starts:

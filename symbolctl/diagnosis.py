@@ -1,11 +1,11 @@
 """Why there is no plan: delete-relaxed reachability, symbol graphs and breadth-first search.
 
-All three work on the grounded task: the actions of a `Domain` instantiated over the objects, keeping
-only the instances whose preconditions are reachable when delete effects are ignored (the same
-relaxation Fast Downward's translator grounds with). A goal atom outside that relaxed closure can
-never hold; a symbol graph (e.g. the workpiece orientations seen from the gripper, as in the
-paper's Fig. 7 and Fig. 10) shows which groups of symbols no skill connects, i.e. which skill the
-user has to teach (the paper's Test 3).
+Reachability works on the grounded task: the domain's actions instantiated over the objects,
+keeping the instances whose preconditions are reachable when delete effects are ignored (the
+relaxation Fast Downward's translator grounds with). A goal atom outside that closure can never
+hold. A symbol graph (e.g. the workpiece orientations seen from the gripper, the paper's Fig. 7
+and Fig. 10) is drawn over the whole library instead, reachable or not, and shows which groups of
+symbols no skill connects, i.e. which skill the user has to teach (the paper's Test 3).
 """
 
 from __future__ import annotations

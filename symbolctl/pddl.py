@@ -80,7 +80,7 @@ class Problem:
 
 
 def natural_key(text: str) -> tuple:
-    """Sort key that orders embedded numbers numerically (`_9` before `_16`, `?n2` before `?n10`)."""
+    """Sort key ordering embedded numbers numerically (`_9` < `_16`, `?n2` < `?n10`)."""
     return tuple(int(part) if part.isdigit() else part for part in _DIGITS.split(text))
 
 
@@ -96,6 +96,11 @@ def sorted_atoms(atoms: Iterable[Atom]) -> list[Atom]:
 
 def format_atom(atom: Atom) -> str:
     return "(" + " ".join(atom) + ")"
+
+
+def format_fact(atom: Atom) -> str:
+    """`pred(a, b)`: the notation of goal files and of the paper's semantic states."""
+    return f"{atom[0]}({', '.join(atom[1:])})"
 
 
 def ground_action(action: Action, args: Sequence[str]) -> tuple[frozenset[Atom], frozenset[Atom],

@@ -48,7 +48,8 @@ DEFAULT_ALIAS = "seq-opt-lmcut"
 TRANSLATORS = ("direct", "fast-downward")
 DEFAULT_TRANSLATOR = "direct"
 
-# driver/returncodes.py of the wheel; see https://www.fast-downward.org/latest/documentation/exit-codes/
+# driver/returncodes.py of the wheel, and
+# https://www.fast-downward.org/latest/documentation/exit-codes/
 _PLAN_FOUND = {0, 1, 2, 3}
 _NO_PLAN = {
     10: "the translator proved the task unsolvable",

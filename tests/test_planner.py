@@ -1,4 +1,4 @@
-"""Fast Downward in process: shortest plans (vs breadth-first search), validation, limits, errors."""
+"""Fast Downward in process: shortest plans (vs breadth-first search), validation, limits."""
 
 from __future__ import annotations
 
