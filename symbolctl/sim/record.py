@@ -1,0 +1,218 @@
+"""Recording the simulated cell as a ROS 2 MCAP: `/tf_static`, `/tf` and `/demo/events`.
+
+Layout (what `symbolctl ground` and Foxglove read):
+- `/tf_static` (`tf2_msgs/msg/TFMessage`): the transforms that never change, once at the start.
+- `/tf`: the arm's chain (world → base_link → link1 … link6 → tool0) every `tf_period` (100 Hz),
+  and the camera-estimated frames (world → workpiece, world → door_marker) every
+  `camera_period` (30 Hz), each sample stamped with the simulated time it was taken at.
+- `/demo/events` (`std_msgs/msg/String`): `start <skill>`, `stop`, `waypoint`, `grasp`, `release`.
+
+Times come from the simulated clock only (nanoseconds from `START_NS`), so the same run gives a
+byte-identical file. The file is written beside its destination and renamed when closed.
+
+The messages are CDR-encoded here (`tf_message_cdr`, `string_cdr`): byte for byte what
+mcap-ros2-support's encoder writes for the same schema text (a test checks it), about 20 times
+faster, which is most of the time of a recording.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import struct
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from types import TracebackType
+from typing import IO
+
+import numpy as np
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import CompressionType, Writer
+from mcap_ros2 import __version__ as MCAP_ROS2_VERSION
+
+from symbolctl.files import atomic_path
+
+START_NS = 1_700_000_000 * 10**9  # 2023-11-14: any fixed instant; players show it as a date
+
+TF_SCHEMA = "tf2_msgs/msg/TFMessage"
+STRING_SCHEMA = "std_msgs/msg/String"
+
+# The message definitions as ROS 2 (rosbag2) stores them: the type, then each nested type.
+_SEP = "=" * 80
+TF_MSGDEF = f"""geometry_msgs/TransformStamped[] transforms
+
+{_SEP}
+MSG: geometry_msgs/TransformStamped
+std_msgs/Header header
+string child_frame_id
+Transform transform
+
+{_SEP}
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+
+{_SEP}
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+
+{_SEP}
+MSG: geometry_msgs/Transform
+Vector3 translation
+Quaternion rotation
+
+{_SEP}
+MSG: geometry_msgs/Vector3
+float64 x
+float64 y
+float64 z
+
+{_SEP}
+MSG: geometry_msgs/Quaternion
+float64 x 0
+float64 y 0
+float64 z 0
+float64 w 1
+"""
+STRING_MSGDEF = "string data\n"
+
+Transform = tuple[str, str, np.ndarray, np.ndarray]  # parent, child, translation, quaternion x y z w
+
+
+class TfRecorder:
+    """Writes TF samples and events to an MCAP at `path` (atomically, on `close`).
+
+    Use as a context manager, or call `close()`; on an exception inside the `with` block the
+    partial file is discarded.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], tf_rate: float = 100.0, camera_rate: float = 30.0) -> None:
+        self.path = Path(path)
+        self.tf_period_ns = int(round(1e9 / tf_rate))
+        self.camera_period_ns = int(round(1e9 / camera_rate))
+        self._atomic = atomic_path(self.path)
+        tmp = self._atomic.__enter__()
+        self._file: IO[bytes] = open(tmp, "wb")
+        self._writer = Writer(self._file, compression=CompressionType.ZSTD)
+        self._writer.start(profile="ros2", library=f"symbolctl.sim (mcap-ros2-support {MCAP_ROS2_VERSION} layout)")
+        self._channels: dict[str, int] = {}
+        self._schemas = {
+            TF_SCHEMA: self._writer.register_schema(TF_SCHEMA, SchemaEncoding.ROS2, TF_MSGDEF.encode()),
+            STRING_SCHEMA: self._writer.register_schema(STRING_SCHEMA, SchemaEncoding.ROS2, STRING_MSGDEF.encode()),
+        }
+        self._next_tf: int | None = None
+        self._next_camera: int | None = None
+        self._last_tf: int | None = None
+        self._closed = False
+        self.messages = 0
+
+    def __enter__(self) -> TfRecorder:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self.abort()
+
+    def sample(self, t_ns: int, static: Callable[[], Sequence[Transform]], arm: Callable[[], Sequence[Transform]],
+               camera: Callable[[], Sequence[Transform]], force: bool = False) -> None:
+        """Publish what is due at simulated time `t_ns` (nanoseconds since `START_NS`).
+
+        The transforms are given as functions, called only when due (so camera noise is drawn
+        only for the samples written).
+
+        Args:
+            t_ns: the simulated time; calls must not go back in time.
+            static: the static transforms, written once, at the first call.
+            arm: the arm chain, written when its period is due or when `force` is set.
+            camera: the camera-estimated transforms, written when their period is due.
+            force: publish the arm chain now (an event is about to be stamped with this time).
+        """
+        if self._next_tf is None or self._next_camera is None:
+            self._write(TF_SCHEMA, "/tf_static", t_ns, static())
+            self._next_tf = self._next_camera = t_ns
+        if (force and t_ns != self._last_tf) or t_ns >= self._next_tf:
+            self._write(TF_SCHEMA, "/tf", t_ns, arm())
+            self._last_tf = t_ns
+            while self._next_tf <= t_ns:
+                self._next_tf += self.tf_period_ns
+        if t_ns >= self._next_camera:
+            frames = camera()
+            if frames:
+                self._write(TF_SCHEMA, "/tf", t_ns, frames)
+            while self._next_camera <= t_ns:
+                self._next_camera += self.camera_period_ns
+
+    def event(self, t_ns: int, text: str) -> None:
+        """Publish a demonstration event (`start <skill>`, `stop`, `waypoint`, `grasp`, `release`)."""
+        self._add("/demo/events", STRING_SCHEMA, t_ns, string_cdr(text))
+
+    def close(self) -> None:
+        """Finish the MCAP and move it onto `path`."""
+        if self._closed:
+            return
+        self._closed = True
+        self._writer.finish()
+        self._file.close()
+        os.chmod(self._file.name, 0o644)  # the temp file is private; the recording is not
+        self._atomic.__exit__(None, None, None)
+
+    def abort(self) -> None:
+        """Drop the partial file."""
+        if self._closed:
+            return
+        self._closed = True
+        with contextlib.suppress(Exception):
+            self._file.close()
+        err = RuntimeError("recording aborted")
+        with contextlib.suppress(RuntimeError):
+            self._atomic.__exit__(RuntimeError, err, None)
+
+    def _write(self, schema: str, topic: str, t_ns: int, transforms: Sequence[Transform]) -> None:
+        self._add(topic, schema, t_ns, tf_message_cdr(START_NS + t_ns, transforms))
+
+    def _add(self, topic: str, schema: str, t_ns: int, data: bytes) -> None:
+        channel = self._channels.get(topic)
+        if channel is None:
+            channel = self._writer.register_channel(topic, MessageEncoding.CDR, self._schemas[schema])
+            self._channels[topic] = channel
+        stamp = START_NS + t_ns
+        self._writer.add_message(channel, log_time=stamp, data=data, publish_time=stamp, sequence=self.messages)
+        self.messages += 1
+
+
+_CDR_HEADER = b"\x00\x01\x00\x00"  # little-endian plain CDR
+
+
+def _cdr_string(out: bytearray, text: str) -> None:
+    """A CDR string (length with the NUL, bytes, NUL), aligned to 4 relative to the payload."""
+    out.extend(b"\x00" * (-(len(out) - 4) % 4))
+    raw = text.encode()
+    out.extend(struct.pack("<I", len(raw) + 1))
+    out.extend(raw)
+    out.append(0)
+
+
+def tf_message_cdr(stamp_ns: int, transforms: Sequence[Transform]) -> bytes:
+    """The CDR bytes of a `tf2_msgs/msg/TFMessage` whose transforms all carry `stamp_ns`."""
+    sec, nanosec = divmod(stamp_ns, 10**9)
+    out = bytearray(_CDR_HEADER)
+    out.extend(struct.pack("<I", len(transforms)))
+    for parent, child, p, q in transforms:
+        out.extend(b"\x00" * (-(len(out) - 4) % 4))
+        out.extend(struct.pack("<iI", sec, nanosec))
+        _cdr_string(out, parent)
+        _cdr_string(out, child)
+        out.extend(b"\x00" * (-(len(out) - 4) % 8))
+        out.extend(struct.pack("<7d", p[0], p[1], p[2], q[0], q[1], q[2], q[3]))
+    return bytes(out)
+
+
+def string_cdr(text: str) -> bytes:
+    """The CDR bytes of a `std_msgs/msg/String`."""
+    out = bytearray(_CDR_HEADER)
+    _cdr_string(out, text)
+    return bytes(out)

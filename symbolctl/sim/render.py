@@ -1,0 +1,83 @@
+"""Offscreen PNG snapshots of the cell (MuJoCo's renderer on EGL, OSMesa or GLFW, as MUJOCO_GL says).
+
+Where no GL backend works, `NoGLBackendError` says why, so a caller can report "skipped: no GL
+backend" and carry on.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+import zlib
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from symbolctl.errors import SymbolctlError
+from symbolctl.files import write_atomic
+
+# A view of the whole cell from the front left, above the table.
+CAMERA_LOOKAT = (0.32, 0.12, 0.22)
+CAMERA_DISTANCE = 1.9
+CAMERA_AZIMUTH = -150.0
+CAMERA_ELEVATION = -28.0
+
+
+class NoGLBackendError(SymbolctlError):
+    """No OpenGL backend could be set up for offscreen rendering."""
+
+
+class Snapshotter:
+    """Renders frames of a model; the GL context is made at the first frame and kept."""
+
+    def __init__(self, model: mujoco.MjModel, width: int = 640, height: int = 480) -> None:
+        self.model = model
+        self.width = width
+        self.height = height
+        self._renderer: Any = None
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        self.camera.lookat[:] = CAMERA_LOOKAT
+        self.camera.distance = CAMERA_DISTANCE
+        self.camera.azimuth = CAMERA_AZIMUTH
+        self.camera.elevation = CAMERA_ELEVATION
+
+    def image(self, data: mujoco.MjData) -> np.ndarray:
+        """The current frame as an (height, width, 3) uint8 array.
+
+        Raises:
+            NoGLBackendError: no GL backend (names `MUJOCO_GL` and the reason).
+        """
+        if self._renderer is None:
+            backend = os.environ.get("MUJOCO_GL", "default")
+            try:
+                self._renderer = mujoco.Renderer(self.model, self.height, self.width)
+            except Exception as exc:  # the backends fail in many ways: ImportError, FatalError, ...
+                reason = " ".join(str(exc).split()) or type(exc).__name__
+                raise NoGLBackendError(f"no GL backend for offscreen rendering (MUJOCO_GL={backend}): "
+                                       f"{reason}") from None
+        self._renderer.update_scene(data, camera=self.camera)
+        return np.asarray(self._renderer.render(), dtype=np.uint8)
+
+    def save(self, data: mujoco.MjData, path: str | os.PathLike[str]) -> None:
+        """Render the current frame into a PNG at `path` (atomically)."""
+        write_atomic(path, png_bytes(self.image(data)))
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def png_bytes(rgb: np.ndarray) -> bytes:
+    """A minimal, deterministic PNG (8-bit RGB, no filtering) of an (H, W, 3) uint8 image."""
+    rgb = np.ascontiguousarray(rgb, dtype=np.uint8)
+    h, w, _ = rgb.shape
+    raw = np.concatenate([np.zeros((h, 1), dtype=np.uint8), rgb.reshape(h, w * 3)], axis=1).tobytes()
+
+    def chunk(kind: bytes, body: bytes) -> bytes:
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+
+    header = struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
