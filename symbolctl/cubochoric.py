@@ -11,8 +11,8 @@ The cube → ball direction and the pyramid bookkeeping follow DAMASK's vectoris
 `Rotation.cu2ho` / `Rotation.ho2cu` (python/damask/_rotation.py) and orix's
 `orix/quaternion/_conversions.py::cu2ho_single`, which both transcribe the paper's Eqs. (16)–(20).
 Two steps are our own, for precision: the inverse of the square-to-disc step solves its angle in
-closed form with `arctan`/`arcsin` (DAMASK uses `arccos` of a ratio, which loses half the digits
-near a symmetry plane), and the homochoric radius → rotation angle step uses Newton's method on
+closed form through the half-angle tangent (DAMASK uses `arccos` of a ratio, which loses half
+the digits near a symmetry plane), and the homochoric radius → rotation angle step uses Newton's method on
 `ω − sin ω = 4|h|³/3` instead of EMsoft's 16-term polynomial fit (good to ~1e-10 only).
 
 Conventions: quaternions are x y z w (ROS order) and are first made canonical with
@@ -40,6 +40,7 @@ BALL_RADIUS = float((3 * PI / 4) ** (1 / 3))
 SC = float((PI / 6) ** (1 / 6))
 BETA = float(PI ** (5 / 6) / 6 ** (1 / 6) / 2)
 SQRT2 = float(np.sqrt(2.0))
+SQRT2_PLUS_1 = SQRT2 + 1.0
 PREF = float(BALL_RADIUS * 2 ** 0.25 / BETA)          # square → disc scale (forward)
 PREF_INV = float(BETA / (BALL_RADIUS * 2 ** 0.25))    # its inverse
 SQRT_6_PI = float(np.sqrt(6 / PI))
@@ -93,12 +94,16 @@ def homochoric_to_cube(h: np.ndarray) -> np.ndarray:
         # Ball → "sphere grid" cylinder-like coordinates: undo the Lambert step on the pyramid.
         k = np.where(rs > 0, np.sqrt(2.0 * rs / (rs + np.abs(z3))), 0.0)
         tx, ty = x3 * k, y3 * k
-        # Disc → square: with t the disc's slope, the square's angle u = (π/12)·(minor/major)
-        # solves √2·sin u − t·(√2·cos u − 1) = 0, i.e. u = arctan t − arcsin(t / √(2(1 + t²))).
+        # Disc → square: with t ∈ [−1, 1] the disc's slope, the square's angle
+        # u = (π/12)·(minor/major) solves √2·sin u = t·(√2·cos u − 1). In τ = tan(u/2) that is
+        # a quadratic whose stable root is τ = t / ((√2 + 1)(√2 + √(2 + t²))); then
+        # cos u = (1 − τ²)/(1 + τ²), with no loss of digits anywhere (|τ| ≤ tan(π/24)).
         major_x = np.abs(ty) <= np.abs(tx)
         t = np.where(major_x, ty / tx, tx / ty)
-        u = np.arctan(t) - np.arcsin(t / np.sqrt(2.0 * (1.0 + t * t)))
-        cu = np.cos(u)
+        tau = t / (SQRT2_PLUS_1 * (SQRT2 + np.sqrt(2.0 + t * t)))
+        tau2 = tau * tau
+        u = 2.0 * np.arctan(tau)
+        cu = (1.0 - tau2) / (1.0 + tau2)
         radius = np.sqrt(tx * tx + ty * ty)
         major = PREF_INV * radius * np.sqrt((SQRT2 - cu) / (3.0 - 2.0 * SQRT2 * cu))
         major = np.where(major_x, np.copysign(major, tx), np.copysign(major, ty))

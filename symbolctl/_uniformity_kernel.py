@@ -1,0 +1,294 @@
+"""Fused numba kernel for the Table 2 protocol: sample Haar rotations, map, bin, count.
+
+Imported only by `symbolctl.uniformity` (lazily), never on the planner's path: importing numba
+costs ~0.5 s.
+
+Sampling. Sample i of a run is a pure function of (seed, i). Its uniforms come from a
+counter-based generator: the SplitMix64 finaliser (Steele, Lea, Flood 2014; Java's
+SplittableRandom) of `stream_i + j·γ`, j = 1, 2, …, where `stream_i = mix(key(seed) + (i+1)·γ)`
+and γ is the golden-ratio increment. The quaternion is Marsaglia's (1972, "Choosing a point from
+the surface of a sphere", Ann. Math. Stat. 43) exact uniform point on S³: (x₁, x₂) and (x₃, x₄)
+uniform in the unit disc by rejection from the square, s₁, s₂ their squared norms,
+`q = (x₁, x₂, x₃·√((1−s₁)/s₂), x₄·√((1−s₁)/s₂))`. Uniform on S³ is the Haar measure on SO(3),
+the same law as normalised 4-D Gaussians (`so3.haar_random`) or Shoemake's method, but with no
+logarithm or trigonometry: ~2× faster than Shoemake here. Because each sample has its own
+stream, the counts do not depend on chunking or on the number of threads, and every partition
+of a run sees the same rotations.
+
+Mapping. The three maps repeat the numpy API operation by operation — `so3.canonical`,
+`so3.rotation_vector`, `so3.radial_stretch` and `cubochoric.to_cube` — so that a quaternion gets
+the same symbol here as from `symbols.orientation_symbol` (tests/test_uniformity.py checks it
+sample by sample). Change one, change the other.
+
+Binning. Exact `searchsorted(interior, x, side="right")` semantics (upper bin on ties): a
+lookup table over equal cells no wider than the narrowest bin gives a starting bin, then
+comparisons against the real boundaries move it to the right one. Each thread counts into its
+own histogram row.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+ROTATION_VECTOR, STRETCHED, CUBOCHORIC = 0, 1, 2
+"""Map kinds: v itself (sphere-grid), c = stretch(v), and the cubochoric cube."""
+
+_GAMMA = np.uint64(0x9E3779B97F4A7C15)
+_M1 = np.uint64(0xBF58476D1CE4E5B9)
+_M2 = np.uint64(0x94D049BB133111EB)
+_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
+_TO_UNIT = 1.0 / 9007199254740992.0  # 2^-53
+
+# cubochoric constants, the same float64 values as in symbolctl.cubochoric
+_SQRT2 = float(np.sqrt(2.0))
+_SQRT2_PLUS_1 = _SQRT2 + 1.0
+_BALL_RADIUS = float((3 * np.pi / 4) ** (1 / 3))
+_SC = float((np.pi / 6) ** (1 / 6))
+_BETA = float(np.pi ** (5 / 6) / 6 ** (1 / 6) / 2)
+_PREF_INV = float(_BETA / (_BALL_RADIUS * 2 ** 0.25))
+_SQRT_PI_6 = float(np.sqrt(np.pi / 6))
+_TWELVE_PI = 12 / np.pi
+_SERIES_BELOW = 0.25
+
+
+@nb.njit(inline="always")
+def _mix(z):
+    z = (z ^ (z >> _S30)) * _M1
+    z = (z ^ (z >> _S27)) * _M2
+    return z ^ (z >> _S31)
+
+
+def seed_key(seed: int) -> np.uint64:
+    """The stream key of a seed (any Python int; reduced modulo 2^64)."""
+    return np.uint64(_mix_py(int(seed) % (1 << 64)))
+
+
+def _mix_py(z: int) -> int:
+    mask = (1 << 64) - 1
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
+    return z ^ (z >> 31)
+
+
+@nb.njit(inline="always")
+def _uniform(stream, j):
+    """The j-th uniform on [0, 1) of a stream: 53 bits of SplitMix64(stream + j·γ)."""
+    return float(_mix(stream + np.uint64(j) * _GAMMA) >> _S11) * _TO_UNIT
+
+
+@nb.njit(inline="always")
+def _haar(key, i):
+    """Sample i: Marsaglia's uniform point on S³ from the counter stream of (key, i)."""
+    stream = _mix(key + (np.uint64(i) + np.uint64(1)) * _GAMMA)
+    j = 1
+    while True:
+        x1 = 2.0 * _uniform(stream, j) - 1.0
+        x2 = 2.0 * _uniform(stream, j + 1) - 1.0
+        j += 2
+        s1 = x1 * x1 + x2 * x2
+        if s1 < 1.0:
+            break
+    while True:
+        x3 = 2.0 * _uniform(stream, j) - 1.0
+        x4 = 2.0 * _uniform(stream, j + 1) - 1.0
+        j += 2
+        s2 = x3 * x3 + x4 * x4
+        if 0.0 < s2 < 1.0:
+            break
+    k = math.sqrt((1.0 - s1) / s2)
+    return x1, x2, x3 * k, x4 * k
+
+
+@nb.njit(inline="always")
+def _canonical(x, y, z, w):
+    # A select, not a branch: w < 0 is a coin flip, so a branch would mispredict half the time.
+    lead = x if x != 0 else (y if y != 0 else z)
+    f = -1.0 if (w < 0) | ((w == 0) & (lead < 0)) else 1.0
+    return x * f, y * f, z * f, w * f
+
+
+@nb.njit(inline="always")
+def _rotation_vector(x, y, z, w):
+    x, y, z, w = _canonical(x, y, z, w)
+    s = math.sqrt((x * x + y * y) + z * z)
+    theta = 2.0 * math.atan2(s, w)
+    scale = theta / s if s > 0 else 2.0
+    return x * scale, y * scale, z * scale
+
+
+@nb.njit(inline="always")
+def _stretch(vx, vy, vz):
+    n2 = math.sqrt((vx * vx + vy * vy) + vz * vz)
+    ninf = max(abs(vx), abs(vy), abs(vz))
+    if ninf > 0:
+        k = n2 / ninf
+        return vx * k, vy * k, vz * k
+    return 0.0, 0.0, 0.0
+
+
+@nb.njit(inline="always")
+def _omega_minus_sin(omega):
+    if omega < _SERIES_BELOW:
+        w2 = omega * omega
+        return omega * w2 / 6.0 * (1.0 - w2 / 20.0 * (1.0 - w2 / 42.0 * (1.0 - w2 / 72.0 * (1.0 - w2 / 110.0))))
+    return omega - math.sin(omega)
+
+
+@nb.njit(inline="always")
+def _cubochoric(x, y, z, w):
+    x, y, z, w = _canonical(x, y, z, w)
+    s = math.sqrt((x * x + y * y) + z * z)
+    omega = 2.0 * math.atan2(s, w)
+    f = np.cbrt(0.75 * _omega_minus_sin(omega))
+    k = f / s if s > 0 else 0.0
+    hx, hy, hz = x * k, y * k, z * k
+    ax, ay, az = abs(hx), abs(hy), abs(hz)
+    # pyramid: dominant axis last (z: (x, y, z); x: (y, z, x); y: (z, x, y))
+    if ax <= az and ay <= az:
+        p = 0
+        x3, y3, z3 = hx, hy, hz
+    elif ay <= ax and az <= ax:
+        p = 1
+        x3, y3, z3 = hy, hz, hx
+    else:
+        p = 2
+        x3, y3, z3 = hz, hx, hy
+    rs = math.sqrt((x3 * x3 + y3 * y3) + z3 * z3)
+    kk = math.sqrt(2.0 * rs / (rs + abs(z3))) if rs > 0 else 0.0
+    tx = x3 * kk
+    ty = y3 * kk
+    radius = math.sqrt(tx * tx + ty * ty)
+    major_x = abs(ty) <= abs(tx)
+    if radius == 0:
+        major = 0.0
+        minor = 0.0
+    else:
+        t = ty / tx if major_x else tx / ty
+        tau = t / (_SQRT2_PLUS_1 * (_SQRT2 + math.sqrt(2.0 + t * t)))
+        tau2 = tau * tau
+        u = 2.0 * math.atan(tau)
+        cu = (1.0 - tau2) / (1.0 + tau2)
+        major = _PREF_INV * radius * math.sqrt((_SQRT2 - cu) / (3.0 - 2.0 * _SQRT2 * cu))
+        major = math.copysign(major, tx) if major_x else math.copysign(major, ty)
+        minor = major * (_TWELVE_PI * u)
+    zc = (-rs if z3 < 0 else rs) * _SQRT_PI_6
+    if major_x:
+        a, b = major / _SC, minor / _SC
+    else:
+        a, b = minor / _SC, major / _SC
+    c = zc / _SC
+    if p == 0:
+        return a, b, c
+    if p == 1:
+        return c, a, b
+    return b, c, a
+
+
+@nb.njit(inline="always")
+def _map(kind, x, y, z, w):
+    if kind == CUBOCHORIC:
+        return _cubochoric(x, y, z, w)
+    vx, vy, vz = _rotation_vector(x, y, z, w)
+    if kind == STRETCHED:
+        return _stretch(vx, vy, vz)
+    return vx, vy, vz
+
+
+@nb.njit(inline="always")
+def _bin(value, edges, lut, lo, inv_cell):
+    # `edges` is [−inf, interior boundaries…, +inf] (n + 1 values): bin i is
+    # edges[i] ≤ value < edges[i + 1]. The table's guess is right or one off when no cell holds
+    # two boundaries (`lookup_table` sizes the cells so); one branch-free step each way fixes
+    # it, and the loop, almost never entered, keeps it exact whatever the rounding.
+    j = (value - lo) * inv_cell
+    j = min(max(j, 0.0), lut.shape[0] - 1.0)
+    i = lut[int(j)]
+    i += np.int64(value >= edges[i + 1])
+    i -= np.int64(value < edges[i])
+    while value >= edges[i + 1]:
+        i += 1
+    while value < edges[i]:
+        i -= 1
+    return i
+
+
+@nb.njit(inline="always")
+def _symbol(kind, x, y, z, w, edges, lut, lo, inv_cell, n):
+    cx, cy, cz = _map(kind, x, y, z, w)
+    ix = _bin(cx, edges, lut, lo, inv_cell)
+    iy = _bin(cy, edges, lut, lo, inv_cell)
+    iz = _bin(cz, edges, lut, lo, inv_cell)
+    return (ix * n + iy) * n + iz
+
+
+@nb.njit(parallel=True, cache=True)
+def count_haar(hist, key, start, count, kind, edges, lut, lo, inv_cell):
+    """Add the symbols of Haar samples start … start + count − 1 to `hist` (one row per block).
+
+    Rows are int32 to halve the cache footprint of 10^6-symbol histograms; callers keep
+    `count` below 2^31 and add the rows into int64 totals after each call.
+    """
+    n = edges.shape[0] - 1
+    blocks = hist.shape[0]
+    for blk in nb.prange(blocks):
+        a = start + (count * blk) // blocks
+        b = start + (count * (blk + 1)) // blocks
+        row = hist[blk]
+        for i in range(a, b):
+            x, y, z, w = _haar(key, i)
+            row[_symbol(kind, x, y, z, w, edges, lut, lo, inv_cell, n)] += 1
+
+
+@nb.njit(parallel=True, cache=True)
+def symbols_of(q, kind, edges, lut, lo, inv_cell):
+    """The symbol of each given quaternion (N, 4) x y z w, exactly as `count_haar` bins it."""
+    n = edges.shape[0] - 1
+    out = np.empty(q.shape[0], dtype=np.int64)
+    for i in nb.prange(q.shape[0]):
+        out[i] = _symbol(kind, q[i, 0], q[i, 1], q[i, 2], q[i, 3], edges, lut, lo, inv_cell, n)
+    return out
+
+
+@nb.njit(parallel=True, cache=True)
+def haar_quaternions(key, start, count):
+    """The kernel's Haar samples start … start + count − 1 as an array (count, 4), x y z w."""
+    out = np.empty((count, 4), dtype=np.float64)
+    for k in nb.prange(count):
+        x, y, z, w = _haar(key, start + k)
+        out[k, 0] = x
+        out[k, 1] = y
+        out[k, 2] = z
+        out[k, 3] = w
+    return out
+
+
+@dataclass(frozen=True)
+class Binning:
+    """A partition's per-axis binning in the kernel's form (see `_bin`)."""
+
+    edges: np.ndarray
+    lut: np.ndarray
+    lo: float
+    inv_cell: float
+
+
+def binning(bounds: np.ndarray, max_cells: int = 1 << 16) -> Binning:
+    """The kernel's binning for boundaries (n + 1 increasing values), same bins as `symbols.bin_index`.
+
+    Cells of the starting-bin table are no wider than the narrowest bin (when that fits in
+    `max_cells`), so each cell holds at most one boundary.
+    """
+    bounds = np.asarray(bounds, dtype=np.float64)
+    n = len(bounds) - 1
+    lo, hi = float(bounds[0]), float(bounds[-1])
+    narrowest = float(np.min(np.diff(bounds)))
+    cells = int(min(max_cells, max(n, np.ceil((hi - lo) / narrowest) + 1)))
+    inv_cell = cells / (hi - lo)
+    starts = lo + np.arange(cells) / inv_cell
+    lut = np.minimum(np.searchsorted(bounds[1:-1], starts, side="right"), n - 1).astype(np.int64)
+    edges = np.concatenate([[-np.inf], bounds[1:-1], [np.inf]])
+    return Binning(edges=edges, lut=lut, lo=lo, inv_cell=inv_cell)
