@@ -149,10 +149,10 @@ def main() -> None:
     rows = []
     direct_times, direct_lengths = time_planner(Planner(domain, translator="direct"), starts,
                                                 repeats)
-    rows.append(("symbolctl Planner, direct translator (default)", direct_times))
+    rows.append(("symbolctl Planner, --translator direct", direct_times))
     fd_times, fd_lengths = time_planner(Planner(domain, translator="fast-downward"), starts,
                                         repeats)
-    rows.append(("symbolctl Planner, Fast Downward translator", fd_times))
+    rows.append(("symbolctl Planner, Fast Downward translator (default)", fd_times))
     assert fd_lengths == direct_lengths
     for engine in ("fast-downward-opt", "fast-downward"):
         up_times, up_lengths = time_unified_planning(domain, starts, engine, max(1, repeats // 2))
@@ -168,9 +168,10 @@ def main() -> None:
         print(f"{name:52s} {med:10.1f} {max(times):8.1f} {baseline / med:12.1f}x")
         report["machine_tending"][name] = {"median_ms": round(med, 2),
                                            "max_ms": round(max(times), 2)}
-    target = median_ms(direct_times)
-    print(f"target: median <= 15 ms: {'met' if target <= 15 else 'NOT met'} ({target:.1f} ms; "
-          "the paper reports 150 ms)")
+    for label, times in (("default translator", fd_times), ("--translator direct", direct_times)):
+        target = median_ms(times)
+        print(f"target: median <= 15 ms with the {label}: {'met' if target <= 15 else 'NOT met'} "
+              f"({target:.1f} ms; the paper reports 150 ms)")
 
     proc = process_ms(3 if args.quick else 5)
     print(f"fresh process, import + one plan: median {median_ms(proc):.0f} ms")

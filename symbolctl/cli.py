@@ -376,6 +376,9 @@ def plan_command(
     alias: Optional[str] = typer.Option(None, "--alias", help="Fast Downward alias (default seq-opt-lmcut: "
                                         "A* with LM-cut, optimal)."),
     search: Optional[str] = typer.Option(None, "--search", help="A raw Fast Downward --search string."),
+    translator: str = typer.Option("fast-downward", "--translator", help="fast-downward (its translator, "
+                                   "in-process) or direct (symbolctl's SAS writer for its STRIPS subset: "
+                                   "faster, same plans)."),
     engine: Optional[str] = typer.Option(None, "--engine", help="up:NAME runs a unified-planning engine instead."),
     translate_time_limit: Optional[float] = typer.Option(None, "--translate-time-limit", help="Seconds."),
     search_time_limit: Optional[float] = typer.Option(None, "--search-time-limit", help="Seconds."),
@@ -400,7 +403,8 @@ def plan_command(
 
     cfg = _load_config(config)
     lib = load_library(library)
-    options = {"alias": alias, "search": search, "translate_time_limit": translate_time_limit,
+    options = {"alias": alias, "search": search, "translator": translator,
+               "translate_time_limit": translate_time_limit,
                "search_time_limit": search_time_limit, "memory_limit_mb": memory_limit}
     planner = TaskPlanner(lib, cfg, **{k: v for k, v in options.items() if v is not None})
     state, poses = initial_scene(scene, cfg, at)

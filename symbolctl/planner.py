@@ -46,7 +46,7 @@ from symbolctl.pddl import (Atom, Domain, Problem, check_problem, domain_pddl, f
 DEFAULT_SEARCH = "astar(lmcut())"
 DEFAULT_ALIAS = "seq-opt-lmcut"
 TRANSLATORS = ("direct", "fast-downward")
-DEFAULT_TRANSLATOR = "direct"
+DEFAULT_TRANSLATOR = "fast-downward"
 
 # driver/returncodes.py of the wheel, and
 # https://www.fast-downward.org/latest/documentation/exit-codes/
