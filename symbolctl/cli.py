@@ -459,10 +459,85 @@ def plan_command(
         raise typer.Exit(1)
 
 
-@app.command("replay")
-def replay_command() -> None:
-    """Replay a waypoint plan on the simulated arm (not built yet)."""
-    _not_built("replay", "see the replay issue")
+@app.command(
+    "replay",
+    epilog="Examples:\n\n"
+    "  symbolctl replay plan.yaml -c configs/machine_tending.yaml --record run.mcap --snapshots shots/\n\n"
+    "  symbolctl replay plan.yaml -c configs/machine_tending.yaml --perturb '1:workpiece=Pose 3' --json\n\n"
+    "  symbolctl replay plan.yaml -c configs/machine_tending.yaml --robot ~/mujoco_menagerie/universal_robots_ur5e/"
+    "ur5e.xml --tcp-site attachment_site",
+)
+def replay_command(
+    plan: Path = typer.Argument(..., help="The waypoint plan (plan.yaml from `symbolctl plan`)."),
+    config: Path = typer.Option(..., "--config", "-c", help="The relations config."),
+    library: Optional[Path] = typer.Option(None, "--library", "-l", help="Skill library (default: the plan's)."),
+    cell: Path = typer.Option(Path("demos/machine_tending/cell.yaml"), "--cell", help="The simulated cell."),
+    robot: Optional[Path] = typer.Option(None, "--robot", help="Another MJCF arm (root at the world origin)."),
+    tcp_site: Optional[str] = typer.Option(None, "--tcp-site", help="The TCP site of --robot."),
+    perturb: Optional[list[str]] = typer.Option(None, "--perturb", help="K:workpiece=POSE or K:door=open|closed: "
+                                                "a disturbance after step K (repeatable)."),
+    record: Optional[Path] = typer.Option(None, "--record", help="Record the run as ROS 2 /tf MCAP."),
+    snapshots: Optional[Path] = typer.Option(None, "--snapshots", help="Write a PNG after each step here."),
+    max_replans: int = typer.Option(5, "--max-replans", min=0, help="How many times to replan at most."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the camera noise and the IK restarts."),
+    as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
+) -> None:
+    """Execute a plan on the simulated arm, checking the world after each skill and replanning.
+
+    After every skill the scene is observed and grounded; on a mismatch with the state the plan
+    expected, the planner plans again from what is observed. Exit 0 only when the goal state is
+    observed at the end, 1 when it is not.
+    """
+    import dataclasses
+
+    from symbolctl import display
+    from symbolctl.planning import TaskPlanner, read_plan
+    from symbolctl.replay import Perturbation, replay, set_up_scene
+    from symbolctl.sim import Simulator, TfRecorder
+    from symbolctl.skills import load_library
+
+    cfg = _load_config(config)
+    waypoint_plan = read_plan(plan)
+    lib_dir = library or (Path(waypoint_plan.library) if waypoint_plan.library else None)
+    if lib_dir is None:
+        raise typer.BadParameter("the plan names no library: give --library", param_hint="--library")
+    planner = TaskPlanner(load_library(lib_dir), cfg)
+    perturbations = [Perturbation.parse(p) for p in perturb or []]
+    sim = Simulator.from_cell(cell, robot=robot, tcp_site=tcp_site, seed=seed)
+    poses = waypoint_plan.initial_poses()
+    if poses is not None:
+        set_up_scene(sim, cfg, poses)
+    err = display.console(stderr=True)
+    say = (lambda text: err.print(text)) if not as_json and err.is_terminal else None
+    try:
+        if record is not None:
+            with TfRecorder(record) as recorder:
+                sim.recorder = recorder
+                result = replay(planner, sim, waypoint_plan.actions, waypoint_plan.goal, perturbations=perturbations,
+                                max_replans=max_replans, snapshots=snapshots, progress=say)
+                sim.recorder = None
+        else:
+            result = replay(planner, sim, waypoint_plan.actions, waypoint_plan.goal, perturbations=perturbations,
+                            max_replans=max_replans, snapshots=snapshots, progress=say)
+    finally:
+        sim.close()
+    if as_json:
+        print_json({**result.to_dict(), "record": None if record is None else str(record)})
+    else:
+        out = display.console()
+        display.print_rows(out, [dataclasses.asdict(s) for s in result.steps],
+                           ["index", "skill", "arguments", "outcome", "planner_ms", "note"])
+        verdict = "goal reached" if result.success else "goal NOT reached"
+        out.print(f"{verdict} after {len([s for s in result.steps if s.skill != '(replan)'])} steps, "
+                  f"{result.replans} replans, {result.seconds:.1f} s")
+        if result.snapshot_note:
+            out.print(result.snapshot_note)
+        elif result.snapshots:
+            out.print(f"{len(result.snapshots)} snapshots in {snapshots}")
+        if record is not None:
+            out.print(f"recorded {record}")
+    if not result.success:
+        raise typer.Exit(1)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -12,6 +12,7 @@ config: {name: machine_tending, hash: ...}
 library: domains/machine_tending
 planner: {name: fast-downward seq-opt-lmcut, optimal: true, translate_ms: 3.1, search_ms: 8.2, total_ms: 11.9}
 initial_state: [[isInRelativeOrientation_59, Gripper, Workpiece], ...]
+initial_poses: {Workpiece: {position: [...], orientation: [...]}, ...}   # the scene planned from
 goal: [[isInRelativePosition_0, MachineJaws, Workpiece], ...]
 actions: ["(reorient_p6_p0 gripper workpiece)", ...]   # as Fast Downward prints them
 steps:
@@ -149,6 +150,7 @@ def waypoint_plan(planner: TaskPlanner, result: PlanResult, state: State, goal: 
                     "translate_ms": round(result.translate_ms, 3), "search_ms": round(result.search_ms, 3),
                     "total_ms": round(result.total_ms, 3)},
         "initial_state": [list(a) for a in pddl.sorted_atoms(initial)],
+        "initial_poses": None if poses is None else {k: _pose_yaml(v) for k, v in sorted(poses.items())},
         "goal": [list(a) for a in pddl.sorted_atoms(goal)],
         "actions": ["(" + " ".join(a.lower() for a in step) + ")" for step in result.actions],
         "steps": steps,
@@ -173,6 +175,17 @@ class WaypointPlan:
     @property
     def library(self) -> str | None:
         return self.data.get("library")
+
+    @property
+    def actions(self) -> list[tuple[str, ...]]:
+        return [(s["skill"], *s["arguments"]) for s in self.steps]
+
+    def initial_poses(self) -> dict[str, Pose] | None:
+        poses = self.data.get("initial_poses")
+        if poses is None:
+            return None
+        return {k: (np.asarray(v["position"], dtype=np.float64), np.asarray(v["orientation"], dtype=np.float64))
+                for k, v in poses.items()}
 
 
 def write_plan(document: dict[str, Any], path: str | os.PathLike[str]) -> None:

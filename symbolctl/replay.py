@@ -1,0 +1,224 @@
+"""Replaying a waypoint plan on the simulated arm, with the paper's replanning strategy.
+
+After every skill the arm is back at its scan pose; the scene is observed (the camera's estimates,
+with their noise), grounded with the same config, and compared with the state the plan expected.
+On a mismatch (an execution failure, an external disturbance) the planner plans again from what
+is observed, up to `max_replans` times. A waypoint the arm cannot reach fails the step as on a
+real arm: the arm goes back to the scan pose and the planner takes it from there. The run
+succeeds only when the goal state is observed at the end.
+
+Before each step its waypoints are resolved through the reference entities' *observed* poses
+(the plan's precomputed world waypoints are what it expected to see).
+
+Perturbations (`--perturb`): `K:workpiece=Pose 3` puts the workpiece into stable pose "Pose 3"
+on the stand after step K (1-based), `K:door=open|closed` moves the door, `0:…` before the first.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from symbolctl import pddl, so3
+from symbolctl.config import Config
+from symbolctl.errors import ConfigError, NoPlanError, ReplayError
+from symbolctl.grounding import ground_scene
+from symbolctl.planning import TaskPlanner, apply_step, resolve_step
+
+Pose = tuple[np.ndarray, np.ndarray]
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    after_step: int
+    what: str
+    value: str
+
+    @staticmethod
+    def parse(spec: str) -> Perturbation:
+        try:
+            step, rest = spec.split(":", 1)
+            what, value = rest.split("=", 1)
+            after = int(step)
+        except ValueError:
+            raise ConfigError(f"--perturb {spec!r}: expected K:workpiece=POSE or K:door=open|closed") from None
+        what, value = what.strip(), value.strip()
+        if what not in ("workpiece", "door") or (what == "door" and value not in ("open", "closed")) or after < 0:
+            raise ConfigError(f"--perturb {spec!r}: expected K:workpiece=POSE or K:door=open|closed (K >= 0)")
+        return Perturbation(after, what, value)
+
+    def apply(self, sim: Any) -> None:
+        if self.what == "workpiece":
+            try:
+                sim.set_workpiece_pose(self.value)
+            except (KeyError, ValueError, ConfigError) as exc:
+                raise ConfigError(f"--perturb: {exc}") from None
+        else:
+            sim.set_door(self.value == "open")
+
+
+@dataclass
+class StepRecord:
+    index: int
+    skill: str
+    arguments: list[str]
+    outcome: str
+    expected_state: list[list[str]]
+    observed_state: list[list[str]]
+    planner_ms: float | None = None
+    note: str = ""
+
+
+@dataclass
+class ReplayResult:
+    success: bool
+    goal: list[list[str]]
+    final_state: list[list[str]]
+    steps: list[StepRecord] = field(default_factory=list)
+    replans: int = 0
+    perturbations: list[str] = field(default_factory=list)
+    snapshots: list[str] = field(default_factory=list)
+    snapshot_note: str | None = None
+    seconds: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+def observed_scene(sim: Any, config: Config) -> dict[str, Pose]:
+    """The config's entities' world poses as the robot perceives them now."""
+    frames = sim.scene()
+    scene = {}
+    for e in config.entities:
+        if e.frame not in frames:
+            raise ReplayError(f"the simulated cell has no frame {e.frame!r} for entity {e.name}")
+        p, q = frames[e.frame]
+        scene[e.name] = (np.asarray(p, dtype=np.float64), np.asarray(q, dtype=np.float64))
+    return scene
+
+
+def set_up_scene(sim: Any, config: Config, poses: dict[str, Pose]) -> None:
+    """Put the simulated workpiece and door where a plan's initial scene had them."""
+    cell = sim.cell
+    frame_of = {e.name: e.frame for e in config.entities}
+    by_frame = {frame_of[name]: pose for name, pose in poses.items() if name in frame_of}
+    if "door_marker" in by_frame:
+        p = np.asarray(by_frame["door_marker"][0])
+        sim.set_door(bool(np.linalg.norm(p - cell.door_open) < np.linalg.norm(p - cell.door_closed)))
+    if "workpiece" in by_frame:
+        p, q = (np.asarray(v, dtype=np.float64) for v in by_frame["workpiece"])
+        if np.linalg.norm(p - cell.jaws[0]) < 0.05:
+            sim.set_workpiece_in_jaws()
+            return
+        block = so3.multiply(q, so3.conjugate(cell.workpiece_frame))
+        angles = [so3.angle(so3.multiply(so3.conjugate(s.quaternion), block))[0] for s in cell.stable_poses]
+        sim.set_workpiece_pose(cell.stable_poses[int(np.argmin(angles))].name)
+
+
+def _atoms(state: frozenset) -> list[list[str]]:
+    return [list(a) for a in pddl.sorted_atoms(state)]
+
+
+def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goal: frozenset[pddl.Atom], *,
+           perturbations: Sequence[Perturbation] = (), max_replans: int = 5, snapshots: str | os.PathLike[str] | None = None,
+           progress: Callable[[str], None] | None = None) -> ReplayResult:
+    """Execute `steps` on `sim`, checking the observed state after each and replanning on a mismatch."""
+    t0 = time.perf_counter()
+    config, library = planner.config, planner.library
+    result = ReplayResult(success=False, goal=_atoms(goal), final_state=[],
+                          perturbations=[f"{p.after_step}:{p.what}={p.value}" for p in perturbations])
+    snap_dir = Path(snapshots) if snapshots is not None else None
+    if snap_dir is not None:
+        snap_dir.mkdir(parents=True, exist_ok=True)
+
+    def snapshot(name: str) -> None:
+        if snap_dir is None or result.snapshot_note is not None:
+            return
+        from symbolctl.sim import NoGLBackendError
+
+        try:
+            path = snap_dir / f"{name}.png"
+            sim.render(path)
+            result.snapshots.append(str(path))
+        except NoGLBackendError as exc:
+            result.snapshot_note = f"snapshots skipped: {exc}"
+
+    for p in perturbations:
+        if p.after_step == 0:
+            p.apply(sim)
+    sim.move_to_scan_pose()
+    scene = observed_scene(sim, config)
+    state = ground_scene(scene, config)
+    snapshot("00_start")
+    queue = list(steps)
+    done = 0
+    while True:
+        if not queue:
+            if goal <= state:
+                break
+            if result.replans >= max_replans:
+                break
+            queue, ms = _replan(planner, state, goal, result)
+            result.steps.append(StepRecord(done, "(replan)", [], "goal not observed: replanned", [], _atoms(state), ms))
+            if queue is None:
+                break
+            continue
+        step = queue.pop(0)
+        done += 1
+        expected = apply_step(library, state, step)
+        if progress is not None:
+            progress(f"step {done}: {step[0]}({', '.join(step[1:])})")
+        outcome, note = "ok", ""
+        try:
+            waypoints, _ = resolve_step(library, config, step, scene)
+            sim.execute_waypoints([{"pose": (np.asarray(w["position"]), np.asarray(w["orientation"])),
+                                    "gripper": w["gripper"], "label": w["kind"]} for w in waypoints])
+        except ReplayError as exc:
+            outcome, note = "failed", str(exc)
+            try:
+                sim.gripper("open")
+                sim.move_to_scan_pose()
+            except ReplayError as again:
+                raise ReplayError(f"step {done} ({step[0]}) failed and the arm cannot get back to the scan "
+                                  f"pose: {again}") from None
+        for p in perturbations:
+            if p.after_step == done:
+                p.apply(sim)
+        scene = observed_scene(sim, config)
+        state = ground_scene(scene, config)
+        snapshot(f"{done:02d}_{step[0]}")
+        record = StepRecord(done, step[0], list(step[1:]), outcome, _atoms(expected), _atoms(state), note=note)
+        result.steps.append(record)
+        if state != expected:
+            if outcome == "ok":
+                record.outcome = "unexpected state"
+            if goal <= state:
+                queue = []
+                continue
+            if result.replans >= max_replans:
+                record.note = (record.note + "; " if record.note else "") + f"no replans left ({max_replans})"
+                break
+            queue, record.planner_ms = _replan(planner, state, goal, result)
+            if queue is None:
+                record.note = (record.note + "; " if record.note else "") + "no plan from the observed state"
+                break
+    result.final_state = _atoms(state)
+    result.success = goal <= state
+    result.seconds = round(time.perf_counter() - t0, 3)
+    return result
+
+
+def _replan(planner: TaskPlanner, state: frozenset, goal: frozenset, result: ReplayResult
+            ) -> tuple[list[tuple[str, ...]] | None, float | None]:
+    result.replans += 1
+    try:
+        plan = planner.plan(state, goal)
+    except NoPlanError:
+        return None, None
+    return list(plan.actions), round(plan.translate_ms + plan.search_ms, 3)
