@@ -17,10 +17,10 @@ import numpy as np
 from symbolctl.errors import SymbolctlError
 from symbolctl.files import write_atomic
 
-# A view of the whole cell from the front left, above the table.
-CAMERA_LOOKAT = (0.32, 0.12, 0.22)
-CAMERA_DISTANCE = 1.9
-CAMERA_AZIMUTH = -150.0
+# A view of the whole cell from behind the robot on its right, above the table.
+CAMERA_LOOKAT = (0.3, 0.1, 0.25)
+CAMERA_DISTANCE = 1.8
+CAMERA_AZIMUTH = 55.0
 CAMERA_ELEVATION = -28.0
 
 

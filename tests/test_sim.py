@@ -1,0 +1,290 @@
+"""The simulated cell: IK, grasping, settling, the door, frames, recording format, snapshots."""
+
+from __future__ import annotations
+
+import re
+import zlib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap_ros2._dynamic import serialize_dynamic
+
+from symbolctl import so3
+from symbolctl.errors import ConfigError, ReplayError
+from symbolctl.sim import NoGLBackendError, Simulator
+from symbolctl.sim.cell import default_robot_path, rest_height
+from symbolctl.sim.record import STRING_MSGDEF, STRING_SCHEMA, TF_MSGDEF, TF_SCHEMA, string_cdr, tf_message_cdr
+
+ROOT = Path(__file__).resolve().parents[1]
+CELL = ROOT / "demos" / "machine_tending" / "cell.yaml"
+DOWN = np.array([1.0, 0.0, 0.0, 0.0])  # tool z pointing down (the scan pose's orientation)
+
+
+@pytest.fixture(scope="module")
+def base_sim() -> Simulator:
+    return Simulator.from_cell(CELL, seed=3)
+
+
+@pytest.fixture
+def sim(base_sim: Simulator) -> Simulator:
+    # A fresh simulator per test without recompiling the model.
+    return Simulator(base_sim.cell, base_sim.cm, seed=3)
+
+
+def _angle_deg(q1: np.ndarray, q2: np.ndarray) -> float:
+    return float(np.rad2deg(so3.angle(so3.multiply(so3.conjugate(q1), q2))[0]))
+
+
+def _tool(z: np.ndarray, y: np.ndarray) -> np.ndarray:
+    z = np.asarray(z, float) / np.linalg.norm(z)
+    y = np.asarray(y, float) - (np.asarray(y, float) @ z) * z
+    y /= np.linalg.norm(y)
+    return so3.from_matrix(np.stack([np.cross(y, z), y, z], axis=1))[0]
+
+
+def test_starts_at_the_scan_pose(sim: Simulator) -> None:
+    p, q = sim.frame_poses()["tcp"]
+    assert np.linalg.norm(p - sim.cell.scan_pose[0]) < 1e-3
+    assert _angle_deg(q, sim.cell.scan_pose[1]) < 0.5
+    assert sim.resting_pose() == "Pose 0" and sim.door == 0.0
+
+
+def test_ik_reaches_waypoints_within_tolerance(sim: Simulator) -> None:
+    targets = [((0.45, -0.2, 0.2), DOWN), ((0.3, 0.3, 0.4), _tool([1, 0, -1], [0, 1, 0])),
+               ((0.5, -0.1, 0.15), _tool([0, -1, -1], [1, 0, 0]))]
+    for p, q in targets:
+        sim.execute_waypoints([{"pose": (np.array(p), q), "gripper": None}])
+        tp, tq = sim.frame_poses()["tcp"]
+        assert np.linalg.norm(tp - p) < 1e-3
+        assert _angle_deg(tq, q) < 0.5
+    assert np.all(sim.q >= sim.ik.lower) and np.all(sim.q <= sim.ik.upper)
+
+
+def test_ik_is_deterministic(base_sim: Simulator) -> None:
+    target = (np.array([0.35, 0.25, 0.3]), _tool([1, 0, -1], [0, 1, 0]))
+    a = base_sim.ik.solve(*target, base_sim.q)
+    b = base_sim.ik.solve(*target, base_sim.q)
+    assert a.reached and np.array_equal(a.q, b.q)
+
+
+def test_unreachable_waypoint_fails_the_step_naming_it(sim: Simulator) -> None:
+    before = sim.q.copy()
+    with pytest.raises(ReplayError, match=r"waypoint 2/2 \(far away\): unreachable: \d+\.\d mm"):
+        sim.execute_waypoints([{"pose": (np.array([0.4, -0.2, 0.3]), DOWN), "gripper": None},
+                               {"pose": (np.array([1.3, 0.0, 0.3]), DOWN), "gripper": None, "label": "far away"}])
+    assert not np.array_equal(sim.q, before)  # it moved to the first waypoint, and stopped there
+    assert np.linalg.norm(sim.frame_poses()["tcp"][0] - [0.4, -0.2, 0.3]) < 1e-3
+
+
+def test_a_joint_limit_fails_the_step(tmp_path: Path) -> None:
+    # The same arm with the elbow limited to ±30°: the scan pose needs ~34°.
+    xml = default_robot_path().read_text()
+    xml = xml.replace('name="joint3" range="-2.7925 2.7925"', 'name="joint3" range="-0.35 0.35"')
+    robot = tmp_path / "a0509_stiff.xml"
+    robot.write_text(xml)
+    with pytest.raises(ReplayError, match=r"scan pose is unreachable.*at the limit of|scan pose is unreachable"):
+        Simulator.from_cell(CELL, robot=robot)
+    xml = default_robot_path().read_text().replace('name="joint3" range="-2.7925 2.7925"',
+                                                   'name="joint3" range="-1.2 1.2"')
+    robot.write_text(xml)
+    sim = Simulator.from_cell(CELL, robot=robot)
+    with pytest.raises(ReplayError, match=r"at the limit of joint3"):
+        sim.execute_waypoints([{"pose": (np.array([0.15, -0.1, 0.2]), DOWN), "gripper": None}])
+
+
+def test_grasp_moves_the_workpiece_rigidly_with_the_tcp(sim: Simulator) -> None:
+    centre = sim.block[0].copy()
+    tool = _tool([0, 0, -1], [0, 1, 0])
+    sim.execute_waypoints([{"pose": (centre + [0, 0, 0.08], tool), "gripper": None},
+                           {"pose": (centre, tool), "gripper": "close"}])
+    assert sim.held == "workpiece"
+    tcp0, wp0 = sim.frame_poses()["tcp"], sim.workpiece_pose()
+    turned = _tool([0, -1, -1], [1, 0, 0])
+    sim.execute_waypoints([{"pose": (centre + [0.05, 0.02, 0.15], turned), "gripper": None}])
+    tcp1, wp1 = sim.frame_poses()["tcp"], sim.workpiece_pose()
+    rel0 = so3.multiply(so3.conjugate(tcp0[1]), wp0[1])
+    rel1 = so3.multiply(so3.conjugate(tcp1[1]), wp1[1])
+    assert _angle_deg(rel0, rel1) < 1e-6
+    off0 = so3.rotate(so3.conjugate(tcp0[1]), wp0[0] - tcp0[0])
+    off1 = so3.rotate(so3.conjugate(tcp1[1]), wp1[0] - tcp1[0])
+    assert np.allclose(off0, off1, atol=1e-9)
+    assert np.linalg.norm(wp1[0] - centre - [0.05, 0.02, 0.15]) < 1e-3
+    assert sim.resting_pose() is None
+
+
+def test_closing_far_from_everything_grasps_nothing(sim: Simulator) -> None:
+    sim.execute_waypoints([{"pose": (np.array([0.3, -0.3, 0.3]), DOWN), "gripper": "close"}])
+    assert sim.held is None
+
+
+def test_release_settles_into_the_nearest_stable_pose(sim: Simulator) -> None:
+    cell = sim.cell
+    centre = sim.block[0].copy()
+    grasp = _tool([0, 0, -1], [1, 0, 0])
+    turn = so3.from_axis_angle(np.array([1.0, 0.0, 0.0]), np.deg2rad(78.0))  # nearest: Pose 2 (90° about x)
+    above = cell.stand_position + [0.01, -0.02, 0.10]
+    sim.execute_waypoints([{"pose": (centre, grasp), "gripper": "close"},
+                           {"pose": (above, so3.multiply(turn, grasp)), "gripper": "open"}])
+    assert sim.held is None
+    assert sim.resting_pose() == "Pose 2"
+    p, q = sim.block
+    assert _angle_deg(q, cell.stable_pose("Pose 2").quaternion) < 1e-6
+    assert p[2] == pytest.approx(cell.stand_top + rest_height(sim.cm.block_vertices, q))
+    assert np.allclose(p[:2], above[:2], atol=1e-3)  # it drops straight down
+
+
+def test_release_beside_the_stand_lands_on_the_table(sim: Simulator) -> None:
+    centre = sim.block[0].copy()
+    sim.execute_waypoints([{"pose": (centre, DOWN), "gripper": "close"},
+                           {"pose": (np.array([0.4, 0.0, 0.2]), DOWN), "gripper": "open"}])
+    assert sim.resting_pose() is None and not sim.in_jaws()
+    assert sim.block[0][2] == pytest.approx(rest_height(sim.cm.block_vertices, sim.block[1]))
+
+
+def test_jaws_capture_the_loadable_pose(sim: Simulator) -> None:
+    cell = sim.cell
+    tool = _tool([1, 0, -1], [0, 1, 0])
+    jaws = cell.jaws[0]
+    sim.set_door(True)
+    sim.execute_waypoints([{"pose": (sim.block[0].copy(), tool), "gripper": "close"},
+                           {"pose": (jaws - 0.25 * np.array([1, 0, -1]) / np.sqrt(2), tool), "gripper": None},
+                           {"pose": (jaws + [0.005, -0.004, 0.006], tool), "gripper": "open"}])
+    assert sim.in_jaws()
+    assert np.array_equal(sim.block[0], jaws)
+    assert _angle_deg(sim.block[1], cell.stable_pose("Pose 0").quaternion) < 1e-6
+
+
+def test_door_slides_along_its_rail_within_its_stroke(sim: Simulator) -> None:
+    cell = sim.cell
+    tool = _tool([1, 0, -1], [1, 0, 1])
+    handle = sim.handle_position()
+    sim.execute_waypoints([{"pose": (handle, tool), "gripper": "close"}])
+    assert sim.held == "door"
+    sim.execute_waypoints([{"pose": (handle + [0.0, 0.2, 0.0], tool), "gripper": None}])
+    assert sim.door_position() == pytest.approx(cell.door_closed + [0, 0.2, 0], abs=1e-6)
+    sim.execute_waypoints([{"pose": (handle + [-0.01, 0.46, 0.01], tool), "gripper": None}])  # past the stroke
+    assert sim.door == 1.0
+    assert np.allclose(sim.frame_poses()["door_marker"][0], cell.door_open)
+    sim.execute_waypoints([{"pose": (handle + [0.0, -0.1, 0.0], tool), "gripper": "open"}])
+    assert sim.door == 0.0 and sim.held is None
+    assert np.allclose(sim.frame_poses()["door_marker"][0], cell.door_closed)
+    sim.execute_waypoints([{"pose": (handle + [0.0, 0.2, 0.0], tool), "gripper": None}])
+    assert sim.door == 0.0  # released: moving the gripper no longer moves the door
+
+
+def test_every_stable_pose_the_jaws_and_the_handle_are_reachable_from_the_scan_pose(base_sim: Simulator) -> None:
+    cell = base_sim.cell
+    scan_q = base_sim.q
+    targets = []
+    for pose in cell.stable_poses:
+        centre = cell.stand_position + [0, 0, cell.stand_size[2] / 2 + rest_height(base_sim.cm.block_vertices,
+                                                                                  pose.quaternion)]
+        targets.append((pose.name, centre, DOWN))
+    targets.append(("jaws", cell.jaws[0], _tool([1, 0, -1], [0, 1, 0])))
+    for name, marker in (("closed handle", cell.door_closed), ("open handle", cell.door_open)):
+        targets.append((name, marker + cell.handle_offset, _tool([1, 0, -1], [1, 0, 1])))
+    for name, p, q in targets:
+        result = base_sim.ik.solve(p, q, scan_q)
+        assert result.reached, (name, result.position_error, result.angle_error)
+
+
+def test_frame_poses_and_scene(sim: Simulator) -> None:
+    frames = sim.frame_poses()
+    expected = {"world", "base_link", "link1", "link2", "link3", "link4", "link5", "link6", "tool0", "tcp",
+                "workpiece", "door_marker", "jaws"}
+    assert set(frames) == expected
+    for p, q in frames.values():
+        assert p.shape == (3,) and q.shape == (4,) and abs(np.linalg.norm(q) - 1) < 1e-9
+    # The tool flange and the TCP are 130 mm apart along the tool axis.
+    tool0, tcp = frames["tool0"], frames["tcp"]
+    assert np.allclose(tcp[0] - tool0[0], so3.rotate(tool0[1], np.array([0, 0, 0.13])), atol=1e-9)
+    # The camera's workpiece frame is the block's rotation composed with cell.yaml's frame offset.
+    assert _angle_deg(frames["workpiece"][1], sim.cell.workpiece_frame) < 1e-6  # Pose 0 = identity
+    scene = sim.scene()
+    assert set(scene) == {"world", "tcp", "workpiece", "door_marker", "jaws"}
+    errors = [np.linalg.norm(sim.scene()["workpiece"][0] - frames["workpiece"][0]) for _ in range(400)]
+    assert 0.6e-3 < float(np.sqrt(np.mean(np.square(errors)))) < 1.4e-3  # ~1 mm RMS
+    angles = [_angle_deg(sim.scene()["door_marker"][1], frames["door_marker"][1]) for _ in range(400)]
+    assert 0.3 < float(np.sqrt(np.mean(np.square(angles)))) < 0.7  # ~0.5° RMS
+    quiet = Simulator(sim.cell, sim.cm, noise=False).scene()
+    assert np.array_equal(quiet["workpiece"][0], frames["workpiece"][0])
+
+
+def test_noise_is_seeded(base_sim: Simulator) -> None:
+    a = Simulator(base_sim.cell, base_sim.cm, seed=11).scene()["workpiece"]
+    b = Simulator(base_sim.cell, base_sim.cm, seed=11).scene()["workpiece"]
+    c = Simulator(base_sim.cell, base_sim.cm, seed=12).scene()["workpiece"]
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    assert not np.array_equal(a[0], c[0])
+
+
+def test_set_workpiece_pose_accepts_names_and_rejects_unknown(sim: Simulator) -> None:
+    sim.set_workpiece_pose("p6")
+    assert sim.resting_pose() == "Pose 6"
+    sim.set_workpiece_pose("Pose 4")
+    assert sim.resting_pose() == "Pose 4"
+    with pytest.raises(ConfigError, match="no stable pose 'Pose 12'"):
+        sim.set_workpiece_pose("Pose 12")
+
+
+def test_cdr_encoding_matches_mcap_ros2() -> None:
+    encode_tf = serialize_dynamic(TF_SCHEMA, TF_MSGDEF)[TF_SCHEMA]
+    encode_str = serialize_dynamic(STRING_SCHEMA, STRING_MSGDEF)[STRING_SCHEMA]
+    transforms = [("world", "base_link", np.array([0.1, -0.2, 0.3]), np.array([0.0, 0.0, 0.0, 1.0])),
+                  ("link5", "link6", np.array([1e-9, 2.0, -3.5]), np.array([0.5, -0.5, 0.5, 0.5])),
+                  ("a", "abcdefg", np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))]
+    stamp = 1_700_000_012_345_678_901
+    sec, nanosec = divmod(stamp, 10**9)
+    msg = {"transforms": [{"header": {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": a},
+                           "child_frame_id": b,
+                           "transform": {"translation": dict(zip("xyz", map(float, p))),
+                                         "rotation": dict(zip("xyzw", map(float, q)))}}
+                          for a, b, p, q in transforms]}
+    assert tf_message_cdr(stamp, transforms) == encode_tf(msg)
+    for text in ("stop", "start reorient_p6_p1", ""):
+        assert string_cdr(text) == encode_str({"data": text})
+
+
+def test_bad_cell_and_robot_are_config_errors(tmp_path: Path) -> None:
+    text = CELL.read_text().replace("size: [0.06, 0.04, 0.03]", "size: [0.06, 0.04]")
+    bad = tmp_path / "cell.yaml"
+    bad.write_text(text)
+    with pytest.raises(ConfigError, match=re.escape(f"{bad}:") + r"\d+: workpiece\.size: expected a list of 3"):
+        Simulator.from_cell(bad)
+    with pytest.raises(ConfigError, match="no site named 'gripper_tip'"):
+        Simulator.from_cell(CELL, tcp_site="gripper_tip")
+    with pytest.raises(ConfigError, match="cannot load the robot MJCF"):
+        Simulator.from_cell(CELL, robot=tmp_path / "missing.xml")
+
+
+def test_render_one_frame(sim: Simulator, tmp_path: Path) -> None:
+    out = tmp_path / "frame.png"
+    try:
+        sim.render(out, width=160, height=120)
+    except NoGLBackendError as exc:
+        pytest.skip(f"skipped: no GL backend ({exc})")
+    finally:
+        sim.close()
+    data = out.read_bytes()
+    assert data.startswith(b"\x89PNG\r\n\x1a\n")
+    raw = zlib.decompress(data[data.index(b"IDAT") + 4:data.index(b"IEND") - 8])
+    image = np.frombuffer(raw, dtype=np.uint8).reshape(120, 1 + 160 * 3)[:, 1:].reshape(120, 160, 3)
+    assert image.std() > 10  # not a blank frame
+
+
+def test_another_arm_through_robot_and_tcp_site(tmp_path: Path) -> None:
+    # The built-in arm under other names stands in for a Menagerie checkout (UR5e, Panda).
+    xml = default_robot_path().read_text()
+    for old, new in (('"base_link"', '"base"'), ('"link1"', '"shoulder_link"'), ('"link6"', '"wrist_3_link"'),
+                     ('site name="tcp"', 'site name="gripper_tip"')):
+        xml = xml.replace(old, new)
+    robot = tmp_path / "other_arm.xml"
+    robot.write_text(xml)
+    sim = Simulator.from_cell(CELL, robot=robot, tcp_site="gripper_tip")
+    frames = sim.frame_poses()
+    assert {"base", "shoulder_link", "wrist_3_link", "tcp", "workpiece", "door_marker", "jaws"} <= set(frames)
+    assert "link1" not in frames
+    assert np.linalg.norm(frames["tcp"][0] - sim.cell.scan_pose[0]) < 1e-3
+    static = {(parent, child) for parent, child, _, _ in sim.static_transforms()}
+    assert ("world", "base") in static and ("tool0", "tcp") in static
