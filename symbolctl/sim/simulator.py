@@ -40,7 +40,6 @@ LOADABLE_TOLERANCE = np.deg2rad(20.0)  # rad: how far from the loadable pose the
 POSITION_NOISE = 1e-3    # m, RMS of the camera's position error
 ANGLE_NOISE = np.deg2rad(0.5)  # rad, RMS of the camera's orientation error
 
-CAMERA_FRAMES = ("workpiece", "door_marker")
 ENTITY_FRAMES = ("world", "tcp", "workpiece", "door_marker", "jaws")
 
 Waypoint = Mapping[str, Any]  # {"pose": (position, quaternion x y z w), "gripper": "open"|"close"|None, "label"?}
