@@ -18,7 +18,7 @@ test: $(STAMP)
 	$(PY) -m pytest
 
 demo: $(STAMP)
-	$(VENV)/bin/symbolctl evaluate-partition configs/machine_tending.yaml --examples configs/machine_tending.examples.yaml
+	$(PY) demos/machine_tending/run_demo.py
 
 bench: $(STAMP)
 	$(PY) bench/run.py

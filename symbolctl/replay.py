@@ -190,6 +190,7 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
         for p in perturbations:
             if p.after_step == done:
                 p.apply(sim)
+        sim.move_to_scan_pose()  # the scan routine: the Gripper relation is defined at the scan pose
         scene = observed_scene(sim, config)
         state = ground_scene(scene, config)
         snapshot(f"{done:02d}_{step[0]}")

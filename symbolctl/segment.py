@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from symbolctl.errors import TraceError
 from symbolctl.trace import Event, Pose, State, Trace
@@ -45,8 +46,9 @@ class Segment:
 
 
 def _source(trace: Trace) -> str:
+    """The recording's file names (not their directories: a library learnt elsewhere is the same)."""
     sources = trace.header.get("sources") or ["trace"]
-    return ", ".join(str(s) for s in sources)
+    return ", ".join(Path(str(s)).name for s in sources)
 
 
 def segment_by_events(trace: Trace, **_: object) -> list[Segment]:

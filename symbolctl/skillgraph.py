@@ -96,7 +96,7 @@ def skill_graph(library: SkillLibrary, config: Config, relation: Relation | None
         for x in deleted:
             for y in added:
                 arcs.append((x, y, skill.name))
-        if needed and not (deleted or added):
+        if needed and not (deleted and added):
             highlight.update(needed)
     ordered = sorted(nodes, key=lambda n: (pddl.natural_key((labels or {}).get(n, "~")), pddl.natural_key(n)))
     return SkillGraph(relation=pair, family=family, nodes=ordered, labels=dict(labels or {}),
@@ -146,8 +146,10 @@ def plot_skill_graph(graph: SkillGraph, path: str | os.PathLike[str]) -> None:
         ax.annotate("", xy=(x1, y1), xytext=(x0, y0),
                     arrowprops=dict(arrowstyle="-|>", color="0.3", lw=1.2, shrinkA=24, shrinkB=24,
                                     connectionstyle="arc3,rad=0.12"))
-        ax.text(x0 + 0.55 * (x1 - x0) - 0.05 * (y1 - y0), y0 + 0.55 * (y1 - y0) + 0.05 * (x1 - x0), name,
-                fontsize=7, color="0.25", ha="center", va="center")
+        # On the arc's bulge (arc3, rad 0.12 curves to the right of the direction of travel).
+        ax.text(x0 + 0.5 * (x1 - x0) + 0.06 * (y1 - y0), y0 + 0.5 * (y1 - y0) - 0.06 * (x1 - x0), name,
+                fontsize=7, color="0.25", ha="center", va="center",
+                bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
     for node, (x, y) in pos.items():
         ax.scatter([x], [y], s=2300, color=color[node], edgecolors="0.2", zorder=3)
         ax.text(x, y, _node_text(graph, node).replace("\\n", "\n"), ha="center", va="center", fontsize=9, zorder=4)

@@ -1,0 +1,207 @@
+"""The machine-tending demo, end to end, through the `symbolctl` command line (`make demo`).
+
+1. tune: the tuning report of configs/machine_tending.yaml with its labelled examples;
+2. record the scripted demonstrations on the simulated arm (reused when already there);
+3. ground each into a trace, and learn the skill library into domains/machine_tending/;
+4. for each of the 9 stable poses: plan from the observed scene and replay on the arm;
+5. a perturbed run that recovers by replanning (recorded, grounded again: goal reached?);
+6. the paper's Test 3 (a missing bridge skill: no plan, the diagnosis, then taught: solved) and
+   Test 4 (an added shortcut shortens the plan).
+
+    python demos/machine_tending/run_demo.py [--out out/machine_tending] [--library domains/machine_tending]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]
+sys.path.insert(0, str(HERE))
+
+import record_demos  # noqa: E402
+
+from symbolctl.config import load_config  # noqa: E402
+from symbolctl.diagnosis import shortest_plan_length_bfs  # noqa: E402
+from symbolctl.files import dump_yaml, write_atomic  # noqa: E402
+from symbolctl.planning import TaskPlanner  # noqa: E402
+from symbolctl.problem import load_goal  # noqa: E402
+from symbolctl.replay import observed_scene  # noqa: E402
+from symbolctl.sim import Simulator  # noqa: E402
+from symbolctl.skills import load_library  # noqa: E402
+
+CONFIG = ROOT / "configs/machine_tending.yaml"
+EXAMPLES = ROOT / "configs/machine_tending.examples.yaml"
+GOAL = ROOT / "configs/machine_tending.goal.yaml"
+CELL = HERE / "cell.yaml"
+SYMBOLCTL = [sys.executable, "-m", "symbolctl"]
+
+
+def say(text: str = "") -> None:
+    print(text, flush=True)
+
+
+def symbolctl(*args: Any, expect: tuple[int, ...] = (0,), quiet: bool = False) -> subprocess.CompletedProcess:
+    """Run one `symbolctl` command as a user would, showing it."""
+    argv = [str(a) for a in args]
+    shown = "symbolctl " + " ".join(shlex.quote(str(Path(a).relative_to(ROOT)) if a.startswith(str(ROOT)) else a)
+                                    for a in argv)
+    if not quiet:
+        say(f"$ {shown}")
+    proc = subprocess.run(SYMBOLCTL + argv, cwd=ROOT, capture_output=True, text=True)
+    if proc.returncode not in expect:
+        sys.stderr.write(proc.stdout + proc.stderr)
+        raise SystemExit(f"demo: `{shown}` exited {proc.returncode}")
+    return proc
+
+
+def scene_file(path: Path, pose: str, seed: int) -> Path:
+    """The scene the robot observes from its scan pose with the workpiece in `pose`, as a scene YAML."""
+    sim = Simulator.from_cell(CELL, seed=seed)
+    sim.set_workpiece_pose(pose)
+    sim.move_to_scan_pose()
+    config = load_config(CONFIG)
+    scene = observed_scene(sim, config)
+    data = {name: {"position": [round(float(v), 6) for v in p], "orientation": [round(float(v), 6) for v in q]}
+            for name, (p, q) in scene.items() if name != config.world.name}
+    write_atomic(path, f"# Observed from the scan pose, the workpiece in {pose} (simulated camera, seed {seed}).\n"
+                 + dump_yaml(data))
+    return path
+
+
+def learn(traces: list[Path], library: Path, *extra: Any) -> dict[str, Any]:
+    proc = symbolctl("learn-skill", *traces, "--config", CONFIG, "--out", library, *extra, "--json", quiet=True)
+    return json.loads(proc.stdout)
+
+
+def plan(scene: Path, library: Path, out: Path, expect: tuple[int, ...] = (0,)) -> tuple[int, dict[str, Any]]:
+    proc = symbolctl("plan", scene, "--library", library, "--goal", GOAL, "--config", CONFIG, "-o", out, "--json",
+                     expect=expect, quiet=True)
+    return proc.returncode, json.loads(proc.stdout)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "out/machine_tending")
+    parser.add_argument("--library", type=Path, default=ROOT / "domains/machine_tending")
+    args = parser.parse_args()
+    out, library = args.out.resolve(), args.library.resolve()
+    t_start = time.perf_counter()
+    config = load_config(CONFIG)
+
+    say("== 1. Tuning the partitions (the paper's Table 3, 9 stable poses, door open/closed)")
+    proc = symbolctl("evaluate-partition", CONFIG, "--examples", EXAMPLES, "--plot", out / "tuning.png", "--json")
+    report = json.loads(proc.stdout)
+    gripper = report["relations"][0]
+    say(f"   9 poses -> {len({e['orientation_symbol'] for e in gripper['examples']})} distinct symbols, "
+        f"min margin {min(e['orientation_margin_deg'] for e in gripper['examples']):.1f} deg, "
+        f"{len(report['errors'])} tuning errors, {len(report['warnings'])} warnings")
+
+    say("\n== 2. Recording the demonstrations on the simulated arm")
+    demos = out / "demos"
+    missing = [s for s in record_demos.SKILLS if not (demos / f"{s}.mcap").exists()]
+    if missing:
+        t = time.perf_counter()
+        record_demos.record_demos(demos, missing, CELL)
+        say(f"   recorded {len(missing)} demonstrations into {demos.relative_to(ROOT)} in {time.perf_counter() - t:.1f} s")
+    else:
+        say(f"   reusing the {len(record_demos.SKILLS)} demonstrations in {demos.relative_to(ROOT)}")
+
+    say("\n== 3. Grounding them and learning the skill library")
+    traces = {}
+    for skill in record_demos.SKILLS:
+        traces[skill] = out / "traces" / f"{skill}.jsonl"
+        symbolctl("ground", demos / f"{skill}.mcap", "--config", CONFIG, "-o", traces[skill], quiet=skill != "load")
+    result = learn(list(traces.values()), library, "--graph", out / "skill_graph.png", "--examples", EXAMPLES)
+    say(f"$ symbolctl learn-skill {out.relative_to(ROOT)}/traces/*.jsonl --config configs/machine_tending.yaml "
+        f"--out {library.relative_to(ROOT) if library.is_relative_to(ROOT) else library} --graph ...")
+    say(f"   {result['library_size']} skills: {', '.join(r['skill'] for r in result['skills'])}")
+
+    say("\n== 4. Planning and replaying from each of the 9 stable poses (goal: loaded, door closed)")
+    lib = load_library(library)
+    planner = TaskPlanner(lib, config)
+    goal = load_goal(GOAL, config)
+    rows = []
+    for i, pose in enumerate(p.name for p in Simulator.from_cell(CELL).cell.stable_poses):
+        scene = scene_file(out / "scenes" / f"pose_{i}.yaml", pose, seed=i)
+        plan_path = out / "plans" / f"pose_{i}.yaml"
+        _, summary = plan(scene, library, plan_path)
+        from symbolctl.problem import initial_scene
+
+        state, _ = initial_scene(scene, config)
+        problem = planner.problem(state, goal)
+        shortest = shortest_plan_length_bfs(planner.domain, problem.objects, problem.init, problem.goal)
+        proc = symbolctl("replay", plan_path, "--config", CONFIG, "--seed", i, "--json", expect=(0, 1), quiet=True)
+        replayed = json.loads(proc.stdout)
+        rows.append((pose, summary["plan_length"], summary["plan_length"] == shortest, summary["planner_ms"],
+                     replayed["success"], replayed["replans"]))
+    say(f"   {'start pose':10s} {'plan length':>11s} {'shortest (BFS)':>15s} {'planner ms':>11s} "
+        f"{'replay':>7s} {'replans':>8s}")
+    for pose, length, shortest, ms, ok, replans in rows:
+        say(f"   {pose:10s} {length:11d} {'yes' if shortest else 'NO':>15s} {ms:11.1f} "
+            f"{'success' if ok else 'FAILED':>7s} {replans:8d}")
+    successes = sum(r[4] for r in rows)
+    mean_ms = sum(r[3] for r in rows) / len(rows)
+    say(f"   {successes}/9 replays reached the goal; every plan shortest: {all(r[2] for r in rows)}; "
+        f"mean planner time {mean_ms:.1f} ms (the paper: 150 ms)")
+
+    say("\n== 5. A disturbance: after the first skill somebody puts the workpiece back in Pose 4")
+    run = out / "runs" / "perturbed.mcap"
+    proc = symbolctl("replay", out / "plans/pose_6.yaml", "--config", CONFIG, "--perturb", "1:workpiece=Pose 4",
+                     "--record", run, "--snapshots", out / "snapshots", "--json", expect=(0, 1))
+    perturbed = json.loads(proc.stdout)
+    say(f"   steps: {' -> '.join(s['skill'] for s in perturbed['steps'])}")
+    say(f"   {perturbed['replans']} replan(s); goal reached: {perturbed['success']}"
+        + (f"; {perturbed['snapshot_note']}" if perturbed.get("snapshot_note") else
+           f"; {len(perturbed['snapshots'])} snapshots in {(out / 'snapshots').relative_to(ROOT)}"))
+    proc = symbolctl("ground", run, "--config", CONFIG, "-o", out / "runs/perturbed.jsonl", "--json")
+    from symbolctl.trace import read_trace
+
+    final = read_trace(out / "runs/perturbed.jsonl").states()[-1][1]
+    say(f"   the recorded run, grounded again, ends in the goal state: {goal <= final}")
+
+    say("\n== 6. The paper's Test 3: a library missing the bridge between two parts of the graph")
+    test3 = out / "test3"
+    kept = [traces[s] for s in record_demos.SKILLS if s not in record_demos.TEST3_MISSING]
+    learn(kept, test3 / "library", "--graph", test3 / "skill_graph.png", "--examples", EXAMPLES)
+    code, diag = plan(out / "scenes/pose_1.yaml", test3 / "library", test3 / "plan.yaml", expect=(3,))
+    say(f"   from Pose 1: exit {code}, {diag['reason']}")
+    for line in diag["diagnosis"]:
+        say(f"     {line}")
+    say(f"   the user teaches {record_demos.TEST3_BRIDGE}:")
+    learn([traces[record_demos.TEST3_BRIDGE]], test3 / "library", "--library", test3 / "library")
+    _, solved = plan(out / "scenes/pose_1.yaml", test3 / "library", test3 / "plan.yaml")
+    say(f"   from Pose 1 now: {solved['plan_length']} steps: {' '.join(solved['actions'])}")
+
+    say("\n== 7. The paper's Test 4: an added skill shortens the plan")
+    test4 = out / "test4"
+    kept = [traces[s] for s in record_demos.SKILLS if s != record_demos.TEST4_SHORTCUT]
+    learn(kept, test4 / "library")
+    _, before = plan(out / "scenes/pose_4.yaml", test4 / "library", test4 / "plan.yaml")
+    learn([traces[record_demos.TEST4_SHORTCUT]], test4 / "library", "--library", test4 / "library")
+    _, after = plan(out / "scenes/pose_4.yaml", test4 / "library", test4 / "plan.yaml")
+    say(f"   from Pose 4: {before['plan_length']} steps; after teaching {record_demos.TEST4_SHORTCUT}: "
+        f"{after['plan_length']} steps")
+
+    say(f"\nDone in {time.perf_counter() - t_start:.0f} s. Files:")
+    say(f"   skill library      {library.relative_to(ROOT) if library.is_relative_to(ROOT) else library}/"
+        "{skills.yaml, domain.pddl}")
+    for label, path in (("skill graph", out / "skill_graph.png"), ("tuning plot", out / "tuning.png"),
+                        ("Test 3 graph", test3 / "skill_graph.png"), ("demonstrations", demos),
+                        ("traces", out / "traces"), ("plans", out / "plans"), ("perturbed run", run),
+                        ("snapshots", out / "snapshots")):
+        say(f"   {label:18s} {path.relative_to(ROOT)}")
+    ok = successes == 9 and all(r[2] for r in rows) and perturbed["success"] and code == 3
+    ok = ok and after["plan_length"] < before["plan_length"]
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

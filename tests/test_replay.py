@@ -1,0 +1,140 @@
+"""The whole pipeline on the simulated cell: recorded demos → traces → library → plans → replays.
+
+The demonstrations are recorded once per test session by the real recorder (demos/), grounded by
+`ground_log`, learnt by `learn_skill`: what `make demo` does, without the command-line processes.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from symbolctl.cli import main
+from symbolctl.config import load_config
+from symbolctl.diagnosis import shortest_plan_length_bfs
+from symbolctl.grounding import ground_log, ground_scene
+from symbolctl.learn import learn_skill
+from symbolctl.planner import validate_plan
+from symbolctl.planning import TaskPlanner, read_plan, waypoint_plan, write_plan
+from symbolctl.problem import load_goal
+from symbolctl.replay import Perturbation, observed_scene, replay, set_up_scene
+from symbolctl.segment import segment
+from symbolctl.sim import Simulator, TfRecorder
+from symbolctl.skills import SkillLibrary, add_skill, library_to_yaml, save_library
+from symbolctl import pddl
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "demos/machine_tending"))
+import record_demos  # noqa: E402
+
+CONFIG = load_config(ROOT / "configs/machine_tending.yaml")
+GOAL = load_goal(ROOT / "configs/machine_tending.goal.yaml", CONFIG)
+CELL = ROOT / "demos/machine_tending/cell.yaml"
+POSES = [f"Pose {i}" for i in range(9)]
+
+
+@pytest.fixture(scope="session")
+def library(tmp_path_factory) -> SkillLibrary:
+    demos = tmp_path_factory.mktemp("demos")
+    record_demos.record_demos(demos, record_demos.SKILLS, CELL)
+    lib = SkillLibrary("machine_tending", CONFIG.name, CONFIG.hash, (CONFIG.world.name,))
+    for skill in record_demos.SKILLS:
+        for seg in segment(ground_log([demos / f"{skill}.mcap"], CONFIG)):
+            assert add_skill(lib, learn_skill(seg, CONFIG)) == "added"
+    return lib
+
+
+@pytest.fixture(scope="session")
+def planner(library) -> TaskPlanner:
+    return TaskPlanner(library, CONFIG)
+
+
+def start(pose: str, seed: int = 0) -> tuple[Simulator, frozenset]:
+    sim = Simulator.from_cell(CELL, seed=seed)
+    sim.set_workpiece_pose(pose)
+    sim.move_to_scan_pose()
+    return sim, ground_scene(observed_scene(sim, CONFIG), CONFIG)
+
+
+def test_committed_library_is_what_make_demo_learns(library, tmp_path) -> None:
+    save_library(library, tmp_path)
+    for name in ("skills.yaml", "domain.pddl"):
+        assert (ROOT / "domains/machine_tending" / name).read_text() == (tmp_path / name).read_text(), name
+
+
+def test_learnt_reorientation_is_figure_8_shaped(library) -> None:
+    skill = library.skill("reorient_p6_p1")
+    text = pddl.action_pddl(skill.action)
+    assert text.splitlines()[1:7] == [":parameters ( ?n0 ?n1 )", ":precondition (and", "(isAGripper ?n0)",
+                                      "(isAWorkpiece ?n1)", "(isInRelativeOrientation_59 ?n0 ?n1)", ")"]
+    assert skill.action.add == {("isInRelativeOrientation_77", "?n0", "?n1")}
+
+
+@pytest.mark.parametrize("i", range(9))
+def test_every_start_pose_plans_shortest_validates_and_replays(planner, i: int) -> None:
+    sim, state = start(POSES[i], seed=i)
+    result = planner.plan(state, GOAL)
+    problem = planner.problem(state, GOAL)
+    assert result.optimal
+    assert result.length == shortest_plan_length_bfs(planner.domain, problem.objects, problem.init, problem.goal)
+    ok, reason = validate_plan(planner.planner.domain_text, pddl.problem_pddl(problem, planner.domain), result.actions)
+    assert ok, reason
+    run = replay(planner, sim, result.actions, GOAL)
+    assert run.success and run.replans == 0
+    assert sim.in_jaws() and sim.door_position()[1] < 0.4
+
+
+def test_a_disturbance_is_recovered_by_replanning(planner, tmp_path) -> None:
+    sim, state = start("Pose 6")
+    result = planner.plan(state, GOAL)
+    assert result.actions[0][0] == "reorient_p6_p0"
+    run = replay(planner, sim, result.actions, GOAL, perturbations=[Perturbation.parse("1:workpiece=Pose 5")])
+    assert run.success and run.replans == 1
+    assert run.steps[0].outcome == "unexpected state"
+    assert [s.skill for s in run.steps[1:3]] == ["reorient_p5_p7", "reorient_p7_p0"]
+
+
+def test_replay_mcap_grounds_to_the_goal_state(planner, tmp_path) -> None:
+    sim, state = start("Pose 3")
+    result = planner.plan(state, GOAL)
+    with TfRecorder(tmp_path / "run.mcap") as recorder:
+        sim.recorder = recorder
+        run = replay(planner, sim, result.actions, GOAL)
+    assert run.success
+    trace = ground_log([tmp_path / "run.mcap"], CONFIG)
+    initial, final = trace.states()[0][1], trace.states()[-1][1]
+    assert not GOAL <= initial and GOAL <= final
+
+
+def test_replay_cli_plan_file_and_failure_exit_code(planner, tmp_path, capsys) -> None:
+    sim, state = start("Pose 4")
+    scene = observed_scene(sim, CONFIG)
+    result = planner.plan(state, GOAL)
+    path = tmp_path / "plan.yaml"
+    lib_dir = tmp_path / "lib"
+    save_library(planner.library, lib_dir)
+    write_plan(waypoint_plan(planner, result, state, GOAL, scene, library_path=str(lib_dir)), path)
+    plan = read_plan(path)
+    assert plan.actions == [tuple(a) for a in result.actions]
+    grasp = next(w for w in plan.steps[0]["waypoints"] if w["kind"] == "grasp")
+    assert abs(grasp["position"][2] - scene["Workpiece"][0][2]) < 0.01  # resolved through the workpiece
+    args = ["replay", str(path), "--config", str(ROOT / "configs/machine_tending.yaml"), "--json"]
+    main(args)  # returns: exit 0
+    assert json.loads(capsys.readouterr().out)["success"] is True
+    # After the last step the workpiece is taken out of the jaws and no replan is allowed: exit 1.
+    with pytest.raises(SystemExit) as info:
+        main(args + ["--perturb", f"{len(plan.steps)}:workpiece=Pose 2", "--max-replans", "0"])
+    out = json.loads(capsys.readouterr().out)
+    assert info.value.code == 1 and out["success"] is False
+
+
+def test_set_up_scene_reproduces_a_planned_scene(planner) -> None:
+    sim, _ = start("Pose 7")
+    sim.set_door(True)
+    scene = observed_scene(sim, CONFIG)
+    other = Simulator.from_cell(CELL)
+    set_up_scene(other, CONFIG, scene)
+    assert other.resting_pose() == "Pose 7" and other.door_position()[1] > 0.7
