@@ -21,9 +21,8 @@ the same symbol here as from `symbols.orientation_symbol` (tests/test_uniformity
 sample by sample). Change one, change the other.
 
 Binning. Exact `searchsorted(interior, x, side="right")` semantics (upper bin on ties): a
-lookup table over equal cells no wider than the narrowest bin gives a starting bin, then
-comparisons against the real boundaries move it to the right one. Each thread counts into its
-own histogram row.
+table over equal cells narrower than the narrowest bin gives each cell's bin and the boundary
+that may cross it (see `_bin`). Each thread counts into its own histogram row.
 """
 
 from __future__ import annotations
@@ -199,34 +198,35 @@ def _map(kind, x, y, z, w):
 
 
 @nb.njit(inline="always")
-def _bin(value, edges, lut, lo, inv_cell):
+def _bin(value, edges, lut, next_edge, lo, inv_cell):
     # `edges` is [−inf, interior boundaries…, +inf] (n + 1 values): bin i is
-    # edges[i] ≤ value < edges[i + 1]. The table's guess is right or one off when no cell holds
-    # two boundaries (`lookup_table` sizes the cells so); one branch-free step each way fixes
-    # it, and the loop, almost never entered, keeps it exact whatever the rounding.
+    # edges[i] ≤ value < edges[i + 1]. Cell j of the table starts in bin lut[j], and
+    # next_edge[j] is the first boundary above the cell's start; cells are narrower than any
+    # bin, so a value in cell j is in bin lut[j] + (value ≥ next_edge[j]). Both loads depend on
+    # j only, so the histogram address does not wait on a chain of loads; the check below is a
+    # well-predicted branch that keeps the result exact when rounding put j in a neighbour cell.
     j = (value - lo) * inv_cell
-    j = min(max(j, 0.0), lut.shape[0] - 1.0)
-    i = lut[int(j)]
-    i += np.int64(value >= edges[i + 1])
-    i -= np.int64(value < edges[i])
-    while value >= edges[i + 1]:
-        i += 1
-    while value < edges[i]:
-        i -= 1
+    j = int(min(max(j, 0.0), lut.shape[0] - 1.0))
+    i = lut[j] + np.int64(value >= next_edge[j])
+    if value < edges[i] or value >= edges[i + 1]:
+        while value >= edges[i + 1]:
+            i += 1
+        while value < edges[i]:
+            i -= 1
     return i
 
 
 @nb.njit(inline="always")
-def _symbol(kind, x, y, z, w, edges, lut, lo, inv_cell, n):
+def _symbol(kind, x, y, z, w, edges, lut, next_edge, lo, inv_cell, n):
     cx, cy, cz = _map(kind, x, y, z, w)
-    ix = _bin(cx, edges, lut, lo, inv_cell)
-    iy = _bin(cy, edges, lut, lo, inv_cell)
-    iz = _bin(cz, edges, lut, lo, inv_cell)
+    ix = _bin(cx, edges, lut, next_edge, lo, inv_cell)
+    iy = _bin(cy, edges, lut, next_edge, lo, inv_cell)
+    iz = _bin(cz, edges, lut, next_edge, lo, inv_cell)
     return (ix * n + iy) * n + iz
 
 
 @nb.njit(parallel=True, cache=True)
-def count_haar(hist, key, start, count, kind, edges, lut, lo, inv_cell):
+def count_haar(hist, key, start, count, kind, edges, lut, next_edge, lo, inv_cell):
     """Add the symbols of Haar samples start … start + count − 1 to `hist` (one row per block).
 
     Rows are int32 to halve the cache footprint of 10^6-symbol histograms; callers keep
@@ -240,16 +240,16 @@ def count_haar(hist, key, start, count, kind, edges, lut, lo, inv_cell):
         row = hist[blk]
         for i in range(a, b):
             x, y, z, w = _haar(key, i)
-            row[_symbol(kind, x, y, z, w, edges, lut, lo, inv_cell, n)] += 1
+            row[_symbol(kind, x, y, z, w, edges, lut, next_edge, lo, inv_cell, n)] += 1
 
 
 @nb.njit(parallel=True, cache=True)
-def symbols_of(q, kind, edges, lut, lo, inv_cell):
+def symbols_of(q, kind, edges, lut, next_edge, lo, inv_cell):
     """The symbol of each given quaternion (N, 4) x y z w, exactly as `count_haar` bins it."""
     n = edges.shape[0] - 1
     out = np.empty(q.shape[0], dtype=np.int64)
     for i in nb.prange(q.shape[0]):
-        out[i] = _symbol(kind, q[i, 0], q[i, 1], q[i, 2], q[i, 3], edges, lut, lo, inv_cell, n)
+        out[i] = _symbol(kind, q[i, 0], q[i, 1], q[i, 2], q[i, 3], edges, lut, next_edge, lo, inv_cell, n)
     return out
 
 
@@ -272,15 +272,21 @@ class Binning:
 
     edges: np.ndarray
     lut: np.ndarray
+    next_edge: np.ndarray
     lo: float
     inv_cell: float
+
+    def args(self) -> tuple:
+        """The kernel arguments after `kind`: edges, lut, next_edge, lo, inv_cell."""
+        return self.edges, self.lut, self.next_edge, self.lo, self.inv_cell
 
 
 def binning(bounds: np.ndarray, max_cells: int = 1 << 16) -> Binning:
     """The kernel's binning for boundaries (n + 1 increasing values), same bins as `symbols.bin_index`.
 
-    Cells of the starting-bin table are no wider than the narrowest bin (when that fits in
-    `max_cells`), so each cell holds at most one boundary.
+    Cells of the starting-bin table are narrower than the narrowest bin (when that fits in
+    `max_cells`; otherwise the check in `_bin` does the extra steps), so each holds at most one
+    boundary.
     """
     bounds = np.asarray(bounds, dtype=np.float64)
     n = len(bounds) - 1
@@ -289,6 +295,8 @@ def binning(bounds: np.ndarray, max_cells: int = 1 << 16) -> Binning:
     cells = int(min(max_cells, max(n, np.ceil((hi - lo) / narrowest) + 1)))
     inv_cell = cells / (hi - lo)
     starts = lo + np.arange(cells) / inv_cell
-    lut = np.minimum(np.searchsorted(bounds[1:-1], starts, side="right"), n - 1).astype(np.int64)
-    edges = np.concatenate([[-np.inf], bounds[1:-1], [np.inf]])
-    return Binning(edges=edges, lut=lut, lo=lo, inv_cell=inv_cell)
+    interior = bounds[1:-1]
+    lut = np.minimum(np.searchsorted(interior, starts, side="right"), n - 1).astype(np.int64)
+    next_edge = np.append(interior, np.inf)[lut]
+    edges = np.concatenate([[-np.inf], interior, [np.inf]])
+    return Binning(edges=edges, lut=lut, next_edge=next_edge, lo=lo, inv_cell=inv_cell)

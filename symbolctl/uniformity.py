@@ -13,6 +13,7 @@ and every partition of a run sees the same rotations.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -139,7 +140,7 @@ def activation_counts(partition: str, bins: int = 100, samples: int = 10**8, see
             totals += np.bincount(orientation_symbol(q, bins, partition), minlength=n_symbols)
         else:
             rows.fill(0)
-            kernel.count_haar(rows, key, start, count, kind, b.edges, b.lut, b.lo, b.inv_cell)
+            kernel.count_haar(rows, key, start, count, kind, *b.args())
             totals += rows.sum(axis=0, dtype=np.int64)
         if progress is not None:
             progress(count)
@@ -158,7 +159,8 @@ def summarise(partition: str, bins: int, samples: int, seed: int, counts: np.nda
 
 
 def evaluate_uniformity(partitions: Sequence[str], bins: int = 100, samples: int = 10**8, seed: int = 0,
-                        progress: Callable[[int], None] | None = None) -> list[UniformityResult]:
+                        progress: Callable[[int], None] | None = None,
+                        keep_counts: bool = True) -> list[UniformityResult]:
     """Table 2 for each partition, all over the same `samples` Haar rotations of `seed`.
 
     Args:
@@ -168,9 +170,11 @@ def evaluate_uniformity(partitions: Sequence[str], bins: int = 100, samples: int
         seed: sampling seed.
         progress: called with the number of samples just counted; the total over the run is
             `samples · len(partitions)`.
+        keep_counts: keep each partition's bins³ counts in its result (8 MB at 100 bins), as
+            `plot_uniformity` needs; False drops them once summarised.
 
     Returns:
-        One `UniformityResult` per partition (with its counts, for `plot_uniformity`).
+        One `UniformityResult` per partition.
 
     Raises:
         ValueError: an unknown partition name, bins or samples < 1.
@@ -182,7 +186,8 @@ def evaluate_uniformity(partitions: Sequence[str], bins: int = 100, samples: int
     for name in partitions:
         t0 = time.perf_counter()
         counts = activation_counts(name, bins, samples, seed, progress)
-        results.append(summarise(name, bins, samples, seed, counts, time.perf_counter() - t0))
+        result = summarise(name, bins, samples, seed, counts, time.perf_counter() - t0)
+        results.append(result if keep_counts else dataclasses.replace(result, counts=None))
     return results
 
 
@@ -217,8 +222,10 @@ def plot_uniformity(results: Sequence[UniformityResult], path: str | os.PathLike
         x = np.nonzero(freq)[0]
         ax.bar(x, freq[x], width=1.0, color="tab:blue", linewidth=0)
         ax.set_yscale("log")
-        ax.axvline(r.mean, color="black", linewidth=1)
-        ax.axvspan(r.mean - r.poisson_floor, r.mean + r.poisson_floor, color="tab:green", alpha=0.2)
+        ax.axvline(r.mean, color="black", linewidth=1, label=f"mean {r.mean:g}")
+        ax.axvspan(r.mean - r.poisson_floor, r.mean + r.poisson_floor, color="tab:green", alpha=0.2,
+                   label="mean ± Poisson floor")
+        ax.legend(loc="upper right", fontsize=8)
         paper = f", paper {r.paper:.2f}" if r.paper is not None else ""
         ax.set_title(f"{r.partition}: std {r.std:.2f}{paper} (Poisson floor {r.poisson_floor:.2f}); "
                      f"{r.empty} empty of {r.bins**3}", fontsize=10)

@@ -33,7 +33,7 @@ def test_kernel_bins_exactly_like_orientation_symbol(partition, bins):
     q = np.concatenate([kernel.haar_quaternions(KEY, 0, 100_000),
                         so3.haar_random(np.random.default_rng(bins), 20_000), _special_rotations()])
     b = kernel.binning(PARTITIONS[partition].boundaries(bins))
-    got = kernel.symbols_of(q, U._KERNEL_KIND[partition], b.edges, b.lut, b.lo, b.inv_cell)
+    got = kernel.symbols_of(q, U._KERNEL_KIND[partition], *b.args())
     np.testing.assert_array_equal(got, orientation_symbol(q, bins, partition))
 
 
@@ -44,7 +44,7 @@ def test_kernel_binning_takes_the_upper_bin_on_exact_ties():
     bounds = PARTITIONS["stretched-uniform"].boundaries(bins)
     q = so3.from_axis_angle(np.tile([1.0, 0.0, 0.0], (bins - 1, 1)), bounds[1:-1].copy())
     b = kernel.binning(bounds)
-    got = kernel.symbols_of(q, U._KERNEL_KIND["stretched-uniform"], b.edges, b.lut, b.lo, b.inv_cell)
+    got = kernel.symbols_of(q, U._KERNEL_KIND["stretched-uniform"], *b.args())
     np.testing.assert_array_equal(got, orientation_symbol(q, bins, "stretched-uniform"))
 
 
@@ -115,6 +115,8 @@ def test_same_seed_same_rotations_for_every_partition():
     b = U.evaluate_uniformity(["cubochoric"], bins=8, samples=50_000, seed=9)
     np.testing.assert_array_equal(a[1].counts, b[0].counts)
     assert a[1].to_dict().keys() >= {"partition", "std", "min", "max", "empty", "paper", "seconds"}
+    c = U.evaluate_uniformity(["cubochoric"], bins=8, samples=50_000, seed=9, keep_counts=False)
+    assert c[0].counts is None and c[0] == dataclasses.replace(b[0], seconds=c[0].seconds)
 
 
 def test_bad_arguments_are_rejected():
