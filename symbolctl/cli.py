@@ -94,7 +94,7 @@ def evaluate_partition_command(
                 get_partition(name)
             except ValueError as exc:
                 raise typer.BadParameter(str(exc), param_hint="--partition") from None
-        with display.progress_bar(f"{samples:,} rotations x {len(names)} partitions", samples) as advance:
+        with display.progress_bar(f"{samples:,} rotations x {len(names)} partitions", samples * len(names)) as advance:
             results = evaluate_uniformity(names, bins=bins, samples=samples, seed=seed, progress=advance,
                                           keep_counts=plot is not None)
         if plot is not None:

@@ -86,3 +86,21 @@ def print_rows(out: Console, rows: list[dict[str, Any]], columns: list[str]) -> 
         table.add_row(*(", ".join(map(str, v)) if isinstance(v, (list, tuple)) else str(v) for v in
                         (row.get(c, "") for c in columns)))
     out.print(table)
+
+
+def print_uniformity(results: list[Any], out: Console) -> None:
+    """The paper's Table 2: std of activation counts per partition (lower is more uniform)."""
+    if not results:
+        return
+    r0 = results[0]
+    out.print(f"Uniformity of orientation partitions: {r0.samples:,} Haar-random rotations (seed {r0.seed}), "
+              f"{r0.bins}^3 = {r0.bins ** 3:,} symbols, mean {r0.mean:g} activations per symbol")
+    table = Table(show_edge=False, pad_edge=False, box=None)
+    for col, justify in (("partition", "left"), ("std", "right"), ("paper", "right"), ("min", "right"),
+                         ("max", "right"), ("empty", "right"), ("seconds", "right")):
+        table.add_column(col, justify=justify)
+    for r in results:
+        table.add_row(r.partition, f"{r.std:.2f}", "-" if r.paper is None else f"{r.paper:.2f}", str(r.min),
+                      str(r.max), f"{r.empty:,}", f"{r.seconds:.1f}")
+    out.print(table)
+    out.print(f"Poisson floor (a perfectly even partition, sampling noise only): {r0.poisson_floor:.2f}")

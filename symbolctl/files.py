@@ -55,7 +55,7 @@ def load_yaml(path: str | os.PathLike[str]) -> YamlDoc:
     except (OSError, UnicodeDecodeError) as exc:
         raise ConfigError(f"{path}: cannot read: {exc}") from None
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        node = yaml.compose(text, Loader=_LOADER)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         line = mark.line + 1 if mark is not None else 1
@@ -63,33 +63,33 @@ def load_yaml(path: str | os.PathLike[str]) -> YamlDoc:
         raise ConfigError(f"{path}:{line}: invalid YAML: {problem}") from None
     doc = YamlDoc(path=path, data=None)
     if node is not None:
-        doc.data = _construct(node, (), doc.lines)
+        doc.data = _construct(node, (), doc.lines, yaml.constructor.SafeConstructor())
     return doc
 
 
-def _construct(node: yaml.Node, key_path: KeyPath, lines: dict[KeyPath, int]) -> Any:
+# libyaml's parser where it is installed (ten times faster on a skill library), marks included.
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+def _construct(node: yaml.Node, key_path: KeyPath, lines: dict[KeyPath, int],
+               constructor: yaml.constructor.SafeConstructor) -> Any:
     lines.setdefault(key_path, node.start_mark.line + 1)
     if isinstance(node, yaml.MappingNode):
         out: dict[Any, Any] = {}
         for key_node, value_node in node.value:
             if not isinstance(key_node, yaml.ScalarNode):
                 raise ConfigError(f"line {key_node.start_mark.line + 1}: keys must be plain scalars")
-            key = _scalar(key_node)
+            key = constructor.construct_object(key_node, deep=True)
             lines[key_path + (key,)] = key_node.start_mark.line + 1
             if key in out:
                 raise ConfigError(
                     f"line {key_node.start_mark.line + 1}: {format_key_path(key_path + (key,))}: "
                     "duplicate key")
-            out[key] = _construct(value_node, key_path + (key,), lines)
+            out[key] = _construct(value_node, key_path + (key,), lines, constructor)
         return out
     if isinstance(node, yaml.SequenceNode):
-        return [_construct(item, key_path + (i,), lines) for i, item in enumerate(node.value)]
-    return _scalar(node)
-
-
-def _scalar(node: yaml.Node) -> Any:
-    loader = yaml.SafeLoader("")
-    return loader.construct_object(node, deep=True)
+        return [_construct(item, key_path + (i,), lines, constructor) for i, item in enumerate(node.value)]
+    return constructor.construct_object(node, deep=True)
 
 
 @contextlib.contextmanager

@@ -28,6 +28,7 @@ import numpy as np
 from symbolctl.config import Config, Entity
 from symbolctl.errors import GroundingError
 from symbolctl.files import load_yaml
+from symbolctl.scene import parse_scene
 from symbolctl.poselog import PoseLogReader, RawEvent
 from symbolctl.symbols import relation_atoms, relation_symbols
 from symbolctl.tftree import BrokenChain, TransformTree
@@ -121,32 +122,11 @@ def _pose_arrays(config: Config, positions: Mapping[str, Any], quaternions: Mapp
 
 
 def load_scene(path: str | os.PathLike[str], config: Config) -> dict[str, Pose]:
-    """Read a scene YAML (entity → position [x, y, z], orientation [x, y, z, w], world frame)."""
+    """Read a scene YAML (`symbolctl.scene`) that has a pose for every entity the relations use."""
     doc = load_yaml(path)
-    data = doc.data
-    if not isinstance(data, dict) or not data:
-        raise doc.error((), "a scene maps entity names to {position: [x, y, z], orientation: [x, y, z, w]}")
-    names = [e.name for e in config.entities]
-    scene: dict[str, Pose] = {}
-    for name, item in data.items():
-        if name not in names:
-            raise doc.error((name,), f"unknown entity {name!r}; the config's entities are: {', '.join(names)}")
-        if not isinstance(item, dict) or set(item) != {"position", "orientation"}:
-            raise doc.error((name,), "must have exactly 'position' and 'orientation'")
-        values = []
-        for key, size in (("position", 3), ("orientation", 4)):
-            v = item[key]
-            if (not isinstance(v, list) or len(v) != size
-                    or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
-                raise doc.error((name, key), f"must be a list of {size} numbers")
-            if not np.all(np.isfinite(v)):
-                raise doc.error((name, key), "must be finite")
-            values.append(tuple(float(x) for x in v))
-        if np.linalg.norm(values[1]) < 1e-9:
-            raise doc.error((name, "orientation"), "is a zero quaternion")
-        scene[name] = (values[0], values[1])  # type: ignore[assignment]
+    scene = parse_scene(doc, (), doc.data, config)
     needed = {r.reference for r in config.relations} | {r.target for r in config.relations}
-    missing = sorted(n for n in needed if n not in scene and not config.entity(n).is_world)
+    missing = sorted(n for n in needed if n not in scene)
     if missing:
         raise doc.error((), f"no pose for entit{'ies' if len(missing) > 1 else 'y'} {', '.join(missing)} "
                         "(used by the config's relations)")
