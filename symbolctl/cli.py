@@ -391,6 +391,7 @@ def plan_command(
     Exit 0 with a plan, 3 when the goal cannot be reached (with a diagnosis: which goal
     predicates no skill reaches, and which groups of symbols no skill connects), 2 on errors.
     """
+    import dataclasses
     import time
 
     t_start = time.perf_counter()
@@ -418,8 +419,11 @@ def plan_command(
                 raise typer.BadParameter("--engine takes up:NAME, e.g. up:pyperplan", param_hint="--engine")
             from symbolctl.planner import plan_with_unified_planning
 
+            from symbolctl.planning import respell
+
             result = plan_with_unified_planning(planner.planner.domain_text, problem_text, engine[3:],
                                                 timeout=search_time_limit)
+            result = dataclasses.replace(result, actions=respell(result.actions, planner.domain, problem.objects))
         else:
             result = planner.planner.plan_problem(problem)
     except NoPlanError as exc:

@@ -10,7 +10,7 @@ format: symbolctl-plan
 version: 1
 config: {name: machine_tending, hash: ...}
 library: domains/machine_tending
-planner: {name: fast-downward seq-opt-lmcut, optimal: true, translate_ms: 3.1, search_ms: 8.2, total_ms: 11.9}
+planner: {name: fast-downward seq-opt-lmcut, optimal: true}   # timings: `symbolctl plan --json`
 initial_state: [[isInRelativeOrientation_59, Gripper, Workpiece], ...]
 initial_poses: {Workpiece: {position: [...], orientation: [...]}, ...}   # the scene planned from
 goal: [[isInRelativePosition_0, MachineJaws, Workpiece], ...]
@@ -32,7 +32,7 @@ first step, and for an entity an earlier step moved, its expected pose.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -76,6 +76,13 @@ class TaskPlanner:
     def diagnose(self, state: Iterable[pddl.Atom], goal: Iterable[pddl.Atom]) -> Diagnosis:
         p = self.problem(state, goal)
         return diagnose(self.domain, p.objects, p.init, p.goal)
+
+
+def respell(actions: Iterable[Sequence[str]], domain: pddl.Domain, objects: Iterable[str]) -> list[tuple[str, ...]]:
+    """Plan steps with the domain's and the problem's spelling (planners print PDDL names in lower case)."""
+    names = {a.name.lower(): a.name for a in domain.actions}
+    terms = {o.lower(): o for o in (*domain.constants, *objects)}
+    return [(names.get(s[0].lower(), s[0]), *(terms.get(x.lower(), x) for x in s[1:])) for s in actions]
 
 
 def apply_step(library: SkillLibrary, state: State, step: tuple[str, ...]) -> State:
@@ -146,9 +153,7 @@ def waypoint_plan(planner: TaskPlanner, result: PlanResult, state: State, goal: 
         "format": PLAN_FORMAT, "version": PLAN_VERSION,
         "config": {"name": config.name, "hash": config.hash},
         "library": library_path,
-        "planner": {"name": result.planner, "optimal": result.optimal,
-                    "translate_ms": round(result.translate_ms, 3), "search_ms": round(result.search_ms, 3),
-                    "total_ms": round(result.total_ms, 3)},
+        "planner": {"name": result.planner, "optimal": result.optimal},
         "initial_state": [list(a) for a in pddl.sorted_atoms(initial)],
         "initial_poses": None if poses is None else {k: _pose_yaml(v) for k, v in sorted(poses.items())},
         "goal": [list(a) for a in pddl.sorted_atoms(goal)],
