@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+
+from symbolctl.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "configs"
@@ -18,3 +21,16 @@ def machine_config_path() -> Path:
 @pytest.fixture
 def machine_examples_path() -> Path:
     return CONFIGS / "machine_tending.examples.yaml"
+
+
+@pytest.fixture
+def cli(capsys) -> Callable[..., tuple[int, str, str]]:
+    """Run `symbolctl ARGS` in process: (exit code, stdout, stderr)."""
+    def run(args: list) -> tuple[int, str, str]:
+        with pytest.raises(SystemExit) as info:
+            main([str(a) for a in args])
+            raise SystemExit(0)
+        captured = capsys.readouterr()
+        return int(info.value.code or 0), captured.out, captured.err
+
+    return run

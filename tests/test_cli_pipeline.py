@@ -9,7 +9,6 @@ from pathlib import Path
 
 import pytest
 
-from symbolctl.cli import main
 from symbolctl.config import load_config
 from symbolctl.replay import observed_scene
 from symbolctl.sim import Simulator
@@ -22,12 +21,6 @@ sys.path.insert(0, str(ROOT / "tests"))
 from fixtures_mcap import write_cell_log  # noqa: E402
 
 
-def run(args: list[str], capsys) -> tuple[int, str, str]:
-    with pytest.raises(SystemExit) as info:
-        main([str(a) for a in args])
-        raise SystemExit(0)
-    captured = capsys.readouterr()
-    return int(info.value.code or 0), captured.out, captured.err
 
 
 @pytest.fixture(scope="module")
@@ -43,31 +36,30 @@ def scene_pose_1(tmp_path_factory) -> Path:
     return path
 
 
-def test_plan_writes_plan_and_problem(tmp_path, scene_pose_1, capsys) -> None:
-    code, out, err = run(["plan", scene_pose_1, "-l", LIBRARY, "-g", GOAL, "-c", CONFIG, "-o", tmp_path / "plan.yaml",
-                          "--json", "--validate"], capsys)
+def test_plan_writes_plan_and_problem(tmp_path, scene_pose_1, cli) -> None:
+    code, out, err = cli(["plan", scene_pose_1, "-l", LIBRARY, "-g", GOAL, "-c", CONFIG, "-o", tmp_path / "plan.yaml",
+                          "--json", "--validate"])
     assert code == 0, err
     summary = json.loads(out)
     assert summary["plan_length"] == 5 and summary["optimal"] and summary["validation"]["valid"]
     assert summary["actions"][:2] == ["(reorient_p1_p3 gripper workpiece)", "(reorient_p3_p0 gripper workpiece)"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.yaml", "problem.pddl"]
     first = (tmp_path / "plan.yaml").read_bytes()
-    run(["plan", scene_pose_1, "-l", LIBRARY, "-g", GOAL, "-c", CONFIG, "-o", tmp_path / "plan.yaml", "--json"],
-        capsys)
+    cli(["plan", scene_pose_1, "-l", LIBRARY, "-g", GOAL, "-c", CONFIG, "-o", tmp_path / "plan.yaml", "--json"])
     assert (tmp_path / "plan.yaml").read_bytes() == first  # deterministic
 
 
-def test_direct_translator_and_unified_planning_engine_agree(tmp_path, scene_pose_1, capsys) -> None:
+def test_direct_translator_and_unified_planning_engine_agree(tmp_path, scene_pose_1, cli) -> None:
     lengths = []
     for extra in (["--translator", "direct"], ["--engine", "up:fast-downward-opt"]):
-        code, out, err = run(["plan", scene_pose_1, "-l", LIBRARY, "-g", GOAL, "-c", CONFIG,
-                              "-o", tmp_path / "plan.yaml", "--json", *extra], capsys)
+        code, out, err = cli(["plan", scene_pose_1, "-l", LIBRARY, "-g", GOAL, "-c", CONFIG,
+                              "-o", tmp_path / "plan.yaml", "--json", *extra])
         assert code == 0, err
         lengths.append(json.loads(out)["plan_length"])
     assert lengths == [5, 5]
 
 
-def test_no_plan_exits_3_with_a_diagnosis_and_writes_nothing(tmp_path, scene_pose_1, capsys) -> None:
+def test_no_plan_exits_3_with_a_diagnosis_and_writes_nothing(tmp_path, scene_pose_1, cli) -> None:
     lib = tmp_path / "lib"
     shutil.copytree(LIBRARY, lib)
     text = (lib / "skills.yaml").read_text()
@@ -79,49 +71,47 @@ def test_no_plan_exits_3_with_a_diagnosis_and_writes_nothing(tmp_path, scene_pos
     save_library(library, lib)
     assert (lib / "skills.yaml").read_text() != text
     out_dir = tmp_path / "out"
-    code, out, err = run(["plan", scene_pose_1, "-l", lib, "-g", GOAL, "-c", CONFIG, "-o", out_dir / "plan.yaml"],
-                         capsys)
+    code, out, err = cli(["plan", scene_pose_1, "-l", lib, "-g", GOAL, "-c", CONFIG, "-o", out_dir / "plan.yaml"])
     assert code == 3
     assert "no plan" in err and "isInRelativePosition_0(MachineJaws, Workpiece)" in err
     assert "teach a skill from one of _77 _78" in err
     assert not out_dir.exists()
 
 
-def test_plan_errors_are_one_line(tmp_path, scene_pose_1, capsys) -> None:
+def test_plan_errors_are_one_line(tmp_path, scene_pose_1, cli) -> None:
     bad_goal = tmp_path / "goal.yaml"
     bad_goal.write_text("goal:\n  - isLoaded(Machine)\n")
-    code, _, err = run(["plan", scene_pose_1, "-l", LIBRARY, "-g", bad_goal, "-c", CONFIG, "-o",
-                        tmp_path / "plan.yaml"], capsys)
+    code, _, err = cli(["plan", scene_pose_1, "-l", LIBRARY, "-g", bad_goal, "-c", CONFIG, "-o",
+                        tmp_path / "plan.yaml"])
     assert code == 2 and err.count("\n") == 1 and "goal.yaml:2" in err and "unknown entity 'Machine'" in err
-    code, _, err = run(["plan", scene_pose_1, "-l", tmp_path / "nowhere", "-g", GOAL, "-c", CONFIG], capsys)
+    code, _, err = cli(["plan", scene_pose_1, "-l", tmp_path / "nowhere", "-g", GOAL, "-c", CONFIG])
     assert code == 2 and "skills.yaml: no such file" in err
     assert not (tmp_path / "plan.yaml").exists()
 
 
-def test_planner_time_limit_is_a_clear_error(tmp_path, scene_pose_1, capsys) -> None:
-    code, _, err = run(["plan", scene_pose_1, "-l", LIBRARY, "-g", GOAL, "-c", CONFIG, "-o", tmp_path / "plan.yaml",
-                        "--search-time-limit", "0.000001"], capsys)
+def test_planner_time_limit_is_a_clear_error(tmp_path, scene_pose_1, cli) -> None:
+    code, _, err = cli(["plan", scene_pose_1, "-l", LIBRARY, "-g", GOAL, "-c", CONFIG, "-o", tmp_path / "plan.yaml",
+                        "--search-time-limit", "0.000001"])
     assert code == 2 and "out of time" in err and err.count("\n") == 1
     assert not (tmp_path / "plan.yaml").exists()
 
 
-def test_ground_cli_log_to_trace_and_mcap(tmp_path, capsys) -> None:
+def test_ground_cli_log_to_trace_and_mcap(tmp_path, cli) -> None:
     from fixtures_mcap import CELL_CONFIG
 
     config = tmp_path / "cell.yaml"
     config.write_text(CELL_CONFIG)
     log = write_cell_log(tmp_path / "cell.mcap")
-    code, out, err = run(["ground", log, "-c", config, "-o", tmp_path / "cell.jsonl", "--json"], capsys)
+    code, out, err = cli(["ground", log, "-c", config, "-o", tmp_path / "cell.jsonl", "--json"])
     assert code == 0, err
     summary = json.loads(out)
     assert summary["events"] == 4 and summary["state_changes"] > 0
     assert (tmp_path / "cell.jsonl").read_text().startswith('{"format":"symbolctl-trace"')
-    code, out, err = run(["ground", log, "-c", config, "--format", "mcap", "-o", tmp_path / "cell.symbols.mcap"],
-                         capsys)
+    code, out, err = cli(["ground", log, "-c", config, "--format", "mcap", "-o", tmp_path / "cell.symbols.mcap"])
     assert code == 0 and (tmp_path / "cell.symbols.mcap").read_bytes()[:8] == b"\x89MCAP0\r\n"
 
 
-def test_ground_cli_truncated_log_fails_cleanly_or_recovers(tmp_path, capsys) -> None:
+def test_ground_cli_truncated_log_fails_cleanly_or_recovers(tmp_path, cli) -> None:
     from fixtures_mcap import CELL_CONFIG
 
     config = tmp_path / "cell.yaml"
@@ -129,15 +119,15 @@ def test_ground_cli_truncated_log_fails_cleanly_or_recovers(tmp_path, capsys) ->
     log = write_cell_log(tmp_path / "cell.mcap", chunk_size=4096)
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(log.read_bytes()[: log.stat().st_size // 2])
-    code, _, err = run(["ground", cut, "-c", config, "-o", tmp_path / "cut.jsonl"], capsys)
+    code, _, err = cli(["ground", cut, "-c", config, "-o", tmp_path / "cut.jsonl"])
     assert code == 2 and err.count("\n") == 1 and "cut.mcap" in err and "Traceback" not in err
     assert not (tmp_path / "cut.jsonl").exists()
-    code, _, err = run(["ground", cut, "-c", config, "-o", tmp_path / "cut.jsonl", "--recover"], capsys)
+    code, _, err = cli(["ground", cut, "-c", config, "-o", tmp_path / "cut.jsonl", "--recover"])
     assert code == 0 and (tmp_path / "cut.jsonl").exists()
 
 
-def test_ground_cli_scene_prints_state_with_types(tmp_path, scene_pose_1, capsys) -> None:
-    code, out, _ = run(["ground", scene_pose_1, "-c", CONFIG], capsys)
+def test_ground_cli_scene_prints_state_with_types(tmp_path, scene_pose_1, cli) -> None:
+    code, out, _ = cli(["ground", scene_pose_1, "-c", CONFIG])
     assert code == 0
     assert out.splitlines()[:2] == ["isAGripper(Gripper)", "isAMachineDoor(MachineDoor)"] or "isAGripper(Gripper)" in out
     assert "isInRelativeOrientation_77(Gripper,Workpiece)" in out

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from symbolctl import pddl, so3
-from symbolctl.cli import main
 from symbolctl.config import load_config
 from symbolctl.errors import LearningError, TraceError
 from symbolctl.learn import learn_skill
@@ -68,18 +67,7 @@ def reorientation(name="s_25", src=16, dst=37):
     return (name, s0, s1, wps, poses(), poses())
 
 
-FIG8 = """(:action s_25
-:parameters ( ?n0 ?n1 )
-:precondition (and
-(isAGripper ?n0)
-(isAWorkpiece ?n1)
-(isInRelativeOrientation_16 ?n0 ?n1)
-)
-:effect (and
-(isInRelativeOrientation_37 ?n0 ?n1)
-(not (isInRelativeOrientation_16 ?n0 ?n1))
-)
-)"""
+from test_pddl import FIG8  # noqa: E402  (the paper's Fig. 8, as text)
 
 
 def test_reorientation_has_the_shape_of_figure_8() -> None:
@@ -227,15 +215,9 @@ def test_skill_graph_shows_disconnected_parts(tmp_path: Path) -> None:
     assert 'label="Pose 0\\n(39)"' in dot
 
 
-def run_cli(args: list[str], capsys) -> tuple[int, str, str]:
-    with pytest.raises(SystemExit) as info:
-        main(args)
-        raise SystemExit(0)
-    captured = capsys.readouterr()
-    return int(info.value.code or 0), captured.out, captured.err
 
 
-def test_cli_learns_writes_problem_and_graph(tmp_path: Path, capsys) -> None:
+def test_cli_learns_writes_problem_and_graph(tmp_path: Path, cli) -> None:
     trace_path = tmp_path / "demo.jsonl"
     write_trace(demo_trace([reorientation("r_16_37", 16, 37), reorientation("r_37_39", 37, 39)]), trace_path)
     scene = tmp_path / "scene.yaml"
@@ -247,9 +229,9 @@ def test_cli_learns_writes_problem_and_graph(tmp_path: Path, capsys) -> None:
     goal = tmp_path / "goal.yaml"
     goal.write_text("goal:\n  - isInRelativeOrientation_39(Gripper, Workpiece)\n")
     out = tmp_path / "lib"
-    code, stdout, err = run_cli(["learn-skill", str(trace_path), "--config", str(ROOT / "configs/machine_tending.yaml"),
+    code, stdout, err = cli(["learn-skill", str(trace_path), "--config", str(ROOT / "configs/machine_tending.yaml"),
                                  "--out", str(out), "--problem", str(scene), "--goal", str(goal),
-                                 "--graph", str(tmp_path / "g.dot"), "--json"], capsys)
+                                 "--graph", str(tmp_path / "g.dot"), "--json"])
     assert code == 0, err
     data = json.loads(stdout)
     assert [r["outcome"] for r in data["skills"]] == ["added", "added"]
@@ -258,13 +240,13 @@ def test_cli_learns_writes_problem_and_graph(tmp_path: Path, capsys) -> None:
     assert (tmp_path / "g.dot").read_text().startswith("digraph")
 
 
-def test_cli_refuses_a_trace_of_another_config_and_writes_nothing(tmp_path: Path, capsys) -> None:
+def test_cli_refuses_a_trace_of_another_config_and_writes_nothing(tmp_path: Path, cli) -> None:
     other = tmp_path / "other.yaml"
     other.write_text((ROOT / "configs/machine_tending.yaml").read_text().replace("threshold: 0.7", "threshold: 0.8"))
     trace_path = tmp_path / "demo.jsonl"
     write_trace(demo_trace([reorientation()], config=load_config(other)), trace_path)
     out = tmp_path / "lib"
-    code, stdout, err = run_cli(["learn-skill", str(trace_path), "--config", str(ROOT / "configs/machine_tending.yaml"),
-                                 "--out", str(out)], capsys)
+    code, stdout, err = cli(["learn-skill", str(trace_path), "--config", str(ROOT / "configs/machine_tending.yaml"),
+                                 "--out", str(out)])
     assert code == 2 and "made with config" in err and err.count("\n") == 1
     assert not out.exists()
