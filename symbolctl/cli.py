@@ -395,7 +395,7 @@ def plan_command(
     import time
 
     t_start = time.perf_counter()
-    from symbolctl import display, pddl
+    from symbolctl import pddl
     from symbolctl.errors import NoPlanError
     from symbolctl.files import write_atomic
     from symbolctl.planning import TaskPlanner, waypoint_plan, write_plan
@@ -452,6 +452,8 @@ def plan_command(
     if as_json:
         print_json(summary)
     else:
+        from symbolctl import display
+
         out = display.console()
         for i, action in enumerate(document["actions"], 1):
             out.print(f"{i:3d}. {action}")

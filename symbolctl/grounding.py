@@ -21,18 +21,20 @@ from __future__ import annotations
 import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from symbolctl.config import Config, Entity
 from symbolctl.errors import GroundingError
 from symbolctl.files import load_yaml
+from symbolctl import tftree
 from symbolctl.scene import parse_scene
-from symbolctl.poselog import PoseLogReader, RawEvent
 from symbolctl.symbols import relation_atoms, relation_symbols
-from symbolctl.tftree import BrokenChain, TransformTree
 from symbolctl.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, Pose, State, StateRecord, Trace
+
+if TYPE_CHECKING:
+    from symbolctl.poselog import RawEvent
 
 DEFAULT_MIN_DWELL_S = 0.15
 # Transforms may be logged out of stamp order (a camera estimate is logged after later arm states);
@@ -222,10 +224,13 @@ class _LogGrounding:
         self.paths = [Path(p) for p in paths]
         self.config = config
         self.opts = opts
+        # The log reader is imported here: grounding a scene (the planner's path) needs none of it.
+        from symbolctl.poselog import PoseLogReader
+
         self.reader = PoseLogReader(self.paths, topics=opts["topics"], events_topic=opts["events_topic"],
                                     recover=opts["recover"], skip_bad=opts["skip_bad"],
                                     pose_frames=opts["pose_frames"])
-        self.tree = TransformTree(self.reader.frames, interpolate=opts["interpolate"])
+        self.tree = tftree.TransformTree(self.reader.frames, interpolate=opts["interpolate"])
         self.coder = RelationCoder(config)
         self.debounce = [_Debounce(round(opts["min_dwell"] * 1e9)) for _ in config.relations]
         used = {r.reference for r in config.relations} | {r.target for r in config.relations}
@@ -279,7 +284,7 @@ class _LogGrounding:
                 return False
             try:
                 chains[index[e.frame]] = self.tree.chain(index[e.frame], index[world])
-            except BrokenChain:
+            except tftree.BrokenChain:
                 return False
         edges = sorted({c for chain in chains.values() for c in chain})
         ready = self.tree.ready_time(edges)
@@ -389,7 +394,7 @@ class _LogGrounding:
         for e in self.used:
             try:
                 chain = self.tree.chain(index[e.frame], index[world.frame])
-            except BrokenChain as b:
+            except tftree.BrokenChain as b:
                 names = [r.frames[f] for f in b.chain] + [r.frames[b.frame]]
                 first = self.tree.edges[b.chain[0]].first_ns if b.chain else None
                 at = f"; {e.frame!r} first placed at t={first} ns" if first is not None else \

@@ -14,12 +14,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from symbolctl import so3
 from symbolctl.errors import GroundingError
-from symbolctl.poselog import Transforms
+
+if TYPE_CHECKING:  # the reader is not needed to hold transforms (the planner's path grounds scenes)
+    from symbolctl.poselog import Transforms
 
 
 @dataclass
