@@ -66,6 +66,9 @@ def main() -> None:
         assert counts.sum() == base_counts.sum() == samples
     # Different samplers (counter-based Marsaglia vs numpy Gaussians): compare the statistic.
     std_fused, std_base = float(counts.std()), float(base_counts.std())
+    # Same law, independent samples: the two stds differ by noise only (sd ≈ 0.02 at 1e8).
+    if abs(std_fused - std_base) > 0.05 * std_base:
+        raise SystemExit(f"fused std {std_fused:.2f} disagrees with numpy's {std_base:.2f}: kernel broken")
     f, b = statistics.median(fused), statistics.median(base)
     print(f"partition {args.partition}, {args.bins}^3 symbols, {samples:.0e} Haar rotations, "
           f"median of {repeats}")

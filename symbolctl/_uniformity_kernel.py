@@ -33,26 +33,25 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from symbolctl.cubochoric import PREF_INV, SC, SERIES_BELOW, SQRT2, SQRT2_PLUS_1, SQRT_PI_6, TWELVE_PI
+
 ROTATION_VECTOR, STRETCHED, CUBOCHORIC = 0, 1, 2
 """Map kinds: v itself (sphere-grid), c = stretch(v), and the cubochoric cube."""
+
+KIND_OF_PARTITION = {
+    "sphere-grid": ROTATION_VECTOR,
+    "stretched-uniform": STRETCHED,
+    "stretched-adjusted": STRETCHED,
+    "haar-percentile": STRETCHED,
+    "cubochoric": CUBOCHORIC,
+}
+"""The partitions this kernel maps; others are counted through `symbols.orientation_symbol`."""
 
 _GAMMA = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
 _S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
 _TO_UNIT = 1.0 / 9007199254740992.0  # 2^-53
-
-# cubochoric constants, the same float64 values as in symbolctl.cubochoric
-_SQRT2 = float(np.sqrt(2.0))
-_SQRT2_PLUS_1 = _SQRT2 + 1.0
-_BALL_RADIUS = float((3 * np.pi / 4) ** (1 / 3))
-_SC = float((np.pi / 6) ** (1 / 6))
-_BETA = float(np.pi ** (5 / 6) / 6 ** (1 / 6) / 2)
-_PREF_INV = float(_BETA / (_BALL_RADIUS * 2 ** 0.25))
-_SQRT_PI_6 = float(np.sqrt(np.pi / 6))
-_TWELVE_PI = 12 / np.pi
-_SERIES_BELOW = 0.25
-
 
 @nb.njit(inline="always")
 def _mix(z):
@@ -63,14 +62,8 @@ def _mix(z):
 
 def seed_key(seed: int) -> np.uint64:
     """The stream key of a seed (any Python int; reduced modulo 2^64)."""
-    return np.uint64(_mix_py(int(seed) % (1 << 64)))
-
-
-def _mix_py(z: int) -> int:
-    mask = (1 << 64) - 1
-    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & mask
-    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & mask
-    return z ^ (z >> 31)
+    # A np.uint64, not an int: numba would type an int as int64, and int64 + uint64 is float64.
+    return np.uint64(_mix(np.uint64(int(seed) % (1 << 64))))
 
 
 @nb.njit(inline="always")
@@ -82,7 +75,7 @@ def _uniform(stream, j):
 @nb.njit(inline="always")
 def _haar(key, i):
     """Sample i: Marsaglia's uniform point on S³ from the counter stream of (key, i)."""
-    stream = _mix(key + (np.uint64(i) + np.uint64(1)) * _GAMMA)
+    stream = _mix(np.uint64(key) + (np.uint64(i) + np.uint64(1)) * _GAMMA)
     j = 1
     while True:
         x1 = 2.0 * _uniform(stream, j) - 1.0
@@ -131,7 +124,7 @@ def _stretch(vx, vy, vz):
 
 @nb.njit(inline="always")
 def _omega_minus_sin(omega):
-    if omega < _SERIES_BELOW:
+    if omega < SERIES_BELOW:
         w2 = omega * omega
         return omega * w2 / 6.0 * (1.0 - w2 / 20.0 * (1.0 - w2 / 42.0 * (1.0 - w2 / 72.0 * (1.0 - w2 / 110.0))))
     return omega - math.sin(omega)
@@ -167,19 +160,19 @@ def _cubochoric(x, y, z, w):
         minor = 0.0
     else:
         t = ty / tx if major_x else tx / ty
-        tau = t / (_SQRT2_PLUS_1 * (_SQRT2 + math.sqrt(2.0 + t * t)))
+        tau = t / (SQRT2_PLUS_1 * (SQRT2 + math.sqrt(2.0 + t * t)))
         tau2 = tau * tau
         u = 2.0 * math.atan(tau)
         cu = (1.0 - tau2) / (1.0 + tau2)
-        major = _PREF_INV * radius * math.sqrt((_SQRT2 - cu) / (3.0 - 2.0 * _SQRT2 * cu))
+        major = PREF_INV * radius * math.sqrt((SQRT2 - cu) / (3.0 - 2.0 * SQRT2 * cu))
         major = math.copysign(major, tx) if major_x else math.copysign(major, ty)
-        minor = major * (_TWELVE_PI * u)
-    zc = (-rs if z3 < 0 else rs) * _SQRT_PI_6
+        minor = major * (TWELVE_PI * u)
+    zc = (-rs if z3 < 0 else rs) * SQRT_PI_6
     if major_x:
-        a, b = major / _SC, minor / _SC
+        a, b = major / SC, minor / SC
     else:
-        a, b = minor / _SC, major / _SC
-    c = zc / _SC
+        a, b = minor / SC, major / SC
+    c = zc / SC
     if p == 0:
         return a, b, c
     if p == 1:

@@ -29,16 +29,6 @@ DEFAULT_CHUNK = 1 << 22
 
 MAX_HISTOGRAM_BYTES = 1 << 30
 
-# Partitions the fused kernel knows; others are counted through `symbols.orientation_symbol`.
-_KERNEL_KIND = {
-    "sphere-grid": 0,
-    "stretched-uniform": 1,
-    "stretched-adjusted": 1,
-    "haar-percentile": 1,
-    "cubochoric": 2,
-}
-
-
 @dataclass(frozen=True)
 class UniformityResult:
     """One row of Table 2.
@@ -128,7 +118,7 @@ def activation_counts(partition: str, bins: int = 100, samples: int = 10**8, see
                          f"histograms; at most {MAX_HISTOGRAM_BYTES / 2**30:.0f} GiB")
     key = kernel.seed_key(seed)
     b = kernel.binning(part.boundaries(bins))
-    kind = _KERNEL_KIND.get(partition)
+    kind = kernel.KIND_OF_PARTITION.get(partition)
     totals = np.zeros(n_symbols, dtype=np.int64)
     rows = np.zeros((blocks, n_symbols), dtype=np.int32)
     for start in range(0, samples, chunk):

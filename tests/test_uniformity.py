@@ -28,12 +28,12 @@ def _special_rotations() -> np.ndarray:
 
 
 @pytest.mark.parametrize("bins", [1, 5, 20, 100])
-@pytest.mark.parametrize("partition", list(U._KERNEL_KIND))
+@pytest.mark.parametrize("partition", list(kernel.KIND_OF_PARTITION))
 def test_kernel_bins_exactly_like_orientation_symbol(partition, bins):
     q = np.concatenate([kernel.haar_quaternions(KEY, 0, 100_000),
                         so3.haar_random(np.random.default_rng(bins), 20_000), _special_rotations()])
     b = kernel.binning(PARTITIONS[partition].boundaries(bins))
-    got = kernel.symbols_of(q, U._KERNEL_KIND[partition], *b.args())
+    got = kernel.symbols_of(q, kernel.KIND_OF_PARTITION[partition], *b.args())
     np.testing.assert_array_equal(got, orientation_symbol(q, bins, partition))
 
 
@@ -44,7 +44,7 @@ def test_kernel_binning_takes_the_upper_bin_on_exact_ties():
     bounds = PARTITIONS["stretched-uniform"].boundaries(bins)
     q = so3.from_axis_angle(np.tile([1.0, 0.0, 0.0], (bins - 1, 1)), bounds[1:-1].copy())
     b = kernel.binning(bounds)
-    got = kernel.symbols_of(q, U._KERNEL_KIND["stretched-uniform"], *b.args())
+    got = kernel.symbols_of(q, kernel.KIND_OF_PARTITION["stretched-uniform"], *b.args())
     np.testing.assert_array_equal(got, orientation_symbol(q, bins, "stretched-uniform"))
 
 
