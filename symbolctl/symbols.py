@@ -19,6 +19,7 @@ from symbolctl.config import Relation
 from symbolctl.partitions import get_partition
 
 INACTIVE = -1
+_KERNEL_MIN_BATCH = 4096  # symbolctl._relation_kernel.MIN_BATCH (not imported: it imports numba)
 
 
 def position_predicate(k: int) -> str:
@@ -87,24 +88,37 @@ def relative_pose(p_ref: np.ndarray, q_ref: np.ndarray, p_target: np.ndarray,
 
 @dataclass(frozen=True)
 class RelationSymbols:
-    """Both symbols of one relation for N pose pairs (−1 where inactive), and the relative pose."""
+    """Both symbols of one relation for N pose pairs (−1 where inactive)."""
 
     position: np.ndarray
     orientation: np.ndarray
-    relative_position: np.ndarray
-    relative_orientation: np.ndarray
 
 
 def relation_symbols(relation: Relation, p_ref: np.ndarray, q_ref: np.ndarray, p_target: np.ndarray,
                      q_target: np.ndarray, partition: str = "stretched-adjusted") -> RelationSymbols:
-    """Ground one relation over N pose pairs at once (positions (N, 3), quaternions (N, 4))."""
+    """Ground one relation over N pose pairs at once (positions (N, 3), quaternions (N, 4)).
+
+    Batches of `_relation_kernel.MIN_BATCH` pairs or more go through a fused, parallel numba
+    kernel that gives the same symbols (and imports numba on first use); smaller ones stay here.
+    """
+    p_ref = np.asarray(p_ref, dtype=np.float64).reshape(-1, 3)
+    if len(p_ref) >= _KERNEL_MIN_BATCH:
+        from symbolctl import _relation_kernel
+
+        get_partition(partition)
+        pos, ori = _relation_kernel.relation_symbols(
+            p_ref, np.asarray(q_ref).reshape(-1, 4), np.asarray(p_target).reshape(-1, 3),
+            np.asarray(q_target).reshape(-1, 4), relation.threshold,
+            position_boundaries(relation.threshold, relation.position_bins), partition,
+            get_partition(partition).boundaries(relation.orientation_bins))
+        return RelationSymbols(position=pos, orientation=ori)
     p, q = relative_pose(p_ref, q_ref, p_target, q_target)
     p = p.reshape(-1, 3)
     q = q.reshape(-1, 4)
     pos = position_symbol(p, relation.threshold, relation.position_bins)
     ori = orientation_symbol(q, relation.orientation_bins, partition)
     ori = np.where(pos >= 0, ori, INACTIVE)
-    return RelationSymbols(position=pos, orientation=ori, relative_position=p, relative_orientation=q)
+    return RelationSymbols(position=pos, orientation=ori)
 
 
 def relation_atoms(relation: Relation, position: int, orientation: int) -> list[tuple[str, str, str]]:

@@ -136,3 +136,47 @@ def test_margins() -> None:
     assert 1.6 < m < 1.8
     # The identity sits in the middle of the centre bin: 28.5 deg from its faces along an axis.
     assert 20 < symbols.orientation_margin_deg(np.array([[0, 0, 0, 1.0]]), 5)[0] <= 28.6
+
+
+@pytest.mark.parametrize("partition", sorted(PARTITIONS))
+def test_batch_kernel_gives_the_numpy_symbols(partition: str, monkeypatch) -> None:
+    """Big batches go through the fused numba kernel: pair for pair the same symbols as numpy."""
+    rng = np.random.default_rng(11)
+    n = 20_000
+    p_ref, p_t = rng.uniform(-0.6, 0.6, (n, 3)), rng.uniform(-0.6, 0.6, (n, 3))
+    q_ref, q_t = so3.haar_random(rng, n), so3.haar_random(rng, n)
+    # Exact ties: targets on position boundaries, and relative rotations on orientation boundaries.
+    edges = symbols.position_boundaries(0.6, 4)
+    p_ref[:50], q_ref[:50] = 0.0, [0, 0, 0, 1.0]
+    p_t[:50] = rng.choice(edges, (50, 3))
+    b = PARTITIONS[partition].boundaries(5)[1:-1]
+    if partition in ("sphere-grid", "stretched-uniform", "stretched-adjusted", "haar-percentile"):
+        q_ref[50:100] = [0, 0, 0, 1.0]
+        q_t[50:100] = so3.from_rotation_vector(np.stack([rng.choice(b, 50), np.zeros(50), np.zeros(50)], 1))
+    for relation in (Relation("A", "B", 0.6, 4, 5), Relation("A", "B", 0.6, 1, 1)):
+        fast = symbols.relation_symbols(relation, p_ref, q_ref, p_t, q_t, partition)
+        monkeypatch.setattr(symbols, "_KERNEL_MIN_BATCH", n + 1)
+        slow = symbols.relation_symbols(relation, p_ref, q_ref, p_t, q_t, partition)
+        monkeypatch.undo()
+        np.testing.assert_array_equal(fast.position, slow.position)
+        np.testing.assert_array_equal(fast.orientation, slow.orientation)
+        assert (fast.position >= 0).any() and (fast.position < 0).any()
+
+
+def test_planner_path_imports_neither_numba_nor_unified_planning() -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "from symbolctl.config import load_config\n"
+            "from symbolctl.grounding import ground_scene\n"
+            "from symbolctl.planning import TaskPlanner\n"
+            "import symbolctl.cli\n"
+            "c = load_config('configs/machine_tending.yaml')\n"
+            "ground_scene({'Gripper': ((0.4, -0.3, 0.45), (1, 0, 0, 0)), 'Workpiece': ((0.4, -0.3, 0.05), (0, 0, 0, 1)),"
+            " 'MachineDoor': ((0.35, 0.35, 0.35), (0, 0, 0, 1)), 'MachineJaws': ((0.5, 0.5, 0.2), (0, 0, 0, 1))}, c)\n"
+            "bad = [m for m in ('numba', 'unified_planning', 'mujoco', 'matplotlib', 'mcap') if m in sys.modules]\n"
+            "assert not bad, bad\n")
+    from pathlib import Path
+
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=Path(__file__).resolve().parents[1])
