@@ -95,8 +95,11 @@ def evaluate_partition_command(
             except ValueError as exc:
                 raise typer.BadParameter(str(exc), param_hint="--partition") from None
         with display.progress_bar(f"{samples:,} rotations x {len(names)} partitions", samples * len(names)) as advance:
-            results = evaluate_uniformity(names, bins=bins, samples=samples, seed=seed, progress=advance,
-                                          keep_counts=plot is not None)
+            try:
+                results = evaluate_uniformity(names, bins=bins, samples=samples, seed=seed, progress=advance,
+                                              keep_counts=plot is not None)
+            except ValueError as exc:  # e.g. more bins than the histograms can hold
+                raise typer.BadParameter(str(exc), param_hint="--bins/--samples") from None
         if plot is not None:
             from symbolctl.uniformity import plot_uniformity
 
@@ -153,6 +156,9 @@ def ground_command(
     min_dwell: Optional[float] = typer.Option(None, "--min-dwell", help="Seconds a symbol change must persist "
                                               "to count (default 0.15: ~5 camera frames at 30 Hz)."),
     events_topic: str = typer.Option("/demo/events", "--events-topic", help="Demonstration events topic."),
+    pose_frame: Optional[list[str]] = typer.Option(None, "--pose-frame", help="TOPIC=FRAME: the frame a "
+                                                   "PoseStamped/PoseInFrame topic places (default: the topic's "
+                                                   "last segment that is not 'pose'; repeatable)."),
     skip_bad: bool = typer.Option(False, "--skip-bad", help="Skip zero or NaN quaternions instead of failing."),
     recover: bool = typer.Option(False, "--recover", help="Ground what is intact of a truncated file."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary (or the scene's state) as JSON."),
@@ -180,6 +186,12 @@ def ground_command(
             for atom in atoms:
                 typer.echo(f"{atom[0]}({','.join(atom[1:])})")
         return
+    pose_frames = {}
+    for spec in pose_frame or []:
+        topic, sep, frame = spec.partition("=")
+        if not sep or not topic or not frame:
+            raise typer.BadParameter(f"{spec!r}: expected TOPIC=FRAME", param_hint="--pose-frame")
+        pose_frames[topic] = frame
     total = sum(p.stat().st_size for p in inputs if p.exists())
     options = {} if min_dwell is None else {"min_dwell": min_dwell}
     with display.progress_bar(f"grounding {inputs[0].name}", max(total, 1)) as advance:
@@ -191,7 +203,7 @@ def ground_command(
 
         tr = grounding.ground_log(inputs, cfg, topics=topics or None, start=start, end=end, rate_hz=rate,
                                   interpolate=interpolate, events_topic=events_topic, skip_bad=skip_bad,
-                                  recover=recover, progress=progress, **options)
+                                  recover=recover, pose_frames=pose_frames or None, progress=progress, **options)
     if output is None:
         output = inputs[0].with_suffix(".jsonl" if fmt == "jsonl" else ".symbols.mcap")
     write_trace(tr, output, format=fmt)

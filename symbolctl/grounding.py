@@ -244,6 +244,7 @@ class _LogGrounding:
         self.pending: list[RawEvent] = []
         self.events: list[tuple[RawEvent, dict[str, Pose]]] = []
         self.grid_next = 0
+        self.last_poses: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
     def run(self, progress: Callable[[int, int], None] | None) -> Trace:
         reader = self.reader
@@ -335,6 +336,8 @@ class _LogGrounding:
         if self.t_first is None:
             self.t_first = int(times[0])
         self.t_last = int(times[-1])
+        self.last_poses = {name: (p[-1].copy(), q[-1].copy()) for name, (p, q) in poses.items()
+                           if np.isfinite(p[-1]).all()}
 
     def _entity_poses(self, times: np.ndarray) -> Poses:
         assert self.chains is not None
@@ -360,7 +363,7 @@ class _LogGrounding:
             return nan
         try:
             chain = self.tree.chain(index[e.frame], index[self.config.world.frame])
-        except BrokenChain:
+        except tftree.BrokenChain:
             return nan
         ready = self.tree.ready_time(chain)
         if ready is None or ready > int(times[0]):
@@ -462,5 +465,6 @@ class _LogGrounding:
                       "entities_never_seen": [e.name for e in self.config.entities
                                               if not e.is_world and e.frame not in seen]},
         }
+        trace.final_poses = self.last_poses
         return trace
 

@@ -137,7 +137,8 @@ def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | No
     """The symbolic state, and world poses where known, of a scene YAML, a trace or an MCAP log.
 
     A scene YAML gives both. A trace (.jsonl) gives its last state, and the poses of its last
-    event. An MCAP log is grounded up to `at_s` seconds from its start (default: its end).
+    event. An MCAP log is grounded up to `at_s` seconds from its start (default: its end), with
+    every entity's pose at that instant.
     """
     from pathlib import Path
 
@@ -159,12 +160,12 @@ def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | No
     states = tr.states()
     if not states:
         raise ConfigError(f"{path}: no symbolic state in it")
-    events = tr.events()
-    poses = None
-    if events:
-        import numpy as np
+    import numpy as np
 
-        poses = {k: (np.asarray(p, dtype=float), np.asarray(q, dtype=float)) for k, (p, q) in events[-1].poses.items()}
+    events = tr.events()
+    poses = tr.final_poses or (events[-1].poses if events else None)
+    if poses is not None:
+        poses = {k: (np.asarray(p, dtype=float), np.asarray(q, dtype=float)) for k, (p, q) in poses.items()}
     return states[-1][1], poses
 
 

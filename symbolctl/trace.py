@@ -85,6 +85,8 @@ class Trace:
 
     header: dict[str, Any]
     records: list[Record] = field(default_factory=list)
+    final_poses: dict[str, tuple[Any, Any]] | None = field(default=None, compare=False, repr=False)
+    """Every entity's world pose at the trace's last instant, when grounded from a log (not written)."""
 
     def states(self) -> list[tuple[int, State]]:
         """(t_ns, full state) at the first record and after each change."""
