@@ -198,7 +198,7 @@ def write_plan(document: dict[str, Any], path: str | os.PathLike[str]) -> None:
 
 
 def read_plan(path: str | os.PathLike[str]) -> WaypointPlan:
-    doc = load_yaml(path)
+    doc = load_yaml(path, strict=False)  # written by symbolctl: the fast parse
     data = doc.data
     if not isinstance(data, dict) or data.get("format") != PLAN_FORMAT:
         raise doc.error((), f"not a waypoint plan (expected format: {PLAN_FORMAT})")

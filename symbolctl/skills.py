@@ -150,7 +150,7 @@ def save_library(lib: SkillLibrary, directory: str | os.PathLike[str]) -> tuple[
 def load_library(directory: str | os.PathLike[str]) -> SkillLibrary:
     """Read `directory/skills.yaml` (errors name the file and line)."""
     path = Path(directory) / SKILLS_FILE
-    doc = load_yaml(path)
+    doc = load_yaml(path, strict=False)  # written by symbolctl: the fast parse
     data = doc.data
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise doc.error((), f"not a skill library (expected format: {FORMAT})")

@@ -250,3 +250,20 @@ def test_cli_refuses_a_trace_of_another_config_and_writes_nothing(tmp_path: Path
                                  "--out", str(out)])
     assert code == 2 and "made with config" in err and err.count("\n") == 1
     assert not out.exists()
+
+
+def test_malformed_library_names_file_and_line(tmp_path: Path) -> None:
+    from symbolctl.errors import ConfigError
+
+    lib = SkillLibrary("machine_tending", CONFIG.name, CONFIG.hash, ("WRF",))
+    add_skill(lib, learn_skill(segment(demo_trace([reorientation()]))[0], CONFIG))
+    skills_path, _ = save_library(lib, tmp_path)
+    text = skills_path.read_text()
+    skills_path.write_text(text.replace("  add:\n", "  added:\n"))
+    line = text.splitlines().index("- name: s_25") + 1
+    with pytest.raises(ConfigError, match=rf"skills\.yaml:{line}: skills\[0\]: malformed skill: missing or wrong "
+                                          r"field 'add'"):
+        load_library(tmp_path)
+    skills_path.write_text(text.replace("version: 1", "version: 7"))
+    with pytest.raises(ConfigError, match=r"skills\.yaml:2: version: unsupported version 7"):
+        load_library(tmp_path)
