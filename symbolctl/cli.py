@@ -391,6 +391,9 @@ def plan_command(
     translator: str = typer.Option("fast-downward", "--translator", help="fast-downward (its translator, "
                                    "in-process) or direct (symbolctl's SAS writer for its STRIPS subset: "
                                    "faster, same plans)."),
+    invariant_candidates: int = typer.Option(1000, "--invariant-candidates", min=0, help="Fast Downward translator: "
+                                             "--invariant-generation-max-candidates (its default, 100000, can "
+                                             "take seconds on big libraries)."),
     engine: Optional[str] = typer.Option(None, "--engine", help="up:NAME runs a unified-planning engine instead."),
     translate_time_limit: Optional[float] = typer.Option(None, "--translate-time-limit", help="Seconds."),
     search_time_limit: Optional[float] = typer.Option(None, "--search-time-limit", help="Seconds."),
@@ -416,7 +419,7 @@ def plan_command(
 
     cfg = _load_config(config)
     lib = load_library(library)
-    options = {"alias": alias, "search": search, "translator": translator,
+    options = {"alias": alias, "search": search, "translator": translator, "invariant_candidates": invariant_candidates,
                "translate_time_limit": translate_time_limit,
                "search_time_limit": search_time_limit, "memory_limit_mb": memory_limit}
     planner = TaskPlanner(lib, cfg, **{k: v for k, v in options.items() if v is not None})

@@ -47,6 +47,11 @@ DEFAULT_SEARCH = "astar(lmcut())"
 DEFAULT_ALIAS = "seq-opt-lmcut"
 TRANSLATORS = ("direct", "fast-downward")
 DEFAULT_TRANSLATOR = "fast-downward"
+# Fast Downward's translator tries up to 100,000 invariant candidates by default: on a library of
+# 100 stable poses that is 20 s per plan, all in invariant synthesis, for the same plans. 1,000
+# keeps the machine-tending domain's full invariants (its mutex groups are found) and bounds the
+# rest; a count, unlike the time limit, keeps the output deterministic.
+DEFAULT_INVARIANT_CANDIDATES = 1000
 
 # driver/returncodes.py of the wheel, and
 # https://www.fast-downward.org/latest/documentation/exit-codes/
@@ -197,7 +202,7 @@ class _FastDownwardTranslator:
     """The real translator, in-process. It keeps its options and counters in module globals and
     prints progress to stdout, so calls are serialised and stdout is captured."""
 
-    def __init__(self, domain_text: str) -> None:
+    def __init__(self, domain_text: str, invariant_candidates: int = DEFAULT_INVARIANT_CANDIDATES) -> None:
         from fast_downward.translate import main as translate_main
         from fast_downward.translate import normalize, options
         from fast_downward.translate.pddl_parser import lisp_parser, parsing_functions
@@ -208,7 +213,8 @@ class _FastDownwardTranslator:
         self._parsing = parsing_functions
         self._options_module = options
         # The translator's defaults, as its command line would set them; never read from sys.argv.
-        self._options = options.parse_args(["domain.pddl", "problem.pddl"])
+        self._options = options.parse_args(["domain.pddl", "problem.pddl", "--invariant-generation-max-candidates",
+                                            str(invariant_candidates)])
         self._domain_lisp = self._parse_lisp(domain_text, "domain")
 
     def _parse_lisp(self, text: str, what: str) -> list:
@@ -323,6 +329,8 @@ class Planner:
             translate limit applies to the `fast-downward` translator (enforced by SIGALRM, so
             only when planning from the main thread); the direct one takes milliseconds.
         memory_limit_mb: address-space limit of the search process, or None.
+        invariant_candidates: the Fast Downward translator's `--invariant-generation-max-candidates`
+            (see `DEFAULT_INVARIANT_CANDIDATES`).
         binary: the `downward` binary (default: the up-fast-downward wheel's).
     """
 
@@ -331,6 +339,7 @@ class Planner:
                  translate_time_limit: float | None = None,
                  search_time_limit: float | None = None,
                  memory_limit_mb: int | None = None,
+                 invariant_candidates: int = DEFAULT_INVARIANT_CANDIDATES,
                  binary: str | os.PathLike[str] | None = None) -> None:
         if isinstance(domain, str):
             self.domain_text = domain
@@ -365,7 +374,7 @@ class Planner:
         if translator == "direct":
             self._direct = _DirectTranslator(self.domain)
         else:
-            self._fd = _FastDownwardTranslator(self.domain_text)
+            self._fd = _FastDownwardTranslator(self.domain_text, invariant_candidates)
         self._names = {n.lower(): n for n in self.domain.constants}
 
     def problem(self, objects: Sequence[str], init: Iterable[Atom], goal: Iterable[Atom],
