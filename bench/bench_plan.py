@@ -136,6 +136,45 @@ def process_ms(repeats: int) -> list[float]:
     return out
 
 
+CLI_SCENE = """\
+Gripper: {position: [0.4, -0.3, 0.45], orientation: [1, 0, 0, 0]}
+Workpiece: {position: [0.4, -0.3, 0.06], orientation: %s}
+MachineDoor: {position: [0.35, 0.35, 0.35], orientation: [0, 0, 0, 1]}
+MachineJaws: {position: [0.5, 0.5, 0.2], orientation: [0, 0, 0, 1]}
+"""
+
+
+def cli_process_ms(repeats: int, tmp: Path) -> dict[str, list[float]]:
+    """Wall time of whole processes on the committed machine-tending library, from Pose 6:
+    `symbolctl plan` (both translators), and a process doing the same with unified-planning
+    (PDDL reader + OneshotPlanner fast-downward-opt) on the problem `symbolctl plan` wrote."""
+    import yaml
+
+    examples = yaml.safe_load((ROOT / "configs/machine_tending.examples.yaml").read_text())["examples"]
+    pose6 = next(e for e in examples if e["name"] == "Pose 6")["scene"]["Workpiece"]["orientation"]
+    scene = tmp / "scene.yaml"
+    scene.write_text(CLI_SCENE % pose6)
+    base = [sys.executable, "-m", "symbolctl", "plan", str(scene), "-l", "domains/machine_tending",
+            "-g", "configs/machine_tending.goal.yaml", "-c", "configs/machine_tending.yaml",
+            "-o", str(tmp / "plan.yaml"), "--json"]
+    up = ("import unified_planning.shortcuts as ups\n"
+          "from unified_planning.io import PDDLReader\n"
+          "ups.get_environment().credits_stream = None\n"
+          f"p = PDDLReader().parse_problem('domains/machine_tending/domain.pddl', '{tmp / 'problem.pddl'}')\n"
+          "with ups.OneshotPlanner(name='fast-downward-opt') as planner:\n"
+          "    assert planner.solve(p).plan is not None\n")
+    runs = {"symbolctl plan (default)": base, "symbolctl plan --translator direct": base + ["--translator", "direct"],
+            "unified-planning OneshotPlanner process": [sys.executable, "-c", up]}
+    out: dict[str, list[float]] = {name: [] for name in runs}
+    subprocess.run(base, cwd=ROOT, check=True, capture_output=True)  # writes problem.pddl, warms caches
+    for _ in range(repeats):
+        for name, cmd in runs.items():
+            t = time.perf_counter()
+            subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True)
+            out[name].append((time.perf_counter() - t) * 1e3)
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats and sizes")
@@ -176,6 +215,16 @@ def main() -> None:
     proc = process_ms(3 if args.quick else 5)
     print(f"fresh process, import + one plan: median {median_ms(proc):.0f} ms")
     report["process_ms"] = round(median_ms(proc), 1)
+
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cli = cli_process_ms(3 if args.quick else 7, Path(tmp))
+    baseline = median_ms(cli["unified-planning OneshotPlanner process"])
+    print("\nWhole processes, machine-tending library from Pose 6 (target: symbolctl plan <= 500 ms wall)")
+    for name, times in cli.items():
+        print(f"{name:52s} {median_ms(times):8.0f} ms {baseline / median_ms(times):8.1f}x")
+    report["cli_ms"] = {name: round(median_ms(t), 1) for name, t in cli.items()}
 
     rng = random.Random(4)
     sizes = [(10, 10), (100, 30), (100, 100), (1000, 100)]
