@@ -81,6 +81,17 @@ def load_yaml(path: str | os.PathLike[str], strict: bool = True) -> YamlDoc:
     return doc
 
 
+def load_written(path: str | os.PathLike[str], fmt: str, version: int, what: str) -> YamlDoc:
+    """A YAML file symbolctl wrote (fast parse), checked to be `fmt` at `version`."""
+    doc = load_yaml(path, strict=False)
+    data = doc.data
+    if not isinstance(data, dict) or data.get("format") != fmt:
+        raise doc.error((), f"not a {what} (expected format: {fmt})")
+    if data.get("version") != version:
+        raise doc.error(("version",), f"unsupported version {data.get('version')!r} (this symbolctl reads {version})")
+    return doc
+
+
 # libyaml's parser where it is installed (ten times faster on a skill library), marks included.
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 

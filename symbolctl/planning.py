@@ -43,7 +43,7 @@ from symbolctl import pddl, so3
 from symbolctl.config import Config
 from symbolctl.diagnosis import Diagnosis, diagnose
 from symbolctl.errors import ConfigError, NoPlanError
-from symbolctl.files import dump_yaml, load_yaml, write_atomic
+from symbolctl.files import dump_yaml, load_written, write_atomic
 from symbolctl.planner import Planner, PlanResult
 from symbolctl.problem import build_problem
 from symbolctl.skills import SkillLibrary, Waypoint
@@ -198,12 +198,8 @@ def write_plan(document: dict[str, Any], path: str | os.PathLike[str]) -> None:
 
 
 def read_plan(path: str | os.PathLike[str]) -> WaypointPlan:
-    doc = load_yaml(path, strict=False)  # written by symbolctl: the fast parse
+    doc = load_written(path, PLAN_FORMAT, PLAN_VERSION, "waypoint plan")
     data = doc.data
-    if not isinstance(data, dict) or data.get("format") != PLAN_FORMAT:
-        raise doc.error((), f"not a waypoint plan (expected format: {PLAN_FORMAT})")
-    if data.get("version") != PLAN_VERSION:
-        raise doc.error(("version",), f"unsupported version {data.get('version')!r} (this symbolctl reads {PLAN_VERSION})")
     for key in ("config", "goal", "steps"):
         if key not in data:
             raise doc.error((), f"missing field {key!r}")

@@ -40,7 +40,7 @@ from typing import Any
 
 from symbolctl import pddl
 from symbolctl.errors import LearningError
-from symbolctl.files import atomic_path, dump_yaml, load_yaml
+from symbolctl.files import atomic_path, dump_yaml, load_written
 
 FORMAT = "symbolctl-skills"
 VERSION = 1
@@ -150,12 +150,8 @@ def save_library(lib: SkillLibrary, directory: str | os.PathLike[str]) -> tuple[
 def load_library(directory: str | os.PathLike[str]) -> SkillLibrary:
     """Read `directory/skills.yaml` (errors name the file and line)."""
     path = Path(directory) / SKILLS_FILE
-    doc = load_yaml(path, strict=False)  # written by symbolctl: the fast parse
+    doc = load_written(path, FORMAT, VERSION, "skill library")
     data = doc.data
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise doc.error((), f"not a skill library (expected format: {FORMAT})")
-    if data.get("version") != VERSION:
-        raise doc.error(("version",), f"unsupported version {data.get('version')!r} (this symbolctl reads {VERSION})")
     try:
         lib = SkillLibrary(task=data["task"], config_name=data["config"]["name"], config_hash=data["config"]["hash"],
                            constants=tuple(data["constants"]))
