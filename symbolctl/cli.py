@@ -14,7 +14,7 @@ from typing import Any, Optional
 import typer
 
 from symbolctl import __version__
-from symbolctl.errors import NotBuiltError, SymbolctlError
+from symbolctl.errors import SymbolctlError
 
 app = typer.Typer(
     name="symbolctl",
@@ -24,9 +24,6 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     rich_markup_mode=None,
 )
-
-_state: dict[str, bool] = {"debug": False}
-
 
 def _version(value: bool) -> None:
     if value:
@@ -40,15 +37,11 @@ def _root(
     version: Optional[bool] = typer.Option(None, "--version", callback=_version, is_eager=True,
                                            help="Print the version and exit."),
 ) -> None:
-    _state["debug"] = debug
+    """`--debug` is read by `main`, before the command runs, so it also covers errors while parsing."""
 
 
 def print_json(data: Any) -> None:
     typer.echo(json.dumps(data, indent=2, sort_keys=False))
-
-
-def _not_built(command: str, issue: str) -> None:
-    raise NotBuiltError(f"'symbolctl {command}' is not built yet ({issue})")
 
 
 @app.command(

@@ -41,7 +41,3 @@ class NoPlanError(SymbolctlError):
 
 class ReplayError(SymbolctlError):
     """Executing a plan on the simulated arm failed."""
-
-
-class NotBuiltError(SymbolctlError):
-    """A subcommand that is registered but not implemented yet."""

@@ -69,7 +69,6 @@ def test_tuning_error_exits_1(tmp_path, machine_config_path, machine_examples_pa
 
 
 @pytest.mark.parametrize("command", ["ground", "learn-skill", "plan", "replay"])
-def test_unbuilt_commands_say_so(command: str, cli) -> None:
+def test_missing_arguments_are_a_usage_error(command: str, cli) -> None:
     code, out, err = cli([command])
-    if "not built yet" in err:
-        assert code != 0 and out == ""
+    assert code == 2 and "Usage:" in err and "Traceback" not in err and out == ""

@@ -129,5 +129,8 @@ def test_ground_cli_truncated_log_fails_cleanly_or_recovers(tmp_path, cli) -> No
 def test_ground_cli_scene_prints_state_with_types(tmp_path, scene_pose_1, cli) -> None:
     code, out, _ = cli(["ground", scene_pose_1, "-c", CONFIG])
     assert code == 0
-    assert out.splitlines()[:2] == ["isAGripper(Gripper)", "isAMachineDoor(MachineDoor)"] or "isAGripper(Gripper)" in out
-    assert "isInRelativeOrientation_77(Gripper,Workpiece)" in out
+    lines = out.splitlines()
+    assert {"isAGripper(Gripper)", "isAMachineDoor(MachineDoor)", "isAMachineJaw(MachineJaws)",
+            "isAWorkpiece(Workpiece)", "isInRelativeOrientation_77(Gripper,Workpiece)",
+            "isInRelativePosition_42(WRF,MachineDoor)"} == set(lines)
+    assert lines == sorted(lines)
