@@ -350,7 +350,8 @@ def learn_skill_command(
         written.append(str(graph))
     if as_json:
         print_json({"skills": rows, "library_size": len(lib.skills), "written": written,
-                    "graph_components": None if graph_obj is None else graph_obj.components()})
+                    "graph_components": None if graph_obj is None else graph_obj.components(),
+                    "graph_stuck": None if graph_obj is None else graph_obj.stuck()})
         return
     out_console = display.console()
     display.print_rows(out_console, rows, ["skill", "outcome", "parameters", "precondition", "add", "delete",
@@ -359,6 +360,10 @@ def learn_skill_command(
     if graph_obj is not None and len(graph_obj.components()) > 1:
         out_console.print(f"the skill graph has {len(graph_obj.components())} disconnected parts: "
                           + " | ".join(", ".join(graph_obj.labels.get(n, n) for n in g) for g in graph_obj.components()))
+    if graph_obj is not None and graph_obj.stuck():
+        out_console.print("no skill sequence leads from " + ", ".join(graph_obj.labels.get(n, n) for n in graph_obj.stuck())
+                          + " to " + ", ".join(graph_obj.labels.get(n, n) for n in sorted(graph_obj.highlight))
+                          + ": teach a skill that bridges them")
 
 
 @app.command(

@@ -2,10 +2,11 @@
 
 A skill is an arc from symbol X to symbol Y of a relation when, bound to the entities it was
 demonstrated with, it deletes X and adds Y of that relation. Nodes are labelled with the names
-of the tuning examples that activate them (e.g. the stable poses), nodes that other skills need
-as a precondition (e.g. the only pose that can be loaded) are highlighted, and each weakly
-connected part gets its own colour, so a library that cannot get from one part to another is
-visible at a glance.
+of the tuning examples that activate them (e.g. the stable poses); nodes that other skills need
+as a precondition (e.g. the only pose that can be loaded) are highlighted in yellow; nodes from
+which no sequence of skills reaches them are drawn grey with a red rim, and each weakly connected
+part gets its own colour, so a library that cannot get from one part to another is visible at a
+glance (the paper's Fig. 7 and 10).
 """
 
 from __future__ import annotations
@@ -46,6 +47,23 @@ class SkillGraph:
         for n in self.nodes:
             groups.setdefault(find(n), []).append(n)
         return list(groups.values())
+
+
+    def stuck(self) -> list[str]:
+        """Nodes from which no sequence of skills reaches a highlighted node (e.g. the loadable pose)."""
+        if not self.highlight:
+            return []
+        back: dict[str, set[str]] = {}
+        for a, b, _ in self.arcs:
+            back.setdefault(b, set()).add(a)
+        reach = set(self.highlight)
+        stack = list(reach)
+        while stack:
+            for prev in back.get(stack.pop(), ()):
+                if prev not in reach:
+                    reach.add(prev)
+                    stack.append(prev)
+        return [n for n in self.nodes if n not in reach]
 
 
 def default_relation(config: Config) -> Relation:
@@ -114,10 +132,12 @@ def to_dot(graph: SkillGraph) -> str:
     lines = [f'digraph "{ref}_{target}" {{', f'  label="{graph.family} symbols of ({ref}, {target}) and the skills '
              'between them";', "  node [shape=ellipse, style=filled];"]
     palette = ["#cfe2f3", "#d9ead3", "#f4cccc", "#d9d2e9", "#fce5cd", "#d0e0e3"]
+    stuck = set(graph.stuck())
     for i, group in enumerate(graph.components()):
         for node in group:
-            color = "#ffe066" if node in graph.highlight else palette[i % len(palette)]
-            lines.append(f'  "{node}" [label="{_node_text(graph, node)}", fillcolor="{color}"];')
+            color = "#ffe066" if node in graph.highlight else ("#d9d9d9" if node in stuck else palette[i % len(palette)])
+            rim = ', color="#cc0000", penwidth=2' if node in stuck else ""
+            lines.append(f'  "{node}" [label="{_node_text(graph, node)}", fillcolor="{color}"{rim}];')
     for a, b, name in graph.arcs:
         lines.append(f'  "{a}" -> "{b}" [label="{name}"];')
     lines.append("}")
@@ -138,9 +158,10 @@ def plot_skill_graph(graph: SkillGraph, path: str | os.PathLike[str]) -> None:
     palette = plt.get_cmap("Pastel1")
     color = {}
     groups = graph.components()
+    stuck = graph.stuck()
     for i, group in enumerate(groups):
         for node in group:
-            color[node] = "#ffe066" if node in graph.highlight else palette(i % 9)
+            color[node] = "#ffe066" if node in graph.highlight else ("#d9d9d9" if node in stuck else palette(i % 9))
     for a, b, name in graph.arcs:
         (x0, y0), (x1, y1) = pos[a], pos[b]
         ax.annotate("", xy=(x1, y1), xytext=(x0, y0),
@@ -151,11 +172,17 @@ def plot_skill_graph(graph: SkillGraph, path: str | os.PathLike[str]) -> None:
                 fontsize=7, color="0.25", ha="center", va="center",
                 bbox=dict(boxstyle="round,pad=0.1", fc="white", ec="none", alpha=0.8))
     for node, (x, y) in pos.items():
-        ax.scatter([x], [y], s=2300, color=color[node], edgecolors="0.2", zorder=3)
+        ax.scatter([x], [y], s=2300, color=color[node], edgecolors="#cc0000" if node in stuck else "0.2",
+                   linewidths=2.5 if node in stuck else 1.0, zorder=3)
         ax.text(x, y, _node_text(graph, node).replace("\\n", "\n"), ha="center", va="center", fontsize=9, zorder=4)
     ref, target = graph.relation
-    parts = f"{len(groups)} disconnected parts" if len(groups) > 1 else "connected"
-    ax.set_title(f"Skill graph: {graph.family} symbols of ({ref}, {target}); {len(graph.arcs)} skills, {parts}")
+    parts = f"{len(groups)} disconnected parts" if len(groups) > 1 else "one part"
+    title = f"Skill graph: {graph.family} symbols of ({ref}, {target}); {len(graph.arcs)} skills, {parts}"
+    if graph.highlight:
+        target_names = ", ".join(graph.labels.get(n, n) for n in sorted(graph.highlight))
+        title += (f"\n{len(stuck)} cannot reach {target_names}: " + ", ".join(graph.labels.get(n, n) for n in stuck)
+                  if stuck else f"\nevery symbol reaches {target_names}")
+    ax.set_title(title)
     ax.set_xlim(-1.35, 1.35)
     ax.set_ylim(-1.35, 1.35)
     ax.set_aspect("equal")

@@ -210,6 +210,7 @@ def test_skill_graph_shows_disconnected_parts(tmp_path: Path) -> None:
     graph = skill_graph(lib, CONFIG, labels={ORI.format(39): "Pose 0"})
     assert sorted(map(sorted, graph.components())) == [[ORI.format(16), ORI.format(37)],
                                                        [ORI.format(39), ORI.format(8)]]
+    assert graph.stuck() == []  # nothing needs a symbol of this relation without changing it
     dot = to_dot(graph)
     assert '"isInRelativeOrientation_16" -> "isInRelativeOrientation_37" [label="r_16_37"];' in dot
     assert 'label="Pose 0\\n(39)"' in dot
@@ -267,3 +268,17 @@ def test_malformed_library_names_file_and_line(tmp_path: Path) -> None:
     skills_path.write_text(text.replace("version: 1", "version: 7"))
     with pytest.raises(ConfigError, match=r"skills\.yaml:2: version: unsupported version 7"):
         load_library(tmp_path)
+
+
+def test_skill_graph_marks_the_symbols_that_cannot_reach_what_the_goal_needs() -> None:
+    """The paper's Test 3 at a glance: 77 → 78 only, while loading needs 39."""
+    lib = SkillLibrary("machine_tending", CONFIG.name, CONFIG.hash, ("WRF",))
+    for src, dst in ((77, 78), (59, 77), (59, 39), (8, 39)):
+        add_skill(lib, learn_skill(segment(demo_trace([reorientation(f"r_{src}_{dst}", src, dst)]))[0], CONFIG))
+    s0, s1 = frozenset({ori(39), DOOR_OPEN}), frozenset({DOOR_OPEN, ("isInRelativePosition_0", "MachineJaws",
+                                                                     "Workpiece")})
+    add_skill(lib, learn_skill(segment(demo_trace([("load", s0, s1, [], poses(), poses())]))[0], CONFIG))
+    graph = skill_graph(lib, CONFIG)
+    assert graph.highlight == {ORI.format(39)}
+    assert graph.stuck() == [ORI.format(77), ORI.format(78)]
+    assert 'color="#cc0000"' in to_dot(graph)
