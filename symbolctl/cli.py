@@ -440,12 +440,12 @@ def plan_command(
         else:
             result = planner.planner.plan_problem(problem)
     except NoPlanError as exc:
-        diagnosis = planner.diagnose(state, goal_atoms)
+        reason = str(exc) if str(exc).startswith("no plan") else f"no plan: {exc}"
+        lines = [line for line in planner.diagnose(state, goal_atoms).describe() if line not in reason]
         if as_json:
-            print_json({"plan": None, "reason": str(exc), "diagnosis": diagnosis.describe()})
+            print_json({"plan": None, "reason": reason, "diagnosis": lines})
         else:
-            typer.echo(f"no plan: {exc}", err=True)
-            for line in diagnosis.describe():
+            for line in [reason, *lines]:
                 typer.echo(line, err=True)
         raise typer.Exit(NoPlanError.exit_code)
     validation = None

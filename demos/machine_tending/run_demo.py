@@ -170,7 +170,10 @@ def main() -> int:
     say("\n== 6. The paper's Test 3: a library missing the bridge between two parts of the graph")
     test3 = out / "test3"
     kept = [traces[s] for s in record_demos.SKILLS if s not in record_demos.TEST3_MISSING]
-    learn(kept, test3 / "library", "--graph", test3 / "skill_graph.png", "--examples", EXAMPLES)
+    learnt3 = learn(kept, test3 / "library", "--graph", test3 / "skill_graph.png", "--examples", EXAMPLES)
+    labels = {e["atoms"][0].split("(")[0]: e["name"] for e in gripper["examples"]}
+    say(f"   the skill graph ({(test3 / 'skill_graph.png').relative_to(ROOT)}): "
+        f"{', '.join(labels.get(n, n) for n in learnt3['graph_stuck'])} cannot reach Pose 0")
     code, diag = plan(out / "scenes/pose_1.yaml", test3 / "library", test3 / "plan.yaml", expect=(3,))
     say(f"   from Pose 1: exit {code}, {diag['reason']}")
     for line in diag["diagnosis"]:
