@@ -4,7 +4,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: install test demo bench bench-quick clean
+.PHONY: install test lint demo bench bench-quick clean
 
 install: $(STAMP)
 
@@ -16,6 +16,10 @@ $(STAMP): pyproject.toml
 
 test: $(STAMP)
 	$(PY) -m pytest
+	$(PY) -m ruff check symbolctl tests bench demos
+
+lint: $(STAMP)
+	$(PY) -m ruff check symbolctl tests bench demos
 
 demo: $(STAMP)
 	$(PY) demos/machine_tending/run_demo.py

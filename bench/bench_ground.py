@@ -84,10 +84,10 @@ def median_time(fn, repeats: int) -> tuple[float, object]:
 
 
 def peak_rss_mb(path: Path, config_path: Path) -> float:
-    code = ("import resource, sys; sys.path.insert(0, %r); from symbolctl.config import load_config; "
-            "from symbolctl.grounding import ground_log; ground_log([%r], load_config(%r)); "
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)") % (str(ROOT), str(path),
-                                                                                  str(config_path))
+    code = (f"import resource, sys; sys.path.insert(0, {str(ROOT)!r}); from symbolctl.config import load_config; "
+            "from symbolctl.grounding import ground_log; "
+            f"ground_log([{str(path)!r}], load_config({str(config_path)!r})); "
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return float(out.stdout.strip())
 

@@ -46,7 +46,7 @@ def main() -> None:
     print(f"{'partition':20s} {'kernel ns/pair':>15s} {'numpy ns/pair':>14s} {'ratio':>7s}")
     worst = 0.0
     for name in PARTITIONS:
-        def run() -> symbols.RelationSymbols:
+        def run(name: str = name) -> symbols.RelationSymbols:
             return symbols.relation_symbols(relation, p_ref, q_ref, p_t, q_t, name)
 
         symbols._KERNEL_MIN_BATCH = kernel_batch

@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
 
 import typer
 
@@ -34,7 +34,7 @@ def _version(value: bool) -> None:
 @app.callback()
 def _root(
     debug: bool = typer.Option(False, "--debug", help="Show tracebacks instead of one-line errors."),
-    version: Optional[bool] = typer.Option(None, "--version", callback=_version, is_eager=True,
+    version: bool | None = typer.Option(None, "--version", callback=_version, is_eager=True,
                                            help="Print the version and exit."),
 ) -> None:
     """`--debug` is read by `main`, before the command runs, so it also covers errors while parsing."""
@@ -51,8 +51,8 @@ def print_json(data: Any) -> None:
     "  symbolctl evaluate-partition --uniformity --samples 10000000 --partition cubochoric --json",
 )
 def evaluate_partition_command(
-    config: Optional[Path] = typer.Argument(None, help="Relations config (YAML) to report on.", show_default=False),
-    examples: Optional[Path] = typer.Option(None, "--examples", help="Labelled example scenes (YAML)."),
+    config: Path | None = typer.Argument(None, help="Relations config (YAML) to report on.", show_default=False),
+    examples: Path | None = typer.Option(None, "--examples", help="Labelled example scenes (YAML)."),
     tolerance_mm: float = typer.Option(2.0, "--tolerance-mm", help="Warn when an example is closer to a "
                                        "position bin boundary than this."),
     tolerance_deg: float = typer.Option(2.0, "--tolerance-deg", help="Warn when an example is closer to an "
@@ -61,10 +61,10 @@ def evaluate_partition_command(
                                     "activation counts of Haar-random rotations."),
     bins: int = typer.Option(100, "--bins", min=1, help="--uniformity: bins per axis (100 = 10^6 symbols)."),
     samples: int = typer.Option(10**8, "--samples", min=1, help="--uniformity: number of random rotations."),
-    partition: Optional[list[str]] = typer.Option(None, "--partition", help="--uniformity: partition to "
+    partition: list[str] | None = typer.Option(None, "--partition", help="--uniformity: partition to "
                                                   "evaluate (repeatable; default all five)."),
     seed: int = typer.Option(0, "--seed", help="--uniformity: random seed."),
-    plot: Optional[Path] = typer.Option(None, "--plot", help="Write a PNG: the partition with the examples, "
+    plot: Path | None = typer.Option(None, "--plot", help="Write a PNG: the partition with the examples, "
                                         "or with --uniformity the activation histograms."),
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
 ) -> None:
@@ -135,21 +135,21 @@ def evaluate_partition_command(
 def ground_command(
     inputs: list[Path] = typer.Argument(..., help="MCAP pose logs of one recording (in order), or one scene .yaml."),
     config: Path = typer.Option(..., "--config", "-c", help="The relations config."),
-    output: Optional[Path] = typer.Option(None, "--output", "-o", help="The trace file (default: the first "
+    output: Path | None = typer.Option(None, "--output", "-o", help="The trace file (default: the first "
                                           "input with .jsonl, or .symbols.mcap with --format mcap)."),
     fmt: str = typer.Option("jsonl", "--format", help="jsonl, or mcap (symbols beside the poses, for Foxglove)."),
-    topics: Optional[list[str]] = typer.Option(None, "--topics", help="Pose topics to read (repeatable; "
+    topics: list[str] | None = typer.Option(None, "--topics", help="Pose topics to read (repeatable; "
                                                "default: every topic with a pose schema)."),
-    start: Optional[float] = typer.Option(None, "--start", help="Seconds from the log's start where the trace starts."),
-    end: Optional[float] = typer.Option(None, "--end", help="Seconds from the log's start where the trace ends."),
-    rate: Optional[float] = typer.Option(None, "--rate", help="Evaluate at this rate (Hz) instead of at every "
+    start: float | None = typer.Option(None, "--start", help="Seconds from the log's start where the trace starts."),
+    end: float | None = typer.Option(None, "--end", help="Seconds from the log's start where the trace ends."),
+    rate: float | None = typer.Option(None, "--rate", help="Evaluate at this rate (Hz) instead of at every "
                                          "pose change."),
     interpolate: bool = typer.Option(False, "--interpolate", help="Linear/slerp between transform samples "
                                      "instead of holding the latest."),
-    min_dwell: Optional[float] = typer.Option(None, "--min-dwell", help="Seconds a symbol change must persist "
+    min_dwell: float | None = typer.Option(None, "--min-dwell", help="Seconds a symbol change must persist "
                                               "to count (default 0.15: ~5 camera frames at 30 Hz)."),
     events_topic: str = typer.Option("/demo/events", "--events-topic", help="Demonstration events topic."),
-    pose_frame: Optional[list[str]] = typer.Option(None, "--pose-frame", help="TOPIC=FRAME: the frame a "
+    pose_frame: list[str] | None = typer.Option(None, "--pose-frame", help="TOPIC=FRAME: the frame a "
                                                    "PoseStamped/PoseInFrame topic places (default: the topic's "
                                                    "last segment that is not 'pose'; repeatable)."),
     skip_bad: bool = typer.Option(False, "--skip-bad", help="Skip zero or NaN quaternions instead of failing."),
@@ -238,7 +238,7 @@ def _read_traces(paths: list[Path], config) -> list:
     return traces
 
 
-def _example_labels(config, examples_path: Optional[Path], relation) -> dict[str, str]:
+def _example_labels(config, examples_path: Path | None, relation) -> dict[str, str]:
     """predicate name → example names, for the relation's symbols (to label graph nodes)."""
     if examples_path is None:
         return {}
@@ -263,22 +263,22 @@ def _example_labels(config, examples_path: Optional[Path], relation) -> dict[str
 def learn_skill_command(
     traces: list[Path] = typer.Argument(..., help="Traces (.jsonl from `symbolctl ground`) or MCAP logs."),
     config: Path = typer.Option(..., "--config", "-c", help="The relations config the traces were grounded with."),
-    task: Optional[str] = typer.Option(None, "--task", help="PDDL domain name (default: the config's name)."),
-    out: Optional[Path] = typer.Option(None, "--out", "-o", help="Where to write skills.yaml and domain.pddl "
+    task: str | None = typer.Option(None, "--task", help="PDDL domain name (default: the config's name)."),
+    out: Path | None = typer.Option(None, "--out", "-o", help="Where to write skills.yaml and domain.pddl "
                                        "(default: domains/<task>, or the --library directory)."),
-    library: Optional[Path] = typer.Option(None, "--library", help="An existing library to add the skills to."),
+    library: Path | None = typer.Option(None, "--library", help="An existing library to add the skills to."),
     segmenter: str = typer.Option("events", "--segmenter", help="How to cut traces into skills: events "
                                   "(start/stop) or rests (states held still)."),
     rest_s: float = typer.Option(2.0, "--rest-s", help="--segmenter rests: how long a state must hold (s)."),
-    replace_name: Optional[str] = typer.Option(None, "--replace", help="Replace this skill of the library with "
+    replace_name: str | None = typer.Option(None, "--replace", help="Replace this skill of the library with "
                                                "the one learnt (one demonstration)."),
-    problem_scene: Optional[Path] = typer.Option(None, "--problem", help="Also write problem.pddl from this "
+    problem_scene: Path | None = typer.Option(None, "--problem", help="Also write problem.pddl from this "
                                                  "scene (.yaml scene, .jsonl trace or .mcap log)..."),
-    goal: Optional[Path] = typer.Option(None, "--goal", help="...and this goal file (YAML)."),
-    graph: Optional[Path] = typer.Option(None, "--graph", help="Draw the skill graph (Fig. 7): FILE.png or FILE.dot."),
-    graph_relation: Optional[str] = typer.Option(None, "--graph-relation", help="REF,TARGET of the graph "
+    goal: Path | None = typer.Option(None, "--goal", help="...and this goal file (YAML)."),
+    graph: Path | None = typer.Option(None, "--graph", help="Draw the skill graph (Fig. 7): FILE.png or FILE.dot."),
+    graph_relation: str | None = typer.Option(None, "--graph-relation", help="REF,TARGET of the graph "
                                                  "(default: the first relation with orientation bins)."),
-    examples: Optional[Path] = typer.Option(None, "--examples", help="Tuning examples: label graph nodes."),
+    examples: Path | None = typer.Option(None, "--examples", help="Tuning examples: label graph nodes."),
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),
 ) -> None:
     """Segment traces into skills, learn each skill's PDDL action model, write the library.
@@ -357,13 +357,17 @@ def learn_skill_command(
     display.print_rows(out_console, rows, ["skill", "outcome", "parameters", "precondition", "add", "delete",
                                            "waypoints", "source"])
     out_console.print(f"library: {len(lib.skills)} skills; wrote {', '.join(written)}")
-    if graph_obj is not None and len(graph_obj.components()) > 1:
-        out_console.print(f"the skill graph has {len(graph_obj.components())} disconnected parts: "
-                          + " | ".join(", ".join(graph_obj.labels.get(n, n) for n in g) for g in graph_obj.components()))
-    if graph_obj is not None and graph_obj.stuck():
-        out_console.print("no skill sequence leads from " + ", ".join(graph_obj.labels.get(n, n) for n in graph_obj.stuck())
-                          + " to " + ", ".join(graph_obj.labels.get(n, n) for n in sorted(graph_obj.highlight))
-                          + ": teach a skill that bridges them")
+    if graph_obj is not None:
+        def names(nodes: Any) -> str:
+            return ", ".join(graph_obj.labels.get(n, n) for n in nodes)
+
+        groups = graph_obj.components()
+        if len(groups) > 1:
+            out_console.print(f"the skill graph has {len(groups)} disconnected parts: "
+                              + " | ".join(names(g) for g in groups))
+        if graph_obj.stuck():
+            out_console.print(f"no skill sequence leads from {names(graph_obj.stuck())} to "
+                              f"{names(sorted(graph_obj.highlight))}: teach a skill that bridges them")
 
 
 @app.command(
@@ -382,20 +386,20 @@ def plan_command(
     config: Path = typer.Option(..., "--config", "-c", help="The relations config."),
     output: Path = typer.Option(Path("plan.yaml"), "--output", "-o", help="The waypoint plan; problem.pddl "
                                 "is written beside it."),
-    at: Optional[float] = typer.Option(None, "--at", help="MCAP scene: seconds from its start (default: its end)."),
-    alias: Optional[str] = typer.Option(None, "--alias", help="Fast Downward alias (default seq-opt-lmcut: "
+    at: float | None = typer.Option(None, "--at", help="MCAP scene: seconds from its start (default: its end)."),
+    alias: str | None = typer.Option(None, "--alias", help="Fast Downward alias (default seq-opt-lmcut: "
                                         "A* with LM-cut, optimal)."),
-    search: Optional[str] = typer.Option(None, "--search", help="A raw Fast Downward --search string."),
+    search: str | None = typer.Option(None, "--search", help="A raw Fast Downward --search string."),
     translator: str = typer.Option("fast-downward", "--translator", help="fast-downward (its translator, "
                                    "in-process) or direct (symbolctl's SAS writer for its STRIPS subset: "
                                    "faster, same plans)."),
     invariant_candidates: int = typer.Option(1000, "--invariant-candidates", min=0, help="Fast Downward translator: "
                                              "--invariant-generation-max-candidates (its default, 100000, can "
                                              "take seconds on big libraries)."),
-    engine: Optional[str] = typer.Option(None, "--engine", help="up:NAME runs a unified-planning engine instead."),
-    translate_time_limit: Optional[float] = typer.Option(None, "--translate-time-limit", help="Seconds."),
-    search_time_limit: Optional[float] = typer.Option(None, "--search-time-limit", help="Seconds."),
-    memory_limit: Optional[int] = typer.Option(None, "--memory-limit", help="MiB for the search."),
+    engine: str | None = typer.Option(None, "--engine", help="up:NAME runs a unified-planning engine instead."),
+    translate_time_limit: float | None = typer.Option(None, "--translate-time-limit", help="Seconds."),
+    search_time_limit: float | None = typer.Option(None, "--search-time-limit", help="Seconds."),
+    memory_limit: int | None = typer.Option(None, "--memory-limit", help="MiB for the search."),
     validate: bool = typer.Option(False, "--validate", help="Check the plan with unified-planning's validator."),
     as_json: bool = typer.Option(False, "--json", help="Print a summary as JSON."),
 ) -> None:
@@ -431,7 +435,6 @@ def plan_command(
             if not engine.startswith("up:"):
                 raise typer.BadParameter("--engine takes up:NAME, e.g. up:pyperplan", param_hint="--engine")
             from symbolctl.planner import plan_with_unified_planning
-
             from symbolctl.planning import respell
 
             result = plan_with_unified_planning(planner.planner.domain_text, problem_text, engine[3:],
@@ -447,7 +450,7 @@ def plan_command(
         else:
             for line in [reason, *lines]:
                 typer.echo(line, err=True)
-        raise typer.Exit(NoPlanError.exit_code)
+        raise typer.Exit(NoPlanError.exit_code) from None
     validation = None
     if validate:
         from symbolctl.planner import validate_plan
@@ -489,14 +492,14 @@ def plan_command(
 def replay_command(
     plan: Path = typer.Argument(..., help="The waypoint plan (plan.yaml from `symbolctl plan`)."),
     config: Path = typer.Option(..., "--config", "-c", help="The relations config."),
-    library: Optional[Path] = typer.Option(None, "--library", "-l", help="Skill library (default: the plan's)."),
+    library: Path | None = typer.Option(None, "--library", "-l", help="Skill library (default: the plan's)."),
     cell: Path = typer.Option(Path("demos/machine_tending/cell.yaml"), "--cell", help="The simulated cell."),
-    robot: Optional[Path] = typer.Option(None, "--robot", help="Another MJCF arm (root at the world origin)."),
-    tcp_site: Optional[str] = typer.Option(None, "--tcp-site", help="The TCP site of --robot."),
-    perturb: Optional[list[str]] = typer.Option(None, "--perturb", help="K:workpiece=POSE or K:door=open|closed: "
+    robot: Path | None = typer.Option(None, "--robot", help="Another MJCF arm (root at the world origin)."),
+    tcp_site: str | None = typer.Option(None, "--tcp-site", help="The TCP site of --robot."),
+    perturb: list[str] | None = typer.Option(None, "--perturb", help="K:workpiece=POSE or K:door=open|closed: "
                                                 "a disturbance after step K (repeatable)."),
-    record: Optional[Path] = typer.Option(None, "--record", help="Record the run as ROS 2 /tf MCAP."),
-    snapshots: Optional[Path] = typer.Option(None, "--snapshots", help="Write a PNG after each step here."),
+    record: Path | None = typer.Option(None, "--record", help="Record the run as ROS 2 /tf MCAP."),
+    snapshots: Path | None = typer.Option(None, "--snapshots", help="Write a PNG after each step here."),
     max_replans: int = typer.Option(5, "--max-replans", min=0, help="How many times to replan at most."),
     seed: int = typer.Option(0, "--seed", help="Seed of the camera noise and the IK restarts."),
     as_json: bool = typer.Option(False, "--json", help="Print the result as JSON."),

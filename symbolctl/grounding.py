@@ -25,10 +25,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from symbolctl import tftree
 from symbolctl.config import Config, Entity
 from symbolctl.errors import GroundingError
 from symbolctl.files import load_yaml
-from symbolctl import tftree
 from symbolctl.scene import parse_scene
 from symbolctl.symbols import relation_atoms, relation_symbols
 from symbolctl.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, Pose, State, StateRecord, Trace
@@ -405,7 +405,7 @@ class _LogGrounding:
                 raise GroundingError(
                     f"broken chain for entity {e.name}: no transform has child frame {r.frames[b.frame]!r} "
                     f"(missing edge ? → {r.frames[b.frame]!r}), so {' → '.join(names)} never reaches the world "
-                    f"frame {world.frame!r}{at}")
+                    f"frame {world.frame!r}{at}") from None
             for c in chain:
                 edge = self.tree.edges[c]
                 if not edge.static and not len(edge.t):

@@ -177,8 +177,9 @@ def _coarsest_relation_hint(segment: Segment, config: Config) -> str:
             continue
         rel = []
         for poses in (a, b):
-            p, q = symbols.relative_pose(np.asarray(poses[r.reference][0])[None], np.asarray(poses[r.reference][1])[None],
-                                         np.asarray(poses[r.target][0])[None], np.asarray(poses[r.target][1])[None])
+            (p_ref, q_ref), (p_t, q_t) = poses[r.reference], poses[r.target]
+            p, q = symbols.relative_pose(np.asarray(p_ref)[None], np.asarray(q_ref)[None], np.asarray(p_t)[None],
+                                         np.asarray(q_t)[None])
             rel.append((p[0], q[0]))
         moved = float(np.linalg.norm(rel[1][0] - rel[0][0]))
         turned = float(np.rad2deg(so3.angle(so3.multiply(so3.conjugate(rel[0][1]), rel[1][1]))[0]))

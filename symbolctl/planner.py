@@ -40,8 +40,17 @@ from typing import Any
 
 from symbolctl.diagnosis import ground_task, unreachable_goals
 from symbolctl.errors import ConfigError, NoPlanError, PlanningError
-from symbolctl.pddl import (Atom, Domain, Problem, check_problem, domain_pddl, format_fact,
-                            parse_domain, problem_pddl, sorted_atoms)
+from symbolctl.pddl import (
+    Atom,
+    Domain,
+    Problem,
+    check_problem,
+    domain_pddl,
+    format_fact,
+    parse_domain,
+    problem_pddl,
+    sorted_atoms,
+)
 
 DEFAULT_SEARCH = "astar(lmcut())"
 DEFAULT_ALIAS = "seq-opt-lmcut"

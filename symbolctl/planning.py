@@ -59,8 +59,8 @@ class TaskPlanner:
 
     def __init__(self, library: SkillLibrary, config: Config, **planner_options: Any) -> None:
         if library.config_hash != config.hash:
-            raise ConfigError(f"the library was learnt with config {library.config_name!r} (hash {library.config_hash}), "
-                              f"not {config.name!r} (hash {config.hash})")
+            raise ConfigError(f"the library was learnt with config {library.config_name!r} "
+                              f"(hash {library.config_hash}), not {config.name!r} (hash {config.hash})")
         self.library = library
         self.config = config
         self.domain = library.domain()

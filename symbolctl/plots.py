@@ -81,7 +81,8 @@ def plot_tuning(config: Config, examples: list[Any], path: str | os.PathLike[str
             ax.set_xlabel(f"{_AXES[i]} ({unit})")
             ax.set_ylabel(f"{_AXES[j]} ({unit})")
         n = rel.orientation_bins if family == "orientation" else rel.position_bins
-        what = f"{family}, {n} bins/axis" + (f", {part.name}" if family == "orientation" else f", ρ = {rel.threshold:g} m")
+        detail = part.name if family == "orientation" else f"ρ = {rel.threshold:g} m"
+        what = f"{family}, {n} bins/axis, {detail}"
         axes[r][0].set_title(f"({rel.reference}, {rel.target}): {what}", loc="left", fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)

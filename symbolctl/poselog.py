@@ -670,7 +670,8 @@ def _sanitise(tr: Transforms, reader: PoseLogReader) -> Transforms:
                     f"{'zero' if norm[i] <= 1e-9 else 'NaN'} quaternion {tr.rotation[i].tolist()}")
             raise GroundingError(
                 f"{what} on {reader.topic_names[tr.topic[i]]} for {reader.frames[tr.parent[i]]!r} → "
-                f"{reader.frames[tr.child[i]]!r} at t={int(tr.stamp_ns[i])} ns (use --skip-bad to drop such transforms)")
+                f"{reader.frames[tr.child[i]]!r} at t={int(tr.stamp_ns[i])} ns "
+                "(use --skip-bad to drop such transforms)")
         reader.stats.skipped += int(bad.sum())
         keep = ~bad
         tr, norm = tr.select(keep), norm[keep]

@@ -126,7 +126,8 @@ def _atoms(state: frozenset) -> list[list[str]]:
 
 
 def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goal: frozenset[pddl.Atom], *,
-           perturbations: Sequence[Perturbation] = (), max_replans: int = 5, snapshots: str | os.PathLike[str] | None = None,
+           perturbations: Sequence[Perturbation] = (), max_replans: int = 5,
+           snapshots: str | os.PathLike[str] | None = None,
            progress: Callable[[str], None] | None = None) -> ReplayResult:
     """Execute `steps` on `sim`, checking the observed state after each and replanning on a mismatch."""
     t0 = time.perf_counter()

@@ -101,7 +101,7 @@ def skill_graph(library: SkillLibrary, config: Config, relation: Relation | None
         a = skill.action
         binding = dict(zip(a.parameters, skill.demonstrated_with))
 
-        def mine(atoms: frozenset[pddl.Atom]) -> list[str]:
+        def mine(atoms: frozenset[pddl.Atom], binding: dict[str, str] = binding) -> list[str]:
             out = []
             for atom in atoms:
                 args = tuple(binding.get(x, x) for x in atom[1:])
@@ -135,7 +135,8 @@ def to_dot(graph: SkillGraph) -> str:
     stuck = set(graph.stuck())
     for i, group in enumerate(graph.components()):
         for node in group:
-            color = "#ffe066" if node in graph.highlight else ("#d9d9d9" if node in stuck else palette[i % len(palette)])
+            color = ("#ffe066" if node in graph.highlight
+                     else "#d9d9d9" if node in stuck else palette[i % len(palette)])
             rim = ', color="#cc0000", penwidth=2' if node in stuck else ""
             lines.append(f'  "{node}" [label="{_node_text(graph, node)}", fillcolor="{color}"{rim}];')
     for a, b, name in graph.arcs:

@@ -36,7 +36,7 @@ import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Union
+from typing import Any
 
 from symbolctl.errors import TraceError
 from symbolctl.files import atomic_path
@@ -76,7 +76,7 @@ class Event:
     poses: dict[str, Pose]
 
 
-Record = Union[StateRecord, ChangeRecord, Event]
+Record = StateRecord | ChangeRecord | Event
 
 
 @dataclass

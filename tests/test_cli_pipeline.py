@@ -21,8 +21,6 @@ sys.path.insert(0, str(ROOT / "tests"))
 from fixtures_mcap import write_cell_log  # noqa: E402
 
 
-
-
 @pytest.fixture(scope="module")
 def scene_pose_1(tmp_path_factory) -> Path:
     sim = Simulator.from_cell(ROOT / "demos/machine_tending/cell.yaml")

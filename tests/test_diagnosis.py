@@ -3,12 +3,29 @@
 from __future__ import annotations
 
 import pytest
-from test_pddl import (DOOR_CLOSED, DOOR_OPEN, ENTITIES, GOAL, LOADED, REORIENTATIONS,
-                       TEST3_MISSING, initial_state, machine_tending, orient)
+from test_pddl import (
+    DOOR_CLOSED,
+    DOOR_OPEN,
+    ENTITIES,
+    GOAL,
+    LOADED,
+    REORIENTATIONS,
+    TEST3_MISSING,
+    initial_state,
+    machine_tending,
+    orient,
+)
 
-from symbolctl.diagnosis import (diagnose, ground_library, ground_task, relations_in,
-                                 shortest_plan_length_bfs, symbol_family, symbol_graph,
-                                 unreachable_goals)
+from symbolctl.diagnosis import (
+    diagnose,
+    ground_library,
+    ground_task,
+    relations_in,
+    shortest_plan_length_bfs,
+    symbol_family,
+    symbol_graph,
+    unreachable_goals,
+)
 from symbolctl.errors import PlanningError
 from symbolctl.pddl import Action, Domain
 

@@ -6,8 +6,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fixtures_mcap import (CELL_CONFIG, DOOR_X, DOOR_Z, FoxgloveProtobufLog, Ros2Log, world_pose_reference,
-                           write_cell_log, write_config)
+from fixtures_mcap import (
+    CELL_CONFIG,
+    DOOR_X,
+    DOOR_Z,
+    FoxgloveProtobufLog,
+    Ros2Log,
+    world_pose_reference,
+    write_cell_log,
+    write_config,
+)
 
 from symbolctl.config import load_config
 from symbolctl.errors import ConfigError, GroundingError, PoseLogError
@@ -59,7 +67,7 @@ def test_cell_states_match_exact_poses_and_debounce_keeps_raw_onsets(cell) -> No
     assert checked >= 10
     debounced = ground_log([path], config)
     raw_times = {t for t, _ in states}
-    for t, state in debounced.states()[1:]:
+    for t, _ in debounced.states()[1:]:
         assert t in raw_times  # a change is dated to its onset
         for r in debounced.records:
             if getattr(r, "t_ns", None) == t and hasattr(r, "add"):
@@ -148,7 +156,8 @@ def test_bad_quaternions_error_or_skip_and_renormalised_count(tmp_path: Path) ->
             log.tf(t, [("camera_link", "workpiece", (0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 3.0))], stamp_ns=t)
 
     path = write_cell_log(tmp_path / "bad.mcap", duration_s=2.0, extra=extra)
-    with pytest.raises(GroundingError, match=rf"zero quaternion .* on /tf for 'camera_link' → 'workpiece' at t={bad_at} ns"):
+    with pytest.raises(GroundingError,
+                       match=rf"zero quaternion .* on /tf for 'camera_link' → 'workpiece' at t={bad_at} ns"):
         ground_log([path], config)
     trace = ground_log([path], config, skip_bad=True)
     summary = trace.summary()

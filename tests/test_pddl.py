@@ -11,8 +11,16 @@ import io
 import pytest
 
 from symbolctl.errors import ConfigError
-from symbolctl.pddl import (Action, Domain, Problem, domain_pddl, ground_action, parse_domain,
-                            parse_problem, problem_pddl)
+from symbolctl.pddl import (
+    Action,
+    Domain,
+    Problem,
+    domain_pddl,
+    ground_action,
+    parse_domain,
+    parse_problem,
+    problem_pddl,
+)
 
 # --- the machine-tending library ---------------------------------------------------------------
 

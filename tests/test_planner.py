@@ -8,14 +8,21 @@ import sys
 from pathlib import Path
 
 import pytest
-from test_pddl import (DISTANCE_TO_POSE_0, ENTITIES, GOAL, POSE_SYMBOL, REORIENTATIONS,
-                       TEST3_MISSING, initial_state, machine_tending)
+from test_pddl import (
+    DISTANCE_TO_POSE_0,
+    ENTITIES,
+    GOAL,
+    POSE_SYMBOL,
+    REORIENTATIONS,
+    TEST3_MISSING,
+    initial_state,
+    machine_tending,
+)
 
 from symbolctl.diagnosis import shortest_plan_length_bfs
 from symbolctl.errors import ConfigError, NoPlanError, PlanningError
 from symbolctl.pddl import Action, Domain, domain_pddl
-from symbolctl.planner import (Planner, alias_names, alias_search_options,
-                               plan_with_unified_planning, validate_plan)
+from symbolctl.planner import Planner, alias_names, alias_search_options, plan_with_unified_planning, validate_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 OBJECTS = ENTITIES + ("WRF",)  # the world frame is a domain constant: the planner leaves it out

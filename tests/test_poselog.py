@@ -7,8 +7,17 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fixtures_mcap import (FRAME_TRANSFORM_SCHEMA, FRAME_TRANSFORMS_SCHEMA, POSE_IN_FRAME_SCHEMA, FoxgloveJsonLog,
-                           FoxgloveProtobufLog, Ros2Log, fox_transform_json, rewrite, write_cell_log)
+from fixtures_mcap import (
+    FRAME_TRANSFORM_SCHEMA,
+    FRAME_TRANSFORMS_SCHEMA,
+    POSE_IN_FRAME_SCHEMA,
+    FoxgloveJsonLog,
+    FoxgloveProtobufLog,
+    Ros2Log,
+    fox_transform_json,
+    rewrite,
+    write_cell_log,
+)
 
 from symbolctl.errors import GroundingError, PoseLogError
 from symbolctl.poselog import PoseLogReader, pose_topic_frame, quaternion_norms

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from symbolctl import pddl
 from symbolctl.cli import main
 from symbolctl.config import load_config
 from symbolctl.diagnosis import shortest_plan_length_bfs
@@ -23,8 +24,7 @@ from symbolctl.problem import load_goal
 from symbolctl.replay import Perturbation, observed_scene, replay, set_up_scene
 from symbolctl.segment import segment
 from symbolctl.sim import Simulator, TfRecorder
-from symbolctl.skills import SkillLibrary, add_skill, library_to_yaml, save_library
-from symbolctl import pddl
+from symbolctl.skills import SkillLibrary, add_skill, save_library
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "demos/machine_tending"))

@@ -173,7 +173,8 @@ def test_planner_path_imports_neither_numba_nor_unified_planning() -> None:
             "from symbolctl.planning import TaskPlanner\n"
             "import symbolctl.cli\n"
             "c = load_config('configs/machine_tending.yaml')\n"
-            "ground_scene({'Gripper': ((0.4, -0.3, 0.45), (1, 0, 0, 0)), 'Workpiece': ((0.4, -0.3, 0.05), (0, 0, 0, 1)),"
+            "ground_scene({'Gripper': ((0.4, -0.3, 0.45), (1, 0, 0, 0)),"
+            " 'Workpiece': ((0.4, -0.3, 0.05), (0, 0, 0, 1)),"
             " 'MachineDoor': ((0.35, 0.35, 0.35), (0, 0, 0, 1)), 'MachineJaws': ((0.5, 0.5, 0.2), (0, 0, 0, 1))}, c)\n"
             "bad = [m for m in ('numba', 'unified_planning', 'mujoco', 'matplotlib', 'mcap') if m in sys.modules]\n"
             "assert not bad, bad\n")

@@ -110,7 +110,8 @@ def main() -> int:
     if missing:
         t = time.perf_counter()
         record_demos.record_demos(demos, missing, CELL)
-        say(f"   recorded {len(missing)} demonstrations into {demos.relative_to(ROOT)} in {time.perf_counter() - t:.1f} s")
+        seconds = time.perf_counter() - t
+        say(f"   recorded {len(missing)} demonstrations into {demos.relative_to(ROOT)} in {seconds:.1f} s")
     else:
         say(f"   reusing the {len(record_demos.SKILLS)} demonstrations in {demos.relative_to(ROOT)}")
 
