@@ -99,8 +99,11 @@ def print_uniformity(results: list[Any], out: Console) -> None:
     for col, justify in (("partition", "left"), ("std", "right"), ("paper", "right"), ("min", "right"),
                          ("max", "right"), ("empty", "right"), ("seconds", "right")):
         table.add_column(col, justify=justify)
+    paper_protocol = r0.bins == 100 and r0.samples == 10**8  # the paper's figures are for this size only
     for r in results:
-        table.add_row(r.partition, f"{r.std:.2f}", "-" if r.paper is None else f"{r.paper:.2f}", str(r.min),
-                      str(r.max), f"{r.empty:,}", f"{r.seconds:.1f}")
+        paper = "-" if r.paper is None or not paper_protocol else f"{r.paper:.2f}"
+        table.add_row(r.partition, f"{r.std:.2f}", paper, str(r.min), str(r.max), f"{r.empty:,}", f"{r.seconds:.1f}")
     out.print(table)
+    if not paper_protocol:
+        out.print("(the paper's figures are for 100 bins per axis and 10^8 rotations: the defaults)")
     out.print(f"Poisson floor (a perfectly even partition, sampling noise only): {r0.poisson_floor:.2f}")
