@@ -30,7 +30,7 @@ from symbolctl.config import Config, Entity
 from symbolctl.errors import GroundingError
 from symbolctl.files import load_yaml
 from symbolctl.scene import parse_scene
-from symbolctl.symbols import relation_atoms, relation_symbols
+from symbolctl.symbols import relation_atoms, relation_symbols, relative_pose
 from symbolctl.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, Pose, State, StateRecord, Trace
 
 if TYPE_CHECKING:
@@ -273,18 +273,32 @@ class _LogGrounding:
             return base - (1 << 61) if key == "start" else 1 << 62
         return base + round(value * 1e9)
 
+    def _root(self) -> int:
+        """The top of the world frame's tree: the world frame itself when nothing places it (the
+        usual case), else its topmost ancestor (e.g. `map` above a world entity `base_link`)."""
+        f = self.reader._frame_index[self.config.world.frame]
+        seen: set[int] = set()
+        while f in self.tree.edges:
+            if f in seen:
+                raise GroundingError(f"the transforms above frame {self.config.world.frame!r} form a cycle")
+            seen.add(f)
+            f = self.tree.edges[f].parent
+        return f
+
     def _resolve(self) -> bool:
-        """Find each used entity's chain to the world frame; False while a frame is missing."""
+        """Find each used entity's chain to the tree's root (and the world frame's, if it is not
+        the root); False while a frame is missing."""
         index = self.reader._frame_index
         world = self.config.world.frame
         if world not in index:
             return False
+        root = self._root()
         chains = {}
-        for e in self.used:
+        for e in [*self.used, self.config.world]:
             if e.frame not in index:
                 return False
             try:
-                chains[index[e.frame]] = self.tree.chain(index[e.frame], index[world])
+                chains[index[e.frame]] = self.tree.chain(index[e.frame], root)
             except tftree.BrokenChain:
                 return False
         edges = sorted({c for chain in chains.values() for c in chain})
@@ -341,7 +355,7 @@ class _LogGrounding:
 
     def _entity_poses(self, times: np.ndarray) -> Poses:
         assert self.chains is not None
-        world = self.tree.world_poses(self.chains, times)
+        in_root = self.tree.world_poses(self.chains, times)
         index = self.reader._frame_index
         n = len(times)
         poses: Poses = {}
@@ -349,12 +363,21 @@ class _LogGrounding:
             if e.is_world:
                 poses[e.name] = (np.zeros((n, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)))
             elif e in self.used:
-                poses[e.name] = world[index[e.frame]]
+                poses[e.name] = self._in_world(in_root, in_root[index[e.frame]])
             else:
-                poses[e.name] = self._optional_pose(e, times)
+                poses[e.name] = self._optional_pose(e, times, in_root)
         return poses
 
-    def _optional_pose(self, e: Entity, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _in_world(self, in_root: dict[int, tuple[np.ndarray, np.ndarray]],
+                  pose: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+        """A pose in the tree root's frame expressed in the world entity's frame."""
+        world = self.reader._frame_index[self.config.world.frame]
+        if not self.chains or not self.chains.get(world):
+            return pose
+        return relative_pose(*in_root[world], *pose)
+
+    def _optional_pose(self, e: Entity, times: np.ndarray,
+                       in_root: dict[int, tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
         """An entity no relation uses: its pose if its chain is complete, else NaN."""
         index = self.reader._frame_index
         n = len(times)
@@ -362,13 +385,13 @@ class _LogGrounding:
         if e.frame not in index:
             return nan
         try:
-            chain = self.tree.chain(index[e.frame], index[self.config.world.frame])
+            chain = self.tree.chain(index[e.frame], self._root())
         except tftree.BrokenChain:
             return nan
         ready = self.tree.ready_time(chain)
         if ready is None or ready > int(times[0]):
             return nan
-        return self.tree.world_poses({index[e.frame]: chain}, times)[index[e.frame]]
+        return self._in_world(in_root, self.tree.world_poses({index[e.frame]: chain}, times)[index[e.frame]])
 
     def _event_poses(self, events: list[RawEvent]) -> None:
         if not events:
@@ -396,7 +419,7 @@ class _LogGrounding:
                                      f"frames seen: {seen}")
         for e in self.used:
             try:
-                chain = self.tree.chain(index[e.frame], index[world.frame])
+                chain = self.tree.chain(index[e.frame], self._root())
             except tftree.BrokenChain as b:
                 names = [r.frames[f] for f in b.chain] + [r.frames[b.frame]]
                 first = self.tree.edges[b.chain[0]].first_ns if b.chain else None

@@ -211,3 +211,26 @@ def test_ground_scene_yaml_and_its_errors(tmp_path: Path) -> None:
     bad.write_text("Gripper: {position: [0.5, 0.1, 0.3], orientation: [0, 0, 0, 1]}\n")
     with pytest.raises(ConfigError, match=r"no pose for entities Door, Workpiece"):
         ground_scene(bad, config)
+
+
+def test_a_world_entity_below_the_tree_root(tmp_path, monkeypatch) -> None:
+    """The world entity need not be the root of the TF tree: with `world → base_link` offset and
+    the camera's objects hanging off `world`, a config whose world frame is `base_link` gets every
+    pose in base_link's frame."""
+    import fixtures_mcap
+
+    from symbolctl import so3
+    from symbolctl.symbols import relative_pose
+
+    base = ((0.1, -0.2, 0.05), tuple(so3.from_axis_angle(np.array([0, 0, 1.0]), np.deg2rad(30)).tolist()))
+    monkeypatch.setattr(fixtures_mcap, "BASE", base)
+    log = fixtures_mcap.write_cell_log(tmp_path / "cell.mcap", noise_m=0.0)
+    config = load_config(fixtures_mcap.write_config(
+        tmp_path, fixtures_mcap.CELL_CONFIG.replace("frame: world, world: true", "frame: base_link, world: true")))
+    trace = ground_log([log], config)
+    event = trace.events()[1]
+    t_s = (event.t_ns - trace.events()[0].t_ns) / 1e9 + 0.5  # the fixture's events start at 0.5 s
+    for entity, frame in (("Gripper", "tcp"), ("Door", "door_marker")):
+        p_w, q_w = fixtures_mcap.world_pose_reference(frame, t_s)
+        p, q = relative_pose(np.array([base[0]]), np.array([base[1]]), p_w[None], q_w[None])
+        np.testing.assert_allclose(event.poses[entity][0], p[0], atol=2e-3)
