@@ -55,13 +55,12 @@ def test_agrees_with_a_large_monte_carlo_sample():
     assert np.all(np.abs(empirical - p) <= 5 * se + 1e-12)
 
 
-def test_fast():
-    import time
-
+def test_boundaries_are_computed_once_per_bin_count():
     haar._boundaries.cache_clear()
-    t = time.perf_counter()
     haar.haar_percentile_boundaries(100)
-    assert time.perf_counter() - t < 0.3
+    haar.haar_percentile_boundaries(100)
+    info = haar._boundaries.cache_info()
+    assert (info.misses, info.hits) == (1, 1)
 
 
 def test_rejects_zero_bins():
