@@ -24,6 +24,7 @@ before the step maps the waypoints back to the world.
 
 from __future__ import annotations
 
+import re
 from collections import Counter
 from collections.abc import Sequence
 
@@ -79,7 +80,8 @@ def learn_skill(segment: Segment, config: Config, name: str | None = None) -> Sk
 
     types = frozenset((symbols.type_predicate(config.entity(e).type), lift[e]) for e in entities)
     held_here = frozenset(a for a in held if all(x in lift for x in a[1:]))
-    skill_name = name or segment.name or generated_name(lifted(activated), lifted(deactivated))
+    given = name or segment.name
+    skill_name = pddl_name(given) if given else generated_name(lifted(activated), lifted(deactivated))
     action = pddl.Action(name=skill_name, parameters=tuple(lift[e] for e in entities),
                          precondition=types | lifted(deactivated) | lifted(held_here),
                          add=lifted(activated), delete=lifted(deactivated))
@@ -96,6 +98,12 @@ def learn_skill(segment: Segment, config: Config, name: str | None = None) -> Sk
                  object=None if obj is None else lift[obj], place_target=None if target is None else lift[target],
                  waypoints=waypoints, object_final=final,
                  demonstrations=({"source": segment.source, "t0_ns": segment.t0_ns, "t1_ns": segment.t1_ns},))
+
+
+def pddl_name(text: str) -> str:
+    """A demonstrated skill name as a PDDL name: `pick up box` → `pick_up_box`, `2nd` → `s_2nd`."""
+    name = re.sub(r"[^A-Za-z0-9_-]+", "_", text.strip()).strip("_") or "skill"
+    return name if name[0].isalpha() else f"s_{name}"
 
 
 def generated_name(add: frozenset[pddl.Atom], delete: frozenset[pddl.Atom]) -> str:

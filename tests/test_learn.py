@@ -282,3 +282,13 @@ def test_skill_graph_marks_the_symbols_that_cannot_reach_what_the_goal_needs() -
     assert graph.highlight == {ORI.format(39)}
     assert graph.stuck() == [ORI.format(77), ORI.format(78)]
     assert 'color="#cc0000"' in to_dot(graph)
+
+
+def test_demonstrated_names_become_pddl_names() -> None:
+    from symbolctl.learn import pddl_name
+
+    assert pddl_name("reorient_p6_p1") == "reorient_p6_p1"
+    assert pddl_name("pick up the box!") == "pick_up_the_box"
+    assert pddl_name("2nd try") == "s_2nd_try"
+    (seg,) = segment(demo_trace([reorientation("turn it over", 16, 37)]))
+    assert learn_skill(seg, CONFIG).action.name == "turn_it_over"
