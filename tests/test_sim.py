@@ -8,13 +8,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from mcap_ros2._dynamic import serialize_dynamic
 
 from symbolctl import so3
 from symbolctl.errors import ConfigError, ReplayError
 from symbolctl.sim import NoGLBackendError, Simulator
 from symbolctl.sim.cell import default_robot_path, rest_height
-from symbolctl.sim.record import STRING_MSGDEF, STRING_SCHEMA, TF_MSGDEF, TF_SCHEMA, string_cdr, tf_message_cdr
 
 ROOT = Path(__file__).resolve().parents[1]
 CELL = ROOT / "demos" / "machine_tending" / "cell.yaml"
@@ -226,24 +224,6 @@ def test_set_workpiece_pose_accepts_names_and_rejects_unknown(sim: Simulator) ->
     assert sim.resting_pose() == "Pose 4"
     with pytest.raises(ConfigError, match="no stable pose 'Pose 12'"):
         sim.set_workpiece_pose("Pose 12")
-
-
-def test_cdr_encoding_matches_mcap_ros2() -> None:
-    encode_tf = serialize_dynamic(TF_SCHEMA, TF_MSGDEF)[TF_SCHEMA]
-    encode_str = serialize_dynamic(STRING_SCHEMA, STRING_MSGDEF)[STRING_SCHEMA]
-    transforms = [("world", "base_link", np.array([0.1, -0.2, 0.3]), np.array([0.0, 0.0, 0.0, 1.0])),
-                  ("link5", "link6", np.array([1e-9, 2.0, -3.5]), np.array([0.5, -0.5, 0.5, 0.5])),
-                  ("a", "abcdefg", np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))]
-    stamp = 1_700_000_012_345_678_901
-    sec, nanosec = divmod(stamp, 10**9)
-    msg = {"transforms": [{"header": {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": a},
-                           "child_frame_id": b,
-                           "transform": {"translation": dict(zip("xyz", map(float, p))),
-                                         "rotation": dict(zip("xyzw", map(float, q)))}}
-                          for a, b, p, q in transforms]}
-    assert tf_message_cdr(stamp, transforms) == encode_tf(msg)
-    for text in ("stop", "start reorient_p6_p1", ""):
-        assert string_cdr(text) == encode_str({"data": text})
 
 
 def test_bad_cell_and_robot_are_config_errors(tmp_path: Path) -> None:

@@ -10,25 +10,22 @@ Layout (what `symbolctl ground` and Foxglove read):
 Times come from the simulated clock only (nanoseconds from `START_NS`), so the same run gives a
 byte-identical file. The file is written beside its destination and renamed when closed.
 
-The messages are CDR-encoded here (`tf_message_cdr`, `string_cdr`): byte for byte what
-mcap-ros2-support's encoder writes for the same schema text (a test checks it), about 20 times
-faster, which is most of the time of a recording.
+The file is written by mcap-ros2-support's own writer (`mcap_ros2.writer.Writer`) from the real
+`ros2msg` schema texts below, as `ros2 bag record -s mcap` would lay it out.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
-import struct
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
 from typing import IO
 
 import numpy as np
-from mcap.well_known import MessageEncoding, SchemaEncoding
-from mcap.writer import CompressionType, Writer
-from mcap_ros2 import __version__ as MCAP_ROS2_VERSION
+from mcap.writer import CompressionType
+from mcap_ros2.writer import Writer
 
 from symbolctl.files import atomic_path
 
@@ -95,12 +92,8 @@ class TfRecorder:
         tmp = self._atomic.__enter__()
         self._file: IO[bytes] = open(tmp, "wb")
         self._writer = Writer(self._file, compression=CompressionType.ZSTD)
-        self._writer.start(profile="ros2", library=f"symbolctl.sim (mcap-ros2-support {MCAP_ROS2_VERSION} layout)")
-        self._channels: dict[str, int] = {}
-        self._schemas = {
-            TF_SCHEMA: self._writer.register_schema(TF_SCHEMA, SchemaEncoding.ROS2, TF_MSGDEF.encode()),
-            STRING_SCHEMA: self._writer.register_schema(STRING_SCHEMA, SchemaEncoding.ROS2, STRING_MSGDEF.encode()),
-        }
+        self._schemas = {TF_SCHEMA: self._writer.register_msgdef(TF_SCHEMA, TF_MSGDEF),
+                         STRING_SCHEMA: self._writer.register_msgdef(STRING_SCHEMA, STRING_MSGDEF)}
         self._next_tf: int | None = None
         self._next_camera: int | None = None
         self._last_tf: int | None = None
@@ -148,7 +141,7 @@ class TfRecorder:
 
     def event(self, t_ns: int, text: str) -> None:
         """Publish a demonstration event (`start <skill>`, `stop`, `waypoint`, `grasp`, `release`)."""
-        self._add("/demo/events", STRING_SCHEMA, t_ns, string_cdr(text))
+        self._add("/demo/events", STRING_SCHEMA, t_ns, {"data": text})
 
     def close(self) -> None:
         """Finish the MCAP and move it onto `path`."""
@@ -172,47 +165,15 @@ class TfRecorder:
             self._atomic.__exit__(RuntimeError, err, None)
 
     def _write(self, schema: str, topic: str, t_ns: int, transforms: Sequence[Transform]) -> None:
-        self._add(topic, schema, t_ns, tf_message_cdr(START_NS + t_ns, transforms))
+        sec, nanosec = divmod(START_NS + t_ns, 10**9)
+        self._add(topic, schema, t_ns, {"transforms": [
+            {"header": {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": parent}, "child_frame_id": child,
+             "transform": {"translation": {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
+                           "rotation": {"x": float(q[0]), "y": float(q[1]), "z": float(q[2]), "w": float(q[3])}}}
+            for parent, child, p, q in transforms]})
 
-    def _add(self, topic: str, schema: str, t_ns: int, data: bytes) -> None:
-        channel = self._channels.get(topic)
-        if channel is None:
-            channel = self._writer.register_channel(topic, MessageEncoding.CDR, self._schemas[schema])
-            self._channels[topic] = channel
+    def _add(self, topic: str, schema: str, t_ns: int, message: dict) -> None:
         stamp = START_NS + t_ns
-        self._writer.add_message(channel, log_time=stamp, data=data, publish_time=stamp, sequence=self.messages)
+        self._writer.write_message(topic, self._schemas[schema], message, log_time=stamp, publish_time=stamp,
+                                   sequence=self.messages)
         self.messages += 1
-
-
-_CDR_HEADER = b"\x00\x01\x00\x00"  # little-endian plain CDR
-
-
-def _cdr_string(out: bytearray, text: str) -> None:
-    """A CDR string (length with the NUL, bytes, NUL), aligned to 4 relative to the payload."""
-    out.extend(b"\x00" * (-(len(out) - 4) % 4))
-    raw = text.encode()
-    out.extend(struct.pack("<I", len(raw) + 1))
-    out.extend(raw)
-    out.append(0)
-
-
-def tf_message_cdr(stamp_ns: int, transforms: Sequence[Transform]) -> bytes:
-    """The CDR bytes of a `tf2_msgs/msg/TFMessage` whose transforms all carry `stamp_ns`."""
-    sec, nanosec = divmod(stamp_ns, 10**9)
-    out = bytearray(_CDR_HEADER)
-    out.extend(struct.pack("<I", len(transforms)))
-    for parent, child, p, q in transforms:
-        out.extend(b"\x00" * (-(len(out) - 4) % 4))
-        out.extend(struct.pack("<iI", sec, nanosec))
-        _cdr_string(out, parent)
-        _cdr_string(out, child)
-        out.extend(b"\x00" * (-(len(out) - 4) % 8))
-        out.extend(struct.pack("<7d", p[0], p[1], p[2], q[0], q[1], q[2], q[3]))
-    return bytes(out)
-
-
-def string_cdr(text: str) -> bytes:
-    """The CDR bytes of a `std_msgs/msg/String`."""
-    out = bytearray(_CDR_HEADER)
-    _cdr_string(out, text)
-    return bytes(out)
