@@ -258,7 +258,7 @@ class SymbolGraph:
         back: dict[str, set[str]] = {}
         for a, b, _ in self.arcs:
             back.setdefault(b, set()).add(a)
-        return tuple(sorted(_closure(self.missing, back), key=natural_key))
+        return tuple(sorted(closure(self.missing, back), key=natural_key))
 
 
 def _short(symbol: str) -> str:
@@ -266,7 +266,8 @@ def _short(symbol: str) -> str:
     return f"_{fam[1]}" if fam else symbol
 
 
-def _closure(start: Iterable[str], succ: dict[str, set[str]]) -> set[str]:
+def closure(start: Iterable[str], succ: dict[str, set[str]]) -> set[str]:
+    """Everything reachable from `start` along `succ` (start included)."""
     seen = set(start)
     stack = list(seen)
     while stack:
@@ -317,10 +318,10 @@ def symbol_graph(domain: Domain, objects: Sequence[str], init: Iterable[Atom],
     left = set(nodes)
     for node in sorted(nodes, key=natural_key):
         if node in left:
-            group = _closure([node], undirected)
+            group = closure([node], undirected)
             left -= group
             groups.append(tuple(sorted(group, key=natural_key)))
-    reachable = _closure([initial], succ) if initial else set()
+    reachable = closure([initial], succ) if initial else set()
     return SymbolGraph(family, ref, target, tuple(sorted(nodes, key=natural_key)),
                        tuple(sorted(arcs, key=lambda t: (natural_key(t[0]), natural_key(t[1]),
                                                          t[2]))),

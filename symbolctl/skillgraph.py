@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 from symbolctl import pddl
 from symbolctl.config import Config, Relation
+from symbolctl.diagnosis import closure
 from symbolctl.errors import ConfigError
 from symbolctl.skills import SkillLibrary
 
@@ -33,37 +34,26 @@ class SkillGraph:
 
     def components(self) -> list[list[str]]:
         """Weakly connected groups of nodes, each in node order, the groups by their first node."""
-        parent = {n: n for n in self.nodes}
-
-        def find(x: str) -> str:
-            while parent[x] != x:
-                parent[x] = parent[parent[x]]
-                x = parent[x]
-            return x
-
+        undirected: dict[str, set[str]] = {}
         for a, b, _ in self.arcs:
-            parent[find(a)] = find(b)
-        groups: dict[str, list[str]] = {}
-        for n in self.nodes:
-            groups.setdefault(find(n), []).append(n)
-        return list(groups.values())
-
+            undirected.setdefault(a, set()).add(b)
+            undirected.setdefault(b, set()).add(a)
+        groups: list[list[str]] = []
+        seen: set[str] = set()
+        for node in self.nodes:
+            if node not in seen:
+                group = closure([node], undirected)
+                seen |= group
+                groups.append([n for n in self.nodes if n in group])
+        return groups
 
     def stuck(self) -> list[str]:
         """Nodes from which no sequence of skills reaches a highlighted node (e.g. the loadable pose)."""
-        if not self.highlight:
-            return []
         back: dict[str, set[str]] = {}
         for a, b, _ in self.arcs:
             back.setdefault(b, set()).add(a)
-        reach = set(self.highlight)
-        stack = list(reach)
-        while stack:
-            for prev in back.get(stack.pop(), ()):
-                if prev not in reach:
-                    reach.add(prev)
-                    stack.append(prev)
-        return [n for n in self.nodes if n not in reach]
+        reach = closure(self.highlight, back)
+        return [n for n in self.nodes if n not in reach] if self.highlight else []
 
 
 def default_relation(config: Config) -> Relation:
