@@ -11,6 +11,7 @@ from symbolctl import symbols
 from symbolctl.config import Config
 from symbolctl.files import atomic_path
 from symbolctl.partitions import get_partition
+from symbolctl.tuning import example_relative_pose
 
 _PAIRS = ((0, 1), (0, 2), (1, 2))
 _AXES = "xyz"
@@ -45,14 +46,12 @@ def plot_tuning(config: Config, examples: list[Any], path: str | os.PathLike[str
         mine = [e for e in examples if e.relation == (rel.reference, rel.target)]
         if not mine:
             continue
-        rel_poses = [symbols.relative_pose(e.scene[rel.reference][0][None], e.scene[rel.reference][1][None],
-                                           e.scene[rel.target][0][None], e.scene[rel.target][1][None])
-                     for e in mine]
+        rel_poses = [example_relative_pose(e, rel) for e in mine]
         if rel.emits_orientation:
-            coords = np.concatenate([part.to_cube(q.reshape(1, 4)) for _, q in rel_poses])
+            coords = np.concatenate([part.to_cube(q) for _, q in rel_poses])
             rows.append((rel, "orientation", coords, part.boundaries(rel.orientation_bins), mine))
         if rel.position_bins > 1 or not rel.emits_orientation:
-            coords = np.concatenate([p.reshape(1, 3) for p, _ in rel_poses])
+            coords = np.concatenate([p for p, _ in rel_poses])
             rows.append((rel, "position", coords, symbols.position_boundaries(rel.threshold, rel.position_bins),
                          mine))
     if not rows:

@@ -105,7 +105,6 @@ def relation_symbols(relation: Relation, p_ref: np.ndarray, q_ref: np.ndarray, p
     if len(p_ref) >= _KERNEL_MIN_BATCH:
         from symbolctl import _relation_kernel
 
-        get_partition(partition)
         pos, ori = _relation_kernel.relation_symbols(
             p_ref, np.asarray(q_ref).reshape(-1, 4), np.asarray(p_target).reshape(-1, 3),
             np.asarray(q_target).reshape(-1, 4), relation.threshold,

@@ -181,7 +181,8 @@ def axis_angles_deg(partition: str, boundaries: np.ndarray) -> np.ndarray:
     return np.rad2deg((lo + hi) / 2)
 
 
-def _relative(example: Example, relation: Relation) -> tuple[np.ndarray, np.ndarray]:
+def example_relative_pose(example: Example, relation: Relation) -> tuple[np.ndarray, np.ndarray]:
+    """The target's pose in the reference frame in one example scene: ((1, 3), (1, 4))."""
     p_ref, q_ref = example.scene[relation.reference]
     p_t, q_t = example.scene[relation.target]
     p, q = symbols.relative_pose(p_ref[None], q_ref[None], p_t[None], q_t[None])
@@ -215,7 +216,7 @@ def evaluate_relation(relation: Relation, examples: list[Example], partition: st
     part = get_partition(partition)
     ori_bounds = part.boundaries(relation.orientation_bins)
     results = []
-    rel_poses = [_relative(e, relation) for e in examples]
+    rel_poses = [example_relative_pose(e, relation) for e in examples]
     keys = []
     for example, (p, q) in zip(examples, rel_poses):
         pos, ori = _ground(relation, p, q, partition)
