@@ -116,9 +116,8 @@ def set_up_scene(sim: Any, config: Config, poses: dict[str, Pose]) -> None:
         if np.linalg.norm(p - cell.jaws[0]) < 0.05:
             sim.set_workpiece_in_jaws()
             return
-        block = so3.multiply(q, so3.conjugate(cell.workpiece_frame))
-        angles = [so3.angle(so3.multiply(so3.conjugate(s.quaternion), block))[0] for s in cell.stable_poses]
-        sim.set_workpiece_pose(cell.stable_poses[int(np.argmin(angles))].name)
+        nearest, _ = cell.nearest_stable_pose(so3.multiply(q, so3.conjugate(cell.workpiece_frame)))
+        sim.set_workpiece_pose(nearest.name)
 
 
 def _atoms(state: frozenset) -> list[list[str]]:

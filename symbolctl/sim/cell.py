@@ -73,6 +73,13 @@ class Cell:
         names = ", ".join(p.name for p in self.stable_poses)
         raise ConfigError(f"{self.path}: no stable pose {name!r} (there are: {names})")
 
+    def nearest_stable_pose(self, block_quaternion: np.ndarray) -> tuple[StablePose, float]:
+        """The stable pose nearest a block orientation, and the geodesic angle (rad) to it."""
+        angles = [so3.angle(so3.multiply(so3.conjugate(s.quaternion), block_quaternion))[0]
+                  for s in self.stable_poses]
+        k = int(np.argmin(angles))
+        return self.stable_poses[k], float(angles[k])
+
 
 def _pose_key(name: str) -> str:
     text = str(name).strip().lower().replace(" ", "")

@@ -349,11 +349,9 @@ class Simulator:
 
     def _settle(self) -> None:
         p, q = self.block
-        poses = self.cell.stable_poses
-        angles = [so3.angle(so3.multiply(so3.conjugate(s.quaternion), q))[0] for s in poses]
-        nearest = poses[int(np.argmin(angles))]
+        nearest, angle = self.cell.nearest_stable_pose(q)
         jaws_p, jaws_q = self.cell.jaws
-        if (nearest.loadable and min(angles) <= LOADABLE_TOLERANCE
+        if (nearest.loadable and angle <= LOADABLE_TOLERANCE
                 and np.linalg.norm(p - jaws_p) <= JAWS_CAPTURE):
             self.block = (jaws_p.copy(), so3.multiply(jaws_q, nearest.quaternion))
             return
