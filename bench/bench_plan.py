@@ -160,13 +160,13 @@ def cli_process_ms(repeats: int, tmp: Path) -> dict[str, list[float]]:
     up = ("import unified_planning.shortcuts as ups\n"
           "from unified_planning.io import PDDLReader\n"
           "ups.get_environment().credits_stream = None\n"
-          f"p = PDDLReader().parse_problem('domains/machine_tending/domain.pddl', '{tmp / 'problem.pddl'}')\n"
+          f"p = PDDLReader().parse_problem('domains/machine_tending/domain.pddl', '{tmp / 'plan.problem.pddl'}')\n"
           "with ups.OneshotPlanner(name='fast-downward-opt') as planner:\n"
           "    assert planner.solve(p).plan is not None\n")
     runs = {"symbolctl plan (default)": base, "symbolctl plan --translator direct": base + ["--translator", "direct"],
             "unified-planning OneshotPlanner process": [sys.executable, "-c", up]}
     out: dict[str, list[float]] = {name: [] for name in runs}
-    subprocess.run(base, cwd=ROOT, check=True, capture_output=True)  # writes problem.pddl, warms caches
+    subprocess.run(base, cwd=ROOT, check=True, capture_output=True)  # writes plan.problem.pddl, warms caches
     for _ in range(repeats):
         for name, cmd in runs.items():
             t = time.perf_counter()

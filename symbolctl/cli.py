@@ -20,7 +20,7 @@ app = typer.Typer(
     name="symbolctl",
     help="Teach a robot arm skills by demonstration: symbols, PDDL skills, plans, replay.",
     no_args_is_help=True,
-    add_completion=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
     pretty_exceptions_enable=False,
     rich_markup_mode=None,
 )
@@ -76,7 +76,9 @@ def evaluate_partition_command(
     With --uniformity: the paper's Table 2 (std of activation counts; lower is more uniform).
     """
     from symbolctl import display
+    from symbolctl.files import check_outputs
 
+    check_outputs([plot], [config, examples])
     if uniformity:
         from symbolctl.partitions import PARTITIONS, get_partition
         from symbolctl.uniformity import evaluate_uniformity
@@ -163,6 +165,7 @@ def ground_command(
     and every entity's world pose at each event. Writes the trace atomically; prints a summary.
     """
     from symbolctl import display, grounding
+    from symbolctl.files import check_outputs
     from symbolctl.trace import write_trace
 
     cfg = _load_config(config)
@@ -179,6 +182,9 @@ def ground_command(
             for atom in atoms:
                 typer.echo(f"{atom[0]}({','.join(atom[1:])})")
         return
+    if output is None:
+        output = inputs[0].with_suffix(".jsonl" if fmt == "jsonl" else ".symbols.mcap")
+    check_outputs([output], [*inputs, config])
     pose_frames = {}
     for spec in pose_frame or []:
         topic, sep, frame = spec.partition("=")
@@ -197,8 +203,6 @@ def ground_command(
         tr = grounding.ground_log(inputs, cfg, topics=topics or None, start=start, end=end, rate_hz=rate,
                                   interpolate=interpolate, events_topic=events_topic, skip_bad=skip_bad,
                                   recover=recover, pose_frames=pose_frames or None, progress=progress, **options)
-    if output is None:
-        output = inputs[0].with_suffix(".jsonl" if fmt == "jsonl" else ".symbols.mcap")
     write_trace(tr, output, format=fmt)
     summary = {"output": str(output), **tr.summary()}
     if summary.get("renormalised_quaternions"):
@@ -289,10 +293,10 @@ def learn_skill_command(
     """
     from symbolctl import display, pddl
     from symbolctl.errors import ConfigError, LearningError
-    from symbolctl.files import write_atomic
+    from symbolctl.files import check_outputs
     from symbolctl.learn import learn_skill
     from symbolctl.segment import segment
-    from symbolctl.skills import SkillLibrary, add_skill, load_library, save_library
+    from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE, SkillLibrary, add_skill, load_library, save_library
 
     if (problem_scene is None) != (goal is None):
         raise typer.BadParameter("--problem and --goal go together", param_hint="--problem/--goal")
@@ -306,6 +310,9 @@ def learn_skill_command(
         lib = SkillLibrary(task=task or cfg.name, config_name=cfg.name, config_hash=cfg.hash,
                            constants=(cfg.world.name,))
     out_dir = out or library or Path("domains") / lib.task
+    problem_path = out_dir / "problem.pddl" if problem_scene is not None else None
+    check_outputs([out_dir / SKILLS_FILE, out_dir / DOMAIN_FILE, problem_path, graph],
+                  [*traces, config, examples, problem_scene, goal], directories=[out_dir])
     learnt = []
     for tr in _read_traces(traces, cfg):
         for seg in segment(tr, segmenter, rest_s=rest_s):
@@ -335,19 +342,15 @@ def learn_skill_command(
             raise typer.BadParameter("the graph is FILE.png or FILE.dot", param_hint="--graph")
         relation = find_relation(cfg, graph_relation) if graph_relation else default_relation(cfg)
         graph_obj = skill_graph(lib, cfg, relation, _example_labels(cfg, examples, relation))
-    skills_path, domain_path = save_library(lib, out_dir)
-    written = [str(skills_path), str(domain_path)]
-    if problem_text is not None:
-        write_atomic(out_dir / "problem.pddl", problem_text)
-        written.append(str(out_dir / "problem.pddl"))
+    also: dict[Path, Any] = {}  # written with the library, all or nothing
+    if problem_path is not None and problem_text is not None:
+        also[problem_path] = problem_text
     if graph_obj is not None and graph is not None:
         from symbolctl.skillgraph import plot_skill_graph, to_dot
 
-        if graph.suffix.lower() == ".dot":
-            write_atomic(graph, to_dot(graph_obj))
-        else:
-            plot_skill_graph(graph_obj, graph)
-        written.append(str(graph))
+        drawn = graph_obj
+        also[graph] = to_dot(drawn) if graph.suffix.lower() == ".dot" else (lambda tmp: plot_skill_graph(drawn, tmp))
+    written = [str(p) for p in (*save_library(lib, out_dir, also), *also)]
     if as_json:
         print_json({"skills": rows, "library_size": len(lib.skills), "written": written,
                     "graph_components": None if graph_obj is None else graph_obj.components(),
@@ -384,8 +387,8 @@ def plan_command(
     library: Path = typer.Option(..., "--library", "-l", help="Skill library directory (skills.yaml, domain.pddl)."),
     goal: Path = typer.Option(..., "--goal", "-g", help="Goal file (YAML): predicates, or a goal scene."),
     config: Path = typer.Option(..., "--config", "-c", help="The relations config."),
-    output: Path = typer.Option(Path("plan.yaml"), "--output", "-o", help="The waypoint plan; problem.pddl "
-                                "is written beside it."),
+    output: Path = typer.Option(Path("plan.yaml"), "--output", "-o", help="The waypoint plan; its problem "
+                                "file is written beside it, named after it (plan.yaml: plan.problem.pddl)."),
     at: float | None = typer.Option(None, "--at", help="MCAP scene: seconds from its start (default: its end)."),
     alias: str | None = typer.Option(None, "--alias", help="Fast Downward alias (default seq-opt-lmcut: "
                                         "A* with LM-cut, optimal)."),
@@ -414,11 +417,13 @@ def plan_command(
     t_start = time.perf_counter()
     from symbolctl import pddl
     from symbolctl.errors import NoPlanError
-    from symbolctl.files import write_atomic
-    from symbolctl.planning import TaskPlanner, waypoint_plan, write_plan
+    from symbolctl.files import check_outputs
+    from symbolctl.planning import TaskPlanner, problem_path_of, waypoint_plan, write_plan
     from symbolctl.problem import initial_scene, load_goal
-    from symbolctl.skills import load_library
+    from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE, load_library
 
+    problem_path = problem_path_of(output)
+    check_outputs([output, problem_path], [scene, goal, config, library / SKILLS_FILE, library / DOMAIN_FILE, library])
     cfg = _load_config(config)
     lib = load_library(library)
     options = {"alias": alias, "search": search, "translator": translator, "invariant_candidates": invariant_candidates,
@@ -427,7 +432,6 @@ def plan_command(
     planner = TaskPlanner(lib, cfg, **{k: v for k, v in options.items() if v is not None})
     state, poses = initial_scene(scene, cfg, at)
     goal_atoms = load_goal(goal, cfg)
-    problem_path = output.with_name("problem.pddl")
     try:
         problem = planner.problem(state, goal_atoms)
         problem_text = pddl.problem_pddl(problem, planner.domain)
@@ -458,8 +462,7 @@ def plan_command(
         ok, reason = validate_plan(planner.planner.domain_text, problem_text, result.actions)
         validation = {"valid": ok, "reason": reason}
     document = waypoint_plan(planner, result, state, goal_atoms, poses, library_path=str(library))
-    write_atomic(problem_path, problem_text)
-    write_plan(document, output)
+    write_plan(document, output, problem_text)
     total_ms = (time.perf_counter() - t_start) * 1e3
     summary = {"plan_length": result.length, "optimal": result.optimal, "planner": result.planner,
                "planner_ms": round(result.translate_ms + result.search_ms, 3), "total_ms": round(total_ms, 1),
@@ -493,7 +496,8 @@ def replay_command(
     plan: Path = typer.Argument(..., help="The waypoint plan (plan.yaml from `symbolctl plan`)."),
     config: Path = typer.Option(..., "--config", "-c", help="The relations config."),
     library: Path | None = typer.Option(None, "--library", "-l", help="Skill library (default: the plan's)."),
-    cell: Path = typer.Option(Path("demos/machine_tending/cell.yaml"), "--cell", help="The simulated cell."),
+    cell: Path | None = typer.Option(None, "--cell", help="The simulated cell (default: the machine-tending cell "
+                                     "shipped with symbolctl).", show_default=False),
     robot: Path | None = typer.Option(None, "--robot", help="Another MJCF arm (root at the world origin)."),
     tcp_site: str | None = typer.Option(None, "--tcp-site", help="The TCP site of --robot."),
     perturb: list[str] | None = typer.Option(None, "--perturb", help="K:workpiece=POSE or K:door=open|closed: "
@@ -513,16 +517,21 @@ def replay_command(
     import dataclasses
 
     from symbolctl import display
+    from symbolctl.files import check_outputs
     from symbolctl.planning import TaskPlanner, read_plan
     from symbolctl.replay import Perturbation, replay, set_up_scene
     from symbolctl.sim import Simulator, TfRecorder
-    from symbolctl.skills import load_library
+    from symbolctl.sim.cell import default_cell_path
+    from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE, load_library
 
+    cell = cell or default_cell_path()
     cfg = _load_config(config)
     waypoint_plan = read_plan(plan)
     lib_dir = library or (Path(waypoint_plan.library) if waypoint_plan.library else None)
     if lib_dir is None:
         raise typer.BadParameter("the plan names no library: give --library", param_hint="--library")
+    check_outputs([record], [plan, config, cell, robot, lib_dir / SKILLS_FILE, lib_dir / DOMAIN_FILE, lib_dir],
+                  directories=[snapshots])
     planner = TaskPlanner(load_library(lib_dir), cfg)
     perturbations = [Perturbation.parse(p) for p in perturb or []]
     sim = Simulator.from_cell(cell, robot=robot, tcp_site=tcp_site, seed=seed)
@@ -562,10 +571,53 @@ def replay_command(
         raise typer.Exit(1)
 
 
+MAX_ERROR_CHARS = 300  # an error line longer than this keeps its start and its end around an ellipsis
+
+
+class Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that the atomic writers remove their temp files on the way out.
+
+    A BaseException, as KeyboardInterrupt is, so that no `except Exception` in between swallows it.
+    """
+
+
+def _raise_terminated(signum: int, frame: Any) -> None:
+    raise Terminated()
+
+
+def one_line(text: str, limit: int = MAX_ERROR_CHARS) -> str:
+    """`text` as one printable line of at most `limit` characters.
+
+    Line breaks and other white space become single spaces, control and format characters (a NUL
+    byte, an ANSI escape) are shown escaped, and a long text keeps its start (the file, the
+    problem) and its end around an ellipsis.
+    """
+    import unicodedata
+
+    text = " ".join(text.split())
+    if any(unicodedata.category(ch) in ("Cc", "Cf") for ch in text):
+        text = "".join(ch.encode("unicode_escape").decode("ascii") if unicodedata.category(ch) in ("Cc", "Cf")
+                       else ch for ch in text)
+    if len(text) > limit:
+        head = limit * 2 // 3
+        text = text[:head] + "…" + text[len(text) - (limit - head - 1):]
+    return text
+
+
 def main(argv: list[str] | None = None) -> None:
-    """Console entry point: run the app, turning library errors into one line and an exit code."""
+    """Console entry point: run the app, turning every error into one line and an exit code.
+
+    Exit codes: a library error's own (2 for bad input, 3 for no plan), 2 for any other failure
+    (1 is a negative verdict, never a crash), 130 on Ctrl-C, 143 on SIGTERM.
+    """
+    import signal
+    import threading
+
     args = sys.argv[1:] if argv is None else argv
     debug = "--debug" in args
+    # signal handlers can only be set from the main thread (an embedding program may call main elsewhere)
+    handles_sigterm = threading.current_thread() is threading.main_thread()
+    previous_sigterm = signal.signal(signal.SIGTERM, _raise_terminated) if handles_sigterm else None
     try:
         result = app(args=args, prog_name="symbolctl", standalone_mode=False)
         if isinstance(result, int) and result:  # typer.Exit(code) returns here without standalone mode
@@ -573,7 +625,7 @@ def main(argv: list[str] | None = None) -> None:
     except SymbolctlError as exc:
         if debug:
             raise
-        typer.echo(f"error: {exc}", err=True)
+        typer.echo(one_line(f"error: {exc}"), err=True)
         sys.exit(exc.exit_code)
     except typer.Exit as exc:
         sys.exit(exc.exit_code)
@@ -583,15 +635,23 @@ def main(argv: list[str] | None = None) -> None:
     except KeyboardInterrupt:
         typer.echo("interrupted", err=True)
         sys.exit(130)
+    except Terminated:
+        typer.echo("terminated", err=True)
+        sys.exit(128 + signal.SIGTERM)
     except typer.TyperException as exc:  # usage errors: unknown option, missing argument
+        exc.message = one_line(exc.message)
         show = getattr(exc, "show", None)
         if show is not None:
             show()
         else:
-            typer.echo(f"error: {exc}", err=True)
+            typer.echo(f"error: {exc.message}", err=True)
         sys.exit(getattr(exc, "exit_code", 2))
     except Exception as exc:
         if debug:
             raise
-        typer.echo(f"error: {type(exc).__name__}: {exc} (run with --debug for the traceback)", err=True)
-        sys.exit(1)
+        hint = " (run with --debug for the traceback)"
+        typer.echo(one_line(f"error: {type(exc).__name__}: {exc}", MAX_ERROR_CHARS - len(hint)) + hint, err=True)
+        sys.exit(2)
+    finally:
+        if handles_sigterm:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL if previous_sigterm is None else previous_sigterm)

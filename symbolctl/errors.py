@@ -41,3 +41,7 @@ class NoPlanError(SymbolctlError):
 
 class ReplayError(SymbolctlError):
     """Executing a plan on the simulated arm failed."""
+
+
+class OutputError(SymbolctlError):
+    """An output path cannot be written, or would replace one of the command's inputs."""

@@ -9,7 +9,7 @@ Waypoint plan (`plan.yaml`), format `symbolctl-plan` version 1:
 format: symbolctl-plan
 version: 1
 config: {name: machine_tending, hash: ...}
-library: domains/machine_tending
+library: ../domains/machine_tending   # relative to this file's directory (or absolute)
 planner: {name: fast-downward seq-opt-lmcut, optimal: true}   # timings: `symbolctl plan --json`
 initial_state: [[isInRelativeOrientation_59, Gripper, Workpiece], ...]
 initial_poses: {Workpiece: {position: [...], orientation: [...]}, ...}   # the scene planned from
@@ -24,6 +24,9 @@ steps:
     expected_poses:                                    # where the entities the step moves end up
       Workpiece: {position: [...], orientation: [...]}
 ```
+
+The problem file planned is written beside the plan, named after it (`plan.yaml`:
+`plan.problem.pddl`), so that plans in one directory keep their own.
 
 Waypoints resolve through the reference entity's pose before the step: the observed scene for the
 first step, and for an entity an earlier step moved, its expected pose.
@@ -43,7 +46,7 @@ from symbolctl import pddl, so3
 from symbolctl.config import Config
 from symbolctl.diagnosis import Diagnosis, diagnose
 from symbolctl.errors import ConfigError, NoPlanError
-from symbolctl.files import dump_yaml, load_written, write_atomic
+from symbolctl.files import dump_yaml, load_written, write_all_atomic
 from symbolctl.planner import Planner, PlanResult
 from symbolctl.problem import build_problem
 from symbolctl.skills import SkillLibrary, Waypoint
@@ -179,7 +182,9 @@ class WaypointPlan:
 
     @property
     def library(self) -> str | None:
-        return self.data.get("library")
+        """The library's directory as a path from here: stored relative to the plan's own directory."""
+        library = self.data.get("library")
+        return None if library is None else str(self.path.parent / library)
 
     @property
     def actions(self) -> list[tuple[str, ...]]:
@@ -193,8 +198,27 @@ class WaypointPlan:
                 for k, v in poses.items()}
 
 
-def write_plan(document: dict[str, Any], path: str | os.PathLike[str]) -> None:
-    write_atomic(path, dump_yaml(document))
+def problem_path_of(plan_path: str | os.PathLike[str]) -> Path:
+    """Where the problem file of a plan goes: beside it, named after it (`plan.yaml` → `plan.problem.pddl`)."""
+    plan_path = Path(plan_path)
+    return plan_path.with_name(f"{plan_path.stem}.problem.pddl")
+
+
+def write_plan(document: dict[str, Any], path: str | os.PathLike[str], problem_text: str | None = None) -> None:
+    """Write `plan.yaml` (and its problem file, both or neither).
+
+    The document's `library` (a path from the current directory) is stored relative to the plan's
+    directory, so that the plan can be replayed from anywhere.
+    """
+    path = Path(path)
+    library = document.get("library")
+    if library is not None:
+        document = {**document, "library": Path(os.path.relpath(os.path.abspath(library),
+                                                                os.path.abspath(path.parent))).as_posix()}
+    contents: dict[Path, str] = {path: dump_yaml(document)}
+    if problem_text is not None:
+        contents = {problem_path_of(path): problem_text, **contents}
+    write_all_atomic(contents)
 
 
 def read_plan(path: str | os.PathLike[str]) -> WaypointPlan:

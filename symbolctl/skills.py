@@ -33,14 +33,14 @@ entity, whose pose in the scene before the step maps the waypoints back to the w
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from symbolctl import pddl
 from symbolctl.errors import LearningError
-from symbolctl.files import atomic_path, dump_yaml, load_written
+from symbolctl.files import Content, dump_yaml, load_written, write_all_atomic
 
 FORMAT = "symbolctl-skills"
 VERSION = 1
@@ -135,15 +135,19 @@ def library_to_yaml(lib: SkillLibrary) -> str:
     return dump_yaml(data)
 
 
-def save_library(lib: SkillLibrary, directory: str | os.PathLike[str]) -> tuple[Path, Path]:
-    """Write skills.yaml and domain.pddl; both are complete or neither is replaced."""
+def save_library(lib: SkillLibrary, directory: str | os.PathLike[str],
+                 also: Mapping[Path, Content] | None = None) -> tuple[Path, Path]:
+    """Write skills.yaml and domain.pddl, and the files of `also` with them: all complete, or none replaced.
+
+    Args:
+        also: other outputs of the same run (a problem file, the skill graph), path → content
+            (text, bytes, or a function writing the file at the path it is given).
+    """
     directory = Path(directory)
     domain_text = pddl.domain_pddl(lib.domain())
     skills_text = library_to_yaml(lib)
     skills_path, domain_path = directory / SKILLS_FILE, directory / DOMAIN_FILE
-    with atomic_path(skills_path) as tmp_skills, atomic_path(domain_path) as tmp_domain:
-        tmp_skills.write_text(skills_text, encoding="utf-8")
-        tmp_domain.write_text(domain_text, encoding="utf-8")
+    write_all_atomic({skills_path: skills_text, domain_path: domain_text, **(also or {})})
     return skills_path, domain_path
 
 

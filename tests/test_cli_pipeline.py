@@ -12,6 +12,7 @@ import pytest
 from symbolctl.config import load_config
 from symbolctl.replay import observed_scene
 from symbolctl.sim import Simulator
+from symbolctl.sim.cell import default_cell_path
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs/machine_tending.yaml"
@@ -23,7 +24,7 @@ from fixtures_mcap import write_cell_log  # noqa: E402
 
 @pytest.fixture(scope="module")
 def scene_pose_1(tmp_path_factory) -> Path:
-    sim = Simulator.from_cell(ROOT / "demos/machine_tending/cell.yaml")
+    sim = Simulator.from_cell(default_cell_path())
     sim.set_workpiece_pose("Pose 1")
     sim.move_to_scan_pose()
     config = load_config(CONFIG)
@@ -41,7 +42,8 @@ def test_plan_writes_plan_and_problem(tmp_path, scene_pose_1, cli) -> None:
     summary = json.loads(out)
     assert summary["plan_length"] == 5 and summary["optimal"] and summary["validation"]["valid"]
     assert summary["actions"][:2] == ["(reorient_p1_p3 gripper workpiece)", "(reorient_p3_p0 gripper workpiece)"]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.yaml", "problem.pddl"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.problem.pddl", "plan.yaml"]
+    assert summary["problem"] == str(tmp_path / "plan.problem.pddl")
     first = (tmp_path / "plan.yaml").read_bytes()
     cli(["plan", scene_pose_1, "-l", LIBRARY, "-g", GOAL, "-c", CONFIG, "-o", tmp_path / "plan.yaml", "--json"])
     assert (tmp_path / "plan.yaml").read_bytes() == first  # deterministic

@@ -15,10 +15,11 @@ from mcap_ros2.decoder import DecoderFactory
 
 from symbolctl import so3
 from symbolctl.sim import Simulator
+from symbolctl.sim.cell import default_cell_path
 from symbolctl.sim.record import START_NS
 
 ROOT = Path(__file__).resolve().parents[1]
-CELL = ROOT / "demos" / "machine_tending" / "cell.yaml"
+CELL = default_cell_path()
 
 
 def _load_recorder() -> ModuleType:

@@ -24,6 +24,7 @@ from symbolctl.problem import load_goal
 from symbolctl.replay import Perturbation, observed_scene, replay, set_up_scene
 from symbolctl.segment import segment
 from symbolctl.sim import Simulator, TfRecorder
+from symbolctl.sim.cell import default_cell_path
 from symbolctl.skills import SkillLibrary, add_skill, save_library
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -32,7 +33,7 @@ import record_demos  # noqa: E402
 
 CONFIG = load_config(ROOT / "configs/machine_tending.yaml")
 GOAL = load_goal(ROOT / "configs/machine_tending.goal.yaml", CONFIG)
-CELL = ROOT / "demos/machine_tending/cell.yaml"
+CELL = default_cell_path()
 POSES = [f"Pose {i}" for i in range(9)]
 
 

@@ -12,10 +12,10 @@ import pytest
 from symbolctl import so3
 from symbolctl.errors import ConfigError, ReplayError
 from symbolctl.sim import NoGLBackendError, Simulator
-from symbolctl.sim.cell import default_robot_path, rest_height
+from symbolctl.sim.cell import default_cell_path, default_robot_path, rest_height
 
 ROOT = Path(__file__).resolve().parents[1]
-CELL = ROOT / "demos" / "machine_tending" / "cell.yaml"
+CELL = default_cell_path()
 DOWN = np.array([1.0, 0.0, 0.0, 0.0])  # tool z pointing down (the scan pose's orientation)
 
 

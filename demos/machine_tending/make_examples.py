@@ -14,9 +14,10 @@ import numpy as np
 
 from symbolctl import so3
 from symbolctl.files import dump_yaml, load_yaml, write_atomic
+from symbolctl.sim.cell import default_cell_path
 
 HERE = Path(__file__).resolve().parent
-CELL = HERE / "cell.yaml"
+CELL = default_cell_path()
 OUT = HERE.parents[1] / "configs" / "machine_tending.examples.yaml"
 
 
@@ -55,6 +56,7 @@ def build_examples(cell: dict) -> dict:
 
 
 def render(cell_path: Path = CELL) -> str:
+    # The header names the cell's first home (it moved into the package), so the file stays byte-identical.
     header = ("# Labelled tuning examples for configs/machine_tending.yaml, written by\n"
               "# demos/machine_tending/make_examples.py from demos/machine_tending/cell.yaml.\n")
     return header + dump_yaml(build_examples(load_yaml(cell_path).data))

@@ -30,10 +30,10 @@ import numpy as np
 from symbolctl import so3
 from symbolctl.errors import SymbolctlError
 from symbolctl.sim import Simulator, TfRecorder
-from symbolctl.sim.cell import Cell, rest_height
+from symbolctl.sim.cell import Cell, default_cell_path, rest_height
 
 HERE = Path(__file__).resolve().parent
-DEFAULT_CELL = HERE / "cell.yaml"
+DEFAULT_CELL = default_cell_path()
 
 # (from, to) stable-pose indices. Single-step reorientations turn the block by at most 135°
 # (the gripper cannot come from below the stand); 1 → 0, 5 → 0 and 8 → 0 need an intermediate pose.

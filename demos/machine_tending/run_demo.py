@@ -35,12 +35,13 @@ from symbolctl.planning import TaskPlanner  # noqa: E402
 from symbolctl.problem import load_goal  # noqa: E402
 from symbolctl.replay import observed_scene  # noqa: E402
 from symbolctl.sim import Simulator  # noqa: E402
+from symbolctl.sim.cell import default_cell_path  # noqa: E402
 from symbolctl.skills import load_library  # noqa: E402
 
 CONFIG = ROOT / "configs/machine_tending.yaml"
 EXAMPLES = ROOT / "configs/machine_tending.examples.yaml"
 GOAL = ROOT / "configs/machine_tending.goal.yaml"
-CELL = HERE / "cell.yaml"
+CELL = default_cell_path()
 SYMBOLCTL = [sys.executable, "-m", "symbolctl"]
 
 

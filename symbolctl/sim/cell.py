@@ -1,6 +1,7 @@
 """The machine-tending cell: its geometry read from cell.yaml, and the MuJoCo model built around an arm.
 
-cell.yaml is the one source of the numbers (DESIGN.md). The cell is built with `mujoco.MjSpec`
+cell.yaml is the one source of the numbers (DESIGN.md); the machine-tending cell's ships with the
+package (`assets/cell.yaml`, `default_cell_path()`). The cell is built with `mujoco.MjSpec`
 around any MJCF arm whose root body sits at the world origin (the world frame is the robot base):
 the default is `assets/a0509.xml`; another arm is given by its MJCF path and the name of its TCP
 site (e.g. MuJoCo Menagerie's `universal_robots_ur5e/ur5e.xml` with `--tcp-site attachment_site`).
@@ -25,6 +26,7 @@ from symbolctl.errors import ConfigError
 from symbolctl.files import YamlDoc, load_yaml
 
 DEFAULT_ROBOT = "a0509.xml"
+DEFAULT_CELL = "cell.yaml"  # the machine-tending cell, shipped as package data beside the arm
 DEFAULT_TCP_SITE = "tcp"
 
 # A bevel's plane lies at this fraction of the distance from the centre to the edge it cuts. Only
@@ -207,6 +209,11 @@ class CellModel:
 
 def default_robot_path() -> Path:
     return Path(str(resources.files("symbolctl.sim").joinpath("assets", DEFAULT_ROBOT)))
+
+
+def default_cell_path() -> Path:
+    """The machine-tending cell's file, wherever symbolctl is installed (the default of `replay --cell`)."""
+    return Path(str(resources.files("symbolctl.sim").joinpath("assets", DEFAULT_CELL)))
 
 
 def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,

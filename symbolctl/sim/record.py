@@ -11,7 +11,10 @@ Times come from the simulated clock only (nanoseconds from `START_NS`), so the s
 byte-identical file. The file is written beside its destination and renamed when closed.
 
 The file is written by mcap-ros2-support's own writer (`mcap_ros2.writer.Writer`) from the real
-`ros2msg` schema texts below, as `ros2 bag record -s mcap` would lay it out.
+`ros2msg` schema texts below, as `ros2 bag record -s mcap` would lay it out: each channel carries
+rosbag2's `offered_qos_profiles` (the QoS its publisher offered, as tf2's broadcasters offer it:
+`/tf_static` transient-local, so that `ros2 bag play` latches it for late subscribers), and a
+`rosbag2` metadata record names the distribution whose QoS encoding that is.
 """
 
 from __future__ import annotations
@@ -74,6 +77,29 @@ float64 w 1
 """
 STRING_MSGDEF = "string data\n"
 
+# rosbag2's QoS YAML (rosbag2_storage/qos.cpp) in the integer encoding of metadata versions <= 8:
+# what ROS 2 Humble writes, and what rosbag2's MCAP reader assumes of a file without serialized bag
+# metadata in every later distribution too. history 1 = keep last, reliability 1 = reliable,
+# durability 1 = transient local and 2 = volatile, liveliness 1 = automatic; durations infinite.
+ROS_DISTRO = "humble"
+_INFINITE = "\n    sec: 9223372036\n    nsec: 854775807"
+
+
+def offered_qos_yaml(depth: int, transient_local: bool) -> str:
+    """One offered QoS profile as rosbag2 stores it in a channel's `offered_qos_profiles`."""
+    return (f"- history: 1\n  depth: {depth}\n  reliability: 1\n  durability: {1 if transient_local else 2}\n"
+            f"  deadline:{_INFINITE}\n  lifespan:{_INFINITE}\n  liveliness: 1\n"
+            f"  liveliness_lease_duration:{_INFINITE}\n  avoid_ros_namespace_conventions: false\n")
+
+
+# topic → (schema, offered QoS): tf2's StaticTransformBroadcaster (depth 1, transient local), its
+# TransformBroadcaster (depth 100, volatile), and a default publisher (depth 10) for the events.
+TOPICS = {
+    "/tf_static": (TF_SCHEMA, offered_qos_yaml(1, transient_local=True)),
+    "/tf": (TF_SCHEMA, offered_qos_yaml(100, transient_local=False)),
+    "/demo/events": (STRING_SCHEMA, offered_qos_yaml(10, transient_local=False)),
+}
+
 Transform = tuple[str, str, np.ndarray, np.ndarray]  # parent, child, translation, quaternion x y z w
 
 
@@ -94,6 +120,7 @@ class TfRecorder:
         self._writer = Writer(self._file, compression=CompressionType.ZSTD)
         self._schemas = {TF_SCHEMA: self._writer.register_msgdef(TF_SCHEMA, TF_MSGDEF),
                          STRING_SCHEMA: self._writer.register_msgdef(STRING_SCHEMA, STRING_MSGDEF)}
+        self._register_channels()
         self._next_tf: int | None = None
         self._next_camera: int | None = None
         self._last_tf: int | None = None
@@ -150,7 +177,6 @@ class TfRecorder:
         self._closed = True
         self._writer.finish()
         self._file.close()
-        os.chmod(self._file.name, 0o644)  # the temp file is private; the recording is not
         self._atomic.__exit__(None, None, None)
 
     def abort(self) -> None:
@@ -163,6 +189,17 @@ class TfRecorder:
         err = RuntimeError("recording aborted")
         with contextlib.suppress(RuntimeError):
             self._atomic.__exit__(RuntimeError, err, None)
+
+    def _register_channels(self) -> None:
+        """Every channel up front, with its rosbag2 QoS metadata (mcap-ros2-support's Writer registers
+        channels itself on first use, without metadata: its inner MCAP writer and channel table are
+        used here so that its `write_message` finds the channels made)."""
+        inner = self._writer._writer
+        for topic, (schema, qos) in TOPICS.items():
+            self._writer._channel_ids[topic] = inner.register_channel(
+                topic=topic, message_encoding="cdr", schema_id=self._schemas[schema].id,
+                metadata={"offered_qos_profiles": qos})
+        self._writer.add_metadata("rosbag2", {"ROS_DISTRO": ROS_DISTRO})
 
     def _write(self, schema: str, topic: str, t_ns: int, transforms: Sequence[Transform]) -> None:
         sec, nanosec = divmod(START_NS + t_ns, 10**9)

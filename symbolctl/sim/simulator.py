@@ -91,7 +91,7 @@ class Simulator:
         loadable pose, the clock at 0.
 
         Args:
-            cell_yaml: the cell geometry (demos/machine_tending/cell.yaml).
+            cell_yaml: the cell geometry (`symbolctl.sim.cell.default_cell_path()`: the machine-tending cell).
             robot: an MJCF arm with its root at the world origin; None for the built-in one.
             tcp_site: the name of the arm's TCP site (default "tcp").
             seed: the seed of the camera noise and of the IK restarts.
