@@ -365,26 +365,29 @@ def test_failed_replay_records_nothing(tmp_path, plan_file, monkeypatch, cli) ->
 CHILD = """
 import sys, time
 from pathlib import Path
-from matplotlib.figure import Figure
 
-def blocking_savefig(self, path, *args, **kwargs):  # half a PNG in the temp file, then wait to be killed
-    Path(path).write_bytes(b"\\x89PNG half")
+real_write_text = Path.write_text
+
+def blocking_write_text(self, data, *args, **kwargs):  # half of plan.yaml in its temp file, then wait
+    if not self.name.startswith(".plan.yaml."):
+        return real_write_text(self, data, *args, **kwargs)
+    real_write_text(self, data[: len(data) // 2], *args, **kwargs)
     Path(sys.argv[1]).touch()
     time.sleep(60)
 
-Figure.savefig = blocking_savefig
+Path.write_text = blocking_write_text
 from symbolctl.cli import main
 main(sys.argv[2:])
 """
 
 
-def test_sigterm_during_a_write_leaves_no_temp_file(tmp_path) -> None:
+def test_sigterm_during_a_write_leaves_no_temp_file(tmp_path, scene) -> None:
     out = tmp_path / "out"
     out.mkdir()
     ready = tmp_path / "ready"
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    proc = subprocess.Popen([sys.executable, "-c", CHILD, str(ready), "evaluate-partition", str(CONFIG),
-                             "--examples", str(EXAMPLES), "--plot", str(out / "tune.png")],
+    proc = subprocess.Popen([sys.executable, "-c", CHILD, str(ready), "plan", str(scene), "-l", str(LIBRARY),
+                             "-g", str(GOAL), "-c", str(CONFIG), "-o", str(out / "plan.yaml")],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     try:
         deadline = time.monotonic() + 60
@@ -392,7 +395,8 @@ def test_sigterm_during_a_write_leaves_no_temp_file(tmp_path) -> None:
             assert proc.poll() is None, proc.communicate()
             assert time.monotonic() < deadline
             time.sleep(0.05)
-        assert [p.name for p in out.iterdir()][0].startswith(".tune.png.")  # the temp file, mid-write
+        # mid-write: the problem file complete in its temp file, plan.yaml half written in its own
+        assert sorted(p.name.split(".")[1] for p in out.iterdir()) == ["plan", "plan"]
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=30)
     finally:
@@ -403,7 +407,7 @@ def test_sigterm_during_a_write_leaves_no_temp_file(tmp_path) -> None:
 
 # -- 5. file modes -----------------------------------------------------------------------------------------------
 
-@pytest.fixture(params=[0o022, 0o027])
+@pytest.fixture(params=[0o022, 0o027], ids=["umask022", "umask027"])
 def umask(request):
     previous = os.umask(request.param)
     yield request.param
@@ -411,6 +415,7 @@ def umask(request):
 
 
 def test_outputs_are_created_with_the_umask(umask, tmp_path, cell_log, scene, cli) -> None:
+    """Every kind of output; the skill graph's PNG goes through the one matplotlib writer (plots.save_figure)."""
     from symbolctl.sim import TfRecorder
     from symbolctl.trace import write_trace
 
@@ -424,12 +429,10 @@ def test_outputs_are_created_with_the_umask(umask, tmp_path, cell_log, scene, cl
     write_trace(demo_trace([reorientation()]), trace)
     code, _, err = cli(["learn-skill", trace, "-c", CONFIG, "-o", tmp_path / "lib", "--graph", tmp_path / "g.png"])
     assert code == 0, err
-    code, _, err = cli(["evaluate-partition", CONFIG, "--examples", EXAMPLES, "--plot", tmp_path / "tune.png"])
-    assert code == 0, err
     with TfRecorder(tmp_path / "run.mcap") as recorder:
         recorder.event(0, "start x")
     outputs = ["t.jsonl", "t.symbols.mcap", "plan.yaml", "plan.problem.pddl", "demo.jsonl", "lib/skills.yaml",
-               "lib/domain.pddl", "g.png", "tune.png", "run.mcap"]
+               "lib/domain.pddl", "g.png", "run.mcap"]
     assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file()) == sorted(outputs)
     for name in outputs:
         assert (tmp_path / name).stat().st_mode & 0o777 == 0o666 & ~umask, name
