@@ -11,7 +11,7 @@ import pytest
 
 from symbolctl import so3
 from symbolctl.errors import ConfigError, ReplayError
-from symbolctl.sim import NoGLBackendError, Simulator
+from symbolctl.sim import NoGLBackendError, Simulator, render  # before any other mujoco import: it sets MUJOCO_GL
 from symbolctl.sim.cell import default_robot_path, rest_height
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -251,6 +251,41 @@ def test_render_one_frame(sim: Simulator, tmp_path: Path) -> None:
     raw = zlib.decompress(data[data.index(b"IDAT") + 4:data.index(b"IEND") - 8])
     image = np.frombuffer(raw, dtype=np.uint8).reshape(120, 1 + 160 * 3)[:, 1:].reshape(120, 160, 3)
     assert image.std() > 10  # not a blank frame
+
+
+@pytest.mark.parametrize("failure", [ImportError("libEGL.so.1: cannot open shared object file"),
+                                     RuntimeError("Cannot create an EGL context."),
+                                     render.mujoco.FatalError("an OpenGL platform library has not been loaded")])
+def test_a_gl_context_failure_is_no_gl_backend(sim: Simulator, tmp_path: Path, monkeypatch, failure) -> None:
+    def no_context(*args, **kwargs):
+        raise failure
+
+    monkeypatch.setattr(render.mujoco, "Renderer", no_context)
+    with pytest.raises(NoGLBackendError, match="no GL backend for offscreen rendering .MUJOCO_GL=") as info:
+        sim.render(tmp_path / "frame.png", width=160, height=120)
+    assert str(failure).split()[0] in str(info.value)
+    assert not (tmp_path / "frame.png").exists()
+
+
+def test_gl_disabled_by_mujoco_gl_is_no_gl_backend(sim: Simulator, tmp_path: Path, monkeypatch) -> None:
+    monkeypatch.setenv("MUJOCO_GL", "disable")
+    with pytest.raises(NoGLBackendError, match="MUJOCO_GL=disable"):
+        sim.render(tmp_path / "frame.png", width=160, height=120)
+
+
+def test_other_renderer_errors_are_not_taken_for_a_missing_gl_backend(sim: Simulator, tmp_path: Path,
+                                                                      monkeypatch) -> None:
+    # A frame larger than the model's offscreen buffer: MuJoCo refuses it before any GL call.
+    with pytest.raises(ValueError, match="framebuffer width"):
+        sim.render(tmp_path / "frame.png", width=4000, height=120)
+
+    def broken(*args, **kwargs):
+        raise TypeError("a bug in the renderer")
+
+    monkeypatch.setattr(render.mujoco, "Renderer", broken)
+    with pytest.raises(TypeError, match="a bug in the renderer"):
+        sim.render(tmp_path / "frame.png", width=160, height=120)
+    assert not (tmp_path / "frame.png").exists()
 
 
 def test_another_arm_through_robot_and_tcp_site(tmp_path: Path) -> None:

@@ -1,7 +1,11 @@
 """Offscreen PNG snapshots of the cell (MuJoCo's renderer on EGL, OSMesa or GLFW, as MUJOCO_GL says).
 
 Where no GL backend works, `NoGLBackendError` says why, so a caller can report "skipped: no GL
-backend" and carry on.
+backend" and carry on. That is: `MUJOCO_GL` disables GL, or creating the GL context fails as
+MuJoCo's backends fail, with ImportError or OSError (the backend's library or its Python binding
+is missing), RuntimeError (EGL/OSMesa cannot make a context), a PyOpenGL error (a GL function
+missing), or `mujoco.FatalError` (MuJoCo found no usable GL context). Any other error, such as a
+frame larger than the model's offscreen buffer, is a real error and propagates.
 """
 
 from __future__ import annotations
@@ -28,6 +32,16 @@ class NoGLBackendError(SymbolctlError):
     """No OpenGL backend could be set up for offscreen rendering."""
 
 
+_GL_DISABLED = ("disable", "disabled", "off", "false", "0")  # MuJoCo's own spellings of "no GL"
+
+
+def _is_missing_gl_backend(exc: BaseException) -> bool:
+    """Whether an error from creating MuJoCo's renderer means that no GL backend works (module docstring)."""
+    if isinstance(exc, (ImportError, OSError, RuntimeError, mujoco.FatalError)):
+        return True
+    return type(exc).__module__.split(".")[0] == "OpenGL"  # PyOpenGL's errors (NullFunctionError, GLError)
+
+
 class Snapshotter:
     """Renders frames of a model; the GL context is made at the first frame and kept."""
 
@@ -51,9 +65,13 @@ class Snapshotter:
         """
         if self._renderer is None:
             backend = os.environ.get("MUJOCO_GL", "default")
+            if backend.lower().strip() in _GL_DISABLED:
+                raise NoGLBackendError(f"no GL backend for offscreen rendering (MUJOCO_GL={backend}): disabled")
             try:
                 self._renderer = mujoco.Renderer(self.model, self.height, self.width)
-            except Exception as exc:  # the backends fail in many ways: ImportError, FatalError, ...
+            except Exception as exc:
+                if not _is_missing_gl_backend(exc):
+                    raise
                 reason = " ".join(str(exc).split()) or type(exc).__name__
                 raise NoGLBackendError(f"no GL backend for offscreen rendering (MUJOCO_GL={backend}): "
                                        f"{reason}") from None
