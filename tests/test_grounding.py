@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +21,7 @@ from fixtures_mcap import (
 from symbolctl.config import load_config
 from symbolctl.errors import ConfigError, GroundingError, PoseLogError
 from symbolctl.grounding import DEFAULT_MIN_DWELL_S, ground_log, ground_poses, ground_scene
-from symbolctl.trace import write_trace
+from symbolctl.trace import read_trace, write_trace
 
 T0 = 1_700_000_000_000_000_000
 
@@ -234,3 +235,49 @@ def test_a_world_entity_below_the_tree_root(tmp_path, monkeypatch) -> None:
         p_w, q_w = fixtures_mcap.world_pose_reference(frame, t_s)
         p, q = relative_pose(np.array([base[0]]), np.array([base[1]]), p_w[None], q_w[None])
         np.testing.assert_allclose(event.poses[entity][0], p[0], atol=2e-3)
+
+
+
+def _door_log(path: Path, door_y: list[tuple[int, float]]) -> Path:
+    """Gripper and workpiece still; the door marker at (t_ns after T0, y) for each pair."""
+    still = (0.0, 0.0, 0.0, 1.0)
+    with Ros2Log(path) as log:
+        log.tf_static(T0, [("world", "tcp", (0.3, 0.0, 0.5), still), ("world", "workpiece", (0.6, 0.1, 0.2), still)])
+        for t, y in door_y:
+            log.tf(T0 + t, [("world", "door_marker", (DOOR_X, y, DOOR_Z), still)])
+    return path
+
+
+SECOND = 1_000_000_000
+
+
+@pytest.mark.parametrize(("blip_ns", "kept"), [(150_000_000, True), (149_999_999, False)])
+def test_a_change_that_lasts_exactly_min_dwell_counts(tmp_path: Path, blip_ns: int, kept: bool) -> None:
+    # y = 0.7 m is in the next position bin (boundary 0.55 m): a blip of `blip_ns` at 1 s.
+    config = load_config(write_config(tmp_path))
+    log = _door_log(tmp_path / "blip.mcap", [(0, 0.3), (SECOND, 0.7), (SECOND + blip_ns, 0.3), (3 * SECOND, 0.3)])
+    trace = ground_log([log], config, min_dwell=0.15)
+    before, during, after = (_door(trace.state_at(T0 + t)) for t in (SECOND // 2, SECOND + blip_ns - 1, 2 * SECOND))
+    assert before == after and (during != before) == kept
+    assert len(trace.states()) == (3 if kept else 1)
+
+
+@pytest.mark.parametrize(("tail_ns", "kept"), [(150_000_000, True), (149_999_999, False)])
+def test_the_last_change_of_a_log_counts_when_it_lasts_min_dwell_to_the_end(tmp_path: Path, tail_ns: int,
+                                                                            kept: bool) -> None:
+    config = load_config(write_config(tmp_path))
+    log = _door_log(tmp_path / "end.mcap", [(0, 0.3), (SECOND, 0.7), (SECOND + tail_ns, 0.7)])
+    trace = ground_log([log], config, min_dwell=0.15)
+    assert len(trace.states()) == (2 if kept else 1)
+
+
+def test_ground_cli_min_dwell(tmp_path: Path, cli) -> None:
+    config = write_config(tmp_path)
+    log = _door_log(tmp_path / "blip.mcap", [(0, 0.3), (SECOND, 0.7), (SECOND + 200_000_000, 0.3), (3 * SECOND, 0.3)])
+    changes = []
+    for dwell in ("0.2", "0.2000001"):
+        code, out, err = cli(["ground", log, "-c", config, "--min-dwell", dwell, "-o", tmp_path / "t.jsonl", "--json"])
+        assert code == 0, err
+        changes.append(json.loads(out)["state_changes"])
+        assert read_trace(tmp_path / "t.jsonl").header["min_dwell_s"] == float(dwell)
+    assert changes == [2, 0]
