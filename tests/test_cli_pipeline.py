@@ -47,6 +47,31 @@ def test_plan_writes_plan_and_problem(tmp_path, scene_pose_1, cli) -> None:
     assert (tmp_path / "plan.yaml").read_bytes() == first  # deterministic
 
 
+def test_plan_validate_exits_1_on_an_invalid_plan_and_0_on_a_valid_one(tmp_path, scene_pose_1, cli,
+                                                                       monkeypatch) -> None:
+    import dataclasses
+
+    from symbolctl.planner import Planner
+
+    args = ["plan", scene_pose_1, "-l", LIBRARY, "-g", GOAL, "-c", CONFIG, "-o", tmp_path / "plan.yaml", "--validate"]
+    code, out, err = cli(args)
+    assert code == 0, err
+    assert "validated by unified-planning" in out and "INVALID" not in out
+    plan_problem = Planner.plan_problem
+
+    def without_its_first_step(self, problem):
+        # The second step needs the pose the first one makes: the plan is not applicable.
+        result = plan_problem(self, problem)
+        return dataclasses.replace(result, actions=result.actions[1:])
+
+    monkeypatch.setattr(Planner, "plan_problem", without_its_first_step)
+    code, out, err = cli(args)
+    assert code == 1, err
+    assert "INVALID" in out and "validated by" not in out
+    code, out, _ = cli([*args, "--json"])
+    assert code == 1 and json.loads(out)["validation"]["valid"] is False
+
+
 def test_direct_translator_and_unified_planning_engine_agree(tmp_path, scene_pose_1, cli) -> None:
     lengths = []
     for extra in (["--translator", "direct"], ["--engine", "up:fast-downward-opt"]):
