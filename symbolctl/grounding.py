@@ -10,7 +10,13 @@ boundary chatter) and well below the dwell of any deliberate motion (a grasp, a 
 seconds). A relation none of whose values persisted that long takes its last value.
 
 `start` and `end` are seconds from the log's first message; the trace covers [start, end] and its
-state at `start` uses the poses held from before it. Events are dated by their log time.
+state at `start` uses the poses held from before it; a `start` after the log's last pose is an
+error. Events are dated by their log time.
+
+Limits: `rate_hz` is a finite frequency from `MIN_RATE_HZ` to `MAX_RATE_HZ` (the log's clock
+counts nanoseconds), and its grid, from the first instant every entity has a pose to the last
+pose sample, has at most `MAX_RATE_INSTANTS` instants; `start`, `end` and `min_dwell` are finite
+and ≥ 0, and `start` < `end`.
 
 A scene is one sample: `ground_scene` goes through the same `ground_poses` as the logs, without
 debouncing.
@@ -18,6 +24,7 @@ debouncing.
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -40,6 +47,16 @@ DEFAULT_MIN_DWELL_S = 0.15
 # Transforms may be logged out of stamp order (a camera estimate is logged after later arm states);
 # a time is evaluated once the log has moved this far past it.
 REORDER_WINDOW_NS = 1_000_000_000
+# --rate: a grid finer than the log's nanosecond clock repeats instants, and a cap on the grid's
+# instants keeps a high rate over a long log from running for minutes (10^6 instants of the
+# machine-tending cell take about 9 s here; 30 Hz for 9 hours). The grid is grounded in blocks of
+# 8,192 instants, so memory stays flat (and the blocks stay in cache: 2.4x faster than 65,536).
+MIN_RATE_HZ = 1e-9
+MAX_RATE_HZ = 1e9
+MAX_RATE_INSTANTS = 1_000_000
+_GRID_BLOCK = 1 << 13
+# Times in seconds beyond this (~36 years) are clamped to it: as far past any log's end as needed.
+_MAX_SECONDS = (1 << 60) / 1e9
 
 Poses = dict[str, tuple[np.ndarray, np.ndarray]]
 
@@ -207,16 +224,27 @@ def ground_log(paths: Sequence[str | os.PathLike[str]], config: Config, *, topic
     Returns:
         The trace; `trace.summary()` gives the counts for the CLI.
     """
-    if min_dwell < 0:
-        raise GroundingError(f"min_dwell must be ≥ 0 s, got {min_dwell}")
-    if rate_hz is not None and not rate_hz > 0:
-        raise GroundingError(f"rate must be a positive frequency in Hz, got {rate_hz}")
-    if start is not None and end is not None and end < start:
-        raise GroundingError(f"end ({end} s) is before start ({start} s)")
+    _check_options(start=start, end=end, rate_hz=rate_hz, min_dwell=min_dwell)
     g = _LogGrounding(paths, config, topics=topics, start=start, end=end, rate_hz=rate_hz,
                       interpolate=interpolate, min_dwell=min_dwell, events_topic=events_topic,
                       skip_bad=skip_bad, recover=recover, pose_frames=pose_frames)
     return g.run(progress)
+
+
+def _check_options(*, start: float | None, end: float | None, rate_hz: float | None, min_dwell: float) -> None:
+    """Refuse options that have no meaning (NaN, negative times, an empty range, an unbounded grid)."""
+    for flag, value in (("--start", start), ("--end", end), ("--min-dwell", min_dwell)):
+        if value is not None and not (math.isfinite(value) and value >= 0):
+            raise GroundingError(f"{flag} must be a finite number of seconds ≥ 0, got {value}")
+    if rate_hz is not None and not (math.isfinite(rate_hz) and MIN_RATE_HZ <= rate_hz <= MAX_RATE_HZ):
+        raise GroundingError(f"--rate must be a frequency from {MIN_RATE_HZ:g} to {MAX_RATE_HZ:g} Hz (the log's "
+                             f"clock counts nanoseconds), got {rate_hz}")
+    if start is not None and end is not None and not start < end:
+        raise GroundingError(f"--end ({end} s) must be after --start ({start} s)")
+
+
+def _seconds_ns(seconds: float) -> int:
+    return round(min(seconds, _MAX_SECONDS) * 1e9)
 
 
 class _LogGrounding:
@@ -232,7 +260,7 @@ class _LogGrounding:
                                     pose_frames=opts["pose_frames"])
         self.tree = tftree.TransformTree(self.reader.frames, interpolate=opts["interpolate"])
         self.coder = RelationCoder(config)
-        self.debounce = [_Debounce(round(opts["min_dwell"] * 1e9)) for _ in config.relations]
+        self.debounce = [_Debounce(_seconds_ns(opts["min_dwell"])) for _ in config.relations]
         used = {r.reference for r in config.relations} | {r.target for r in config.relations}
         self.used = [e for e in config.entities if e.name in used and not e.is_world]
         self.chains: dict[int, list[int]] | None = None
@@ -241,6 +269,7 @@ class _LogGrounding:
         self.frontier = -(1 << 62)
         self.t_first: int | None = None
         self.t_last: int | None = None
+        self.last_log_ns = -(1 << 62)
         self.pending: list[RawEvent] = []
         self.events: list[tuple[RawEvent, dict[str, Pose]]] = []
         self.grid_next = 0
@@ -251,6 +280,7 @@ class _LogGrounding:
         for batch in reader.batches():
             self.tree.add(batch.transforms)
             self.pending.extend(batch.events)
+            self.last_log_ns = max(self.last_log_ns, batch.max_log_ns)
             if self.opts["end"] is not None and reader.first_log_ns is not None:
                 reader.stop_after_ns = self._bound("end") + REORDER_WINDOW_NS
             if batch.max_log_ns >= 0:
@@ -259,11 +289,16 @@ class _LogGrounding:
                 progress(reader.bytes_done, reader.bytes_total)
         if reader.first_log_ns is None:
             raise GroundingError(f"no pose messages in {', '.join(map(str, self.paths))}")
-        self._evaluate(1 << 62)
+        self._evaluate(1 << 62, final=True)
         if self.chains is None:
             self._raise_not_ready()
         if self.t_first is None:
-            raise GroundingError(f"no poses between start and end in {', '.join(map(str, self.paths))}")
+            where = ", ".join(map(str, self.paths))
+            data_end = self._data_end()
+            if self.opts["start"] is not None and self._bound("start") > data_end:
+                raise GroundingError(f"--start {self.opts['start']} s is past the end of {where}: its last pose is "
+                                     f"{(data_end - (reader.first_log_ns or 0)) / 1e9:.3f} s after its first message")
+            raise GroundingError(f"no poses between start and end in {where}")
         return self._trace()
 
     def _bound(self, key: str) -> int:
@@ -271,7 +306,12 @@ class _LogGrounding:
         base = self.reader.first_log_ns or 0
         if value is None:
             return base - (1 << 61) if key == "start" else 1 << 62
-        return base + round(value * 1e9)
+        return base + _seconds_ns(value)
+
+    def _data_end(self) -> int:
+        """The last pose sample's time (with only static transforms: the last log time)."""
+        last = self.tree.last_time(self.edges)
+        return max(self.t_ready, self.last_log_ns) if last is None else last
 
     def _root(self) -> int:
         """The top of the world frame's tree: the world frame itself when nothing places it (the
@@ -308,17 +348,25 @@ class _LogGrounding:
         self.chains, self.edges, self.t_ready = chains, edges, ready
         return True
 
-    def _evaluate(self, until: int) -> None:
+    def _evaluate(self, until: int, final: bool = False) -> None:
+        """Ground the times up to `until` (log time less the reorder window; at the end, a sentinel)."""
         if self.chains is None and not self._resolve():
             self.tree.prune(until)
             return
         start, end = self._bound("start"), self._bound("end")
-        lo = max(self.frontier, self.t_ready - 1, start - 1)
         hi = min(until, end)
-        if hi > lo:
-            times = self._times(lo, hi, start)
-            if len(times):
-                self._ground(times)
+        if self.opts["rate_hz"] is not None:
+            # The grid stops at the last pose sample: `until` is a sentinel at the end, and log times
+            # may run on another clock than the stamps.
+            self._ground_grid(min(hi, self._data_end()), start)
+        else:
+            lo = max(self.frontier, self.t_ready - 1, start - 1)
+            if final:
+                hi = min(hi, self._data_end())
+            if hi > lo:
+                times = self._change_times(lo, hi, start)
+                if len(times):
+                    self._ground(times)
         due = [e for e in self.pending if e.t_ns <= until]
         if due:
             self.pending = [e for e in self.pending if e.t_ns > until]
@@ -326,16 +374,25 @@ class _LogGrounding:
         self.frontier = max(self.frontier, until)
         self.tree.prune(until)
 
-    def _times(self, lo: int, hi: int, start: int) -> np.ndarray:
-        rate = self.opts["rate_hz"]
+    def _ground_grid(self, hi: int, start: int) -> None:
+        """Ground the `rate_hz` grid's instants up to `hi`, from the first instant every entity has a pose."""
         first = max(self.t_ready, start)
-        if rate is not None:
-            step = 1e9 / rate
-            k0 = max(self.grid_next, 0)
-            k1 = int(np.floor((hi - first) / step))
-            times = first + np.round(np.arange(k0, k1 + 1) * step).astype(np.int64)
-            self.grid_next = k1 + 1
-            return times[times > lo]
+        if hi < first:
+            return
+        rate = self.opts["rate_hz"]
+        step = 1e9 / rate
+        k1 = int(np.floor((hi - first) / step))
+        if k1 >= MAX_RATE_INSTANTS:
+            raise GroundingError(f"--rate {rate:g} Hz over {(hi - first) / 1e9:.3f} s of poses in "
+                                 f"{', '.join(map(str, self.paths))} is more than {MAX_RATE_INSTANTS:,} evaluation "
+                                 "instants (the limit): lower --rate, or narrow --start/--end")
+        for k in range(self.grid_next, k1 + 1, _GRID_BLOCK):
+            self._ground(first + np.round(np.arange(k, min(k + _GRID_BLOCK, k1 + 1)) * step).astype(np.int64))
+        self.grid_next = max(self.grid_next, k1 + 1)
+
+    def _change_times(self, lo: int, hi: int, start: int) -> np.ndarray:
+        """The times in (lo, hi] an input pose changes, and the trace's first instant."""
+        first = max(self.t_ready, start)
         times = self.tree.sample_times(self.edges, lo, hi)
         if lo < first <= hi and (not len(times) or times[0] != first):
             # The trace starts at `first` with the poses held from before it.

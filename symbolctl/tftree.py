@@ -126,6 +126,17 @@ class TransformTree:
                 times.append(int(e.t[0]))
         return max(times, default=0)
 
+    def last_time(self, edges: Sequence[int]) -> int | None:
+        """The latest stamp of the timed samples of `edges` (None when all are static)."""
+        last = None
+        for c in edges:
+            e = self.edges[c]
+            if not e.static:
+                e.settle()
+                if len(e.t):
+                    last = int(e.t[-1]) if last is None else max(last, int(e.t[-1]))
+        return last
+
     def sample_times(self, edges: Sequence[int], after: int, until: int) -> np.ndarray:
         """Sorted unique stamps of the timed samples of `edges` in (after, until]."""
         parts = []

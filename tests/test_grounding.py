@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -234,3 +235,67 @@ def test_a_world_entity_below_the_tree_root(tmp_path, monkeypatch) -> None:
         p_w, q_w = fixtures_mcap.world_pose_reference(frame, t_s)
         p, q = relative_pose(np.array([base[0]]), np.array([base[1]]), p_w[None], q_w[None])
         np.testing.assert_allclose(event.poses[entity][0], p[0], atol=2e-3)
+
+
+@pytest.mark.parametrize("rate", [30.0, 1.0])
+def test_rate_grid_ends_at_the_last_pose_sample(cell, rate: float) -> None:
+    # The grid once ran to the end-of-log sentinel (2^62 ns): "Unable to allocate 651 GiB" at 30 Hz.
+    path, config = cell
+    trace = ground_log([path], config, rate_hz=rate)
+    assert trace.header["time_range"] == [T0, T0 + 6_000_000_000]  # the cell's last pose is at 6 s
+
+
+def test_rate_grid_is_capped(cell) -> None:
+    path, config = cell
+    with pytest.raises(GroundingError, match=r"--rate 1e\+09 Hz over .* s of poses in .*cell.mcap is more than "
+                                             r"1,000,000 evaluation instants \(the limit\)"):
+        ground_log([path], config, rate_hz=1e9)
+
+
+@pytest.mark.parametrize("options, match", [
+    ({"rate_hz": float("inf")}, r"--rate must be a frequency from 1e-09 to 1e\+09 Hz .*got inf"),
+    ({"rate_hz": float("nan")}, r"--rate must be .*got nan"),
+    ({"rate_hz": 0.0}, r"--rate must be .*got 0.0"),
+    ({"rate_hz": -30.0}, r"--rate must be .*got -30.0"),
+    ({"rate_hz": 2e9}, r"--rate must be .*got 2000000000.0"),
+    ({"start": float("nan")}, r"--start must be a finite number of seconds ≥ 0, got nan"),
+    ({"start": -1.0}, r"--start must be a finite number of seconds ≥ 0, got -1.0"),
+    ({"end": float("nan")}, r"--end must be a finite number of seconds ≥ 0, got nan"),
+    ({"end": float("inf")}, r"--end must be .*got inf"),
+    ({"min_dwell": float("nan")}, r"--min-dwell must be a finite number of seconds ≥ 0, got nan"),
+    ({"min_dwell": -0.1}, r"--min-dwell must be .*got -0.1"),
+    ({"start": 2.0, "end": 2.0}, r"--end \(2.0 s\) must be after --start \(2.0 s\)"),
+    ({"start": 3.0, "end": 1.0}, r"--end \(1.0 s\) must be after --start \(3.0 s\)"),
+])
+def test_meaningless_options_are_refused(cell, options: dict, match: str) -> None:
+    path, config = cell
+    with pytest.raises(GroundingError, match=match):
+        ground_log([path], config, **options)
+
+
+@pytest.mark.parametrize("start", [1e6, 6.5, 1e300])
+def test_start_past_the_end_of_the_log_is_an_error(cell, start: float) -> None:
+    path, config = cell
+    with pytest.raises(GroundingError, match=rf"--start {re.escape(str(start))} s is past the end of .*cell.mcap: "
+                                             r"its last pose is 6.000 s after its first message"):
+        ground_log([path], config, start=start)
+
+
+def test_huge_finite_times_are_clamped_not_overflowed(cell) -> None:
+    path, config = cell
+    trace = ground_log([path], config, end=1e300, min_dwell=1e300)
+    assert trace.header["time_range"] == [T0, T0 + 6_000_000_000]
+    assert len(trace.states()) == 1  # nothing persists for 1e300 s: each relation keeps its last value
+
+
+def test_cli_refuses_bad_ground_options_with_exit_2(cell, cli, tmp_path: Path) -> None:
+    path, _ = cell
+    config = write_config(tmp_path)
+    out = tmp_path / "out.jsonl"
+    for args in (["--rate", "inf"], ["--start", "nan"], ["--min-dwell", "nan"], ["--start", "1e6"]):
+        code, stdout, err = cli(["ground", path, "-c", config, "-o", out, *args])
+        assert code == 2, (args, err)
+        assert err.count("\n") == 1 and err.startswith("error: --"), (args, err)
+        assert not out.exists()
+    code, stdout, err = cli(["ground", path, "-c", config, "-o", out, "--rate", "30"])
+    assert code == 0 and out.exists(), err
