@@ -8,6 +8,9 @@
   side of t, held after the last one.
 - Samples are kept per edge and pruned behind the evaluated time, so memory stays flat in the log's
   length.
+- A chain from a frame to the root is at most `MAX_CHAIN_DEPTH` frames long (an error names the
+  frame): each evaluation composes every edge of a chain, so the work grows with the square of a
+  deep chain of timed edges. Real TF trees are a few dozen frames deep.
 """
 
 from __future__ import annotations
@@ -23,6 +26,8 @@ from symbolctl.errors import GroundingError
 
 if TYPE_CHECKING:  # the reader is not needed to hold transforms (the planner's path grounds scenes)
     from symbolctl.poselog import Transforms
+
+MAX_CHAIN_DEPTH = 1000
 
 
 @dataclass
@@ -112,6 +117,9 @@ class TransformTree:
             f = edge.parent
             if len(out) > len(self.edges):
                 raise GroundingError(f"the transforms above frame {self.names[frame]!r} form a cycle")
+            if len(out) > MAX_CHAIN_DEPTH:
+                raise GroundingError(f"the chain of transforms from frame {self.names[frame]!r} to the root "
+                                     f"{self.names[root]!r} is more than {MAX_CHAIN_DEPTH:,} frames deep (the limit)")
         return out
 
     def ready_time(self, edges: Sequence[int]) -> int | None:
@@ -175,19 +183,20 @@ class TransformTree:
         """World poses of frames at `times`, composing each chain from the root down (shared prefixes once)."""
         times = np.asarray(times, np.int64)
         n = len(times)
+        root_pose = (np.zeros((n, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)))
         memo: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-
-        def pose(chain: list[int]) -> tuple[np.ndarray, np.ndarray]:
-            if not chain:
-                return np.zeros((n, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
-            key = chain[0]
-            if key not in memo:
-                p_parent, q_parent = pose(chain[1:])
-                p_edge, q_edge = self.edge_at(key, times)
-                memo[key] = (p_parent + so3.rotate(q_parent, p_edge), so3.multiply(q_parent, q_edge))
-            return memo[key]
-
-        return {frame: pose(chain) for frame, chain in chains.items()}
+        out = {}
+        for frame, chain in chains.items():
+            # A loop, not recursion: a chain may be deeper than Python's recursion limit. The
+            # frames above the nearest one already composed were composed with it.
+            known = next((k for k, c in enumerate(chain) if c in memo), len(chain))
+            p, q = memo[chain[known]] if known < len(chain) else root_pose
+            for c in reversed(chain[:known]):
+                p_edge, q_edge = self.edge_at(c, times)
+                p, q = p + so3.rotate(q, p_edge), so3.multiply(q, q_edge)
+                memo[c] = (p, q)
+            out[frame] = (p, q)
+        return out
 
     def prune(self, until: int) -> None:
         """Drop timed samples no evaluation after `until` needs (keep the last one at or before it)."""

@@ -97,3 +97,30 @@ def test_prune_keeps_the_sample_a_later_hold_needs() -> None:
     p, _ = tree.edge_at(1, np.array([55, 95]))
     np.testing.assert_array_equal(p[:, 0], [50.0, 90.0])
     assert tree.sample_times([1], 55, 80).tolist() == [60, 70, 80]
+
+
+def _deep_chain(depth: int) -> tuple[TransformTree, list[int]]:
+    """world ← f1 ← f2 ← … ← f<depth>, each 1 mm along x and a quarter turn about z, timed."""
+    names = ["world"] + [f"f{k}" for k in range(1, depth + 1)]
+    q = tuple(so3.from_axis_angle(np.array([0.0, 0.0, 1.0]), np.pi / 2).tolist())
+    tree = TransformTree(names)
+    tree.add(_tr([(0, k - 1, k, (0.001, 0.0, 0.0), q) for k in range(1, depth + 1)]))
+    return tree, tree.chain(depth, 0)
+
+
+def test_a_chain_as_deep_as_the_limit_composes_without_recursion() -> None:
+    from symbolctl.tftree import MAX_CHAIN_DEPTH
+    tree, chain = _deep_chain(MAX_CHAIN_DEPTH)  # deeper than Python's default recursion limit
+    assert len(chain) == MAX_CHAIN_DEPTH
+    poses = tree.world_poses({MAX_CHAIN_DEPTH: chain, 4: chain[-4:]}, np.array([0, 5]))
+    # 1000 quarter turns are 250 full turns; the 1 mm steps go round a square 250 times: back at x = 0.
+    np.testing.assert_allclose(poses[MAX_CHAIN_DEPTH][0], [[0.0, 0.0, 0.0]] * 2, atol=1e-9)
+    np.testing.assert_allclose(np.abs(poses[MAX_CHAIN_DEPTH][1][:, 3]), [1.0, 1.0], atol=1e-9)
+    np.testing.assert_allclose(poses[4][0][0], [0.0, 0.0, 0.0], atol=1e-15)  # f4 closes the first square
+
+
+def test_a_chain_deeper_than_the_limit_is_an_error() -> None:
+    from symbolctl.tftree import MAX_CHAIN_DEPTH
+    with pytest.raises(GroundingError, match=r"the chain of transforms from frame 'f1001' to the root 'world' is "
+                                             r"more than 1,000 frames deep \(the limit\)"):
+        _deep_chain(MAX_CHAIN_DEPTH + 1)
