@@ -1,6 +1,9 @@
 """The trace: a grounded demonstration as ordered, timestamped symbolic states and events.
 
-JSON Lines format, version 1 (one JSON object per line, UTF-8, `\\n` line ends):
+JSON Lines format, version 1 (one JSON object per line, UTF-8, `\\n` line ends; `\\n` is the only
+line break: U+2028, U+2029 and U+0085 in strings are written escaped, and the reader splits on
+`\\n` alone). JSON is strict: no NaN or Infinity, nesting at most `MAX_NESTING` levels (a trace
+needs 4).
 
 Line 1, the header::
 
@@ -46,6 +49,9 @@ VERSION = 1
 STATE_TOPIC = "/symbolctl/state"
 EVENTS_TOPIC = "/symbolctl/events"
 EVENT_KINDS = ("start", "stop", "waypoint", "grasp", "release")
+MAX_NESTING = 16
+# Line breaks to Unicode (str.splitlines, editors) that json.dumps(ensure_ascii=False) leaves raw.
+_LINE_SEPARATORS = (("\u2028", "\\u2028"), ("\u2029", "\\u2029"), ("\x85", "\\u0085"))
 
 Atom = tuple[str, str, str]
 State = frozenset[Atom]
@@ -150,7 +156,11 @@ def record_to_json(r: Record) -> dict[str, Any]:
 
 
 def _dumps(obj: Any) -> str:
-    return json.dumps(obj, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
+    text = json.dumps(obj, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
+    if not text.isascii():  # the separators can only be inside strings, where the escape means the same
+        for raw, escaped in _LINE_SEPARATORS:
+            text = text.replace(raw, escaped)
+    return text
 
 
 def write_trace(trace: Trace, path: str | os.PathLike[str], format: str = "jsonl") -> None:
@@ -247,11 +257,16 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
         raise TraceError(f"{path}: cannot read: {exc}") from None
     if magic == b"\x89MCAP0\r\n":
         return _read_mcap(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise TraceError(f"{path}: not a symbolctl trace (not UTF-8 text)") from None
-    return parse_trace_lines(path, text.splitlines())
+    lines = path.read_bytes().split(b"\n")  # not splitlines: it also breaks at U+2028, U+0085, ...
+    if lines[-1] == b"":
+        lines.pop()
+    text_lines = []
+    for i, line in enumerate(lines, start=1):
+        try:
+            text_lines.append(line.decode("utf-8"))
+        except UnicodeDecodeError:
+            raise TraceError(f"{path}:{i}: not a symbolctl trace (not UTF-8 text)") from None
+    return parse_trace_lines(path, text_lines)
 
 
 def parse_trace_lines(path: Path, lines: list[str]) -> Trace:
@@ -277,9 +292,33 @@ def parse_trace_lines(path: Path, lines: list[str]) -> Trace:
 
 def _json_line(path: Path, line: int, text: str) -> Any:
     try:
-        return json.loads(text)
+        value = json.loads(text, parse_constant=_no_constant)
     except json.JSONDecodeError as exc:
         raise TraceError(f"{path}:{line}: invalid JSON: {exc.msg} (column {exc.colno})") from None
+    except RecursionError:
+        raise TraceError(f"{path}:{line}: JSON nested more than {MAX_NESTING} levels deep") from None
+    except ValueError as exc:  # NaN/Infinity, an integer of more than 4,300 digits
+        raise TraceError(f"{path}:{line}: invalid JSON: {exc}") from None
+    if _nested_deeper_than(value, MAX_NESTING, text):
+        raise TraceError(f"{path}:{line}: JSON nested more than {MAX_NESTING} levels deep")
+    return value
+
+
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a JSON number")
+
+
+def _nested_deeper_than(value: Any, limit: int, text: str) -> bool:
+    if text.count("[") + text.count("{") <= limit:  # cannot nest deeper than its brackets
+        return False
+    stack = [(value, 1)]
+    while stack:
+        v, depth = stack.pop()
+        if isinstance(v, (dict, list)):
+            if depth > limit:
+                return True
+            stack.extend((c, depth + 1) for c in (v.values() if isinstance(v, dict) else v))
+    return False
 
 
 def _check_header(path: Path, line: int, header: Any) -> None:
@@ -343,7 +382,7 @@ def _read_mcap(path: Path) -> Trace:
     from mcap.reader import make_reader
 
     header = None
-    rows: list[tuple[int, int, int, str]] = []
+    rows: list[tuple[int, int, int, bytes]] = []
     try:
         with open(path, "rb") as f:
             reader = make_reader(f)
@@ -353,22 +392,27 @@ def _read_mcap(path: Path) -> Trace:
             f.seek(0)
             reader = make_reader(f)
             for _, channel, message in reader.iter_messages(topics=[STATE_TOPIC, EVENTS_TOPIC]):
-                obj = json.loads(message.data)
-                if channel.topic == EVENTS_TOPIC:
-                    rows.append((message.log_time, 1, len(rows), json.dumps(obj)))
-                else:
-                    rows.append((message.log_time, 0, len(rows), json.dumps(obj)))
+                rows.append((message.log_time, int(channel.topic == EVENTS_TOPIC), len(rows), message.data))
     except Exception as exc:
         raise TraceError(f"{path}: cannot read the trace MCAP: {exc}") from None
     # State before events at the same instant, as in the JSONL file.
     rows.sort()
     lines: list[str] = []
     first = True
-    for t, kind, _, text in rows:
+    for t, kind, _, data in rows:
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError:
+            raise TraceError(f"{path}: the message on {EVENTS_TOPIC if kind else STATE_TOPIC} at log time {t} ns "
+                             "is not UTF-8 text") from None
         if kind == 1:
             lines.append(text)
             continue
-        obj = json.loads(text)
+        obj = _json_line(path, len(lines) + 2, text)
+        keys = ("atoms",) if first else ("add", "remove")
+        if not isinstance(obj, dict) or any(k not in obj for k in keys):
+            raise TraceError(f"{path}: the message on {STATE_TOPIC} at log time {t} ns is not a state (it needs "
+                             f"{' and '.join(repr(k) for k in keys)})")
         rec = ({"t": t, "type": "state", "atoms": obj["atoms"]} if first else
                {"t": t, "type": "change", "add": obj["add"], "remove": obj["remove"]})
         lines.append(json.dumps(rec))

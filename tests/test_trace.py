@@ -6,6 +6,8 @@ from pathlib import Path
 
 import pytest
 from fixtures_mcap import write_cell_log, write_config
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from symbolctl.config import load_config
 from symbolctl.errors import TraceError
@@ -86,3 +88,53 @@ def test_unknown_format_writes_nothing(tmp_path: Path) -> None:
     with pytest.raises(TraceError, match="unknown trace format 'csv'"):
         write_trace(_trace(), tmp_path / "t.csv", format="csv")
     assert list(tmp_path.iterdir()) == []
+
+
+_HEADER_LINE = '{"format": "symbolctl-trace", "version": 1, "config": {}, "time_range": [0, 1], "entities": []}'
+
+
+@pytest.mark.parametrize("record,match", [
+    ("[" * 100_000, r"t\.jsonl:2: JSON nested more than 16 levels deep"),  # was RecursionError
+    ('{"t": 1, "type": "state", "atoms": [], "x": ' + "[" * 17 + "]" * 17 + "}",
+     r"t\.jsonl:2: JSON nested more than 16 levels deep"),
+    ('{"t": NaN, "type": "state", "atoms": []}', r"t\.jsonl:2: invalid JSON: NaN is not a JSON number"),
+    ('{"t": 1, "type": "state", "atoms": [], "x": -Infinity}', r"t\.jsonl:2: invalid JSON: -Infinity is not"),
+    ('{"t": ' + "1" * 5000 + ', "type": "state", "atoms": []}', r"t\.jsonl:2: invalid JSON: Exceeds the limit"),
+])
+def test_json_beyond_the_format_names_the_line(tmp_path: Path, record: str, match: str) -> None:
+    path = tmp_path / "t.jsonl"
+    path.write_text(_HEADER_LINE + "\n" + record + "\n")
+    with pytest.raises(TraceError, match=match):
+        read_trace(path)
+
+
+def test_a_line_that_is_not_utf8_is_named(tmp_path: Path) -> None:
+    path = tmp_path / "t.jsonl"
+    path.write_bytes(_HEADER_LINE.encode() + b'\n{"t": 1, "type": "state", "atoms": []}\n\xff\n')
+    with pytest.raises(TraceError, match=r"t\.jsonl:3: not a symbolctl trace \(not UTF-8 text\)"):
+        read_trace(path)
+
+
+@settings(max_examples=150, deadline=None, derandomize=True)
+@given(argument=st.text(), entity=st.text(min_size=1), predicate=st.text(min_size=1))
+def test_any_text_round_trips_one_record_per_line(tmp_path_factory: pytest.TempPathFactory, argument: str,
+                                                  entity: str, predicate: str) -> None:
+    # U+2028 in an event text once made a trace its own reader rejected ("invalid JSON").
+    atom = (predicate, "World", entity)
+    pose = ((0.1, 0.2, 0.3), (0.0, 0.0, 0.0, 1.0))
+    trace = Trace(dict(HEADER), [StateRecord(10, frozenset({atom})),
+                                 Event(15, "start", argument, frozenset({atom}), {entity: pose})])
+    path = tmp_path_factory.mktemp("rt") / "t.jsonl"
+    write_trace(trace, path)
+    data = path.read_bytes()
+    assert len(data.decode().splitlines()) == data.count(b"\n") == 3  # no other line break, by any definition
+    assert read_trace(path).records == trace.records
+
+
+@pytest.mark.parametrize("separator", ["\u2028", "\u2029", "\x85"])
+def test_a_raw_unicode_line_separator_inside_a_string_is_read_as_text(tmp_path: Path, separator: str) -> None:
+    # A trace written by another tool (or an older symbolctl) with the separator raw in a string.
+    path = tmp_path / "t.jsonl"
+    path.write_text(_HEADER_LINE + "\n" + '{"t": 1, "type": "state", "atoms": [["p' + separator + 'q", "a", "b"]]}\n',
+                    encoding="utf-8")
+    assert read_trace(path).records == [StateRecord(1, frozenset({("p" + separator + "q", "a", "b")}))]
