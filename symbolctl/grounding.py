@@ -37,6 +37,7 @@ from symbolctl.config import Config, Entity
 from symbolctl.errors import GroundingError
 from symbolctl.files import load_yaml
 from symbolctl.scene import parse_scene
+from symbolctl.so3 import quaternion_norms
 from symbolctl.symbols import relation_atoms, relation_symbols, relative_pose
 from symbolctl.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, Pose, State, StateRecord, Trace
 
@@ -125,7 +126,7 @@ def _pose_arrays(config: Config, positions: Mapping[str, Any], quaternions: Mapp
             raise GroundingError(f"no pose for entity {name!r}")
         p = np.asarray(positions[name], np.float64).reshape(-1, 3)
         q = np.asarray(quaternions[name], np.float64).reshape(-1, 4)
-        norm = np.linalg.norm(q, axis=1)
+        norm = quaternion_norms(q)
         if not np.all(norm > 1e-9) or not np.all(np.isfinite(norm)) or not np.all(np.isfinite(p)):
             raise GroundingError(f"entity {name!r} has a zero or non-finite pose")
         poses[name] = (p, q / norm[:, None])

@@ -18,8 +18,11 @@ Rules:
   (`/vision/workpiece/pose` → `workpiece`, `/door_marker` → `door_marker`), unless `pose_frames`
   maps the topic to a frame name.
 - The file is always read by a linear scan (record after record), so an MCAP without index or
-  summary (a crashed recorder) reads the same as a finished one; a file that ends early is an error
-  naming the byte offset, or, with `recover=True`, everything before it is used.
+  summary (a crashed recorder) reads the same as a finished one; a file that ends early, or a
+  record whose length runs past the end of the file or of its chunk, is an error naming the byte
+  offset, or, with `recover=True`, everything before it is used.
+- A pose topic's ROS 2 schema text must parse (mcap-ros2-support's parser): else an error names
+  the topic and schema, as for any topic that is read but cannot be.
 - Quaternions are normalised; those off unit length by more than `NORM_TOLERANCE` are counted. A
   zero or non-finite quaternion (or translation) is an error naming topic, frame and time, or
   with `skip_bad=True` the transform is dropped and counted.
@@ -34,6 +37,8 @@ through mcap-ros2-support's decoder, which is also the reference the tests compa
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import struct
@@ -46,6 +51,7 @@ from typing import Any
 import numpy as np
 
 from symbolctl.errors import GroundingError, PoseLogError
+from symbolctl.so3 import quaternion_norms
 
 MAGIC = b"\x89MCAP0\r\n"
 NORM_TOLERANCE = 1e-6
@@ -239,6 +245,7 @@ class _FileScan:
         except OSError as exc:
             raise PoseLogError(f"{self.path}: cannot read: {exc}") from None
         with f:
+            size = os.fstat(f.fileno()).st_size
             magic = f.read(len(MAGIC))
             if magic != MAGIC:
                 raise PoseLogError(f"{self.path}: not an MCAP file (it does not start with the MCAP magic bytes)")
@@ -253,11 +260,12 @@ class _FileScan:
                         raise _Truncated(f"{self.path}: truncated at byte {offset + len(head)}: a record "
                                          f"header starting at byte {offset} is cut off")
                     opcode, length = _RECORD.unpack(head)
-                    body = f.read(length)
-                    if len(body) < length:
-                        raise _Truncated(f"{self.path}: truncated at byte {offset + 9 + len(body)}: the "
+                    left = size - offset - 9
+                    if length > left:  # checked before reading: garbage after the magic claims exabytes
+                        raise _Truncated(f"{self.path}: truncated at byte {size}: the "
                                          f"{_OPCODE_NAMES.get(opcode, f'opcode {opcode:#x}')} record starting "
-                                         f"at byte {offset} needs {length} bytes, {len(body)} are left")
+                                         f"at byte {offset} needs {length} bytes, {max(left, 0)} are left")
+                    body = f.read(length)
                     if opcode == _OP_CHUNK:
                         if self.loose:
                             yield self._flush_loose()
@@ -274,7 +282,7 @@ class _FileScan:
                             if len(self.loose) > 1 << 20:
                                 yield self._flush_loose()
                         elif opcode == _OP_SCHEMA or opcode == _OP_CHANNEL:
-                            self._definition(opcode, body, 0)
+                            self._definition(opcode, body, 0, f"{self.path}: the record at byte {offset}")
                         elif opcode in (_OP_FOOTER, _OP_DATA_END):
                             break
                     offset += 9 + length
@@ -288,12 +296,17 @@ class _FileScan:
     def _flush_loose(self) -> Batch:
         data = bytes(self.loose)
         self.loose.clear()
-        return self._records(data)
+        return self._records(data, f"{self.path}: the messages outside chunks")
 
     def _chunk(self, body: bytes, offset: int) -> Batch | None:
-        start, end, size, crc, clen = struct.unpack_from("<QQQII", body, 0)
-        compression = body[32:32 + clen].decode()
-        (rlen,) = struct.unpack_from("<Q", body, 32 + clen)
+        try:
+            start, end, size, crc, clen = struct.unpack_from("<QQQII", body, 0)
+            compression = body[32:32 + clen].decode()
+            (rlen,) = struct.unpack_from("<Q", body, 32 + clen)
+        except (struct.error, UnicodeDecodeError):
+            raise _Truncated(f"{self.path}: the chunk at byte {offset} has a corrupt header") from None
+        if 40 + clen + rlen > len(body):
+            raise _Truncated(f"{self.path}: the chunk at byte {offset} is corrupt (its records run past its end)")
         records = body[40 + clen:40 + clen + rlen]
         where = f"{self.path}: the chunk at byte {offset} (log times {start}..{end} ns)"
         try:
@@ -313,19 +326,22 @@ class _FileScan:
             raise _Truncated(f"{where} cannot be decompressed ({exc})") from None
         if len(data) != size or (crc and zlib.crc32(data) != crc):
             raise _Truncated(f"{where} is corrupt (size or CRC mismatch)")
-        return self._records(data)
+        return self._records(data, where)
 
-    def _definition(self, opcode: int, data: bytes, pos: int) -> None:
-        if opcode == _OP_SCHEMA:
-            (sid,) = struct.unpack_from("<H", data, pos)
-            name, pos = _string(data, pos + 2)
+    def _definition(self, opcode: int, data: bytes, pos: int, where: str) -> None:
+        try:
+            if opcode == _OP_SCHEMA:
+                (sid,) = struct.unpack_from("<H", data, pos)
+                name, pos = _string(data, pos + 2)
+                encoding, pos = _string(data, pos)
+                (n,) = struct.unpack_from("<I", data, pos)
+                self.schemas[sid] = (name, encoding, bytes(data[pos + 4:pos + 4 + n]))
+                return
+            cid, sid = struct.unpack_from("<HH", data, pos)
+            topic, pos = _string(data, pos + 4)
             encoding, pos = _string(data, pos)
-            (n,) = struct.unpack_from("<I", data, pos)
-            self.schemas[sid] = (name, encoding, bytes(data[pos + 4:pos + 4 + n]))
-            return
-        cid, sid = struct.unpack_from("<HH", data, pos)
-        topic, pos = _string(data, pos + 4)
-        encoding, pos = _string(data, pos)
+        except (struct.error, UnicodeDecodeError):
+            raise _Truncated(f"{where}: a {_OPCODE_NAMES[opcode]} record is corrupt") from None
         if cid not in self.channels:
             self.channels[cid] = self._channel(topic, encoding, sid)
 
@@ -367,14 +383,19 @@ class _FileScan:
             from mcap.records import Schema
             from mcap_ros2.decoder import DecoderFactory
             schema = Schema(id=schema_id, name=name, encoding=schema_encoding, data=schema_data)
-            channel.decode = DecoderFactory().decoder_for("cdr", schema)
+            try:
+                with contextlib.redirect_stderr(io.StringIO()):  # its parser prints its errors as well
+                    channel.decode = DecoderFactory().decoder_for("cdr", schema)
+            except Exception as exc:  # a third-party parser on the file's text: any failure is the file's
+                raise PoseLogError(f"{self.path}: topic {topic!r}: its {name} schema text cannot be parsed "
+                                   f"({type(exc).__name__}: {_first_line(exc)})") from None
         elif message_encoding == "protobuf":
             channel.decode = _protobuf_decoder(name)
         else:
             channel.decode = json.loads
         return channel
 
-    def _records(self, data: bytes) -> Batch:
+    def _records(self, data: bytes, where: str) -> Batch:
         """Walk the records of a chunk; decode the messages of the channels that are read."""
         unpack = _RECORD.unpack_from
         n = len(data)
@@ -382,16 +403,21 @@ class _FileScan:
         offsets: list[int] = []
         lengths: list[int] = []
         append_offset, append_length = offsets.append, lengths.append
-        while pos < n:
+        while pos + 9 <= n:
             opcode, length = unpack(data, pos)
+            if pos + 9 + length > n:
+                break
             if opcode == _OP_MESSAGE:
+                if length < _MESSAGE_HEADER:
+                    raise _Truncated(f"{where} is corrupt: a message record of {length} bytes is shorter than "
+                                     "a message header")
                 append_offset(pos + 9)
                 append_length(length)
             elif opcode == _OP_SCHEMA or opcode == _OP_CHANNEL:
-                self._definition(opcode, data, pos + 9)
+                self._definition(opcode, data, pos + 9, where)
             pos += 9 + length
         if pos != n:
-            raise _Truncated(f"{self.path}: a chunk's last record runs past its end (corrupt chunk)")
+            raise _Truncated(f"{where} is corrupt: its last record runs past its end")
         self.r.stats.messages += len(offsets)
         if not offsets:
             return Batch(Transforms.empty(), [], -1)
@@ -473,7 +499,7 @@ class _FileScan:
                 items = _message_transforms(ch.kind, message)
             except Exception as exc:
                 raise PoseLogError(f"{self.path}: cannot decode a {ch.kind} message on {ch.topic} at "
-                                   f"log time {int(t)} ns: {exc}") from None
+                                   f"log time {int(t)} ns: {_first_line(exc)}") from None
             for item in items:
                 rows.append(item)
                 logs.append(int(t))
@@ -516,6 +542,12 @@ class _FileScan:
 _OPCODE_NAMES = {1: "Header", 2: "Footer", 3: "Schema", 4: "Channel", 5: "Message", 6: "Chunk",
                  7: "MessageIndex", 8: "ChunkIndex", 9: "Attachment", 10: "AttachmentIndex",
                  11: "Statistics", 12: "Metadata", 13: "MetadataIndex", 14: "SummaryOffset", 15: "DataEnd"}
+
+
+def _first_line(exc: Exception) -> str:
+    """A third-party exception's message as a short single line."""
+    lines = str(exc).strip().splitlines() or [type(exc).__name__]
+    return lines[0][:200]
 
 
 def _chunk_start(body: bytes) -> int:
@@ -652,11 +684,6 @@ def _message_transforms(kind: str | None, m: Any) -> list[tuple[int, str, str | 
     raise ValueError(f"not a pose type: {kind}")
 
 
-def quaternion_norms(q: np.ndarray) -> np.ndarray:
-    """Euclidean norms of quaternions (N, 4); dividing by them is how transforms are normalised."""
-    return np.sqrt(np.einsum("ij,ij->i", q, q))
-
-
 def _sanitise(tr: Transforms, reader: PoseLogReader) -> Transforms:
     """Normalise quaternions (counting those off unit length); zero/NaN ones are errors or dropped."""
     if not len(tr):
@@ -666,8 +693,10 @@ def _sanitise(tr: Transforms, reader: PoseLogReader) -> Transforms:
     if bad.any():
         if not reader.skip_bad:
             i = int(np.flatnonzero(bad)[0])
+            q = tr.rotation[i]
             what = ("non-finite translation" if np.isfinite(norm[i]) and norm[i] > 1e-9 else
-                    f"{'zero' if norm[i] <= 1e-9 else 'NaN'} quaternion {tr.rotation[i].tolist()}")
+                    f"{'NaN' if np.isnan(q).any() else 'infinite' if np.isinf(q).any() else 'zero'} quaternion "
+                    f"{q.tolist()}")
             raise GroundingError(
                 f"{what} on {reader.topic_names[tr.topic[i]]} for {reader.frames[tr.parent[i]]!r} → "
                 f"{reader.frames[tr.child[i]]!r} at t={int(tr.stamp_ns[i])} ns "

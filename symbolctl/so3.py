@@ -18,6 +18,21 @@ def as_quaternions(q: np.ndarray) -> np.ndarray:
     return q.reshape(-1, 4) if q.ndim == 1 else q
 
 
+def quaternion_norms(q: np.ndarray) -> np.ndarray:
+    """Euclidean norms of quaternions (N, 4); dividing by them is how transforms are normalised.
+
+    Finite components too large to square (1e308) are scaled first instead of overflowing to
+    inf, so such a quaternion normalises cleanly and no RuntimeWarning is printed.
+    """
+    with np.errstate(over="ignore"):
+        norm = np.sqrt(np.einsum("ij,ij->i", q, q))
+    huge = np.isinf(norm) & np.all(np.isfinite(q), axis=1)
+    if huge.any():
+        scale = np.max(np.abs(q[huge]), axis=1, keepdims=True)
+        norm[huge] = scale[:, 0] * np.sqrt(np.einsum("ij,ij->i", q[huge] / scale, q[huge] / scale))
+    return norm
+
+
 def canonical(q: np.ndarray) -> np.ndarray:
     """The representative with w > 0, or at w = 0 with the first non-zero of x, y, z positive."""
     q = as_quaternions(q)

@@ -299,3 +299,15 @@ def test_cli_refuses_bad_ground_options_with_exit_2(cell, cli, tmp_path: Path) -
         assert not out.exists()
     code, stdout, err = cli(["ground", path, "-c", config, "-o", out, "--rate", "30"])
     assert code == 0 and out.exists(), err
+
+
+def test_a_scene_quaternion_of_huge_components_normalises_without_warnings(tmp_path: Path) -> None:
+    import warnings
+    config = load_config(write_config(tmp_path))
+    identity = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+    scene = {"World": identity, "Door": ((0.9, 0.2, 0.8), (0.0, 0.0, 0.0, 1.0)),
+             "Workpiece": ((0.6, 0.1, 0.2), (0.0, 0.0, 0.0, 1.0))}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        huge = ground_scene({**scene, "Gripper": ((0.5, 0.0, 0.5), (1e308, 1e308, 0.0, 0.0))}, config)
+    assert huge == ground_scene({**scene, "Gripper": ((0.5, 0.0, 0.5), (1.0, 1.0, 0.0, 0.0))}, config)

@@ -20,7 +20,8 @@ from fixtures_mcap import (
 )
 
 from symbolctl.errors import GroundingError, PoseLogError
-from symbolctl.poselog import PoseLogReader, pose_topic_frame, quaternion_norms
+from symbolctl.poselog import PoseLogReader, pose_topic_frame
+from symbolctl.so3 import quaternion_norms
 
 T0 = 1_700_000_000_000_000_000
 
@@ -236,3 +237,68 @@ def test_json_events_forms(tmp_path: Path) -> None:
     _, events = PoseLogReader([tmp_path / "ev.mcap"]).read_all()
     assert [(e.kind, e.argument) for e in events] == [("start", "pick"), ("grasp", None), ("stop", None)]
     assert json.dumps(events[0].kind) == '"start"'
+
+
+def test_garbage_after_the_magic_is_an_error_naming_the_offset(tmp_path: Path) -> None:
+    # The first "record" claims 2.6 exabytes: it was read (MemoryError) before its length was checked.
+    path = tmp_path / "garbage.mcap"
+    path.write_bytes(b"\x89MCAP0\r\n" + b"\x2f" + (2652160930844777009).to_bytes(8, "little") + b"x" * 191)
+    with pytest.raises(PoseLogError, match=r"garbage\.mcap: truncated at byte 208: the opcode 0x2f record starting "
+                                           r"at byte 8 needs 2652160930844777009 bytes, 191 are left"):
+        PoseLogReader([path]).read_all()
+    reader = PoseLogReader([path], recover=True)
+    assert len(reader.read_all()[0]) == 0 and "byte 8" in reader.stats.truncated
+
+
+def _with_schema_text(src: Path, dst: Path, name: str, text: bytes) -> Path:
+    """A copy of `src` whose schema `name` has the text `text`."""
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap.writer import Writer
+    with open(src, "rb") as f, open(dst, "wb") as out:
+        w = Writer(out)
+        w.start(profile="ros2", library="test")
+        schemas: dict[int, int] = {}
+        channels: dict[int, int] = {}
+        for rec in StreamReader(f).records:
+            if isinstance(rec, Schema) and rec.id not in schemas:
+                schemas[rec.id] = w.register_schema(rec.name, rec.encoding, text if rec.name == name else rec.data)
+            elif isinstance(rec, Channel) and rec.id not in channels:
+                channels[rec.id] = w.register_channel(rec.topic, rec.message_encoding, schemas[rec.schema_id])
+            elif isinstance(rec, Message):
+                w.add_message(channels[rec.channel_id], rec.log_time, rec.data, rec.publish_time)
+        w.finish()
+    return dst
+
+
+@pytest.mark.parametrize("text, problem", [(b"geometry_msgs/Bad-Name[] transforms\n", "InvalidResourceName"),
+                                           (b"float64 x\nfloat64 x\n", "ValueError"),
+                                           (b"\xff\xfe", "UnicodeDecodeError")])
+def test_a_schema_text_the_ros2_parser_rejects_names_topic_and_schema(tmp_path: Path, capfd, text: bytes,
+                                                                      problem: str) -> None:
+    src = _one_tf_log(tmp_path / "ok.mcap", (0.0, 0.0, 0.0, 1.0))
+    bad = _with_schema_text(src, tmp_path / "bad.mcap", "tf2_msgs/msg/TFMessage", text)
+    capfd.readouterr()
+    with pytest.raises(PoseLogError, match=rf"bad\.mcap: topic '/tf': its tf2_msgs/msg/TFMessage schema text "
+                                           rf"cannot be parsed \({problem}: "):
+        PoseLogReader([bad]).read_all()
+    assert capfd.readouterr().err == ""  # the parser's own "Error processing ..." print is not shown
+
+
+def test_a_huge_quaternion_normalises_cleanly_without_warnings(tmp_path: Path) -> None:
+    import warnings
+    path = _one_tf_log(tmp_path / "huge.mcap", (1e308, 1e308, 0.0, 1.0))
+    reader = PoseLogReader([path])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's overflow RuntimeWarnings were printed to stderr
+        tr, _ = reader.read_all()
+    np.testing.assert_allclose(tr.rotation[1], [0.5 ** 0.5, 0.5 ** 0.5, 0.0, 0.0], rtol=0, atol=1e-15)
+    assert reader.stats.renormalised == 1
+
+
+def test_an_infinite_quaternion_is_named_so(tmp_path: Path) -> None:
+    path = _one_tf_log(tmp_path / "inf.mcap", (float("inf"), 0.0, 0.0, 1.0))
+    with pytest.raises(GroundingError, match=r"infinite quaternion \[inf, 0\.0, 0\.0, 1\.0\] on /tf"):
+        PoseLogReader([path]).read_all()
+    reader = PoseLogReader([path], skip_bad=True)
+    assert len(reader.read_all()[0]) == 1 and reader.stats.skipped == 1
