@@ -24,9 +24,10 @@ debouncing.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -244,6 +245,15 @@ def _check_options(*, start: float | None, end: float | None, rate_hz: float | N
         raise GroundingError(f"--end ({end} s) must be after --start ({start} s)")
 
 
+@contextlib.contextmanager
+def _naming(where: object) -> Iterator[None]:
+    """Prefix the file being grounded to the errors of the transform tree and of evaluation."""
+    try:
+        yield
+    except GroundingError as exc:
+        raise GroundingError(f"{where}: {exc}") from None
+
+
 def _seconds_ns(seconds: float) -> int:
     return round(min(seconds, _MAX_SECONDS) * 1e9)
 
@@ -279,18 +289,20 @@ class _LogGrounding:
     def run(self, progress: Callable[[int, int], None] | None) -> Trace:
         reader = self.reader
         for batch in reader.batches():
-            self.tree.add(batch.transforms)
-            self.pending.extend(batch.events)
-            self.last_log_ns = max(self.last_log_ns, batch.max_log_ns)
-            if self.opts["end"] is not None and reader.first_log_ns is not None:
-                reader.stop_after_ns = self._bound("end") + REORDER_WINDOW_NS
-            if batch.max_log_ns >= 0:
-                self._evaluate(batch.max_log_ns - REORDER_WINDOW_NS)
+            with _naming(reader.path):
+                self.tree.add(batch.transforms)
+                self.pending.extend(batch.events)
+                self.last_log_ns = max(self.last_log_ns, batch.max_log_ns)
+                if self.opts["end"] is not None and reader.first_log_ns is not None:
+                    reader.stop_after_ns = self._bound("end") + REORDER_WINDOW_NS
+                if batch.max_log_ns >= 0:
+                    self._evaluate(batch.max_log_ns - REORDER_WINDOW_NS)
             if progress is not None:
                 progress(reader.bytes_done, reader.bytes_total)
         if reader.first_log_ns is None:
             raise GroundingError(f"no pose messages in {', '.join(map(str, self.paths))}")
-        self._evaluate(1 << 62, final=True)
+        with _naming(", ".join(map(str, self.paths))):
+            self._evaluate(1 << 62, final=True)
         if self.chains is None:
             self._raise_not_ready()
         if self.t_first is None:
@@ -384,9 +396,9 @@ class _LogGrounding:
         step = 1e9 / rate
         k1 = int(np.floor((hi - first) / step))
         if k1 >= MAX_RATE_INSTANTS:
-            raise GroundingError(f"--rate {rate:g} Hz over {(hi - first) / 1e9:.3f} s of poses in "
-                                 f"{', '.join(map(str, self.paths))} is more than {MAX_RATE_INSTANTS:,} evaluation "
-                                 "instants (the limit): lower --rate, or narrow --start/--end")
+            raise GroundingError(f"--rate {rate:g} Hz over {(hi - first) / 1e9:.3f} s of poses is more than "
+                                 f"{MAX_RATE_INSTANTS:,} evaluation instants (the limit): lower --rate, or narrow "
+                                 "--start/--end")
         for k in range(self.grid_next, k1 + 1, _GRID_BLOCK):
             self._ground(first + np.round(np.arange(k, min(k + _GRID_BLOCK, k1 + 1)) * step).astype(np.int64))
         self.grid_next = max(self.grid_next, k1 + 1)
@@ -477,14 +489,15 @@ class _LogGrounding:
                                      f"frames seen: {seen}")
         for e in self.used:
             try:
-                chain = self.tree.chain(index[e.frame], self._root())
+                with _naming(where):
+                    chain = self.tree.chain(index[e.frame], self._root())
             except tftree.BrokenChain as b:
                 names = [r.frames[f] for f in b.chain] + [r.frames[b.frame]]
                 first = self.tree.edges[b.chain[0]].first_ns if b.chain else None
                 at = f"; {e.frame!r} first placed at t={first} ns" if first is not None else \
                     f"; {e.frame!r} only ever appears as a parent frame"
                 raise GroundingError(
-                    f"broken chain for entity {e.name}: no transform has child frame {r.frames[b.frame]!r} "
+                    f"{where}: broken chain for entity {e.name}: no transform has child frame {r.frames[b.frame]!r} "
                     f"(missing edge ? → {r.frames[b.frame]!r}), so {' → '.join(names)} never reaches the world "
                     f"frame {world.frame!r}{at}") from None
             for c in chain:

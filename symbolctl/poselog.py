@@ -189,6 +189,7 @@ class PoseLogReader:
         self.stats = ReadStats()
         self.bytes_total = sum(p.stat().st_size for p in self.paths if p.exists())
         self.bytes_done = 0
+        self.path: Path | None = None  # the file being read
 
     def frame_id(self, name: str) -> int:
         """The index of a frame name, adding it to the table."""
@@ -201,6 +202,7 @@ class PoseLogReader:
     def batches(self) -> Iterator[Batch]:
         """Yield one `Batch` per chunk of every file; check the chosen topics at the end."""
         for path in self.paths:
+            self.path = path
             yield from _FileScan(self, path).batches()
         if self.topics is not None:
             missing = [t for t in self.topics if t not in self.topics_seen]
@@ -447,7 +449,7 @@ class _FileScan:
                 parts.extend(self._cdr(ch, buf, data, start, length[rows], log_ns[rows]))
             else:
                 parts.append(self._generic(ch, data, start, length[rows], log_ns[rows]))
-        transforms = _sanitise(Transforms.concatenate(parts), self.r)
+        transforms = _sanitise(Transforms.concatenate(parts), self.r, self.path)
         return Batch(transforms, events, int(log_ns.max()))
 
     def _cdr(self, ch: _Channel, buf: np.ndarray, data: bytes, start: np.ndarray, length: np.ndarray,
@@ -684,7 +686,7 @@ def _message_transforms(kind: str | None, m: Any) -> list[tuple[int, str, str | 
     raise ValueError(f"not a pose type: {kind}")
 
 
-def _sanitise(tr: Transforms, reader: PoseLogReader) -> Transforms:
+def _sanitise(tr: Transforms, reader: PoseLogReader, path: Path) -> Transforms:
     """Normalise quaternions (counting those off unit length); zero/NaN ones are errors or dropped."""
     if not len(tr):
         return tr
@@ -698,7 +700,7 @@ def _sanitise(tr: Transforms, reader: PoseLogReader) -> Transforms:
                     f"{'NaN' if np.isnan(q).any() else 'infinite' if np.isinf(q).any() else 'zero'} quaternion "
                     f"{q.tolist()}")
             raise GroundingError(
-                f"{what} on {reader.topic_names[tr.topic[i]]} for {reader.frames[tr.parent[i]]!r} → "
+                f"{path}: {what} on {reader.topic_names[tr.topic[i]]} for {reader.frames[tr.parent[i]]!r} → "
                 f"{reader.frames[tr.child[i]]!r} at t={int(tr.stamp_ns[i])} ns "
                 "(use --skip-bad to drop such transforms)")
         reader.stats.skipped += int(bad.sum())

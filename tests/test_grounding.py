@@ -247,7 +247,7 @@ def test_rate_grid_ends_at_the_last_pose_sample(cell, rate: float) -> None:
 
 def test_rate_grid_is_capped(cell) -> None:
     path, config = cell
-    with pytest.raises(GroundingError, match=r"--rate 1e\+09 Hz over .* s of poses in .*cell.mcap is more than "
+    with pytest.raises(GroundingError, match=r"cell.mcap: --rate 1e\+09 Hz over .* s of poses is more than "
                                              r"1,000,000 evaluation instants \(the limit\)"):
         ground_log([path], config, rate_hz=1e9)
 
