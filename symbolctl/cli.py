@@ -142,8 +142,8 @@ def ground_command(
                                                "default: every topic with a pose schema)."),
     start: float | None = typer.Option(None, "--start", help="Seconds from the log's start where the trace starts."),
     end: float | None = typer.Option(None, "--end", help="Seconds from the log's start where the trace ends."),
-    rate: float | None = typer.Option(None, "--rate", help="Evaluate at this rate (Hz) instead of at every "
-                                         "pose change."),
+    rate: float | None = typer.Option(None, "--rate", help="Evaluate at this rate (Hz, 1e-9 to 1e9; at most "
+                                         "1,000,000 instants) instead of at every pose change."),
     interpolate: bool = typer.Option(False, "--interpolate", help="Linear/slerp between transform samples "
                                      "instead of holding the latest."),
     min_dwell: float | None = typer.Option(None, "--min-dwell", help="Seconds a symbol change must persist "
