@@ -49,7 +49,8 @@ DEFAULT_MIN_DWELL_S = 0.15
 # Transforms may be logged out of stamp order (a camera estimate is logged after later arm states);
 # a time is evaluated once the log has moved this far past it.
 REORDER_WINDOW_NS = 1_000_000_000
-# --rate: a grid finer than the log's nanosecond clock repeats instants, and a cap on the grid's
+# --rate: a grid finer than the log's nanosecond clock repeats instants, one coarser than 1e-9 Hz
+# (a step of 31 years) has a single instant (and its step overflows a float), and a cap on the grid's
 # instants keeps a high rate over a long log from running for minutes (10^6 instants of the
 # machine-tending cell take about 9 s here; 30 Hz for 9 hours). The grid is grounded in blocks of
 # 8,192 instants, so memory stays flat (and the blocks stay in cache: 2.4x faster than 65,536).
