@@ -10,7 +10,13 @@ boundary chatter) and well below the dwell of any deliberate motion (a grasp, a 
 seconds). A relation none of whose values persisted that long takes its last value.
 
 `start` and `end` are seconds from the log's first message; the trace covers [start, end] and its
-state at `start` uses the poses held from before it. Events are dated by their log time.
+state at `start` uses the poses held from before it; a `start` after the log's last pose is an
+error. Events are dated by their log time.
+
+Limits: `rate_hz` is a finite frequency from `MIN_RATE_HZ` to `MAX_RATE_HZ` (the log's clock
+counts nanoseconds), and its grid, from the first instant every entity has a pose to the last
+pose sample, has at most `MAX_RATE_INSTANTS` instants; `start`, `end` and `min_dwell` are finite
+and ≥ 0, and `start` < `end`.
 
 A scene is one sample: `ground_scene` goes through the same `ground_poses` as the logs, without
 debouncing.
@@ -18,8 +24,10 @@ debouncing.
 
 from __future__ import annotations
 
+import contextlib
+import math
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -30,6 +38,7 @@ from symbolctl.config import Config, Entity
 from symbolctl.errors import GroundingError
 from symbolctl.files import load_yaml
 from symbolctl.scene import parse_scene
+from symbolctl.so3 import quaternion_norms
 from symbolctl.symbols import relation_atoms, relation_symbols, relative_pose
 from symbolctl.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, Pose, State, StateRecord, Trace
 
@@ -40,6 +49,17 @@ DEFAULT_MIN_DWELL_S = 0.15
 # Transforms may be logged out of stamp order (a camera estimate is logged after later arm states);
 # a time is evaluated once the log has moved this far past it.
 REORDER_WINDOW_NS = 1_000_000_000
+# --rate: a grid finer than the log's nanosecond clock repeats instants, one coarser than 1e-9 Hz
+# (a step of 31 years) has a single instant (and its step overflows a float), and a cap on the grid's
+# instants keeps a high rate over a long log from running for minutes (10^6 instants of the
+# machine-tending cell take about 9 s here; 30 Hz for 9 hours). The grid is grounded in blocks of
+# 8,192 instants, so memory stays flat (and the blocks stay in cache: 2.4x faster than 65,536).
+MIN_RATE_HZ = 1e-9
+MAX_RATE_HZ = 1e9
+MAX_RATE_INSTANTS = 1_000_000
+_GRID_BLOCK = 1 << 13
+# Times in seconds beyond this (~36 years) are clamped to it: as far past any log's end as needed.
+_MAX_SECONDS = (1 << 60) / 1e9
 
 Poses = dict[str, tuple[np.ndarray, np.ndarray]]
 
@@ -108,7 +128,7 @@ def _pose_arrays(config: Config, positions: Mapping[str, Any], quaternions: Mapp
             raise GroundingError(f"no pose for entity {name!r}")
         p = np.asarray(positions[name], np.float64).reshape(-1, 3)
         q = np.asarray(quaternions[name], np.float64).reshape(-1, 4)
-        norm = np.linalg.norm(q, axis=1)
+        norm = quaternion_norms(q)
         if not np.all(norm > 1e-9) or not np.all(np.isfinite(norm)) or not np.all(np.isfinite(p)):
             raise GroundingError(f"entity {name!r} has a zero or non-finite pose")
         poses[name] = (p, q / norm[:, None])
@@ -207,16 +227,36 @@ def ground_log(paths: Sequence[str | os.PathLike[str]], config: Config, *, topic
     Returns:
         The trace; `trace.summary()` gives the counts for the CLI.
     """
-    if min_dwell < 0:
-        raise GroundingError(f"min_dwell must be ≥ 0 s, got {min_dwell}")
-    if rate_hz is not None and not rate_hz > 0:
-        raise GroundingError(f"rate must be a positive frequency in Hz, got {rate_hz}")
-    if start is not None and end is not None and end < start:
-        raise GroundingError(f"end ({end} s) is before start ({start} s)")
+    _check_options(start=start, end=end, rate_hz=rate_hz, min_dwell=min_dwell)
     g = _LogGrounding(paths, config, topics=topics, start=start, end=end, rate_hz=rate_hz,
                       interpolate=interpolate, min_dwell=min_dwell, events_topic=events_topic,
                       skip_bad=skip_bad, recover=recover, pose_frames=pose_frames)
     return g.run(progress)
+
+
+def _check_options(*, start: float | None, end: float | None, rate_hz: float | None, min_dwell: float) -> None:
+    """Refuse options that have no meaning (NaN, negative times, an empty range, an unbounded grid)."""
+    for flag, value in (("--start", start), ("--end", end), ("--min-dwell", min_dwell)):
+        if value is not None and not (math.isfinite(value) and value >= 0):
+            raise GroundingError(f"{flag} must be a finite number of seconds ≥ 0, got {value}")
+    if rate_hz is not None and not (math.isfinite(rate_hz) and MIN_RATE_HZ <= rate_hz <= MAX_RATE_HZ):
+        raise GroundingError(f"--rate must be a frequency from {MIN_RATE_HZ:g} to {MAX_RATE_HZ:g} Hz (the log's "
+                             f"clock counts nanoseconds), got {rate_hz}")
+    if start is not None and end is not None and not start < end:
+        raise GroundingError(f"--end ({end} s) must be after --start ({start} s)")
+
+
+@contextlib.contextmanager
+def _naming(where: object) -> Iterator[None]:
+    """Prefix the file being grounded to the errors of the transform tree and of evaluation."""
+    try:
+        yield
+    except GroundingError as exc:
+        raise GroundingError(f"{where}: {exc}") from None
+
+
+def _seconds_ns(seconds: float) -> int:
+    return round(min(seconds, _MAX_SECONDS) * 1e9)
 
 
 class _LogGrounding:
@@ -232,7 +272,7 @@ class _LogGrounding:
                                     pose_frames=opts["pose_frames"])
         self.tree = tftree.TransformTree(self.reader.frames, interpolate=opts["interpolate"])
         self.coder = RelationCoder(config)
-        self.debounce = [_Debounce(round(opts["min_dwell"] * 1e9)) for _ in config.relations]
+        self.debounce = [_Debounce(_seconds_ns(opts["min_dwell"])) for _ in config.relations]
         used = {r.reference for r in config.relations} | {r.target for r in config.relations}
         self.used = [e for e in config.entities if e.name in used and not e.is_world]
         self.chains: dict[int, list[int]] | None = None
@@ -241,6 +281,7 @@ class _LogGrounding:
         self.frontier = -(1 << 62)
         self.t_first: int | None = None
         self.t_last: int | None = None
+        self.last_log_ns = -(1 << 62)
         self.pending: list[RawEvent] = []
         self.events: list[tuple[RawEvent, dict[str, Pose]]] = []
         self.grid_next = 0
@@ -249,21 +290,29 @@ class _LogGrounding:
     def run(self, progress: Callable[[int, int], None] | None) -> Trace:
         reader = self.reader
         for batch in reader.batches():
-            self.tree.add(batch.transforms)
-            self.pending.extend(batch.events)
-            if self.opts["end"] is not None and reader.first_log_ns is not None:
-                reader.stop_after_ns = self._bound("end") + REORDER_WINDOW_NS
-            if batch.max_log_ns >= 0:
-                self._evaluate(batch.max_log_ns - REORDER_WINDOW_NS)
+            with _naming(reader.path):
+                self.tree.add(batch.transforms)
+                self.pending.extend(batch.events)
+                self.last_log_ns = max(self.last_log_ns, batch.max_log_ns)
+                if self.opts["end"] is not None and reader.first_log_ns is not None:
+                    reader.stop_after_ns = self._bound("end") + REORDER_WINDOW_NS
+                if batch.max_log_ns >= 0:
+                    self._evaluate(batch.max_log_ns - REORDER_WINDOW_NS)
             if progress is not None:
                 progress(reader.bytes_done, reader.bytes_total)
         if reader.first_log_ns is None:
             raise GroundingError(f"no pose messages in {', '.join(map(str, self.paths))}")
-        self._evaluate(1 << 62)
+        with _naming(", ".join(map(str, self.paths))):
+            self._evaluate(1 << 62, final=True)
         if self.chains is None:
             self._raise_not_ready()
         if self.t_first is None:
-            raise GroundingError(f"no poses between start and end in {', '.join(map(str, self.paths))}")
+            where = ", ".join(map(str, self.paths))
+            data_end = self._data_end()
+            if self.opts["start"] is not None and self._bound("start") > data_end:
+                raise GroundingError(f"--start {self.opts['start']} s is past the end of {where}: its last pose is "
+                                     f"{(data_end - (reader.first_log_ns or 0)) / 1e9:.3f} s after its first message")
+            raise GroundingError(f"no poses between start and end in {where}")
         return self._trace()
 
     def _bound(self, key: str) -> int:
@@ -271,7 +320,12 @@ class _LogGrounding:
         base = self.reader.first_log_ns or 0
         if value is None:
             return base - (1 << 61) if key == "start" else 1 << 62
-        return base + round(value * 1e9)
+        return base + _seconds_ns(value)
+
+    def _data_end(self) -> int:
+        """The last pose sample's time (with only static transforms: the last log time)."""
+        last = self.tree.last_time(self.edges)
+        return max(self.t_ready, self.last_log_ns) if last is None else last
 
     def _root(self) -> int:
         """The top of the world frame's tree: the world frame itself when nothing places it (the
@@ -308,17 +362,25 @@ class _LogGrounding:
         self.chains, self.edges, self.t_ready = chains, edges, ready
         return True
 
-    def _evaluate(self, until: int) -> None:
+    def _evaluate(self, until: int, final: bool = False) -> None:
+        """Ground the times up to `until` (log time less the reorder window; at the end, a sentinel)."""
         if self.chains is None and not self._resolve():
             self.tree.prune(until)
             return
         start, end = self._bound("start"), self._bound("end")
-        lo = max(self.frontier, self.t_ready - 1, start - 1)
         hi = min(until, end)
-        if hi > lo:
-            times = self._times(lo, hi, start)
-            if len(times):
-                self._ground(times)
+        if self.opts["rate_hz"] is not None:
+            # The grid stops at the last pose sample: `until` is a sentinel at the end, and log times
+            # may run on another clock than the stamps.
+            self._ground_grid(min(hi, self._data_end()), start)
+        else:
+            lo = max(self.frontier, self.t_ready - 1, start - 1)
+            if final:
+                hi = min(hi, self._data_end())
+            if hi > lo:
+                times = self._change_times(lo, hi, start)
+                if len(times):
+                    self._ground(times)
         due = [e for e in self.pending if e.t_ns <= until]
         if due:
             self.pending = [e for e in self.pending if e.t_ns > until]
@@ -326,16 +388,25 @@ class _LogGrounding:
         self.frontier = max(self.frontier, until)
         self.tree.prune(until)
 
-    def _times(self, lo: int, hi: int, start: int) -> np.ndarray:
-        rate = self.opts["rate_hz"]
+    def _ground_grid(self, hi: int, start: int) -> None:
+        """Ground the `rate_hz` grid's instants up to `hi`, from the first instant every entity has a pose."""
         first = max(self.t_ready, start)
-        if rate is not None:
-            step = 1e9 / rate
-            k0 = max(self.grid_next, 0)
-            k1 = int(np.floor((hi - first) / step))
-            times = first + np.round(np.arange(k0, k1 + 1) * step).astype(np.int64)
-            self.grid_next = k1 + 1
-            return times[times > lo]
+        if hi < first:
+            return
+        rate = self.opts["rate_hz"]
+        step = 1e9 / rate
+        k1 = int(np.floor((hi - first) / step))
+        if k1 >= MAX_RATE_INSTANTS:
+            raise GroundingError(f"--rate {rate:g} Hz over {(hi - first) / 1e9:.3f} s of poses is more than "
+                                 f"{MAX_RATE_INSTANTS:,} evaluation instants (the limit): lower --rate, or narrow "
+                                 "--start/--end")
+        for k in range(self.grid_next, k1 + 1, _GRID_BLOCK):
+            self._ground(first + np.round(np.arange(k, min(k + _GRID_BLOCK, k1 + 1)) * step).astype(np.int64))
+        self.grid_next = max(self.grid_next, k1 + 1)
+
+    def _change_times(self, lo: int, hi: int, start: int) -> np.ndarray:
+        """The times in (lo, hi] an input pose changes, and the trace's first instant."""
+        first = max(self.t_ready, start)
         times = self.tree.sample_times(self.edges, lo, hi)
         if lo < first <= hi and (not len(times) or times[0] != first):
             # The trace starts at `first` with the poses held from before it.
@@ -419,14 +490,15 @@ class _LogGrounding:
                                      f"frames seen: {seen}")
         for e in self.used:
             try:
-                chain = self.tree.chain(index[e.frame], self._root())
+                with _naming(where):
+                    chain = self.tree.chain(index[e.frame], self._root())
             except tftree.BrokenChain as b:
                 names = [r.frames[f] for f in b.chain] + [r.frames[b.frame]]
                 first = self.tree.edges[b.chain[0]].first_ns if b.chain else None
                 at = f"; {e.frame!r} first placed at t={first} ns" if first is not None else \
                     f"; {e.frame!r} only ever appears as a parent frame"
                 raise GroundingError(
-                    f"broken chain for entity {e.name}: no transform has child frame {r.frames[b.frame]!r} "
+                    f"{where}: broken chain for entity {e.name}: no transform has child frame {r.frames[b.frame]!r} "
                     f"(missing edge ? → {r.frames[b.frame]!r}), so {' → '.join(names)} never reaches the world "
                     f"frame {world.frame!r}{at}") from None
             for c in chain:

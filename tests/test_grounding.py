@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -281,3 +282,78 @@ def test_ground_cli_min_dwell(tmp_path: Path, cli) -> None:
         changes.append(json.loads(out)["state_changes"])
         assert read_trace(tmp_path / "t.jsonl").header["min_dwell_s"] == float(dwell)
     assert changes == [2, 0]
+
+@pytest.mark.parametrize("rate", [30.0, 1.0])
+def test_rate_grid_ends_at_the_last_pose_sample(cell, rate: float) -> None:
+    # The grid once ran to the end-of-log sentinel (2^62 ns): "Unable to allocate 651 GiB" at 30 Hz.
+    path, config = cell
+    trace = ground_log([path], config, rate_hz=rate)
+    assert trace.header["time_range"] == [T0, T0 + 6_000_000_000]  # the cell's last pose is at 6 s
+
+
+def test_rate_grid_is_capped(cell) -> None:
+    path, config = cell
+    with pytest.raises(GroundingError, match=r"cell.mcap: --rate 1e\+09 Hz over .* s of poses is more than "
+                                             r"1,000,000 evaluation instants \(the limit\)"):
+        ground_log([path], config, rate_hz=1e9)
+
+
+@pytest.mark.parametrize("options, match", [
+    ({"rate_hz": float("inf")}, r"--rate must be a frequency from 1e-09 to 1e\+09 Hz .*got inf"),
+    ({"rate_hz": float("nan")}, r"--rate must be .*got nan"),
+    ({"rate_hz": 0.0}, r"--rate must be .*got 0.0"),
+    ({"rate_hz": -30.0}, r"--rate must be .*got -30.0"),
+    ({"rate_hz": 2e9}, r"--rate must be .*got 2000000000.0"),
+    ({"start": float("nan")}, r"--start must be a finite number of seconds ≥ 0, got nan"),
+    ({"start": -1.0}, r"--start must be a finite number of seconds ≥ 0, got -1.0"),
+    ({"end": float("nan")}, r"--end must be a finite number of seconds ≥ 0, got nan"),
+    ({"end": float("inf")}, r"--end must be .*got inf"),
+    ({"min_dwell": float("nan")}, r"--min-dwell must be a finite number of seconds ≥ 0, got nan"),
+    ({"min_dwell": -0.1}, r"--min-dwell must be .*got -0.1"),
+    ({"start": 2.0, "end": 2.0}, r"--end \(2.0 s\) must be after --start \(2.0 s\)"),
+    ({"start": 3.0, "end": 1.0}, r"--end \(1.0 s\) must be after --start \(3.0 s\)"),
+])
+def test_meaningless_options_are_refused(cell, options: dict, match: str) -> None:
+    path, config = cell
+    with pytest.raises(GroundingError, match=match):
+        ground_log([path], config, **options)
+
+
+@pytest.mark.parametrize("start", [1e6, 6.5, 1e300])
+def test_start_past_the_end_of_the_log_is_an_error(cell, start: float) -> None:
+    path, config = cell
+    with pytest.raises(GroundingError, match=rf"--start {re.escape(str(start))} s is past the end of .*cell.mcap: "
+                                             r"its last pose is 6.000 s after its first message"):
+        ground_log([path], config, start=start)
+
+
+def test_huge_finite_times_are_clamped_not_overflowed(cell) -> None:
+    path, config = cell
+    trace = ground_log([path], config, end=1e300, min_dwell=1e300)
+    assert trace.header["time_range"] == [T0, T0 + 6_000_000_000]
+    assert len(trace.states()) == 1  # nothing persists for 1e300 s: each relation keeps its last value
+
+
+def test_cli_refuses_bad_ground_options_with_exit_2(cell, cli, tmp_path: Path) -> None:
+    path, _ = cell
+    config = write_config(tmp_path)
+    out = tmp_path / "out.jsonl"
+    for args in (["--rate", "inf"], ["--start", "nan"], ["--min-dwell", "nan"], ["--start", "1e6"]):
+        code, stdout, err = cli(["ground", path, "-c", config, "-o", out, *args])
+        assert code == 2, (args, err)
+        assert err.count("\n") == 1 and err.startswith("error: --"), (args, err)
+        assert not out.exists()
+    code, stdout, err = cli(["ground", path, "-c", config, "-o", out, "--rate", "30"])
+    assert code == 0 and out.exists(), err
+
+
+def test_a_scene_quaternion_of_huge_components_normalises_without_warnings(tmp_path: Path) -> None:
+    import warnings
+    config = load_config(write_config(tmp_path))
+    identity = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))
+    scene = {"World": identity, "Door": ((0.9, 0.2, 0.8), (0.0, 0.0, 0.0, 1.0)),
+             "Workpiece": ((0.6, 0.1, 0.2), (0.0, 0.0, 0.0, 1.0))}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        huge = ground_scene({**scene, "Gripper": ((0.5, 0.0, 0.5), (1e308, 1e308, 0.0, 0.0))}, config)
+    assert huge == ground_scene({**scene, "Gripper": ((0.5, 0.0, 0.5), (1.0, 1.0, 0.0, 0.0))}, config)
