@@ -14,6 +14,12 @@ from symbolctl.partitions import PARTITIONS
 
 CONFIG_VERSION = 1
 DEFAULT_PARTITION = "stretched-adjusted"
+# Bins per axis are capped so that no config makes big work: the tuning report sweeps every bin
+# count up to the configured one, ~0.4 s of CPU per orientation count on the shipped examples (position
+# counts are cheap), and 10^6 bins per axis took minutes, 10^9 ran out of memory. 100 position bins are
+# 10^6 position symbols per relation; 32 orientation bins are 32,768 orientation symbols (cells of
+# about 11 degrees), finer than any demonstration resolves.
+MAX_BINS = {"position_bins": 100, "orientation_bins": 32}
 
 
 @dataclass(frozen=True)
@@ -177,7 +183,7 @@ def _parse_relations(doc: YamlDoc, items: Any, entity_names: set[str]) -> list[R
         ends = []
         for key in ("reference", "target"):
             value = item[key]
-            if value not in entity_names:
+            if not isinstance(value, str) or value not in entity_names:
                 raise doc.error(at + (key,), f"unknown entity {value!r}; entities are: "
                                 f"{', '.join(sorted(entity_names))}")
             ends.append(value)
@@ -199,6 +205,9 @@ def _parse_relations(doc: YamlDoc, items: Any, entity_names: set[str]) -> list[R
                 raise doc.error(at + (key,), f"must be a whole number of bins per axis, got {value!r}")
             if value < 1:
                 raise doc.error(at + (key,), f"must be at least 1, got {value}")
+            if value > MAX_BINS[key]:
+                raise doc.error(at + (key,), f"must be at most {MAX_BINS[key]} bins per axis "
+                                f"({MAX_BINS[key] ** 3:,} symbols), got {value}")
             bins.append(value)
         relations.append(Relation(reference=reference, target=target, threshold=float(threshold),
                                   position_bins=bins[0], orientation_bins=bins[1]))

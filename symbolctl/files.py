@@ -17,6 +17,15 @@ from symbolctl.errors import ConfigError
 KeyPath = tuple[Any, ...]
 
 
+# Caps on what a small YAML text can make the readers do (documented in the README). Aliases may
+# add at most MAX_ALIAS_NODES nodes (a "billion laughs" file expands to 10^9 from a few lines), and
+# collections nest at most MAX_DEPTH deep (symbolctl's files nest less than 10).
+MAX_ALIAS_NODES = 100_000
+MAX_DEPTH = 100
+# An error message echoes values from the file: longer ones are cut (a name of a megabyte is not read).
+MAX_MESSAGE_CHARS = 400
+
+
 @dataclass
 class YamlDoc:
     """A parsed YAML document and the line (1-based) where each key path starts."""
@@ -29,19 +38,27 @@ class YamlDoc:
     def line(self, key_path: KeyPath) -> int:
         """The line of `key_path`, or of its closest located ancestor."""
         if self.lines is None:  # a fast load: find the lines now that an error needs one
-            self.lines = {}
-            node = yaml.compose(self.text or "", Loader=_LOADER)
+            lines: dict[KeyPath, int] = {}
+            node = _compose(self.path, self.text or "")
             if node is not None:
-                _construct(node, (), self.lines, yaml.constructor.SafeConstructor(), check_duplicates=False)
+                _construct(self.path, node, (), lines, yaml.constructor.SafeConstructor(), check_duplicates=False)
+            self.lines = lines
         while key_path not in self.lines and key_path:
             key_path = key_path[:-1]
         return self.lines.get(key_path, 1)
 
     def error(self, key_path: KeyPath, message: str) -> ConfigError:
-        """A `ConfigError` naming the file, the line and the key."""
+        """A `ConfigError` naming the file, the line and the key (one line, cut to a sane length)."""
         where = format_key_path(key_path)
         prefix = f"{self.path}:{self.line(key_path)}"
-        return ConfigError(f"{prefix}: {where}: {message}" if where else f"{prefix}: {message}")
+        return _error(f"{prefix}: {where}: {message}" if where else f"{prefix}: {message}")
+
+
+def _error(message: str) -> ConfigError:
+    message = " ".join(message.splitlines())
+    if len(message) > MAX_MESSAGE_CHARS:
+        message = message[:MAX_MESSAGE_CHARS - 1] + "…"
+    return ConfigError(message)
 
 
 def format_key_path(key_path: KeyPath) -> str:
@@ -63,21 +80,26 @@ def load_yaml(path: str | os.PathLike[str], strict: bool = True) -> YamlDoc:
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise ConfigError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{path}: cannot read: {exc}") from None
-    try:
-        if not strict:
-            return YamlDoc(path=path, data=yaml.load(text, Loader=_LOADER), lines=None, text=text)
-        node = yaml.compose(text, Loader=_LOADER)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        line = mark.line + 1 if mark is not None else 1
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise ConfigError(f"{path}:{line}: invalid YAML: {problem}") from None
+        raise _error(f"{path}: no such file") from None
+    except UnicodeDecodeError as exc:
+        raise _error(f"{path}: not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise _error(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if not strict:
+        # symbolctl writes no anchors; only a file with one ("&") can expand, so only then is it measured.
+        if "&" in text:
+            _compose(path, text)
+        try:
+            data = yaml.load(text, Loader=_LOADER)
+        except yaml.YAMLError as exc:
+            raise _yaml_error(path, text, exc) from None
+        except _CONSTRUCTOR_ERRORS as exc:
+            raise _error(f"{path}: invalid YAML value: {exc}") from None
+        return YamlDoc(path=path, data=data, lines=None, text=text)
+    node = _compose(path, text)
     doc = YamlDoc(path=path, data=None)
     if node is not None:
-        doc.data = _construct(node, (), doc.lines, yaml.constructor.SafeConstructor())
+        doc.data = _construct(path, node, (), doc.lines, yaml.constructor.SafeConstructor())
     return doc
 
 
@@ -94,28 +116,107 @@ def load_written(path: str | os.PathLike[str], fmt: str, version: int, what: str
 
 # libyaml's parser where it is installed (ten times faster on a skill library), marks included.
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+# What PyYAML's constructors raise besides YAMLError on a bad tagged scalar (`!!float x`, `!!timestamp x`).
+_CONSTRUCTOR_ERRORS = (ValueError, TypeError, AttributeError, OverflowError)
 
 
-def _construct(node: yaml.Node, key_path: KeyPath, lines: dict[KeyPath, int],
+def _yaml_error(path: Path, text: str, exc: yaml.YAMLError) -> ConfigError:
+    """One line naming the file and line of a YAML syntax error."""
+    if isinstance(exc, yaml.reader.ReaderError):  # a character YAML refuses, e.g. NUL
+        line = text.count("\n", 0, exc.position) + 1
+        character = exc.character if isinstance(exc.character, str) else chr(exc.character)
+        return _error(f"{path}:{line}: invalid YAML: character U+{ord(character):04X} is not allowed in YAML")
+    mark = getattr(exc, "problem_mark", None)
+    line = mark.line + 1 if mark is not None else 1
+    problem = getattr(exc, "problem", None) or str(exc)
+    return _error(f"{path}:{line}: invalid YAML: {problem}")
+
+
+def _compose(path: Path, text: str) -> yaml.Node | None:
+    """The node graph of `text`, checked against the caps on aliases and nesting."""
+    try:
+        node = yaml.compose(text, Loader=_LOADER)
+    except yaml.YAMLError as exc:
+        raise _yaml_error(path, text, exc) from None
+    if node is not None:
+        _check_size(path, node)
+    return node
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    return []
+
+
+def _check_size(path: Path, root: yaml.Node) -> None:
+    """Refuse recursive aliases, nesting deeper than MAX_DEPTH, and aliases adding over MAX_ALIAS_NODES nodes.
+
+    Walks each distinct node once (aliases share nodes), without recursion, counting the nodes of
+    the tree the aliases expand to: its size minus the distinct nodes is what the aliases add.
+    """
+    expanded: dict[int, int] = {}  # id(node) → its expanded size, once its subtree is done
+    depth: dict[int, int] = {}
+    open_nodes: set[int] = set()  # the current path from the root: an alias to one of them is a cycle
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if done:
+            kids = _children(node)
+            open_nodes.discard(key)
+            depth[key] = 1 + max((depth[id(k)] for k in kids), default=0)
+            expanded[key] = 1 + sum(expanded[id(k)] for k in kids)
+            line = node.start_mark.line + 1
+            if depth[key] > MAX_DEPTH:
+                raise _error(f"{path}:{line}: nested more than {MAX_DEPTH} levels deep")
+            # Distinct nodes so far bound the subtree's: a cheap early exit for a bomb.
+            if expanded[key] - len(expanded) > MAX_ALIAS_NODES:
+                raise _error(f"{path}:{line}: aliases expand to more than {MAX_ALIAS_NODES:,} nodes "
+                             "(an alias bomb?): write the values out")
+            continue
+        if key in expanded:
+            continue
+        if key in open_nodes:
+            raise _error(f"{path}:{node.start_mark.line + 1}: a recursive alias (a value that contains itself)")
+        open_nodes.add(key)
+        stack.append((node, True))
+        stack.extend((kid, False) for kid in _children(node) if id(kid) not in expanded)
+
+
+def _construct(path: Path, node: yaml.Node, key_path: KeyPath, lines: dict[KeyPath, int],
                constructor: yaml.constructor.SafeConstructor, check_duplicates: bool = True) -> Any:
+    """The value of a checked node graph (`_compose`), recording each key path's line in `lines`."""
     lines.setdefault(key_path, node.start_mark.line + 1)
     if isinstance(node, yaml.MappingNode):
         out: dict[Any, Any] = {}
         for key_node, value_node in node.value:
+            line = key_node.start_mark.line + 1
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                raise _error(f"{path}:{line}: merge keys (<<) are not supported: write the keys out")
             if not isinstance(key_node, yaml.ScalarNode):
-                raise ConfigError(f"line {key_node.start_mark.line + 1}: keys must be plain scalars")
-            key = constructor.construct_object(key_node, deep=True)
-            lines[key_path + (key,)] = key_node.start_mark.line + 1
+                raise _error(f"{path}:{line}: {format_key_path(key_path) or 'a mapping'}: "
+                             "keys must be plain scalars, not a list or mapping")
+            key = _scalar(path, key_node, constructor)
+            lines[key_path + (key,)] = line
             if key in out and check_duplicates:
-                raise ConfigError(
-                    f"line {key_node.start_mark.line + 1}: {format_key_path(key_path + (key,))}: "
-                    "duplicate key")
-            out[key] = _construct(value_node, key_path + (key,), lines, constructor, check_duplicates)
+                raise _error(f"{path}:{line}: {format_key_path(key_path + (key,))}: duplicate key")
+            out[key] = _construct(path, value_node, key_path + (key,), lines, constructor, check_duplicates)
         return out
     if isinstance(node, yaml.SequenceNode):
-        return [_construct(item, key_path + (i,), lines, constructor, check_duplicates)
+        return [_construct(path, item, key_path + (i,), lines, constructor, check_duplicates)
                 for i, item in enumerate(node.value)]
-    return constructor.construct_object(node, deep=True)
+    return _scalar(path, node, constructor)
+
+
+def _scalar(path: Path, node: yaml.Node, constructor: yaml.constructor.SafeConstructor) -> Any:
+    try:
+        return constructor.construct_object(node, deep=True)
+    except (yaml.YAMLError, *_CONSTRUCTOR_ERRORS) as exc:
+        problem = getattr(exc, "problem", None) or f"not a valid !!{node.tag.rsplit(':', 1)[-1]}"
+        raise _error(f"{path}:{node.start_mark.line + 1}: invalid YAML value {node.value!r}: {problem}") from None
 
 
 @contextlib.contextmanager

@@ -21,13 +21,14 @@ relations: [[MachineJaws, Workpiece], [WRF, MachineDoor]]
 
 from __future__ import annotations
 
+import math
 import os
 import re
 from collections.abc import Iterable
 
 from symbolctl import pddl, symbols
 from symbolctl.config import Config
-from symbolctl.errors import ConfigError
+from symbolctl.errors import ConfigError, TraceError
 from symbolctl.files import load_yaml
 from symbolctl.scene import Scene, parse_scene
 
@@ -73,6 +74,7 @@ def load_goal(path: str | os.PathLike[str], config: Config) -> frozenset[pddl.At
         items = data["goal"]
         if not isinstance(items, list) or not items:
             raise doc.error(("goal",), "must be a non-empty list of predicates like pred(a, b)")
+        types = {atom[0] for atom in type_atoms(config)}
         goal = set()
         for i, item in enumerate(items):
             try:
@@ -82,6 +84,10 @@ def load_goal(path: str | os.PathLike[str], config: Config) -> frozenset[pddl.At
             for arg in atom[1:]:
                 if arg not in names:
                     raise doc.error(("goal", i), f"unknown entity {arg!r}; entities are: {', '.join(sorted(names))}")
+            arity = 1 if atom[0] in types else 2  # isA<Type>(entity), or a relation's (reference, target)
+            if len(atom) - 1 != arity:
+                raise doc.error(("goal", i), f"{atom[0]} takes {arity} argument{'s' if arity > 1 else ''}, "
+                                f"got {len(atom) - 1}: {str(item)!r}")
             goal.add(atom)
         return frozenset(goal)
     scene = parse_scene(doc, ("scene",), data["scene"], config)
@@ -91,7 +97,8 @@ def load_goal(path: str | os.PathLike[str], config: Config) -> frozenset[pddl.At
     relations = {(r.reference, r.target): r for r in config.relations}
     goal = set()
     for i, pair in enumerate(pairs):
-        if not isinstance(pair, list) or len(pair) != 2 or tuple(pair) not in relations:
+        if (not isinstance(pair, list) or len(pair) != 2 or not all(isinstance(e, str) for e in pair)
+                or tuple(pair) not in relations):
             raise doc.error(("relations", i), f"{pair!r} is not a relation [reference, target] of the config")
         relation = relations[tuple(pair)]
         for entity in pair:
@@ -143,12 +150,13 @@ def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | No
     from pathlib import Path
 
     from symbolctl import grounding, trace
-    from symbolctl.scene import load_scene
 
     path = Path(path)
+    if at_s is not None and not (math.isfinite(at_s) and at_s >= 0):
+        raise ConfigError(f"{path}: the scene time --at must be a finite number of seconds >= 0, got {at_s}")
     suffix = path.suffix.lower()
     if suffix in (".yaml", ".yml"):
-        scene = load_scene(path, config)
+        scene = grounding.load_scene(path, config)
         return grounding.ground_scene(scene, config), scene
     if suffix == ".jsonl":
         tr = trace.read_trace(path)
@@ -170,9 +178,37 @@ def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | No
 
 
 def check_trace_config(tr, config: Config, path) -> None:
-    """A trace made with another config has other symbols: refuse it."""
+    """A trace must fit `config`: made with it (another config has other symbols), and every event's
+    poses of the config's entities, finite, with non-zero quaternions (learning and planning use them).
+    A `start` needs a skill name, as `ground` requires of the log."""
     header = tr.header.get("config") or {}
     if header.get("hash") != config.hash:
         raise ConfigError(f"{path}: made with config {header.get('name')!r} (hash {header.get('hash')}), "
                           f"not with {config.name!r} (hash {config.hash}): ground it again with this config")
+    names = {e.name for e in config.entities}
+    for index, record in enumerate(tr.records):
+        if getattr(record, "kind", None) == "start" and not (record.argument or "").strip():
+            raise TraceError(f"{_record_place(path, index)}: the start event at {record.t_ns / 1e9:.3f} s "
+                             "has no skill name")
+        for name, (p, q) in getattr(record, "poses", {}).items():
+            if name not in names:
+                problem = f"pose of {name!r}, which is not an entity of config {config.name!r}"
+            elif not all(math.isfinite(v) for v in (*p, *q)):
+                problem = f"pose of {name} is not finite"
+            elif math.hypot(*q) < 1e-9:
+                problem = f"pose of {name} has a zero quaternion"
+            else:
+                continue
+            raise TraceError(f"{_record_place(path, index)}: the {record.kind} event at "
+                             f"{record.t_ns / 1e9:.3f} s has a {problem}")
 
+
+def _record_place(path, index: int) -> str:
+    """`file:line` of a trace's `index`-th record (after the header, blank lines skipped); an MCAP's name."""
+    from pathlib import Path
+
+    if Path(path).suffix.lower() != ".jsonl":
+        return str(path)
+    lines = Path(path).read_text(encoding="utf-8").splitlines()
+    records = [i for i, line in enumerate(lines[1:], start=2) if line.strip()]
+    return f"{path}:{records[index]}" if index < len(records) else str(path)

@@ -12,13 +12,12 @@ world entity itself may be left out (it is the identity).
 from __future__ import annotations
 
 import math
-import os
 from typing import Any
 
 import numpy as np
 
 from symbolctl.config import Config
-from symbolctl.files import KeyPath, YamlDoc, load_yaml
+from symbolctl.files import KeyPath, YamlDoc
 
 Pose = tuple[np.ndarray, np.ndarray]
 Scene = dict[str, Pose]
@@ -36,15 +35,21 @@ def parse_pose(doc: YamlDoc, at: KeyPath, value: Any) -> Pose:
     for key in ("position", "orientation"):
         if key not in value:
             raise doc.error(at, f"missing field {key!r}")
-    position = _vector(doc, at + ("position",), value["position"], 3, "[x, y, z] in metres")
-    q = _vector(doc, at + ("orientation",), value["orientation"], 4, "a quaternion [x, y, z, w]")
-    norm = float(np.linalg.norm(q))
-    if norm < 1e-9:
-        raise doc.error(at + ("orientation",), "zero quaternion: not a rotation")
-    return position, q / norm
+    position = parse_vector(doc, at + ("position",), value["position"], 3, "[x, y, z] in metres")
+    q = parse_quaternion(doc, at + ("orientation",), value["orientation"])
+    return position, q / np.linalg.norm(q)
 
 
-def _vector(doc: YamlDoc, at: KeyPath, value: Any, size: int, what: str) -> np.ndarray:
+def parse_quaternion(doc: YamlDoc, at: KeyPath, value: Any) -> np.ndarray:
+    """Four finite numbers [x, y, z, w], not all zero (as written: not normalised)."""
+    q = parse_vector(doc, at, value, 4, "a quaternion [x, y, z, w]")
+    if float(np.linalg.norm(q)) < 1e-9:
+        raise doc.error(at, "zero quaternion: not a rotation")
+    return q
+
+
+def parse_vector(doc: YamlDoc, at: KeyPath, value: Any, size: int, what: str) -> np.ndarray:
+    """`size` finite numbers."""
     if (not isinstance(value, list) or len(value) != size
             or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
         raise doc.error(at, f"must be {what}, got {value!r}")
@@ -67,8 +72,3 @@ def parse_scene(doc: YamlDoc, at: KeyPath, data: Any, config: Config | None = No
         scene.setdefault(config.world.name, (np.zeros(3), IDENTITY_QUATERNION.copy()))
     return scene
 
-
-def load_scene(path: str | os.PathLike[str], config: Config | None = None) -> Scene:
-    """Read a scene YAML file (errors name the file, line and key)."""
-    doc = load_yaml(path)
-    return parse_scene(doc, (), doc.data, config)

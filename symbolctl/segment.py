@@ -15,6 +15,7 @@ the world poses of every entity at both ends, and the taught waypoints in betwee
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -86,6 +87,8 @@ def segment_by_events(trace: Trace, **_: object) -> list[Segment]:
 def segment_by_rests(trace: Trace, rest_s: float = 2.0, **_: object) -> list[Segment]:
     """Cut between states that hold still for at least `rest_s` seconds (see the module docstring)."""
     source = _source(trace)
+    if not (math.isfinite(rest_s) and rest_s > 0):  # 0 makes every state a rest: a skill per symbol change
+        raise TraceError(f"--rest-s must be a positive number of seconds, got {rest_s}")
     states = trace.states()
     if not states:
         raise TraceError(f"{source}: the trace has no states to segment")

@@ -39,8 +39,8 @@ from pathlib import Path
 from typing import Any
 
 from symbolctl import pddl
-from symbolctl.errors import LearningError
-from symbolctl.files import atomic_path, dump_yaml, load_written
+from symbolctl.errors import ConfigError, LearningError
+from symbolctl.files import KeyPath, YamlDoc, atomic_path, dump_yaml, load_written
 
 FORMAT = "symbolctl-skills"
 VERSION = 1
@@ -148,36 +148,124 @@ def save_library(lib: SkillLibrary, directory: str | os.PathLike[str]) -> tuple[
 
 
 def load_library(directory: str | os.PathLike[str]) -> SkillLibrary:
-    """Read `directory/skills.yaml` (errors name the file and line)."""
+    """Read `directory/skills.yaml` (errors name the file and line), checked against its `domain.pddl`.
+
+    `domain.pddl` is derived from `skills.yaml` (the planner renders the domain from the skills), so
+    it must be the text `skills.yaml` gives: an edited, stale or truncated one is refused rather
+    than silently ignored.
+    """
     path = Path(directory) / SKILLS_FILE
     doc = load_written(path, FORMAT, VERSION, "skill library")
     data = doc.data
+    config = data.get("config")
+    if not isinstance(config, dict):
+        raise doc.error(("config",), "must be {name: ..., hash: ...}: the config the skills were learnt with")
+    skills = data.get("skills")
+    if not isinstance(skills, list):
+        raise doc.error(("skills",), f"must be a list of skills, got {skills!r}")
+    lib = SkillLibrary(task=_string(doc, ("task",), data.get("task")),
+                       config_name=_string(doc, ("config", "name"), config.get("name")),
+                       config_hash=_string(doc, ("config", "hash"), config.get("hash")),
+                       constants=_strings(doc, ("constants",), data.get("constants")))
+    first: dict[str, int] = {}
+    for i, item in enumerate(skills):
+        skill = _parse_skill(doc, ("skills", i), item)
+        if skill.name.lower() in first:
+            raise doc.error(("skills", i, "name"), f"duplicate skill name {skill.name!r} "
+                            f"(first at skills[{first[skill.name.lower()]}])")
+        first[skill.name.lower()] = i
+        lib.skills.append(skill)
     try:
-        lib = SkillLibrary(task=data["task"], config_name=data["config"]["name"], config_hash=data["config"]["hash"],
-                           constants=tuple(data["constants"]))
-        for i, s in enumerate(data["skills"] or []):
-            at = ("skills", i)
-            try:
-                action = pddl.Action(
-                    name=s["name"], parameters=tuple(s["parameters"]),
-                    precondition=frozenset(tuple(a) for a in s["precondition"]),
-                    add=frozenset(tuple(a) for a in s["add"]), delete=frozenset(tuple(a) for a in s["delete"]))
-                final = s.get("object_final")
-                lib.skills.append(Skill(
-                    name=s["name"], action=action, demonstrated_with=tuple(s["demonstrated_with"]),
-                    object=s.get("object"), place_target=s.get("place_target"),
-                    waypoints=tuple(Waypoint(w["kind"], w["reference"], tuple(w["position"]), tuple(w["orientation"]),
-                                             w.get("gripper")) for w in s["waypoints"]),
-                    object_final=None if final is None else Waypoint("final", final["reference"],
-                                                                     tuple(final["position"]),
-                                                                     tuple(final["orientation"])),
-                    demonstrations=tuple(s.get("demonstrations") or ())))
-            except (KeyError, TypeError) as exc:
-                raise doc.error(at, f"malformed skill: missing or wrong field {exc}") from None
-    except (KeyError, TypeError) as exc:
-        raise doc.error((), f"malformed skill library: missing or wrong field {exc}") from None
-    pddl.check_domain(lib.domain())
+        domain_text = pddl.domain_pddl(lib.domain())
+    except ConfigError as exc:
+        raise doc.error(("skills",), str(exc)) from None
+    domain_path = Path(directory) / DOMAIN_FILE
+    try:
+        written = domain_path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{domain_path}: no such file: regenerate it with learn-skill") from None
+    except (OSError, UnicodeDecodeError):
+        written = None
+    if written != domain_text:
+        raise ConfigError(f"{domain_path}: domain.pddl is not the one skills.yaml gives: regenerate with learn-skill")
     return lib
+
+
+_SKILL_KEYS = {"name", "parameters", "demonstrated_with", "precondition", "add", "delete", "object", "place_target",
+               "waypoints", "object_final", "demonstrations"}
+_WAYPOINT_KINDS = ("waypoint", "grasp", "release", "home")
+_GRIPPER_COMMANDS = (None, "open", "close")
+
+
+def _parse_skill(doc: YamlDoc, at: KeyPath, item: Any) -> Skill:
+    if not isinstance(item, dict):
+        raise doc.error(at, f"a skill must be a mapping, got {item!r}")
+    missing = sorted(_SKILL_KEYS - {"object_final", "demonstrations"} - set(item))
+    if missing:
+        raise doc.error(at, f"malformed skill: missing or wrong field {missing[0]!r}")
+    name = _string(doc, at + ("name",), item["name"])
+    action = pddl.Action(name=name, parameters=_strings(doc, at + ("parameters",), item["parameters"]),
+                         precondition=_atoms(doc, at + ("precondition",), item["precondition"]),
+                         add=_atoms(doc, at + ("add",), item["add"]),
+                         delete=_atoms(doc, at + ("delete",), item["delete"]))
+    waypoints = item["waypoints"]
+    if not isinstance(waypoints, list):
+        raise doc.error(at + ("waypoints",), f"must be a list of waypoints, got {waypoints!r}")
+    final = item.get("object_final")
+    demonstrations = item.get("demonstrations") or []
+    if not isinstance(demonstrations, list) or not all(isinstance(d, dict) for d in demonstrations):
+        raise doc.error(at + ("demonstrations",), "must be a list of {source, t0_ns, t1_ns}")
+    return Skill(
+        name=name, action=action,
+        demonstrated_with=_strings(doc, at + ("demonstrated_with",), item["demonstrated_with"]),
+        object=_optional_string(doc, at + ("object",), item["object"]),
+        place_target=_optional_string(doc, at + ("place_target",), item["place_target"]),
+        waypoints=tuple(_waypoint(doc, at + ("waypoints", k), w) for k, w in enumerate(waypoints)),
+        object_final=None if final is None else _waypoint(doc, at + ("object_final",), final, final=True),
+        demonstrations=tuple(demonstrations))
+
+
+def _waypoint(doc: YamlDoc, at: KeyPath, item: Any, final: bool = False) -> Waypoint:
+    """A waypoint, or with `final` the `object_final` pose (no kind, no gripper)."""
+    from symbolctl.scene import parse_quaternion, parse_vector
+
+    keys = {"reference", "position", "orientation"} | (set() if final else {"kind", "gripper"})
+    if not isinstance(item, dict) or set(item) - keys or {"reference", "position", "orientation"} - set(item):
+        raise doc.error(at, f"must be a mapping with {', '.join(sorted(keys))}")
+    kind = "final" if final else item.get("kind")
+    if not final and kind not in _WAYPOINT_KINDS:
+        raise doc.error(at + ("kind",), f"must be one of {', '.join(_WAYPOINT_KINDS)}, got {kind!r}")
+    gripper = item.get("gripper")
+    if gripper not in _GRIPPER_COMMANDS:
+        raise doc.error(at + ("gripper",), f"must be open, close or null, got {gripper!r}")
+    position = parse_vector(doc, at + ("position",), item["position"], 3, "[x, y, z] in metres")
+    orientation = parse_quaternion(doc, at + ("orientation",), item["orientation"])
+    return Waypoint(kind=kind, reference=_string(doc, at + ("reference",), item["reference"]),
+                    position=tuple(float(v) for v in position), orientation=tuple(float(v) for v in orientation),
+                    gripper=gripper)
+
+
+def _string(doc: YamlDoc, at: KeyPath, value: Any) -> str:
+    if not isinstance(value, str) or not value:
+        raise doc.error(at, f"must be a non-empty string, got {value!r}")
+    return value
+
+
+def _optional_string(doc: YamlDoc, at: KeyPath, value: Any) -> str | None:
+    return None if value is None else _string(doc, at, value)
+
+
+def _strings(doc: YamlDoc, at: KeyPath, value: Any) -> tuple[str, ...]:
+    if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
+        raise doc.error(at, f"must be a list of names, got {value!r}")
+    return tuple(value)
+
+
+def _atoms(doc: YamlDoc, at: KeyPath, value: Any) -> frozenset[pddl.Atom]:
+    if not isinstance(value, list) or not all(
+            isinstance(a, list) and a and all(isinstance(x, str) and x for x in a) for a in value):
+        raise doc.error(at, f"must be a list of atoms [predicate, argument, ...], got {value!r}")
+    return frozenset(tuple(a) for a in value)
 
 
 def add_skill(lib: SkillLibrary, skill: Skill, replace_name: str | None = None) -> str:

@@ -21,6 +21,7 @@ examples:
 
 from __future__ import annotations
 
+import math
 import os
 from collections import defaultdict
 from dataclasses import asdict, dataclass, field
@@ -30,6 +31,7 @@ import numpy as np
 
 from symbolctl import so3, symbols
 from symbolctl.config import Config, Relation
+from symbolctl.errors import ConfigError
 from symbolctl.files import load_yaml
 from symbolctl.partitions import get_partition
 from symbolctl.scene import Scene, parse_scene
@@ -294,6 +296,9 @@ def _suggest(relation: Relation, examples: list[Example], rel_poses: list[tuple[
 def tuning_report(config: Config, examples: list[Example] | None = None, tolerance_mm: float = 2.0,
                   tolerance_deg: float = 2.0) -> TuningReport:
     """The report for every relation; examples are matched to relations by (reference, target)."""
+    for option, value, unit in (("tolerance-mm", tolerance_mm, "mm"), ("tolerance-deg", tolerance_deg, "degrees")):
+        if not (math.isfinite(value) and value >= 0):  # NaN would silence every margin warning
+            raise ConfigError(f"--{option} must be a finite number of {unit} >= 0, got {value}")
     examples = examples or []
     reports = []
     for relation in config.relations:
