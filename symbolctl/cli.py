@@ -514,7 +514,7 @@ def replay_command(
 
     from symbolctl import display
     from symbolctl.planning import TaskPlanner, read_plan
-    from symbolctl.replay import Perturbation, replay, set_up_scene
+    from symbolctl.replay import Perturbation, check_plan, replay, set_up_scene
     from symbolctl.sim import Simulator, TfRecorder
     from symbolctl.skills import load_library
 
@@ -524,6 +524,7 @@ def replay_command(
     if lib_dir is None:
         raise typer.BadParameter("the plan names no library: give --library", param_hint="--library")
     planner = TaskPlanner(load_library(lib_dir), cfg)
+    check_plan(waypoint_plan, planner)
     perturbations = [Perturbation.parse(p) for p in perturb or []]
     sim = Simulator.from_cell(cell, robot=robot, tcp_site=tcp_site, seed=seed)
     poses = waypoint_plan.initial_poses()

@@ -42,7 +42,7 @@ import numpy as np
 from symbolctl import pddl, so3
 from symbolctl.config import Config
 from symbolctl.diagnosis import Diagnosis, diagnose
-from symbolctl.errors import ConfigError, NoPlanError
+from symbolctl.errors import ConfigError, NoPlanError, PlanningError
 from symbolctl.files import dump_yaml, load_written, write_atomic
 from symbolctl.planner import Planner, PlanResult
 from symbolctl.problem import build_problem
@@ -101,6 +101,9 @@ def _compose(ref: Pose, local: Waypoint) -> Pose:
 
 
 def _pose_yaml(pose: Pose) -> dict[str, list[float]]:
+    if not (np.all(np.isfinite(pose[0])) and np.all(np.isfinite(pose[1]))):  # YAML would hold `.nan`
+        raise PlanningError(f"a pose in the plan is not finite: position {list(pose[0])}, "
+                            f"orientation {list(pose[1])}")
     return {"position": [round(float(v), 6) for v in pose[0]],
             "orientation": [round(float(v), 6) for v in pose[1]]}
 
@@ -203,7 +206,30 @@ def read_plan(path: str | os.PathLike[str]) -> WaypointPlan:
     for key in ("config", "goal", "steps"):
         if key not in data:
             raise doc.error((), f"missing field {key!r}")
+    config = data["config"]
+    if not isinstance(config, dict) or not all(isinstance(config.get(k), str) for k in ("name", "hash")):
+        raise doc.error(("config",), "must be {name: ..., hash: ...}: the config the plan was made with")
+    if not isinstance(data["goal"], list) or not all(_is_atom(a) for a in data["goal"]):
+        raise doc.error(("goal",), "must be a list of atoms [predicate, argument, ...]")
+    if not isinstance(data["steps"], list):
+        raise doc.error(("steps",), "must be a list of steps")
+    for i, step in enumerate(data["steps"]):
+        if (not isinstance(step, dict) or not isinstance(step.get("arguments"), list)
+                or not _is_atom([step.get("skill"), *step["arguments"]])):
+            raise doc.error(("steps", i), "a step has a 'skill' name and its 'arguments' (a list of entities)")
+    poses = data.get("initial_poses")
+    if poses is not None:
+        from symbolctl.scene import parse_pose
+
+        if not isinstance(poses, dict):
+            raise doc.error(("initial_poses",), "must map entities to poses")
+        for name, pose in poses.items():
+            parse_pose(doc, ("initial_poses", name), pose)
     return WaypointPlan(Path(path), data)
+
+
+def _is_atom(value: Any) -> bool:
+    return isinstance(value, list) and bool(value) and all(isinstance(x, str) and x for x in value)
 
 
 def no_plan_message(error: NoPlanError, diagnosis: Diagnosis | None) -> str:

@@ -27,9 +27,9 @@ import numpy as np
 
 from symbolctl import pddl, so3
 from symbolctl.config import Config
-from symbolctl.errors import ConfigError, NoPlanError, ReplayError
+from symbolctl.errors import ConfigError, LearningError, NoPlanError, ReplayError
 from symbolctl.grounding import ground_scene
-from symbolctl.planning import TaskPlanner, apply_step, resolve_step
+from symbolctl.planning import TaskPlanner, WaypointPlan, apply_step, resolve_step
 
 Pose = tuple[np.ndarray, np.ndarray]
 
@@ -89,6 +89,22 @@ class ReplayResult:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+
+def check_plan(plan: WaypointPlan, planner: TaskPlanner) -> None:
+    """A plan replays only with the config it was made with, and with skills its library has."""
+    made_with = plan.data["config"]
+    if made_with["hash"] != planner.config.hash:
+        raise ConfigError(f"{plan.path}: made with config {made_with['name']!r} (hash {made_with['hash']}), not "
+                          f"with {planner.config.name!r} (hash {planner.config.hash}): plan again with this config")
+    for i, (name, *arguments) in enumerate(plan.actions):
+        try:
+            skill = planner.library.skill(name)
+        except LearningError:
+            raise ConfigError(f"{plan.path}: steps[{i}]: the library has no skill {name!r}") from None
+        if len(arguments) != len(skill.action.parameters):
+            raise ConfigError(f"{plan.path}: steps[{i}]: skill {skill.name} has {len(skill.action.parameters)} "
+                              f"parameters, the step gives {len(arguments)} arguments")
 
 
 def observed_scene(sim: Any, config: Config) -> dict[str, Pose]:
