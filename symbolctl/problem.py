@@ -209,6 +209,6 @@ def _record_place(path, index: int) -> str:
 
     if Path(path).suffix.lower() != ".jsonl":
         return str(path)
-    lines = Path(path).read_text(encoding="utf-8").splitlines()
+    lines = Path(path).read_text(encoding="utf-8").split("\n")  # as the trace reader: not at U+2028
     records = [i for i, line in enumerate(lines[1:], start=2) if line.strip()]
     return f"{path}:{records[index]}" if index < len(records) else str(path)

@@ -307,13 +307,14 @@ def trace_lines(events: list[dict], config_hash: str | None = None) -> str:
     for k, event in enumerate(events):
         records.append({"t": (k + 1) * 1_000_000_000, "type": "event", "atoms": [],
                         "poses": {"Gripper": pose, "Workpiece": pose}, **event})
-    return "\n".join(json.dumps(r) for r in [header, *records]) + "\n"
+    # "1e999" is written as a number: JSON has no NaN, but 1e999 reads as infinity.
+    return "\n".join(json.dumps(r).replace('"1e999"', "1e999") for r in [header, *records]) + "\n"
 
 
 @pytest.mark.parametrize("events,line,needle", [
     ([{"event": "start", "argument": ""}, {"event": "stop", "argument": None}], 3, "has no skill name"),
     ([{"event": "start", "argument": "pick"},
-      {"event": "grasp", "argument": None, "poses": {"Gripper": {"position": [math.nan, 0, 0],
+      {"event": "grasp", "argument": None, "poses": {"Gripper": {"position": ["1e999", 0, 0],
                                                                  "orientation": [0, 0, 0, 1]}}},
       {"event": "stop", "argument": None}], 4, "pose of Gripper is not finite"),
     ([{"event": "start", "argument": "pick"},
