@@ -519,7 +519,7 @@ def replay_command(
     from symbolctl import display
     from symbolctl.files import check_outputs
     from symbolctl.planning import TaskPlanner, read_plan
-    from symbolctl.replay import Perturbation, replay, set_up_scene
+    from symbolctl.replay import Perturbation, check_plan, replay, set_up_scene
     from symbolctl.sim import Simulator, TfRecorder
     from symbolctl.sim.cell import default_cell_path
     from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE, load_library
@@ -533,6 +533,7 @@ def replay_command(
     check_outputs([record], [plan, config, cell, robot, lib_dir / SKILLS_FILE, lib_dir / DOMAIN_FILE, lib_dir],
                   directories=[snapshots])
     planner = TaskPlanner(load_library(lib_dir), cfg)
+    check_plan(waypoint_plan, planner)
     perturbations = [Perturbation.parse(p) for p in perturb or []]
     sim = Simulator.from_cell(cell, robot=robot, tcp_site=tcp_site, seed=seed)
     poses = waypoint_plan.initial_poses()
