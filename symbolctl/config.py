@@ -120,7 +120,7 @@ def parse_config(doc: YamlDoc) -> Config:
     if not isinstance(name, str) or not name:
         raise doc.error(("name",), "must be a non-empty string")
     partition = data.get("orientation_partition", DEFAULT_PARTITION)
-    if partition not in PARTITIONS:
+    if not isinstance(partition, str) or partition not in PARTITIONS:
         raise doc.error(("orientation_partition",),
                         f"unknown partition {partition!r}; one of: {', '.join(PARTITIONS)}")
 

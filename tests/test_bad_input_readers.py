@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 
 from symbolctl import pddl
 from symbolctl.config import MAX_BINS, Config, load_config
-from symbolctl.errors import SymbolctlError
+from symbolctl.errors import ConfigError, SymbolctlError
 from symbolctl.files import MAX_ALIAS_NODES, MAX_DEPTH, load_yaml
 from symbolctl.planning import TaskPlanner, read_plan
 from symbolctl.problem import initial_scene, load_goal
@@ -563,3 +563,12 @@ def test_the_cli_refuses_bad_files_in_one_line(tmp_path, cli, case) -> None:
     code, _, err = cli(args)
     assert code == 2 and err.count("\n") == 1 and err.startswith("error: ") and str(bad) in err, err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_partition_that_is_not_a_name_is_a_config_error(tmp_path: Path) -> None:
+    """Found by the mutated-documents property above: a list as the partition gave TypeError."""
+    text = (ROOT / "configs/machine_tending.yaml").read_text()
+    bad = tmp_path / "cfg.yaml"
+    bad.write_text(text.replace("orientation_partition: stretched-adjusted", "orientation_partition: []"))
+    with pytest.raises(ConfigError, match=r"cfg.yaml:\d+: orientation_partition: unknown partition \[\]"):
+        load_config(bad)
