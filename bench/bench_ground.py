@@ -4,7 +4,7 @@ The log is a machine-tending cell written by mcap-ros2-support's writer: a 6-joi
 250 Hz (one TFMessage of 6 transforms per tick, as robot_state_publisher does), two
 camera-estimated objects at 30 Hz with noise and latency, static transforms, events. In the same
 run it times (a) `mcap_ros2.reader.read_ros2_messages` iterating every decoded message, and
-(b) the whole `symbolctl.grounding.ground_log` with the cell's config; medians of several runs.
+(b) the whole `symbolctl.grounding.ground.ground_log` with the cell's config; medians of several runs.
 Peak memory of grounding is measured in child processes for a quarter-length and a full-length
 log, to show it is flat in the file's length.
 
@@ -69,7 +69,7 @@ def raw_messages(path: Path) -> int:
 
 def ground(path: Path, config_path: Path) -> int:
     from symbolctl.config import load_config
-    from symbolctl.grounding import ground_log
+    from symbolctl.grounding.ground import ground_log
     trace = ground_log([path], load_config(config_path))
     return len(trace.records)
 
@@ -85,7 +85,7 @@ def median_time(fn, repeats: int) -> tuple[float, object]:
 
 def peak_rss_mb(path: Path, config_path: Path) -> float:
     code = (f"import resource, sys; sys.path.insert(0, {str(ROOT)!r}); from symbolctl.config import load_config; "
-            "from symbolctl.grounding import ground_log; "
+            "from symbolctl.grounding.ground import ground_log; "
             f"ground_log([{str(path)!r}], load_config({str(config_path)!r})); "
             "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

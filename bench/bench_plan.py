@@ -1,4 +1,4 @@
-"""Planner speed: `symbolctl.planner.Planner` against unified-planning's OneshotPlanner, same run.
+"""Planner speed: `symbolctl.planning.fast_downward.Planner` against unified-planning's OneshotPlanner, same run.
 
     .venv/bin/python bench/bench_plan.py [--quick] [--json]
 
@@ -27,8 +27,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from symbolctl.pddl import Action, Domain, domain_pddl  # noqa: E402
-from symbolctl.planner import Planner  # noqa: E402
+from symbolctl.formats.pddl import Action, Domain, domain_pddl  # noqa: E402
+from symbolctl.planning.fast_downward import Planner  # noqa: E402
 
 ENTITIES = ("Gripper", "Workpiece", "MachineDoor", "MachineJaws")
 TYPES = {"Gripper": "Gripper", "Workpiece": "Workpiece", "MachineDoor": "MachineDoor",

@@ -15,10 +15,10 @@ import time
 
 import numpy as np
 
-import symbolctl.symbols as symbols
-from symbolctl import so3
+import symbolctl.symbols.relations as symbols
 from symbolctl.config import Relation
-from symbolctl.partitions import PARTITIONS
+from symbolctl.geometry import so3
+from symbolctl.symbols.partitions import PARTITIONS
 
 
 def median_s(fn, repeats: int) -> float:

@@ -4,7 +4,7 @@
 
 The baseline is the obvious numpy pipeline, chunked to bound memory: Gaussian quaternions →
 `so3.rotation_vector` → `so3.radial_stretch` → `searchsorted` → `bincount`. The fused kernel is
-`symbolctl.uniformity.activation_counts`. Both count the same partition (default the paper's
+`symbolctl.tuning.uniformity.activation_counts`. Both count the same partition (default the paper's
 `stretched-adjusted`, 100 bins per axis) in the same run; the figures are medians over repeats
 (the machine is shared, so single times are noise). Issue 2 asks for ≤ 10 s at 10^8.
 """
@@ -17,9 +17,10 @@ import time
 
 import numpy as np
 
-from symbolctl import so3, symbols
-from symbolctl.partitions import get_partition
-from symbolctl.uniformity import activation_counts
+from symbolctl.geometry import so3
+from symbolctl.symbols import relations as symbols
+from symbolctl.symbols.partitions import get_partition
+from symbolctl.tuning.uniformity import activation_counts
 
 BASELINE_CHUNK = 1 << 20
 

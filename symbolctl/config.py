@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from symbolctl.files import YamlDoc, load_yaml
-from symbolctl.partitions import PARTITIONS
+from symbolctl.symbols.partitions import PARTITIONS
 
 CONFIG_VERSION = 1
 DEFAULT_PARTITION = "stretched-adjusted"

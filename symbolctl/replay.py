@@ -25,11 +25,12 @@ from typing import Any
 
 import numpy as np
 
-from symbolctl import pddl, so3
 from symbolctl.config import Config
 from symbolctl.errors import ConfigError, LearningError, NoPlanError, ReplayError
-from symbolctl.grounding import ground_scene
-from symbolctl.planning import TaskPlanner, WaypointPlan, apply_step, resolve_step
+from symbolctl.formats import pddl
+from symbolctl.geometry import so3
+from symbolctl.grounding.ground import ground_scene
+from symbolctl.planning.waypoints import TaskPlanner, WaypointPlan, apply_step, resolve_step
 
 Pose = tuple[np.ndarray, np.ndarray]
 

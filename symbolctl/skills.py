@@ -38,9 +38,9 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from symbolctl import pddl
 from symbolctl.errors import ConfigError, LearningError
 from symbolctl.files import Content, KeyPath, YamlDoc, dump_yaml, load_written, write_all_atomic
+from symbolctl.formats import pddl
 
 FORMAT = "symbolctl-skills"
 VERSION = 1
@@ -231,7 +231,7 @@ def _parse_skill(doc: YamlDoc, at: KeyPath, item: Any) -> Skill:
 
 def _waypoint(doc: YamlDoc, at: KeyPath, item: Any, final: bool = False) -> Waypoint:
     """A waypoint, or with `final` the `object_final` pose (no kind, no gripper)."""
-    from symbolctl.scene import parse_quaternion, parse_vector
+    from symbolctl.formats.scene import parse_quaternion, parse_vector
 
     keys = {"reference", "position", "orientation"} | (set() if final else {"kind", "gripper"})
     if not isinstance(item, dict) or set(item) - keys or {"reference", "position", "orientation"} - set(item):

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from symbolctl import so3
+from symbolctl.geometry import so3
 
 _SEP = "=" * 80 + "\n"
 _TIME = "int32 sec\nuint32 nanosec\n"

@@ -22,8 +22,8 @@ from hypothesis import strategies as st
 
 from symbolctl.config import load_config
 from symbolctl.errors import SymbolctlError
-from symbolctl.grounding import ground_log
-from symbolctl.trace import read_trace, write_trace
+from symbolctl.formats.trace import read_trace, write_trace
+from symbolctl.grounding.ground import ground_log
 
 ROOT = Path(__file__).resolve().parents[1]
 T0 = 1_700_000_000_000_000_000

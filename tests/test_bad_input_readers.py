@@ -23,15 +23,15 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from symbolctl import pddl
 from symbolctl.config import MAX_BINS, Config, load_config
 from symbolctl.errors import ConfigError, SymbolctlError
 from symbolctl.files import MAX_ALIAS_NODES, MAX_DEPTH, load_yaml
-from symbolctl.planning import TaskPlanner, read_plan
-from symbolctl.problem import initial_scene, load_goal
+from symbolctl.formats import pddl
+from symbolctl.planning.problem import initial_scene, load_goal
+from symbolctl.planning.waypoints import TaskPlanner, read_plan
 from symbolctl.replay import check_plan
 from symbolctl.skills import library_to_yaml, load_library
-from symbolctl.tuning import load_examples, tuning_report
+from symbolctl.tuning.report import load_examples, tuning_report
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs/machine_tending.yaml"
@@ -342,7 +342,7 @@ def test_rest_s_must_be_positive(tmp_path, cli, rest_s) -> None:
 
 
 def test_a_plan_never_holds_non_finite_numbers(tmp_path) -> None:
-    from symbolctl.planning import waypoint_plan
+    from symbolctl.planning.waypoints import waypoint_plan
 
     lib = load_library(LIBRARY)
     tp = TaskPlanner(lib, config())

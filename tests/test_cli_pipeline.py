@@ -53,7 +53,7 @@ def test_plan_validate_exits_1_on_an_invalid_plan_and_0_on_a_valid_one(tmp_path,
                                                                        monkeypatch) -> None:
     import dataclasses
 
-    from symbolctl.planner import Planner
+    from symbolctl.planning.fast_downward import Planner
 
     args = ["plan", scene_pose_1, "-l", LIBRARY, "-g", GOAL, "-c", CONFIG, "-o", tmp_path / "plan.yaml", "--validate"]
     code, out, err = cli(args)

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from symbolctl import cubochoric as cb
-from symbolctl import so3
+from symbolctl.geometry import so3
+from symbolctl.symbols import cubochoric as cb
 
 H = cb.HALF_EDGE
 

@@ -13,7 +13,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from symbolctl import so3
+from symbolctl.geometry import so3
 from symbolctl.sim import Simulator
 from symbolctl.sim.cell import default_cell_path
 from symbolctl.sim.record import START_NS

@@ -16,7 +16,9 @@ from test_pddl import (
     orient,
 )
 
-from symbolctl.diagnosis import (
+from symbolctl.errors import PlanningError
+from symbolctl.formats.pddl import Action, Domain
+from symbolctl.planning.diagnosis import (
     diagnose,
     ground_library,
     ground_task,
@@ -26,8 +28,6 @@ from symbolctl.diagnosis import (
     symbol_graph,
     unreachable_goals,
 )
-from symbolctl.errors import PlanningError
-from symbolctl.pddl import Action, Domain
 
 ORIENTATION = ("isInRelativeOrientation", "Gripper", "Workpiece")
 

@@ -21,8 +21,8 @@ from fixtures_mcap import (
 
 from symbolctl.config import load_config
 from symbolctl.errors import ConfigError, GroundingError, PoseLogError
-from symbolctl.grounding import DEFAULT_MIN_DWELL_S, ground_log, ground_poses, ground_scene
-from symbolctl.trace import read_trace, write_trace
+from symbolctl.formats.trace import read_trace, write_trace
+from symbolctl.grounding.ground import DEFAULT_MIN_DWELL_S, ground_log, ground_poses, ground_scene
 
 T0 = 1_700_000_000_000_000_000
 
@@ -221,8 +221,8 @@ def test_a_world_entity_below_the_tree_root(tmp_path, monkeypatch) -> None:
     pose in base_link's frame."""
     import fixtures_mcap
 
-    from symbolctl import so3
-    from symbolctl.symbols import relative_pose
+    from symbolctl.geometry import so3
+    from symbolctl.symbols.relations import relative_pose
 
     base = ((0.1, -0.2, 0.05), tuple(so3.from_axis_angle(np.array([0, 0, 1.0]), np.deg2rad(30)).tolist()))
     monkeypatch.setattr(fixtures_mcap, "BASE", base)

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from symbolctl import haar, so3
+from symbolctl.geometry import so3
+from symbolctl.symbols import haar
 
 
 def test_shape_ends_symmetry_and_monotonic():

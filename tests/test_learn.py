@@ -8,14 +8,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symbolctl import pddl, so3
 from symbolctl.config import load_config
 from symbolctl.errors import LearningError, TraceError
-from symbolctl.learn import learn_skill
-from symbolctl.segment import segment
-from symbolctl.skillgraph import skill_graph, to_dot
+from symbolctl.formats import pddl
+from symbolctl.formats.trace import Event, StateRecord, Trace, write_trace
+from symbolctl.geometry import so3
+from symbolctl.learning.learn import learn_skill
+from symbolctl.learning.segment import segment
+from symbolctl.planning.skillgraph import skill_graph, to_dot
 from symbolctl.skills import SkillLibrary, add_skill, library_to_yaml, load_library, save_library
-from symbolctl.trace import Event, StateRecord, Trace, write_trace
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = load_config(ROOT / "configs/machine_tending.yaml")
@@ -188,8 +189,8 @@ def test_library_merge_duplicate_replace_and_round_trip(tmp_path: Path) -> None:
 def test_domain_and_problem_pass_fast_downward_and_unified_planning(tmp_path: Path) -> None:
     from unified_planning.io import PDDLReader
 
-    from symbolctl.planner import Planner
-    from symbolctl.problem import build_problem
+    from symbolctl.planning.fast_downward import Planner
+    from symbolctl.planning.problem import build_problem
 
     lib = SkillLibrary("machine_tending", CONFIG.name, CONFIG.hash, ("WRF",))
     for src, dst in ((16, 37), (37, 39)):
@@ -285,7 +286,7 @@ def test_skill_graph_marks_the_symbols_that_cannot_reach_what_the_goal_needs() -
 
 
 def test_demonstrated_names_become_pddl_names() -> None:
-    from symbolctl.learn import pddl_name
+    from symbolctl.learning.learn import pddl_name
 
     assert pddl_name("reorient_p6_p1") == "reorient_p6_p1"
     assert pddl_name("pick up the box!") == "pick_up_the_box"

@@ -149,7 +149,7 @@ def test_evaluate_partition_refuses_to_plot_over_its_inputs(tmp_path, inputs, cl
 
 
 def test_learn_skill_refuses_to_write_over_its_inputs(tmp_path, inputs, cli) -> None:
-    from symbolctl.trace import write_trace
+    from symbolctl.formats.trace import write_trace
 
     trace = tmp_path / "demo.jsonl"
     write_trace(demo_trace([reorientation()]), trace)
@@ -217,7 +217,7 @@ def test_unwritable_outputs_are_one_line(tmp_path, cell_log, inputs, plan_file, 
         ["replay", plan_file, "-c", CONFIG, "--snapshots", a_file / "shots"],
     ]
     trace = tmp_path / "demo.jsonl"
-    from symbolctl.trace import write_trace
+    from symbolctl.formats.trace import write_trace
 
     write_trace(demo_trace([reorientation()]), trace)
     cases += [["learn-skill", trace, "-c", CONFIG, "-o", a_file],
@@ -290,8 +290,8 @@ def fail_writing(monkeypatch, name_prefix: str) -> None:
 def test_learn_skill_writes_the_library_all_or_nothing(failing, tmp_path, monkeypatch, cli) -> None:
     import numpy as np
 
-    from symbolctl import so3
-    from symbolctl.trace import write_trace
+    from symbolctl.formats.trace import write_trace
+    from symbolctl.geometry import so3
 
     trace = tmp_path / "demo.jsonl"
     write_trace(demo_trace([reorientation("r_16_37", 16, 37), reorientation("r_37_39", 37, 39)]), trace)
@@ -305,13 +305,13 @@ def test_learn_skill_writes_the_library_all_or_nothing(failing, tmp_path, monkey
     goal.write_text("goal:\n  - isInRelativeOrientation_39(Gripper, Workpiece)\n")
     graph = tmp_path / ("graph.png" if failing == "graph.png" else "graph.dot")
     if failing == "graph.png":
-        import symbolctl.skillgraph
+        import symbolctl.planning.skillgraph
 
         def broken(graph_obj, path):
             Path(path).write_bytes(b"\x89PNG half")
             raise RuntimeError("the renderer died")
 
-        monkeypatch.setattr(symbolctl.skillgraph, "plot_skill_graph", broken)
+        monkeypatch.setattr(symbolctl.planning.skillgraph, "plot_skill_graph", broken)
     else:
         fail_writing(monkeypatch, failing)
     before = snapshot(tmp_path)
@@ -416,8 +416,8 @@ def umask(request):
 
 def test_outputs_are_created_with_the_umask(umask, tmp_path, cell_log, scene, cli) -> None:
     """Every kind of output; the skill graph's PNG goes through the one matplotlib writer (plots.save_figure)."""
+    from symbolctl.formats.trace import write_trace
     from symbolctl.sim import TfRecorder
-    from symbolctl.trace import write_trace
 
     log, config = cell_log
     for fmt, name in (("jsonl", "t.jsonl"), ("mcap", "t.symbols.mcap")):
@@ -462,7 +462,7 @@ def test_plans_in_one_directory_keep_their_own_problem(tmp_path, scene, cli) -> 
 
 
 def test_plan_stores_the_library_relative_to_itself(plan_file, tmp_path, monkeypatch) -> None:
-    from symbolctl.planning import read_plan
+    from symbolctl.planning.waypoints import read_plan
     from symbolctl.skills import load_library
 
     stored = yaml.safe_load(plan_file.read_text())["library"]

@@ -11,7 +11,7 @@ import io
 import pytest
 
 from symbolctl.errors import ConfigError
-from symbolctl.pddl import (
+from symbolctl.formats.pddl import (
     Action,
     Domain,
     Problem,

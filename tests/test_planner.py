@@ -19,10 +19,16 @@ from test_pddl import (
     machine_tending,
 )
 
-from symbolctl.diagnosis import shortest_plan_length_bfs
 from symbolctl.errors import ConfigError, NoPlanError, PlanningError
-from symbolctl.pddl import Action, Domain, domain_pddl
-from symbolctl.planner import Planner, alias_names, alias_search_options, plan_with_unified_planning, validate_plan
+from symbolctl.formats.pddl import Action, Domain, domain_pddl
+from symbolctl.planning.diagnosis import shortest_plan_length_bfs
+from symbolctl.planning.fast_downward import (
+    Planner,
+    alias_names,
+    alias_search_options,
+    plan_with_unified_planning,
+    validate_plan,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 OBJECTS = ENTITIES + ("WRF",)  # the world frame is a domain constant: the planner leaves it out
@@ -86,7 +92,7 @@ def test_a_planner_is_reused_across_states_and_accepts_domain_text(domain, plann
 
 def test_planning_does_not_import_unified_planning():
     code = ("import sys; sys.path.insert(0, 'tests'); from test_pddl import *;"
-            "from symbolctl.planner import Planner;"
+            "from symbolctl.planning.fast_downward import Planner;"
             "r = Planner(machine_tending()).plan(ENTITIES, initial_state(3), GOAL);"
             "assert r.length == 5;"
             "assert not [m for m in sys.modules if m.startswith('unified_planning')], 'imported'")

@@ -20,8 +20,8 @@ from fixtures_mcap import (
 )
 
 from symbolctl.errors import GroundingError, PoseLogError
-from symbolctl.poselog import PoseLogReader, pose_topic_frame
-from symbolctl.so3 import quaternion_norms
+from symbolctl.geometry.so3 import quaternion_norms
+from symbolctl.logs.reader import PoseLogReader, pose_topic_frame
 
 T0 = 1_700_000_000_000_000_000
 

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from symbolctl import pddl
 from symbolctl.config import load_config
 from symbolctl.errors import ConfigError, NoPlanError
-from symbolctl.problem import build_problem, load_goal, parse_atom
+from symbolctl.formats import pddl
+from symbolctl.planning.problem import build_problem, load_goal, parse_atom
 from symbolctl.skills import load_library
 
 ROOT = Path(__file__).resolve().parents[1]

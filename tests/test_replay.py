@@ -12,17 +12,17 @@ from pathlib import Path
 
 import pytest
 
-from symbolctl import pddl
 from symbolctl.cli import main
 from symbolctl.config import load_config
-from symbolctl.diagnosis import shortest_plan_length_bfs
-from symbolctl.grounding import ground_log, ground_scene
-from symbolctl.learn import learn_skill
-from symbolctl.planner import validate_plan
-from symbolctl.planning import TaskPlanner, read_plan, waypoint_plan, write_plan
-from symbolctl.problem import load_goal
+from symbolctl.formats import pddl
+from symbolctl.grounding.ground import ground_log, ground_scene
+from symbolctl.learning.learn import learn_skill
+from symbolctl.learning.segment import segment
+from symbolctl.planning.diagnosis import shortest_plan_length_bfs
+from symbolctl.planning.fast_downward import validate_plan
+from symbolctl.planning.problem import load_goal
+from symbolctl.planning.waypoints import TaskPlanner, read_plan, waypoint_plan, write_plan
 from symbolctl.replay import Perturbation, observed_scene, replay, set_up_scene
-from symbolctl.segment import segment
 from symbolctl.sim import Simulator, TfRecorder
 from symbolctl.sim.cell import default_cell_path
 from symbolctl.skills import SkillLibrary, add_skill, save_library
@@ -161,7 +161,7 @@ def test_an_unreachable_waypoint_fails_the_step_and_the_run_gives_up_cleanly(pla
 
 
 def test_plan_from_a_recorded_run_at_a_time(planner, tmp_path) -> None:
-    from symbolctl.problem import initial_scene
+    from symbolctl.planning.problem import initial_scene
 
     sim, state = start("Pose 2")
     result = planner.plan(state, GOAL)

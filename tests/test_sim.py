@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symbolctl import so3
 from symbolctl.errors import ConfigError, ReplayError
+from symbolctl.geometry import so3
 from symbolctl.sim import NoGLBackendError, Simulator, render  # before any other mujoco import: it sets MUJOCO_GL
 from symbolctl.sim.cell import default_cell_path, default_robot_path, rest_height
 

@@ -7,9 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from symbolctl import so3, symbols
 from symbolctl.config import Relation
-from symbolctl.partitions import PARTITIONS, stretched_adjusted_boundaries
+from symbolctl.geometry import so3
+from symbolctl.symbols import relations as symbols
+from symbolctl.symbols.partitions import PARTITIONS, stretched_adjusted_boundaries
 
 
 def rot(axis: int, degrees: float) -> np.ndarray:
@@ -169,8 +170,8 @@ def test_planner_path_imports_neither_numba_nor_unified_planning() -> None:
 
     code = ("import sys\n"
             "from symbolctl.config import load_config\n"
-            "from symbolctl.grounding import ground_scene\n"
-            "from symbolctl.planning import TaskPlanner\n"
+            "from symbolctl.grounding.ground import ground_scene\n"
+            "from symbolctl.planning.waypoints import TaskPlanner\n"
             "import symbolctl.cli\n"
             "c = load_config('configs/machine_tending.yaml')\n"
             "ground_scene({'Gripper': ((0.4, -0.3, 0.45), (1, 0, 0, 0)),"

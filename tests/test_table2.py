@@ -38,9 +38,9 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from symbolctl import uniformity as U
-from symbolctl.partitions import PARTITIONS
-from symbolctl.symbols import orientation_symbol
+from symbolctl.symbols.partitions import PARTITIONS
+from symbolctl.symbols.relations import orientation_symbol
+from symbolctl.tuning import uniformity as U
 
 PI = np.pi
 NODES = 8

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from fixtures_mcap import world_pose_reference, write_cell_log
 
-from symbolctl import so3
 from symbolctl.errors import GroundingError
-from symbolctl.poselog import PoseLogReader, Transforms
-from symbolctl.tftree import BrokenChain, TransformTree, slerp
+from symbolctl.geometry import so3
+from symbolctl.grounding.tftree import BrokenChain, TransformTree, slerp
+from symbolctl.logs.reader import PoseLogReader, Transforms
 
 T0 = 1_700_000_000_000_000_000
 
@@ -109,7 +109,7 @@ def _deep_chain(depth: int) -> tuple[TransformTree, list[int]]:
 
 
 def test_a_chain_as_deep_as_the_limit_composes_without_recursion() -> None:
-    from symbolctl.tftree import MAX_CHAIN_DEPTH
+    from symbolctl.grounding.tftree import MAX_CHAIN_DEPTH
     tree, chain = _deep_chain(MAX_CHAIN_DEPTH)  # deeper than Python's default recursion limit
     assert len(chain) == MAX_CHAIN_DEPTH
     poses = tree.world_poses({MAX_CHAIN_DEPTH: chain, 4: chain[-4:]}, np.array([0, 5]))
@@ -120,7 +120,7 @@ def test_a_chain_as_deep_as_the_limit_composes_without_recursion() -> None:
 
 
 def test_a_chain_deeper_than_the_limit_is_an_error() -> None:
-    from symbolctl.tftree import MAX_CHAIN_DEPTH
+    from symbolctl.grounding.tftree import MAX_CHAIN_DEPTH
     with pytest.raises(GroundingError, match=r"the chain of transforms from frame 'f1001' to the root 'world' is "
                                              r"more than 1,000 frames deep \(the limit\)"):
         _deep_chain(MAX_CHAIN_DEPTH + 1)

@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 
 from symbolctl.config import load_config
 from symbolctl.errors import TraceError
-from symbolctl.grounding import ground_log
-from symbolctl.trace import ChangeRecord, Event, StateRecord, Trace, read_trace, write_trace
+from symbolctl.formats.trace import ChangeRecord, Event, StateRecord, Trace, read_trace, write_trace
+from symbolctl.grounding.ground import ground_log
 
 A = ("isInRelativePosition_1", "World", "Door")
 B = ("isInRelativeOrientation_62", "Gripper", "Workpiece")

@@ -8,7 +8,7 @@ import pytest
 
 from symbolctl.config import load_config
 from symbolctl.errors import ConfigError
-from symbolctl.tuning import load_examples, tuning_report
+from symbolctl.tuning.report import load_examples, tuning_report
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -9,11 +9,12 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from symbolctl import _uniformity_kernel as kernel
-from symbolctl import cubochoric, so3
-from symbolctl import uniformity as U
-from symbolctl.partitions import PARTITIONS
-from symbolctl.symbols import orientation_symbol
+from symbolctl.geometry import so3
+from symbolctl.symbols import _uniformity_kernel as kernel
+from symbolctl.symbols import cubochoric
+from symbolctl.symbols.partitions import PARTITIONS
+from symbolctl.symbols.relations import orientation_symbol
+from symbolctl.tuning import uniformity as U
 
 KEY = kernel.seed_key(0)
 
@@ -141,6 +142,6 @@ def test_plot_writes_a_png_atomically(tmp_path):
 
 
 def test_numba_stays_off_the_planner_path():
-    code = ("import sys, symbolctl.symbols, symbolctl.uniformity, symbolctl.cubochoric, symbolctl.haar; "
-            "assert 'numba' not in sys.modules, 'numba imported'")
+    code = ("import sys, symbolctl.symbols.relations, symbolctl.tuning.uniformity, symbolctl.symbols.cubochoric, "
+            "symbolctl.symbols.haar; assert 'numba' not in sys.modules, 'numba imported'")
     subprocess.run([sys.executable, "-c", code], check=True)

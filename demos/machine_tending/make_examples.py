@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
-from symbolctl import so3
 from symbolctl.files import dump_yaml, load_yaml, write_atomic
+from symbolctl.geometry import so3
 from symbolctl.sim.cell import default_cell_path
 
 HERE = Path(__file__).resolve().parent

@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from symbolctl import so3
 from symbolctl.errors import SymbolctlError
+from symbolctl.geometry import so3
 from symbolctl.sim import Simulator, TfRecorder
 from symbolctl.sim.cell import Cell, default_cell_path, rest_height
 

@@ -29,10 +29,10 @@ sys.path.insert(0, str(HERE))
 import record_demos  # noqa: E402
 
 from symbolctl.config import load_config  # noqa: E402
-from symbolctl.diagnosis import shortest_plan_length_bfs  # noqa: E402
 from symbolctl.files import dump_yaml, write_atomic  # noqa: E402
-from symbolctl.planning import TaskPlanner  # noqa: E402
-from symbolctl.problem import load_goal  # noqa: E402
+from symbolctl.planning.diagnosis import shortest_plan_length_bfs  # noqa: E402
+from symbolctl.planning.problem import load_goal  # noqa: E402
+from symbolctl.planning.waypoints import TaskPlanner  # noqa: E402
 from symbolctl.replay import observed_scene  # noqa: E402
 from symbolctl.sim import Simulator  # noqa: E402
 from symbolctl.sim.cell import default_cell_path  # noqa: E402
@@ -135,7 +135,7 @@ def main() -> int:
         scene = scene_file(out / "scenes" / f"pose_{i}.yaml", pose, seed=i)
         plan_path = out / "plans" / f"pose_{i}.yaml"
         _, summary = plan(scene, library, plan_path)
-        from symbolctl.problem import initial_scene
+        from symbolctl.planning.problem import initial_scene
 
         state, _ = initial_scene(scene, config)
         problem = planner.problem(state, goal)
@@ -164,7 +164,7 @@ def main() -> int:
         + (f"; {perturbed['snapshot_note']}" if perturbed.get("snapshot_note") else
            f"; {len(perturbed['snapshots'])} snapshots in {(out / 'snapshots').relative_to(ROOT)}"))
     proc = symbolctl("ground", run, "--config", CONFIG, "-o", out / "runs/perturbed.jsonl", "--json")
-    from symbolctl.trace import read_trace
+    from symbolctl.formats.trace import read_trace
 
     final = read_trace(out / "runs/perturbed.jsonl").states()[-1][1]
     say(f"   the recorded run, grounded again, ends in the goal state: {goal <= final}")

@@ -21,9 +21,9 @@ import mujoco
 import numpy as np
 from scipy.spatial import ConvexHull, HalfspaceIntersection
 
-from symbolctl import so3
 from symbolctl.errors import ConfigError
 from symbolctl.files import YamlDoc, load_yaml
+from symbolctl.geometry import so3
 
 DEFAULT_ROBOT = "a0509.xml"
 DEFAULT_CELL = "cell.yaml"  # the machine-tending cell, shipped as package data beside the arm

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from symbolctl import so3
+from symbolctl.geometry import so3
 
 POSITION_TOLERANCE = 1e-3          # m: a waypoint farther than this is not reached
 ANGLE_TOLERANCE = np.deg2rad(0.5)  # rad

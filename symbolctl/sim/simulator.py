@@ -23,8 +23,8 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from symbolctl import so3
 from symbolctl.errors import ReplayError
+from symbolctl.geometry import so3
 from symbolctl.sim.cell import Cell, CellModel, Pose, build_model, load_cell, rest_height
 from symbolctl.sim.ik import ArmIk, IkResult
 from symbolctl.sim.record import TfRecorder, Transform

@@ -1,6 +1,6 @@
 """Fused numba kernel for the Table 2 protocol: sample Haar rotations, map, bin, count.
 
-Imported only by `symbolctl.uniformity` (lazily), never on the planner's path: importing numba
+Imported only by `symbolctl.tuning.uniformity` (lazily), never on the planner's path: importing numba
 costs ~0.5 s.
 
 Sampling. Sample i of a run is a pure function of (seed, i). Its uniforms come from a
@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from symbolctl.cubochoric import PREF_INV, SC, SERIES_BELOW, SQRT2, SQRT2_PLUS_1, SQRT_PI_6, TWELVE_PI
+from symbolctl.symbols.cubochoric import PREF_INV, SC, SERIES_BELOW, SQRT2, SQRT2_PLUS_1, SQRT_PI_6, TWELVE_PI
 
 ROTATION_VECTOR, STRETCHED, CUBOCHORIC = 0, 1, 2
 """Map kinds: v itself (sphere-grid), c = stretch(v), and the cubochoric cube."""

@@ -30,12 +30,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from symbolctl import pddl, so3, symbols
 from symbolctl.config import Config
 from symbolctl.errors import LearningError
-from symbolctl.segment import Segment
+from symbolctl.formats import pddl
+from symbolctl.formats.trace import Pose, State
+from symbolctl.geometry import so3
+from symbolctl.learning.segment import Segment
 from symbolctl.skills import Skill, Waypoint
-from symbolctl.trace import Pose, State
+from symbolctl.symbols import relations as symbols
 
 GRIPPER_TYPE = "Gripper"
 _GRIPPER_COMMAND = {"grasp": "close", "release": "open", "waypoint": None}

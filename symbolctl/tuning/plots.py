@@ -7,11 +7,11 @@ from typing import Any
 
 import numpy as np
 
-from symbolctl import symbols
 from symbolctl.config import Config
 from symbolctl.files import atomic_path
-from symbolctl.partitions import get_partition
-from symbolctl.tuning import example_relative_pose
+from symbolctl.symbols import relations as symbols
+from symbolctl.symbols.partitions import get_partition
+from symbolctl.tuning.report import example_relative_pose
 
 _PAIRS = ((0, 1), (0, 2), (1, 2))
 _AXES = "xyz"

@@ -7,8 +7,8 @@ the only process started per plan is the `downward` search binary, in a temporar
 writes `sas_plan` into its working directory).
 
 Two translators: `"fast-downward"` (the real one, the default) and `"direct"`, which writes the SAS
-file straight from our own delete-relaxed grounding (`symbolctl.diagnosis.ground_task`) with one
-binary variable per atom. The direct one only handles the untyped STRIPS subset `symbolctl.pddl`
+file straight from our own delete-relaxed grounding (`symbolctl.planning.diagnosis.ground_task`) with one
+binary variable per atom. The direct one only handles the untyped STRIPS subset `symbolctl.formats.pddl`
 writes, skips invariant synthesis (so heuristics see binary rather than multi-valued variables)
 and is compared against the real translator in the tests.
 
@@ -38,9 +38,8 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from symbolctl.diagnosis import ground_task, unreachable_goals
 from symbolctl.errors import ConfigError, NoPlanError, PlanningError
-from symbolctl.pddl import (
+from symbolctl.formats.pddl import (
     Atom,
     Domain,
     Problem,
@@ -51,6 +50,7 @@ from symbolctl.pddl import (
     problem_pddl,
     sorted_atoms,
 )
+from symbolctl.planning.diagnosis import ground_task, unreachable_goals
 
 DEFAULT_SEARCH = "astar(lmcut())"
 DEFAULT_ALIAS = "seq-opt-lmcut"
@@ -330,7 +330,7 @@ class Planner:
     """Fast Downward over one domain, built once and called per initial state.
 
     Args:
-        domain: the domain, or its PDDL text (the subset `symbolctl.pddl` writes).
+        domain: the domain, or its PDDL text (the subset `symbolctl.formats.pddl` writes).
         alias: a Fast Downward driver alias, e.g. `seq-opt-lmcut` (the default), `lama-first`.
         search: a raw `--search` string, e.g. `astar(blind())`; exclusive with `alias`.
         translator: `fast-downward` (default) or `direct` (see the module docstring).

@@ -75,13 +75,13 @@ def evaluate_partition_command(
     boundary and to the 180 deg flip, and the suggested bin count. Exit 1 on a tuning error.
     With --uniformity: the paper's Table 2 (std of activation counts; lower is more uniform).
     """
-    from symbolctl import display
+    from symbolctl.cli import display
     from symbolctl.files import check_outputs
 
     check_outputs([plot], [config, examples])
     if uniformity:
-        from symbolctl.partitions import PARTITIONS, get_partition
-        from symbolctl.uniformity import evaluate_uniformity
+        from symbolctl.symbols.partitions import PARTITIONS, get_partition
+        from symbolctl.tuning.uniformity import evaluate_uniformity
 
         names = partition or list(PARTITIONS)
         for name in names:
@@ -96,7 +96,7 @@ def evaluate_partition_command(
             except ValueError as exc:  # e.g. more bins than the histograms can hold
                 raise typer.BadParameter(str(exc), param_hint="--bins/--samples") from None
         if plot is not None:
-            from symbolctl.uniformity import plot_uniformity
+            from symbolctl.tuning.uniformity import plot_uniformity
 
             plot_uniformity(results, plot)
         if as_json:
@@ -108,7 +108,7 @@ def evaluate_partition_command(
     if config is None:
         raise typer.BadParameter("give a CONFIG file, or --uniformity", param_hint="CONFIG")
     from symbolctl.config import load_config
-    from symbolctl.tuning import load_examples, tuning_report
+    from symbolctl.tuning.report import load_examples, tuning_report
 
     cfg = load_config(config)
     example_list = load_examples(examples, cfg) if examples is not None else []
@@ -116,7 +116,7 @@ def evaluate_partition_command(
     if plot is not None:
         if not example_list:
             raise typer.BadParameter("--plot needs --examples", param_hint="--plot")
-        from symbolctl.plots import plot_tuning
+        from symbolctl.tuning.plots import plot_tuning
 
         plot_tuning(cfg, example_list, plot)
     if as_json:
@@ -164,15 +164,16 @@ def ground_command(
     symbolic state are kept once they persist --min-dwell seconds, with the demonstration events
     and every entity's world pose at each event. Writes the trace atomically; prints a summary.
     """
-    from symbolctl import display, grounding
+    from symbolctl.cli import display
     from symbolctl.files import check_outputs
-    from symbolctl.trace import write_trace
+    from symbolctl.formats.trace import write_trace
+    from symbolctl.grounding import ground as grounding
 
     cfg = _load_config(config)
     if fmt not in ("jsonl", "mcap"):
         raise typer.BadParameter(f"unknown format {fmt!r}; jsonl or mcap", param_hint="--format")
     if len(inputs) == 1 and inputs[0].suffix.lower() in (".yaml", ".yml"):
-        from symbolctl.problem import type_atoms
+        from symbolctl.planning.problem import type_atoms
 
         state = grounding.ground_scene(inputs[0], cfg)
         atoms = sorted(state | type_atoms(cfg))
@@ -228,8 +229,9 @@ def _load_config(path: Path):
 
 def _read_traces(paths: list[Path], config) -> list:
     """Traces from .jsonl files, or grounded on the fly from .mcap logs, all made with `config`."""
-    from symbolctl import grounding, trace
-    from symbolctl.problem import check_trace_config
+    from symbolctl.formats import trace
+    from symbolctl.grounding import ground as grounding
+    from symbolctl.planning.problem import check_trace_config
 
     traces = []
     for path in paths:
@@ -246,7 +248,7 @@ def _example_labels(config, examples_path: Path | None, relation) -> dict[str, s
     """predicate name → example names, for the relation's symbols (to label graph nodes)."""
     if examples_path is None:
         return {}
-    from symbolctl.tuning import evaluate_relation, load_examples
+    from symbolctl.tuning.report import evaluate_relation, load_examples
 
     mine = [e for e in load_examples(examples_path, config) if e.relation == (relation.reference, relation.target)]
     report = evaluate_relation(relation, mine, config.orientation_partition, 0.0, 0.0)
@@ -291,11 +293,12 @@ def learn_skill_command(
     symbolic states at its start and stop (the paper's Fig. 8), and waypoints stored relative to
     the entity they depend on. Writes DIR/skills.yaml and DIR/domain.pddl; nothing on an error.
     """
-    from symbolctl import display, pddl
+    from symbolctl.cli import display
     from symbolctl.errors import ConfigError, LearningError
     from symbolctl.files import check_outputs
-    from symbolctl.learn import learn_skill
-    from symbolctl.segment import segment
+    from symbolctl.formats import pddl
+    from symbolctl.learning.learn import learn_skill
+    from symbolctl.learning.segment import segment
     from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE, SkillLibrary, add_skill, load_library, save_library
 
     if (problem_scene is None) != (goal is None):
@@ -330,13 +333,13 @@ def learn_skill_command(
     pddl.domain_pddl(domain)  # validates before anything is written
     problem_text = None
     if problem_scene is not None and goal is not None:
-        from symbolctl.problem import build_problem, initial_scene, load_goal
+        from symbolctl.planning.problem import build_problem, initial_scene, load_goal
 
         state, _ = initial_scene(problem_scene, cfg)
         problem_text = pddl.problem_pddl(build_problem(domain, cfg, state, load_goal(goal, cfg)), domain)
     graph_obj = None
     if graph is not None:
-        from symbolctl.skillgraph import default_relation, find_relation, skill_graph
+        from symbolctl.planning.skillgraph import default_relation, find_relation, skill_graph
 
         if graph.suffix.lower() not in (".png", ".dot"):
             raise typer.BadParameter("the graph is FILE.png or FILE.dot", param_hint="--graph")
@@ -346,7 +349,7 @@ def learn_skill_command(
     if problem_path is not None and problem_text is not None:
         also[problem_path] = problem_text
     if graph_obj is not None and graph is not None:
-        from symbolctl.skillgraph import plot_skill_graph, to_dot
+        from symbolctl.planning.skillgraph import plot_skill_graph, to_dot
 
         drawn = graph_obj
         also[graph] = to_dot(drawn) if graph.suffix.lower() == ".dot" else (lambda tmp: plot_skill_graph(drawn, tmp))
@@ -415,11 +418,11 @@ def plan_command(
     import time
 
     t_start = time.perf_counter()
-    from symbolctl import pddl
     from symbolctl.errors import NoPlanError
     from symbolctl.files import check_outputs
-    from symbolctl.planning import TaskPlanner, problem_path_of, waypoint_plan, write_plan
-    from symbolctl.problem import initial_scene, load_goal
+    from symbolctl.formats import pddl
+    from symbolctl.planning.problem import initial_scene, load_goal
+    from symbolctl.planning.waypoints import TaskPlanner, problem_path_of, waypoint_plan, write_plan
     from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE, load_library
 
     problem_path = problem_path_of(output)
@@ -438,8 +441,8 @@ def plan_command(
         if engine is not None:
             if not engine.startswith("up:"):
                 raise typer.BadParameter("--engine takes up:NAME, e.g. up:pyperplan", param_hint="--engine")
-            from symbolctl.planner import plan_with_unified_planning
-            from symbolctl.planning import respell
+            from symbolctl.planning.fast_downward import plan_with_unified_planning
+            from symbolctl.planning.waypoints import respell
 
             result = plan_with_unified_planning(planner.planner.domain_text, problem_text, engine[3:],
                                                 timeout=search_time_limit)
@@ -457,7 +460,7 @@ def plan_command(
         raise typer.Exit(NoPlanError.exit_code) from None
     validation = None
     if validate:
-        from symbolctl.planner import validate_plan
+        from symbolctl.planning.fast_downward import validate_plan
 
         ok, reason = validate_plan(planner.planner.domain_text, problem_text, result.actions)
         validation = {"valid": ok, "reason": reason}
@@ -471,7 +474,7 @@ def plan_command(
     if as_json:
         print_json(summary)
     else:
-        from symbolctl import display
+        from symbolctl.cli import display
 
         out = display.console()
         for i, action in enumerate(document["actions"], 1):
@@ -516,9 +519,9 @@ def replay_command(
     """
     import dataclasses
 
-    from symbolctl import display
+    from symbolctl.cli import display
     from symbolctl.files import check_outputs
-    from symbolctl.planning import TaskPlanner, read_plan
+    from symbolctl.planning.waypoints import TaskPlanner, read_plan
     from symbolctl.replay import Perturbation, check_plan, replay, set_up_scene
     from symbolctl.sim import Simulator, TfRecorder
     from symbolctl.sim.cell import default_cell_path

@@ -16,7 +16,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from symbolctl.errors import PlanningError
-from symbolctl.pddl import Atom, Domain, format_fact, ground_action, natural_key, sorted_atoms
+from symbolctl.formats.pddl import Atom, Domain, format_fact, ground_action, natural_key, sorted_atoms
 
 _FAMILY = re.compile(r"(.+)_(\d+)\Z")
 

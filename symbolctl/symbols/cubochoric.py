@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from symbolctl import so3
+from symbolctl.geometry import so3
 
 PI = np.pi
 HALF_EDGE = float(PI ** (2 / 3) / 2)

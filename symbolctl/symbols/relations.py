@@ -2,7 +2,7 @@
 
 A symbol is a flat bin index `(ix·n + iy)·n + iz` (0-based) of a 3-D partition; −1 means the
 symbol is inactive. Positions are binned equally over [−ρ, ρ] and only inside that cube;
-orientations through a named partition (`symbolctl.partitions`), and for a relation only when its
+orientations through a named partition (`symbolctl.symbols.partitions`), and for a relation only when its
 position symbol is active. A coordinate on a boundary goes to the upper bin
 (`searchsorted(interior_boundaries, value, side="right")`).
 """
@@ -14,12 +14,12 @@ from functools import lru_cache
 
 import numpy as np
 
-from symbolctl import so3
 from symbolctl.config import Relation
-from symbolctl.partitions import get_partition
+from symbolctl.geometry import so3
+from symbolctl.symbols.partitions import get_partition
 
 INACTIVE = -1
-_KERNEL_MIN_BATCH = 4096  # symbolctl._relation_kernel.MIN_BATCH (not imported: it imports numba)
+_KERNEL_MIN_BATCH = 4096  # symbolctl.symbols._relation_kernel.MIN_BATCH (not imported: it imports numba)
 
 
 def position_predicate(k: int) -> str:
@@ -103,7 +103,7 @@ def relation_symbols(relation: Relation, p_ref: np.ndarray, q_ref: np.ndarray, p
     """
     p_ref = np.asarray(p_ref, dtype=np.float64).reshape(-1, 3)
     if len(p_ref) >= _KERNEL_MIN_BATCH:
-        from symbolctl import _relation_kernel
+        from symbolctl.symbols import _relation_kernel
 
         pos, ori = _relation_kernel.relation_symbols(
             p_ref, np.asarray(q_ref).reshape(-1, 4), np.asarray(p_target).reshape(-1, 3),

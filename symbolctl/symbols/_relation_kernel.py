@@ -15,7 +15,7 @@ from functools import lru_cache
 import numba as nb
 import numpy as np
 
-from symbolctl._uniformity_kernel import KIND_OF_PARTITION, _bin, _symbol, binning
+from symbolctl.symbols._uniformity_kernel import KIND_OF_PARTITION, _bin, _symbol, binning
 
 MIN_BATCH = 4096
 

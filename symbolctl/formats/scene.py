@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from symbolctl import so3
 from symbolctl.config import Config
 from symbolctl.files import KeyPath, YamlDoc
+from symbolctl.geometry import so3
 
 Pose = tuple[np.ndarray, np.ndarray]
 Scene = dict[str, Pose]

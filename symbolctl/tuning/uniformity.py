@@ -5,7 +5,7 @@ For each named orientation partition, `samples` Haar-uniform rotations are binne
 empty symbols counted (the paper: 10^8 rotations, 10^6 symbols, mean 100). A perfectly even
 partition still shows multinomial noise, `√(mean·(1 − 1/bins³)) ≈ √mean`: the Poisson floor.
 
-The counting runs in a fused numba kernel (`symbolctl._uniformity_kernel`, imported on first
+The counting runs in a fused numba kernel (`symbolctl.symbols._uniformity_kernel`, imported on first
 use), chunk by chunk, so memory stays at a few histograms whatever `samples` is. Sample i of a
 run depends only on (seed, i), so the counts are the same for any chunk size and thread count,
 and every partition of a run sees the same rotations.
@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from symbolctl.partitions import get_partition
+from symbolctl.symbols.partitions import get_partition
 
 DEFAULT_CHUNK = 1 << 22
 """Samples per kernel call: ~0.2 s of work, so progress moves and Ctrl-C is honoured."""
@@ -34,7 +34,7 @@ class UniformityResult:
     """One row of Table 2.
 
     Attributes:
-        partition: partition name (`symbolctl.partitions.PARTITIONS`).
+        partition: partition name (`symbolctl.symbols.partitions.PARTITIONS`).
         bins: bins per axis; the partition has bins³ symbols.
         samples: number of Haar-random rotations.
         seed: the sampling seed (same seed, same rotations).
@@ -104,7 +104,7 @@ def activation_counts(partition: str, bins: int = 100, samples: int = 10**8, see
     """
     import numba
 
-    from symbolctl import _uniformity_kernel as kernel
+    from symbolctl.symbols import _uniformity_kernel as kernel
 
     part = get_partition(partition)
     _check(bins, samples)
@@ -124,7 +124,7 @@ def activation_counts(partition: str, bins: int = 100, samples: int = 10**8, see
     for start in range(0, samples, chunk):
         count = min(chunk, samples - start)
         if kind is None:
-            from symbolctl.symbols import orientation_symbol
+            from symbolctl.symbols.relations import orientation_symbol
 
             q = kernel.haar_quaternions(key, start, count)
             totals += np.bincount(orientation_symbol(q, bins, partition), minlength=n_symbols)
@@ -204,7 +204,7 @@ def plot_uniformity(results: Sequence[UniformityResult], path: str | os.PathLike
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from symbolctl.plots import save_figure
+    from symbolctl.tuning.plots import save_figure
 
     fig, axes = plt.subplots(len(results), 1, figsize=(9, 2.6 * len(results)), squeeze=False)
     for ax, r in zip(axes[:, 0], results):

@@ -33,17 +33,17 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from symbolctl import tftree
 from symbolctl.config import Config, Entity
 from symbolctl.errors import GroundingError
 from symbolctl.files import load_yaml
-from symbolctl.scene import parse_scene
-from symbolctl.so3 import quaternion_norms
-from symbolctl.symbols import relation_atoms, relation_symbols, relative_pose
-from symbolctl.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, Pose, State, StateRecord, Trace
+from symbolctl.formats.scene import parse_scene
+from symbolctl.formats.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, Pose, State, StateRecord, Trace
+from symbolctl.geometry.so3 import quaternion_norms
+from symbolctl.grounding import tftree
+from symbolctl.symbols.relations import relation_atoms, relation_symbols, relative_pose
 
 if TYPE_CHECKING:
-    from symbolctl.poselog import RawEvent
+    from symbolctl.logs.reader import RawEvent
 
 DEFAULT_MIN_DWELL_S = 0.15
 # Transforms may be logged out of stamp order (a camera estimate is logged after later arm states);
@@ -144,7 +144,7 @@ def _pose_arrays(config: Config, positions: Mapping[str, Any], quaternions: Mapp
 
 
 def load_scene(path: str | os.PathLike[str], config: Config) -> dict[str, Pose]:
-    """Read a scene YAML (`symbolctl.scene`) that has a pose for every entity the relations use."""
+    """Read a scene YAML (`symbolctl.formats.scene`) that has a pose for every entity the relations use."""
     doc = load_yaml(path)
     scene = parse_scene(doc, (), doc.data, config)
     needed = {r.reference for r in config.relations} | {r.target for r in config.relations}
@@ -207,7 +207,7 @@ def ground_log(paths: Sequence[str | os.PathLike[str]], config: Config, *, topic
                events_topic: str | None = "/demo/events", skip_bad: bool = False, recover: bool = False,
                pose_frames: Mapping[str, str] | None = None,
                progress: Callable[[int, int], None] | None = None) -> Trace:
-    """Ground MCAP pose logs into a trace (see the module docstring and `symbolctl.trace`).
+    """Ground MCAP pose logs into a trace (see the module docstring and `symbolctl.formats.trace`).
 
     Args:
         paths: MCAP files of one recording, in order.
@@ -265,7 +265,7 @@ class _LogGrounding:
         self.config = config
         self.opts = opts
         # The log reader is imported here: grounding a scene (the planner's path) needs none of it.
-        from symbolctl.poselog import PoseLogReader
+        from symbolctl.logs.reader import PoseLogReader
 
         self.reader = PoseLogReader(self.paths, topics=opts["topics"], events_topic=opts["events_topic"],
                                     recover=opts["recover"], skip_bad=opts["skip_bad"],

@@ -13,8 +13,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from symbolctl import cubochoric, so3
-from symbolctl.haar import haar_percentile_boundaries
+from symbolctl.geometry import so3
+from symbolctl.symbols import cubochoric
+from symbolctl.symbols.haar import haar_percentile_boundaries
 
 
 @dataclass(frozen=True)

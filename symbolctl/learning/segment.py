@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from symbolctl.errors import TraceError
-from symbolctl.trace import Event, Pose, State, Trace
+from symbolctl.formats.trace import Event, Pose, State, Trace
 
 WAYPOINT_EVENTS = ("waypoint", "grasp", "release")
 

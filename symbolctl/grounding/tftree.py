@@ -21,11 +21,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from symbolctl import so3
 from symbolctl.errors import GroundingError
+from symbolctl.geometry import so3
 
 if TYPE_CHECKING:  # the reader is not needed to hold transforms (the planner's path grounds scenes)
-    from symbolctl.poselog import Transforms
+    from symbolctl.logs.reader import Transforms
 
 MAX_CHAIN_DEPTH = 1000
 

@@ -14,10 +14,10 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 
-from symbolctl import pddl
 from symbolctl.config import Config, Relation
-from symbolctl.diagnosis import closure
 from symbolctl.errors import ConfigError
+from symbolctl.formats import pddl
+from symbolctl.planning.diagnosis import closure
 from symbolctl.skills import SkillLibrary
 
 _PREFIX = {"orientation": "isInRelativeOrientation_", "position": "isInRelativePosition_"}
@@ -139,7 +139,7 @@ def plot_skill_graph(graph: SkillGraph, path: str | os.PathLike[str]) -> None:
     """A PNG of the graph: nodes on a circle, coloured by connected part, arcs labelled by skill."""
     import math
 
-    from symbolctl.plots import _pyplot, save_figure
+    from symbolctl.tuning.plots import _pyplot, save_figure
 
     plt = _pyplot()
     n = max(len(graph.nodes), 1)

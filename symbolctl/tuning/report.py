@@ -29,12 +29,13 @@ from typing import Any
 
 import numpy as np
 
-from symbolctl import so3, symbols
 from symbolctl.config import Config, Relation
 from symbolctl.errors import ConfigError
 from symbolctl.files import load_yaml
-from symbolctl.partitions import get_partition
-from symbolctl.scene import Scene, parse_scene
+from symbolctl.formats.scene import Scene, parse_scene
+from symbolctl.geometry import so3
+from symbolctl.symbols import relations as symbols
+from symbolctl.symbols.partitions import get_partition
 
 EXAMPLES_VERSION = 1
 MAX_SWEEP_BINS = 12

@@ -26,11 +26,12 @@ import os
 import re
 from collections.abc import Iterable
 
-from symbolctl import pddl, symbols
 from symbolctl.config import Config
 from symbolctl.errors import ConfigError, TraceError
 from symbolctl.files import load_yaml
-from symbolctl.scene import Scene, parse_scene
+from symbolctl.formats import pddl
+from symbolctl.formats.scene import Scene, parse_scene
+from symbolctl.symbols import relations as symbols
 
 _ATOM = re.compile(r"^\s*([A-Za-z][A-Za-z0-9_\-]*)\s*\(\s*([^()]*)\)\s*$")
 
@@ -149,7 +150,8 @@ def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | No
     """
     from pathlib import Path
 
-    from symbolctl import grounding, trace
+    from symbolctl.formats import trace
+    from symbolctl.grounding import ground as grounding
 
     path = Path(path)
     if at_s is not None and not (math.isfinite(at_s) and at_s >= 0):

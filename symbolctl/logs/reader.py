@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 
 from symbolctl.errors import GroundingError, PoseLogError
-from symbolctl.so3 import quaternion_norms
+from symbolctl.geometry.so3 import quaternion_norms
 
 MAGIC = b"\x89MCAP0\r\n"
 NORM_TOLERANCE = 1e-6

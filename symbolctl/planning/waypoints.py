@@ -42,13 +42,14 @@ from typing import Any
 
 import numpy as np
 
-from symbolctl import pddl, so3
 from symbolctl.config import Config
-from symbolctl.diagnosis import Diagnosis, diagnose
 from symbolctl.errors import ConfigError, NoPlanError, PlanningError
 from symbolctl.files import dump_yaml, load_written, write_all_atomic
-from symbolctl.planner import Planner, PlanResult
-from symbolctl.problem import build_problem
+from symbolctl.formats import pddl
+from symbolctl.geometry import so3
+from symbolctl.planning.diagnosis import Diagnosis, diagnose
+from symbolctl.planning.fast_downward import Planner, PlanResult
+from symbolctl.planning.problem import build_problem
 from symbolctl.skills import SkillLibrary, Waypoint
 
 PLAN_FORMAT = "symbolctl-plan"
@@ -243,7 +244,7 @@ def read_plan(path: str | os.PathLike[str]) -> WaypointPlan:
             raise doc.error(("steps", i), "a step has a 'skill' name and its 'arguments' (a list of entities)")
     poses = data.get("initial_poses")
     if poses is not None:
-        from symbolctl.scene import parse_pose
+        from symbolctl.formats.scene import parse_pose
 
         if not isinstance(poses, dict):
             raise doc.error(("initial_poses",), "must map entities to poses")

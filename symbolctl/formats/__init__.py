@@ -1,0 +1,1 @@
+"""The files between stages: scenes, traces, goals and the PDDL model, each versioned."""

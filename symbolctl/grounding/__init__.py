@@ -1,0 +1,1 @@
+"""Grounding: the transform tree, and world poses into symbolic states."""

@@ -1,0 +1,1 @@
+"""Learning: traces cut into demonstrations, each learnt into a skill."""

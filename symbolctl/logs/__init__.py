@@ -1,0 +1,1 @@
+"""Reading pose logs: MCAP containers, message decoders, demonstration events."""

@@ -1,0 +1,1 @@
+"""Tuning partitions: the tuning report, the Table 2 protocol and their pictures."""
