@@ -20,14 +20,12 @@ from symbolctl.errors import PlanningError
 from symbolctl.formats.pddl import Action, Domain
 from symbolctl.planning.diagnosis import (
     diagnose,
-    ground_library,
-    ground_task,
     relations_in,
     shortest_plan_length_bfs,
     symbol_family,
     symbol_graph,
-    unreachable_goals,
 )
+from symbolctl.planning.relaxed import ground_library, ground_task, unreachable_goals
 
 ORIENTATION = ("isInRelativeOrientation", "Gripper", "Workpiece")
 

@@ -7,7 +7,7 @@ the only process started per plan is the `downward` search binary, in a temporar
 writes `sas_plan` into its working directory).
 
 Two translators: `"fast-downward"` (the real one, the default) and `"direct"`, which writes the SAS
-file straight from our own delete-relaxed grounding (`symbolctl.planning.diagnosis.ground_task`) with one
+file straight from our own delete-relaxed grounding (`symbolctl.planning.relaxed`) with one
 binary variable per atom. The direct one only handles the untyped STRIPS subset `symbolctl.formats.pddl`
 writes, skips invariant synthesis (so heuristics see binary rather than multi-valued variables)
 and is compared against the real translator in the tests.
@@ -50,7 +50,7 @@ from symbolctl.formats.pddl import (
     problem_pddl,
     sorted_atoms,
 )
-from symbolctl.planning.diagnosis import ground_task, unreachable_goals
+from symbolctl.planning.relaxed import ground_task, unreachable_goals
 
 DEFAULT_SEARCH = "astar(lmcut())"
 DEFAULT_ALIAS = "seq-opt-lmcut"
