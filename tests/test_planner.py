@@ -22,13 +22,8 @@ from test_pddl import (
 from symbolctl.errors import ConfigError, NoPlanError, PlanningError
 from symbolctl.formats.pddl import Action, Domain, domain_pddl
 from symbolctl.planning.diagnosis import shortest_plan_length_bfs
-from symbolctl.planning.fast_downward import (
-    Planner,
-    alias_names,
-    alias_search_options,
-    plan_with_unified_planning,
-    validate_plan,
-)
+from symbolctl.planning.engines import plan_with_unified_planning, validate_plan
+from symbolctl.planning.fast_downward import Planner, alias_names, alias_search_options
 
 ROOT = Path(__file__).resolve().parents[1]
 OBJECTS = ENTITIES + ("WRF",)  # the world frame is a domain constant: the planner leaves it out

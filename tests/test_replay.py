@@ -19,7 +19,7 @@ from symbolctl.grounding.ground import ground_log, ground_scene
 from symbolctl.learning.learn import learn_skill
 from symbolctl.learning.segment import segment
 from symbolctl.planning.diagnosis import shortest_plan_length_bfs
-from symbolctl.planning.fast_downward import validate_plan
+from symbolctl.planning.engines import validate_plan
 from symbolctl.planning.problem import load_goal
 from symbolctl.planning.waypoints import TaskPlanner, read_plan, waypoint_plan, write_plan
 from symbolctl.replay import Perturbation, observed_scene, replay, set_up_scene

@@ -439,13 +439,11 @@ def plan_command(
         problem = planner.problem(state, goal_atoms)
         problem_text = pddl.problem_pddl(problem, planner.domain)
         if engine is not None:
-            if not engine.startswith("up:"):
-                raise typer.BadParameter("--engine takes up:NAME, e.g. up:pyperplan", param_hint="--engine")
-            from symbolctl.planning.fast_downward import plan_with_unified_planning
+            from symbolctl.planning.engines import engine_for
             from symbolctl.planning.waypoints import respell
 
-            result = plan_with_unified_planning(planner.planner.domain_text, problem_text, engine[3:],
-                                                timeout=search_time_limit)
+            run_engine, engine_name = engine_for(engine)
+            result = run_engine(planner.planner.domain_text, problem_text, engine_name, timeout=search_time_limit)
             result = dataclasses.replace(result, actions=respell(result.actions, planner.domain, problem.objects))
         else:
             result = planner.planner.plan_problem(problem)
@@ -460,7 +458,7 @@ def plan_command(
         raise typer.Exit(NoPlanError.exit_code) from None
     validation = None
     if validate:
-        from symbolctl.planning.fast_downward import validate_plan
+        from symbolctl.planning.engines import validate_plan
 
         ok, reason = validate_plan(planner.planner.domain_text, problem_text, result.actions)
         validation = {"valid": ok, "reason": reason}

@@ -1,27 +1,16 @@
 """Fast Downward as a library call: translate in-process, search with the wheel's `downward` binary.
 
 The driver script (`fast-downward.py`) would start two extra Python interpreters per plan; `replay`
-replans after every skill, so here the domain is parsed once, the translator
-(`fast_downward.translate`, from the fast-downward-translate package) runs inside this process, and
-the only process started per plan is the `downward` search binary, in a temporary directory (it
-writes `sas_plan` into its working directory).
-
-Two translators: `"fast-downward"` (the real one, the default) and `"direct"`, which writes the SAS
-file straight from our own delete-relaxed grounding (`symbolctl.planning.relaxed`) with one
-binary variable per atom. The direct one only handles the untyped STRIPS subset `symbolctl.formats.pddl`
-writes, skips invariant synthesis (so heuristics see binary rather than multi-valued variables)
-and is compared against the real translator in the tests.
-
-unified-planning is imported only by `plan_with_unified_planning` and `validate_plan`, never on the
-`Planner` path (its import alone takes over a second).
+replans after every skill, so here the domain is parsed once, a translator from
+`symbolctl.planning.translators` runs inside this process, and the only process started per plan
+is the `downward` search binary, in a temporary directory (it writes `sas_plan` into its working
+directory).
 """
 
 from __future__ import annotations
 
-import contextlib
 import importlib
 import importlib.util
-import io
 import math
 import os
 import re
@@ -36,7 +25,6 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
-from typing import Any
 
 from symbolctl.errors import ConfigError, NoPlanError, PlanningError
 from symbolctl.formats.pddl import (
@@ -45,22 +33,13 @@ from symbolctl.formats.pddl import (
     Problem,
     check_problem,
     domain_pddl,
-    format_fact,
     parse_domain,
     problem_pddl,
-    sorted_atoms,
 )
-from symbolctl.planning.relaxed import ground_task, unreachable_goals
+from symbolctl.planning.translators import DEFAULT_INVARIANT_CANDIDATES, DEFAULT_TRANSLATOR, TRANSLATORS
 
 DEFAULT_SEARCH = "astar(lmcut())"
 DEFAULT_ALIAS = "seq-opt-lmcut"
-TRANSLATORS = ("direct", "fast-downward")
-DEFAULT_TRANSLATOR = "fast-downward"
-# Fast Downward's translator tries up to 100,000 invariant candidates by default: on a library of
-# 100 stable poses that is 20 s per plan, all in invariant synthesis, for the same plans. 1,000
-# keeps the machine-tending domain's full invariants (its mutex groups are found) and bounds the
-# rest; a count, unlike the time limit, keeps the output deterministic.
-DEFAULT_INVARIANT_CANDIDATES = 1000
 
 # driver/returncodes.py of the wheel, and
 # https://www.fast-downward.org/latest/documentation/exit-codes/
@@ -181,148 +160,6 @@ def _is_optimal(search: str) -> bool:
     return bool(m and m.group(1) in _ADMISSIBLE)
 
 
-# --- translating ---------------------------------------------------------------------------------
-
-
-class _Timeout(Exception):
-    pass
-
-
-@contextlib.contextmanager
-def _wall_clock_limit(seconds: float | None):
-    """Raise `_Timeout` in this thread after `seconds` (main thread only: signals need it)."""
-    if seconds is None or threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def on_alarm(signum: int, frame: Any) -> None:
-        raise _Timeout
-
-    previous = signal.signal(signal.SIGALRM, on_alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
-
-
-class _FastDownwardTranslator:
-    """The real translator, in-process. It keeps its options and counters in module globals and
-    prints progress to stdout, so calls are serialised and stdout is captured."""
-
-    def __init__(self, domain_text: str, invariant_candidates: int = DEFAULT_INVARIANT_CANDIDATES) -> None:
-        from fast_downward.translate import main as translate_main
-        from fast_downward.translate import normalize, options
-        from fast_downward.translate.pddl_parser import lisp_parser, parsing_functions
-
-        self._main = translate_main
-        self._normalize = normalize
-        self._lisp = lisp_parser
-        self._parsing = parsing_functions
-        self._options_module = options
-        # The translator's defaults, as its command line would set them; never read from sys.argv.
-        self._options = options.parse_args(["domain.pddl", "problem.pddl", "--invariant-generation-max-candidates",
-                                            str(invariant_candidates)])
-        self._domain_lisp = self._parse_lisp(domain_text, "domain")
-
-    def _parse_lisp(self, text: str, what: str) -> list:
-        from fast_downward.translate.pddl_parser import ParseError
-        try:
-            return self._lisp.parse_nested_list(io.StringIO(text))
-        except ParseError as exc:
-            raise PlanningError(f"translator cannot parse the {what}: {exc}") from None
-
-    def translate(self, problem_text: str, time_limit: float | None) -> str:
-        """SAS text of the task, or raise NoPlanError if the translator proves it unsolvable."""
-        from fast_downward.translate.pddl_parser import ParseError
-        problem_lisp = self._parse_lisp(problem_text, "problem")
-        log = io.StringIO()
-        with _translate_lock:
-            saved = self._options_module.options
-            self._options_module.options = self._options
-            try:
-                with _wall_clock_limit(time_limit), contextlib.redirect_stdout(log):
-                    task = self._parsing.parse_task(self._domain_lisp, problem_lisp)
-                    self._normalize.normalize(task)
-                    sas_task = self._main.pddl_to_sas(task)
-                    out = io.StringIO()
-                    sas_task.output(out)
-            except _Timeout:
-                raise PlanningError(f"translator out of time (limit {time_limit:g} s)") from None
-            except MemoryError:
-                raise PlanningError("translator out of memory") from None
-            except ParseError as exc:
-                raise PlanningError(f"translator input error: {_one_line(str(exc))}") from None
-            except SystemExit as exc:
-                raise PlanningError(f"translator failed: {_one_line(str(exc))}") from None
-            finally:
-                self._options_module.options = saved
-        if "Generating unsolvable task" in log.getvalue():
-            raise NoPlanError("no plan: " + _NO_PLAN[10])
-        return out.getvalue()
-
-
-class _DirectTranslator:
-    """SAS straight from our relaxed grounding: one binary variable per reachable atom that some
-    action adds or deletes, or that the goal names; the other reachable atoms are in init and
-    never change, so they are dropped (and with them the preconditions on them)."""
-
-    def __init__(self, domain: Domain) -> None:
-        self._domain = domain
-
-    def translate(self, objects: Sequence[str], init: frozenset[Atom],
-                  goal: frozenset[Atom]) -> str:
-        task = ground_task(self._domain, objects, init)
-        missing = [g for g in sorted_atoms(goal) if g not in task.reachable]
-        if missing:
-            raise _unreachable_error(missing)
-        changing = {a for g in task.actions for a in g.add | g.delete}
-        atoms = sorted_atoms(a for a in task.reachable if a in changing or a in goal)
-        index = {a: i for i, a in enumerate(atoms)}
-        out = ["begin_version", "3", "end_version", "begin_metric", "0", "end_metric",
-               str(len(atoms))]
-        for i, a in enumerate(atoms):
-            text = f"{a[0]}({', '.join(a[1:])})"
-            out += ["begin_variable", f"var{i}", "-1", "2", f"Atom {text}",
-                    f"NegatedAtom {text}", "end_variable"]
-        out += ["0", "begin_state"]
-        out += ["0" if a in init else "1" for a in atoms]
-        out += ["end_state", "begin_goal", str(len(goal))]
-        out += [f"{index[g]} 0" for g in sorted(goal, key=index.__getitem__)]
-        out += ["end_goal"]
-        operators = []
-        for g in task.actions:
-            # A precondition without a variable never changes and was reachable: always true.
-            pre = {index[a]: 0 for a in g.pre if a in index}
-            # PDDL semantics: when an atom is both added and deleted, the add wins.
-            post = {index[a]: 1 for a in g.delete if a in index and a not in g.add}
-            post.update({index[a]: 0 for a in g.add if a in index})
-            post = {v: val for v, val in post.items() if pre.get(v) != val}
-            if not post:
-                continue
-            prevail = sorted((v, val) for v, val in pre.items() if v not in post)
-            op = ["begin_operator", " ".join((g.name, *g.args)), str(len(prevail))]
-            op += [f"{v} {val}" for v, val in prevail]
-            op.append(str(len(post)))
-            op += [f"0 {v} {pre.get(v, -1)} {val}" for v, val in sorted(post.items())]
-            op += ["1", "end_operator"]
-            operators.append("\n".join(op))
-        out.append(str(len(operators)))
-        out += operators
-        out.append("0")
-        return "\n".join(out) + "\n"
-
-
-def _unreachable_error(missing: Sequence[Atom]) -> NoPlanError:
-    return NoPlanError("no plan: unreachable goal predicates: "
-                       + " ".join(format_fact(a) for a in missing))
-
-
-def _one_line(text: str) -> str:
-    return " ".join(text.split())
-
-
 # --- the planner ---------------------------------------------------------------------------------
 
 
@@ -359,7 +196,7 @@ class Planner:
         if alias is not None and search is not None:
             raise ConfigError("give a Fast Downward alias or a search string, not both")
         if translator not in TRANSLATORS:
-            raise ConfigError(f"unknown translator {translator!r}; known: {', '.join(TRANSLATORS)}")
+            raise ConfigError(f"unknown translator {translator!r}; known: {', '.join(sorted(TRANSLATORS))}")
         for name, limit in (("translate time limit", translate_time_limit),
                             ("search time limit", search_time_limit),
                             ("memory limit", memory_limit_mb)):
@@ -380,10 +217,7 @@ class Planner:
         self.search_time_limit = search_time_limit
         self.memory_limit_mb = memory_limit_mb
         self.binary = Path(binary) if binary is not None else downward_binary()
-        if translator == "direct":
-            self._direct = _DirectTranslator(self.domain)
-        else:
-            self._fd = _FastDownwardTranslator(self.domain_text, invariant_candidates)
+        self._translator = TRANSLATORS[translator](self.domain, self.domain_text, invariant_candidates)
         self._names = {n.lower(): n for n in self.domain.constants}
 
     def problem(self, objects: Sequence[str], init: Iterable[Atom], goal: Iterable[Atom],
@@ -416,17 +250,7 @@ class Planner:
         """Plan for an already built `Problem` of this domain."""
         start = time.perf_counter()
         check_problem(problem, self.domain)
-        if self.translator == "direct":
-            sas = self._direct.translate(problem.objects, problem.init, problem.goal)
-        else:
-            try:
-                sas = self._fd.translate(problem_pddl(problem), self.translate_time_limit)
-            except NoPlanError:
-                missing = unreachable_goals(self.domain, problem.objects, problem.init,
-                                            problem.goal)
-                if missing:
-                    raise _unreachable_error(missing) from None
-                raise
+        sas = self._translator.translate(problem, self.translate_time_limit)
         translated = time.perf_counter()
         raw = self._search(sas)
         done = time.perf_counter()
@@ -519,87 +343,3 @@ def natural_plan_key(name: str) -> tuple[int, str]:
 def _last_line(text: str) -> str:
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
     return lines[-1] if lines else ""
-
-
-# --- unified-planning: other engines and validation ----------------------------------------------
-
-
-def _up_problem(domain_text: str, problem_text: str) -> Any:
-    from unified_planning.io import PDDLReader
-    try:
-        return PDDLReader().parse_problem_string(domain_text, problem_text)
-    except Exception as exc:  # its parser raises many types; the message is what matters
-        raise PlanningError(f"unified-planning cannot read the PDDL: {_one_line(str(exc))}"
-                            ) from None
-
-
-def plan_with_unified_planning(domain_text: str, problem_text: str, engine_name: str,
-                               timeout: float | None = None) -> PlanResult:
-    """Plan with any installed unified-planning engine (`symbolctl plan --engine up:NAME`).
-
-    Note: `fast-downward-opt` reports SOLVED_SATISFICING unless the problem has a plan-length
-    metric, so `optimal` is set from the engine's name for the Fast Downward engines.
-    """
-    start = time.perf_counter()
-    import unified_planning.shortcuts as ups
-    from unified_planning.engines import PlanGenerationResultStatus as Status
-
-    problem = _up_problem(domain_text, problem_text)
-    ups.get_environment().credits_stream = None
-    try:
-        engine = ups.OneshotPlanner(name=engine_name)
-    except Exception as exc:
-        raise PlanningError(f"unified-planning engine {engine_name!r}: {_one_line(str(exc))}"
-                            ) from None
-    solve_start = time.perf_counter()
-    with engine:
-        result = engine.solve(problem, timeout=timeout)
-    done = time.perf_counter()
-    if result.status in (Status.UNSOLVABLE_PROVEN, Status.UNSOLVABLE_INCOMPLETELY):
-        raise NoPlanError(f"no plan: {engine_name} reports {result.status.name}")
-    if result.plan is None:
-        raise PlanningError(f"unified-planning engine {engine_name}: {result.status.name}")
-    actions = [(ai.action.name, *(str(p) for p in ai.actual_parameters))
-               for ai in result.plan.actions]
-    optimal = result.status == Status.SOLVED_OPTIMALLY or engine_name == "fast-downward-opt"
-    return PlanResult(actions, len(actions), optimal, (solve_start - start) * 1e3,
-                      (done - solve_start) * 1e3, (done - start) * 1e3, f"up:{engine_name}",
-                      "\n".join("(" + " ".join(a) + ")" for a in actions) + "\n")
-
-
-def validate_plan(domain_text: str, problem_text: str,
-                  actions: Sequence[Sequence[str]]) -> tuple[bool, str]:
-    """Check a plan with unified-planning's sequential plan validator.
-
-    Returns:
-        (True, "") if the plan is executable and reaches the goal, else (False, the reason).
-    """
-    import unified_planning.shortcuts as ups
-    from unified_planning.engines.plan_validator import SequentialPlanValidator
-    from unified_planning.plans import ActionInstance, SequentialPlan
-
-    problem = _up_problem(domain_text, problem_text)
-    up_actions = {a.name.lower(): a for a in problem.actions}
-    up_objects = {o.name.lower(): o for o in problem.all_objects}
-    steps = []
-    for i, step in enumerate(actions, start=1):
-        name, *args = step
-        if name.lower() not in up_actions:
-            return False, f"step {i}: unknown action {name}"
-        unknown = [a for a in args if a.lower() not in up_objects]
-        if unknown:
-            return False, f"step {i}: unknown object {unknown[0]}"
-        try:
-            steps.append(ActionInstance(up_actions[name.lower()],
-                                        [up_objects[a.lower()] for a in args]))
-        except Exception as exc:
-            return False, f"step {i}: {_one_line(str(exc))}"
-    ups.get_environment().credits_stream = None
-    with SequentialPlanValidator() as validator:
-        result = validator.validate(problem, SequentialPlan(steps))
-    if result.status.name == "VALID":
-        return True, ""
-    reason = result.reason.name.lower().replace("_", " ") if result.reason else "invalid"
-    if result.inapplicable_action is not None:
-        reason += f": {result.inapplicable_action}"
-    return False, reason
