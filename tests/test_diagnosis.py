@@ -22,10 +22,10 @@ from symbolctl.planning.diagnosis import (
     diagnose,
     relations_in,
     shortest_plan_length_bfs,
-    symbol_family,
     symbol_graph,
 )
 from symbolctl.planning.relaxed import ground_library, ground_task, unreachable_goals
+from symbolctl.symbols.predicates import symbol_family
 
 ORIENTATION = ("isInRelativeOrientation", "Gripper", "Workpiece")
 
@@ -43,7 +43,7 @@ def test_test3_names_the_unreachable_goal_and_the_disconnected_groups():
     diagnosis = diagnose(library_of_test3(), ENTITIES, initial_state(1), GOAL)
     assert diagnosis.unreachable == ((LOADED, "MachineJaws", "Workpiece"),)
     (graph,) = diagnosis.graphs
-    assert (graph.family, graph.ref, graph.target) == ORIENTATION
+    assert (graph.graph.family, graph.graph.ref, graph.graph.target) == ORIENTATION
     # Poses 0, 2, 4, 5 (symbols 62, 12, 112, 7) and poses 1, 3, 6, 7, 8 (37, 87, 16, 41, 58).
     assert graph.groups == (tuple(orient(p) for p in (5, 2, 0, 4)),
                             tuple(orient(p) for p in (6, 1, 7, 8, 3)))
@@ -73,7 +73,7 @@ def test_missing_open_door_skill_points_at_the_door_relation():
     diagnosis = diagnose(without(machine_tending(), "open_door"), ENTITIES, initial_state(0), GOAL)
     assert diagnosis.unreachable == ((LOADED, "MachineJaws", "Workpiece"),)
     (graph,) = diagnosis.graphs  # the orientations are fine: only the door is reported
-    assert (graph.family, graph.ref, graph.target) == ("isInRelativePosition", "WRF",
+    assert (graph.graph.family, graph.graph.ref, graph.graph.target) == ("isInRelativePosition", "WRF",
                                                        "MachineDoor")
     assert graph.initial == DOOR_CLOSED and graph.in_goal == (DOOR_CLOSED,)
     assert graph.enabling == (DOOR_OPEN,) and graph.missing == (DOOR_OPEN,)
@@ -138,3 +138,4 @@ def test_breadth_first_search():
 def test_symbol_family():
     assert symbol_family("isInRelativeOrientation_16") == ("isInRelativeOrientation", 16)
     assert symbol_family("isAGripper") is None
+    assert symbol_family("isAPart_2") is None  # a type named Part_2 is not a symbol of a relation

@@ -9,36 +9,24 @@ not, and shows which groups of symbols no skill connects, i.e. which skill the u
 
 from __future__ import annotations
 
-import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from symbolctl.errors import PlanningError
 from symbolctl.formats.pddl import Atom, Domain, format_fact, natural_key, sorted_atoms
 from symbolctl.planning.relaxed import GroundAction, ground_library, ground_task
-
-_FAMILY = re.compile(r"(.+)_(\d+)\Z")
-
+from symbolctl.planning.symbol_graph import SymbolGraph
+from symbolctl.symbols.predicates import symbol_family
 
 # --- symbol graphs -------------------------------------------------------------------------------
 
 
-def symbol_family(predicate: str) -> tuple[str, int] | None:
-    """`("isInRelativeOrientation", 16)` for `isInRelativeOrientation_16`, else None."""
-    m = _FAMILY.match(predicate)
-    return (m.group(1), int(m.group(2))) if m else None
-
-
 @dataclass(frozen=True)
-class SymbolGraph:
-    """The symbols of one relation and the grounded actions that move between them.
+class GraphDiagnosis:
+    """One relation's symbol graph, read against the initial state and the goal.
 
     Attributes:
-        family: the predicate family, e.g. `isInRelativeOrientation`.
-        ref, target: the relation's entities.
-        nodes: the symbol predicates seen in the task, in numeric order.
-        arcs: (from symbol, to symbol, action label).
-        groups: the weakly connected groups of nodes (what a drawing shows as separate parts).
+        graph: the symbols of the relation and the grounded actions that move between them.
         initial: the symbol that holds initially, if any.
         in_goal: the symbols the goal names: all of them must hold at the end.
         enabling: the symbols in preconditions of goal-relevant actions that are not arcs of
@@ -46,12 +34,7 @@ class SymbolGraph:
         reachable: the symbols reachable from `initial` along the arcs' directions.
     """
 
-    family: str
-    ref: str
-    target: str
-    nodes: tuple[str, ...]
-    arcs: tuple[tuple[str, str, str], ...]
-    groups: tuple[tuple[str, ...], ...]
+    graph: SymbolGraph
     initial: str | None
     in_goal: tuple[str, ...]
     enabling: tuple[str, ...]
@@ -59,7 +42,20 @@ class SymbolGraph:
 
     @property
     def relation(self) -> str:
-        return f"{self.family}_*({self.ref}, {self.target})"
+        return self.graph.relation
+
+    @property
+    def nodes(self) -> tuple[str, ...]:
+        return self.graph.nodes
+
+    @property
+    def arcs(self) -> tuple[tuple[str, str, str], ...]:
+        return self.graph.arcs
+
+    @property
+    def groups(self) -> tuple[tuple[str, ...], ...]:
+        """The weakly connected groups of nodes (what a drawing shows as separate parts)."""
+        return self.graph.components()
 
     @property
     def needed(self) -> tuple[str, ...]:
@@ -84,9 +80,10 @@ class SymbolGraph:
 
     def describe(self) -> list[str]:
         """Lines for the user: the groups, where the initial state is, what the goal needs."""
+        groups = self.groups
         lines = [f"{self.relation}: {len(self.nodes)} symbols, {len(self.arcs)} skill arcs, "
-                 f"{len(self.groups)} group(s)"]
-        for i, group in enumerate(self.groups):
+                 f"{len(groups)} group(s)"]
+        for i, group in enumerate(groups):
             tags = []
             if self.initial in group:
                 tags.append("initial state")
@@ -96,17 +93,12 @@ class SymbolGraph:
             lines.append(f"  group {i + 1}: {' '.join(_short(s) for s in group)}{suffix}")
         if not self.connected:
             start = _short(self.initial) if self.initial else "(none)"
+            can_reach = sorted(self.graph.reaching(self.missing), key=natural_key)
             lines.append(f"  no skill sequence leads from {start} to "
                          f"{' or '.join(_short(n) for n in self.missing)}: teach a skill from one "
                          f"of {' '.join(_short(s) for s in self.reachable) or start} to one of "
-                         f"{' '.join(_short(s) for s in self._can_reach_needed())}")
+                         f"{' '.join(_short(s) for s in can_reach)}")
         return lines
-
-    def _can_reach_needed(self) -> tuple[str, ...]:
-        back: dict[str, set[str]] = {}
-        for a, b, _ in self.arcs:
-            back.setdefault(b, set()).add(a)
-        return tuple(sorted(closure(self.missing, back), key=natural_key))
 
 
 def _short(symbol: str) -> str:
@@ -114,21 +106,9 @@ def _short(symbol: str) -> str:
     return f"_{fam[1]}" if fam else symbol
 
 
-def closure(start: Iterable[str], succ: dict[str, set[str]]) -> set[str]:
-    """Everything reachable from `start` along `succ` (start included)."""
-    seen = set(start)
-    stack = list(seen)
-    while stack:
-        for nxt in succ.get(stack.pop(), ()):
-            if nxt not in seen:
-                seen.add(nxt)
-                stack.append(nxt)
-    return seen
-
-
 def symbol_graph(domain: Domain, objects: Sequence[str], init: Iterable[Atom],
                  goal: Iterable[Atom], family: str, ref: str, target: str,
-                 library: Sequence[GroundAction] | None = None) -> SymbolGraph:
+                 library: Sequence[GroundAction] | None = None) -> GraphDiagnosis:
     """The symbol graph of relation (`family`, `ref`, `target`) over the whole skill library.
 
     Args:
@@ -155,27 +135,12 @@ def symbol_graph(domain: Domain, objects: Sequence[str], init: Iterable[Atom],
                 arc_actions.add(g)
     in_goal = {a[0] for a in goal if member(a)}
     enabling = {a[0] for g in _relevant(library, goal, arc_actions) for a in g.pre if member(a)}
-    succ: dict[str, set[str]] = {}
-    undirected: dict[str, set[str]] = {}
-    for a, b, _ in arcs:
-        succ.setdefault(a, set()).add(b)
-        undirected.setdefault(a, set()).add(b)
-        undirected.setdefault(b, set()).add(a)
+    graph = SymbolGraph(family, ref, target, tuple(sorted(nodes, key=natural_key)),
+                        tuple(sorted(arcs, key=lambda t: (natural_key(t[0]), natural_key(t[1]), t[2]))))
     initial = next((a[0] for a in sorted_atoms(init) if member(a)), None)
-    groups: list[tuple[str, ...]] = []
-    left = set(nodes)
-    for node in sorted(nodes, key=natural_key):
-        if node in left:
-            group = closure([node], undirected)
-            left -= group
-            groups.append(tuple(sorted(group, key=natural_key)))
-    reachable = closure([initial], succ) if initial else set()
-    return SymbolGraph(family, ref, target, tuple(sorted(nodes, key=natural_key)),
-                       tuple(sorted(arcs, key=lambda t: (natural_key(t[0]), natural_key(t[1]),
-                                                         t[2]))),
-                       tuple(groups), initial, tuple(sorted(in_goal, key=natural_key)),
-                       tuple(sorted(enabling, key=natural_key)),
-                       tuple(sorted(reachable, key=natural_key)))
+    reachable = graph.reachable_from([initial]) if initial else set()
+    return GraphDiagnosis(graph, initial, tuple(sorted(in_goal, key=natural_key)),
+                          tuple(sorted(enabling, key=natural_key)), tuple(sorted(reachable, key=natural_key)))
 
 
 def _relevant(actions: Sequence[GroundAction], goal: frozenset[Atom],
@@ -213,7 +178,7 @@ class Diagnosis:
     """Why a goal cannot be reached: the unreachable goal atoms and the disconnected graphs."""
 
     unreachable: tuple[Atom, ...]
-    graphs: tuple[SymbolGraph, ...]
+    graphs: tuple[GraphDiagnosis, ...]
 
     def describe(self) -> list[str]:
         """Lines for the user (the library never prints)."""

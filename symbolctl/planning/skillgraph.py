@@ -17,43 +17,49 @@ from dataclasses import dataclass, field
 from symbolctl.config import Config, Relation
 from symbolctl.errors import ConfigError
 from symbolctl.formats import pddl
-from symbolctl.planning.diagnosis import closure
+from symbolctl.planning.symbol_graph import SymbolGraph
 from symbolctl.skills import SkillLibrary
-
-_PREFIX = {"orientation": "isInRelativeOrientation_", "position": "isInRelativePosition_"}
+from symbolctl.symbols.predicates import FAMILIES, symbol_family
 
 
 @dataclass
 class SkillGraph:
-    relation: tuple[str, str]
-    family: str
-    nodes: list[str]
+    """The relation's symbol graph over the library, with what a drawing shows on top of it.
+
+    Attributes:
+        graph: the symbols and the skills between them.
+        kind: "orientation" or "position" (which family of the relation is drawn).
+        labels: predicate → the tuning examples that activate it (e.g. "Pose 0").
+        highlight: the symbols other skills need as a precondition (e.g. the loadable pose).
+    """
+
+    graph: SymbolGraph
+    kind: str
     labels: dict[str, str]
-    arcs: list[tuple[str, str, str]]
     highlight: set[str] = field(default_factory=set)
+
+    @property
+    def relation(self) -> tuple[str, str]:
+        return self.graph.ref, self.graph.target
+
+    @property
+    def nodes(self) -> tuple[str, ...]:
+        return self.graph.nodes
+
+    @property
+    def arcs(self) -> tuple[tuple[str, str, str], ...]:
+        return self.graph.arcs
 
     def components(self) -> list[list[str]]:
         """Weakly connected groups of nodes, each in node order, the groups by their first node."""
-        undirected: dict[str, set[str]] = {}
-        for a, b, _ in self.arcs:
-            undirected.setdefault(a, set()).add(b)
-            undirected.setdefault(b, set()).add(a)
-        groups: list[list[str]] = []
-        seen: set[str] = set()
-        for node in self.nodes:
-            if node not in seen:
-                group = closure([node], undirected)
-                seen |= group
-                groups.append([n for n in self.nodes if n in group])
-        return groups
+        return [list(group) for group in self.graph.components()]
 
     def stuck(self) -> list[str]:
         """Nodes from which no sequence of skills reaches a highlighted node (e.g. the loadable pose)."""
-        back: dict[str, set[str]] = {}
-        for a, b, _ in self.arcs:
-            back.setdefault(b, set()).add(a)
-        reach = closure(self.highlight, back)
-        return [n for n in self.nodes if n not in reach] if self.highlight else []
+        if not self.highlight:
+            return []
+        reach = self.graph.reaching(self.highlight)
+        return [n for n in self.nodes if n not in reach]
 
 
 def default_relation(config: Config) -> Relation:
@@ -81,8 +87,8 @@ def skill_graph(library: SkillLibrary, config: Config, relation: Relation | None
                 labels: dict[str, str] | None = None) -> SkillGraph:
     """The graph of `relation` (default: `default_relation`); `labels` maps predicate → example name."""
     relation = relation or default_relation(config)
-    family = "orientation" if relation.emits_orientation else "position"
-    prefix = _PREFIX[family]
+    kind = "orientation" if relation.emits_orientation else "position"
+    family = FAMILIES[kind]
     pair = (relation.reference, relation.target)
     nodes: set[str] = set()
     arcs = []
@@ -95,7 +101,8 @@ def skill_graph(library: SkillLibrary, config: Config, relation: Relation | None
             out = []
             for atom in atoms:
                 args = tuple(binding.get(x, x) for x in atom[1:])
-                if atom[0].startswith(prefix) and args == pair:
+                parsed = symbol_family(atom[0])
+                if parsed is not None and parsed[0] == family and args == pair:
                     out.append(atom[0])
             return sorted(out, key=pddl.natural_key)
 
@@ -107,8 +114,9 @@ def skill_graph(library: SkillLibrary, config: Config, relation: Relation | None
         if needed and not (deleted and added):
             highlight.update(needed)
     ordered = sorted(nodes, key=lambda n: (pddl.natural_key((labels or {}).get(n, "~")), pddl.natural_key(n)))
-    return SkillGraph(relation=pair, family=family, nodes=ordered, labels=dict(labels or {}),
-                      arcs=sorted(arcs, key=lambda t: tuple(pddl.natural_key(x) for x in t)), highlight=highlight)
+    graph = SymbolGraph(family, *pair, tuple(ordered),
+                        tuple(sorted(arcs, key=lambda t: tuple(pddl.natural_key(x) for x in t))))
+    return SkillGraph(graph, kind, labels=dict(labels or {}), highlight=highlight)
 
 
 def _node_text(graph: SkillGraph, node: str) -> str:
@@ -119,7 +127,7 @@ def _node_text(graph: SkillGraph, node: str) -> str:
 def to_dot(graph: SkillGraph) -> str:
     """Graphviz text (no dependency to write it; `dot -Tpng` renders it)."""
     ref, target = graph.relation
-    lines = [f'digraph "{ref}_{target}" {{', f'  label="{graph.family} symbols of ({ref}, {target}) and the skills '
+    lines = [f'digraph "{ref}_{target}" {{', f'  label="{graph.kind} symbols of ({ref}, {target}) and the skills '
              'between them";', "  node [shape=ellipse, style=filled];"]
     palette = ["#cfe2f3", "#d9ead3", "#f4cccc", "#d9d2e9", "#fce5cd", "#d0e0e3"]
     stuck = set(graph.stuck())
@@ -139,9 +147,9 @@ def plot_skill_graph(graph: SkillGraph, path: str | os.PathLike[str]) -> None:
     """A PNG of the graph: nodes on a circle, coloured by connected part, arcs labelled by skill."""
     import math
 
-    from symbolctl.tuning.plots import _pyplot, save_figure
+    from symbolctl.tuning.plots import pyplot, save_figure
 
-    plt = _pyplot()
+    plt = pyplot()
     n = max(len(graph.nodes), 1)
     pos = {node: (math.cos(math.pi / 2 - 2 * math.pi * i / n), math.sin(math.pi / 2 - 2 * math.pi * i / n))
            for i, node in enumerate(graph.nodes)}
@@ -168,7 +176,7 @@ def plot_skill_graph(graph: SkillGraph, path: str | os.PathLike[str]) -> None:
         ax.text(x, y, _node_text(graph, node).replace("\\n", "\n"), ha="center", va="center", fontsize=9, zorder=4)
     ref, target = graph.relation
     parts = f"{len(groups)} disconnected parts" if len(groups) > 1 else "one part"
-    title = f"Skill graph: {graph.family} symbols of ({ref}, {target}); {len(graph.arcs)} skills, {parts}"
+    title = f"Skill graph: {graph.kind} symbols of ({ref}, {target}); {len(graph.arcs)} skills, {parts}"
     if graph.highlight:
         target_names = ", ".join(graph.labels.get(n, n) for n in sorted(graph.highlight))
         title += (f"\n{len(stuck)} cannot reach {target_names}: " + ", ".join(graph.labels.get(n, n) for n in stuck)

@@ -17,21 +17,10 @@ import numpy as np
 from symbolctl.config import Relation
 from symbolctl.geometry import so3
 from symbolctl.symbols.partitions import get_partition
+from symbolctl.symbols.predicates import orientation_predicate, position_predicate, type_predicate  # noqa: F401
 
 INACTIVE = -1
 _KERNEL_MIN_BATCH = 4096  # symbolctl.symbols._relation_kernel.MIN_BATCH (not imported: it imports numba)
-
-
-def position_predicate(k: int) -> str:
-    return f"isInRelativePosition_{k}"
-
-
-def orientation_predicate(k: int) -> str:
-    return f"isInRelativeOrientation_{k}"
-
-
-def type_predicate(type_name: str) -> str:
-    return f"isA{type_name}"
 
 
 def flat_index(ix: np.ndarray, iy: np.ndarray, iz: np.ndarray, n: int) -> np.ndarray:

@@ -17,7 +17,7 @@ _PAIRS = ((0, 1), (0, 2), (1, 2))
 _AXES = "xyz"
 
 
-def _pyplot() -> Any:
+def pyplot() -> Any:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -39,7 +39,7 @@ def plot_tuning(config: Config, examples: list[Any], path: str | os.PathLike[str
     radially stretched rotation vector, rad); position rows the relative position (m) inside
     the threshold cube. Lines are bin boundaries.
     """
-    plt = _pyplot()
+    plt = pyplot()
     rows = []
     part = get_partition(config.orientation_partition)
     for rel in config.relations:
