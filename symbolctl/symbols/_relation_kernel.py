@@ -4,7 +4,7 @@
 scene, the planner's path) stay in numpy, so numba (~0.4 s to import) is never imported for them.
 The kernel repeats the numpy API operation by operation — `symbols.relative_pose` (so3.rotate by
 the conjugate, so3.multiply), `position_symbol`, and the orientation maps and exact binning of
-`_uniformity_kernel` — so each pair gets the same symbols as from numpy (tests/test_symbols.py
+`_orientation_kernel` — so each pair gets the same symbols as from numpy (tests/test_symbols.py
 checks it pair by pair). Change one, change the other.
 """
 
@@ -15,7 +15,7 @@ from functools import lru_cache
 import numba as nb
 import numpy as np
 
-from symbolctl.symbols._uniformity_kernel import KIND_OF_PARTITION, _bin, _symbol, binning
+from symbolctl.symbols._orientation_kernel import KIND_OF_PARTITION, bin_index, binning, symbol_index
 
 MIN_BATCH = 4096
 
@@ -37,9 +37,9 @@ def _relation(p_ref, q_ref, p_t, q_t, threshold, pn, pedges, plut, pnext, plo, p
             pos_out[i] = -1
             ori_out[i] = -1
             continue
-        ix = _bin(px, pedges, plut, pnext, plo, pinv)
-        iy = _bin(py, pedges, plut, pnext, plo, pinv)
-        iz = _bin(pz, pedges, plut, pnext, plo, pinv)
+        ix = bin_index(px, pedges, plut, pnext, plo, pinv)
+        iy = bin_index(py, pedges, plut, pnext, plo, pinv)
+        iz = bin_index(pz, pedges, plut, pnext, plo, pinv)
         pos_out[i] = (ix * pn + iy) * pn + iz
         if not with_orientation:
             ori_out[i] = 0
@@ -50,7 +50,7 @@ def _relation(p_ref, q_ref, p_t, q_t, threshold, pn, pedges, plut, pnext, plo, p
         y = w * by - ux * bz + uy * bw + uz * bx
         z = w * bz + ux * by - uy * bx + uz * bw
         qw = w * bw - ux * bx - uy * by - uz * bz
-        ori_out[i] = _symbol(kind, x, y, z, qw, oedges, olut, onext, olo, oinv, on)
+        ori_out[i] = symbol_index(kind, x, y, z, qw, oedges, olut, onext, olo, oinv, on)
 
 
 def relation_symbols(p_ref: np.ndarray, q_ref: np.ndarray, p_t: np.ndarray, q_t: np.ndarray, threshold: float,
