@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from symbolctl.errors import ConfigError
 from symbolctl.files import YamlDoc, load_yaml
 from symbolctl.symbols.partitions import PARTITIONS
 
@@ -92,9 +93,21 @@ class Config:
 
     @property
     def hash(self) -> str:
-        """A short SHA-256 of the canonical content: traces and libraries record it."""
+        """A short SHA-256 of the canonical content: traces, libraries and plans record it."""
         text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+    def check_made_with(self, where: object, name: object, config_hash: object, remedy: str) -> None:
+        """Refuse a file made with another config (the one check for traces, libraries and plans).
+
+        Args:
+            where: the file, or what it is when there is no file ("the skill library").
+            name, config_hash: the config the file records.
+            remedy: what to do, e.g. "ground it again with this config".
+        """
+        if config_hash != self.hash:
+            raise ConfigError(f"{where}: made with config {name!r} (hash {config_hash}), not with {self.name!r} "
+                              f"(hash {self.hash}): {remedy}")
 
 
 _TOP_KEYS = {"version", "name", "orientation_partition", "entities", "relations"}

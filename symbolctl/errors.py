@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import unicodedata
+
+MAX_ERROR_CHARS = 300  # an error line longer than this keeps its start and its end around an ellipsis
+
 
 class SymbolctlError(Exception):
     """Base class. `str(error)` is the one line shown to the user."""
@@ -45,3 +49,20 @@ class ReplayError(SymbolctlError):
 
 class OutputError(SymbolctlError):
     """An output path cannot be written, or would replace one of the command's inputs."""
+
+
+def one_line(text: str, limit: int = MAX_ERROR_CHARS) -> str:
+    """`text` as one printable line of at most `limit` characters.
+
+    Line breaks and other white space become single spaces, control and format characters (a NUL
+    byte, an ANSI escape) are shown escaped, and a long text keeps its start (the file, the
+    problem) and its end around an ellipsis.
+    """
+    text = " ".join(text.split())
+    if any(unicodedata.category(ch) in ("Cc", "Cf") for ch in text):
+        text = "".join(ch.encode("unicode_escape").decode("ascii") if unicodedata.category(ch) in ("Cc", "Cf")
+                       else ch for ch in text)
+    if len(text) > limit:
+        head = limit * 2 // 3
+        text = text[:head] + "…" + text[len(text) - (limit - head - 1):]
+    return text

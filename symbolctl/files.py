@@ -12,7 +12,7 @@ from typing import Any
 
 import yaml
 
-from symbolctl.errors import ConfigError, OutputError
+from symbolctl.errors import ConfigError, OutputError, one_line
 
 KeyPath = tuple[Any, ...]
 
@@ -55,10 +55,7 @@ class YamlDoc:
 
 
 def _error(message: str) -> ConfigError:
-    message = " ".join(message.splitlines())
-    if len(message) > MAX_MESSAGE_CHARS:
-        message = message[:MAX_MESSAGE_CHARS - 1] + "…"
-    return ConfigError(message)
+    return ConfigError(one_line(message, MAX_MESSAGE_CHARS))
 
 
 def format_key_path(key_path: KeyPath) -> str:

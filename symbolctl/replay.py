@@ -95,9 +95,7 @@ class ReplayResult:
 def check_plan(plan: WaypointPlan, planner: TaskPlanner) -> None:
     """A plan replays only with the config it was made with, and with skills its library has."""
     made_with = plan.data["config"]
-    if made_with["hash"] != planner.config.hash:
-        raise ConfigError(f"{plan.path}: made with config {made_with['name']!r} (hash {made_with['hash']}), not "
-                          f"with {planner.config.name!r} (hash {planner.config.hash}): plan again with this config")
+    planner.config.check_made_with(plan.path, made_with["name"], made_with["hash"], "plan again with this config")
     for i, (name, *arguments) in enumerate(plan.actions):
         try:
             skill = planner.library.skill(name)
@@ -240,3 +238,55 @@ def _replan(planner: TaskPlanner, state: frozenset, goal: frozenset, result: Rep
     except NoPlanError:
         return None, None
     return list(plan.actions), round(plan.translate_ms + plan.search_ms, 3)
+
+
+def replay_plan_file(plan_path: Path, config: Config, config_path: Path, *, library: Path | None = None,
+                     cell: Path | None = None, robot: Path | None = None, tcp_site: str | None = None,
+                     perturbations: Sequence[str] = (), record: Path | None = None, snapshots: Path | None = None,
+                     max_replans: int = 5, seed: int = 0,
+                     progress: Callable[[str], None] | None = None) -> ReplayResult:
+    """Replay `plan.yaml` on the simulated cell (what `symbolctl replay` does).
+
+    Args:
+        library: the skill library (default: the one the plan names).
+        cell, robot, tcp_site: the simulated cell (default: the machine-tending cell shipped with
+            symbolctl) and another MJCF arm.
+        perturbations: `Perturbation.parse` texts.
+        record: write the run as a ROS 2 MCAP (nothing is left of it when the replay fails).
+        snapshots: a directory for a PNG after each step.
+
+    The plan is checked against the config and the library, and every output against the inputs,
+    before anything moves.
+    """
+    from symbolctl.files import check_outputs
+    from symbolctl.planning.waypoints import read_plan
+    from symbolctl.sim import Simulator, TfRecorder
+    from symbolctl.sim.cell import default_cell_path
+    from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE, load_library
+
+    cell = cell or default_cell_path()
+    waypoint_plan = read_plan(plan_path)
+    lib_dir = library or (Path(waypoint_plan.library) if waypoint_plan.library else None)
+    if lib_dir is None:
+        raise ConfigError(f"{plan_path}: the plan names no library: give --library")
+    check_outputs([record], [plan_path, config_path, cell, robot, lib_dir / SKILLS_FILE, lib_dir / DOMAIN_FILE,
+                             lib_dir], directories=[snapshots])
+    planner = TaskPlanner(load_library(lib_dir), config)
+    check_plan(waypoint_plan, planner)
+    parsed = [Perturbation.parse(p) for p in perturbations]
+    sim = Simulator.from_cell(cell, robot=robot, tcp_site=tcp_site, seed=seed)
+    poses = waypoint_plan.initial_poses()
+    if poses is not None:
+        set_up_scene(sim, config, poses)
+    try:
+        if record is None:
+            return replay(planner, sim, waypoint_plan.actions, waypoint_plan.goal, perturbations=parsed,
+                          max_replans=max_replans, snapshots=snapshots, progress=progress)
+        with TfRecorder(record) as recorder:
+            sim.recorder = recorder
+            result = replay(planner, sim, waypoint_plan.actions, waypoint_plan.goal, perturbations=parsed,
+                            max_replans=max_replans, snapshots=snapshots, progress=progress)
+            sim.recorder = None
+        return result
+    finally:
+        sim.close()

@@ -38,6 +38,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from symbolctl.config import Config
 from symbolctl.errors import ConfigError, LearningError
 from symbolctl.files import Content, KeyPath, YamlDoc, dump_yaml, load_written, write_all_atomic
 from symbolctl.formats import pddl
@@ -149,6 +150,11 @@ def save_library(lib: SkillLibrary, directory: str | os.PathLike[str],
     skills_path, domain_path = directory / SKILLS_FILE, directory / DOMAIN_FILE
     write_all_atomic({skills_path: skills_text, domain_path: domain_text, **(also or {})})
     return skills_path, domain_path
+
+
+def check_library_config(lib: SkillLibrary, config: Config, directory: str | os.PathLike[str]) -> None:
+    """A library extends or plans only with the config it was learnt with."""
+    config.check_made_with(directory, lib.config_name, lib.config_hash, "learn it again with this config")
 
 
 def load_library(directory: str | os.PathLike[str]) -> SkillLibrary:

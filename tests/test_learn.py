@@ -293,3 +293,11 @@ def test_demonstrated_names_become_pddl_names() -> None:
     assert pddl_name("2nd try") == "s_2nd_try"
     (seg,) = segment(demo_trace([reorientation("turn it over", 16, 37)]))
     assert learn_skill(seg, CONFIG).action.name == "turn_it_over"
+
+
+def test_a_graph_that_is_neither_png_nor_dot_is_refused_before_anything_is_written(tmp_path: Path, cli) -> None:
+    out = tmp_path / "lib"
+    code, _, err = cli(["learn-skill", ROOT / "tests" / "does_not_matter.jsonl", "-c", CONFIG.path, "-o", out,
+                        "--graph", tmp_path / "graph.svg"])
+    assert code == 2 and "graph.svg: the skill graph is drawn as FILE.png or FILE.dot" in err
+    assert err.count("\n") == 1 and not out.exists()

@@ -498,8 +498,8 @@ def test_the_package_build_carries_the_cell_and_replay_finds_it_outside_the_repo
     assert "symbolctl/sim/assets/cell.yaml" in names and "symbolctl/sim/assets/a0509.xml" in names
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    code = ("import inspect, symbolctl.cli as cli, symbolctl.sim.cell as c\n"
-            "assert inspect.signature(cli.replay_command).parameters['cell'].default.default is None\n"
+    code = ("import inspect, symbolctl.cli.replay as replay, symbolctl.sim.cell as c\n"
+            "assert inspect.signature(replay.command).parameters['cell'].default is None\n"
             "print(c.default_cell_path(), len(c.load_cell(c.default_cell_path()).stable_poses))\n")
     run = subprocess.run([sys.executable, "-c", code], cwd=elsewhere, capture_output=True, text=True,
                          env={**os.environ, "PYTHONPATH": str(tmp_path / "site")})

@@ -1,19 +1,29 @@
-"""Text output for people: tables and progress bars (rich), quiet and plain when piped."""
+"""Output: JSON for scripts, and for people tables and progress bars (rich), quiet and plain when piped.
+
+rich is imported only when something is drawn, so a `--json` run never loads it.
+"""
 
 from __future__ import annotations
 
+import json
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-from rich.table import Table
+if TYPE_CHECKING:
+    from rich.console import Console
+
+
+def print_json(data: Any) -> None:
+    """`data` as indented JSON on stdout, keys in insertion order."""
+    sys.stdout.write(json.dumps(data, indent=2, sort_keys=False) + "\n")
 
 
 def console(stderr: bool = False) -> Console:
     """A console that draws on a terminal and prints plain, wide text when piped."""
+    from rich.console import Console
+
     stream = sys.stderr if stderr else sys.stdout
     if stream.isatty():
         return Console(file=stream)
@@ -26,11 +36,31 @@ def progress_bar(description: str, total: int) -> Iterator[Callable[[int], None]
     if not sys.stderr.isatty():
         yield lambda n: None
         return
+    from rich.console import Console
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
     columns = (TextColumn("{task.description}"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
                TimeElapsedColumn(), TimeRemainingColumn())
     with Progress(*columns, console=Console(file=sys.stderr), transient=True) as progress:
         task = progress.add_task(description, total=total)
         yield lambda n: progress.advance(task, n)
+
+
+def byte_progress(advance: Callable[[int], None]) -> Callable[[int, int], None]:
+    """A reader's `progress(bytes read so far, total)` callback that advances a `progress_bar`."""
+    done = [0]
+
+    def progress(read: int, _total: int) -> None:
+        advance(read - done[0])
+        done[0] = read
+
+    return progress
+
+
+def _table() -> Any:
+    from rich.table import Table
+
+    return Table(show_edge=False, pad_edge=False, box=None)
 
 
 def _fmt(values: list[float], digits: int = 3) -> str:
@@ -49,7 +79,7 @@ def print_tuning_report(report: Any, out: Console) -> None:
             out.print(f"  orientation boundaries (cube): {_fmt(rel.orientation_boundaries)}")
             out.print(f"  orientation boundaries (deg about an axis): {_fmt(rel.orientation_boundaries_deg, 2)}")
         if rel.examples:
-            table = Table(show_edge=False, pad_edge=False, box=None)
+            table = _table()
             for col in ("example", "symbols", "pos margin mm", "ori margin deg", "to 180° flip deg"):
                 table.add_column(col)
             for ex in rel.examples:
@@ -79,7 +109,7 @@ def print_tuning_report(report: Any, out: Console) -> None:
 
 def print_rows(out: Console, rows: list[dict[str, Any]], columns: list[str]) -> None:
     """A plain table of dict rows."""
-    table = Table(show_edge=False, pad_edge=False, box=None)
+    table = _table()
     for col in columns:
         table.add_column(col)
     for row in rows:
@@ -95,7 +125,7 @@ def print_uniformity(results: list[Any], out: Console) -> None:
     r0 = results[0]
     out.print(f"Uniformity of orientation partitions: {r0.samples:,} Haar-random rotations (seed {r0.seed}), "
               f"{r0.bins}^3 = {r0.bins ** 3:,} symbols, mean {r0.mean:g} activations per symbol")
-    table = Table(show_edge=False, pad_edge=False, box=None)
+    table = _table()
     for col, justify in (("partition", "left"), ("std", "right"), ("paper", "right"), ("min", "right"),
                          ("max", "right"), ("empty", "right"), ("seconds", "right")):
         table.add_column(col, justify=justify)

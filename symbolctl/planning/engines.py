@@ -12,9 +12,8 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from symbolctl.errors import ConfigError, NoPlanError, PlanningError
+from symbolctl.errors import ConfigError, NoPlanError, PlanningError, one_line
 from symbolctl.planning.fast_downward import PlanResult
-from symbolctl.planning.translators import one_line
 
 
 def _up_problem(domain_text: str, problem_text: str) -> Any:

@@ -184,9 +184,7 @@ def check_trace_config(tr, config: Config, path) -> None:
     poses of the config's entities, finite, with non-zero quaternions (learning and planning use them).
     A `start` needs a skill name, as `ground` requires of the log."""
     header = tr.header.get("config") or {}
-    if header.get("hash") != config.hash:
-        raise ConfigError(f"{path}: made with config {header.get('name')!r} (hash {header.get('hash')}), "
-                          f"not with {config.name!r} (hash {config.hash}): ground it again with this config")
+    config.check_made_with(path, header.get("name"), header.get("hash"), "ground it again with this config")
     names = {e.name for e in config.entities}
     for index, record in enumerate(tr.records):
         if getattr(record, "kind", None) == "start" and not (record.argument or "").strip():

@@ -21,7 +21,7 @@ import threading
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
-from symbolctl.errors import NoPlanError, PlanningError
+from symbolctl.errors import NoPlanError, PlanningError, one_line
 from symbolctl.formats.pddl import Atom, Domain, Problem, format_fact, problem_pddl, sorted_atoms
 from symbolctl.planning.relaxed import ground_task, unreachable_goals
 
@@ -177,10 +177,6 @@ class DirectTranslator:
 def unreachable_error(missing: Sequence[Atom]) -> NoPlanError:
     return NoPlanError("no plan: unreachable goal predicates: "
                        + " ".join(format_fact(a) for a in missing))
-
-
-def one_line(text: str) -> str:
-    return " ".join(text.split())
 
 
 # name → factory(domain, domain_text, invariant_candidates)

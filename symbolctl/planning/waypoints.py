@@ -62,9 +62,8 @@ class TaskPlanner:
     """A skill library and a config, ready to plan from any state (no re-reading per call)."""
 
     def __init__(self, library: SkillLibrary, config: Config, **planner_options: Any) -> None:
-        if library.config_hash != config.hash:
-            raise ConfigError(f"the library was learnt with config {library.config_name!r} "
-                              f"(hash {library.config_hash}), not {config.name!r} (hash {config.hash})")
+        config.check_made_with("the skill library", library.config_name, library.config_hash,
+                               "learn it again with this config")
         self.library = library
         self.config = config
         self.domain = library.domain()

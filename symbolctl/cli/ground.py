@@ -1,0 +1,94 @@
+"""`symbolctl ground`: pose logs into a symbolic trace, or a scene into its state."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+NAME = "ground"
+EPILOG = ("Examples:\n\n"
+          "  symbolctl ground demo.mcap --config configs/machine_tending.yaml -o demo.jsonl\n\n"
+          "  symbolctl ground demo.mcap -c configs/machine_tending.yaml --format mcap -o demo.symbols.mcap --json\n\n"
+          "  symbolctl ground scene.yaml -c configs/machine_tending.yaml")
+
+
+def command(
+    inputs: Annotated[list[Path], typer.Argument(help="MCAP pose logs of one recording (in order), or one "
+                                                 "scene .yaml.")],
+    config: Annotated[Path, typer.Option("--config", "-c", help="The relations config.")],
+    output: Annotated[Path | None, typer.Option("--output", "-o", help="The trace file (default: the first "
+                                                "input with .jsonl, or .symbols.mcap with --format mcap).")] = None,
+    fmt: Annotated[str, typer.Option("--format", help="jsonl, or mcap (symbols beside the poses, for "
+                                     "Foxglove).")] = "jsonl",
+    topics: Annotated[list[str] | None, typer.Option("--topics", help="Pose topics to read (repeatable; "
+                                                     "default: every topic with a pose schema).")] = None,
+    start: Annotated[float | None, typer.Option("--start", help="Seconds from the log's start where the trace "
+                                                "starts.")] = None,
+    end: Annotated[float | None, typer.Option("--end", help="Seconds from the log's start where the trace "
+                                              "ends.")] = None,
+    rate: Annotated[float | None, typer.Option("--rate", help="Evaluate at this rate (Hz, 1e-9 to 1e9; at most "
+                                               "1,000,000 instants) instead of at every pose change.")] = None,
+    interpolate: Annotated[bool, typer.Option("--interpolate", help="Linear/slerp between transform samples "
+                                              "instead of holding the latest.")] = False,
+    min_dwell: Annotated[float | None, typer.Option("--min-dwell", help="Seconds a symbol change must persist "
+                                                    "to count (default 0.15: ~5 camera frames at 30 Hz).")] = None,
+    events_topic: Annotated[str, typer.Option("--events-topic", help="Demonstration events topic.")] = "/demo/events",
+    pose_frame: Annotated[list[str] | None, typer.Option("--pose-frame", help="TOPIC=FRAME: the frame a "
+                                                         "PoseStamped/PoseInFrame topic places (default: the "
+                                                         "topic's last segment that is not 'pose'; "
+                                                         "repeatable).")] = None,
+    skip_bad: Annotated[bool, typer.Option("--skip-bad", help="Skip zero or NaN quaternions instead of "
+                                           "failing.")] = False,
+    recover: Annotated[bool, typer.Option("--recover", help="Ground what is intact of a truncated file.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the summary (or the scene's state) as "
+                                          "JSON.")] = False,
+) -> None:
+    """Ground MCAP pose logs (ROS 2 /tf, Foxglove transforms) or a scene into symbolic states.
+
+    Every relation of the config is evaluated whenever an input pose changes; changes of the
+    symbolic state are kept once they persist --min-dwell seconds, with the demonstration events
+    and every entity's world pose at each event. Writes the trace atomically; prints a summary.
+    """
+    from symbolctl.cli import display
+    from symbolctl.config import load_config
+    from symbolctl.grounding import trace_file
+
+    cfg = load_config(config)
+    if fmt not in trace_file.FORMATS:
+        raise typer.BadParameter(f"unknown format {fmt!r}; {' or '.join(trace_file.FORMATS)}", param_hint="--format")
+    if len(inputs) == 1 and inputs[0].suffix.lower() in (".yaml", ".yml"):
+        atoms = trace_file.scene_atoms(inputs[0], cfg)
+        if as_json:
+            display.print_json({"scene": str(inputs[0]), "atoms": [list(a) for a in atoms]})
+        else:
+            for atom in atoms:
+                typer.echo(f"{atom[0]}({','.join(atom[1:])})")
+        return
+    pose_frames = {}
+    for spec in pose_frame or []:
+        topic, sep, frame = spec.partition("=")
+        if not sep or not topic or not frame:
+            raise typer.BadParameter(f"{spec!r}: expected TOPIC=FRAME", param_hint="--pose-frame")
+        pose_frames[topic] = frame
+    options = {} if min_dwell is None else {"min_dwell": min_dwell}
+    total = sum(p.stat().st_size for p in inputs if p.exists())
+    with display.progress_bar(f"grounding {inputs[0].name}", max(total, 1)) as advance:
+        summary = trace_file.ground_to_file(
+            inputs, cfg, config, output, fmt, topics=topics or None, start=start, end=end, rate_hz=rate,
+            interpolate=interpolate, events_topic=events_topic, skip_bad=skip_bad, recover=recover,
+            pose_frames=pose_frames or None, progress=display.byte_progress(advance), **options)
+    if summary.get("renormalised_quaternions"):
+        typer.echo(f"warning: {summary['renormalised_quaternions']} quaternions were not unit length "
+                   "and were normalised", err=True)
+    if summary.get("truncated"):
+        typer.echo(f"warning: {summary['truncated']}", err=True)
+    if as_json:
+        display.print_json(summary)
+        return
+    out = display.console()
+    out.print(f"wrote {summary['output']}: {summary['records']} records, {summary['state_changes']} state changes, "
+              f"{summary['events']} events over {summary['duration_s']:.2f} s")
+    if summary["entities_never_seen"]:
+        out.print(f"entities never seen: {', '.join(summary['entities_never_seen'])}")

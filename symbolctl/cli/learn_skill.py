@@ -1,0 +1,81 @@
+"""`symbolctl learn-skill`: segment traces into skills, learn their PDDL models, write the library."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+NAME = "learn-skill"
+EPILOG = ("Examples:\n\n"
+          "  symbolctl learn-skill demos/out/*.jsonl --config configs/machine_tending.yaml\n\n"
+          "  symbolctl learn-skill new_demo.mcap --config configs/machine_tending.yaml "
+          "--library domains/machine_tending --graph graph.png --examples configs/machine_tending.examples.yaml")
+
+
+def command(
+    traces: Annotated[list[Path], typer.Argument(help="Traces (.jsonl from `symbolctl ground`) or MCAP logs.")],
+    config: Annotated[Path, typer.Option("--config", "-c", help="The relations config the traces were "
+                                         "grounded with.")],
+    task: Annotated[str | None, typer.Option("--task", help="PDDL domain name (default: the config's "
+                                             "name).")] = None,
+    out: Annotated[Path | None, typer.Option("--out", "-o", help="Where to write skills.yaml and domain.pddl "
+                                             "(default: domains/<task>, or the --library directory).")] = None,
+    library: Annotated[Path | None, typer.Option("--library", help="An existing library to add the skills "
+                                                 "to.")] = None,
+    segmenter: Annotated[str, typer.Option("--segmenter", help="How to cut traces into skills: events "
+                                           "(start/stop) or rests (states held still).")] = "events",
+    rest_s: Annotated[float, typer.Option("--rest-s", help="--segmenter rests: how long a state must hold "
+                                          "(s).")] = 2.0,
+    replace_name: Annotated[str | None, typer.Option("--replace", help="Replace this skill of the library with "
+                                                     "the one learnt (one demonstration).")] = None,
+    problem_scene: Annotated[Path | None, typer.Option("--problem", help="Also write problem.pddl from this "
+                                                       "scene (.yaml scene, .jsonl trace or .mcap log)...")] = None,
+    goal: Annotated[Path | None, typer.Option("--goal", help="...and this goal file (YAML).")] = None,
+    graph: Annotated[Path | None, typer.Option("--graph", help="Draw the skill graph (Fig. 7): FILE.png or "
+                                               "FILE.dot.")] = None,
+    graph_relation: Annotated[str | None, typer.Option("--graph-relation", help="REF,TARGET of the graph "
+                                                       "(default: the first relation with orientation "
+                                                       "bins).")] = None,
+    examples: Annotated[Path | None, typer.Option("--examples", help="Tuning examples: label graph "
+                                                  "nodes.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
+) -> None:
+    """Segment traces into skills, learn each skill's PDDL action model, write the library.
+
+    Each demonstration (start/stop events) gives one action: preconditions and effects from the
+    symbolic states at its start and stop (the paper's Fig. 8), and waypoints stored relative to
+    the entity they depend on. Writes DIR/skills.yaml and DIR/domain.pddl; nothing on an error.
+    """
+    from symbolctl.cli import display
+    from symbolctl.config import load_config
+    from symbolctl.teach import teach
+
+    if (problem_scene is None) != (goal is None):
+        raise typer.BadParameter("--problem and --goal go together", param_hint="--problem/--goal")
+    result = teach(traces, load_config(config), config, library=library, out=out, task=task, segmenter=segmenter,
+                   rest_s=rest_s, replace_name=replace_name, problem_scene=problem_scene, goal=goal, graph=graph,
+                   graph_relation=graph_relation, examples=examples)
+    drawn = result.graph
+    if as_json:
+        display.print_json({"skills": result.learnt, "library_size": len(result.library.skills),
+                            "written": result.written,
+                            "graph_components": None if drawn is None else drawn.components(),
+                            "graph_stuck": None if drawn is None else drawn.stuck()})
+        return
+    out_console = display.console()
+    display.print_rows(out_console, result.learnt, ["skill", "outcome", "parameters", "precondition", "add",
+                                                    "delete", "waypoints", "source"])
+    out_console.print(f"library: {len(result.library.skills)} skills; wrote {', '.join(result.written)}")
+    if drawn is not None:
+        def names(nodes: list[str]) -> str:
+            return ", ".join(drawn.labels.get(n, n) for n in nodes)
+
+        groups = drawn.components()
+        if len(groups) > 1:
+            out_console.print(f"the skill graph has {len(groups)} disconnected parts: "
+                              + " | ".join(names(g) for g in groups))
+        if drawn.stuck():
+            out_console.print(f"no skill sequence leads from {names(drawn.stuck())} to "
+                              f"{names(sorted(drawn.highlight))}: teach a skill that bridges them")

@@ -1,0 +1,93 @@
+"""Planning from files: a scene, a goal and a skill library in; `plan.yaml` and its problem file out,
+or the diagnosis of why there is no plan. What `symbolctl plan` does.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from symbolctl.config import Config
+from symbolctl.errors import NoPlanError
+from symbolctl.files import check_outputs
+from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE
+
+
+@dataclass
+class PlanOutcome:
+    """Attributes:
+        summary: what `plan --json` prints: length, optimality, planner and its time, the actions,
+            the files written, the validation (None unless asked for).
+        no_plan: when there is no plan (nothing written): the reason and the diagnosis lines.
+    """
+
+    summary: dict[str, Any] | None = None
+    no_plan: tuple[str, list[str]] | None = None
+
+    @property
+    def valid(self) -> bool:
+        validation = (self.summary or {}).get("validation")
+        return validation is None or bool(validation["valid"])
+
+
+def plan_files(scene: Path, library: Path, goal: Path, config: Config, config_path: Path, output: Path, *,
+               at: float | None = None, engine: str | None = None, validate: bool = False,
+               **planner_options: Any) -> PlanOutcome:
+    """Plan from the scene (.yaml, a trace's last state, or an MCAP log at `at` s) to the goal.
+
+    Args:
+        engine: `up:NAME` plans with a unified-planning engine instead of Fast Downward directly.
+        validate: check the plan with unified-planning's validator.
+        planner_options: `TaskPlanner`'s (alias, search, translator, limits); None values are left out.
+
+    Writes `output` and its problem file (`problem_path_of`) together, after checking that neither
+    replaces an input.
+    """
+    t_start = time.perf_counter()
+    from symbolctl.formats import pddl
+    from symbolctl.planning.problem import initial_scene, load_goal
+    from symbolctl.planning.waypoints import TaskPlanner, problem_path_of, waypoint_plan, write_plan
+    from symbolctl.skills import check_library_config, load_library
+
+    problem_path = problem_path_of(output)
+    check_outputs([output, problem_path], [scene, goal, config_path, library / SKILLS_FILE, library / DOMAIN_FILE,
+                                           library])
+    lib = load_library(library)
+    check_library_config(lib, config, library)
+    planner = TaskPlanner(lib, config, **{k: v for k, v in planner_options.items() if v is not None})
+    state, poses = initial_scene(scene, config, at)
+    goal_atoms = load_goal(goal, config)
+    try:
+        problem = planner.problem(state, goal_atoms)
+        problem_text = pddl.problem_pddl(problem, planner.domain)
+        if engine is not None:
+            from symbolctl.planning.engines import engine_for
+            from symbolctl.planning.waypoints import respell
+
+            run_engine, engine_name = engine_for(engine)
+            result = run_engine(planner.planner.domain_text, problem_text, engine_name,
+                                timeout=planner_options.get("search_time_limit"))
+            result = dataclasses.replace(result, actions=respell(result.actions, planner.domain, problem.objects))
+        else:
+            result = planner.planner.plan_problem(problem)
+    except NoPlanError as exc:
+        reason = str(exc) if str(exc).startswith("no plan") else f"no plan: {exc}"
+        lines = [line for line in planner.diagnose(state, goal_atoms).describe() if line not in reason]
+        return PlanOutcome(no_plan=(reason, lines))
+    validation = None
+    if validate:
+        from symbolctl.planning.engines import validate_plan
+
+        ok, why = validate_plan(planner.planner.domain_text, problem_text, result.actions)
+        validation = {"valid": ok, "reason": why}
+    document = waypoint_plan(planner, result, state, goal_atoms, poses, library_path=str(library))
+    write_plan(document, output, problem_text)
+    return PlanOutcome(summary={
+        "plan_length": result.length, "optimal": result.optimal, "planner": result.planner,
+        "planner_ms": round(result.translate_ms + result.search_ms, 3),
+        "total_ms": round((time.perf_counter() - t_start) * 1e3, 1),
+        "actions": document["actions"], "output": str(output), "problem": str(problem_path),
+        "validation": validation})

@@ -1,0 +1,136 @@
+"""Teaching: traces in, a skill library out (`skills.yaml`, `domain.pddl`, and on request a problem
+file and the skill graph), written all or nothing. What `symbolctl learn-skill` does.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from symbolctl.config import Config, Relation
+from symbolctl.errors import ConfigError, LearningError
+from symbolctl.files import check_outputs
+from symbolctl.formats.trace import Trace
+from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE, SkillLibrary
+
+GRAPH_SUFFIXES = (".png", ".dot")
+
+
+@dataclass
+class TeachResult:
+    """Attributes:
+        library: the library as written.
+        learnt: one row per demonstration: skill, outcome (added, merged, ...), parameters, counts of
+            precondition/add/delete atoms and waypoints, and the source file.
+        written: the files written.
+        graph: the skill graph, when one was asked for (`planning.skillgraph.SkillGraph`).
+    """
+
+    library: SkillLibrary
+    learnt: list[dict[str, Any]]
+    written: list[str]
+    graph: Any = None
+
+
+def read_traces(paths: Sequence[Path], config: Config) -> list[Trace]:
+    """Traces from .jsonl files, or grounded on the fly from .mcap logs, all made with `config`."""
+    from symbolctl.formats.trace import read_trace
+    from symbolctl.grounding.ground import ground_log
+    from symbolctl.planning.problem import check_trace_config
+
+    traces = []
+    for path in paths:
+        if path.suffix.lower() == ".mcap":
+            traces.append(ground_log([path], config))
+        else:
+            trace = read_trace(path)
+            check_trace_config(trace, config, path)
+            traces.append(trace)
+    return traces
+
+
+def example_labels(config: Config, examples_path: Path | None, relation: Relation) -> dict[str, str]:
+    """predicate name → example names, for the relation's symbols (to label graph nodes)."""
+    if examples_path is None:
+        return {}
+    from symbolctl.tuning.report import evaluate_relation, load_examples
+
+    mine = [e for e in load_examples(examples_path, config) if e.relation == (relation.reference, relation.target)]
+    report = evaluate_relation(relation, mine, config.orientation_partition, 0.0, 0.0)
+    labels: dict[str, list[str]] = {}
+    for ex in report.examples:
+        for atom in ex.atoms:
+            labels.setdefault(atom.split("(")[0], []).append(ex.name)
+    return {k: " / ".join(v) for k, v in labels.items()}
+
+
+def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library: Path | None = None,
+          out: Path | None = None, task: str | None = None, segmenter: str = "events", rest_s: float = 2.0,
+          replace_name: str | None = None, problem_scene: Path | None = None, goal: Path | None = None,
+          graph: Path | None = None, graph_relation: str | None = None,
+          examples: Path | None = None) -> TeachResult:
+    """Learn every demonstration of `traces` into a new library, or into `library`, and write it.
+
+    Args:
+        out: where to write (default: the `library` directory, or `domains/<task>`).
+        task: the PDDL domain name of a new library (default: the config's name).
+        replace_name: replace this skill with the one learnt (one demonstration).
+        problem_scene, goal: also write `problem.pddl` from this scene (.yaml, .jsonl or .mcap) and goal.
+        graph: also draw the skill graph (`.png` or `.dot`) of `graph_relation` ("REF,TARGET";
+            default: the first relation with orientation bins), nodes labelled by `examples`.
+
+    Nothing is written on any error; every output is checked first not to replace an input.
+    """
+    from symbolctl.formats import pddl
+    from symbolctl.learning.learn import learn_skill
+    from symbolctl.learning.segment import segment
+    from symbolctl.skills import add_skill, check_library_config, load_library, save_library
+
+    if library is not None:
+        lib = load_library(library)
+        check_library_config(lib, config, library)
+    else:
+        lib = SkillLibrary(task=task or config.name, config_name=config.name, config_hash=config.hash,
+                           constants=(config.world.name,))
+    out_dir = out or library or Path("domains") / lib.task
+    problem_path = out_dir / "problem.pddl" if problem_scene is not None else None
+    check_outputs([out_dir / SKILLS_FILE, out_dir / DOMAIN_FILE, problem_path, graph],
+                  [*traces, config_path, examples, problem_scene, goal], directories=[out_dir])
+    if graph is not None and graph.suffix.lower() not in GRAPH_SUFFIXES:
+        raise ConfigError(f"{graph}: the skill graph is drawn as FILE.png or FILE.dot")
+    learnt = [learn_skill(seg, config) for tr in read_traces(traces, config)
+              for seg in segment(tr, segmenter, rest_s=rest_s)]
+    if replace_name is not None and len(learnt) != 1:
+        raise LearningError(f"--replace {replace_name} needs exactly one demonstration, got {len(learnt)}")
+    rows = []
+    for skill in learnt:
+        outcome = add_skill(lib, skill, replace_name)
+        rows.append({"skill": skill.name, "outcome": outcome, "parameters": list(skill.demonstrated_with),
+                     "precondition": len(skill.action.precondition), "add": len(skill.action.add),
+                     "delete": len(skill.action.delete), "waypoints": len(skill.waypoints),
+                     "source": skill.demonstrations[0]["source"]})
+    domain = lib.domain()
+    pddl.domain_pddl(domain)  # validates before anything is written
+    also: dict[Path, Any] = {}  # written with the library, all or nothing
+    if problem_path is not None and goal is not None:
+        from symbolctl.planning.problem import build_problem, initial_scene, load_goal
+
+        state, _ = initial_scene(problem_scene, config)
+        also[problem_path] = pddl.problem_pddl(build_problem(domain, config, state, load_goal(goal, config)), domain)
+    graph_obj = None
+    if graph is not None:
+        from symbolctl.planning.skillgraph import (
+            default_relation,
+            find_relation,
+            plot_skill_graph,
+            skill_graph,
+            to_dot,
+        )
+
+        relation = find_relation(config, graph_relation) if graph_relation else default_relation(config)
+        graph_obj = drawn = skill_graph(lib, config, relation, example_labels(config, examples, relation))
+        also[graph] = to_dot(drawn) if graph.suffix.lower() == ".dot" else (lambda tmp: plot_skill_graph(drawn, tmp))
+    written = [str(p) for p in (*save_library(lib, out_dir, also), *also)]
+    return TeachResult(lib, rows, written, graph_obj)
