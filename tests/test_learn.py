@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from pddl_parser import parse_domain
 
 from symbolctl.config import load_config
 from symbolctl.errors import LearningError, TraceError
@@ -183,7 +184,7 @@ def test_library_merge_duplicate_replace_and_round_trip(tmp_path: Path) -> None:
     skills_path, domain_path = save_library(lib, tmp_path / "lib")
     again_lib = load_library(tmp_path / "lib")
     assert library_to_yaml(again_lib) == skills_path.read_text()
-    assert pddl.parse_domain(domain_path.read_text()) == lib.domain()
+    assert parse_domain(domain_path.read_text()) == lib.domain()
 
 
 def test_domain_and_problem_pass_fast_downward_and_unified_planning(tmp_path: Path) -> None:

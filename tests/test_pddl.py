@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 
 import pytest
+from pddl_parser import parse_domain, parse_problem
 
 from symbolctl.errors import ConfigError
 from symbolctl.formats.pddl import (
@@ -17,8 +18,6 @@ from symbolctl.formats.pddl import (
     Problem,
     domain_pddl,
     ground_action,
-    parse_domain,
-    parse_problem,
     problem_pddl,
 )
 

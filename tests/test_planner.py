@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from pddl_parser import parse_domain
 from test_pddl import (
     DISTANCE_TO_POSE_0,
     ENTITIES,
@@ -77,8 +78,8 @@ def test_direct_translator_matches_the_real_one_on_random_libraries():
         assert lengths[0] == lengths[1] == shortest_plan_length_bfs(domain, ENTITIES, init, GOAL)
 
 
-def test_a_planner_is_reused_across_states_and_accepts_domain_text(domain, planners):
-    from_text = Planner(domain_pddl(domain))
+def test_a_planner_is_reused_across_states_and_plans_a_domain_read_back_from_its_text(domain, planners):
+    from_text = Planner(parse_domain(domain_pddl(domain)))
     assert from_text.domain == domain
     for pose in (7, 0, 7):
         assert from_text.plan(OBJECTS, initial_state(pose), GOAL).actions == \

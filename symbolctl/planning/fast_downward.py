@@ -33,7 +33,6 @@ from symbolctl.formats.pddl import (
     Problem,
     check_problem,
     domain_pddl,
-    parse_domain,
     problem_pddl,
 )
 from symbolctl.planning.translators import DEFAULT_INVARIANT_CANDIDATES, DEFAULT_TRANSLATOR, TRANSLATORS
@@ -167,7 +166,7 @@ class Planner:
     """Fast Downward over one domain, built once and called per initial state.
 
     Args:
-        domain: the domain, or its PDDL text (the subset `symbolctl.formats.pddl` writes).
+        domain: the domain (its PDDL text is written once, for the translator).
         alias: a Fast Downward driver alias, e.g. `seq-opt-lmcut` (the default), `lama-first`.
         search: a raw `--search` string, e.g. `astar(blind())`; exclusive with `alias`.
         translator: `fast-downward` (default) or `direct` (see the module docstring).
@@ -180,19 +179,15 @@ class Planner:
         binary: the `downward` binary (default: the up-fast-downward wheel's).
     """
 
-    def __init__(self, domain: Domain | str, *, alias: str | None = None,
+    def __init__(self, domain: Domain, *, alias: str | None = None,
                  search: str | None = None, translator: str = DEFAULT_TRANSLATOR,
                  translate_time_limit: float | None = None,
                  search_time_limit: float | None = None,
                  memory_limit_mb: int | None = None,
                  invariant_candidates: int = DEFAULT_INVARIANT_CANDIDATES,
                  binary: str | os.PathLike[str] | None = None) -> None:
-        if isinstance(domain, str):
-            self.domain_text = domain
-            self.domain = parse_domain(domain)
-        else:
-            self.domain = domain
-            self.domain_text = domain_pddl(domain)
+        self.domain = domain
+        self.domain_text = domain_pddl(domain)
         if alias is not None and search is not None:
             raise ConfigError("give a Fast Downward alias or a search string, not both")
         if translator not in TRANSLATORS:
