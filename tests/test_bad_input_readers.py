@@ -27,7 +27,8 @@ from symbolctl.config import MAX_BINS, Config, load_config
 from symbolctl.errors import ConfigError, SymbolctlError
 from symbolctl.files import MAX_ALIAS_NODES, MAX_DEPTH, load_yaml
 from symbolctl.formats import pddl
-from symbolctl.planning.problem import initial_scene, load_goal
+from symbolctl.grounding.initial_state import initial_scene
+from symbolctl.planning.problem import load_goal
 from symbolctl.planning.waypoints import TaskPlanner, read_plan
 from symbolctl.replay import check_plan
 from symbolctl.skills import library_to_yaml, load_library

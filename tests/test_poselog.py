@@ -302,3 +302,30 @@ def test_an_infinite_quaternion_is_named_so(tmp_path: Path) -> None:
         PoseLogReader([path]).read_all()
     reader = PoseLogReader([path], skip_bad=True)
     assert len(reader.read_all()[0]) == 1 and reader.stats.skipped == 1
+
+
+def test_a_message_outside_chunks_on_an_undefined_channel_is_an_error_not_a_crash(tmp_path: Path) -> None:
+    # The messages outside chunks were decoded after the scan's error handling: this escaped as a raw exception.
+    from mcap.writer import Writer
+    path = tmp_path / "undefined.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f, use_chunking=False)
+        w.start()
+        w.add_message(channel_id=9, log_time=1, data=b"\x00\x01\x00\x00", publish_time=1)
+        w.finish()
+    with pytest.raises(PoseLogError, match=r"undefined\.mcap: a message refers to channel 9, which was never defined "
+                                           r"\(corrupt file\) \(use --recover"):
+        PoseLogReader([path]).read_all()
+    reader = PoseLogReader([path], recover=True)
+    assert len(reader.read_all()[0]) == 0 and "channel 9" in reader.stats.truncated
+
+
+def test_decoders_are_looked_up_by_encoding_and_schema() -> None:
+    from symbolctl.logs.decoders import EVENT_DECODERS, POSE_DECODERS, POSE_SCHEMAS, decoder_for
+    from symbolctl.logs.events import cdr_string_event, json_event
+    assert {d.schema for d in POSE_DECODERS.values()} == set(POSE_SCHEMAS)
+    assert decoder_for(POSE_DECODERS, "cdr", "geometry_msgs/PoseStamped").schema == "geometry_msgs/msg/PoseStamped"
+    assert decoder_for(POSE_DECODERS, "protobuf", "geometry_msgs/msg/PoseStamped") is None
+    assert decoder_for(EVENT_DECODERS, "cdr", "std_msgs/String") is cdr_string_event
+    assert decoder_for(EVENT_DECODERS, "json", "anything") is json_event
+    assert decoder_for(EVENT_DECODERS, "cdr", "anything") is None

@@ -161,7 +161,7 @@ def test_an_unreachable_waypoint_fails_the_step_and_the_run_gives_up_cleanly(pla
 
 
 def test_plan_from_a_recorded_run_at_a_time(planner, tmp_path) -> None:
-    from symbolctl.planning.problem import initial_scene
+    from symbolctl.grounding.initial_state import initial_scene
 
     sim, state = start("Pose 2")
     result = planner.plan(state, GOAL)

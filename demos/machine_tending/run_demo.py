@@ -135,7 +135,7 @@ def main() -> int:
         scene = scene_file(out / "scenes" / f"pose_{i}.yaml", pose, seed=i)
         plan_path = out / "plans" / f"pose_{i}.yaml"
         _, summary = plan(scene, library, plan_path)
-        from symbolctl.planning.problem import initial_scene
+        from symbolctl.grounding.initial_state import initial_scene
 
         state, _ = initial_scene(scene, config)
         problem = planner.problem(state, goal)

@@ -230,8 +230,8 @@ def _load_config(path: Path):
 def _read_traces(paths: list[Path], config) -> list:
     """Traces from .jsonl files, or grounded on the fly from .mcap logs, all made with `config`."""
     from symbolctl.formats import trace
+    from symbolctl.formats.trace import check_trace_config
     from symbolctl.grounding import ground as grounding
-    from symbolctl.planning.problem import check_trace_config
 
     traces = []
     for path in paths:
@@ -333,7 +333,8 @@ def learn_skill_command(
     pddl.domain_pddl(domain)  # validates before anything is written
     problem_text = None
     if problem_scene is not None and goal is not None:
-        from symbolctl.planning.problem import build_problem, initial_scene, load_goal
+        from symbolctl.grounding.initial_state import initial_scene
+        from symbolctl.planning.problem import build_problem, load_goal
 
         state, _ = initial_scene(problem_scene, cfg)
         problem_text = pddl.problem_pddl(build_problem(domain, cfg, state, load_goal(goal, cfg)), domain)
@@ -421,7 +422,8 @@ def plan_command(
     from symbolctl.errors import NoPlanError
     from symbolctl.files import check_outputs
     from symbolctl.formats import pddl
-    from symbolctl.planning.problem import initial_scene, load_goal
+    from symbolctl.grounding.initial_state import initial_scene
+    from symbolctl.planning.problem import load_goal
     from symbolctl.planning.waypoints import TaskPlanner, problem_path_of, waypoint_plan, write_plan
     from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE, load_library
 

@@ -12,12 +12,13 @@ world entity itself may be left out (it is the identity).
 from __future__ import annotations
 
 import math
+import os
 from typing import Any
 
 import numpy as np
 
 from symbolctl.config import Config
-from symbolctl.files import KeyPath, YamlDoc
+from symbolctl.files import KeyPath, YamlDoc, load_yaml
 from symbolctl.geometry import so3
 
 Pose = tuple[np.ndarray, np.ndarray]
@@ -80,3 +81,15 @@ def parse_scene(doc: YamlDoc, at: KeyPath, data: Any, config: Config | None = No
         scene.setdefault(config.world.name, (np.zeros(3), IDENTITY_QUATERNION.copy()))
     return scene
 
+
+
+def load_scene(path: str | os.PathLike[str], config: Config) -> Scene:
+    """Read a scene YAML that has a pose for every entity the config's relations use."""
+    doc = load_yaml(path)
+    scene = parse_scene(doc, (), doc.data, config)
+    needed = {r.reference for r in config.relations} | {r.target for r in config.relations}
+    missing = sorted(n for n in needed if n not in scene)
+    if missing:
+        raise doc.error((), f"no pose for entit{'ies' if len(missing) > 1 else 'y'} {', '.join(missing)} "
+                        "(used by the config's relations)")
+    return scene

@@ -36,19 +36,23 @@ a copy of the source's pose and event topics, so Foxglove shows symbols next to 
 from __future__ import annotations
 
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from symbolctl.errors import TraceError
+from symbolctl.errors import ConfigError, TraceError
 from symbolctl.files import atomic_path
+from symbolctl.logs.events import EVENT_KINDS
+
+if TYPE_CHECKING:
+    from symbolctl.config import Config
 
 FORMAT = "symbolctl-trace"
 VERSION = 1
 STATE_TOPIC = "/symbolctl/state"
 EVENTS_TOPIC = "/symbolctl/events"
-EVENT_KINDS = ("start", "stop", "waypoint", "grasp", "release")
 MAX_NESTING = 16
 # Line breaks to Unicode (str.splitlines, editors) that json.dumps(ensure_ascii=False) leaves raw.
 _LINE_SEPARATORS = (("\u2028", "\\u2028"), ("\u2029", "\\u2029"), ("\x85", "\\u0085"))
@@ -247,15 +251,17 @@ def _copy_sources(trace: Trace, w: Any) -> None:
 
 def read_trace(path: str | os.PathLike[str]) -> Trace:
     """Read a trace (JSON Lines or MCAP); any problem is a `TraceError` naming the file and line."""
+    from symbolctl.logs.mcap_scan import MAGIC  # the container's module, loaded once a file is read
+
     path = Path(path)
     try:
         with open(path, "rb") as f:
-            magic = f.read(8)
+            magic = f.read(len(MAGIC))
     except FileNotFoundError:
         raise TraceError(f"{path}: no such file") from None
     except OSError as exc:
         raise TraceError(f"{path}: cannot read: {exc}") from None
-    if magic == b"\x89MCAP0\r\n":
+    if magic == MAGIC:
         return _read_mcap(path)
     lines = path.read_bytes().split(b"\n")  # not splitlines: it also breaks at U+2028, U+0085, ...
     if lines[-1] == b"":
@@ -421,3 +427,37 @@ def _read_mcap(path: Path) -> Trace:
         raise TraceError(f"{path}: an MCAP without 'symbolctl-trace' metadata is not a symbolctl trace")
     return parse_trace_lines(path, [header] + lines)
 
+
+def check_trace_config(tr: Trace, config: Config, path: str | os.PathLike[str]) -> None:
+    """A trace must fit `config`: made with it (another config has other symbols), and every event's
+    poses of the config's entities, finite, with non-zero quaternions (learning and planning use them).
+    A `start` needs a skill name, as `ground` requires of the log."""
+    header = tr.header.get("config") or {}
+    if header.get("hash") != config.hash:
+        raise ConfigError(f"{path}: made with config {header.get('name')!r} (hash {header.get('hash')}), "
+                          f"not with {config.name!r} (hash {config.hash}): ground it again with this config")
+    names = {e.name for e in config.entities}
+    for index, record in enumerate(tr.records):
+        if getattr(record, "kind", None) == "start" and not (record.argument or "").strip():
+            raise TraceError(f"{_record_place(path, index)}: the start event at {record.t_ns / 1e9:.3f} s "
+                             "has no skill name")
+        for name, (p, q) in getattr(record, "poses", {}).items():
+            if name not in names:
+                problem = f"pose of {name!r}, which is not an entity of config {config.name!r}"
+            elif not all(math.isfinite(v) for v in (*p, *q)):
+                problem = f"pose of {name} is not finite"
+            elif math.hypot(*q) < 1e-9:
+                problem = f"pose of {name} has a zero quaternion"
+            else:
+                continue
+            raise TraceError(f"{_record_place(path, index)}: the {record.kind} event at "
+                             f"{record.t_ns / 1e9:.3f} s has a {problem}")
+
+
+def _record_place(path: str | os.PathLike[str], index: int) -> str:
+    """`file:line` of a trace's `index`-th record (after the header, blank lines skipped); an MCAP's name."""
+    if Path(path).suffix.lower() != ".jsonl":
+        return str(path)
+    lines = Path(path).read_text(encoding="utf-8").split("\n")  # as the trace reader: not at U+2028
+    records = [i for i, line in enumerate(lines[1:], start=2) if line.strip()]
+    return f"{path}:{records[index]}" if index < len(records) else str(path)

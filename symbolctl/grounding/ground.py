@@ -35,15 +35,14 @@ import numpy as np
 
 from symbolctl.config import Config, Entity
 from symbolctl.errors import GroundingError
-from symbolctl.files import load_yaml
-from symbolctl.formats.scene import parse_scene
+from symbolctl.formats.scene import load_scene
 from symbolctl.formats.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, Pose, State, StateRecord, Trace
 from symbolctl.geometry.so3 import quaternion_norms
 from symbolctl.grounding import tftree
 from symbolctl.symbols.relations import relation_atoms, relation_symbols, relative_pose
 
 if TYPE_CHECKING:
-    from symbolctl.logs.reader import RawEvent
+    from symbolctl.logs.events import RawEvent
 
 DEFAULT_MIN_DWELL_S = 0.15
 # Transforms may be logged out of stamp order (a camera estimate is logged after later arm states);
@@ -141,18 +140,6 @@ def _pose_arrays(config: Config, positions: Mapping[str, Any], quaternions: Mapp
         k = n or 1
         poses[world] = (np.zeros((k, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (k, 1)))
     return poses
-
-
-def load_scene(path: str | os.PathLike[str], config: Config) -> dict[str, Pose]:
-    """Read a scene YAML (`symbolctl.formats.scene`) that has a pose for every entity the relations use."""
-    doc = load_yaml(path)
-    scene = parse_scene(doc, (), doc.data, config)
-    needed = {r.reference for r in config.relations} | {r.target for r in config.relations}
-    missing = sorted(n for n in needed if n not in scene)
-    if missing:
-        raise doc.error((), f"no pose for entit{'ies' if len(missing) > 1 else 'y'} {', '.join(missing)} "
-                        "(used by the config's relations)")
-    return scene
 
 
 def ground_scene(scene: Mapping[str, Pose] | str | os.PathLike[str], config: Config) -> State:
@@ -327,10 +314,16 @@ class _LogGrounding:
         last = self.tree.last_time(self.edges)
         return max(self.t_ready, self.last_log_ns) if last is None else last
 
+    def _frame(self, name: str) -> int:
+        """The index of a frame the log has (the resolved chains' frames have one)."""
+        frame = self.reader.frame_index(name)
+        assert frame is not None, name
+        return frame
+
     def _root(self) -> int:
         """The top of the world frame's tree: the world frame itself when nothing places it (the
         usual case), else its topmost ancestor (e.g. `map` above a world entity `base_link`)."""
-        f = self.reader._frame_index[self.config.world.frame]
+        f = self._frame(self.config.world.frame)
         seen: set[int] = set()
         while f in self.tree.edges:
             if f in seen:
@@ -342,17 +335,16 @@ class _LogGrounding:
     def _resolve(self) -> bool:
         """Find each used entity's chain to the tree's root (and the world frame's, if it is not
         the root); False while a frame is missing."""
-        index = self.reader._frame_index
-        world = self.config.world.frame
-        if world not in index:
+        if self.reader.frame_index(self.config.world.frame) is None:
             return False
         root = self._root()
         chains = {}
         for e in [*self.used, self.config.world]:
-            if e.frame not in index:
+            frame = self.reader.frame_index(e.frame)
+            if frame is None:
                 return False
             try:
-                chains[index[e.frame]] = self.tree.chain(index[e.frame], root)
+                chains[frame] = self.tree.chain(frame, root)
             except tftree.BrokenChain:
                 return False
         edges = sorted({c for chain in chains.values() for c in chain})
@@ -427,14 +419,13 @@ class _LogGrounding:
     def _entity_poses(self, times: np.ndarray) -> Poses:
         assert self.chains is not None
         in_root = self.tree.world_poses(self.chains, times)
-        index = self.reader._frame_index
         n = len(times)
         poses: Poses = {}
         for e in self.config.entities:
             if e.is_world:
                 poses[e.name] = (np.zeros((n, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)))
             elif e in self.used:
-                poses[e.name] = self._in_world(in_root, in_root[index[e.frame]])
+                poses[e.name] = self._in_world(in_root, in_root[self._frame(e.frame)])
             else:
                 poses[e.name] = self._optional_pose(e, times, in_root)
         return poses
@@ -442,7 +433,7 @@ class _LogGrounding:
     def _in_world(self, in_root: dict[int, tuple[np.ndarray, np.ndarray]],
                   pose: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """A pose in the tree root's frame expressed in the world entity's frame."""
-        world = self.reader._frame_index[self.config.world.frame]
+        world = self._frame(self.config.world.frame)
         if not self.chains or not self.chains.get(world):
             return pose
         return relative_pose(*in_root[world], *pose)
@@ -450,19 +441,19 @@ class _LogGrounding:
     def _optional_pose(self, e: Entity, times: np.ndarray,
                        in_root: dict[int, tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
         """An entity no relation uses: its pose if its chain is complete, else NaN."""
-        index = self.reader._frame_index
         n = len(times)
         nan = (np.full((n, 3), np.nan), np.full((n, 4), np.nan))
-        if e.frame not in index:
+        frame = self.reader.frame_index(e.frame)
+        if frame is None:
             return nan
         try:
-            chain = self.tree.chain(index[e.frame], self._root())
+            chain = self.tree.chain(frame, self._root())
         except tftree.BrokenChain:
             return nan
         ready = self.tree.ready_time(chain)
         if ready is None or ready > int(times[0]):
             return nan
-        return self._in_world(in_root, self.tree.world_poses({index[e.frame]: chain}, times)[index[e.frame]])
+        return self._in_world(in_root, self.tree.world_poses({frame: chain}, times)[frame])
 
     def _event_poses(self, events: list[RawEvent]) -> None:
         if not events:
@@ -480,18 +471,17 @@ class _LogGrounding:
 
     def _raise_not_ready(self) -> None:
         r = self.reader
-        index = r._frame_index
         seen = ", ".join(sorted(r.frames)) or "none"
         where = ", ".join(map(str, self.paths))
         world = self.config.world
         for e in [world] + self.used:
-            if e.frame not in index:
+            if r.frame_index(e.frame) is None:
                 raise GroundingError(f"frame {e.frame!r} of entity {e.name} never appears in {where}; "
                                      f"frames seen: {seen}")
         for e in self.used:
             try:
                 with _naming(where):
-                    chain = self.tree.chain(index[e.frame], self._root())
+                    chain = self.tree.chain(self._frame(e.frame), self._root())
             except tftree.BrokenChain as b:
                 names = [r.frames[f] for f in b.chain] + [r.frames[b.frame]]
                 first = self.tree.edges[b.chain[0]].first_ns if b.chain else None

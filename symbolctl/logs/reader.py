@@ -1,14 +1,9 @@
 """Reading pose logs (MCAP): transforms and demonstration events, streamed chunk by chunk.
 
-What is read:
-- ROS 2 (`ros2msg` schemas, CDR): `tf2_msgs/msg/TFMessage` (on `/tf`, and `/tf_static`, whose
-  transforms are static), `geometry_msgs/msg/TransformStamped`, `geometry_msgs/msg/PoseStamped`.
-- Foxglove, in protobuf or JSON encoding: `foxglove.FrameTransform`, `foxglove.FrameTransforms`,
-  `foxglove.PoseInFrame`.
-- Events on the events topic (default `/demo/events`): `std_msgs/msg/String` (CDR) or JSON, whose
-  text is `start <skill-name>`, `stop`, `waypoint`, `grasp` or `release` (an optional argument after
-  the kind is kept). JSON may be `{"data": "<text>"}`, `{"event": kind, "argument": arg}` or a bare
-  string. An event's time is its message's log time.
+`PoseLogReader` ties the pieces together: `symbolctl.logs.mcap_scan` reads the container,
+`symbolctl.logs.decoders` chooses each channel's decoder from its (encoding, schema) (what is read
+is listed there), `symbolctl.logs.cdr` reads ROS 2 messages in bulk, `symbolctl.logs.events` reads
+the events (on the events topic, default `/demo/events`).
 
 Rules:
 - A transform's time is its own header stamp; a stamp of exactly zero falls back to the message's
@@ -17,60 +12,35 @@ Rules:
   frame named after the topic: the last topic segment that is not `pose`
   (`/vision/workpiece/pose` → `workpiece`, `/door_marker` → `door_marker`), unless `pose_frames`
   maps the topic to a frame name.
-- The file is always read by a linear scan (record after record), so an MCAP without index or
-  summary (a crashed recorder) reads the same as a finished one; a file that ends early, or a
-  record whose length runs past the end of the file or of its chunk, is an error naming the byte
-  offset, or, with `recover=True`, everything before it is used.
+- A file that ends early, or a record whose length runs past the end of the file or of its chunk,
+  is an error naming the byte offset, or, with `recover=True`, everything before it is used.
 - A pose topic's ROS 2 schema text must parse (mcap-ros2-support's parser): else an error names
   the topic and schema, as for any topic that is read but cannot be.
 - Quaternions are normalised; those off unit length by more than `NORM_TOLERANCE` are counted. A
   zero or non-finite quaternion (or translation) is an error naming topic, frame and time, or
   with `skip_bad=True` the transform is dropped and counted.
-
-Speed: CDR messages are not decoded one by one. The messages of a chunk are grouped by channel and
-length; one message per group is parsed to find its layout (where the stamps, frame strings and
-doubles sit), every message whose layout-defining bytes (sequence counts, string lengths and
-string bytes) equal the parsed one's has the same layout, and its stamps and doubles are then
-read for the whole group at once with numpy. Anything else (big-endian CDR, other layouts) goes
-through mcap-ros2-support's decoder, which is also the reference the tests compare against.
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
-import json
 import os
-import struct
-import zlib
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from mcap.records import Channel, Schema
 
 from symbolctl.errors import GroundingError, PoseLogError
 from symbolctl.geometry.so3 import quaternion_norms
+from symbolctl.logs import cdr
+from symbolctl.logs.decoders import EVENT_DECODERS, POSE_DECODERS, POSE_SCHEMAS, PoseDecoding, decoder_for
+from symbolctl.logs.events import EventParser, RawEvent, read_event
+from symbolctl.logs.mcap_scan import CorruptLog, McapScan, MessageBlock
 
-MAGIC = b"\x89MCAP0\r\n"
 NORM_TOLERANCE = 1e-6
-EVENT_KINDS = ("start", "stop", "waypoint", "grasp", "release")
 STATIC_TOPICS = ("/tf_static",)
-
-_OP_FOOTER, _OP_SCHEMA, _OP_CHANNEL, _OP_MESSAGE, _OP_CHUNK, _OP_DATA_END = 2, 3, 4, 5, 6, 15
-_RECORD = struct.Struct("<BQ")
-_MESSAGE_HEADER = 22  # channel u16, sequence u32, log_time u64, publish_time u64
-_CDR_LE = b"\x00\x01"
-
-ROS_TF = "tf2_msgs/msg/TFMessage"
-ROS_TRANSFORM = "geometry_msgs/msg/TransformStamped"
-ROS_POSE = "geometry_msgs/msg/PoseStamped"
-ROS_STRING = "std_msgs/msg/String"
-FOX_TRANSFORM = "foxglove.FrameTransform"
-FOX_TRANSFORMS = "foxglove.FrameTransforms"
-FOX_POSE = "foxglove.PoseInFrame"
-POSE_SCHEMAS = (ROS_TF, ROS_TRANSFORM, ROS_POSE, FOX_TRANSFORM, FOX_TRANSFORMS, FOX_POSE)
 
 
 @dataclass
@@ -107,15 +77,6 @@ class Transforms:
                           self.rotation[keep], self.static[keep], self.topic[keep])
 
 
-@dataclass(frozen=True)
-class RawEvent:
-    """A demonstration event as logged: log time, kind, optional argument, topic."""
-
-    t_ns: int
-    kind: str
-    argument: str | None
-
-
 @dataclass
 class Batch:
     """What one chunk (or a run of unchunked messages) contributed."""
@@ -135,12 +96,15 @@ class ReadStats:
 
 @dataclass
 class _Channel:
+    """A channel as read: its decoding (None: not read), or its event parser on the events topic."""
+
     topic: str
-    kind: str | None  # a POSE_SCHEMAS name, "event-cdr", "event-json", or None (not read)
     topic_index: int
-    static: bool
+    static: bool = False
+    decoding: PoseDecoding | None = None
+    event: EventParser | None = None
     pose_frame: int = -1
-    decode: Callable[[bytes], Any] | None = None
+    decode: Any = None  # the message decoder (bytes → message) of a pose channel
 
 
 def pose_topic_frame(topic: str) -> str:
@@ -149,12 +113,6 @@ def pose_topic_frame(topic: str) -> str:
     while len(parts) > 1 and parts[-1] == "pose":
         parts.pop()
     return parts[-1] if parts else topic
-
-
-def _schema_key(name: str) -> str:
-    # ROS 2 bags name types "pkg/msg/Type"; some tools drop the "msg" part.
-    parts = name.split("/")
-    return f"{parts[0]}/msg/{parts[1]}" if len(parts) == 2 else name
 
 
 class PoseLogReader:
@@ -190,6 +148,8 @@ class PoseLogReader:
         self.bytes_total = sum(p.stat().st_size for p in self.paths if p.exists())
         self.bytes_done = 0
         self.path: Path | None = None  # the file being read
+        self._schemas: dict[int, Any] = {}  # of the file being read
+        self._channels: dict[int, _Channel] = {}
 
     def frame_id(self, name: str) -> int:
         """The index of a frame name, adding it to the table."""
@@ -199,11 +159,15 @@ class PoseLogReader:
             self.frames.append(name)
         return index
 
+    def frame_index(self, name: str) -> int | None:
+        """The index of a frame name seen so far (in a transform), or None."""
+        return self._frame_index.get(name)
+
     def batches(self) -> Iterator[Batch]:
         """Yield one `Batch` per chunk of every file; check the chosen topics at the end."""
         for path in self.paths:
             self.path = path
-            yield from _FileScan(self, path).batches()
+            yield from self._file_batches(path)
         if self.topics is not None:
             missing = [t for t in self.topics if t not in self.topics_seen]
             if missing:
@@ -218,289 +182,144 @@ class PoseLogReader:
             events.extend(batch.events)
         return Transforms.concatenate(parts), events
 
-
-def _names(paths: Sequence[Path]) -> str:
-    return ", ".join(str(p) for p in paths)
-
-
-class _Truncated(Exception):
-    def __init__(self, message: str) -> None:
-        super().__init__(message)
-        self.message = message
-
-
-class _FileScan:
-    """A linear scan of one MCAP file."""
-
-    def __init__(self, reader: PoseLogReader, path: Path) -> None:
-        self.r = reader
-        self.path = path
-        self.schemas: dict[int, tuple[str, str, bytes]] = {}
-        self.channels: dict[int, _Channel] = {}
-        self.loose = bytearray()  # Message records outside chunks, batched like a chunk
-
-    def batches(self) -> Iterator[Batch]:
+    def _file_batches(self, path: Path) -> Iterator[Batch]:
+        """One file's batches; a corrupt file fails, or with `recover` ends where the corruption starts."""
+        self._schemas, self._channels = {}, {}
+        scan = McapScan(path)
+        done_before = self.bytes_done
+        records = scan.records()
+        corrupt: CorruptLog | None = None
         try:
-            f = open(self.path, "rb")
-        except FileNotFoundError:
-            raise PoseLogError(f"{self.path}: no such file") from None
-        except OSError as exc:
-            raise PoseLogError(f"{self.path}: cannot read: {exc}") from None
-        with f:
-            size = os.fstat(f.fileno()).st_size
-            magic = f.read(len(MAGIC))
-            if magic != MAGIC:
-                raise PoseLogError(f"{self.path}: not an MCAP file (it does not start with the MCAP magic bytes)")
-            offset = len(MAGIC)
-            try:
-                while True:
-                    head = f.read(9)
-                    if not head:
-                        raise _Truncated(f"{self.path}: truncated at byte {offset}: the file ends without a "
-                                         "footer (the recorder did not finish)")
-                    if len(head) < 9:
-                        raise _Truncated(f"{self.path}: truncated at byte {offset + len(head)}: a record "
-                                         f"header starting at byte {offset} is cut off")
-                    opcode, length = _RECORD.unpack(head)
-                    left = size - offset - 9
-                    if length > left:  # checked before reading: garbage after the magic claims exabytes
-                        raise _Truncated(f"{self.path}: truncated at byte {size}: the "
-                                         f"{_OPCODE_NAMES.get(opcode, f'opcode {opcode:#x}')} record starting "
-                                         f"at byte {offset} needs {length} bytes, {max(left, 0)} are left")
-                    body = f.read(length)
-                    if opcode == _OP_CHUNK:
-                        if self.loose:
-                            yield self._flush_loose()
-                        batch = self._chunk(body, offset)
-                        self.r.bytes_done += 9 + length
-                        if batch is not None:
-                            yield batch
-                        if self.r.stop_after_ns is not None and _chunk_start(body) > self.r.stop_after_ns:
-                            break
-                    else:
-                        self.r.bytes_done += 9 + length
-                        if opcode == _OP_MESSAGE:
-                            self.loose += head + body
-                            if len(self.loose) > 1 << 20:
-                                yield self._flush_loose()
-                        elif opcode == _OP_SCHEMA or opcode == _OP_CHANNEL:
-                            self._definition(opcode, body, 0, f"{self.path}: the record at byte {offset}")
-                        elif opcode in (_OP_FOOTER, _OP_DATA_END):
-                            break
-                    offset += 9 + length
-            except _Truncated as exc:
-                if not self.r.recover:
-                    raise PoseLogError(exc.message + " (use --recover to ground what is intact)") from None
-                self.r.stats.truncated = exc.message
-        if self.loose:
-            yield self._flush_loose()
+            for record in records:
+                if isinstance(record, MessageBlock):
+                    batch = self._batch(record)
+                    self.bytes_done = done_before + scan.bytes_done
+                    yield batch
+                    if (record.chunk_start_ns is not None and self.stop_after_ns is not None
+                            and record.chunk_start_ns > self.stop_after_ns):
+                        break
+                elif isinstance(record, Schema):
+                    self._schemas[record.id] = record
+                elif record.id not in self._channels:
+                    self._channels[record.id] = self._channel(record)
+        except CorruptLog as exc:
+            corrupt = exc
+        finally:
+            records.close()
+        while corrupt is not None:
+            if not self.recover:
+                raise PoseLogError(corrupt.message + " (use --recover to ground what is intact)") from None
+            self.stats.truncated = corrupt.message
+            corrupt, pending = None, scan.pending()  # the messages outside chunks before the corruption
+            if pending is not None:
+                try:
+                    batch = self._batch(pending)
+                except CorruptLog as exc:
+                    corrupt = exc
+                    continue
+                self.bytes_done = done_before + scan.bytes_done
+                yield batch
+        self.bytes_done = done_before + scan.bytes_done
 
-    def _flush_loose(self) -> Batch:
-        data = bytes(self.loose)
-        self.loose.clear()
-        return self._records(data, f"{self.path}: the messages outside chunks")
-
-    def _chunk(self, body: bytes, offset: int) -> Batch | None:
-        try:
-            start, end, size, crc, clen = struct.unpack_from("<QQQII", body, 0)
-            compression = body[32:32 + clen].decode()
-            (rlen,) = struct.unpack_from("<Q", body, 32 + clen)
-        except (struct.error, UnicodeDecodeError):
-            raise _Truncated(f"{self.path}: the chunk at byte {offset} has a corrupt header") from None
-        if 40 + clen + rlen > len(body):
-            raise _Truncated(f"{self.path}: the chunk at byte {offset} is corrupt (its records run past its end)")
-        records = body[40 + clen:40 + clen + rlen]
-        where = f"{self.path}: the chunk at byte {offset} (log times {start}..{end} ns)"
-        try:
-            if compression == "zstd":
-                import zstandard
-                data = zstandard.ZstdDecompressor().decompress(records, max_output_size=size)
-            elif compression == "lz4":
-                import lz4.frame
-                data = lz4.frame.decompress(records)
-            elif compression == "":
-                data = records
-            else:
-                raise PoseLogError(f"{where} uses unsupported compression {compression!r}")
-        except PoseLogError:
-            raise
-        except Exception as exc:
-            raise _Truncated(f"{where} cannot be decompressed ({exc})") from None
-        if len(data) != size or (crc and zlib.crc32(data) != crc):
-            raise _Truncated(f"{where} is corrupt (size or CRC mismatch)")
-        return self._records(data, where)
-
-    def _definition(self, opcode: int, data: bytes, pos: int, where: str) -> None:
-        try:
-            if opcode == _OP_SCHEMA:
-                (sid,) = struct.unpack_from("<H", data, pos)
-                name, pos = _string(data, pos + 2)
-                encoding, pos = _string(data, pos)
-                (n,) = struct.unpack_from("<I", data, pos)
-                self.schemas[sid] = (name, encoding, bytes(data[pos + 4:pos + 4 + n]))
-                return
-            cid, sid = struct.unpack_from("<HH", data, pos)
-            topic, pos = _string(data, pos + 4)
-            encoding, pos = _string(data, pos)
-        except (struct.error, UnicodeDecodeError):
-            raise _Truncated(f"{where}: a {_OPCODE_NAMES[opcode]} record is corrupt") from None
-        if cid not in self.channels:
-            self.channels[cid] = self._channel(topic, encoding, sid)
-
-    def _channel(self, topic: str, message_encoding: str, schema_id: int) -> _Channel:
-        r = self.r
-        name, schema_encoding, schema_data = self.schemas.get(schema_id, ("", "", b""))
-        key = _schema_key(name)
-        r.topics_seen.setdefault(topic, name or "(no schema)")
-        if topic not in r.topic_names:
-            r.topic_names.append(topic)
-        index = r.topic_names.index(topic)
-        described = f"{name or 'no schema'} ({schema_encoding or 'no schema encoding'}, {message_encoding})"
-        if topic == r.events_topic:
-            r.topics_read.add(topic)
-            if message_encoding == "cdr" and key == ROS_STRING:
-                return _Channel(topic, "event-cdr", index, False)
-            if message_encoding == "json":
-                return _Channel(topic, "event-json", index, False)
-            raise PoseLogError(f"{self.path}: events topic {topic!r} has schema {described}; "
-                               "expected std_msgs/msg/String (CDR) or JSON")
-        chosen = r.topics is None or topic in r.topics
-        kind = None
-        if message_encoding == "cdr" and key in (ROS_TF, ROS_TRANSFORM, ROS_POSE):
-            kind = key
-        elif message_encoding in ("protobuf", "json") and name in (FOX_TRANSFORM, FOX_TRANSFORMS, FOX_POSE):
-            kind = name
-        if kind is None:
-            if r.topics is not None and chosen:
+    def _channel(self, record: Channel) -> _Channel:
+        """How a channel is read: by the decoder its (encoding, schema) has in the tables, or not at all."""
+        topic, message_encoding = record.topic, record.message_encoding
+        schema = self._schemas.get(record.schema_id) or Schema(id=record.schema_id, name="", encoding="", data=b"")
+        name = schema.name
+        self.topics_seen.setdefault(topic, name or "(no schema)")
+        if topic not in self.topic_names:
+            self.topic_names.append(topic)
+        index = self.topic_names.index(topic)
+        described = f"{name or 'no schema'} ({schema.encoding or 'no schema encoding'}, {message_encoding})"
+        if topic == self.events_topic:
+            self.topics_read.add(topic)
+            parser = decoder_for(EVENT_DECODERS, message_encoding, name)
+            if parser is None:
+                raise PoseLogError(f"{self.path}: events topic {topic!r} has schema {described}; "
+                                   "expected std_msgs/msg/String (CDR) or JSON")
+            return _Channel(topic, index, event=parser)
+        chosen = self.topics is None or topic in self.topics
+        decoding: PoseDecoding | None = decoder_for(POSE_DECODERS, message_encoding, name)
+        if decoding is None:
+            if self.topics is not None and chosen:
                 raise PoseLogError(f"{self.path}: topic {topic!r} has schema {described}, which is not a "
                                    f"pose schema; readable: {', '.join(POSE_SCHEMAS)} (CDR, protobuf or JSON)")
-            return _Channel(topic, None, index, False)
+            return _Channel(topic, index)
         if not chosen:
-            return _Channel(topic, None, index, False)
-        r.topics_read.add(topic)
-        channel = _Channel(topic, kind, index, topic in STATIC_TOPICS)
-        if kind in (ROS_POSE, FOX_POSE):
-            channel.pose_frame = r.frame_id(r.pose_frames.get(topic, pose_topic_frame(topic)))
-        if message_encoding == "cdr":
-            from mcap.records import Schema
-            from mcap_ros2.decoder import DecoderFactory
-            schema = Schema(id=schema_id, name=name, encoding=schema_encoding, data=schema_data)
-            try:
-                with contextlib.redirect_stderr(io.StringIO()):  # its parser prints its errors as well
-                    channel.decode = DecoderFactory().decoder_for("cdr", schema)
-            except Exception as exc:  # a third-party parser on the file's text: any failure is the file's
-                raise PoseLogError(f"{self.path}: topic {topic!r}: its {name} schema text cannot be parsed "
-                                   f"({type(exc).__name__}: {_first_line(exc)})") from None
-        elif message_encoding == "protobuf":
-            channel.decode = _protobuf_decoder(name)
-        else:
-            channel.decode = json.loads
+            return _Channel(topic, index)
+        self.topics_read.add(topic)
+        channel = _Channel(topic, index, topic in STATIC_TOPICS, decoding)
+        if decoding.child_is_topic:
+            channel.pose_frame = self.frame_id(self.pose_frames.get(topic, pose_topic_frame(topic)))
+        try:
+            channel.decode = decoding.decoder(schema)
+        except Exception as exc:  # a third-party parser on the file's text: any failure is the file's
+            raise PoseLogError(f"{self.path}: topic {topic!r}: its {name} schema text cannot be parsed "
+                               f"({type(exc).__name__}: {_first_line(exc)})") from None
         return channel
 
-    def _records(self, data: bytes, where: str) -> Batch:
-        """Walk the records of a chunk; decode the messages of the channels that are read."""
-        unpack = _RECORD.unpack_from
-        n = len(data)
-        pos = 0
-        offsets: list[int] = []
-        lengths: list[int] = []
-        append_offset, append_length = offsets.append, lengths.append
-        while pos + 9 <= n:
-            opcode, length = unpack(data, pos)
-            if pos + 9 + length > n:
-                break
-            if opcode == _OP_MESSAGE:
-                if length < _MESSAGE_HEADER:
-                    raise _Truncated(f"{where} is corrupt: a message record of {length} bytes is shorter than "
-                                     "a message header")
-                append_offset(pos + 9)
-                append_length(length)
-            elif opcode == _OP_SCHEMA or opcode == _OP_CHANNEL:
-                self._definition(opcode, data, pos + 9, where)
-            pos += 9 + length
-        if pos != n:
-            raise _Truncated(f"{where} is corrupt: its last record runs past its end")
-        self.r.stats.messages += len(offsets)
-        if not offsets:
+    def _batch(self, block: MessageBlock) -> Batch:
+        """Decode a block's messages of the channels that are read."""
+        self.stats.messages += len(block)
+        if not len(block):
             return Batch(Transforms.empty(), [], -1)
-        buf = np.frombuffer(data, np.uint8)
-        off = np.asarray(offsets, np.int64)
-        length = np.asarray(lengths, np.int64) - _MESSAGE_HEADER
-        channel = _gather(buf, off, 0, 2).view("<u2")[:, 0]
-        log_ns = _gather(buf, off, 6, 8).view("<u8")[:, 0].astype(np.int64)
+        data, log_ns = block.data, block.log_ns
         first = int(log_ns.min())
-        if self.r.first_log_ns is None or first < self.r.first_log_ns:
-            self.r.first_log_ns = first
+        if self.first_log_ns is None or first < self.first_log_ns:
+            self.first_log_ns = first
+        buf = np.frombuffer(data, np.uint8)
         parts: list[Transforms] = []
         events: list[RawEvent] = []
-        for cid in np.unique(channel):
-            ch = self.channels.get(int(cid))
+        for cid in np.unique(block.channel):
+            ch = self._channels.get(int(cid))
             if ch is None:
-                raise _Truncated(f"{self.path}: a message refers to channel {int(cid)}, which was never "
+                raise CorruptLog(f"{self.path}: a message refers to channel {int(cid)}, which was never "
                                  "defined (corrupt file)")
-            if ch.kind is None:
-                continue
-            rows = np.flatnonzero(channel == cid)
-            start = off[rows] + _MESSAGE_HEADER
-            if ch.kind in ("event-cdr", "event-json"):
-                for i, s in zip(rows, start):
-                    events.extend(self._event(ch, data[s:s + length[i]], int(log_ns[i])))
-            elif ch.kind in (ROS_TF, ROS_TRANSFORM, ROS_POSE):
-                parts.extend(self._cdr(ch, buf, data, start, length[rows], log_ns[rows]))
-            else:
-                parts.append(self._generic(ch, data, start, length[rows], log_ns[rows]))
-        transforms = _sanitise(Transforms.concatenate(parts), self.r, self.path)
+            rows = np.flatnonzero(block.channel == cid)
+            if ch.event is not None:
+                for i in rows:
+                    s = int(block.start[i])
+                    events.append(read_event(ch.event, data[s:s + int(block.length[i])], int(log_ns[i]),
+                                             self.path, ch.topic))
+            elif ch.decoding is not None and ch.decoding.bulk_cdr:
+                parts.extend(self._bulk(ch, buf, data, block.start[rows], block.length[rows], log_ns[rows]))
+            elif ch.decoding is not None:
+                parts.append(self._one_by_one(ch, data, block.start[rows], block.length[rows], log_ns[rows]))
+        transforms = _sanitise(Transforms.concatenate(parts), self)
         return Batch(transforms, events, int(log_ns.max()))
 
-    def _cdr(self, ch: _Channel, buf: np.ndarray, data: bytes, start: np.ndarray, length: np.ndarray,
-             log_ns: np.ndarray) -> list[Transforms]:
+    def _bulk(self, ch: _Channel, buf: np.ndarray, data: bytes, start: np.ndarray, length: np.ndarray,
+              log_ns: np.ndarray) -> list[Transforms]:
+        """CDR messages by layout (`symbolctl.logs.cdr`); those it cannot read, one by one."""
+        assert ch.decoding is not None
         out: list[Transforms] = []
-        for size in np.unique(length):
-            rows = np.flatnonzero(length == size)
-            block = _gather(buf, start[rows], 0, int(size))
-            todo = np.arange(len(rows))
-            while len(todo):
-                first = block[todo[0]].tobytes()
-                layout = _cdr_layout(ch.kind, first) if first[:2] == _CDR_LE else None
-                if layout is None:
-                    s = int(start[rows[todo[0]]])
-                    out.append(self._generic(ch, data, np.array([s]), np.array([size]),
-                                             log_ns[rows[todo[:1]]]))
-                    todo = todo[1:]
-                    continue
-                fixed = block[np.ix_(todo, layout.fixed)]
-                same = np.all(fixed == fixed[0], axis=1)
-                match = todo[same]
-                out.append(self._from_layout(ch, layout, block[match], log_ns[rows[match]]))
-                todo = todo[~same]
+        for layout, rows, block in cdr.layout_groups(ch.decoding.schema, buf, start, length):
+            if layout is None:
+                out.append(self._one_by_one(ch, data, start[rows], length[rows], log_ns[rows]))
+                continue
+            parts = []
+            m = len(rows)
+            for stamp_ns, parent, child, values in cdr.layout_transforms(layout, block):
+                child_id = ch.pose_frame if child is None else self.frame_id(child)
+                parts.append(Transforms(
+                    _stamp(stamp_ns, log_ns[rows]), np.full(m, self.frame_id(parent), np.int32),
+                    np.full(m, child_id, np.int32), values[:, :3], values[:, 3:7], np.full(m, ch.static),
+                    np.full(m, ch.topic_index, np.int32)))
+            out.append(Transforms.concatenate(parts))
         return out
 
-    def _from_layout(self, ch: _Channel, layout: _Layout, block: np.ndarray, log_ns: np.ndarray) -> Transforms:
-        parts = []
-        m = len(block)
-        for stamp_at, parent, child, values_at in layout.items:
-            sec = np.ascontiguousarray(block[:, stamp_at:stamp_at + 4]).view("<i4")[:, 0].astype(np.int64)
-            nsec = np.ascontiguousarray(block[:, stamp_at + 4:stamp_at + 8]).view("<u4")[:, 0].astype(np.int64)
-            values = np.ascontiguousarray(block[:, values_at:values_at + 56]).view("<f8")
-            child_id = ch.pose_frame if child is None else self.r.frame_id(child)
-            parts.append(Transforms(
-                _stamp(sec * 1_000_000_000 + nsec, log_ns), np.full(m, self.r.frame_id(parent), np.int32),
-                np.full(m, child_id, np.int32), values[:, :3], values[:, 3:7], np.full(m, ch.static),
-                np.full(m, ch.topic_index, np.int32)))
-        return Transforms.concatenate(parts)
-
-    def _generic(self, ch: _Channel, data: bytes, start: np.ndarray, length: np.ndarray,
-                 log_ns: np.ndarray) -> Transforms:
-        """Decode message by message with the reference decoders (CDR) or protobuf/JSON."""
+    def _one_by_one(self, ch: _Channel, data: bytes, start: np.ndarray, length: np.ndarray,
+                    log_ns: np.ndarray) -> Transforms:
+        """Decode message by message with the channel's decoder (the reference decoder for CDR)."""
+        assert ch.decoding is not None
         rows: list[tuple[int, str, str | None, tuple[float, ...]]] = []
         logs: list[int] = []
         for s, n, t in zip(start, length, log_ns):
             raw = data[int(s):int(s) + int(n)]
             try:
-                message = ch.decode(raw)  # type: ignore[misc]
-                items = _message_transforms(ch.kind, message)
+                items = ch.decoding.transforms(ch.decode(raw))
             except Exception as exc:
-                raise PoseLogError(f"{self.path}: cannot decode a {ch.kind} message on {ch.topic} at "
+                raise PoseLogError(f"{self.path}: cannot decode a {ch.decoding.schema} message on {ch.topic} at "
                                    f"log time {int(t)} ns: {_first_line(exc)}") from None
             for item in items:
                 rows.append(item)
@@ -509,41 +328,15 @@ class _FileScan:
         if not m:
             return Transforms.empty()
         values = np.array([r[3] for r in rows], np.float64).reshape(m, 7)
-        child = [ch.pose_frame if r[2] is None else self.r.frame_id(r[2]) for r in rows]
+        child = [ch.pose_frame if r[2] is None else self.frame_id(r[2]) for r in rows]
         return Transforms(
             _stamp(np.array([r[0] for r in rows], np.int64), np.array(logs, np.int64)),
-            np.array([self.r.frame_id(r[1]) for r in rows], np.int32), np.array(child, np.int32),
+            np.array([self.frame_id(r[1]) for r in rows], np.int32), np.array(child, np.int32),
             values[:, :3], values[:, 3:], np.full(m, ch.static), np.full(m, ch.topic_index, np.int32))
 
-    def _event(self, ch: _Channel, raw: bytes, log_ns: int) -> list[RawEvent]:
-        try:
-            if ch.kind == "event-cdr":
-                (n,) = struct.unpack_from("<I", raw, 4)
-                text = raw[8:8 + n - 1].decode()
-                kind, argument = _split_event(text)
-            else:
-                message = json.loads(raw)
-                if isinstance(message, str):
-                    kind, argument = _split_event(message)
-                elif isinstance(message, dict) and isinstance(message.get("data"), str):
-                    kind, argument = _split_event(message["data"])
-                elif isinstance(message, dict) and isinstance(message.get("event"), str):
-                    kind, argument = message["event"].strip(), message.get("argument")
-                else:
-                    raise ValueError("expected a string, {\"data\": text} or {\"event\": kind}")
-        except (ValueError, struct.error, UnicodeDecodeError) as exc:
-            raise PoseLogError(f"{self.path}: unreadable event on {ch.topic} at t={log_ns} ns: {exc}") from None
-        if kind not in EVENT_KINDS:
-            raise PoseLogError(f"{self.path}: unknown event {kind!r} on {ch.topic} at t={log_ns} ns; "
-                               f"events are: {', '.join(EVENT_KINDS)}")
-        if kind == "start" and not argument:
-            raise PoseLogError(f"{self.path}: event 'start' on {ch.topic} at t={log_ns} ns has no skill name")
-        return [RawEvent(log_ns, kind, argument or None)]
 
-
-_OPCODE_NAMES = {1: "Header", 2: "Footer", 3: "Schema", 4: "Channel", 5: "Message", 6: "Chunk",
-                 7: "MessageIndex", 8: "ChunkIndex", 9: "Attachment", 10: "AttachmentIndex",
-                 11: "Statistics", 12: "Metadata", 13: "MetadataIndex", 14: "SummaryOffset", 15: "DataEnd"}
+def _names(paths: Sequence[Path]) -> str:
+    return ", ".join(str(p) for p in paths)
 
 
 def _first_line(exc: Exception) -> str:
@@ -552,141 +345,11 @@ def _first_line(exc: Exception) -> str:
     return lines[0][:200]
 
 
-def _chunk_start(body: bytes) -> int:
-    return struct.unpack_from("<Q", body, 0)[0]
-
-
-def _string(data: bytes, pos: int) -> tuple[str, int]:
-    (n,) = struct.unpack_from("<I", data, pos)
-    return bytes(data[pos + 4:pos + 4 + n]).decode(), pos + 4 + n
-
-
-def _gather(buf: np.ndarray, starts: np.ndarray, skip: int, width: int) -> np.ndarray:
-    """Rows of `width` bytes at `starts + skip`, as an (M, width) uint8 array."""
-    return buf[(starts + skip)[:, None] + np.arange(width)]
-
-
 def _stamp(stamp_ns: np.ndarray, log_ns: np.ndarray) -> np.ndarray:
     return np.where(stamp_ns == 0, log_ns, stamp_ns)
 
 
-def _split_event(text: str) -> tuple[str, str | None]:
-    parts = text.strip().split(None, 1)
-    if not parts:
-        raise ValueError("empty event text")
-    return parts[0], (parts[1].strip() if len(parts) > 1 else None)
-
-
-@dataclass
-class _Layout:
-    """Where one CDR message's transforms sit: (stamp offset, parent, child, 7 doubles offset) each."""
-
-    items: list[tuple[int, str, str | None, int]] = field(default_factory=list)
-    fixed: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
-
-
-def _cdr_layout(kind: str | None, msg: bytes) -> _Layout | None:
-    """Parse one little-endian CDR message of a known pose type into its layout (None if it does not fit).
-
-    CDR (XCDR1): a 4-byte encapsulation header, then fields aligned to their size relative to the
-    end of that header; a string is a uint32 length (with the NUL), its bytes and the NUL.
-    """
-    fixed: list[range] = [range(0, 2)]
-    layout = _Layout()
-    n = len(msg)
-
-    def align(pos: int, k: int) -> int:
-        return 4 + (pos - 4 + k - 1) // k * k
-
-    def string(pos: int) -> tuple[str, int]:
-        pos = align(pos, 4)
-        (length,) = struct.unpack_from("<I", msg, pos)
-        end = pos + 4 + length
-        if length < 1 or end > n or msg[end - 1] != 0:
-            raise ValueError("bad string")
-        fixed.append(range(pos, end))
-        return msg[pos + 4:end - 1].decode(), end
-
-    def stamped(pos: int, has_child: bool) -> int:
-        pos = align(pos, 4)
-        stamp_at = pos
-        parent, pos = string(pos + 8)
-        child = None
-        if has_child:
-            child, pos = string(pos)
-        pos = align(pos, 8)
-        if pos + 56 > n:
-            raise ValueError("short")
-        layout.items.append((stamp_at, parent, child, pos))
-        return pos + 56
-
-    try:
-        if kind == ROS_TF:
-            (count,) = struct.unpack_from("<I", msg, 4)
-            fixed.append(range(4, 8))
-            if count > n // 60:
-                return None
-            pos = 8
-            for _ in range(count):
-                pos = stamped(pos, True)
-        else:
-            pos = stamped(4, kind == ROS_TRANSFORM)
-    except (ValueError, struct.error, UnicodeDecodeError):
-        return None
-    if n - pos > 7:  # more than alignment padding left: not the layout we know
-        return None
-    layout.fixed = np.concatenate([np.arange(r.start, r.stop) for r in fixed])
-    return layout
-
-
-def _protobuf_decoder(name: str) -> Callable[[bytes], Any]:
-    from foxglove_schemas_protobuf import FrameTransform_pb2, FrameTransforms_pb2, PoseInFrame_pb2
-    cls = {FOX_TRANSFORM: FrameTransform_pb2.FrameTransform, FOX_TRANSFORMS: FrameTransforms_pb2.FrameTransforms,
-           FOX_POSE: PoseInFrame_pb2.PoseInFrame}[name]
-    return cls.FromString
-
-
-def _get(message: Any, name: str) -> Any:
-    return message[name] if isinstance(message, dict) else getattr(message, name)
-
-
-def _vec(message: Any, name: str, keys: str) -> tuple[float, ...]:
-    value = _get(message, name)
-    return tuple(float(_get(value, k)) for k in keys)
-
-
-def _time_ns(stamp: Any) -> int:
-    if isinstance(stamp, dict):
-        return int(stamp.get("sec", 0)) * 1_000_000_000 + int(stamp.get("nsec", 0))
-    if hasattr(stamp, "seconds"):  # google.protobuf.Timestamp
-        return int(stamp.seconds) * 1_000_000_000 + int(stamp.nanos)
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)  # builtin_interfaces/Time
-
-
-def _message_transforms(kind: str | None, m: Any) -> list[tuple[int, str, str | None, tuple[float, ...]]]:
-    """(stamp, parent, child or None for the topic's frame, 7 values) of a decoded message."""
-    if kind == ROS_TF:
-        return [item for t in m.transforms for item in _message_transforms(ROS_TRANSFORM, t)]
-    if kind == ROS_TRANSFORM:
-        tr = m.transform
-        return [(_time_ns(m.header.stamp), m.header.frame_id, m.child_frame_id,
-                 _vec(tr, "translation", "xyz") + _vec(tr, "rotation", "xyzw"))]
-    if kind == ROS_POSE:
-        return [(_time_ns(m.header.stamp), m.header.frame_id, None,
-                 _vec(m.pose, "position", "xyz") + _vec(m.pose, "orientation", "xyzw"))]
-    if kind == FOX_TRANSFORMS:
-        return [item for t in _get(m, "transforms") for item in _message_transforms(FOX_TRANSFORM, t)]
-    if kind == FOX_TRANSFORM:
-        return [(_time_ns(_get(m, "timestamp")), _get(m, "parent_frame_id"), _get(m, "child_frame_id"),
-                 _vec(m, "translation", "xyz") + _vec(m, "rotation", "xyzw"))]
-    if kind == FOX_POSE:
-        pose = _get(m, "pose")
-        return [(_time_ns(_get(m, "timestamp")), _get(m, "frame_id"), None,
-                 _vec(pose, "position", "xyz") + _vec(pose, "orientation", "xyzw"))]
-    raise ValueError(f"not a pose type: {kind}")
-
-
-def _sanitise(tr: Transforms, reader: PoseLogReader, path: Path) -> Transforms:
+def _sanitise(tr: Transforms, reader: PoseLogReader) -> Transforms:
     """Normalise quaternions (counting those off unit length); zero/NaN ones are errors or dropped."""
     if not len(tr):
         return tr
@@ -700,7 +363,7 @@ def _sanitise(tr: Transforms, reader: PoseLogReader, path: Path) -> Transforms:
                     f"{'NaN' if np.isnan(q).any() else 'infinite' if np.isinf(q).any() else 'zero'} quaternion "
                     f"{q.tolist()}")
             raise GroundingError(
-                f"{path}: {what} on {reader.topic_names[tr.topic[i]]} for {reader.frames[tr.parent[i]]!r} → "
+                f"{reader.path}: {what} on {reader.topic_names[tr.topic[i]]} for {reader.frames[tr.parent[i]]!r} → "
                 f"{reader.frames[tr.child[i]]!r} at t={int(tr.stamp_ns[i])} ns "
                 "(use --skip-bad to drop such transforms)")
         reader.stats.skipped += int(bad.sum())

@@ -1,4 +1,4 @@
-"""Planning problems: the initial state from a grounded scene, the goal from YAML.
+"""Planning problems: a grounded initial state, the goal from YAML, the PDDL problem.
 
 Goal file, either predicates:
 
@@ -21,13 +21,11 @@ relations: [[MachineJaws, Workpiece], [WRF, MachineDoor]]
 
 from __future__ import annotations
 
-import math
 import os
 import re
 from collections.abc import Iterable
 
 from symbolctl.config import Config
-from symbolctl.errors import ConfigError, TraceError
 from symbolctl.files import load_yaml
 from symbolctl.formats import pddl
 from symbolctl.formats.scene import Scene, parse_scene
@@ -138,79 +136,3 @@ def build_problem(domain: pddl.Domain, config: Config, state: Iterable[pddl.Atom
 
         raise NoPlanError(f"no skill in the library can make {', '.join(unknown)} true: teach one that does")
     return pddl.Problem(name=name, domain_name=domain.name, objects=objects(config), init=init, goal=goal)
-
-
-def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | None = None
-                  ) -> tuple[frozenset[pddl.Atom], dict | None]:
-    """The symbolic state, and world poses where known, of a scene YAML, a trace or an MCAP log.
-
-    A scene YAML gives both. A trace (.jsonl) gives its last state, and the poses of its last
-    event. An MCAP log is grounded up to `at_s` seconds from its start (default: its end), with
-    every entity's pose at that instant.
-    """
-    from pathlib import Path
-
-    from symbolctl.formats import trace
-    from symbolctl.grounding import ground as grounding
-
-    path = Path(path)
-    if at_s is not None and not (math.isfinite(at_s) and at_s >= 0):
-        raise ConfigError(f"{path}: the scene time --at must be a finite number of seconds >= 0, got {at_s}")
-    suffix = path.suffix.lower()
-    if suffix in (".yaml", ".yml"):
-        scene = grounding.load_scene(path, config)
-        return grounding.ground_scene(scene, config), scene
-    if suffix == ".jsonl":
-        tr = trace.read_trace(path)
-        check_trace_config(tr, config, path)
-    elif suffix == ".mcap":
-        tr = grounding.ground_log([path], config, end=at_s)
-    else:
-        raise ConfigError(f"{path}: a scene is a .yaml scene, a .jsonl trace or an .mcap log")
-    states = tr.states()
-    if not states:
-        raise ConfigError(f"{path}: no symbolic state in it")
-    import numpy as np
-
-    events = tr.events()
-    poses = tr.final_poses or (events[-1].poses if events else None)
-    if poses is not None:
-        poses = {k: (np.asarray(p, dtype=float), np.asarray(q, dtype=float)) for k, (p, q) in poses.items()}
-    return states[-1][1], poses
-
-
-def check_trace_config(tr, config: Config, path) -> None:
-    """A trace must fit `config`: made with it (another config has other symbols), and every event's
-    poses of the config's entities, finite, with non-zero quaternions (learning and planning use them).
-    A `start` needs a skill name, as `ground` requires of the log."""
-    header = tr.header.get("config") or {}
-    if header.get("hash") != config.hash:
-        raise ConfigError(f"{path}: made with config {header.get('name')!r} (hash {header.get('hash')}), "
-                          f"not with {config.name!r} (hash {config.hash}): ground it again with this config")
-    names = {e.name for e in config.entities}
-    for index, record in enumerate(tr.records):
-        if getattr(record, "kind", None) == "start" and not (record.argument or "").strip():
-            raise TraceError(f"{_record_place(path, index)}: the start event at {record.t_ns / 1e9:.3f} s "
-                             "has no skill name")
-        for name, (p, q) in getattr(record, "poses", {}).items():
-            if name not in names:
-                problem = f"pose of {name!r}, which is not an entity of config {config.name!r}"
-            elif not all(math.isfinite(v) for v in (*p, *q)):
-                problem = f"pose of {name} is not finite"
-            elif math.hypot(*q) < 1e-9:
-                problem = f"pose of {name} has a zero quaternion"
-            else:
-                continue
-            raise TraceError(f"{_record_place(path, index)}: the {record.kind} event at "
-                             f"{record.t_ns / 1e9:.3f} s has a {problem}")
-
-
-def _record_place(path, index: int) -> str:
-    """`file:line` of a trace's `index`-th record (after the header, blank lines skipped); an MCAP's name."""
-    from pathlib import Path
-
-    if Path(path).suffix.lower() != ".jsonl":
-        return str(path)
-    lines = Path(path).read_text(encoding="utf-8").split("\n")  # as the trace reader: not at U+2028
-    records = [i for i, line in enumerate(lines[1:], start=2) if line.strip()]
-    return f"{path}:{records[index]}" if index < len(records) else str(path)

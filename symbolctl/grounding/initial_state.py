@@ -1,0 +1,49 @@
+"""The state a plan starts from: the symbolic state and world poses of a scene YAML, a trace or an MCAP log."""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from symbolctl.config import Config
+from symbolctl.errors import ConfigError
+from symbolctl.formats import trace
+from symbolctl.formats.scene import Scene, load_scene
+from symbolctl.formats.trace import State
+from symbolctl.grounding import ground
+
+
+def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | None = None
+                  ) -> tuple[State, Scene | None]:
+    """The symbolic state, and world poses where known, of a scene YAML, a trace or an MCAP log.
+
+    A scene YAML gives both. A trace (.jsonl) gives its last state, and the poses of its last
+    event. An MCAP log is grounded up to `at_s` seconds from its start (default: its end), with
+    every entity's pose at that instant.
+    """
+    path = Path(path)
+    if at_s is not None and not (math.isfinite(at_s) and at_s >= 0):
+        raise ConfigError(f"{path}: the scene time --at must be a finite number of seconds >= 0, got {at_s}")
+    suffix = path.suffix.lower()
+    if suffix in (".yaml", ".yml"):
+        scene = load_scene(path, config)
+        return ground.ground_scene(scene, config), scene
+    if suffix == ".jsonl":
+        tr = trace.read_trace(path)
+        trace.check_trace_config(tr, config, path)
+    elif suffix == ".mcap":
+        tr = ground.ground_log([path], config, end=at_s)
+    else:
+        raise ConfigError(f"{path}: a scene is a .yaml scene, a .jsonl trace or an .mcap log")
+    states = tr.states()
+    if not states:
+        raise ConfigError(f"{path}: no symbolic state in it")
+    events = tr.events()
+    poses = tr.final_poses or (events[-1].poses if events else None)
+    if poses is not None:
+        poses = {k: (np.asarray(p, dtype=float), np.asarray(q, dtype=float)) for k, (p, q) in poses.items()}
+    return states[-1][1], poses
+

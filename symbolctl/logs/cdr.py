@@ -1,0 +1,127 @@
+"""CDR pose messages in bulk: one message's layout, then the stamps and doubles of every message sharing it, with numpy.
+
+CDR messages are not decoded one by one. The messages of a channel are grouped by length; one
+message per group is parsed to find its layout (where the stamps, frame strings and doubles
+sit), every message whose layout-defining bytes (sequence counts, string lengths and string
+bytes) equal the parsed one's has the same layout, and its stamps and doubles are then read for
+the whole group at once. Anything else (big-endian CDR, other layouts) is left to the reference
+decoder (mcap-ros2-support), which is also what the tests compare this against.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+ROS_TF = "tf2_msgs/msg/TFMessage"
+ROS_TRANSFORM = "geometry_msgs/msg/TransformStamped"
+ROS_POSE = "geometry_msgs/msg/PoseStamped"
+CDR_LE = b"\x00\x01"  # the encapsulation header of little-endian plain CDR
+
+
+@dataclass
+class Layout:
+    """Where one CDR message's transforms sit: (stamp offset, parent, child, 7 doubles offset) each."""
+
+    items: list[tuple[int, str, str | None, int]] = field(default_factory=list)
+    fixed: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+
+
+def gather(buf: np.ndarray, starts: np.ndarray, skip: int, width: int) -> np.ndarray:
+    """Rows of `width` bytes at `starts + skip`, as an (M, width) uint8 array."""
+    return buf[(starts + skip)[:, None] + np.arange(width)]
+
+
+def cdr_layout(schema: str, msg: bytes) -> Layout | None:
+    """Parse one little-endian CDR message of a ROS pose schema into its layout (None if it does not fit).
+
+    CDR (XCDR1): a 4-byte encapsulation header, then fields aligned to their size relative to the
+    end of that header; a string is a uint32 length (with the NUL), its bytes and the NUL.
+    """
+    fixed: list[range] = [range(0, 2)]
+    layout = Layout()
+    n = len(msg)
+
+    def align(pos: int, k: int) -> int:
+        return 4 + (pos - 4 + k - 1) // k * k
+
+    def string(pos: int) -> tuple[str, int]:
+        pos = align(pos, 4)
+        (length,) = struct.unpack_from("<I", msg, pos)
+        end = pos + 4 + length
+        if length < 1 or end > n or msg[end - 1] != 0:
+            raise ValueError("bad string")
+        fixed.append(range(pos, end))
+        return msg[pos + 4:end - 1].decode(), end
+
+    def stamped(pos: int, has_child: bool) -> int:
+        pos = align(pos, 4)
+        stamp_at = pos
+        parent, pos = string(pos + 8)
+        child = None
+        if has_child:
+            child, pos = string(pos)
+        pos = align(pos, 8)
+        if pos + 56 > n:
+            raise ValueError("short")
+        layout.items.append((stamp_at, parent, child, pos))
+        return pos + 56
+
+    try:
+        if schema == ROS_TF:
+            (count,) = struct.unpack_from("<I", msg, 4)
+            fixed.append(range(4, 8))
+            if count > n // 60:
+                return None
+            pos = 8
+            for _ in range(count):
+                pos = stamped(pos, True)
+        else:
+            pos = stamped(4, schema == ROS_TRANSFORM)
+    except (ValueError, struct.error, UnicodeDecodeError):
+        return None
+    if n - pos > 7:  # more than alignment padding left: not the layout we know
+        return None
+    layout.fixed = np.concatenate([np.arange(r.start, r.stop) for r in fixed])
+    return layout
+
+
+def layout_groups(schema: str, buf: np.ndarray, start: np.ndarray,
+                  length: np.ndarray) -> Iterator[tuple[Layout | None, np.ndarray, np.ndarray]]:
+    """The messages at `start` (byte offsets into `buf`, `length` bytes each) grouped by layout.
+
+    Yields (layout, indices into `start`, the messages' bytes (M, size)); a layout of None is a
+    single message this module cannot read, for the reference decoder.
+    """
+    for size in np.unique(length):
+        rows = np.flatnonzero(length == size)
+        block = gather(buf, start[rows], 0, int(size))
+        todo = np.arange(len(rows))
+        while len(todo):
+            first = block[todo[0]].tobytes()
+            layout = cdr_layout(schema, first) if first[:2] == CDR_LE else None
+            if layout is None:
+                yield None, rows[todo[:1]], block[todo[:1]]
+                todo = todo[1:]
+                continue
+            fixed = block[np.ix_(todo, layout.fixed)]
+            same = np.all(fixed == fixed[0], axis=1)
+            match = todo[same]
+            yield layout, rows[match], block[match]
+            todo = todo[~same]
+
+
+def layout_transforms(layout: Layout, block: np.ndarray
+                      ) -> Iterator[tuple[np.ndarray, str, str | None, np.ndarray]]:
+    """Per transform of `layout`: (header stamps (M,) ns, parent, child or None, values (M, 7)) of the messages `block`.
+
+    The values are translation x y z and rotation x y z w, as written.
+    """
+    for stamp_at, parent, child, values_at in layout.items:
+        sec = np.ascontiguousarray(block[:, stamp_at:stamp_at + 4]).view("<i4")[:, 0].astype(np.int64)
+        nsec = np.ascontiguousarray(block[:, stamp_at + 4:stamp_at + 8]).view("<u4")[:, 0].astype(np.int64)
+        values = np.ascontiguousarray(block[:, values_at:values_at + 56]).view("<f8")
+        yield sec * 1_000_000_000 + nsec, parent, child, values

@@ -1,0 +1,244 @@
+"""The MCAP container, scanned record by record: schema and channel records, and each chunk's message records.
+
+The file is always read by a linear scan (record after record), so an MCAP without index or
+summary (a crashed recorder) reads the same as a finished one; a file that ends early, or a
+record whose length runs past the end of the file or of its chunk, is a `CorruptLog` naming the
+byte offset.
+
+Why not mcap's own `StreamReader`: it parses every record in Python, the MessageIndex records
+too (two `read8` calls per message). On bench/bench_ground.py's 1M-transform log (22.6 MB),
+iterating `StreamReader(f, emit_chunks=True).records` alone took 0.30 s and 0.35 s (medians of 5
+and 9 runs), beside 3.37 s and 4.13 s for the whole `ground_log` in the same runs (a shared,
+loaded machine): 8-9 % added to grounding, which would take bench/bench_ground.py below its
+ratio against the decode loop (`Keep the fast path's speed`). Nor does it say where a truncated
+file ends or check a record's length before reading it, which `--recover` and the errors below
+need. This scan skips the records it does not read unparsed, and hands each chunk's message
+records to numpy as offsets.
+"""
+
+from __future__ import annotations
+
+import os
+import struct
+import zlib
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from mcap.opcode import Opcode
+from mcap.records import Channel, Schema
+
+from symbolctl.errors import PoseLogError
+
+MAGIC = b"\x89MCAP0\r\n"
+"""The bytes every MCAP file starts (and ends) with."""
+
+_RECORD = struct.Struct("<BQ")  # opcode u8, length u64
+_MESSAGE_HEADER = 22  # channel u16, sequence u32, log_time u64, publish_time u64
+_LOOSE_FLUSH = 1 << 20  # bytes of Message records outside chunks batched like a chunk
+
+
+class CorruptLog(Exception):
+    """The file ends early or a record is corrupt: `message` names where."""
+
+    def __init__(self, message: str) -> None:
+        super().__init__(message)
+        self.message = message
+
+
+@dataclass
+class MessageBlock:
+    """The Message records of one chunk (or of a run outside chunks), as arrays over the chunk's bytes.
+
+    Attributes:
+        data: the records' bytes (a decompressed chunk).
+        start: where each message's data starts in `data`.
+        length: each message's data length.
+        channel: each message's channel id.
+        log_ns: each message's log time.
+        chunk_start_ns: the chunk's first log time from its header (None outside chunks).
+        where: the file and chunk, for errors.
+    """
+
+    data: bytes
+    start: np.ndarray
+    length: np.ndarray
+    channel: np.ndarray
+    log_ns: np.ndarray
+    chunk_start_ns: int | None
+    where: str
+
+    def __len__(self) -> int:
+        return len(self.start)
+
+
+def record_name(opcode: int) -> str:
+    """An opcode as the MCAP specification names its record (`MessageIndex`, `DataEnd`)."""
+    try:
+        return Opcode(opcode).name.title().replace("_", "")
+    except ValueError:
+        return f"opcode {opcode:#x}"
+
+
+class McapScan:
+    """A linear scan of one MCAP file: `records()` yields its Schema and Channel records and its `MessageBlock`s.
+
+    `bytes_done` counts the bytes scanned so far. On a `CorruptLog`, `pending()` gives the Message
+    records outside chunks read before the corruption (everything before it is usable).
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.bytes_done = 0
+        self._loose = bytearray()
+
+    def records(self) -> Iterator[Schema | Channel | MessageBlock]:
+        try:
+            f = open(self.path, "rb")
+        except FileNotFoundError:
+            raise PoseLogError(f"{self.path}: no such file") from None
+        except OSError as exc:
+            raise PoseLogError(f"{self.path}: cannot read: {exc}") from None
+        with f:
+            size = os.fstat(f.fileno()).st_size
+            if f.read(len(MAGIC)) != MAGIC:
+                raise PoseLogError(f"{self.path}: not an MCAP file (it does not start with the MCAP magic bytes)")
+            offset = len(MAGIC)
+            while True:
+                head = f.read(9)
+                if not head:
+                    raise CorruptLog(f"{self.path}: truncated at byte {offset}: the file ends without a "
+                                     "footer (the recorder did not finish)")
+                if len(head) < 9:
+                    raise CorruptLog(f"{self.path}: truncated at byte {offset + len(head)}: a record "
+                                     f"header starting at byte {offset} is cut off")
+                opcode, length = _RECORD.unpack(head)
+                left = size - offset - 9
+                if length > left:  # checked before reading: garbage after the magic claims exabytes
+                    raise CorruptLog(f"{self.path}: truncated at byte {size}: the {record_name(opcode)} record "
+                                     f"starting at byte {offset} needs {length} bytes, {max(left, 0)} are left")
+                body = f.read(length)
+                if opcode == Opcode.CHUNK:
+                    if self._loose:
+                        yield self._flush_loose()
+                    data, start_ns, where = self._chunk(body, offset)
+                    for item in _chunk_records(data, start_ns, where):
+                        if isinstance(item, MessageBlock):  # the chunk's last item
+                            self.bytes_done += 9 + length
+                        yield item
+                else:
+                    self.bytes_done += 9 + length
+                    if opcode == Opcode.MESSAGE:
+                        self._loose += head + body
+                        if len(self._loose) > _LOOSE_FLUSH:
+                            yield self._flush_loose()
+                    elif opcode == Opcode.SCHEMA or opcode == Opcode.CHANNEL:
+                        yield _definition(opcode, body, 0, f"{self.path}: the record at byte {offset}")
+                    elif opcode in (Opcode.FOOTER, Opcode.DATA_END):
+                        break
+                offset += 9 + length
+        if self._loose:
+            yield self._flush_loose()
+
+    def pending(self) -> MessageBlock | None:
+        """The Message records outside chunks not yet yielded (after a `CorruptLog`), or None."""
+        return self._flush_loose() if self._loose else None
+
+    def _flush_loose(self) -> MessageBlock:
+        data = bytes(self._loose)
+        self._loose.clear()
+        (block,) = _chunk_records(data, None, f"{self.path}: the messages outside chunks")  # only Message records
+        return block  # type: ignore[return-value]
+
+    def _chunk(self, body: bytes, offset: int) -> tuple[bytes, int, str]:
+        """A Chunk record's decompressed records, its first log time, and where it is (for errors)."""
+        try:
+            start, end, size, crc, clen = struct.unpack_from("<QQQII", body, 0)
+            compression = body[32:32 + clen].decode()
+            (rlen,) = struct.unpack_from("<Q", body, 32 + clen)
+        except (struct.error, UnicodeDecodeError):
+            raise CorruptLog(f"{self.path}: the chunk at byte {offset} has a corrupt header") from None
+        if 40 + clen + rlen > len(body):
+            raise CorruptLog(f"{self.path}: the chunk at byte {offset} is corrupt (its records run past its end)")
+        records = body[40 + clen:40 + clen + rlen]
+        where = f"{self.path}: the chunk at byte {offset} (log times {start}..{end} ns)"
+        try:
+            if compression == "zstd":
+                import zstandard
+                data = zstandard.ZstdDecompressor().decompress(records, max_output_size=size)
+            elif compression == "lz4":
+                import lz4.frame
+                data = lz4.frame.decompress(records)
+            elif compression == "":
+                data = records
+            else:
+                raise PoseLogError(f"{where} uses unsupported compression {compression!r}")
+        except PoseLogError:
+            raise
+        except Exception as exc:
+            raise CorruptLog(f"{where} cannot be decompressed ({exc})") from None
+        if len(data) != size or (crc and zlib.crc32(data) != crc):
+            raise CorruptLog(f"{where} is corrupt (size or CRC mismatch)")
+        return data, start, where
+
+
+def _chunk_records(data: bytes, chunk_start_ns: int | None, where: str) -> Iterator[Schema | Channel | MessageBlock]:
+    """The Schema and Channel records of a chunk's records, in order, then its Message records as one block."""
+    unpack = _RECORD.unpack_from
+    n = len(data)
+    pos = 0
+    offsets: list[int] = []
+    lengths: list[int] = []
+    append_offset, append_length = offsets.append, lengths.append
+    while pos + 9 <= n:
+        opcode, length = unpack(data, pos)
+        if pos + 9 + length > n:
+            break
+        if opcode == Opcode.MESSAGE:
+            if length < _MESSAGE_HEADER:
+                raise CorruptLog(f"{where} is corrupt: a message record of {length} bytes is shorter than "
+                                 "a message header")
+            append_offset(pos + 9)
+            append_length(length)
+        elif opcode == Opcode.SCHEMA or opcode == Opcode.CHANNEL:
+            yield _definition(opcode, data, pos + 9, where)
+        pos += 9 + length
+    if pos != n:
+        raise CorruptLog(f"{where} is corrupt: its last record runs past its end")
+    off = np.asarray(offsets, np.int64)
+    if not offsets:
+        empty = np.zeros(0, np.int64)
+        yield MessageBlock(data, empty, empty, np.zeros(0, np.uint16), empty, chunk_start_ns, where)
+        return
+    buf = np.frombuffer(data, np.uint8)
+    channel = _header_field(buf, off, 0, 2).view("<u2")[:, 0]
+    log_ns = _header_field(buf, off, 6, 8).view("<u8")[:, 0].astype(np.int64)
+    yield MessageBlock(data, off + _MESSAGE_HEADER, np.asarray(lengths, np.int64) - _MESSAGE_HEADER, channel,
+                       log_ns, chunk_start_ns, where)
+
+
+def _header_field(buf: np.ndarray, off: np.ndarray, skip: int, width: int) -> np.ndarray:
+    return buf[(off + skip)[:, None] + np.arange(width)]
+
+
+def _string(data: bytes, pos: int) -> tuple[str, int]:
+    (n,) = struct.unpack_from("<I", data, pos)
+    return bytes(data[pos + 4:pos + 4 + n]).decode(), pos + 4 + n
+
+
+def _definition(opcode: int, data: bytes, pos: int, where: str) -> Schema | Channel:
+    """A Schema or Channel record's fields (a channel's metadata is not read)."""
+    try:
+        if opcode == Opcode.SCHEMA:
+            (sid,) = struct.unpack_from("<H", data, pos)
+            name, pos = _string(data, pos + 2)
+            encoding, pos = _string(data, pos)
+            (n,) = struct.unpack_from("<I", data, pos)
+            return Schema(id=sid, name=name, encoding=encoding, data=bytes(data[pos + 4:pos + 4 + n]))
+        cid, sid = struct.unpack_from("<HH", data, pos)
+        topic, pos = _string(data, pos + 4)
+        encoding, pos = _string(data, pos)
+    except (struct.error, UnicodeDecodeError):
+        raise CorruptLog(f"{where}: a {record_name(opcode)} record is corrupt") from None
+    return Channel(id=cid, topic=topic, message_encoding=encoding, metadata={}, schema_id=sid)
