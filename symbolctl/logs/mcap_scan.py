@@ -6,14 +6,14 @@ record whose length runs past the end of the file or of its chunk, is a `Corrupt
 byte offset.
 
 Why not mcap's own `StreamReader`: it parses every record in Python, the MessageIndex records
-too (two `read8` calls per message). On bench/bench_ground.py's 1M-transform log (22.6 MB),
-iterating `StreamReader(f, emit_chunks=True).records` alone took 0.30 s and 0.35 s (medians of 5
-and 9 runs), beside 3.37 s and 4.13 s for the whole `ground_log` in the same runs (a shared,
-loaded machine): 8-9 % added to grounding, which would take bench/bench_ground.py below its
-ratio against the decode loop (`Keep the fast path's speed`). Nor does it say where a truncated
-file ends or check a record's length before reading it, which `--recover` and the errors below
-need. This scan skips the records it does not read unparsed, and hands each chunk's message
-records to numpy as offsets.
+too (two `read8` calls per message), where this scan skips what it does not read and hands each
+chunk's message records to numpy as offsets. On bench/bench_ground.py's 1M-transform log
+(22.6 MB), iterating `StreamReader(f, emit_chunks=True).records` alone took 0.30, 0.35 and 0.60 s
+beside 3.37, 4.13 and 6.29 s for the whole `ground_log` (medians of 5, 9 and 5 runs of both in
+one process, on a shared machine under varying load): 8 to 10 % of the grounding time added
+before a chunk is even decompressed, which would take bench/bench_ground.py below its ratio
+against the decode loop. Nor does it check a record's length before reading it or say at which
+byte a file ends early, which the errors above and `--recover` need.
 """
 
 from __future__ import annotations
