@@ -36,9 +36,8 @@ class TeachResult:
 
 def read_traces(paths: Sequence[Path], config: Config) -> list[Trace]:
     """Traces from .jsonl files, or grounded on the fly from .mcap logs, all made with `config`."""
-    from symbolctl.formats.trace import read_trace
+    from symbolctl.formats.trace import check_trace_config, read_trace
     from symbolctl.grounding.ground import ground_log
-    from symbolctl.planning.problem import check_trace_config
 
     traces = []
     for path in paths:
@@ -115,7 +114,8 @@ def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library:
     pddl.domain_pddl(domain)  # validates before anything is written
     also: dict[Path, Any] = {}  # written with the library, all or nothing
     if problem_path is not None and goal is not None:
-        from symbolctl.planning.problem import build_problem, initial_scene, load_goal
+        from symbolctl.grounding.initial_state import initial_scene
+        from symbolctl.planning.problem import build_problem, load_goal
 
         state, _ = initial_scene(problem_scene, config)
         also[problem_path] = pddl.problem_pddl(build_problem(domain, config, state, load_goal(goal, config)), domain)

@@ -48,7 +48,8 @@ def plan_files(scene: Path, library: Path, goal: Path, config: Config, config_pa
     """
     t_start = time.perf_counter()
     from symbolctl.formats import pddl
-    from symbolctl.planning.problem import initial_scene, load_goal
+    from symbolctl.grounding.initial_state import initial_scene
+    from symbolctl.planning.problem import load_goal
     from symbolctl.planning.waypoints import TaskPlanner, problem_path_of, waypoint_plan, write_plan
     from symbolctl.skills import check_library_config, load_library
 
