@@ -1,5 +1,6 @@
-"""Teaching: traces in, a skill library out (`skills.yaml`, `domain.pddl`, and on request a problem
-file and the skill graph), written all or nothing. What `symbolctl learn-skill` does.
+"""Teaching, as `symbolctl learn-skill` does: traces in, a skill library out, written all or nothing.
+
+The library is `skills.yaml` and `domain.pddl`, with on request a problem file and the skill graph.
 """
 
 from __future__ import annotations

@@ -22,7 +22,7 @@ def default_output(first_input: Path, fmt: str) -> Path:
 def scene_atoms(path: str | os.PathLike[str], config: Config) -> list[pddl.Atom]:
     """A scene's state with the static type atoms, sorted."""
     from symbolctl.grounding.ground import ground_scene
-    from symbolctl.planning.problem import type_atoms
+    from symbolctl.symbols.relations import type_atoms
 
     return sorted(ground_scene(path, config) | type_atoms(config))
 

@@ -48,11 +48,6 @@ def parse_atom(text: str) -> pddl.Atom:
     raise ValueError(f"not an atom: {text!r} (write pred(a, b) or (pred a b))")
 
 
-def type_atoms(config: Config) -> frozenset[pddl.Atom]:
-    """The static `isA<Type>(entity)` atoms of every non-world entity."""
-    return frozenset((symbols.type_predicate(e.type), e.name) for e in config.entities if not e.is_world)
-
-
 def objects(config: Config) -> tuple[str, ...]:
     """The problem's objects: every entity but the world frame (a domain constant)."""
     return tuple(e.name for e in config.entities if not e.is_world)
@@ -73,7 +68,7 @@ def load_goal(path: str | os.PathLike[str], config: Config) -> frozenset[pddl.At
         items = data["goal"]
         if not isinstance(items, list) or not items:
             raise doc.error(("goal",), "must be a non-empty list of predicates like pred(a, b)")
-        types = {atom[0] for atom in type_atoms(config)}
+        types = {atom[0] for atom in symbols.type_atoms(config)}
         goal = set()
         for i, item in enumerate(items):
             try:
@@ -127,8 +122,8 @@ def build_problem(domain: pddl.Domain, config: Config, state: Iterable[pddl.Atom
     already (it is dropped) or can never be reached (kept, so the planner and the diagnosis say so).
     """
     known = set(domain.predicates)
-    init = frozenset(a for a in frozenset(state) | type_atoms(config) if a[0] in known)
-    full_state = frozenset(state) | type_atoms(config)
+    init = frozenset(a for a in frozenset(state) | symbols.type_atoms(config) if a[0] in known)
+    full_state = frozenset(state) | symbols.type_atoms(config)
     goal = frozenset(a for a in goal if a[0] in known or a not in full_state)
     unknown = sorted(a[0] for a in goal if a[0] not in known)
     if unknown:

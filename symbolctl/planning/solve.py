@@ -1,5 +1,6 @@
-"""Planning from files: a scene, a goal and a skill library in; `plan.yaml` and its problem file out,
-or the diagnosis of why there is no plan. What `symbolctl plan` does.
+"""Planning from files, as `symbolctl plan` does: scene, goal and library in, plan.yaml and its problem out.
+
+When there is no plan, nothing is written and the outcome carries the diagnosis instead.
 """
 
 from __future__ import annotations

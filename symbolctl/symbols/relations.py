@@ -14,7 +14,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from symbolctl.config import Relation
+from symbolctl.config import Config, Relation
 from symbolctl.geometry import so3
 from symbolctl.symbols.partitions import get_partition
 from symbolctl.symbols.predicates import orientation_predicate, position_predicate, type_predicate  # noqa: F401
@@ -167,3 +167,8 @@ def position_margin(positions: np.ndarray, threshold: float, bins: int) -> np.nd
     p = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
     b = position_boundaries(float(threshold), int(bins))
     return np.min(np.abs(p[:, :, None] - b[None, None, :]), axis=(1, 2))
+
+
+def type_atoms(config: Config) -> frozenset[tuple[str, ...]]:
+    """The static `isA<Type>(entity)` atoms of every non-world entity."""
+    return frozenset((type_predicate(e.type), e.name) for e in config.entities if not e.is_world)
