@@ -15,14 +15,14 @@ from dataclasses import dataclass
 from symbolctl.errors import PlanningError
 from symbolctl.formats.pddl import Atom, Domain, format_fact, natural_key, sorted_atoms
 from symbolctl.planning.relaxed import GroundAction, ground_library, ground_task
-from symbolctl.planning.symbol_graph import SymbolGraph
+from symbolctl.planning.symbol_graph import OnGraph, SymbolGraph
 from symbolctl.symbols.predicates import symbol_family
 
 # --- symbol graphs -------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
-class GraphDiagnosis:
+class GraphDiagnosis(OnGraph):
     """One relation's symbol graph, read against the initial state and the goal.
 
     Attributes:
@@ -43,14 +43,6 @@ class GraphDiagnosis:
     @property
     def relation(self) -> str:
         return self.graph.relation
-
-    @property
-    def nodes(self) -> tuple[str, ...]:
-        return self.graph.nodes
-
-    @property
-    def arcs(self) -> tuple[tuple[str, str, str], ...]:
-        return self.graph.arcs
 
     @property
     def groups(self) -> tuple[tuple[str, ...], ...]:

@@ -17,13 +17,13 @@ from dataclasses import dataclass, field
 from symbolctl.config import Config, Relation
 from symbolctl.errors import ConfigError
 from symbolctl.formats import pddl
-from symbolctl.planning.symbol_graph import SymbolGraph
+from symbolctl.planning.symbol_graph import OnGraph, SymbolGraph
 from symbolctl.skills import SkillLibrary
 from symbolctl.symbols.predicates import FAMILIES, symbol_family
 
 
 @dataclass
-class SkillGraph:
+class SkillGraph(OnGraph):
     """The relation's symbol graph over the library, with what a drawing shows on top of it.
 
     Attributes:
@@ -41,14 +41,6 @@ class SkillGraph:
     @property
     def relation(self) -> tuple[str, str]:
         return self.graph.ref, self.graph.target
-
-    @property
-    def nodes(self) -> tuple[str, ...]:
-        return self.graph.nodes
-
-    @property
-    def arcs(self) -> tuple[tuple[str, str, str], ...]:
-        return self.graph.arcs
 
     def components(self) -> list[list[str]]:
         """Weakly connected groups of nodes, each in node order, the groups by their first node."""

@@ -62,6 +62,20 @@ class SymbolGraph:
         return closure(targets, back)
 
 
+class OnGraph:
+    """Mixin for the views built on a `SymbolGraph` (its attribute `graph`): its nodes and arcs."""
+
+    graph: SymbolGraph
+
+    @property
+    def nodes(self) -> tuple[str, ...]:
+        return self.graph.nodes
+
+    @property
+    def arcs(self) -> tuple[tuple[str, str, str], ...]:
+        return self.graph.arcs
+
+
 def closure(start: Iterable[str], succ: dict[str, set[str]]) -> set[str]:
     """Everything reachable from `start` along `succ` (start included)."""
     seen = set(start)
