@@ -275,15 +275,18 @@ def _output_error(path: Path, exc: OSError) -> OutputError:
     return OutputError(f"{path}: cannot write: {exc.strerror or type(exc).__name__}")
 
 
-def _create_temp(path: Path) -> Path:
+def _create_temp(path: Path, created: list[Path]) -> Path:
     """An empty temporary file beside `path`, created with the user's umask (as `open` would create `path`).
 
-    `tempfile.mkstemp` creates 0600 files, which the rename would publish as 0600 outputs.
+    `tempfile.mkstemp` creates 0600 files, which the rename would publish as 0600 outputs. The
+    directories made for it are appended to `created`, so that a failed run can remove them.
     """
     try:
         if path.is_dir():
             raise OutputError(f"{path}: is a directory; give a file path")
+        missing = [d for d in (path.parent, *path.parent.parents) if not d.exists()]
         path.parent.mkdir(parents=True, exist_ok=True)
+        created += missing
     except FileExistsError as exc:  # an ancestor is a file
         raise OutputError(f"{path}: cannot create it: {exc.filename} is not a directory") from None
     except NotADirectoryError as exc:
@@ -308,13 +311,18 @@ def atomic_paths(paths: Sequence[str | os.PathLike[str]]) -> Iterator[list[Path]
     """Yield a temporary path beside each of `paths`; rename them all onto `paths` only if the block succeeds.
 
     All or nothing: every output is complete in its temp file before the first is renamed, and on
-    any exception (also `KeyboardInterrupt` or the CLI's SIGTERM) every temp file is removed.
+    any exception (also `KeyboardInterrupt` or the CLI's SIGTERM) every temp file is removed, and
+    so is every directory made for them that is still empty. (The renames themselves are one
+    `os.replace` each: should the second of them fail, on a full or read-only file system, the
+    first output is already in place.)
     """
     targets = [Path(p) for p in paths]
     temps: list[Path] = []
+    created: list[Path] = []
+    done = False
     try:
         for target in targets:
-            temps.append(_create_temp(target))
+            temps.append(_create_temp(target, created))
         yield temps
         for target in targets:
             if target.is_dir():  # checked for all before the first rename
@@ -324,10 +332,15 @@ def atomic_paths(paths: Sequence[str | os.PathLike[str]]) -> Iterator[list[Path]
                 os.replace(tmp, target)
             except OSError as exc:
                 raise _output_error(target, exc) from None
+        done = True
     finally:
         for tmp in temps:
             with contextlib.suppress(FileNotFoundError):
                 tmp.unlink()
+        if not done:
+            for directory in sorted(created, key=lambda d: len(d.parts), reverse=True):
+                with contextlib.suppress(OSError):  # not empty (another output is there), or gone
+                    directory.rmdir()
 
 
 @contextlib.contextmanager

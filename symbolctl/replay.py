@@ -275,10 +275,10 @@ def replay_plan_file(plan_path: Path, config: Config, config_path: Path, *, libr
     check_plan(waypoint_plan, planner)
     parsed = [Perturbation.parse(p) for p in perturbations]
     sim = Simulator.from_cell(cell, robot=robot, tcp_site=tcp_site, seed=seed)
-    poses = waypoint_plan.initial_poses()
-    if poses is not None:
-        set_up_scene(sim, config, poses)
     try:
+        poses = waypoint_plan.initial_poses()
+        if poses is not None:
+            set_up_scene(sim, config, poses)
         if record is None:
             return replay(planner, sim, waypoint_plan.actions, waypoint_plan.goal, perturbations=parsed,
                           max_replans=max_replans, snapshots=snapshots, progress=progress)

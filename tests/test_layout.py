@@ -42,9 +42,10 @@ def test_no_module_imports_a_private_name_of_another_module() -> None:
     modules = _modules()
     for module, tree in modules.items():
         for source, names in _imports(tree):
-            # a package's own underscored modules (its numba kernels) are its private helpers
+            # a package's own underscored modules (its numba kernels) are private helpers of that package
+            own_package = module.rpartition(".")[0] == source
             private = [n for n in names if n.startswith("_") and n != "__version__"
-                       and f"{source}.{n}" not in modules]
+                       and not (own_package and f"{source}.{n}" in modules)]
             if private and source != module:
                 offences.append(f"{module} imports {', '.join(private)} from {source}")
     assert offences == []

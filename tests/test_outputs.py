@@ -260,6 +260,19 @@ def test_atomic_path_publishes_nothing_on_failure(tmp_path) -> None:
     assert out.read_text() == "old" and list(tmp_path.iterdir()) == [out]
 
 
+def test_a_failed_write_removes_the_directories_it_made(tmp_path) -> None:
+    (tmp_path / "kept").mkdir()
+    (tmp_path / "kept" / "old.txt").write_text("old")
+    with pytest.raises(RuntimeError):
+        write_all_atomic({tmp_path / "new/sub/a.txt": "a", tmp_path / "new/b.txt": "b",
+                          tmp_path / "kept/deeper/c.txt": "c",
+                          tmp_path / "kept/d.png": lambda p: (_ for _ in ()).throw(RuntimeError("no")),
+                          })
+    assert sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*")) == ["kept", "kept/old.txt"]
+    write_all_atomic({tmp_path / "new/sub/a.txt": "a"})
+    assert (tmp_path / "new/sub/a.txt").read_text() == "a"
+
+
 def test_write_all_atomic_is_all_or_nothing(tmp_path) -> None:
     def fails(path: Path) -> None:
         path.write_text("half")
@@ -592,3 +605,21 @@ def test_one_line() -> None:
     assert one_line("nul\0 and \x1b[31mred") == "nul\\x00 and \\x1b[31mred"
     cut = one_line("file.yaml: " + "x" * 1000 + ": the problem", 100)
     assert len(cut) == 100 and cut.startswith("file.yaml: x") and cut.endswith(": the problem")
+
+
+def test_a_recorder_that_fails_to_start_or_to_finish_leaves_nothing(tmp_path, monkeypatch) -> None:
+    from symbolctl.sim import record
+
+    def broken_writer(*args, **kwargs):
+        raise OSError("no space left on device")
+
+    with monkeypatch.context() as m:
+        m.setattr(record, "Writer", broken_writer)
+        with pytest.raises(OSError):
+            record.TfRecorder(tmp_path / "run.mcap")
+    assert list(tmp_path.iterdir()) == []
+    recorder = record.TfRecorder(tmp_path / "run.mcap")
+    monkeypatch.setattr(recorder._writer, "finish", broken_writer)
+    with pytest.raises(OSError):
+        recorder.close()
+    assert list(tmp_path.iterdir()) == []

@@ -50,6 +50,7 @@ def command(
     """
     from symbolctl.cli import display
     from symbolctl.config import load_config
+    from symbolctl.formats.pddl import natural_key
     from symbolctl.teach import teach
 
     if (problem_scene is None) != (goal is None):
@@ -78,4 +79,4 @@ def command(
                               + " | ".join(names(g) for g in groups))
         if drawn.stuck():
             out_console.print(f"no skill sequence leads from {names(drawn.stuck())} to "
-                              f"{names(sorted(drawn.highlight))}: teach a skill that bridges them")
+                              f"{names(sorted(drawn.highlight, key=natural_key))}: teach a skill that bridges them")

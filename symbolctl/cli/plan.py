@@ -52,6 +52,9 @@ def command(
     Exit 0 with a plan, 3 when the goal cannot be reached (with a diagnosis: which goal
     predicates no skill reaches, and which groups of symbols no skill connects), 2 on errors.
     """
+    import time
+
+    t_start = time.perf_counter()
     from symbolctl.cli import display
     from symbolctl.config import load_config
     from symbolctl.errors import NoPlanError
@@ -70,6 +73,7 @@ def command(
                 typer.echo(line, err=True)
         raise typer.Exit(NoPlanError.exit_code)
     summary = outcome.summary
+    summary["total_ms"] = round((time.perf_counter() - t_start) * 1e3, 1)  # the command's own imports included
     if as_json:
         display.print_json(summary)
     else:

@@ -170,7 +170,7 @@ def plot_skill_graph(graph: SkillGraph, path: str | os.PathLike[str]) -> None:
     parts = f"{len(groups)} disconnected parts" if len(groups) > 1 else "one part"
     title = f"Skill graph: {graph.kind} symbols of ({ref}, {target}); {len(graph.arcs)} skills, {parts}"
     if graph.highlight:
-        target_names = ", ".join(graph.labels.get(n, n) for n in sorted(graph.highlight))
+        target_names = ", ".join(graph.labels.get(n, n) for n in sorted(graph.highlight, key=pddl.natural_key))
         title += (f"\n{len(stuck)} cannot reach {target_names}: " + ", ".join(graph.labels.get(n, n) for n in stuck)
                   if stuck else f"\nevery symbol reaches {target_names}")
     ax.set_title(title)

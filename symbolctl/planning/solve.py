@@ -47,7 +47,7 @@ def plan_files(scene: Path, library: Path, goal: Path, config: Config, config_pa
     Writes `output` and its problem file (`problem_path_of`) together, after checking that neither
     replaces an input.
     """
-    t_start = time.perf_counter()
+    t_start = time.perf_counter()  # total_ms from this call (the CLI reports its own, from its start)
     from symbolctl.formats import pddl
     from symbolctl.grounding.initial_state import initial_scene
     from symbolctl.planning.problem import load_goal

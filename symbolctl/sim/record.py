@@ -116,15 +116,20 @@ class TfRecorder:
         self.camera_period_ns = int(round(1e9 / camera_rate))
         self._atomic = atomic_path(self.path)
         tmp = self._atomic.__enter__()
-        self._file: IO[bytes] = open(tmp, "wb")
-        self._writer = Writer(self._file, compression=CompressionType.ZSTD)
-        self._schemas = {TF_SCHEMA: self._writer.register_msgdef(TF_SCHEMA, TF_MSGDEF),
-                         STRING_SCHEMA: self._writer.register_msgdef(STRING_SCHEMA, STRING_MSGDEF)}
-        self._register_channels()
+        self._closed = False
+        self._file: IO[bytes] | None = None
+        try:
+            self._file = open(tmp, "wb")
+            self._writer = Writer(self._file, compression=CompressionType.ZSTD)
+            self._schemas = {TF_SCHEMA: self._writer.register_msgdef(TF_SCHEMA, TF_MSGDEF),
+                             STRING_SCHEMA: self._writer.register_msgdef(STRING_SCHEMA, STRING_MSGDEF)}
+            self._register_channels()
+        except BaseException:
+            self.abort()
+            raise
         self._next_tf: int | None = None
         self._next_camera: int | None = None
         self._last_tf: int | None = None
-        self._closed = False
         self.messages = 0
 
     def __enter__(self) -> TfRecorder:
@@ -174,9 +179,13 @@ class TfRecorder:
         """Finish the MCAP and move it onto `path`."""
         if self._closed:
             return
+        try:
+            self._writer.finish()
+            self._file.close()
+        except BaseException:
+            self.abort()
+            raise
         self._closed = True
-        self._writer.finish()
-        self._file.close()
         self._atomic.__exit__(None, None, None)
 
     def abort(self) -> None:
@@ -184,8 +193,9 @@ class TfRecorder:
         if self._closed:
             return
         self._closed = True
-        with contextlib.suppress(Exception):
-            self._file.close()
+        if self._file is not None:
+            with contextlib.suppress(Exception):
+                self._file.close()
         err = RuntimeError("recording aborted")
         with contextlib.suppress(RuntimeError):
             self._atomic.__exit__(RuntimeError, err, None)

@@ -19,7 +19,7 @@ Conventions: quaternions are x y z w (ROS order) and are first made canonical wi
 `so3.canonical` (w ≥ 0; at w = 0 the first non-zero of x, y, z positive), so q and −q land on
 the same cube point, and a 180° rotation always on the same face.
 
-`symbolctl/_uniformity_kernel.py` repeats `to_cube` operation by operation for the fused Table 2
+`symbolctl/symbols/_orientation_kernel.py` repeats `to_cube` operation by operation for the fused Table 2
 kernel; a change here must be made there too (tests/test_uniformity.py checks they agree).
 """
 

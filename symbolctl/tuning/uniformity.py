@@ -5,7 +5,7 @@ For each named orientation partition, `samples` Haar-uniform rotations are binne
 empty symbols counted (the paper: 10^8 rotations, 10^6 symbols, mean 100). A perfectly even
 partition still shows multinomial noise, `√(mean·(1 − 1/bins³)) ≈ √mean`: the Poisson floor.
 
-The counting runs in a fused numba kernel (`symbolctl.symbols._uniformity_kernel`, imported on first
+The counting runs in a fused numba kernel (`symbolctl.symbols.uniformity_kernel`, imported on first
 use), chunk by chunk, so memory stays at a few histograms whatever `samples` is. Sample i of a
 run depends only on (seed, i), so the counts are the same for any chunk size and thread count,
 and every partition of a run sees the same rotations.
@@ -104,7 +104,7 @@ def activation_counts(partition: str, bins: int = 100, samples: int = 10**8, see
     """
     import numba
 
-    from symbolctl.symbols import _uniformity_kernel as kernel
+    from symbolctl.symbols import uniformity_kernel as kernel
 
     part = get_partition(partition)
     _check(bins, samples)
