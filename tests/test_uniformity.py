@@ -10,8 +10,8 @@ import pytest
 from scipy import stats
 
 from symbolctl.geometry import so3
-from symbolctl.symbols import uniformity_kernel as kernel
 from symbolctl.symbols import cubochoric
+from symbolctl.symbols import uniformity_kernel as kernel
 from symbolctl.symbols.partitions import PARTITIONS
 from symbolctl.symbols.relations import orientation_symbol
 from symbolctl.tuning import uniformity as U
