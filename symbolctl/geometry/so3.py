@@ -68,6 +68,16 @@ def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return v + w * t + np.cross(u, t)
 
 
+def to_wxyz(q: np.ndarray) -> np.ndarray:
+    """Quaternions (..., 4) x y z w as MuJoCo orders them: w x y z."""
+    return np.asarray(q, dtype=np.float64)[..., [3, 0, 1, 2]]
+
+
+def from_wxyz(q_wxyz: np.ndarray) -> np.ndarray:
+    """MuJoCo's quaternions (..., 4) w x y z as x y z w."""
+    return np.asarray(q_wxyz, dtype=np.float64)[..., [1, 2, 3, 0]]
+
+
 def rotation_vector(q: np.ndarray) -> np.ndarray:
     """Rotation vectors `r·θ`, θ ∈ [0, π], of unit quaternions (N, 4) → (N, 3)."""
     q = canonical(q)
