@@ -29,10 +29,9 @@ from symbolctl.config import Config
 from symbolctl.errors import ConfigError, LearningError, NoPlanError, ReplayError
 from symbolctl.formats import pddl
 from symbolctl.geometry import so3
+from symbolctl.geometry.pose import Pose
 from symbolctl.grounding.ground import ground_scene
 from symbolctl.planning.waypoints import TaskPlanner, WaypointPlan, apply_step, resolve_step
-
-Pose = tuple[np.ndarray, np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -115,8 +114,7 @@ def observed_scene(sim: Any, config: Config) -> dict[str, Pose]:
     for e in config.entities:
         if e.frame not in frames:
             raise ReplayError(f"the simulated cell has no frame {e.frame!r} for entity {e.name}")
-        p, q = frames[e.frame]
-        scene[e.name] = (np.asarray(p, dtype=np.float64), np.asarray(q, dtype=np.float64))
+        scene[e.name] = Pose.of(*frames[e.frame])
     return scene
 
 
@@ -129,7 +127,7 @@ def set_up_scene(sim: Any, config: Config, poses: dict[str, Pose]) -> None:
         p = np.asarray(by_frame["door_marker"][0])
         sim.set_door(bool(np.linalg.norm(p - cell.door_open) < np.linalg.norm(p - cell.door_closed)))
     if "workpiece" in by_frame:
-        p, q = (np.asarray(v, dtype=np.float64) for v in by_frame["workpiece"])
+        p, q = Pose.of(*by_frame["workpiece"])
         if np.linalg.norm(p - cell.jaws[0]) < 0.05:
             sim.set_workpiece_in_jaws()
             return
@@ -194,7 +192,7 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
         outcome, note = "ok", ""
         try:
             waypoints, _ = resolve_step(library, config, step, scene)
-            sim.execute_waypoints([{"pose": (np.asarray(w["position"]), np.asarray(w["orientation"])),
+            sim.execute_waypoints([{"pose": Pose.of(w["position"], w["orientation"]),
                                     "gripper": w["gripper"], "label": w["kind"]} for w in waypoints])
         except ReplayError as exc:
             outcome, note = "failed", str(exc)

@@ -19,15 +19,13 @@ import numpy as np
 from symbolctl.config import Config
 from symbolctl.files import KeyPath, YamlDoc
 from symbolctl.geometry import so3
+from symbolctl.geometry.pose import Pose
 
-Pose = tuple[np.ndarray, np.ndarray]
 Scene = dict[str, Pose]
-
-IDENTITY_QUATERNION = np.array([0.0, 0.0, 0.0, 1.0])
 
 
 def parse_pose(doc: YamlDoc, at: KeyPath, value: Any) -> Pose:
-    """A `{position, orientation}` mapping as (position (3,), unit quaternion (4,))."""
+    """A `{position, orientation}` mapping as a `Pose`: position (3,), unit quaternion (4,)."""
     if not isinstance(value, dict):
         raise doc.error(at, "a pose must be a mapping with 'position' and 'orientation'")
     for key in value:
@@ -38,7 +36,7 @@ def parse_pose(doc: YamlDoc, at: KeyPath, value: Any) -> Pose:
             raise doc.error(at, f"missing field {key!r}")
     position = parse_vector(doc, at + ("position",), value["position"], 3, "[x, y, z] in metres")
     q = parse_quaternion(doc, at + ("orientation",), value["orientation"])
-    return position, q / _norm(q)
+    return Pose(position, q / _norm(q))
 
 
 def parse_quaternion(doc: YamlDoc, at: KeyPath, value: Any) -> np.ndarray:
@@ -77,6 +75,6 @@ def parse_scene(doc: YamlDoc, at: KeyPath, data: Any, config: Config | None = No
             raise doc.error(at + (name,), f"unknown entity {name!r}; the config has: {', '.join(sorted(names))}")
         scene[str(name)] = parse_pose(doc, at + (name,), value)
     if config is not None:
-        scene.setdefault(config.world.name, (np.zeros(3), IDENTITY_QUATERNION.copy()))
+        scene.setdefault(config.world.name, Pose.identity())
     return scene
 

@@ -43,6 +43,7 @@ from typing import Any
 
 from symbolctl.errors import TraceError
 from symbolctl.files import atomic_path
+from symbolctl.geometry.pose import Pose
 
 FORMAT = "symbolctl-trace"
 VERSION = 1
@@ -55,7 +56,10 @@ _LINE_SEPARATORS = (("\u2028", "\\u2028"), ("\u2029", "\\u2029"), ("\x85", "\\u0
 
 Atom = tuple[str, str, str]
 State = frozenset[Atom]
-Pose = tuple[tuple[float, float, float], tuple[float, float, float, float]]
+PoseRecord = tuple[tuple[float, float, float], tuple[float, float, float, float]]
+"""A pose as an event holds it: plain floats, position then quaternion x y z w, as read from or written to the
+file. Plain tuples, not `Pose`'s arrays, so that records compare equal and hash as values (a trace read back
+equals the one written) and serialise as they are; `Pose.of(*record)` computes with one."""
 
 
 @dataclass(frozen=True)
@@ -79,7 +83,7 @@ class Event:
     kind: str
     argument: str | None
     state: State
-    poses: dict[str, Pose]
+    poses: dict[str, PoseRecord]
 
 
 Record = StateRecord | ChangeRecord | Event
@@ -91,7 +95,7 @@ class Trace:
 
     header: dict[str, Any]
     records: list[Record] = field(default_factory=list)
-    final_poses: dict[str, tuple[Any, Any]] | None = field(default=None, compare=False, repr=False)
+    final_poses: dict[str, Pose] | None = field(default=None, compare=False, repr=False)
     """Every entity's world pose at the trace's last instant, when grounded from a log (not written)."""
 
     def states(self) -> list[tuple[int, State]]:
@@ -363,7 +367,7 @@ def _record(path: Path, line: int, obj: Any, first: bool) -> Record:
         poses = obj.get("poses")
         if not isinstance(poses, dict):
             raise TraceError(f"{path}:{line}: 'poses' must map entities to poses")
-        out: dict[str, Pose] = {}
+        out: dict[str, PoseRecord] = {}
         for name, pose in poses.items():
             try:
                 p = tuple(float(v) for v in pose["position"])

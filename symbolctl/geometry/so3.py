@@ -68,14 +68,18 @@ def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return v + w * t + np.cross(u, t)
 
 
+_TO_WXYZ = np.array([3, 0, 1, 2])
+_FROM_WXYZ = np.array([1, 2, 3, 0])
+
+
 def to_wxyz(q: np.ndarray) -> np.ndarray:
-    """Quaternions (..., 4) x y z w as MuJoCo orders them: w x y z."""
-    return np.asarray(q, dtype=np.float64)[..., [3, 0, 1, 2]]
+    """Quaternions (..., 4) x y z w as MuJoCo orders them: w x y z (a copy)."""
+    return np.asarray(q, dtype=np.float64)[..., _TO_WXYZ]
 
 
 def from_wxyz(q_wxyz: np.ndarray) -> np.ndarray:
-    """MuJoCo's quaternions (..., 4) w x y z as x y z w."""
-    return np.asarray(q_wxyz, dtype=np.float64)[..., [1, 2, 3, 0]]
+    """MuJoCo's quaternions (..., 4) w x y z as x y z w (a copy)."""
+    return np.asarray(q_wxyz, dtype=np.float64)[..., _FROM_WXYZ]
 
 
 def rotation_vector(q: np.ndarray) -> np.ndarray:

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from symbolctl.errors import GroundingError
-from symbolctl.geometry import so3
+from symbolctl.geometry.pose import Pose
 
 if TYPE_CHECKING:  # the reader is not needed to hold transforms (the planner's path grounds scenes)
     from symbolctl.logs.reader import Transforms
@@ -157,12 +157,12 @@ class TransformTree:
             parts.append(e.t[lo:hi])
         return np.unique(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
 
-    def edge_at(self, c: int, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def edge_at(self, c: int, times: np.ndarray) -> Pose:
         """One edge's transform at `times` (N,): positions (N, 3), quaternions (N, 4)."""
         e = self.edges[c]
         if e.static:
             n = len(times)
-            return np.broadcast_to(e.p[0], (n, 3)), np.broadcast_to(e.q[0], (n, 4))
+            return Pose(np.broadcast_to(e.p[0], (n, 3)), np.broadcast_to(e.q[0], (n, 4)))
         e.settle()
         i0 = np.searchsorted(e.t, times, side="right") - 1
         if np.any(i0 < 0):
@@ -170,32 +170,29 @@ class TransformTree:
             raise GroundingError(f"no transform {self.names[e.parent]!r} → {self.names[c]!r} at or before "
                                  f"t={t} ns (first at {int(e.t[0]) if len(e.t) else 'never'})")
         if not self.interpolate:
-            return e.p[i0], e.q[i0]
+            return Pose(e.p[i0], e.q[i0])
         i1 = np.minimum(i0 + 1, len(e.t) - 1)
         t0, t1 = e.t[i0], e.t[i1]
         span = (t1 - t0).astype(np.float64)
         with np.errstate(invalid="ignore", divide="ignore"):
             a = np.where(span > 0, (times - t0) / span, 0.0)
         p = e.p[i0] + a[:, None] * (e.p[i1] - e.p[i0])
-        return p, slerp(e.q[i0], e.q[i1], a)
+        return Pose(p, slerp(e.q[i0], e.q[i1], a))
 
-    def world_poses(self, chains: dict[int, list[int]], times: np.ndarray) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    def world_poses(self, chains: dict[int, list[int]], times: np.ndarray) -> dict[int, Pose]:
         """World poses of frames at `times`, composing each chain from the root down (shared prefixes once)."""
         times = np.asarray(times, np.int64)
-        n = len(times)
-        root_pose = (np.zeros((n, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)))
-        memo: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        root = Pose.identity(len(times))
+        memo: dict[int, Pose] = {}
         out = {}
         for frame, chain in chains.items():
             # A loop, not recursion: a chain may be deeper than Python's recursion limit. The
             # frames above the nearest one already composed were composed with it.
             known = next((k for k, c in enumerate(chain) if c in memo), len(chain))
-            p, q = memo[chain[known]] if known < len(chain) else root_pose
+            pose = memo[chain[known]] if known < len(chain) else root
             for c in reversed(chain[:known]):
-                p_edge, q_edge = self.edge_at(c, times)
-                p, q = p + so3.rotate(q, p_edge), so3.multiply(q, q_edge)
-                memo[c] = (p, q)
-            out[frame] = (p, q)
+                pose = memo[c] = pose @ self.edge_at(c, times)
+            out[frame] = pose
         return out
 
     def prune(self, until: int) -> None:

@@ -26,15 +26,15 @@ from __future__ import annotations
 
 import re
 from collections import Counter
-from collections.abc import Sequence
 
 import numpy as np
 
 from symbolctl.config import Config
 from symbolctl.errors import LearningError
 from symbolctl.formats import pddl
-from symbolctl.formats.trace import Pose, State
+from symbolctl.formats.trace import PoseRecord, State
 from symbolctl.geometry import so3
+from symbolctl.geometry.pose import Pose
 from symbolctl.learning.segment import Segment
 from symbolctl.skills import Skill, Waypoint
 from symbolctl.symbols import relations as symbols
@@ -138,18 +138,14 @@ def _object_and_target(config: Config, activated: State, deactivated: State, too
     return obj, target
 
 
-def _relative_waypoint(kind: str, reference: str, ref_poses: dict[str, Pose], ref_entity: str | None, pose: Pose,
-                       gripper: str | None, where: str) -> Waypoint:
-    p = np.asarray(pose[0], dtype=np.float64)
-    q = np.asarray(pose[1], dtype=np.float64)
+def _relative_waypoint(kind: str, reference: str, ref_poses: dict[str, PoseRecord], ref_entity: str | None,
+                       pose: PoseRecord, gripper: str | None, where: str) -> Waypoint:
+    local = Pose.of(*pose)
     if ref_entity is not None:
         if ref_entity not in ref_poses:
             raise LearningError(f"{where}: no pose of {ref_entity} at the start of the demonstration")
-        p_ref = np.asarray(ref_poses[ref_entity][0], dtype=np.float64)
-        q_ref = np.asarray(ref_poses[ref_entity][1], dtype=np.float64)
-        p, q = symbols.relative_pose(p_ref[None], q_ref[None], p[None], q[None])
-        p, q = p[0], q[0]
-    q = so3.canonical(q)[0]
+        local = local.relative_to(Pose.of(*ref_poses[ref_entity]))
+    p, q = local.canonical()
     return Waypoint(kind=kind, reference=reference, position=tuple(round(float(v), 6) for v in p),
                     orientation=tuple(round(float(v), 6) for v in q), gripper=gripper)
 
@@ -185,14 +181,9 @@ def _coarsest_relation_hint(segment: Segment, config: Config) -> str:
     for r in config.relations:
         if not all(e in a and e in b for e in (r.reference, r.target)):
             continue
-        rel = []
-        for poses in (a, b):
-            (p_ref, q_ref), (p_t, q_t) = poses[r.reference], poses[r.target]
-            p, q = symbols.relative_pose(np.asarray(p_ref)[None], np.asarray(q_ref)[None], np.asarray(p_t)[None],
-                                         np.asarray(q_t)[None])
-            rel.append((p[0], q[0]))
-        moved = float(np.linalg.norm(rel[1][0] - rel[0][0]))
-        turned = float(np.rad2deg(so3.angle(so3.multiply(so3.conjugate(rel[0][1]), rel[1][1]))[0]))
+        before, after = (Pose.of(*poses[r.target]).relative_to(Pose.of(*poses[r.reference])) for poses in (a, b))
+        moved = float(np.linalg.norm(after.position - before.position))
+        turned = float(np.rad2deg(so3.angle(so3.multiply(so3.conjugate(before.orientation), after.orientation))[0]))
         score = max(moved / (2 * r.threshold / r.position_bins), turned / (360.0 / r.orientation_bins))
         if best is None or score > best[0]:
             best = (score, r, moved, turned)
@@ -202,7 +193,3 @@ def _coarsest_relation_hint(segment: Segment, config: Config) -> str:
     return (f"the relative pose that changed most is ({r.reference}, {r.target}): moved {moved * 1000:.0f} mm, "
             f"turned {turned:.1f} deg, with {r.position_bins} position and {r.orientation_bins} orientation "
             "bins/axis: that relation may be too coarse")
-
-
-def learn_segments(segments: Sequence[Segment], config: Config) -> list[Skill]:
-    return [learn_skill(s, config) for s in segments]

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from symbolctl.errors import TraceError
-from symbolctl.formats.trace import Event, Pose, State, Trace
+from symbolctl.formats.trace import Event, PoseRecord, State, Trace
 
 WAYPOINT_EVENTS = ("waypoint", "grasp", "release")
 
@@ -37,8 +37,8 @@ class Segment:
     t1_ns: int
     initial: State
     final: State
-    initial_poses: dict[str, Pose]
-    final_poses: dict[str, Pose]
+    initial_poses: dict[str, PoseRecord]
+    final_poses: dict[str, PoseRecord]
     waypoints: tuple[Event, ...] = field(default_factory=tuple)
 
     def describe(self) -> str:
@@ -113,7 +113,7 @@ def segment_by_rests(trace: Trace, rest_s: float = 2.0, **_: object) -> list[Seg
     return segments
 
 
-def _nearest_poses(events: list[Event], t_ns: int) -> dict[str, Pose]:
+def _nearest_poses(events: list[Event], t_ns: int) -> dict[str, PoseRecord]:
     if not events:
         return {}
     return min(events, key=lambda e: abs(e.t_ns - t_ns)).poses

@@ -43,10 +43,10 @@ from typing import Any
 import numpy as np
 
 from symbolctl.config import Config
-from symbolctl.errors import ConfigError, NoPlanError, PlanningError
+from symbolctl.errors import ConfigError, PlanningError
 from symbolctl.files import dump_yaml, load_written, write_all_atomic
 from symbolctl.formats import pddl
-from symbolctl.geometry import so3
+from symbolctl.geometry.pose import Pose
 from symbolctl.planning.diagnosis import Diagnosis, diagnose
 from symbolctl.planning.fast_downward import Planner, PlanResult
 from symbolctl.planning.problem import build_problem
@@ -54,7 +54,6 @@ from symbolctl.skills import SkillLibrary, Waypoint
 
 PLAN_FORMAT = "symbolctl-plan"
 PLAN_VERSION = 1
-Pose = tuple[np.ndarray, np.ndarray]
 State = frozenset[pddl.Atom]
 
 
@@ -96,20 +95,11 @@ def apply_step(library: SkillLibrary, state: State, step: tuple[str, ...]) -> St
     return (frozenset(state) - delete) | add
 
 
-def _compose(ref: Pose, local: Waypoint) -> Pose:
-    p_ref, q_ref = ref
-    q_local = np.asarray(local.orientation, dtype=np.float64)
-    p = p_ref + so3.rotate(q_ref, np.asarray(local.position, dtype=np.float64))
-    q = so3.canonical(so3.multiply(q_ref, q_local))[0]
-    return p, q
-
-
 def _pose_yaml(pose: Pose) -> dict[str, list[float]]:
-    if not (np.all(np.isfinite(pose[0])) and np.all(np.isfinite(pose[1]))):  # YAML would hold `.nan`
-        raise PlanningError(f"a pose in the plan is not finite: position {list(pose[0])}, "
-                            f"orientation {list(pose[1])}")
-    return {"position": [round(float(v), 6) for v in pose[0]],
-            "orientation": [round(float(v), 6) for v in pose[1]]}
+    p, q = pose
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):  # YAML would hold `.nan`
+        raise PlanningError(f"a pose in the plan is not finite: position {list(p)}, orientation {list(q)}")
+    return {"position": [round(float(v), 6) for v in p], "orientation": [round(float(v), 6) for v in q]}
 
 
 def resolve_step(library: SkillLibrary, config: Config, step: tuple[str, ...], poses: Mapping[str, Pose]
@@ -119,23 +109,22 @@ def resolve_step(library: SkillLibrary, config: Config, step: tuple[str, ...], p
     binding = dict(zip(skill.action.parameters, step[1:]))
     binding[config.world.name] = config.world.name
 
-    def reference_pose(reference: str) -> Pose:
-        entity = binding.get(reference, reference)
+    def in_world(w: Waypoint) -> Pose:
+        """The waypoint's pose through its reference entity's, canonical (w > 0) as skills.yaml stores them."""
+        entity = binding.get(w.reference, w.reference)
         if entity == config.world.name:
-            return np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0])
-        if entity not in poses:
+            reference = Pose.identity()
+        elif entity not in poses:
             raise ConfigError(f"step {step[0]}: no pose of {entity} to resolve its waypoints")
-        p, q = poses[entity]
-        return np.asarray(p, dtype=np.float64), np.asarray(q, dtype=np.float64)
+        else:
+            reference = Pose.of(*poses[entity])
+        return (reference @ Pose.of(w.position, w.orientation)).canonical()
 
-    waypoints = []
-    for w in skill.waypoints:
-        p, q = _compose(reference_pose(w.reference), w)
-        waypoints.append({"kind": w.kind, "reference": binding.get(w.reference, w.reference),
-                          **_pose_yaml((p, q)), "gripper": w.gripper})
+    waypoints = [{"kind": w.kind, "reference": binding.get(w.reference, w.reference), **_pose_yaml(in_world(w)),
+                  "gripper": w.gripper} for w in skill.waypoints]
     moved: dict[str, Pose] = {}
     if skill.object is not None and skill.object_final is not None:
-        moved[binding[skill.object]] = _compose(reference_pose(skill.object_final.reference), skill.object_final)
+        moved[binding[skill.object]] = in_world(skill.object_final)
     return waypoints, moved
 
 
@@ -198,8 +187,7 @@ class WaypointPlan:
         poses = self.data.get("initial_poses")
         if poses is None:
             return None
-        return {k: (np.asarray(v["position"], dtype=np.float64), np.asarray(v["orientation"], dtype=np.float64))
-                for k, v in poses.items()}
+        return {k: Pose.of(v["position"], v["orientation"]) for k, v in poses.items()}
 
 
 def problem_path_of(plan_path: str | os.PathLike[str]) -> Path:
@@ -255,10 +243,3 @@ def read_plan(path: str | os.PathLike[str]) -> WaypointPlan:
 
 def _is_atom(value: Any) -> bool:
     return isinstance(value, list) and bool(value) and all(isinstance(x, str) and x for x in value)
-
-
-def no_plan_message(error: NoPlanError, diagnosis: Diagnosis | None) -> str:
-    lines = [str(error)]
-    if diagnosis is not None:
-        lines += diagnosis.describe()
-    return "\n".join(lines)

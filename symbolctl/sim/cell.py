@@ -24,6 +24,7 @@ from scipy.spatial import ConvexHull, HalfspaceIntersection
 from symbolctl.errors import ConfigError
 from symbolctl.files import YamlDoc, load_yaml
 from symbolctl.geometry import so3
+from symbolctl.geometry.pose import Pose
 
 DEFAULT_ROBOT = "a0509.xml"
 DEFAULT_CELL = "cell.yaml"  # the machine-tending cell, shipped as package data beside the arm
@@ -32,8 +33,6 @@ DEFAULT_TCP_SITE = "tcp"
 # A bevel's plane lies at this fraction of the distance from the centre to the edge it cuts. Only
 # the picture and the rest heights of the bevel poses depend on it; the stable poses are cell.yaml's.
 BEVEL_DEPTH = 0.8
-
-Pose = tuple[np.ndarray, np.ndarray]  # position (3,), quaternion x y z w (4,)
 
 
 @dataclass(frozen=True)
@@ -119,8 +118,8 @@ def load_cell(path: str | os.PathLike[str]) -> Cell:
     jaws = _section(doc, "jaws")
     return Cell(
         path=Path(path),
-        scan_pose=(_vector(doc, ("scan_pose", "position"), scan.get("position"), 3),
-                   _quaternion(doc, ("scan_pose", "orientation"), scan.get("orientation"))),
+        scan_pose=Pose(_vector(doc, ("scan_pose", "position"), scan.get("position"), 3),
+                       _quaternion(doc, ("scan_pose", "orientation"), scan.get("orientation"))),
         stand_position=_vector(doc, ("stand", "position"), stand.get("position"), 3),
         stand_size=_vector(doc, ("stand", "size"), stand.get("size"), 3, positive=True),
         workpiece_size=_vector(doc, ("workpiece", "size"), wp.get("size"), 3, positive=True),
@@ -131,8 +130,8 @@ def load_cell(path: str | os.PathLike[str]) -> Cell:
         door_closed=_vector(doc, ("door", "closed_marker"), door.get("closed_marker"), 3),
         door_open=_vector(doc, ("door", "open_marker"), door.get("open_marker"), 3),
         handle_offset=_vector(doc, ("door", "handle_offset"), door.get("handle_offset"), 3),
-        jaws=(_vector(doc, ("jaws", "position"), jaws.get("position"), 3),
-              _quaternion(doc, ("jaws", "orientation"), jaws.get("orientation"))),
+        jaws=Pose(_vector(doc, ("jaws", "position"), jaws.get("position"), 3),
+                  _quaternion(doc, ("jaws", "orientation"), jaws.get("orientation"))),
     )
 
 
@@ -313,7 +312,7 @@ def _add_cell(spec: mujoco.MjSpec, cell: Cell, vertices: np.ndarray) -> None:
 
     _add_machine(world, cell)
     jaws_p, jaws_q = cell.jaws
-    jaws = world.add_body(name="jaws", pos=jaws_p, quat=_wxyz(jaws_q))
+    jaws = world.add_body(name="jaws", pos=jaws_p, quat=so3.to_wxyz(jaws_q))
     half = cell.workpiece_size / 2
     below = half[2] + 0.005
     steel = [0.45, 0.47, 0.5, 1]
@@ -351,7 +350,3 @@ def _add_machine(world: Any, cell: Cell) -> None:
     box("machine_roof", [x, ymin, top], [x + depth + t, ymax, top + t], shell)
     box("machine_side_near", [x, ymin - t, 0], [x + depth, ymin, top], shell)
     box("machine_side_far", [x, ymax, 0], [x + depth, ymax + t, top], shell)
-
-
-def _wxyz(q_xyzw: np.ndarray) -> list[float]:
-    return [float(q_xyzw[3]), float(q_xyzw[0]), float(q_xyzw[1]), float(q_xyzw[2])]

@@ -81,7 +81,7 @@ class ArmIk:
         """
         target_p = np.asarray(position, dtype=np.float64)
         q = np.asarray(quaternion, dtype=np.float64)
-        target_wxyz = np.array([q[3], q[0], q[1], q[2]]) / np.linalg.norm(q)  # MuJoCo order
+        target_wxyz = so3.to_wxyz(q) / np.linalg.norm(q)
         q_start = np.clip(np.asarray(q_start, dtype=np.float64), self.lower, self.upper)
         first = self._unwrap(self._descend(q_start, target_p, target_wxyz), q_start)
         if first.reached:

@@ -25,7 +25,8 @@ import numpy as np
 
 from symbolctl.errors import ReplayError
 from symbolctl.geometry import so3
-from symbolctl.sim.cell import Cell, CellModel, Pose, build_model, load_cell, rest_height
+from symbolctl.geometry.pose import Pose
+from symbolctl.sim.cell import Cell, CellModel, build_model, load_cell, rest_height
 from symbolctl.sim.ik import ArmIk, IkResult
 from symbolctl.sim.record import TfRecorder, Transform
 from symbolctl.sim.render import Snapshotter
@@ -68,7 +69,7 @@ class Simulator:
         self._fixed = [bool(self.model.body_jntnum[b] == 0) for b in cm.chain]
         if self._names[0] == "world":
             raise ReplayError("the robot's root body must not be called 'world'")
-        self.block: Pose = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
+        self.block = Pose.identity()
         self.door = 0.0  # 0 closed … 1 open, along the rail
         self.held: str | None = None
         self._grip: Pose | None = None   # the held workpiece in the TCP frame
@@ -110,7 +111,7 @@ class Simulator:
         centre[2] = self.cell.stand_top + height
         if self.held == "workpiece":
             self.held, self._grip = None, None
-        self.block = (centre, pose.quaternion.copy())
+        self.block = Pose(centre, pose.quaternion.copy())
         self._update()
 
     def set_workpiece_in_jaws(self) -> None:
@@ -118,7 +119,7 @@ class Simulator:
         loadable = next(p for p in self.cell.stable_poses if p.loadable)
         if self.held == "workpiece":
             self.held, self._grip = None, None
-        self.block = (self.cell.jaws[0].copy(), so3.multiply(self.cell.jaws[1], loadable.quaternion))
+        self.block = Pose(self.cell.jaws[0].copy(), so3.multiply(self.cell.jaws[1], loadable.quaternion))
         self._update()
 
     def set_door(self, open: bool) -> None:
@@ -150,7 +151,7 @@ class Simulator:
             pose = wp.get("pose")
             if pose is None or len(pose) != 2:
                 raise ReplayError(f"{label}: no pose (expected (position, quaternion x y z w))")
-            self._move_to((np.asarray(pose[0], dtype=np.float64), np.asarray(pose[1], dtype=np.float64)), label)
+            self._move_to(Pose.of(*pose), label)
             self.event("waypoint")
             action = wp.get("gripper")
             if action is not None:
@@ -188,13 +189,13 @@ class Simulator:
     def frame_poses(self, noise: bool = False) -> dict[str, Pose]:
         """World poses of every frame: world, the arm's bodies (base_link, link1 … link6, tool0 for
         the built-in arm), tcp, workpiece, door_marker and jaws; `noise` perturbs the camera ones."""
-        out: dict[str, Pose] = {"world": (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))}
+        out: dict[str, Pose] = {"world": Pose.identity()}
         for name, body in zip(self._names, self.cm.chain):
-            out[name] = (self.data.xpos[body].copy(), _xyzw(self.data.xquat[body]))
+            out[name] = Pose(self.data.xpos[body].copy(), so3.from_wxyz(self.data.xquat[body]))
         out["tcp"] = self._tcp()
         for name, pose in self._camera_truth().items():
             out[name] = self._noisy(pose) if noise and self.noise else pose
-        out["jaws"] = (self.cell.jaws[0].copy(), self.cell.jaws[1].copy())
+        out["jaws"] = Pose(self.cell.jaws[0].copy(), self.cell.jaws[1].copy())
         return out
 
     def scene(self) -> dict[str, Pose]:
@@ -253,7 +254,7 @@ class Simulator:
         names, rel_p, rel_q = self._chain_relative()
         static = [(names[i], names[i + 1], rel_p[i], rel_q[i]) for i in range(len(rel_p)) if self._fixed[i]]
         site = self.cm.tcp_site
-        static.append((names[-1], "tcp", self.model.site_pos[site].copy(), _xyzw(self.model.site_quat[site])))
+        static.append((names[-1], "tcp", self.model.site_pos[site].copy(), so3.from_wxyz(self.model.site_quat[site])))
         static.append(("world", "jaws", self.cell.jaws[0], self.cell.jaws[1]))
         return static
 
@@ -276,7 +277,7 @@ class Simulator:
             mujoco.mju_rotVecQuat(p, self.data.xpos[body] - parent_p, parent_inv)
             mujoco.mju_mulQuat(q, parent_inv, self.data.xquat[body])
             rel_p.append(p)
-            rel_q.append(_xyzw(q))
+            rel_q.append(so3.from_wxyz(q))
             parent_p = self.data.xpos[body]
             parent_inv = np.zeros(4)
             mujoco.mju_negQuat(parent_inv, self.data.xquat[body])
@@ -286,20 +287,20 @@ class Simulator:
 
     def _camera_truth(self) -> dict[str, Pose]:
         p, q = self.block
-        return {"workpiece": (p.copy(), so3.multiply(q, self.cell.workpiece_frame)),
-                "door_marker": (self.door_position(), np.array([0.0, 0.0, 0.0, 1.0]))}
+        return {"workpiece": Pose(p.copy(), so3.multiply(q, self.cell.workpiece_frame)),
+                "door_marker": Pose(self.door_position(), np.array([0.0, 0.0, 0.0, 1.0]))}
 
     def _noisy(self, pose: Pose) -> Pose:
         p, q = pose
         dp = self.rng.normal(0.0, POSITION_NOISE / math.sqrt(3), 3)
         dr = self.rng.normal(0.0, ANGLE_NOISE / math.sqrt(3), 3)
-        return p + dp, so3.multiply(so3.from_rotation_vector(dr)[0], q)
+        return Pose(p + dp, so3.multiply(so3.from_rotation_vector(dr)[0], q))
 
     def _tcp(self) -> Pose:
         site = self.cm.tcp_site
         wxyz = np.zeros(4)
         mujoco.mju_mat2Quat(wxyz, self.data.site_xmat[site])
-        return self.data.site_xpos[site].copy(), _xyzw(wxyz)
+        return Pose(self.data.site_xpos[site].copy(), so3.from_wxyz(wxyz))
 
     def _move_to(self, pose: Pose, label: str) -> None:
         result = self.ik.solve(pose[0], pose[1], self.q, extra_seeds=(self.cm.home[self._qadr],))
@@ -335,13 +336,13 @@ class Simulator:
         return lo.copy()
 
     def _try_grasp(self) -> None:
-        p_tcp, q_tcp = self._tcp()
-        if np.linalg.norm(self.block[0] - p_tcp) <= GRASP_RADIUS:
+        tcp = self._tcp()
+        if np.linalg.norm(self.block.position - tcp.position) <= GRASP_RADIUS:
             self.held = "workpiece"
-            self._grip = _relative((p_tcp, q_tcp), self.block)
-        elif np.linalg.norm(self.handle_position() - p_tcp) <= GRASP_RADIUS:
+            self._grip = self.block.relative_to(tcp)
+        elif np.linalg.norm(self.handle_position() - tcp.position) <= GRASP_RADIUS:
             self.held = "door"
-            self._grip_door = (self.door, self._along_rail(p_tcp))
+            self._grip_door = (self.door, self._along_rail(tcp.position))
 
     def _along_rail(self, p: np.ndarray) -> float:
         rail = self.cell.door_open - self.cell.door_closed
@@ -353,14 +354,14 @@ class Simulator:
         jaws_p, jaws_q = self.cell.jaws
         if (nearest.loadable and angle <= LOADABLE_TOLERANCE
                 and np.linalg.norm(p - jaws_p) <= JAWS_CAPTURE):
-            self.block = (jaws_p.copy(), so3.multiply(jaws_q, nearest.quaternion))
+            self.block = Pose(jaws_p.copy(), so3.multiply(jaws_q, nearest.quaternion))
             return
         height = rest_height(self.cm.block_vertices, nearest.quaternion)
         half = self.cell.stand_size[:2] / 2
         over_stand = (np.all(np.abs(p[:2] - self.cell.stand_position[:2]) <= half)
                       and p[2] - height >= self.cell.stand_top - 1e-3)
         floor = self.cell.stand_top if over_stand else 0.0
-        self.block = (np.array([p[0], p[1], floor + height]), nearest.quaternion.copy())
+        self.block = Pose(np.array([p[0], p[1], floor + height]), nearest.quaternion.copy())
 
     def _update(self) -> None:
         """Apply the state to MuJoCo's data, then move what the gripper holds with it."""
@@ -370,12 +371,12 @@ class Simulator:
             d.qpos[self._finger_qadr] = self.fingers
         mujoco.mj_kinematics(self.model, d)
         if self.held == "workpiece" and self._grip is not None:
-            self.block = _compose(self._tcp(), self._grip)
+            self.block = self._tcp() @ self._grip
         elif self.held == "door":
             door0, along0 = self._grip_door
             self.door = float(np.clip(door0 + self._along_rail(self._tcp()[0]) - along0, 0.0, 1.0))
         d.mocap_pos[self.cm.workpiece_mocap] = self.block[0]
-        d.mocap_quat[self.cm.workpiece_mocap] = _wxyz(self.block[1])
+        d.mocap_quat[self.cm.workpiece_mocap] = so3.to_wxyz(self.block.orientation)
         d.mocap_pos[self.cm.door_mocap] = self.door_position()
         mujoco.mj_kinematics(self.model, d)
 
@@ -397,22 +398,3 @@ def _residual(result: IkResult, model: mujoco.MjModel | None = None, joints: tup
         names = [model.joint(joints[i]).name if model is not None and joints else str(i) for i in result.at_limit]
         text += f"; at the limit of {', '.join(names)}"
     return text
-
-
-def _xyzw(q_wxyz: np.ndarray) -> np.ndarray:
-    return np.array([q_wxyz[1], q_wxyz[2], q_wxyz[3], q_wxyz[0]], dtype=np.float64)
-
-
-def _wxyz(q_xyzw: np.ndarray) -> np.ndarray:
-    return np.array([q_xyzw[3], q_xyzw[0], q_xyzw[1], q_xyzw[2]], dtype=np.float64)
-
-
-def _relative(parent: Pose, child: Pose) -> Pose:
-    """`child` expressed in the frame of `parent` (both world poses)."""
-    inv = so3.conjugate(parent[1])
-    return so3.rotate(inv, np.asarray(child[0]) - parent[0]), so3.multiply(inv, child[1])
-
-
-def _compose(a: Pose, b: Pose) -> Pose:
-    """The world pose of `b`, given in frame `a`."""
-    return a[0] + so3.rotate(a[1], b[0]), so3.multiply(a[1], b[1])

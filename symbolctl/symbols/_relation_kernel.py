@@ -2,10 +2,10 @@
 
 `symbols.relation_symbols` hands batches of at least `MIN_BATCH` pairs here; smaller ones (a
 scene, the planner's path) stay in numpy, so numba (~0.4 s to import) is never imported for them.
-The kernel repeats the numpy API operation by operation — `symbols.relative_pose` (so3.rotate by
-the conjugate, so3.multiply), `position_symbol`, and the orientation maps and exact binning of
-`_orientation_kernel` — so each pair gets the same symbols as from numpy (tests/test_symbols.py
-checks it pair by pair). Change one, change the other.
+The kernel repeats the numpy API operation by operation — `geometry.pose.Pose.relative_to` (so3.rotate
+by the conjugate, so3.multiply; `symbols.relative_pose` calls it), `position_symbol`, and the
+orientation maps and exact binning of `_orientation_kernel` — so each pair gets the same symbols
+as from numpy (tests/test_symbols.py checks it pair by pair). Change one, change the other.
 """
 
 from __future__ import annotations

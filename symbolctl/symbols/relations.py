@@ -16,6 +16,7 @@ import numpy as np
 
 from symbolctl.config import Relation
 from symbolctl.geometry import so3
+from symbolctl.geometry.pose import Pose
 from symbolctl.symbols.partitions import get_partition
 from symbolctl.symbols.predicates import orientation_predicate, position_predicate, type_predicate  # noqa: F401
 
@@ -25,12 +26,6 @@ _KERNEL_MIN_BATCH = 4096  # symbolctl.symbols._relation_kernel.MIN_BATCH (not im
 
 def flat_index(ix: np.ndarray, iy: np.ndarray, iz: np.ndarray, n: int) -> np.ndarray:
     return (ix * n + iy) * n + iz
-
-
-def unflatten_index(k: int | np.ndarray, n: int) -> tuple:
-    """(ix, iy, iz) of a flat index."""
-    k = np.asarray(k)
-    return k // (n * n), (k // n) % n, k % n
 
 
 @lru_cache(maxsize=256)
@@ -66,13 +61,9 @@ def orientation_symbol(quaternions_xyzw: np.ndarray, bins: int,
     return flat_index(i[:, 0], i[:, 1], i[:, 2], bins).astype(np.int64)
 
 
-def relative_pose(p_ref: np.ndarray, q_ref: np.ndarray, p_target: np.ndarray,
-                  q_target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The target's pose in the reference frame: `p = R_refᵀ(p_t − p_ref)`, `R = R_refᵀ R_t`."""
-    q_ref_inv = so3.conjugate(q_ref)
-    p = so3.rotate(q_ref_inv, np.asarray(p_target, dtype=np.float64) - p_ref)
-    q = so3.multiply(q_ref_inv, q_target)
-    return p, q
+def relative_pose(p_ref: np.ndarray, q_ref: np.ndarray, p_target: np.ndarray, q_target: np.ndarray) -> Pose:
+    """The target's pose in the reference frame: `p = R_refᵀ(p_t − p_ref)`, `R = R_refᵀ R_t` (`Pose.relative_to`)."""
+    return Pose(p_target, q_target).relative_to(Pose(p_ref, q_ref))
 
 
 @dataclass(frozen=True)
