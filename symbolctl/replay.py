@@ -23,12 +23,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from symbolctl.config import Config
 from symbolctl.errors import ConfigError, LearningError, NoPlanError, ReplayError
 from symbolctl.formats import pddl
-from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
 from symbolctl.grounding.ground import ground_scene
 from symbolctl.planning.waypoints import TaskPlanner, WaypointPlan, apply_step, resolve_step
@@ -117,20 +114,9 @@ def observed_scene(sim: Any, config: Config) -> dict[str, Pose]:
 
 
 def set_up_scene(sim: Any, config: Config, poses: dict[str, Pose]) -> None:
-    """Put the simulated workpiece and door where a plan's initial scene had them."""
-    cell = sim.cell
+    """Arrange the simulated cell as a plan's initial scene had it (the cell knows its own frames)."""
     frame_of = {e.name: e.frame for e in config.entities}
-    by_frame = {frame_of[name]: pose for name, pose in poses.items() if name in frame_of}
-    if "door_marker" in by_frame:
-        p = np.asarray(by_frame["door_marker"][0])
-        sim.set_door(bool(np.linalg.norm(p - cell.door_open) < np.linalg.norm(p - cell.door_closed)))
-    if "workpiece" in by_frame:
-        p, q = Pose.of(*by_frame["workpiece"])
-        if np.linalg.norm(p - cell.jaws[0]) < 0.05:
-            sim.set_workpiece_in_jaws()
-            return
-        nearest, _ = cell.nearest_stable_pose(so3.multiply(q, so3.conjugate(cell.workpiece_frame)))
-        sim.set_workpiece_pose(nearest.name)
+    sim.arrange({frame_of[name]: Pose.of(*pose) for name, pose in poses.items() if name in frame_of})
 
 
 def _atoms(state: frozenset) -> list[list[str]]:

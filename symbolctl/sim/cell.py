@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 from scipy.spatial import ConvexHull, HalfspaceIntersection
 
-from symbolctl.errors import ConfigError
+from symbolctl.errors import ConfigError, one_line
 from symbolctl.files import YamlDoc, load_yaml
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
@@ -227,13 +227,13 @@ def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except (ValueError, mujoco.FatalError) as exc:
-        raise ConfigError(f"{path}: cannot load the robot MJCF: {_one_line(exc)}") from None
+        raise ConfigError(f"{path}: cannot load the robot MJCF: {one_line(str(exc))}") from None
     vertices = block_vertices(cell)
     _add_cell(spec, cell, vertices)
     try:
         model = spec.compile()
     except (ValueError, mujoco.FatalError) as exc:
-        raise ConfigError(f"{path}: cannot compile the cell around this robot: {_one_line(exc)}") from None
+        raise ConfigError(f"{path}: cannot compile the cell around this robot: {one_line(str(exc))}") from None
     site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site_name)
     if site < 0:
         raise ConfigError(f"{path}: no site named {site_name!r} (give the TCP site with --tcp-site)")
@@ -267,10 +267,6 @@ def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
         workpiece_mocap=int(model.body_mocapid[model.body("workpiece").id]),
         door_mocap=int(model.body_mocapid[model.body("door").id]),
         block_vertices=vertices)
-
-
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split())
 
 
 def _has_ancestor(model: mujoco.MjModel, body: int, ancestor: int) -> bool:

@@ -122,6 +122,22 @@ class Simulator:
         self.block = Pose(self.cell.jaws[0].copy(), so3.multiply(self.cell.jaws[1], loadable.quaternion))
         self._update()
 
+    def arrange(self, frames: Mapping[str, Pose]) -> None:
+        """Put the movable parts where `frames` (world poses, by the frame names this cell publishes) had
+        them: the door open or closed by its marker, the workpiece in the jaws or in its nearest
+        stable pose on the stand."""
+        cell = self.cell
+        if "door_marker" in frames:
+            p = frames["door_marker"].position
+            self.set_door(bool(np.linalg.norm(p - cell.door_open) < np.linalg.norm(p - cell.door_closed)))
+        if "workpiece" in frames:
+            p, q = frames["workpiece"]
+            if np.linalg.norm(p - cell.jaws[0]) < 0.05:
+                self.set_workpiece_in_jaws()
+                return
+            nearest, _ = cell.nearest_stable_pose(so3.multiply(q, so3.conjugate(cell.workpiece_frame)))
+            self.set_workpiece_pose(nearest.name)
+
     def set_door(self, open: bool) -> None:
         """Put the door fully open or closed (releasing its handle if held)."""
         if self.held == "door":
