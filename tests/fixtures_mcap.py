@@ -354,9 +354,10 @@ def write_config(tmp_path: Path, text: str = CELL_CONFIG) -> Path:
     return path
 
 
-def rewrite(src: Path, dst: Path, **writer_options: Any) -> Path:
+def rewrite(src: Path, dst: Path, schema_texts: dict[str, bytes] | None = None, **writer_options: Any) -> Path:
     """Copy an MCAP's schemas, channels and messages with `mcap.writer.Writer` options
-    (e.g. `use_chunking=False`, `index_types=IndexType.NONE`, `use_summary_offsets=False`)."""
+    (e.g. `use_chunking=False`, `index_types=IndexType.NONE`, `use_summary_offsets=False`), and
+    with the schemas named in `schema_texts` given those texts."""
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
     from mcap.writer import Writer
@@ -367,7 +368,8 @@ def rewrite(src: Path, dst: Path, **writer_options: Any) -> Path:
         channels: dict[int, int] = {}
         for rec in StreamReader(f).records:
             if isinstance(rec, Schema) and rec.id not in schemas:
-                schemas[rec.id] = w.register_schema(rec.name, rec.encoding, rec.data)
+                text = (schema_texts or {}).get(rec.name, rec.data)
+                schemas[rec.id] = w.register_schema(rec.name, rec.encoding, text)
             elif isinstance(rec, Channel) and rec.id not in channels:
                 channels[rec.id] = w.register_channel(rec.topic, rec.message_encoding, schemas[rec.schema_id])
             elif isinstance(rec, Message):

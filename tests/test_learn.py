@@ -220,7 +220,9 @@ def test_skill_graph_shows_disconnected_parts(tmp_path: Path) -> None:
 
 
 
-def test_cli_learns_writes_problem_and_graph(tmp_path: Path, cli) -> None:
+def write_problem_inputs(tmp_path: Path) -> tuple[Path, Path, Path]:
+    """A trace of two reorientations (16 → 37 → 39), a scene with the workpiece in symbol 16, and a
+    goal of symbol 39: (trace, scene, goal)."""
     trace_path = tmp_path / "demo.jsonl"
     write_trace(demo_trace([reorientation("r_16_37", 16, 37), reorientation("r_37_39", 37, 39)]), trace_path)
     scene = tmp_path / "scene.yaml"
@@ -231,6 +233,11 @@ def test_cli_learns_writes_problem_and_graph(tmp_path: Path, cli) -> None:
                      "MachineJaws: {position: [0.5, 0.5, 0.2], orientation: [0, 0, 0, 1]}\n")
     goal = tmp_path / "goal.yaml"
     goal.write_text("goal:\n  - isInRelativeOrientation_39(Gripper, Workpiece)\n")
+    return trace_path, scene, goal
+
+
+def test_cli_learns_writes_problem_and_graph(tmp_path: Path, cli) -> None:
+    trace_path, scene, goal = write_problem_inputs(tmp_path)
     out = tmp_path / "lib"
     code, stdout, err = cli(["learn-skill", str(trace_path), "--config", str(ROOT / "configs/machine_tending.yaml"),
                                  "--out", str(out), "--problem", str(scene), "--goal", str(goal),

@@ -26,7 +26,7 @@ GOAL = ROOT / "configs/machine_tending.goal.yaml"
 LIBRARY = ROOT / "domains/machine_tending"
 sys.path.insert(0, str(ROOT / "tests"))
 from fixtures_mcap import CELL_CONFIG, write_cell_log  # noqa: E402
-from test_learn import demo_trace, reorientation  # noqa: E402
+from test_learn import demo_trace, reorientation, write_problem_inputs  # noqa: E402
 
 
 def snapshot(directory: Path) -> dict[str, bytes]:
@@ -301,21 +301,9 @@ def fail_writing(monkeypatch, name_prefix: str) -> None:
 
 @pytest.mark.parametrize("failing", ["skills.yaml", "domain.pddl", "problem.pddl", "graph.dot", "graph.png"])
 def test_learn_skill_writes_the_library_all_or_nothing(failing, tmp_path, monkeypatch, cli) -> None:
-    import numpy as np
 
-    from symbolctl.formats.trace import write_trace
-    from symbolctl.geometry import so3
 
-    trace = tmp_path / "demo.jsonl"
-    write_trace(demo_trace([reorientation("r_16_37", 16, 37), reorientation("r_37_39", 37, 39)]), trace)
-    scene = tmp_path / "scene.yaml"  # the workpiece in orientation symbol 16 (as in test_learn)
-    wp_q = so3.canonical(so3.from_rotation_vector(np.deg2rad([[65, -131, -9]])))[0]
-    scene.write_text("Gripper: {position: [0.4, -0.3, 0.45], orientation: [1, 0, 0, 0]}\n"
-                     f"Workpiece: {{position: [0.4, -0.3, 0.055], orientation: {[float(v) for v in wp_q]}}}\n"
-                     "MachineDoor: {position: [0.35, 0.35, 0.35], orientation: [0, 0, 0, 1]}\n"
-                     "MachineJaws: {position: [0.5, 0.5, 0.2], orientation: [0, 0, 0, 1]}\n")
-    goal = tmp_path / "goal.yaml"
-    goal.write_text("goal:\n  - isInRelativeOrientation_39(Gripper, Workpiece)\n")
+    trace, scene, goal = write_problem_inputs(tmp_path)
     graph = tmp_path / ("graph.png" if failing == "graph.png" else "graph.dot")
     if failing == "graph.png":
         import symbolctl.planning.skillgraph

@@ -252,23 +252,7 @@ def test_garbage_after_the_magic_is_an_error_naming_the_offset(tmp_path: Path) -
 
 def _with_schema_text(src: Path, dst: Path, name: str, text: bytes) -> Path:
     """A copy of `src` whose schema `name` has the text `text`."""
-    from mcap.records import Channel, Message, Schema
-    from mcap.stream_reader import StreamReader
-    from mcap.writer import Writer
-    with open(src, "rb") as f, open(dst, "wb") as out:
-        w = Writer(out)
-        w.start(profile="ros2", library="test")
-        schemas: dict[int, int] = {}
-        channels: dict[int, int] = {}
-        for rec in StreamReader(f).records:
-            if isinstance(rec, Schema) and rec.id not in schemas:
-                schemas[rec.id] = w.register_schema(rec.name, rec.encoding, text if rec.name == name else rec.data)
-            elif isinstance(rec, Channel) and rec.id not in channels:
-                channels[rec.id] = w.register_channel(rec.topic, rec.message_encoding, schemas[rec.schema_id])
-            elif isinstance(rec, Message):
-                w.add_message(channels[rec.channel_id], rec.log_time, rec.data, rec.publish_time)
-        w.finish()
-    return dst
+    return rewrite(src, dst, schema_texts={name: text})
 
 
 @pytest.mark.parametrize("text, problem", [(b"geometry_msgs/Bad-Name[] transforms\n", "InvalidResourceName"),
