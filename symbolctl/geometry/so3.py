@@ -74,12 +74,12 @@ _FROM_WXYZ = np.array([1, 2, 3, 0])
 
 def to_wxyz(q: np.ndarray) -> np.ndarray:
     """Quaternions (..., 4) x y z w as MuJoCo orders them: w x y z (a copy)."""
-    return np.asarray(q, dtype=np.float64)[..., _TO_WXYZ]
+    return np.asarray(q, dtype=np.float64).take(_TO_WXYZ, axis=-1)
 
 
 def from_wxyz(q_wxyz: np.ndarray) -> np.ndarray:
     """MuJoCo's quaternions (..., 4) w x y z as x y z w (a copy)."""
-    return np.asarray(q_wxyz, dtype=np.float64)[..., _FROM_WXYZ]
+    return np.asarray(q_wxyz, dtype=np.float64).take(_FROM_WXYZ, axis=-1)
 
 
 def rotation_vector(q: np.ndarray) -> np.ndarray:
