@@ -110,7 +110,7 @@ def resolve_step(library: SkillLibrary, config: Config, step: tuple[str, ...], p
     binding[config.world.name] = config.world.name
 
     def in_world(w: Waypoint) -> Pose:
-        """The waypoint's pose through its reference entity's, canonical (w > 0) as skills.yaml stores them."""
+        """The waypoint in the world frame, through its reference entity's pose (quaternion: `so3.canonical`)."""
         entity = binding.get(w.reference, w.reference)
         if entity == config.world.name:
             reference = Pose.identity()
