@@ -36,7 +36,8 @@ import numpy as np
 from symbolctl.config import Config, Entity
 from symbolctl.errors import GroundingError
 from symbolctl.formats.scene import load_scene
-from symbolctl.formats.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, Pose, State, StateRecord, Trace
+from symbolctl.formats.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, State, StateRecord, Trace
+from symbolctl.geometry.pose import Pose
 from symbolctl.geometry.so3 import quaternion_norms
 from symbolctl.grounding import tftree
 from symbolctl.symbols.relations import relation_atoms, relation_symbols, relative_pose
