@@ -13,7 +13,6 @@ from typing import Any
 from symbolctl.config import Config, Relation
 from symbolctl.errors import ConfigError, LearningError
 from symbolctl.files import check_outputs
-from symbolctl.formats.trace import Trace
 from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE, SkillLibrary
 
 GRAPH_SUFFIXES = (".png", ".dot")
@@ -33,22 +32,6 @@ class TeachResult:
     learnt: list[dict[str, Any]]
     written: list[str]
     graph: Any = None
-
-
-def read_traces(paths: Sequence[Path], config: Config) -> list[Trace]:
-    """Traces from .jsonl files, or grounded on the fly from .mcap logs, all made with `config`."""
-    from symbolctl.formats.trace import check_trace_config, read_trace
-    from symbolctl.grounding.ground import ground_log
-
-    traces = []
-    for path in paths:
-        if path.suffix.lower() == ".mcap":
-            traces.append(ground_log([path], config))
-        else:
-            trace = read_trace(path)
-            check_trace_config(trace, config, path)
-            traces.append(trace)
-    return traces
 
 
 def example_labels(config: Config, examples_path: Path | None, relation: Relation) -> dict[str, str]:
@@ -84,6 +67,7 @@ def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library:
     Nothing is written on any error; every output is checked first not to replace an input.
     """
     from symbolctl.formats import pddl
+    from symbolctl.grounding.initial_state import trace_of
     from symbolctl.learning.learn import learn_skill
     from symbolctl.learning.segment import segment
     from symbolctl.skills import add_skill, check_library_config, load_library, save_library
@@ -100,8 +84,8 @@ def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library:
                   [*traces, config_path, examples, problem_scene, goal], directories=[out_dir])
     if graph is not None and graph.suffix.lower() not in GRAPH_SUFFIXES:
         raise ConfigError(f"{graph}: the skill graph is drawn as FILE.png or FILE.dot")
-    learnt = [learn_skill(seg, config) for tr in read_traces(traces, config)
-              for seg in segment(tr, segmenter, rest_s=rest_s)]
+    read = [trace_of(path, config) for path in traces]
+    learnt = [learn_skill(seg, config) for tr in read for seg in segment(tr, segmenter, rest_s=rest_s)]
     if replace_name is not None and len(learnt) != 1:
         raise LearningError(f"--replace {replace_name} needs exactly one demonstration, got {len(learnt)}")
     rows = []

@@ -61,7 +61,7 @@ def command(
     from symbolctl.planning.solve import plan_files
 
     outcome = plan_files(scene, library, goal, load_config(config), config, output, at=at, engine=engine,
-                         validate=validate, alias=alias, search=search, translator=translator,
+                         validate=validate, started=t_start, alias=alias, search=search, translator=translator,
                          invariant_candidates=invariant_candidates, translate_time_limit=translate_time_limit,
                          search_time_limit=search_time_limit, memory_limit_mb=memory_limit)
     if outcome.no_plan is not None:
@@ -73,7 +73,6 @@ def command(
                 typer.echo(line, err=True)
         raise typer.Exit(NoPlanError.exit_code)
     summary = outcome.summary
-    summary["total_ms"] = round((time.perf_counter() - t_start) * 1e3, 1)  # the command's own imports included
     if as_json:
         display.print_json(summary)
     else:

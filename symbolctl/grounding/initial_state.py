@@ -31,13 +31,9 @@ def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | No
     if suffix in (".yaml", ".yml"):
         scene = load_scene(path, config)
         return ground.ground_scene(scene, config), scene
-    if suffix == ".jsonl":
-        tr = trace.read_trace(path)
-        trace.check_trace_config(tr, config, path)
-    elif suffix == ".mcap":
-        tr = ground.ground_log([path], config, end=at_s)
-    else:
+    if suffix not in (".jsonl", ".mcap"):
         raise ConfigError(f"{path}: a scene is a .yaml scene, a .jsonl trace or an .mcap log")
+    tr = trace_of(path, config, end_s=at_s)
     states = tr.states()
     if not states:
         raise ConfigError(f"{path}: no symbolic state in it")
@@ -47,3 +43,14 @@ def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | No
         poses = {k: (np.asarray(p, dtype=float), np.asarray(q, dtype=float)) for k, (p, q) in poses.items()}
     return states[-1][1], poses
 
+
+
+def trace_of(path: str | os.PathLike[str], config: Config, end_s: float | None = None) -> trace.Trace:
+    """The trace of an .mcap log, grounded with `config` up to `end_s` seconds (default: its end), or of
+    any other file read as a trace, checked to be made with `config`."""
+    path = Path(path)
+    if path.suffix.lower() == ".mcap":
+        return ground.ground_log([path], config, end=end_s)
+    tr = trace.read_trace(path)
+    trace.check_trace_config(tr, config, path)
+    return tr

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from mcap.records import Channel, Schema
 
-from symbolctl.errors import GroundingError, PoseLogError
+from symbolctl.errors import GroundingError, PoseLogError, one_line
 from symbolctl.geometry.so3 import quaternion_norms
 from symbolctl.logs import cdr
 from symbolctl.logs.decoders import EVENT_DECODERS, POSE_DECODERS, POSE_SCHEMAS, PoseDecoding, decoder_for
@@ -342,7 +342,7 @@ def _names(paths: Sequence[Path]) -> str:
 def _first_line(exc: Exception) -> str:
     """A third-party exception's message as a short single line."""
     lines = str(exc).strip().splitlines() or [type(exc).__name__]
-    return lines[0][:200]
+    return one_line(lines[0], 200)
 
 
 def _stamp(stamp_ns: np.ndarray, log_ns: np.ndarray) -> np.ndarray:

@@ -36,18 +36,19 @@ class PlanOutcome:
 
 def plan_files(scene: Path, library: Path, goal: Path, config: Config, config_path: Path, output: Path, *,
                at: float | None = None, engine: str | None = None, validate: bool = False,
-               **planner_options: Any) -> PlanOutcome:
+               started: float | None = None, **planner_options: Any) -> PlanOutcome:
     """Plan from the scene (.yaml, a trace's last state, or an MCAP log at `at` s) to the goal.
 
     Args:
         engine: `up:NAME` plans with a unified-planning engine instead of Fast Downward directly.
         validate: check the plan with unified-planning's validator.
+        started: the `time.perf_counter()` that `total_ms` counts from (default: this call).
         planner_options: `TaskPlanner`'s (alias, search, translator, limits); None values are left out.
 
     Writes `output` and its problem file (`problem_path_of`) together, after checking that neither
     replaces an input.
     """
-    t_start = time.perf_counter()  # total_ms from this call (the CLI reports its own, from its start)
+    t_start = time.perf_counter() if started is None else started
     from symbolctl.formats import pddl
     from symbolctl.grounding.initial_state import initial_scene
     from symbolctl.planning.problem import load_goal
