@@ -84,6 +84,12 @@ class SkillLibrary:
     config_hash: str
     constants: tuple[str, ...]
     skills: list[Skill] = field(default_factory=list)
+    source: Path | None = field(default=None, compare=False)  # the directory it was read from
+
+    def check_config(self, config: Config) -> None:
+        """A library extends or plans only with the config it was learnt with."""
+        config.check_made_with(self.source or "the skill library", self.config_name, self.config_hash,
+                               "learn it again with this config")
 
     def skill(self, name: str) -> Skill:
         for s in self.skills:
@@ -152,11 +158,6 @@ def save_library(lib: SkillLibrary, directory: str | os.PathLike[str],
     return skills_path, domain_path
 
 
-def check_library_config(lib: SkillLibrary, config: Config, directory: str | os.PathLike[str]) -> None:
-    """A library extends or plans only with the config it was learnt with."""
-    config.check_made_with(directory, lib.config_name, lib.config_hash, "learn it again with this config")
-
-
 def load_library(directory: str | os.PathLike[str]) -> SkillLibrary:
     """Read `directory/skills.yaml` (errors name the file and line), checked against its `domain.pddl`.
 
@@ -176,7 +177,7 @@ def load_library(directory: str | os.PathLike[str]) -> SkillLibrary:
     lib = SkillLibrary(task=_string(doc, ("task",), data.get("task")),
                        config_name=_string(doc, ("config", "name"), config.get("name")),
                        config_hash=_string(doc, ("config", "hash"), config.get("hash")),
-                       constants=_strings(doc, ("constants",), data.get("constants")))
+                       constants=_strings(doc, ("constants",), data.get("constants")), source=Path(directory))
     first: dict[str, int] = {}
     for i, item in enumerate(skills):
         skill = _parse_skill(doc, ("skills", i), item)

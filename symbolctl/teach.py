@@ -70,11 +70,11 @@ def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library:
     from symbolctl.grounding.initial_state import trace_of
     from symbolctl.learning.learn import learn_skill
     from symbolctl.learning.segment import segment
-    from symbolctl.skills import add_skill, check_library_config, load_library, save_library
+    from symbolctl.skills import add_skill, load_library, save_library
 
     if library is not None:
         lib = load_library(library)
-        check_library_config(lib, config, library)
+        lib.check_config(config)
     else:
         lib = SkillLibrary(task=task or config.name, config_name=config.name, config_hash=config.hash,
                            constants=(config.world.name,))

@@ -53,14 +53,12 @@ def plan_files(scene: Path, library: Path, goal: Path, config: Config, config_pa
     from symbolctl.grounding.initial_state import initial_scene
     from symbolctl.planning.problem import load_goal
     from symbolctl.planning.waypoints import TaskPlanner, problem_path_of, waypoint_plan, write_plan
-    from symbolctl.skills import check_library_config, load_library
+    from symbolctl.skills import load_library
 
     problem_path = problem_path_of(output)
     check_outputs([output, problem_path], [scene, goal, config_path, library / SKILLS_FILE, library / DOMAIN_FILE,
                                            library])
-    lib = load_library(library)
-    check_library_config(lib, config, library)
-    planner = TaskPlanner(lib, config, **{k: v for k, v in planner_options.items() if v is not None})
+    planner = TaskPlanner(load_library(library), config, **{k: v for k, v in planner_options.items() if v is not None})
     state, poses = initial_scene(scene, config, at)
     goal_atoms = load_goal(goal, config)
     try:

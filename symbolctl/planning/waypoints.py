@@ -61,8 +61,7 @@ class TaskPlanner:
     """A skill library and a config, ready to plan from any state (no re-reading per call)."""
 
     def __init__(self, library: SkillLibrary, config: Config, **planner_options: Any) -> None:
-        config.check_made_with("the skill library", library.config_name, library.config_hash,
-                               "learn it again with this config")
+        library.check_config(config)
         self.library = library
         self.config = config
         self.domain = library.domain()
