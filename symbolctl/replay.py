@@ -10,8 +10,10 @@ succeeds only when the goal state is observed at the end.
 Before each step its waypoints are resolved through the reference entities' *observed* poses
 (the plan's precomputed world waypoints are what it expected to see).
 
-Perturbations (`--perturb`): `K:workpiece=Pose 3` puts the workpiece into stable pose "Pose 3"
-on the stand after step K (1-based), `K:door=open|closed` moves the door, `0:…` before the first.
+Perturbations (`--perturb`), by the cell's names: `K:workpiece=Pose 3` puts object `workpiece` into
+its stable pose "Pose 3" where the cell starts it (its start support or frame) after step K (1-based),
+`K:wp1=flat@slot_b2` at a frame or on a support, `K:door=open` sets an articulation to a named state
+(or a joint value), `0:…` before the first step.
 """
 
 from __future__ import annotations
@@ -44,20 +46,51 @@ class Perturbation:
             what, value = rest.split("=", 1)
             after = int(step)
         except ValueError:
-            raise ConfigError(f"--perturb {spec!r}: expected K:workpiece=POSE or K:door=open|closed") from None
+            raise ConfigError(f"--perturb {spec!r}: expected K:OBJECT=POSE[@WHERE] or K:ARTICULATION=STATE") from None
         what, value = what.strip(), value.strip()
-        if what not in ("workpiece", "door") or (what == "door" and value not in ("open", "closed")) or after < 0:
-            raise ConfigError(f"--perturb {spec!r}: expected K:workpiece=POSE or K:door=open|closed (K >= 0)")
+        if not what or not value or after < 0:
+            raise ConfigError(f"--perturb {spec!r}: expected K:OBJECT=POSE[@WHERE] or K:ARTICULATION=STATE (K >= 0)")
         return Perturbation(after, what, value)
 
+    def check(self, cell: Any) -> None:
+        """Refuse, before anything moves, a name, pose, place or state the cell does not have."""
+        try:
+            self.resolve(cell)
+        except ConfigError as exc:
+            raise ConfigError(f"--perturb {self.after_step}:{self.what}={self.value}: {exc}") from None
+
     def apply(self, sim: Any) -> None:
-        if self.what == "workpiece":
-            try:
-                sim.set_workpiece_pose(self.value)
-            except (KeyError, ValueError, ConfigError) as exc:
-                raise ConfigError(f"--perturb: {exc}") from None
+        kind, target = self.resolve(sim.cell)
+        if kind == "object":
+            sim.place(self.what, target)
         else:
-            sim.set_door(self.value == "open")
+            sim.set_articulation(self.what, target)
+
+    def resolve(self, cell: Any) -> tuple[str, Any]:
+        """("object", its `Placement`) or ("articulation", its state or joint value), checked against `cell`."""
+        from symbolctl.sim.cell import Placement
+
+        if self.what in {o.name for o in cell.objects}:
+            obj = cell.object(self.what)
+            pose, _, where = self.value.partition("@")
+            start = obj.start
+            if where:
+                names = {f.name for f in cell.frames}
+                start = Placement(pose, at=where) if where in names else Placement(pose, support=where)
+                if start.support is not None:
+                    cell.support(where)
+            obj.stable_pose(pose.strip())
+            return "object", Placement(pose.strip(), start.support, start.at)
+        if self.what not in {a.name for a in cell.articulations}:
+            names = [o.name for o in cell.objects] + [a.name for a in cell.articulations]
+            raise ConfigError(f"no object or articulation {self.what!r} in the cell (there are: {', '.join(names)})")
+        art = cell.articulation(self.what)
+        try:
+            value: str | float = float(self.value)
+        except ValueError:
+            value = self.value
+        art.fraction(value)
+        return "articulation", value
 
 
 @dataclass
@@ -114,7 +147,8 @@ def observed_scene(sim: Any, config: Config) -> dict[str, Pose]:
 
 
 def set_up_scene(sim: Any, config: Config, poses: dict[str, Pose]) -> None:
-    """Arrange the simulated cell as a plan's initial scene had it (the cell knows its own frames)."""
+    """Arrange the simulated cell as a plan's initial scene had it: each entity's pose under its frame
+    name, which the cell matches to its objects and articulation markers (`Simulator.arrange`)."""
     frame_of = {e.name: e.frame for e in config.entities}
     sim.arrange({frame_of[name]: Pose.of(*pose) for name, pose in poses.items() if name in frame_of})
 
@@ -259,6 +293,8 @@ def replay_plan_file(plan_path: Path, config: Config, config_path: Path, *, libr
     check_plan(waypoint_plan, planner)
     parsed = [Perturbation.parse(p) for p in perturbations]
     sim = Simulator.from_cell(cell, robot=robot, tcp_site=tcp_site, seed=seed)
+    for p in parsed:
+        p.check(sim.cell)
     try:
         poses = waypoint_plan.initial_poses()
         if poses is not None:

@@ -10,7 +10,6 @@ a hang (each call is timed), and no output file on failure. A few of the same th
 from __future__ import annotations
 
 import struct
-import sys
 import time
 import warnings
 from pathlib import Path
@@ -231,12 +230,12 @@ def test_cli_on_bad_logs(logs: dict, cli, tmp_path: Path, mutation: str) -> None
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A demonstration recorded on the simulated arm, as `make demo` records them."""
-    sys.path.insert(0, str(ROOT / "demos/machine_tending"))
-    import record_demos
+    from symbolctl.sim.cell import default_cell_path
+    from symbolctl.sim.script import record_scripts
 
-    out = tmp_path_factory.mktemp("demo")
-    record_demos.record_demos(out, ["open_door"], record_demos.DEFAULT_CELL, seed=0)
-    return out / "open_door.mcap"
+    out = tmp_path_factory.mktemp("demo") / "open_door.mcap"
+    record_scripts([ROOT / "demos/machine_tending/scripts/open_door.yaml"], out, default_cell_path())
+    return out
 
 
 @pytest.mark.parametrize("rate", ["30", "1"])

@@ -12,7 +12,7 @@ import pytest
 from symbolctl.config import load_config
 from symbolctl.replay import observed_scene
 from symbolctl.sim import Simulator
-from symbolctl.sim.cell import default_cell_path
+from symbolctl.sim.cell import Placement, default_cell_path
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs/machine_tending.yaml"
@@ -25,7 +25,7 @@ from fixtures_mcap import write_cell_log  # noqa: E402
 @pytest.fixture(scope="module")
 def scene_pose_1(tmp_path_factory) -> Path:
     sim = Simulator.from_cell(default_cell_path())
-    sim.set_workpiece_pose("Pose 1")
+    sim.place("workpiece", Placement("Pose 1", support="stand"))
     sim.move_to_scan_pose()
     config = load_config(CONFIG)
     path = tmp_path_factory.mktemp("scene") / "pose_1.yaml"

@@ -1,12 +1,10 @@
-"""The scripted demonstrations: the skill graph, every program on the arm, the recorded MCAPs."""
+"""The machine-tending demonstration scripts: the skill graph, every script on the arm, the recorded MCAPs."""
 
 from __future__ import annotations
 
-import importlib.util
 import sys
 from collections import deque
 from pathlib import Path
-from types import ModuleType
 
 import numpy as np
 import pytest
@@ -17,22 +15,12 @@ from symbolctl.geometry import so3
 from symbolctl.sim import Simulator
 from symbolctl.sim.cell import default_cell_path
 from symbolctl.sim.record import START_NS
+from symbolctl.sim.script import load_script, record_scripts, run_script
 
 ROOT = Path(__file__).resolve().parents[1]
 CELL = default_cell_path()
-
-
-def _load_recorder() -> ModuleType:
-    path = ROOT / "demos" / "machine_tending" / "record_demos.py"
-    spec = importlib.util.spec_from_file_location("record_demos", path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules["record_demos"] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-rd = _load_recorder()
+sys.path.insert(0, str(ROOT / "demos/machine_tending"))
+import skill_lists as rd  # noqa: E402
 
 
 def _distances_to_pose0(arcs: set[tuple[int, int]]) -> dict[int, int]:
@@ -86,24 +74,25 @@ def _fresh(base: Simulator, seed: int = 0) -> Simulator:
 
 def test_every_skill_runs_on_the_arm_and_ends_where_it_should(base_sim: Simulator) -> None:
     scan = base_sim.cell.scan_pose
+    assert sorted(p.stem for p in rd.SCRIPTS.glob("*.yaml")) == sorted(rd.SKILLS)
     for skill in rd.SKILLS:
         sim = _fresh(base_sim)
-        waypoints = rd.prepare(sim, skill)
-        sim.execute_waypoints(waypoints)
-        sim.move_to_scan_pose()
+        script = load_script(rd.script(skill), sim.cell)
+        assert [s.skill for s in script.segments] == [skill] and script.seed == rd.skill_seed(0, skill)
+        run_script(script, sim)
         tcp = sim.frame_poses()["tcp"]
         assert np.linalg.norm(tcp[0] - scan[0]) < 1e-3, skill
         assert sim.held is None, skill
+        rest, door = sim.resting("workpiece"), sim.articulation_state("door")
         if skill.startswith("reorient_p"):
             b = int(skill.rsplit("_p", 1)[1])
-            assert sim.resting_pose() == f"Pose {b}", skill
-            assert sim.door == 0.0
+            assert rest == (f"Pose {b}", "stand") and door == "closed", skill
         elif skill == "load":
-            assert sim.in_jaws() and sim.door == 1.0
+            assert rest == ("Pose 0", "jaws") and door == "open"
         elif skill == "open_door":
-            assert sim.door == 1.0 and sim.resting_pose() == "Pose 0"
+            assert door == "open" and rest == ("Pose 0", "stand")
         elif skill == "close_door":
-            assert sim.door == 0.0 and sim.in_jaws()
+            assert door == "closed" and rest == ("Pose 0", "jaws")
 
 
 def _read(path: Path) -> tuple[dict[str, int], list[tuple[int, str]], dict[tuple[str, str], list]]:
@@ -128,7 +117,7 @@ def _read(path: Path) -> tuple[dict[str, int], list[tuple[int, str]], dict[tuple
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("demos")
-    rd.record_demos(out, ["reorient_p6_p1", "open_door"], CELL, seed=0)
+    record_scripts([rd.script("reorient_p6_p1"), rd.script("open_door")], out, CELL)
     return out
 
 
@@ -158,8 +147,9 @@ def test_a_recorded_demonstration_reads_back(recorded: Path, base_sim: Simulator
     def workpiece_at(t: int) -> np.ndarray:
         return min(frames[("world", "workpiece")], key=lambda f: abs(f[0] - t))[2]
 
+    wp = cell.object("workpiece")
     for t, pose in ((times[0], "Pose 6"), (times[-1], "Pose 1")):
-        want = so3.multiply(cell.stable_pose(pose).quaternion, cell.workpiece_frame)
+        want = so3.multiply(wp.stable_pose(pose).quaternion, wp.frame.orientation)
         err = np.rad2deg(so3.angle(so3.multiply(so3.conjugate(want), workpiece_at(t)))[0])
         assert err < 2.0, (pose, err)
     # The camera noise is ~1 mm: the resting workpiece's position scatters by about that much.
@@ -172,30 +162,18 @@ def test_the_door_demonstration_moves_the_marker_along_y(recorded: Path, base_si
     assert [e for _, e in events][0] == "start open_door"
     marker = frames[("world", "door_marker")]
     first, last = marker[0][1], marker[-1][1]
-    assert np.allclose(first, base_sim.cell.door_closed, atol=5e-3)
-    assert np.allclose(last, base_sim.cell.door_open, atol=5e-3)
+    door = base_sim.cell.articulation("door")
+    assert np.allclose(first, door.lower.position, atol=5e-3)
+    assert np.allclose(last, door.upper.position, atol=5e-3)
 
 
 def test_recording_is_deterministic_and_seeded(recorded: Path, tmp_path: Path) -> None:
-    again = rd.record_demo("reorient_p6_p1", tmp_path / "again.mcap", CELL, seed=0)
-    assert again.read_bytes() == (recorded / "reorient_p6_p1.mcap").read_bytes()
-    other = rd.record_demo("reorient_p6_p1", tmp_path / "other.mcap", CELL, seed=1)
-    assert other.read_bytes() != again.read_bytes()
+    (again,) = record_scripts([rd.script("reorient_p6_p1")], tmp_path / "again.mcap", CELL)
+    assert Path(again.output).read_bytes() == (recorded / "reorient_p6_p1.mcap").read_bytes()
+    (other,) = record_scripts([rd.script("reorient_p6_p1")], tmp_path / "other.mcap", CELL, seed=1)
+    assert other.seed == 1 and Path(other.output).read_bytes() != Path(again.output).read_bytes()
 
 
 def test_demonstrations_are_small(recorded: Path) -> None:
     sizes = [p.stat().st_size for p in recorded.glob("*.mcap")]
     assert len(sizes) == 2 and max(sizes) < 300_000  # the 20 together stay well under 5 MB
-
-
-def test_unknown_skill_is_refused(tmp_path: Path) -> None:
-    with pytest.raises(Exception, match="unknown skill"):
-        rd.record_demos(tmp_path, ["reorient_p0_p1"], CELL)
-    assert not list(tmp_path.iterdir())
-
-
-def test_command_line_lists_and_records_a_subset(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert rd.main(["--list"]) == 0
-    assert "reorient_p6_p1" in capsys.readouterr().out.split()
-    assert rd.main([str(tmp_path), "--skills", "close_door", "load", "--without", "load"]) == 0
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["close_door.mcap"]

@@ -21,7 +21,7 @@ from fixtures_mcap import write_cell_log, write_config
 from symbolctl.config import load_config
 from symbolctl.replay import observed_scene
 from symbolctl.sim import Simulator
-from symbolctl.sim.cell import default_cell_path
+from symbolctl.sim.cell import Placement, default_cell_path
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs/machine_tending.yaml"
@@ -64,7 +64,7 @@ def runs(tmp_path_factory) -> tuple[list[Path], dict]:
     text = (ROOT / "configs/machine_tending.examples.yaml").read_text()
     (inputs / "examples.yaml").write_text(text[:text.index("- name: Pose 2")])
     sim = Simulator.from_cell(default_cell_path())
-    sim.set_workpiece_pose("Pose 0")
+    sim.place("workpiece", Placement("Pose 0", support="stand"))
     sim.move_to_scan_pose()
     (inputs / "pose_0.yaml").write_text("".join(
         f"{name}: {{position: {[float(v) for v in p]}, orientation: {[float(v) for v in q]}}}\n"

@@ -44,10 +44,10 @@ def scene(tmp_path_factory) -> Path:
     """The machine-tending scene with the workpiece in Pose 1, as the camera sees it."""
     from symbolctl.replay import observed_scene
     from symbolctl.sim import Simulator
-    from symbolctl.sim.cell import default_cell_path
+    from symbolctl.sim.cell import Placement, default_cell_path
 
     sim = Simulator.from_cell(default_cell_path())
-    sim.set_workpiece_pose("Pose 1")
+    sim.place("workpiece", Placement("Pose 1", support="stand"))
     sim.move_to_scan_pose()
     path = tmp_path_factory.mktemp("scene") / "pose_1.yaml"
     lines = [f"{name}: {{position: {[float(v) for v in p]}, orientation: {[float(v) for v in q]}}}"
@@ -479,7 +479,7 @@ def test_the_default_cell_ships_in_the_package(tmp_path) -> None:
 
     path = default_cell_path()
     assert path.is_file() and path.parent.parent == ROOT / "symbolctl" / "sim"
-    assert len(load_cell(path).stable_poses) == 9
+    assert len(load_cell(path).object("workpiece").stable_poses) == 9
     assert not (ROOT / "demos/machine_tending/cell.yaml").exists()  # one copy
 
 
@@ -501,7 +501,7 @@ def test_the_package_build_carries_the_cell_and_replay_finds_it_outside_the_repo
     elsewhere.mkdir()
     code = ("import inspect, symbolctl.cli.replay as replay, symbolctl.sim.cell as c\n"
             "assert inspect.signature(replay.command).parameters['cell'].default is None\n"
-            "print(c.default_cell_path(), len(c.load_cell(c.default_cell_path()).stable_poses))\n")
+            "print(c.default_cell_path(), len(c.load_cell(c.default_cell_path()).object('workpiece').stable_poses))\n")
     run = subprocess.run([sys.executable, "-c", code], cwd=elsewhere, capture_output=True, text=True,
                          env={**os.environ, "PYTHONPATH": str(tmp_path / "site")})
     assert run.returncode == 0, run.stderr

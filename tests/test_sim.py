@@ -12,11 +12,13 @@ import pytest
 from symbolctl.errors import ConfigError, ReplayError
 from symbolctl.geometry import so3
 from symbolctl.sim import NoGLBackendError, Simulator, render  # before any other mujoco import: it sets MUJOCO_GL
-from symbolctl.sim.cell import default_cell_path, default_robot_path, rest_height
+from symbolctl.sim.cell import Placement, default_cell_path, default_robot_path, rest_height
 
 ROOT = Path(__file__).resolve().parents[1]
 CELL = default_cell_path()
 DOWN = np.array([1.0, 0.0, 0.0, 0.0])  # tool z pointing down (the scan pose's orientation)
+WP = "workpiece"  # the machine-tending cell's object, articulation and support names
+DOOR = "door"
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +47,7 @@ def test_starts_at_the_scan_pose(sim: Simulator) -> None:
     p, q = sim.frame_poses()["tcp"]
     assert np.linalg.norm(p - sim.cell.scan_pose[0]) < 1e-3
     assert _angle_deg(q, sim.cell.scan_pose[1]) < 0.5
-    assert sim.resting_pose() == "Pose 0" and sim.door == 0.0
+    assert sim.resting(WP) == ("Pose 0", "stand") and sim.articulation_state(DOOR) == "closed"
 
 
 def test_ik_reaches_waypoints_within_tolerance(sim: Simulator) -> None:
@@ -92,15 +94,15 @@ def test_a_joint_limit_fails_the_step(tmp_path: Path) -> None:
 
 
 def test_grasp_moves_the_workpiece_rigidly_with_the_tcp(sim: Simulator) -> None:
-    centre = sim.block[0].copy()
+    centre = sim.boxes[WP][0].copy()
     tool = _tool([0, 0, -1], [0, 1, 0])
     sim.execute_waypoints([{"pose": (centre + [0, 0, 0.08], tool), "gripper": None},
                            {"pose": (centre, tool), "gripper": "close"}])
-    assert sim.held == "workpiece"
-    tcp0, wp0 = sim.frame_poses()["tcp"], sim.workpiece_pose()
+    assert sim.held == WP
+    tcp0, wp0 = sim.frame_poses()["tcp"], sim.object_pose(WP)
     turned = _tool([0, -1, -1], [1, 0, 0])
     sim.execute_waypoints([{"pose": (centre + [0.05, 0.02, 0.15], turned), "gripper": None}])
-    tcp1, wp1 = sim.frame_poses()["tcp"], sim.workpiece_pose()
+    tcp1, wp1 = sim.frame_poses()["tcp"], sim.object_pose(WP)
     rel0 = so3.multiply(so3.conjugate(tcp0[1]), wp0[1])
     rel1 = so3.multiply(so3.conjugate(tcp1[1]), wp1[1])
     assert _angle_deg(rel0, rel1) < 1e-6
@@ -108,7 +110,7 @@ def test_grasp_moves_the_workpiece_rigidly_with_the_tcp(sim: Simulator) -> None:
     off1 = so3.rotate(so3.conjugate(tcp1[1]), wp1[0] - tcp1[0])
     assert np.allclose(off0, off1, atol=1e-9)
     assert np.linalg.norm(wp1[0] - centre - [0.05, 0.02, 0.15]) < 1e-3
-    assert sim.resting_pose() is None
+    assert sim.resting(WP) is None
 
 
 def test_closing_far_from_everything_grasps_nothing(sim: Simulator) -> None:
@@ -117,71 +119,72 @@ def test_closing_far_from_everything_grasps_nothing(sim: Simulator) -> None:
 
 
 def test_release_settles_into_the_nearest_stable_pose(sim: Simulator) -> None:
-    cell = sim.cell
-    centre = sim.block[0].copy()
+    obj, stand = sim.cell.object(WP), sim.cell.support("stand")
+    centre = sim.boxes[WP][0].copy()
     grasp = _tool([0, 0, -1], [1, 0, 0])
     turn = so3.from_axis_angle(np.array([1.0, 0.0, 0.0]), np.deg2rad(78.0))  # nearest: Pose 2 (90° about x)
-    above = cell.stand_position + [0.01, -0.02, 0.10]
+    above = stand.pose.position + [0.01, -0.02, 0.10]
     sim.execute_waypoints([{"pose": (centre, grasp), "gripper": "close"},
                            {"pose": (above, so3.multiply(turn, grasp)), "gripper": "open"}])
     assert sim.held is None
-    assert sim.resting_pose() == "Pose 2"
-    p, q = sim.block
-    assert _angle_deg(q, cell.stable_pose("Pose 2").quaternion) < 1e-6
-    assert p[2] == pytest.approx(cell.stand_top + rest_height(sim.cm.block_vertices, q))
+    assert sim.resting(WP) == ("Pose 2", "stand")
+    p, q = sim.boxes[WP]
+    assert _angle_deg(q, obj.stable_pose("Pose 2").quaternion) < 1e-6
+    assert p[2] == pytest.approx(stand.top + rest_height(obj.vertices, q))
     assert np.allclose(p[:2], above[:2], atol=1e-3)  # it drops straight down
 
 
 def test_release_beside_the_stand_lands_on_the_table(sim: Simulator) -> None:
-    centre = sim.block[0].copy()
+    centre = sim.boxes[WP][0].copy()
     sim.execute_waypoints([{"pose": (centre, DOWN), "gripper": "close"},
                            {"pose": (np.array([0.4, 0.0, 0.2]), DOWN), "gripper": "open"}])
-    assert sim.resting_pose() is None and not sim.in_jaws()
-    assert sim.block[0][2] == pytest.approx(rest_height(sim.cm.block_vertices, sim.block[1]))
+    assert sim.resting(WP) == ("Pose 0", "table")
+    assert sim.boxes[WP][0][2] == pytest.approx(rest_height(sim.cell.object(WP).vertices, sim.boxes[WP][1]))
 
 
 def test_jaws_capture_the_loadable_pose(sim: Simulator) -> None:
     cell = sim.cell
     tool = _tool([1, 0, -1], [0, 1, 0])
-    jaws = cell.jaws[0]
-    sim.set_door(True)
-    sim.execute_waypoints([{"pose": (sim.block[0].copy(), tool), "gripper": "close"},
+    jaws = cell.frame("jaws").pose.position
+    sim.set_articulation(DOOR, "open")
+    sim.execute_waypoints([{"pose": (sim.boxes[WP][0].copy(), tool), "gripper": "close"},
                            {"pose": (jaws - 0.25 * np.array([1, 0, -1]) / np.sqrt(2), tool), "gripper": None},
                            {"pose": (jaws + [0.005, -0.004, 0.006], tool), "gripper": "open"}])
-    assert sim.in_jaws()
-    assert np.array_equal(sim.block[0], jaws)
-    assert _angle_deg(sim.block[1], cell.stable_pose("Pose 0").quaternion) < 1e-6
+    assert sim.resting(WP) == ("Pose 0", "jaws")
+    assert np.array_equal(sim.boxes[WP][0], jaws)
+    assert _angle_deg(sim.boxes[WP][1], cell.object(WP).stable_pose("Pose 0").quaternion) < 1e-6
 
 
 def test_door_slides_along_its_rail_within_its_stroke(sim: Simulator) -> None:
-    cell = sim.cell
+    door = sim.cell.articulation(DOOR)
+    closed, opened = door.lower.position, door.upper.position
     tool = _tool([1, 0, -1], [1, 0, 1])
-    handle = sim.handle_position()
+    handle = sim.handle_pose(DOOR).position
     sim.execute_waypoints([{"pose": (handle, tool), "gripper": "close"}])
-    assert sim.held == "door"
+    assert sim.held == DOOR
     sim.execute_waypoints([{"pose": (handle + [0.0, 0.2, 0.0], tool), "gripper": None}])
-    assert sim.door_position() == pytest.approx(cell.door_closed + [0, 0.2, 0], abs=1e-6)
+    assert sim.marker_pose(DOOR).position == pytest.approx(closed + [0, 0.2, 0], abs=1e-6)
     sim.execute_waypoints([{"pose": (handle + [-0.01, 0.46, 0.01], tool), "gripper": None}])  # past the stroke
-    assert sim.door == 1.0
-    assert np.allclose(sim.frame_poses()["door_marker"][0], cell.door_open)
+    assert sim.joints[DOOR] == 1.0 and sim.articulation_state(DOOR) == "open"
+    assert np.allclose(sim.frame_poses()["door_marker"][0], opened)
     sim.execute_waypoints([{"pose": (handle + [0.0, -0.1, 0.0], tool), "gripper": "open"}])
-    assert sim.door == 0.0 and sim.held is None
-    assert np.allclose(sim.frame_poses()["door_marker"][0], cell.door_closed)
+    assert sim.joints[DOOR] == 0.0 and sim.held is None
+    assert np.allclose(sim.frame_poses()["door_marker"][0], closed)
     sim.execute_waypoints([{"pose": (handle + [0.0, 0.2, 0.0], tool), "gripper": None}])
-    assert sim.door == 0.0  # released: moving the gripper no longer moves the door
+    assert sim.joints[DOOR] == 0.0  # released: moving the gripper no longer moves the door
 
 
 def test_every_stable_pose_the_jaws_and_the_handle_are_reachable_from_the_scan_pose(base_sim: Simulator) -> None:
     cell = base_sim.cell
+    obj, stand, door = cell.object(WP), cell.support("stand"), cell.articulation(DOOR)
     scan_q = base_sim.q
     targets = []
-    for pose in cell.stable_poses:
-        centre = cell.stand_position + [0, 0, cell.stand_size[2] / 2 + rest_height(base_sim.cm.block_vertices,
-                                                                                  pose.quaternion)]
+    for pose in obj.stable_poses:
+        centre = stand.pose.position + [0, 0, stand.size[2] / 2 + rest_height(obj.vertices, pose.quaternion)]
         targets.append((pose.name, centre, DOWN))
-    targets.append(("jaws", cell.jaws[0], _tool([1, 0, -1], [0, 1, 0])))
-    for name, marker in (("closed handle", cell.door_closed), ("open handle", cell.door_open)):
-        targets.append((name, marker + cell.handle_offset, _tool([1, 0, -1], [1, 0, 1])))
+    targets.append(("jaws", cell.frame("jaws").pose.position, _tool([1, 0, -1], [0, 1, 0])))
+    for name, marker in (("closed handle", door.lower.position), ("open handle", door.upper.position)):
+        targets.append((name, marker + door.handle.position, _tool([1, 0, -1], [1, 0, 1])))
     for name, p, q in targets:
         result = base_sim.ik.solve(p, q, scan_q)
         assert result.reached, (name, result.position_error, result.angle_error)
@@ -198,7 +201,7 @@ def test_frame_poses_and_scene(sim: Simulator) -> None:
     tool0, tcp = frames["tool0"], frames["tcp"]
     assert np.allclose(tcp[0] - tool0[0], so3.rotate(tool0[1], np.array([0, 0, 0.13])), atol=1e-9)
     # The camera's workpiece frame is the block's rotation composed with cell.yaml's frame offset.
-    assert _angle_deg(frames["workpiece"][1], sim.cell.workpiece_frame) < 1e-6  # Pose 0 = identity
+    assert _angle_deg(frames["workpiece"][1], sim.cell.object(WP).frame.orientation) < 1e-6  # Pose 0 = identity
     scene = sim.scene()
     assert set(scene) == {"world", "tcp", "workpiece", "door_marker", "jaws"}
     errors = [np.linalg.norm(sim.scene()["workpiece"][0] - frames["workpiece"][0]) for _ in range(400)]
@@ -217,20 +220,22 @@ def test_noise_is_seeded(base_sim: Simulator) -> None:
     assert not np.array_equal(a[0], c[0])
 
 
-def test_set_workpiece_pose_accepts_names_and_rejects_unknown(sim: Simulator) -> None:
-    sim.set_workpiece_pose("p6")
-    assert sim.resting_pose() == "Pose 6"
-    sim.set_workpiece_pose("Pose 4")
-    assert sim.resting_pose() == "Pose 4"
+def test_place_accepts_pose_names_and_rejects_unknown(sim: Simulator) -> None:
+    sim.place(WP, Placement("p6", support="stand"))
+    assert sim.resting(WP) == ("Pose 6", "stand")
+    sim.place(WP, Placement("Pose 4", support="stand"))
+    assert sim.resting(WP) == ("Pose 4", "stand")
     with pytest.raises(ConfigError, match="no stable pose 'Pose 12'"):
-        sim.set_workpiece_pose("Pose 12")
+        sim.place(WP, Placement("Pose 12", support="stand"))
+    with pytest.raises(ConfigError, match="no support 'shelf'"):
+        sim.place(WP, Placement("Pose 4", support="shelf"))
 
 
 def test_bad_cell_and_robot_are_config_errors(tmp_path: Path) -> None:
-    text = CELL.read_text().replace("size: [0.06, 0.04, 0.03]", "size: [0.06, 0.04]")
+    text = CELL.read_text().replace("box: [0.06, 0.04, 0.03]", "box: [0.06, 0.04]")
     bad = tmp_path / "cell.yaml"
     bad.write_text(text)
-    with pytest.raises(ConfigError, match=re.escape(f"{bad}:") + r"\d+: workpiece\.size: expected a list of 3"):
+    with pytest.raises(ConfigError, match=re.escape(f"{bad}:") + r"\d+: objects\.workpiece\.box: expected a list of 3"):
         Simulator.from_cell(bad)
     with pytest.raises(ConfigError, match="no site named 'gripper_tip'"):
         Simulator.from_cell(CELL, tcp_site="gripper_tip")

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from symbolctl.files import dump_yaml, load_yaml, write_atomic
+from symbolctl.files import dump_yaml, write_atomic
 from symbolctl.geometry import so3
-from symbolctl.sim.cell import default_cell_path
+from symbolctl.sim.cell import Cell, StablePose, default_cell_path, load_cell
 
 HERE = Path(__file__).resolve().parent
 CELL = default_cell_path()
@@ -26,32 +26,30 @@ def _pose(position: np.ndarray, orientation: np.ndarray) -> dict:
             "orientation": [round(float(v), 6) for v in orientation]}
 
 
-def stable_pose_world(cell: dict, rotvec_deg: list[float]) -> tuple[np.ndarray, np.ndarray]:
-    """World pose of the workpiece reference frame resting on the stand in one stable pose."""
-    wp = cell["workpiece"]
-    block = so3.from_rotation_vector(np.deg2rad(rotvec_deg))[0]
-    frame = so3.from_rotation_vector(np.deg2rad(wp["frame_rotvec_deg"]))[0]
-    half = np.asarray(wp["size"]) / 2
+def stable_pose_world(cell: Cell, pose: StablePose) -> tuple[np.ndarray, np.ndarray]:
+    """World pose of the workpiece reference frame resting on the stand in one stable pose (the
+    height of the unbevelled box: the examples are what they were when first written)."""
+    wp = cell.object("workpiece")
+    half = wp.size / 2
     corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
-    height = -so3.rotate(np.repeat(block[None], 8, 0), corners)[:, 2].min()
-    stand = cell["stand"]
-    top = stand["position"][2] + stand["size"][2] / 2
-    position = np.array([stand["position"][0], stand["position"][1], top + height])
-    return position, so3.canonical(so3.multiply(block, frame))[0]
+    height = -so3.rotate(np.repeat(pose.quaternion[None], 8, 0), corners)[:, 2].min()
+    stand = cell.support("stand")
+    position = np.array([stand.pose.position[0], stand.pose.position[1], stand.top + height])
+    return position, so3.canonical(so3.multiply(pose.quaternion, wp.frame.orientation))[0]
 
 
-def build_examples(cell: dict) -> dict:
-    scan = cell["scan_pose"]
-    gripper = _pose(np.asarray(scan["position"]), np.asarray(scan["orientation"]))
+def build_examples(cell: Cell) -> dict:
+    gripper = _pose(*cell.scan_pose)
     examples = []
-    for pose in cell["workpiece"]["stable_poses"]:
-        p, q = stable_pose_world(cell, pose["rotvec_deg"])
-        examples.append({"name": pose["name"], "relation": ["Gripper", "Workpiece"],
+    for pose in cell.object("workpiece").stable_poses:
+        p, q = stable_pose_world(cell, pose)
+        examples.append({"name": pose.name, "relation": ["Gripper", "Workpiece"],
                          "scene": {"Gripper": gripper, "Workpiece": _pose(p, q)}})
-    door = cell["door"]
-    for label, key in (("door closed", "closed_marker"), ("door open", "open_marker")):
+    door = cell.articulation("door")
+    for label, state in (("door closed", "closed"), ("door open", "open")):
+        marker = door.part_pose(door.fraction(state))
         examples.append({"name": label, "relation": ["WRF", "MachineDoor"],
-                         "scene": {"MachineDoor": _pose(np.asarray(door[key]), np.array([0, 0, 0, 1.0]))}})
+                         "scene": {"MachineDoor": _pose(marker.position, marker.orientation)}})
     return {"version": 1, "config": "machine_tending.yaml", "examples": examples}
 
 
@@ -59,7 +57,7 @@ def render(cell_path: Path = CELL) -> str:
     # The header names the cell's first home (it moved into the package), so the file stays byte-identical.
     header = ("# Labelled tuning examples for configs/machine_tending.yaml, written by\n"
               "# demos/machine_tending/make_examples.py from demos/machine_tending/cell.yaml.\n")
-    return header + dump_yaml(build_examples(load_yaml(cell_path).data))
+    return header + dump_yaml(build_examples(load_cell(cell_path)))
 
 
 if __name__ == "__main__":

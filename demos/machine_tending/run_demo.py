@@ -1,7 +1,7 @@
 """The machine-tending demo, end to end, through the `symbolctl` command line (`make demo`).
 
 1. tune: the tuning report of configs/machine_tending.yaml with its labelled examples;
-2. record the scripted demonstrations on the simulated arm (reused when already there);
+2. record the demonstration scripts (scripts/*.yaml) with `symbolctl sim record` (reused when already there);
 3. ground each into a trace, and learn the skill library into domains/machine_tending/;
 4. for each of the 9 stable poses: plan from the observed scene and replay on the arm;
 5. a perturbed run that recovers by replanning (recorded, grounded again: goal reached?);
@@ -26,7 +26,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 sys.path.insert(0, str(HERE))
 
-import record_demos  # noqa: E402
+import skill_lists  # noqa: E402
 
 from symbolctl.config import load_config  # noqa: E402
 from symbolctl.files import dump_yaml, write_atomic  # noqa: E402
@@ -35,7 +35,7 @@ from symbolctl.planning.problem import load_goal  # noqa: E402
 from symbolctl.planning.waypoints import TaskPlanner  # noqa: E402
 from symbolctl.replay import observed_scene  # noqa: E402
 from symbolctl.sim import Simulator  # noqa: E402
-from symbolctl.sim.cell import default_cell_path  # noqa: E402
+from symbolctl.sim.cell import Placement, default_cell_path, load_cell  # noqa: E402
 from symbolctl.skills import load_library  # noqa: E402
 
 CONFIG = ROOT / "configs/machine_tending.yaml"
@@ -66,7 +66,7 @@ def symbolctl(*args: Any, expect: tuple[int, ...] = (0,), quiet: bool = False) -
 def scene_file(path: Path, pose: str, seed: int) -> Path:
     """The scene the robot observes from its scan pose with the workpiece in `pose`, as a scene YAML."""
     sim = Simulator.from_cell(CELL, seed=seed)
-    sim.set_workpiece_pose(pose)
+    sim.place("workpiece", Placement(pose, support="stand"))
     sim.move_to_scan_pose()
     config = load_config(CONFIG)
     scene = observed_scene(sim, config)
@@ -107,18 +107,21 @@ def main() -> int:
 
     say("\n== 2. Recording the demonstrations on the simulated arm")
     demos = out / "demos"
-    missing = [s for s in record_demos.SKILLS if not (demos / f"{s}.mcap").exists()]
+    missing = [s for s in skill_lists.SKILLS if not (demos / f"{s}.mcap").exists()]
     if missing:
         t = time.perf_counter()
-        record_demos.record_demos(demos, missing, CELL)
+        target = demos / f"{missing[0]}.mcap" if len(missing) == 1 else demos
+        symbolctl("sim", "record", *[skill_lists.script(s) for s in missing], "-o", target, quiet=len(missing) > 1)
+        if len(missing) > 1:
+            say(f"$ symbolctl sim record {skill_lists.SCRIPTS.relative_to(ROOT)}/*.yaml -o {demos.relative_to(ROOT)}")
         seconds = time.perf_counter() - t
         say(f"   recorded {len(missing)} demonstrations into {demos.relative_to(ROOT)} in {seconds:.1f} s")
     else:
-        say(f"   reusing the {len(record_demos.SKILLS)} demonstrations in {demos.relative_to(ROOT)}")
+        say(f"   reusing the {len(skill_lists.SKILLS)} demonstrations in {demos.relative_to(ROOT)}")
 
     say("\n== 3. Grounding them and learning the skill library")
     traces = {}
-    for skill in record_demos.SKILLS:
+    for skill in skill_lists.SKILLS:
         traces[skill] = out / "traces" / f"{skill}.jsonl"
         symbolctl("ground", demos / f"{skill}.mcap", "--config", CONFIG, "-o", traces[skill], quiet=skill != "load")
     result = learn(list(traces.values()), library, "--graph", out / "skill_graph.png", "--examples", EXAMPLES)
@@ -131,7 +134,7 @@ def main() -> int:
     planner = TaskPlanner(lib, config)
     goal = load_goal(GOAL, config)
     rows = []
-    for i, pose in enumerate(p.name for p in Simulator.from_cell(CELL).cell.stable_poses):
+    for i, pose in enumerate(p.name for p in load_cell(CELL).object("workpiece").stable_poses):
         scene = scene_file(out / "scenes" / f"pose_{i}.yaml", pose, seed=i)
         plan_path = out / "plans" / f"pose_{i}.yaml"
         _, summary = plan(scene, library, plan_path)
@@ -171,7 +174,7 @@ def main() -> int:
 
     say("\n== 6. The paper's Test 3: a library missing the bridge between two parts of the graph")
     test3 = out / "test3"
-    kept = [traces[s] for s in record_demos.SKILLS if s not in record_demos.TEST3_MISSING]
+    kept = [traces[s] for s in skill_lists.SKILLS if s not in skill_lists.TEST3_MISSING]
     learnt3 = learn(kept, test3 / "library", "--graph", test3 / "skill_graph.png", "--examples", EXAMPLES)
     labels = {e["atoms"][0].split("(")[0]: e["name"] for e in gripper["examples"]}
     say(f"   the skill graph ({(test3 / 'skill_graph.png').relative_to(ROOT)}): "
@@ -180,19 +183,19 @@ def main() -> int:
     say(f"   from Pose 1: exit {code}, {diag['reason']}")
     for line in diag["diagnosis"]:
         say(f"     {line}")
-    say(f"   the user teaches {record_demos.TEST3_BRIDGE}:")
-    learn([traces[record_demos.TEST3_BRIDGE]], test3 / "library", "--library", test3 / "library")
+    say(f"   the user teaches {skill_lists.TEST3_BRIDGE}:")
+    learn([traces[skill_lists.TEST3_BRIDGE]], test3 / "library", "--library", test3 / "library")
     _, solved = plan(out / "scenes/pose_1.yaml", test3 / "library", test3 / "plan.yaml")
     say(f"   from Pose 1 now: {solved['plan_length']} steps: {' '.join(solved['actions'])}")
 
     say("\n== 7. The paper's Test 4: an added skill shortens the plan")
     test4 = out / "test4"
-    kept = [traces[s] for s in record_demos.SKILLS if s != record_demos.TEST4_SHORTCUT]
+    kept = [traces[s] for s in skill_lists.SKILLS if s != skill_lists.TEST4_SHORTCUT]
     learn(kept, test4 / "library")
     _, before = plan(out / "scenes/pose_4.yaml", test4 / "library", test4 / "plan.yaml")
-    learn([traces[record_demos.TEST4_SHORTCUT]], test4 / "library", "--library", test4 / "library")
+    learn([traces[skill_lists.TEST4_SHORTCUT]], test4 / "library", "--library", test4 / "library")
     _, after = plan(out / "scenes/pose_4.yaml", test4 / "library", test4 / "plan.yaml")
-    say(f"   from Pose 4: {before['plan_length']} steps; after teaching {record_demos.TEST4_SHORTCUT}: "
+    say(f"   from Pose 4: {before['plan_length']} steps; after teaching {skill_lists.TEST4_SHORTCUT}: "
         f"{after['plan_length']} steps")
 
     say(f"\nDone in {time.perf_counter() - t_start:.0f} s. Files:")

@@ -13,7 +13,7 @@ from typing import Annotated, Any
 import typer
 
 from symbolctl import __version__
-from symbolctl.cli import evaluate_partition, ground, learn_skill, plan, replay
+from symbolctl.cli import evaluate_partition, ground, learn_skill, plan, replay, sim
 from symbolctl.errors import MAX_ERROR_CHARS, SymbolctlError, one_line
 
 app = typer.Typer(
@@ -28,6 +28,7 @@ app = typer.Typer(
 COMMANDS = (evaluate_partition, ground, learn_skill, plan, replay)
 for _command in COMMANDS:
     app.command(_command.NAME, epilog=_command.EPILOG)(_command.command)
+app.add_typer(sim.app, name=sim.NAME)
 
 
 def _version(value: bool) -> None:

@@ -25,9 +25,10 @@ def command(
     robot: Annotated[Path | None, typer.Option("--robot", help="Another MJCF arm (root at the world "
                                                "origin).")] = None,
     tcp_site: Annotated[str | None, typer.Option("--tcp-site", help="The TCP site of --robot.")] = None,
-    perturb: Annotated[list[str] | None, typer.Option("--perturb", help="K:workpiece=POSE or "
-                                                      "K:door=open|closed: a disturbance after step K "
-                                                      "(repeatable).")] = None,
+    perturb: Annotated[list[str] | None, typer.Option("--perturb", help="K:OBJECT=POSE[@WHERE] or "
+                                                      "K:ARTICULATION=STATE, by the cell's names (e.g. "
+                                                      "1:workpiece=Pose 3, 2:door=open): a disturbance after "
+                                                      "step K (repeatable).")] = None,
     record: Annotated[Path | None, typer.Option("--record", help="Record the run as ROS 2 /tf MCAP.")] = None,
     snapshots: Annotated[Path | None, typer.Option("--snapshots", help="Write a PNG after each step "
                                                    "here.")] = None,

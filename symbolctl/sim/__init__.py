@@ -1,4 +1,4 @@
-"""The simulated machine-tending cell: a kinematic arm in MuJoCo, its TF recorder and snapshots.
+"""Simulated cells: a kinematic arm in MuJoCo, its TF recorder, demonstration scripts and snapshots.
 
 Offscreen rendering needs a GL backend chosen before MuJoCo is first imported; on a Linux machine
 without a display the default is EGL (set `MUJOCO_GL` yourself to choose another).

@@ -1,18 +1,37 @@
-"""The machine-tending cell: its geometry read from cell.yaml, and the MuJoCo model built around an arm.
+"""A cell for any task: its description read from cell.yaml (version 2), and the MuJoCo model built around an arm.
 
-cell.yaml is the one source of the numbers (DESIGN.md); the machine-tending cell's ships with the
-package (`assets/cell.yaml`, `default_cell_path()`). The cell is built with `mujoco.MjSpec`
-around any MJCF arm whose root body sits at the world origin (the world frame is the robot base):
-the default is `assets/a0509.xml`; another arm is given by its MJCF path and the name of its TCP
-site (e.g. MuJoCo Menagerie's `universal_robots_ur5e/ur5e.xml` with `--tcp-site attachment_site`).
-Everything the cell adds is kinematic: the workpiece and the door are mocap bodies (so an arm's
-keyframes stay valid) and no geom collides.
+cell.yaml is the one source of a cell's numbers (DESIGN.md); the machine-tending cell's ships with the
+package (`assets/cell.yaml`, `default_cell_path()`). A cell has:
+
+- `arm`: the robot (`built-in`, the A0509-like arm shipped here, or an MJCF path relative to the file;
+  `--robot` overrides it), the name of its TCP site, and its scan pose (TCP, world frame).
+- `fixtures`: named rigid things (table, machine housing, stand, trays), each a pose in the world and a
+  list of solid boxes in its frame (`size` + `position`/`orientation`, or `min`/`max` corners). A
+  fixture with `publish: true` is a TF frame (on `/tf_static`). The top face of every upright box is a
+  support surface: a released object comes to rest on the highest one beneath it.
+- `frames`: named frames on fixtures (slots, marks, the jaws), published on `/tf_static`. A frame with
+  `capture:` holds an object released within `radius` of it in one of the stable poses it `accepts`
+  (within `tolerance_deg`), as the machine's jaws do.
+- `objects`: movable things the gripper picks, each a box (`box: [x, y, z]`; with `bevel_depth`, every
+  given stable pose that rests on no face of the box gets a bevel cut for it, as the machine-tending
+  workpiece has), the published frame's offset from the box axes (`frame_position`, `frame_rotvec_deg`),
+  its stable poses (each a rotation vector of the box on a flat surface; computed from the convex hull
+  when not given) and where it starts. The object's frame is published on `/tf` as a camera estimate.
+- `articulations`: sliding or hinged parts (doors, drawers): `joint` (slide | hinge), `axis` (world),
+  `pivot` (hinge), `limits` (m or degrees from `pose`, the part's frame at joint value 0), named
+  `states`, the `marker` frame published on `/tf` (a camera estimate: the part's frame), the `handle`
+  the gripper takes it by, and its boxes.
+
+Lengths are metres, angles degrees, quaternions x y z w, and every name is unique in the cell. Every
+geom is a real box, mesh or capsule, so that a collision checker can use them; none collides yet
+(contype and conaffinity 0: the simulator is kinematic), and the objects and articulations are mocap
+bodies (so an arm's keyframes stay valid).
 """
 
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -27,43 +46,88 @@ from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
 
 DEFAULT_ROBOT = "a0509.xml"
+BUILT_IN_ROBOT = "built-in"
 DEFAULT_CELL = "cell.yaml"  # the machine-tending cell, shipped as package data beside the arm
 DEFAULT_TCP_SITE = "tcp"
-
-# A bevel's plane lies at this fraction of the distance from the centre to the edge it cuts. Only
-# the picture and the rest heights of the bevel poses depend on it; the stable poses are cell.yaml's.
-BEVEL_DEPTH = 0.8
+CELL_VERSION = 2
+_UPRIGHT = 1e-9  # a box whose z axis is this close to world z has a support face on top
 
 
 @dataclass(frozen=True)
 class StablePose:
-    """A rest orientation of the workpiece's block on a flat surface (world frame, yaw fixed)."""
+    """A rest orientation of an object's box on a flat surface (the box axes in the world frame)."""
 
     name: str
     quaternion: np.ndarray
-    loadable: bool
 
 
 @dataclass(frozen=True)
-class Cell:
-    """The cell's geometry from cell.yaml, in SI units, quaternions x y z w."""
+class Box:
+    """A solid box: its centre pose in the world and its full extents."""
 
-    path: Path
-    scan_pose: Pose
-    stand_position: np.ndarray
-    stand_size: np.ndarray
-    workpiece_size: np.ndarray
-    workpiece_frame: np.ndarray  # the camera's workpiece frame in the block's axes (quaternion)
-    stable_poses: tuple[StablePose, ...]
-    door_size: np.ndarray
-    door_closed: np.ndarray
-    door_open: np.ndarray
-    handle_offset: np.ndarray
-    jaws: Pose
+    name: str
+    pose: Pose
+    size: np.ndarray
+    rgba: tuple[float, ...]
 
     @property
-    def stand_top(self) -> float:
-        return float(self.stand_position[2] + self.stand_size[2] / 2)
+    def upright(self) -> bool:
+        return bool(np.linalg.norm(so3.rotate(self.pose.orientation, np.array([0.0, 0.0, 1.0])) - [0, 0, 1])
+                    < _UPRIGHT)
+
+    @property
+    def top(self) -> float:
+        return float(self.pose.position[2] + self.size[2] / 2)
+
+    def covers(self, point: np.ndarray) -> bool:
+        """Whether `point` lies above (or below) the box's footprint."""
+        local = so3.rotate(so3.conjugate(self.pose.orientation), point - self.pose.position)
+        return bool(np.all(np.abs(local[:2]) <= self.size[:2] / 2))
+
+
+@dataclass(frozen=True)
+class Fixture:
+    name: str
+    pose: Pose
+    boxes: tuple[Box, ...]  # world poses
+    publish: bool
+
+
+@dataclass(frozen=True)
+class Capture:
+    """A holder: an object released within `radius` in an accepted stable pose is held at the frame."""
+
+    radius: float
+    tolerance: float  # rad
+    accepts: dict[str, tuple[str, ...]]  # object → stable pose names
+
+
+@dataclass(frozen=True)
+class Frame:
+    name: str
+    pose: Pose  # world
+    capture: Capture | None
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where an object starts or is put: a stable pose on a support (centred) or at a frame."""
+
+    pose: str
+    support: str | None = None
+    at: str | None = None
+
+
+@dataclass(frozen=True)
+class MovableObject:
+    name: str                      # also its published frame and its MuJoCo body
+    size: np.ndarray
+    bevel_depth: float | None
+    frame: Pose                    # the published frame in the box axes
+    stable_poses: tuple[StablePose, ...]
+    start: Placement
+    rgba: tuple[float, ...]
+    vertices: np.ndarray = field(repr=False)  # (M, 3) of the (bevelled) box, box axes
 
     def stable_pose(self, name: str) -> StablePose:
         """The stable pose called `name` ("Pose 3"; "3" and "p3" are accepted too)."""
@@ -72,14 +136,153 @@ class Cell:
             if _pose_key(pose.name) == wanted:
                 return pose
         names = ", ".join(p.name for p in self.stable_poses)
-        raise ConfigError(f"{self.path}: no stable pose {name!r} (there are: {names})")
+        raise ConfigError(f"{self.name}: no stable pose {name!r} (there are: {names})")
 
-    def nearest_stable_pose(self, block_quaternion: np.ndarray) -> tuple[StablePose, float]:
-        """The stable pose nearest a block orientation, and the geodesic angle (rad) to it."""
-        angles = [so3.angle(so3.multiply(so3.conjugate(s.quaternion), block_quaternion))[0]
+    def nearest_stable_pose(self, box_quaternion: np.ndarray) -> tuple[StablePose, float]:
+        """The stable pose nearest a box orientation, and the geodesic angle (rad) to it."""
+        angles = [so3.angle(so3.multiply(so3.conjugate(s.quaternion), box_quaternion))[0]
                   for s in self.stable_poses]
         k = int(np.argmin(angles))
         return self.stable_poses[k], float(angles[k])
+
+
+@dataclass(frozen=True)
+class Handle:
+    position: np.ndarray  # in the part's frame
+    radius: float
+    length: float
+    axis: np.ndarray      # in the part's frame
+
+
+@dataclass(frozen=True)
+class Articulation:
+    """A sliding or hinged part. Its joint runs from `limits[0]` to `limits[1]`; the simulator keeps
+    it as the fraction s ∈ [0, 1] of that range."""
+
+    name: str
+    joint: str                  # "slide" | "hinge"
+    axis: np.ndarray            # unit, world
+    pivot: np.ndarray           # hinge: a point on the axis (world)
+    limits: tuple[float, float]  # m, or rad for a hinge
+    base: Pose                  # the part's frame at joint value 0
+    states: dict[str, float]    # name → joint value
+    marker: str
+    handle: Handle
+    boxes: tuple[Box, ...]      # in the part's frame
+    start: str | float
+    lower: Pose = field(repr=False)  # the part at the lower limit
+    upper: Pose = field(repr=False)  # the part at the upper limit
+
+    def fraction(self, state: str | float) -> float:
+        """The fraction of the range of a named state or a joint value (m, degrees for a hinge)."""
+        if isinstance(state, str):
+            if state not in self.states:
+                raise ConfigError(f"{self.name}: no state {state!r} (there are: {', '.join(self.states)})")
+            value = self.states[state]
+        else:
+            value = float(state) if self.joint == "slide" else float(np.deg2rad(state))
+        lo, hi = self.limits
+        if not lo - 1e-9 <= value <= hi + 1e-9:
+            raise ConfigError(f"{self.name}: {state!r} is outside the joint's limits")
+        return float(np.clip((value - lo) / (hi - lo), 0.0, 1.0))
+
+    def part_pose(self, s: float) -> Pose:
+        """The part's frame (= the marker) at fraction `s` of the range."""
+        if self.joint == "slide":
+            p0, p1 = self.lower.position, self.upper.position
+            return Pose(p0 + s * (p1 - p0), self.lower.orientation.copy())
+        lo, hi = self.limits
+        return _about(self.axis, self.pivot, lo + s * (hi - lo)) @ self.base
+
+    def along(self, point: np.ndarray) -> float:
+        """Where `point` lies along the joint, as a fraction of the range (the handle's path)."""
+        if self.joint == "slide":
+            p0, p1 = self.lower.position, self.upper.position
+            rail = p1 - p0
+            return float((point - p0) @ rail / (rail @ rail))
+        ref = self.lower.apply(self.handle.position) - self.pivot
+        v = point - self.pivot
+        ref = ref - (ref @ self.axis) * self.axis
+        v = v - (v @ self.axis) * self.axis
+        angle = np.arctan2(np.cross(ref, v) @ self.axis, ref @ v)
+        lo, hi = self.limits
+        return float(angle / (hi - lo))
+
+    def state_name(self, s: float) -> str | None:
+        for name in self.states:
+            if abs(self.fraction(name) - s) < 1e-9:
+                return name
+        return None
+
+
+def _about(axis: np.ndarray, pivot: np.ndarray, angle: float) -> Pose:
+    q = so3.from_axis_angle(axis, angle)
+    return Pose(pivot - so3.rotate(q, pivot), q)
+
+
+@dataclass(frozen=True)
+class Cell:
+    """A cell's description from cell.yaml, in SI units, quaternions x y z w."""
+
+    path: Path
+    name: str
+    robot: Path | None     # None: the built-in arm
+    tcp_site: str
+    scan_pose: Pose
+    fixtures: tuple[Fixture, ...]
+    frames: tuple[Frame, ...]
+    objects: tuple[MovableObject, ...]
+    articulations: tuple[Articulation, ...]
+
+    def object(self, name: str) -> MovableObject:
+        for o in self.objects:
+            if o.name == name:
+                return o
+        raise ConfigError(f"{self.path}: no object {name!r} (there are: {_names(self.objects)})")
+
+    def articulation(self, name: str) -> Articulation:
+        for a in self.articulations:
+            if a.name == name:
+                return a
+        raise ConfigError(f"{self.path}: no articulation {name!r} (there are: {_names(self.articulations)})")
+
+    def frame(self, name: str) -> Frame:
+        for f in self.frames:
+            if f.name == name:
+                return f
+        raise ConfigError(f"{self.path}: no frame {name!r} (there are: {_names(self.frames)})")
+
+    def fixture(self, name: str) -> Fixture:
+        for f in self.fixtures:
+            if f.name == name:
+                return f
+        raise ConfigError(f"{self.path}: no fixture {name!r} (there are: {_names(self.fixtures)})")
+
+    @property
+    def supports(self) -> tuple[Box, ...]:
+        """Every fixture box whose top face is horizontal: where released objects come to rest."""
+        return tuple(b for f in self.fixtures for b in f.boxes if b.upright)
+
+    def support(self, name: str) -> Box:
+        """The support called `name`: a box, or a fixture (its box with the highest top)."""
+        for f in self.fixtures:
+            boxes = [b for b in f.boxes if b.upright]
+            if f.name == name and boxes:
+                return max(boxes, key=lambda b: b.top)
+            for b in boxes:
+                if b.name == name:
+                    return b
+        raise ConfigError(f"{self.path}: no support {name!r} (a fixture or one of its upright boxes)")
+
+    def static_frames(self) -> dict[str, Pose]:
+        """The frames published on `/tf_static` (world poses): the published fixtures, then the frames."""
+        out = {f.name: f.pose for f in self.fixtures if f.publish}
+        out.update((f.name, f.pose) for f in self.frames)
+        return out
+
+
+def _names(items: Any) -> str:
+    return ", ".join(i.name for i in items) or "none"
 
 
 def _pose_key(name: str) -> str:
@@ -90,101 +293,369 @@ def _pose_key(name: str) -> str:
     return text
 
 
+# --- reading cell.yaml ------------------------------------------------------------------------
+
+_GREY = (0.6, 0.6, 0.6, 1.0)
+
+
+class ValueReader:
+    """Checks values of one cell.yaml, each error naming its line."""
+
+    def __init__(self, doc: YamlDoc) -> None:
+        self.doc = doc
+
+    def mapping(self, at: tuple[Any, ...], value: Any, allowed: set[str], required: set[str] = frozenset()
+                ) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            raise self.doc.error(at, "expected a mapping")
+        unknown = sorted(set(map(str, value)) - allowed)
+        if unknown:
+            raise self.doc.error(at + (unknown[0],), f"unknown key (expected one of: {', '.join(sorted(allowed))})")
+        missing = sorted(required - set(value))
+        if missing:
+            raise self.doc.error(at, f"missing {missing[0]!r}")
+        return value
+
+    def vector(self, at: tuple[Any, ...], value: Any, n: int, positive: bool = False) -> np.ndarray:
+        ok = isinstance(value, list) and len(value) == n and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+        if not ok:
+            raise self.doc.error(at, f"expected a list of {n} numbers")
+        out = np.asarray(value, dtype=np.float64)
+        if not np.all(np.isfinite(out)) or (positive and np.any(out <= 0)):
+            raise self.doc.error(at, "expected finite" + (" positive" if positive else "") + " numbers")
+        return out
+
+    def number(self, at: tuple[Any, ...], value: Any, positive: bool = False) -> float:
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            raise self.doc.error(at, "expected a number")
+        return float(self.vector(at, [value], 1, positive)[0])
+
+    def quaternion(self, at: tuple[Any, ...], value: Any) -> np.ndarray:
+        q = self.vector(at, value, 4)
+        norm = np.linalg.norm(q)
+        if abs(norm - 1) > 1e-3:
+            raise self.doc.error(at, f"quaternion (x y z w) has norm {norm:.4f}, expected 1")
+        return q / norm
+
+    def unit(self, at: tuple[Any, ...], value: Any) -> np.ndarray:
+        v = self.vector(at, value, 3)
+        norm = np.linalg.norm(v)
+        if norm < 1e-9:
+            raise self.doc.error(at, "expected a non-zero direction")
+        return v / norm
+
+    def name(self, at: tuple[Any, ...], value: Any) -> str:
+        if not isinstance(value, str) or not value.strip() or value != value.strip():
+            raise self.doc.error(at, "expected a name")
+        return value
+
+    def pose(self, at: tuple[Any, ...], data: dict[str, Any]) -> Pose:
+        """`position` (default 0) and `orientation` (default identity) of a mapping."""
+        p = self.vector(at + ("position",), data["position"], 3) if "position" in data else np.zeros(3)
+        q = self.quaternion(at + ("orientation",), data["orientation"]) if "orientation" in data else \
+            np.array([0.0, 0.0, 0.0, 1.0])
+        return Pose(p, q)
+
+    def rgba(self, at: tuple[Any, ...], data: dict[str, Any], default: tuple[float, ...]) -> tuple[float, ...]:
+        if "rgba" not in data:
+            return default
+        v = self.vector(at + ("rgba",), data["rgba"], 4)
+        if np.any(v < 0) or np.any(v > 1):
+            raise self.doc.error(at + ("rgba",), "expected 4 numbers from 0 to 1")
+        return tuple(float(x) for x in v)
+
+    def boxes(self, at: tuple[Any, ...], value: Any, frame: Pose, prefix: str) -> tuple[Box, ...]:
+        if not isinstance(value, list) or not value:
+            raise self.doc.error(at, "expected a non-empty list of boxes")
+        out = []
+        for i, item in enumerate(value):
+            where = at + (i,)
+            item = self.mapping(where, item, {"name", "size", "position", "orientation", "min", "max", "rgba"})
+            if "size" in item:
+                if "min" in item or "max" in item:
+                    raise self.doc.error(where, "give either size (and position) or min and max")
+                size = self.vector(where + ("size",), item["size"], 3, positive=True)
+                local = self.pose(where, item)
+            elif "min" in item and "max" in item:
+                lo = self.vector(where + ("min",), item["min"], 3)
+                hi = self.vector(where + ("max",), item["max"], 3)
+                if np.any(hi <= lo):
+                    raise self.doc.error(where + ("max",), "expected max > min on every axis")
+                size, local = hi - lo, Pose((lo + hi) / 2, np.array([0.0, 0.0, 0.0, 1.0]))
+            else:
+                raise self.doc.error(where, "a box needs size (and position) or min and max")
+            name = self.name(where + ("name",), item["name"]) if "name" in item else f"{prefix}_{i}"
+            out.append(Box(name, frame @ local, size, self.rgba(where, item, _GREY)))
+        return tuple(out)
+
+
 def load_cell(path: str | os.PathLike[str]) -> Cell:
-    """Read and check cell.yaml; a bad value is a `ConfigError` naming its line."""
+    """Read and check cell.yaml (version 2); a bad value is a `ConfigError` naming its line."""
     doc = load_yaml(path)
-    data = doc.data
-    if not isinstance(data, dict):
-        raise doc.error((), "expected a mapping")
-    if data.get("version") != 1:
-        raise doc.error(("version",), f"unsupported cell version {data.get('version')!r} (expected 1)")
-    wp = _section(doc, "workpiece")
-    poses = []
-    items = wp.get("stable_poses")
-    if not isinstance(items, list) or not items:
-        raise doc.error(("workpiece", "stable_poses"), "expected a non-empty list")
-    for i, item in enumerate(items):
-        at = ("workpiece", "stable_poses", i)
-        if not isinstance(item, dict) or "name" not in item:
-            raise doc.error(at, "expected {name, rotvec_deg[, loadable]}")
-        rotvec = _vector(doc, at + ("rotvec_deg",), item.get("rotvec_deg"), 3)
-        poses.append(StablePose(str(item["name"]), so3.from_rotation_vector(np.deg2rad(rotvec))[0],
-                                bool(item.get("loadable", False))))
-    if sum(p.loadable for p in poses) != 1:
-        raise doc.error(("workpiece", "stable_poses"), "exactly one stable pose must be loadable")
-    scan = _section(doc, "scan_pose")
-    stand = _section(doc, "stand")
-    door = _section(doc, "door")
-    jaws = _section(doc, "jaws")
+    r = ValueReader(doc)
+    data = r.mapping((), doc.data, {"version", "name", "arm", "fixtures", "frames", "objects", "articulations"},
+                     {"version", "arm"})
+    if data.get("version") != CELL_VERSION:
+        raise doc.error(("version",), f"unsupported cell version {data.get('version')!r} (expected {CELL_VERSION})")
+    arm = r.mapping(("arm",), data["arm"], {"robot", "tcp_site", "scan_pose"}, {"scan_pose"})
+    robot_text = arm.get("robot", BUILT_IN_ROBOT)
+    if not isinstance(robot_text, str) or not robot_text:
+        raise doc.error(("arm", "robot"), f"expected {BUILT_IN_ROBOT!r} or an MJCF path")
+    robot = None if robot_text == BUILT_IN_ROBOT else (Path(path).parent / robot_text)
+    scan = r.mapping(("arm", "scan_pose"), arm["scan_pose"], {"position", "orientation"}, {"position", "orientation"})
+    seen: dict[str, tuple[Any, ...]] = {}
+
+    def unique(at: tuple[Any, ...], name: Any) -> str:
+        name = r.name(at, name)
+        if name in seen or name in ("world", "tcp"):
+            raise doc.error(at, f"the name {name!r} is used twice in the cell" if name in seen else
+                            f"{name!r} is a frame of its own")
+        seen[name] = at
+        return name
+
+    fixtures = []
+    for name, item in _section(r, data, "fixtures").items():
+        at = ("fixtures", name)
+        item = r.mapping(at, item, {"position", "orientation", "boxes", "publish"}, {"boxes"})
+        name = unique(at, name)
+        frame = r.pose(at, item)
+        publish = item.get("publish", False)
+        if not isinstance(publish, bool):
+            raise doc.error(at + ("publish",), "expected true or false")
+        boxes = r.boxes(at + ("boxes",), item["boxes"], frame, name)
+        for i, b in enumerate(boxes):
+            if b.name != name:
+                unique(at + ("boxes", i, "name"), b.name)
+        fixtures.append(Fixture(name, frame, boxes, publish))
+    fixture_poses = {f.name: f.pose for f in fixtures}
+
+    objects_raw = _section(r, data, "objects")
+    frames = []
+    for name, item in _section(r, data, "frames").items():
+        at = ("frames", name)
+        item = r.mapping(at, item, {"fixture", "position", "orientation", "capture"})
+        name = unique(at, name)
+        parent = Pose.identity()
+        if "fixture" in item:
+            if item["fixture"] not in fixture_poses:
+                raise doc.error(at + ("fixture",), f"no fixture {item['fixture']!r} "
+                                f"(there are: {', '.join(fixture_poses)})")
+            parent = fixture_poses[item["fixture"]]
+        capture = None
+        if "capture" in item:
+            cat = at + ("capture",)
+            c = r.mapping(cat, item["capture"], {"radius", "tolerance_deg", "accepts"}, {"radius", "accepts"})
+            accepts = r.mapping(cat + ("accepts",), c["accepts"], set(map(str, objects_raw)))
+            if not accepts:
+                raise doc.error(cat + ("accepts",), "expected object: [stable pose names]")
+            for obj, names in accepts.items():
+                if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
+                    raise doc.error(cat + ("accepts", obj), "expected a list of stable pose names")
+            capture = Capture(r.number(cat + ("radius",), c["radius"], positive=True),
+                              float(np.deg2rad(r.number(cat + ("tolerance_deg",), c.get("tolerance_deg", 20.0),
+                                                        positive=True))),
+                              {str(k): tuple(v) for k, v in accepts.items()})
+        frames.append(Frame(name, parent @ r.pose(at, item), capture))
+    frame_names = {f.name for f in frames}
+    support_names = {f.name for f in fixtures} | {b.name for f in fixtures for b in f.boxes}
+
+    objects = []
+    for name, item in objects_raw.items():
+        objects.append(_object(r, ("objects", name), unique(("objects", name), name), item, frame_names,
+                               support_names))
+    for f in frames:
+        if f.capture is not None:
+            for obj, names in f.capture.accepts.items():
+                o = next(o for o in objects if o.name == obj)
+                for n in names:
+                    try:
+                        o.stable_pose(n)
+                    except ConfigError as exc:
+                        raise doc.error(("frames", f.name, "capture", "accepts", obj), str(exc)) from None
+
+    articulations = []
+    for name, item in _section(r, data, "articulations").items():
+        at = ("articulations", name)
+        articulations.append(_articulation(r, at, unique(at, name), item, unique))
+    cell_name = data.get("name", Path(path).stem)
+    if not isinstance(cell_name, str):
+        raise doc.error(("name",), "expected a name")
     return Cell(
-        path=Path(path),
-        scan_pose=Pose(_vector(doc, ("scan_pose", "position"), scan.get("position"), 3),
-                       _quaternion(doc, ("scan_pose", "orientation"), scan.get("orientation"))),
-        stand_position=_vector(doc, ("stand", "position"), stand.get("position"), 3),
-        stand_size=_vector(doc, ("stand", "size"), stand.get("size"), 3, positive=True),
-        workpiece_size=_vector(doc, ("workpiece", "size"), wp.get("size"), 3, positive=True),
-        workpiece_frame=so3.from_rotation_vector(np.deg2rad(
-            _vector(doc, ("workpiece", "frame_rotvec_deg"), wp.get("frame_rotvec_deg"), 3)))[0],
-        stable_poses=tuple(poses),
-        door_size=_vector(doc, ("door", "size"), door.get("size"), 3, positive=True),
-        door_closed=_vector(doc, ("door", "closed_marker"), door.get("closed_marker"), 3),
-        door_open=_vector(doc, ("door", "open_marker"), door.get("open_marker"), 3),
-        handle_offset=_vector(doc, ("door", "handle_offset"), door.get("handle_offset"), 3),
-        jaws=Pose(_vector(doc, ("jaws", "position"), jaws.get("position"), 3),
-                  _quaternion(doc, ("jaws", "orientation"), jaws.get("orientation"))),
-    )
+        path=Path(path), name=cell_name, robot=robot,
+        tcp_site=r.name(("arm", "tcp_site"), arm.get("tcp_site", DEFAULT_TCP_SITE)),
+        scan_pose=Pose(r.vector(("arm", "scan_pose", "position"), scan["position"], 3),
+                       r.quaternion(("arm", "scan_pose", "orientation"), scan["orientation"])),
+        fixtures=tuple(fixtures), frames=tuple(frames), objects=tuple(objects), articulations=tuple(articulations))
 
 
-def _section(doc: YamlDoc, key: str) -> dict[str, Any]:
-    value = doc.data.get(key)
+def _section(r: ValueReader, data: dict[str, Any], key: str) -> dict[str, Any]:
+    value = data.get(key, {})
     if not isinstance(value, dict):
-        raise doc.error((key,), "missing or not a mapping")
+        raise r.doc.error((key,), "expected a mapping of names")
     return value
 
 
-def _vector(doc: YamlDoc, at: tuple[Any, ...], value: Any, n: int, positive: bool = False) -> np.ndarray:
-    ok = isinstance(value, list) and len(value) == n and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-    if not ok:
-        raise doc.error(at, f"expected a list of {n} numbers")
-    out = np.asarray(value, dtype=np.float64)
-    if not np.all(np.isfinite(out)) or (positive and np.any(out <= 0)):
-        raise doc.error(at, "expected finite" + (" positive" if positive else "") + " numbers")
-    return out
+def _object(r: ValueReader, at: tuple[Any, ...], name: str, item: Any, frames: set[str], supports: set[str]
+            ) -> MovableObject:
+    item = r.mapping(at, item, {"box", "bevel_depth", "frame_position", "frame_rotvec_deg", "stable_poses", "start",
+                                "rgba"}, {"box", "start"})
+    size = r.vector(at + ("box",), item["box"], 3, positive=True)
+    bevel = None
+    if "bevel_depth" in item:
+        bevel = r.number(at + ("bevel_depth",), item["bevel_depth"], positive=True)
+        if bevel >= 1:
+            raise r.doc.error(at + ("bevel_depth",), "expected a fraction between 0 and 1")
+    frame = Pose(r.vector(at + ("frame_position",), item["frame_position"], 3) if "frame_position" in item
+                 else np.zeros(3),
+                 so3.from_rotation_vector(np.deg2rad(r.vector(at + ("frame_rotvec_deg",), item["frame_rotvec_deg"],
+                                                              3)))[0]
+                 if "frame_rotvec_deg" in item else np.array([0.0, 0.0, 0.0, 1.0]))
+    if "stable_poses" in item:
+        items = item["stable_poses"]
+        if not isinstance(items, list) or not items:
+            raise r.doc.error(at + ("stable_poses",), "expected a non-empty list")
+        poses = []
+        for i, p in enumerate(items):
+            where = at + ("stable_poses", i)
+            p = r.mapping(where, p, {"name", "rotvec_deg"}, {"name", "rotvec_deg"})
+            rotvec = r.vector(where + ("rotvec_deg",), p["rotvec_deg"], 3)
+            poses.append(StablePose(r.name(where + ("name",), str(p["name"])),
+                                    so3.from_rotation_vector(np.deg2rad(rotvec))[0]))
+        if len({_pose_key(p.name) for p in poses}) != len(poses):
+            raise r.doc.error(at + ("stable_poses",), "two stable poses have the same name")
+        vertices = block_vertices(size, poses, bevel)
+    else:
+        vertices = block_vertices(size, (), None)
+        poses = stable_poses_of(vertices)
+    start = placement(r, at + ("start",), item["start"], frames, supports)
+    obj = MovableObject(name, size, bevel, frame, tuple(poses), start, r.rgba(at, item, (0.9, 0.55, 0.1, 1.0)),
+                        vertices)
+    try:
+        obj.stable_pose(start.pose)
+    except ConfigError as exc:
+        raise r.doc.error(at + ("start", "pose"), str(exc)) from None
+    return obj
 
 
-def _quaternion(doc: YamlDoc, at: tuple[Any, ...], value: Any) -> np.ndarray:
-    q = _vector(doc, at, value, 4)
-    norm = np.linalg.norm(q)
-    if abs(norm - 1) > 1e-3:
-        raise doc.error(at, f"quaternion (x y z w) has norm {norm:.4f}, expected 1")
-    return q / norm
+def placement(r: ValueReader, at: tuple[Any, ...], value: Any, frames: set[str], supports: set[str]) -> Placement:
+    """`{pose: P, support: S}` or `{pose: P, at: FRAME}` (also what a script's arrangement uses)."""
+    value = r.mapping(at, value, {"pose", "support", "at"}, {"pose"})
+    if ("support" in value) == ("at" in value):
+        raise r.doc.error(at, "give either support: FIXTURE_OR_BOX or at: FRAME")
+    if "support" in value and value["support"] not in supports:
+        raise r.doc.error(at + ("support",), f"no support {value['support']!r} (a fixture or one of its boxes)")
+    if "at" in value and value["at"] not in frames:
+        raise r.doc.error(at + ("at",), f"no frame {value['at']!r} (there are: {', '.join(sorted(frames)) or 'none'})")
+    return Placement(str(value["pose"]), value.get("support"), value.get("at"))
 
 
-# --- the workpiece's shape -------------------------------------------------------------------
+def _articulation(r: ValueReader, at: tuple[Any, ...], name: str, item: Any, unique: Any) -> Articulation:
+    item = r.mapping(at, item, {"joint", "axis", "pivot", "limits", "position", "orientation", "states", "start",
+                                "marker", "handle", "boxes"},
+                     {"joint", "axis", "limits", "states", "start", "marker", "handle", "boxes"})
+    joint = item["joint"]
+    if joint not in ("slide", "hinge"):
+        raise r.doc.error(at + ("joint",), "expected slide or hinge")
+    axis = r.unit(at + ("axis",), item["axis"])
+    pivot = r.vector(at + ("pivot",), item["pivot"], 3) if joint == "hinge" and "pivot" in item else None
+    if joint == "hinge" and pivot is None:
+        raise r.doc.error(at, "a hinge needs a pivot (a point on its axis)")
+    to_si = (lambda v: v) if joint == "slide" else np.deg2rad
+    limits = r.vector(at + ("limits",), item["limits"], 2)
+    if limits[1] <= limits[0]:
+        raise r.doc.error(at + ("limits",), "expected [lower, upper] with lower < upper")
+    lo, hi = float(to_si(limits[0])), float(to_si(limits[1]))
+    states = item["states"]
+    if not isinstance(states, dict):
+        raise r.doc.error(at + ("states",), "expected state: joint value, e.g. {closed: 0.0, open: 0.4}")
+    values = {}
+    for key, v in states.items():
+        value = float(to_si(r.number(at + ("states", key), v)))
+        if not lo - 1e-9 <= value <= hi + 1e-9:
+            raise r.doc.error(at + ("states", key), "outside the limits")
+        values[str(key)] = value
+    if not values:
+        raise r.doc.error(at + ("states",), "expected at least one named state (e.g. open, closed)")
+    start = item["start"]
+    if start not in values and not (isinstance(start, (int, float)) and not isinstance(start, bool)):
+        raise r.doc.error(at + ("start",), f"expected a state ({', '.join(values)}) or a joint value")
+    base = r.pose(at, item)
+    handle = r.mapping(at + ("handle",), item["handle"], {"position", "radius", "length", "axis"}, {"position"})
+    part = Pose.identity()
+    hd = Handle(r.vector(at + ("handle", "position"), handle["position"], 3),
+                r.number(at + ("handle", "radius"), handle.get("radius", 0.008), positive=True),
+                r.number(at + ("handle", "length"), handle.get("length", 0.08), positive=True),
+                r.unit(at + ("handle", "axis"), handle.get("axis", [0, 1, 0])))
+    boxes = r.boxes(at + ("boxes",), item["boxes"], part, name)
+    for i, b in enumerate(boxes):
+        unique(at + ("boxes", i, "name"), b.name)
+    marker = unique(at + ("marker",), item["marker"])
+    if joint == "slide":
+        lower = Pose(base.position + lo * axis, base.orientation)
+        upper = Pose(base.position + hi * axis, base.orientation)
+    else:
+        lower, upper = _about(axis, pivot, lo) @ base, _about(axis, pivot, hi) @ base
+    return Articulation(name, joint, axis, pivot if pivot is not None else np.zeros(3), (lo, hi), base, values,
+                        marker, hd, boxes, start, lower, upper)
 
-def contact_normal(pose: StablePose) -> np.ndarray:
-    """The outward normal, in the block's axes, of the face the block rests on in `pose`."""
-    return so3.rotate(so3.conjugate(pose.quaternion), np.array([0.0, 0.0, -1.0]))
+
+# --- an object's shape -------------------------------------------------------------------------
+
+def contact_normal(quaternion: np.ndarray) -> np.ndarray:
+    """The outward normal, in the box axes, of the face the box rests on with orientation `quaternion`."""
+    return so3.rotate(so3.conjugate(quaternion), np.array([0.0, 0.0, -1.0]))
 
 
-def block_vertices(cell: Cell) -> np.ndarray:
-    """Vertices (M, 3) of the block: a box of `workpiece.size` with one bevel per stable pose that
-    rests on no box face (its plane at `BEVEL_DEPTH` of the way to the edge it cuts)."""
-    half = cell.workpiece_size / 2
+def block_vertices(size: np.ndarray, stable_poses: Any, bevel_depth: float | None) -> np.ndarray:
+    """Vertices (M, 3) of a box of `size`, with (given `bevel_depth`) one bevel per stable pose that rests
+    on no box face, its plane at `bevel_depth` of the way from the centre to the edge it cuts."""
+    half = np.asarray(size) / 2
     planes = [np.concatenate([s * np.eye(3)[i], [-half[i]]]) for i in range(3) for s in (1.0, -1.0)]
-    for pose in cell.stable_poses:
-        n = contact_normal(pose)
-        if np.max(np.abs(n)) < 1 - 1e-9:
-            corner = np.sign(np.round(n, 9)) * half
-            planes.append(np.concatenate([n, [-BEVEL_DEPTH * float(n @ corner)]]))
+    if bevel_depth is not None:
+        for pose in stable_poses:
+            n = contact_normal(pose.quaternion)
+            if np.max(np.abs(n)) < 1 - 1e-9:
+                corner = np.sign(np.round(n, 9)) * half
+                planes.append(np.concatenate([n, [-bevel_depth * float(n @ corner)]]))
     hs = HalfspaceIntersection(np.array(planes), np.zeros(3))
     points = hs.intersections
     return points[ConvexHull(points).vertices]
 
 
+def stable_poses_of(vertices: np.ndarray) -> list[StablePose]:
+    """The faces of the convex hull the shape can rest on (its centre above the face), lowest centre
+    first: each as the shortest rotation turning the face's normal down, named "Pose 0", "Pose 1", …"""
+    hull = ConvexHull(vertices)
+    faces: dict[tuple[float, ...], float] = {}
+    for eq in hull.equations:
+        key = tuple(np.round(eq[:3], 9))
+        faces[key] = float(-eq[3])  # the face's distance from the centre
+    found = []
+    for normal, distance in faces.items():
+        n = np.array(normal)
+        on_face = vertices[np.abs(vertices @ n - distance) < 1e-9]
+        u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+        u /= np.linalg.norm(u)
+        v = np.cross(n, u)
+        pts = np.stack([on_face @ u, on_face @ v], axis=1)
+        inside = ConvexHull(pts).equations
+        if np.all(inside[:, 2] < -1e-9):  # the centre's projection (the origin) strictly inside the face
+            found.append((distance, normal, _turn_down(n)))
+    found.sort(key=lambda f: (f[0], f[1]))
+    return [StablePose(f"Pose {i}", q) for i, (_, _, q) in enumerate(found)]
+
+
+def _turn_down(n: np.ndarray) -> np.ndarray:
+    down = np.array([0.0, 0.0, -1.0])
+    axis = np.cross(n, down)
+    if np.linalg.norm(axis) < 1e-12:
+        return np.array([0.0, 0.0, 0.0, 1.0]) if n @ down > 0 else np.array([1.0, 0.0, 0.0, 0.0])
+    return so3.from_axis_angle(axis / np.linalg.norm(axis), float(np.arccos(np.clip(n @ down, -1, 1))))
+
+
 def rest_height(vertices: np.ndarray, quaternion: np.ndarray) -> float:
-    """Height of the block's centre above the surface it rests on, rotated by `quaternion`."""
+    """Height of the box's centre above the surface it rests on, rotated by `quaternion`."""
     world = so3.rotate(np.asarray(quaternion)[None], vertices)
     return float(-world[:, 2].min())
 
@@ -201,9 +672,7 @@ class CellModel:
     arm_joints: tuple[int, ...]     # joints on that chain (the IK's degrees of freedom)
     finger_joints: tuple[int, ...]  # every other joint of the arm (slide fingers)
     home: np.ndarray                # full qpos: the "home" keyframe, or qpos0
-    workpiece_mocap: int
-    door_mocap: int
-    block_vertices: np.ndarray
+    mocap: dict[str, int]           # object or articulation name → its mocap index
 
 
 def default_robot_path() -> Path:
@@ -217,19 +686,18 @@ def default_cell_path() -> Path:
 
 def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
                 tcp_site: str | None = None) -> CellModel:
-    """Compile the cell around the arm in `robot` (an MJCF path; default the A0509-like arm).
+    """Compile the cell around the arm in `robot` (an MJCF path; default the cell's arm).
 
     Raises:
         ConfigError: the MJCF cannot be read or compiled, or has no site called `tcp_site`.
     """
-    path = Path(robot) if robot is not None else default_robot_path()
-    site_name = tcp_site or DEFAULT_TCP_SITE
+    path = Path(robot) if robot is not None else (cell.robot or default_robot_path())
+    site_name = tcp_site or (cell.tcp_site if robot is None else DEFAULT_TCP_SITE)
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except (ValueError, mujoco.FatalError) as exc:
         raise ConfigError(f"{path}: cannot load the robot MJCF: {one_line(str(exc))}") from None
-    vertices = block_vertices(cell)
-    _add_cell(spec, cell, vertices)
+    _add_cell(spec, cell)
     try:
         model = spec.compile()
     except (ValueError, mujoco.FatalError) as exc:
@@ -261,12 +729,10 @@ def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
                           f"{site_name!r}; an arm needs 6 or more to reach a full pose")
     key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
     home = model.key_qpos[key].copy() if key >= 0 else model.qpos0.copy()
-    return CellModel(
-        model=model, tcp_site=site, chain=tuple(chain), arm_joints=tuple(arm_joints),
-        finger_joints=tuple(finger_joints), home=home,
-        workpiece_mocap=int(model.body_mocapid[model.body("workpiece").id]),
-        door_mocap=int(model.body_mocapid[model.body("door").id]),
-        block_vertices=vertices)
+    mocap = {name: int(model.body_mocapid[model.body(name).id])
+             for name in [o.name for o in cell.objects] + [a.name for a in cell.articulations]}
+    return CellModel(model=model, tcp_site=site, chain=tuple(chain), arm_joints=tuple(arm_joints),
+                     finger_joints=tuple(finger_joints), home=home, mocap=mocap)
 
 
 def _has_ancestor(model: mujoco.MjModel, body: int, ancestor: int) -> bool:
@@ -281,68 +747,35 @@ _BOX = mujoco.mjtGeom.mjGEOM_BOX
 
 
 def _geom(parent: Any, kind: Any = _BOX, **kwargs: Any) -> Any:
+    # Real geoms a collision checker can use; none collides in the kinematic simulator.
     return parent.add_geom(type=kind, contype=0, conaffinity=0, **kwargs)
 
 
-def _add_cell(spec: mujoco.MjSpec, cell: Cell, vertices: np.ndarray) -> None:
+def _box_geom(parent: Any, box: Box) -> None:
+    _geom(parent, name=box.name, pos=box.pose.position, quat=so3.to_wxyz(box.pose.orientation), size=box.size / 2,
+          rgba=list(box.rgba))
+
+
+def _add_cell(spec: mujoco.MjSpec, cell: Cell) -> None:
     world = spec.worldbody
     spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
     world.add_light(name="cell_key", pos=[0.2, -0.8, 2.0], dir=[0.1, 0.4, -1.0], diffuse=[0.6, 0.6, 0.6])
-    _geom(world, mujoco.mjtGeom.mjGEOM_PLANE, name="table", size=[1.2, 1.2, 0.01], rgba=[0.72, 0.68, 0.6, 1])
-    _geom(world, name="stand", pos=cell.stand_position, size=cell.stand_size / 2, rgba=[0.25, 0.4, 0.6, 1])
-
-    spec.add_mesh(name="workpiece_block", uservert=vertices.ravel().tolist())
-    wp = world.add_body(name="workpiece", mocap=True, pos=cell.stand_position + [0, 0, 0.1])
-    _geom(wp, mujoco.mjtGeom.mjGEOM_MESH, name="workpiece_block", meshname="workpiece_block",
-          rgba=[0.9, 0.55, 0.1, 1])
-
-    door = world.add_body(name="door", mocap=True, pos=cell.door_closed)
-    _geom(door, name="door_panel", size=cell.door_size / 2, rgba=[0.55, 0.6, 0.62, 0.85])
-    handle = cell.handle_offset
-    _geom(door, mujoco.mjtGeom.mjGEOM_CAPSULE, name="door_handle", size=[0.008, 0.04, 0],
-          pos=handle, quat=[0.7071068, 0.7071068, 0, 0], rgba=[0.15, 0.15, 0.15, 1])
-    face = -cell.door_size[0] / 2
-    for dy in (-0.035, 0.035):
-        _geom(door, name=f"door_handle_post{'ab'[dy > 0]}", size=[(face - handle[0]) / 2, 0.005, 0.005],
-              pos=[(face + handle[0]) / 2, handle[1] + dy, handle[2]], rgba=[0.15, 0.15, 0.15, 1])
-
-    _add_machine(world, cell)
-    jaws_p, jaws_q = cell.jaws
-    jaws = world.add_body(name="jaws", pos=jaws_p, quat=so3.to_wxyz(jaws_q))
-    half = cell.workpiece_size / 2
-    below = half[2] + 0.005
-    steel = [0.45, 0.47, 0.5, 1]
-    _geom(jaws, name="jaws_base", size=[half[0] + 0.02, half[1] + 0.03, 0.005], pos=[0, 0, -below], rgba=steel)
-    _geom(jaws, mujoco.mjtGeom.mjGEOM_CYLINDER, name="jaws_column", size=[0.03, (jaws_p[2] - below) / 2],
-          pos=[0, 0, -below - (jaws_p[2] - below) / 2], rgba=steel)
-    for side in (-1, 1):
-        _geom(jaws, name=f"jaw_{'lr'[side > 0]}", size=[half[0] * 0.8, 0.006, half[2]],
-              pos=[0, side * (half[1] + 0.006), 0], rgba=[0.3, 0.3, 0.33, 1])
-
-
-def _add_machine(world: Any, cell: Cell) -> None:
-    """A machine housing behind the door: a front wall with the opening the door closes, and a
-    translucent shell (so a camera outside sees the jaws)."""
-    x = float(cell.door_closed[0]) + cell.door_size[0] / 2 + 0.006
-    y0 = float(cell.door_closed[1]) - cell.door_size[1] / 2  # the opening, covered by the closed door
-    y1 = float(cell.door_closed[1]) + cell.door_size[1] / 2
-    z0 = float(cell.door_closed[2]) - cell.door_size[2] / 2
-    z1 = float(cell.door_closed[2]) + cell.door_size[2] / 2
-    top = z1 + 0.08
-    ymin, ymax = y0 - 0.05, float(cell.door_open[1]) + cell.door_size[1] / 2
-    depth = 0.45
-    wall, shell = [0.78, 0.8, 0.74, 1], [0.78, 0.8, 0.74, 0.25]
-
-    def box(name: str, lo: list[float], hi: list[float], rgba: list[float]) -> None:
-        lo_a, hi_a = np.array(lo), np.array(hi)
-        _geom(world, name=name, pos=(lo_a + hi_a) / 2, size=(hi_a - lo_a) / 2, rgba=rgba)
-
-    t = 0.006
-    box("machine_front_below", [x, y0, 0], [x + t, y1, z0], wall)
-    box("machine_front_above", [x, y0, z1], [x + t, y1, top], wall)
-    box("machine_front_post", [x, ymin, 0], [x + t, y0, top], wall)
-    box("machine_front_side", [x, y1, 0], [x + t, ymax, top], wall)
-    box("machine_back", [x + depth, ymin, 0], [x + depth + t, ymax, top], shell)
-    box("machine_roof", [x, ymin, top], [x + depth + t, ymax, top + t], shell)
-    box("machine_side_near", [x, ymin - t, 0], [x + depth, ymin, top], shell)
-    box("machine_side_far", [x, ymax, 0], [x + depth, ymax + t, top], shell)
+    for fixture in cell.fixtures:
+        for box in fixture.boxes:
+            _box_geom(world, box)
+    for frame in cell.frames:
+        world.add_site(name=frame.name, pos=frame.pose.position, quat=so3.to_wxyz(frame.pose.orientation),
+                       size=[0.005, 0, 0], rgba=[0.1, 0.6, 0.2, 0.6])
+    for obj in cell.objects:
+        spec.add_mesh(name=f"{obj.name}_shape", uservert=obj.vertices.ravel().tolist())
+        body = world.add_body(name=obj.name, mocap=True, pos=[0, 0, -1])
+        _geom(body, mujoco.mjtGeom.mjGEOM_MESH, name=f"{obj.name}_shape", meshname=f"{obj.name}_shape",
+              rgba=list(obj.rgba))
+    for art in cell.articulations:
+        body = world.add_body(name=art.name, mocap=True, pos=art.lower.position,
+                              quat=so3.to_wxyz(art.lower.orientation))
+        for box in art.boxes:
+            _box_geom(body, box)
+        h = art.handle
+        _geom(body, mujoco.mjtGeom.mjGEOM_CAPSULE, name=f"{art.name}_handle", size=[h.radius, h.length / 2, 0],
+              pos=h.position, quat=so3.to_wxyz(so3.conjugate(_turn_down(-h.axis))), rgba=[0.15, 0.15, 0.15, 1])

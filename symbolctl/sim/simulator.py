@@ -1,16 +1,18 @@
-"""The kinematic simulator of the cell: the arm moves through waypoints, objects follow the gripper.
+"""The kinematic simulator of a cell: the arm moves through waypoints, objects follow the gripper.
 
-Nothing is dynamic. The arm follows joint-space paths between IK solutions of its waypoints on a
-simulated clock (10 ms ticks); a grasped workpiece moves rigidly with the TCP; a released one
-settles into the nearest of the cell's stable poses (by geodesic angle; the stand's fence keeps
-the yaw) on the surface under it: the jaws (which hold it in the loadable pose when it is released
-within their capture radius in that pose), the stand top, or the table. The door moves only along
-its rail, clamped to its stroke, while the gripper holds its handle. A waypoint the arm cannot
-reach within 1 mm / 0.5° (or only past a joint limit) fails the step with a `ReplayError`, as on
-a real arm: the arm stays where it got to.
+Generic over the cell's objects, articulations and frames (`symbolctl.sim.cell`). Nothing is
+dynamic. The arm follows joint-space paths between IK solutions of its waypoints on a simulated
+clock (10 ms ticks); a grasped object moves rigidly with the TCP; a released one is held by a
+capture frame (e.g. the machine's jaws) when it is within the frame's radius in a stable pose the
+frame accepts, and otherwise settles into its nearest stable pose (by geodesic angle, the yaw
+included) on the highest support surface beneath it, dropping straight down. An articulation moves
+only along its joint, clamped to its limits, while the gripper holds its handle. A waypoint the arm
+cannot reach within 1 mm / 0.5° (or only past a joint limit) fails the step with a `ReplayError`,
+as on a real arm: the arm stays where it got to.
 
-The camera-estimated frames (workpiece, door_marker) get seeded noise when observed (`scene`,
-recordings): ~1 mm and ~0.5° RMS. Same cell, arm, seed and calls → the same poses and files.
+The camera-estimated frames (each object's frame, each articulation's marker) get seeded noise when
+observed (`scene`, recordings): ~1 mm and ~0.5° RMS. Same cell, arm, seed and calls → the same
+poses and files.
 """
 
 from __future__ import annotations
@@ -23,10 +25,19 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from symbolctl.errors import ReplayError
+from symbolctl.errors import ConfigError, ReplayError
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
-from symbolctl.sim.cell import Cell, CellModel, build_model, load_cell, rest_height
+from symbolctl.sim.cell import (
+    Articulation,
+    Cell,
+    CellModel,
+    MovableObject,
+    Placement,
+    build_model,
+    load_cell,
+    rest_height,
+)
 from symbolctl.sim.ik import ArmIk, IkResult
 from symbolctl.sim.record import TfRecorder, Transform
 from symbolctl.sim.render import Snapshotter
@@ -35,19 +46,16 @@ TICK_NS = 10_000_000     # the simulated clock's step (100 Hz)
 JOINT_SPEED = 1.0        # rad/s (or m/s) of the fastest joint on a path between waypoints
 MIN_MOVE_S = 0.3         # s: the shortest move between two waypoints
 GRIPPER_S = 0.3          # s: closing or opening the fingers
-GRASP_RADIUS = 0.02      # m: closing the gripper this close to the workpiece centre (or handle) grasps it
-JAWS_CAPTURE = 0.02      # m: a workpiece released this close to the jaws, in the loadable pose, is clamped
-LOADABLE_TOLERANCE = np.deg2rad(20.0)  # rad: how far from the loadable pose the jaws still accept it
+GRASP_RADIUS = 0.02      # m: closing the gripper this close to an object's centre (or a handle) grasps it
 POSITION_NOISE = 1e-3    # m, RMS of the camera's position error
 ANGLE_NOISE = np.deg2rad(0.5)  # rad, RMS of the camera's orientation error
-
-ENTITY_FRAMES = ("world", "tcp", "workpiece", "door_marker", "jaws")
+SUPPORT_TOLERANCE = 1e-3  # m: a support this little above an object's lowest point is still beneath it
 
 Waypoint = Mapping[str, Any]  # {"pose": (position, quaternion x y z w), "gripper": "open"|"close"|None, "label"?}
 
 
 class Simulator:
-    """The machine-tending cell around a kinematic arm. Build it with `Simulator.from_cell`."""
+    """A cell around a kinematic arm. Build it with `Simulator.from_cell`."""
 
     def __init__(self, cell: Cell, cm: CellModel, seed: int = 0, noise: bool = True) -> None:
         self.cell = cell
@@ -69,14 +77,17 @@ class Simulator:
         self._fixed = [bool(self.model.body_jntnum[b] == 0) for b in cm.chain]
         if self._names[0] == "world":
             raise ReplayError("the robot's root body must not be called 'world'")
-        self.block = Pose.identity()
-        self.door = 0.0  # 0 closed … 1 open, along the rail
-        self.held: str | None = None
-        self._grip: Pose | None = None   # the held workpiece in the TCP frame
-        self._grip_door = (0.0, 0.0)     # (door at grasp, TCP along the rail at grasp)
+        self._static = cell.static_frames()
+        self.boxes: dict[str, Pose] = {}     # each object's box axes in the world
+        self.joints: dict[str, float] = {}   # each articulation's fraction of its range, 0 … 1
+        self.held: str | None = None         # the object or articulation in the gripper
+        self._grip: Pose | None = None       # the held object in the TCP frame
+        self._grip_joint = (0.0, 0.0)        # (fraction at the grasp, the TCP along the joint at the grasp)
         self._snapshotter: Snapshotter | None = None
-        self.set_door(False)
-        self.set_workpiece_pose(next(p.name for p in cell.stable_poses if p.loadable))
+        for art in cell.articulations:
+            self.set_articulation(art.name, art.start)
+        for obj in cell.objects:
+            self.place(obj.name, obj.start)
         result = self.ik.solve(*cell.scan_pose, self.q)
         if not result.reached:
             raise ReplayError(f"the scan pose is unreachable for this arm: {_residual(result)}")
@@ -86,64 +97,80 @@ class Simulator:
     @classmethod
     def from_cell(cls, cell_yaml: str | os.PathLike[str], robot: str | os.PathLike[str] | None = None,
                   tcp_site: str | None = None, seed: int = 0, noise: bool = True) -> Simulator:
-        """The cell of `cell_yaml` around the arm `robot` (an MJCF; default the A0509-like arm).
+        """The cell of `cell_yaml` around the arm `robot` (an MJCF; default the cell's arm).
 
-        The arm starts at the scan pose, the door closed, the workpiece on the stand in the
-        loadable pose, the clock at 0.
+        The arm starts at the scan pose, every object and articulation where the cell starts it,
+        the clock at 0.
 
         Args:
-            cell_yaml: the cell geometry (`symbolctl.sim.cell.default_cell_path()`: the machine-tending cell).
-            robot: an MJCF arm with its root at the world origin; None for the built-in one.
-            tcp_site: the name of the arm's TCP site (default "tcp").
+            cell_yaml: the cell (`symbolctl.sim.cell.default_cell_path()`: the machine-tending cell).
+            robot: an MJCF arm with its root at the world origin; None for the cell's arm.
+            tcp_site: the name of the arm's TCP site (default: the cell's, or "tcp" with `robot`).
             seed: the seed of the camera noise and of the IK restarts.
             noise: add the camera noise to the estimated frames.
         """
         cell = load_cell(cell_yaml)
         return cls(cell, build_model(cell, robot, tcp_site), seed=seed, noise=noise)
 
-    # --- state set from outside (scene set-up, perturbations) ---------------------------------
+    # --- state set from outside (scene set-up, perturbations, scripts) ---------------------------
 
-    def set_workpiece_pose(self, name: str) -> None:
-        """Put the workpiece on the stand, centred, in the stable pose `name` ("Pose 3")."""
-        pose = self.cell.stable_pose(name)
-        height = rest_height(self.cm.block_vertices, pose.quaternion)
-        centre = self.cell.stand_position.copy()
-        centre[2] = self.cell.stand_top + height
-        if self.held == "workpiece":
-            self.held, self._grip = None, None
-        self.block = Pose(centre, pose.quaternion.copy())
+    def place(self, name: str, placement: Placement) -> None:
+        """Put object `name` in a stable pose: centred on a support's top face (`placement.support`),
+        held by a capture frame, or at another frame's x, y on the support beneath it (`placement.at`).
+
+        Raises:
+            ConfigError: no such object, stable pose, support or frame.
+        """
+        obj = self.cell.object(name)
+        stable = obj.stable_pose(placement.pose)
+        height = rest_height(obj.vertices, stable.quaternion)
+        if placement.support is not None:
+            box = self.cell.support(placement.support)
+            centre = box.pose.position.copy()
+            centre[2] = box.top + height
+            pose = Pose(centre, stable.quaternion.copy())
+        else:
+            frame = self.cell.frame(placement.at or "")
+            if frame.capture is not None:
+                pose = Pose(frame.pose.position.copy(), so3.multiply(frame.pose.orientation, stable.quaternion))
+            else:
+                # the frame marks the surface: the box rests on the support at (or just below) it
+                pose = self._on_support(frame.pose.position + [0.0, 0.0, height], stable.quaternion, height,
+                                        tolerance=0.01)
+        self._let_go(name)
+        self.boxes[name] = pose
         self._update()
 
-    def set_workpiece_in_jaws(self) -> None:
-        """Put the workpiece between the jaws, in the loadable pose (a loaded machine)."""
-        loadable = next(p for p in self.cell.stable_poses if p.loadable)
-        if self.held == "workpiece":
-            self.held, self._grip = None, None
-        self.block = Pose(self.cell.jaws[0].copy(), so3.multiply(self.cell.jaws[1], loadable.quaternion))
+    def set_articulation(self, name: str, state: str | float) -> None:
+        """Put an articulation at a named state ("open") or a joint value (m, or degrees for a hinge),
+        releasing its handle if held."""
+        fraction = self.cell.articulation(name).fraction(state)
+        self._let_go(name)
+        self.joints[name] = fraction
         self._update()
 
     def arrange(self, frames: Mapping[str, Pose]) -> None:
-        """Put the movable parts where `frames` (world poses, by the frame names this cell publishes) had
-        them: the door open or closed by its marker, the workpiece in the jaws or in its nearest
-        stable pose on the stand."""
-        cell = self.cell
-        if "door_marker" in frames:
-            p = frames["door_marker"].position
-            self.set_door(bool(np.linalg.norm(p - cell.door_open) < np.linalg.norm(p - cell.door_closed)))
-        if "workpiece" in frames:
-            p, q = frames["workpiece"]
-            if np.linalg.norm(p - cell.jaws[0]) < 0.05:
-                self.set_workpiece_in_jaws()
-                return
-            nearest, _ = cell.nearest_stable_pose(so3.multiply(q, so3.conjugate(cell.workpiece_frame)))
-            self.set_workpiece_pose(nearest.name)
-
-    def set_door(self, open: bool) -> None:
-        """Put the door fully open or closed (releasing its handle if held)."""
-        if self.held == "door":
-            self.held = None
-        self.door = 1.0 if open else 0.0
-        self._update()
+        """Put the movable parts where `frames` (world poses, by the frame names this cell publishes)
+        have them: each articulation at the named state nearest its marker; each object held by a
+        capture frame within whose radius it is, else in its nearest stable pose on the support beneath."""
+        for art in self.cell.articulations:
+            if art.marker in frames:
+                seen = Pose.of(*frames[art.marker])
+                self.set_articulation(art.name, min(art.states, key=lambda state, a=art: _off(a, state, seen)))
+        for obj in self.cell.objects:
+            if obj.name not in frames:
+                continue
+            p, q = Pose.of(*frames[obj.name]) @ obj.frame.inverse()
+            placement = self._captured_by(obj, p, q)
+            if placement is None:
+                stable, _ = obj.nearest_stable_pose(q)
+                pose = self._on_support(p, stable.quaternion, rest_height(obj.vertices, stable.quaternion),
+                                        tolerance=0.01)
+                self._let_go(obj.name)
+                self.boxes[obj.name] = pose
+                self._update()
+            else:
+                self.place(obj.name, placement)
 
     # --- motion ---------------------------------------------------------------------------------
 
@@ -151,12 +178,28 @@ class Simulator:
         """Move the TCP to the cell's scan pose (no waypoint event)."""
         self._move_to(self.cell.scan_pose, "scan pose")
 
+    def at_scan_pose(self) -> bool:
+        """Whether the TCP is at the scan pose (within the IK's tolerance)."""
+        p, q = self._tcp()
+        scan = self.cell.scan_pose
+        return bool(np.linalg.norm(p - scan.position) <= 1e-3
+                    and so3.angle(so3.multiply(so3.conjugate(scan.orientation), q))[0] <= np.deg2rad(0.5))
+
+    def move_through(self, pose: Pose, label: str) -> None:
+        """Move the TCP to a world pose and record a "waypoint" event on arrival.
+
+        Raises:
+            ReplayError: the pose is unreachable (`label` and the residual); the arm stays where it was.
+        """
+        self._move_to(pose, label)
+        self.event("waypoint")
+
     def execute_waypoints(self, waypoints: Sequence[Waypoint]) -> None:
         """Move the TCP through world-frame waypoints, applying each one's gripper action on arrival.
 
         A "waypoint" event is recorded on arrival at each, then "grasp" / "release" for a
-        gripper action. Closing near the workpiece grasps it, near the door handle grasps the
-        handle; opening releases what is held.
+        gripper action. Closing near an object grasps it, near a handle grasps the handle;
+        opening releases what is held.
 
         Raises:
             ReplayError: a waypoint is unreachable (names it and the residual); the arm stays at
@@ -167,8 +210,7 @@ class Simulator:
             pose = wp.get("pose")
             if pose is None or len(pose) != 2:
                 raise ReplayError(f"{label}: no pose (expected (position, quaternion x y z w))")
-            self._move_to(Pose.of(*pose), label)
-            self.event("waypoint")
+            self.move_through(Pose.of(*pose), label)
             action = wp.get("gripper")
             if action is not None:
                 self.gripper(action)
@@ -182,8 +224,8 @@ class Simulator:
             self.event("grasp")
         elif action == "open":
             self.event("release")
-            if self.held == "workpiece":
-                self._settle()
+            if self.held in self.boxes:
+                self._settle(self.held)
             self.held, self._grip = None, None
             self._move_fingers(self._finger_range[:, 1])
         else:
@@ -204,45 +246,81 @@ class Simulator:
 
     def frame_poses(self, noise: bool = False) -> dict[str, Pose]:
         """World poses of every frame: world, the arm's bodies (base_link, link1 … link6, tool0 for
-        the built-in arm), tcp, workpiece, door_marker and jaws; `noise` perturbs the camera ones."""
+        the built-in arm), tcp, the camera frames (objects, markers), then the cell's static frames;
+        `noise` perturbs the camera ones."""
         out: dict[str, Pose] = {"world": Pose.identity()}
         for name, body in zip(self._names, self.cm.chain):
             out[name] = Pose(self.data.xpos[body].copy(), so3.from_wxyz(self.data.xquat[body]))
         out["tcp"] = self._tcp()
         for name, pose in self._camera_truth().items():
             out[name] = self._noisy(pose) if noise and self.noise else pose
-        out["jaws"] = Pose(self.cell.jaws[0].copy(), self.cell.jaws[1].copy())
+        for name, pose in self._static.items():
+            out[name] = Pose(pose.position.copy(), pose.orientation.copy())
         return out
 
     def scene(self) -> dict[str, Pose]:
-        """What the robot perceives now: the TCP pose and the camera estimates of the entity frames."""
+        """What the robot perceives now: the TCP pose, the camera estimates and the static frames."""
         frames = self.frame_poses(noise=True)
-        return {name: frames[name] for name in ENTITY_FRAMES}
+        return {name: frames[name] for name in ("world", "tcp", *self._camera_truth(), *self._static)}
 
-    def workpiece_pose(self) -> Pose:
-        """The true pose of the camera's workpiece frame (no noise)."""
-        return self._camera_truth()["workpiece"]
+    def object_pose(self, name: str) -> Pose:
+        """The true pose of object `name`'s published frame (no noise)."""
+        return self._camera_truth()[self.cell.object(name).name]
 
-    def resting_pose(self) -> str | None:
-        """The stable pose the workpiece rests in on the stand, or None (held, in the jaws, elsewhere)."""
-        if self.held is not None or self.in_jaws():
+    def frame_pose(self, name: str) -> Pose:
+        """The true world pose of any frame the simulator knows (no noise): published frames, the
+        fixtures' frames, and `<articulation>.handle` (the handle, in the part's orientation)."""
+        truth = self._camera_truth()
+        if name in truth:
+            return truth[name]
+        if name in self._static:
+            return self._static[name]
+        if name == "tcp":
+            return self._tcp()
+        if name == "world":
+            return Pose.identity()
+        for f in self.cell.fixtures:
+            if f.name == name:
+                return f.pose
+        for art in self.cell.articulations:
+            if name == f"{art.name}.handle":
+                return self.handle_pose(art.name)
+        raise ConfigError(f"the cell has no frame {name!r}")
+
+    def resting(self, name: str) -> tuple[str, str] | None:
+        """(stable pose, where) for an object at rest: where is the capture frame holding it or the
+        support it rests on; None while it is held or anywhere else."""
+        if self.held == name:
             return None
-        p, q = self.block
-        for pose in self.cell.stable_poses:
-            if so3.angle(so3.multiply(so3.conjugate(pose.quaternion), q))[0] < 1e-6:
-                on_stand = abs(p[2] - self.cell.stand_top - rest_height(self.cm.block_vertices, q)) < 1e-9
-                return pose.name if on_stand else None
+        obj = self.cell.object(name)
+        p, q = self.boxes[name]
+        for frame in self.cell.frames:
+            if frame.capture is not None and np.linalg.norm(p - frame.pose.position) < 1e-9:
+                local = so3.multiply(so3.conjugate(frame.pose.orientation), q)
+                stable, angle = obj.nearest_stable_pose(local)
+                return (stable.name, frame.name) if angle < 1e-6 else None
+        stable, angle = obj.nearest_stable_pose(q)
+        if angle >= 1e-6:
+            return None
+        height = rest_height(obj.vertices, q)
+        for box in self.cell.supports:
+            if box.covers(p) and abs(p[2] - box.top - height) < 1e-9:
+                return stable.name, box.name
         return None
 
-    def in_jaws(self) -> bool:
-        return self.held is None and bool(np.linalg.norm(self.block[0] - self.cell.jaws[0]) < 1e-9)
+    def articulation_state(self, name: str) -> str | None:
+        """The named state an articulation is at ("open"), or None between states."""
+        return self.cell.articulation(name).state_name(self.joints[name])
 
-    def door_position(self) -> np.ndarray:
-        """The door marker's true position."""
-        return self.cell.door_closed + self.door * (self.cell.door_open - self.cell.door_closed)
+    def marker_pose(self, name: str) -> Pose:
+        """Articulation `name`'s part frame (its marker), true pose."""
+        return self.cell.articulation(name).part_pose(self.joints[name])
 
-    def handle_position(self) -> np.ndarray:
-        return self.door_position() + self.cell.handle_offset
+    def handle_pose(self, name: str) -> Pose:
+        """Where the gripper takes articulation `name`: its handle, in the part's orientation."""
+        art = self.cell.articulation(name)
+        part = art.part_pose(self.joints[name])
+        return Pose(part.apply(art.handle.position), part.orientation)
 
     def render(self, path_png: str | os.PathLike[str], width: int = 640, height: int = 480) -> None:
         """Save a PNG snapshot of the cell.
@@ -266,12 +344,12 @@ class Simulator:
 
     def static_transforms(self) -> list[Transform]:
         """Parent → child transforms that never change: the arm's fixed bodies (world → base_link,
-        link6 → tool0), its body → tcp, and world → jaws."""
+        link6 → tool0), its body → tcp, and world → each static frame of the cell."""
         names, rel_p, rel_q = self._chain_relative()
         static = [(names[i], names[i + 1], rel_p[i], rel_q[i]) for i in range(len(rel_p)) if self._fixed[i]]
         site = self.cm.tcp_site
         static.append((names[-1], "tcp", self.model.site_pos[site].copy(), so3.from_wxyz(self.model.site_quat[site])))
-        static.append(("world", "jaws", self.cell.jaws[0], self.cell.jaws[1]))
+        static += [("world", name, pose.position, pose.orientation) for name, pose in self._static.items()]
         return static
 
     def arm_transforms(self) -> list[Transform]:
@@ -280,7 +358,7 @@ class Simulator:
         return [(names[i], names[i + 1], rel_p[i], rel_q[i]) for i in range(len(rel_p)) if not self._fixed[i]]
 
     def camera_transforms(self, noise: bool = True) -> list[Transform]:
-        """World → workpiece and world → door_marker, as the camera estimates them."""
+        """World → each object and world → each articulation marker, as the camera estimates them."""
         truth = self._camera_truth()
         return [("world", name, *(self._noisy(pose) if noise and self.noise else pose)) for name, pose in truth.items()]
 
@@ -302,9 +380,10 @@ class Simulator:
     # --- internals ------------------------------------------------------------------------------
 
     def _camera_truth(self) -> dict[str, Pose]:
-        p, q = self.block
-        return {"workpiece": Pose(p.copy(), so3.multiply(q, self.cell.workpiece_frame)),
-                "door_marker": Pose(self.door_position(), np.array([0.0, 0.0, 0.0, 1.0]))}
+        out = {obj.name: self.boxes[obj.name] @ obj.frame for obj in self.cell.objects}
+        for art in self.cell.articulations:
+            out[art.marker] = art.part_pose(self.joints[art.name])
+        return out
 
     def _noisy(self, pose: Pose) -> Pose:
         p, q = pose
@@ -317,6 +396,30 @@ class Simulator:
         wxyz = np.zeros(4)
         mujoco.mju_mat2Quat(wxyz, self.data.site_xmat[site])
         return Pose(self.data.site_xpos[site].copy(), so3.from_wxyz(wxyz))
+
+    def _let_go(self, name: str) -> None:
+        if self.held == name:
+            self.held, self._grip = None, None
+
+    def _captured_by(self, obj: MovableObject, p: np.ndarray, q: np.ndarray) -> Placement | None:
+        """The capture frame that holds `obj` released at (p, q), as a placement, or None."""
+        for frame in self.cell.frames:
+            accepts = frame.capture.accepts.get(obj.name, ()) if frame.capture is not None else ()
+            if not accepts or np.linalg.norm(p - frame.pose.position) > frame.capture.radius:
+                continue
+            local = so3.multiply(so3.conjugate(frame.pose.orientation), q)
+            stable, angle = obj.nearest_stable_pose(local)
+            if stable.name in accepts and angle <= frame.capture.tolerance:
+                return Placement(stable.name, at=frame.name)
+        return None
+
+    def _on_support(self, p: np.ndarray, quaternion: np.ndarray, height: float, tolerance: float) -> Pose:
+        """The box at x, y of `p`, resting on the highest support beneath its lowest point (or left
+        where it is when there is none)."""
+        bottom = p[2] - height
+        tops = [box.top for box in self.cell.supports if box.covers(p) and bottom >= box.top - tolerance]
+        floor = max(tops) if tops else bottom
+        return Pose(np.array([p[0], p[1], floor + height]), quaternion.copy())
 
     def _move_to(self, pose: Pose, label: str) -> None:
         result = self.ik.solve(pose[0], pose[1], self.q, extra_seeds=(self.cm.home[self._qadr],))
@@ -341,43 +444,42 @@ class Simulator:
     def _closed_fingers(self) -> np.ndarray:
         """Fingers closed onto what is held (its half-width along the tool's y axis), else shut."""
         lo, hi = self._finger_range[:, 0], self._finger_range[:, 1]
-        if self.held == "workpiece":
+        if self.held in self.boxes:
             p_tcp, q_tcp = self._tcp()
             y = so3.rotate(q_tcp, np.array([0.0, 1.0, 0.0]))
-            p, q = self.block
-            pts = so3.rotate(q[None], self.cm.block_vertices) + p - p_tcp
+            p, q = self.boxes[self.held]
+            pts = so3.rotate(q[None], self.cell.object(self.held).vertices) + p - p_tcp
             return np.clip(np.max(np.abs(pts @ y)), lo, hi)
-        if self.held == "door":
-            return np.clip(0.008, lo, hi)
+        if self.held in self.joints:
+            return np.clip(self.cell.articulation(self.held).handle.radius, lo, hi)
         return lo.copy()
 
     def _try_grasp(self) -> None:
+        """Grasp the nearest object centre or handle within `GRASP_RADIUS` of the TCP, if any."""
         tcp = self._tcp()
-        if np.linalg.norm(self.block.position - tcp.position) <= GRASP_RADIUS:
-            self.held = "workpiece"
-            self._grip = self.block.relative_to(tcp)
-        elif np.linalg.norm(self.handle_position() - tcp.position) <= GRASP_RADIUS:
-            self.held = "door"
-            self._grip_door = (self.door, self._along_rail(tcp.position))
-
-    def _along_rail(self, p: np.ndarray) -> float:
-        rail = self.cell.door_open - self.cell.door_closed
-        return float((p - self.cell.door_closed) @ rail / (rail @ rail))
-
-    def _settle(self) -> None:
-        p, q = self.block
-        nearest, angle = self.cell.nearest_stable_pose(q)
-        jaws_p, jaws_q = self.cell.jaws
-        if (nearest.loadable and angle <= LOADABLE_TOLERANCE
-                and np.linalg.norm(p - jaws_p) <= JAWS_CAPTURE):
-            self.block = Pose(jaws_p.copy(), so3.multiply(jaws_q, nearest.quaternion))
+        near = [(float(np.linalg.norm(pose.position - tcp.position)), name) for name, pose in self.boxes.items()]
+        near += [(float(np.linalg.norm(self.handle_pose(name).position - tcp.position)), name) for name in self.joints]
+        distance, name = min(near, default=(np.inf, ""))
+        if distance > GRASP_RADIUS:
             return
-        height = rest_height(self.cm.block_vertices, nearest.quaternion)
-        half = self.cell.stand_size[:2] / 2
-        over_stand = (np.all(np.abs(p[:2] - self.cell.stand_position[:2]) <= half)
-                      and p[2] - height >= self.cell.stand_top - 1e-3)
-        floor = self.cell.stand_top if over_stand else 0.0
-        self.block = Pose(np.array([p[0], p[1], floor + height]), nearest.quaternion.copy())
+        self.held = name
+        if name in self.boxes:
+            self._grip = self.boxes[name].relative_to(tcp)
+        else:
+            self._grip_joint = (self.joints[name], self.cell.articulation(name).along(tcp.position))
+
+    def _settle(self, name: str) -> None:
+        obj = self.cell.object(name)
+        p, q = self.boxes[name]
+        placement = self._captured_by(obj, p, q)
+        if placement is not None:
+            frame = self.cell.frame(placement.at or "")
+            stable = obj.stable_pose(placement.pose)
+            self.boxes[name] = Pose(frame.pose.position.copy(), so3.multiply(frame.pose.orientation, stable.quaternion))
+            return
+        nearest, _ = obj.nearest_stable_pose(q)
+        self.boxes[name] = self._on_support(p, nearest.quaternion, rest_height(obj.vertices, nearest.quaternion),
+                                            tolerance=SUPPORT_TOLERANCE)
 
     def _update(self) -> None:
         """Apply the state to MuJoCo's data, then move what the gripper holds with it."""
@@ -386,14 +488,19 @@ class Simulator:
         if len(self._finger_qadr):
             d.qpos[self._finger_qadr] = self.fingers
         mujoco.mj_kinematics(self.model, d)
-        if self.held == "workpiece" and self._grip is not None:
-            self.block = self._tcp() @ self._grip
-        elif self.held == "door":
-            door0, along0 = self._grip_door
-            self.door = float(np.clip(door0 + self._along_rail(self._tcp()[0]) - along0, 0.0, 1.0))
-        d.mocap_pos[self.cm.workpiece_mocap] = self.block[0]
-        d.mocap_quat[self.cm.workpiece_mocap] = so3.to_wxyz(self.block.orientation)
-        d.mocap_pos[self.cm.door_mocap] = self.door_position()
+        if self.held in self.boxes and self._grip is not None:
+            self.boxes[self.held] = self._tcp() @ self._grip
+        elif self.held in self.joints:
+            s0, along0 = self._grip_joint
+            art = self.cell.articulation(self.held)
+            self.joints[self.held] = float(np.clip(s0 + art.along(self._tcp()[0]) - along0, 0.0, 1.0))
+        for name, pose in self.boxes.items():
+            d.mocap_pos[self.cm.mocap[name]] = pose.position
+            d.mocap_quat[self.cm.mocap[name]] = so3.to_wxyz(pose.orientation)
+        for name, s in self.joints.items():
+            part = self.cell.articulation(name).part_pose(s)
+            d.mocap_pos[self.cm.mocap[name]] = part.position
+            d.mocap_quat[self.cm.mocap[name]] = so3.to_wxyz(part.orientation)
         mujoco.mj_kinematics(self.model, d)
 
     def _tick(self) -> None:
@@ -405,6 +512,13 @@ class Simulator:
         if self.recorder is not None:
             self.recorder.sample(self.t_ns, self.static_transforms, self.arm_transforms, self.camera_transforms,
                                  force=force)
+
+
+def _off(art: Articulation, state: str, seen: Pose) -> float:
+    """How far an observed marker is from where articulation `art` puts it at `state` (m, + 0.1 m per rad)."""
+    want = art.part_pose(art.fraction(state))
+    turn = so3.angle(so3.multiply(so3.conjugate(want.orientation), seen.orientation))[0]
+    return float(np.linalg.norm(seen.position - want.position) + 0.1 * turn)
 
 
 def _residual(result: IkResult, model: mujoco.MjModel | None = None, joints: tuple[int, ...] = ()) -> str:

@@ -1,0 +1,25 @@
+# The machine-tending demonstration of reorient_p8_p2: grasp the workpiece in Pose 8, lift, turn it in the air, put it down in Pose 2, retreat.
+# Waypoints in the world frame, to the last bit as the taught ones (record with `symbolctl sim record`).
+version: 1
+seed: 1647516049   # the camera noise seed: demos/machine_tending/skill_lists.py skill_seed
+arrange:
+  workpiece: {pose: Pose 8, support: stand}
+  door: closed
+segments:
+  - skill: reorient_p8_p2
+    steps:
+      - move: {label: approach, position: [0.4, -0.3306146745892072, 0.1337093524741263],
+                orientation: [0.6935199226610738, -0.6935199226610738, -0.13794968964147153, -0.13794968964147153]}
+      - move: {label: grasp, position: [0.4, -0.3, 0.05979898987322334],
+                orientation: [0.6935199226610738, -0.6935199226610738, -0.13794968964147153, -0.13794968964147153]}
+      - grasp
+      - move: {label: lift, position: [0.4, -0.3, 0.17979898987322335],
+                orientation: [0.6935199226610738, -0.6935199226610738, -0.13794968964147153, -0.13794968964147153]}
+      - move: {label: turn, position: [0.4, -0.3, 0.18],
+                orientation: [0.6935199226610738, -0.6935199226610738, 0.13794968964147147, 0.13794968964147147]}
+      - move: {label: place, position: [0.4, -0.3, 0.060000000000000005],
+                orientation: [0.6935199226610738, -0.6935199226610738, 0.13794968964147147, 0.13794968964147147]}
+      - release
+      - move: {label: retreat, position: [0.4, -0.2693853254107928, 0.13391036260090297],
+                orientation: [0.6935199226610738, -0.6935199226610738, 0.13794968964147147, 0.13794968964147147]}
+      - scan_pose

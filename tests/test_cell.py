@@ -1,0 +1,232 @@
+"""The cell description (cell.yaml version 2): reading and checking it, shapes, supports, captures, articulations."""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from symbolctl.errors import ConfigError
+from symbolctl.geometry import so3
+from symbolctl.geometry.pose import Pose
+from symbolctl.sim import Simulator  # before any other mujoco import: it sets MUJOCO_GL
+from symbolctl.sim.cell import (
+    Placement,
+    block_vertices,
+    build_model,
+    default_cell_path,
+    load_cell,
+    rest_height,
+    stable_poses_of,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+KITTING = ROOT / "demos/kitting/cell.yaml"
+DOWN = np.array([1.0, 0.0, 0.0, 0.0])
+
+
+def test_the_machine_tending_cell_in_version_2() -> None:
+    cell = load_cell(default_cell_path())
+    assert cell.name == "machine_tending" and cell.robot is None and cell.tcp_site == "tcp"
+    assert [f.name for f in cell.fixtures] == ["table", "stand", "machine", "vice"]
+    assert [o.name for o in cell.objects] == ["workpiece"] and [a.name for a in cell.articulations] == ["door"]
+    assert list(cell.static_frames()) == ["jaws"]
+    jaws = cell.frame("jaws")
+    assert np.array_equal(jaws.pose.position, [0.5, 0.5, 0.2]) and jaws.capture.accepts == {"workpiece": ("Pose 0",)}
+    # The housing is solid boxes with the opening the closed door covers: no box of the front wall
+    # reaches into the opening (y 0.15 … 0.55, z 0.15 … 0.55 at x 0.361 … 0.367).
+    opening = np.array([0.364, 0.35, 0.35])
+    assert not any(np.all(np.abs(opening - b.pose.position) < b.size / 2) for b in cell.fixture("machine").boxes)
+    door = cell.articulation("door")
+    assert np.array_equal(door.lower.position, [0.35, 0.35, 0.35]) and np.array_equal(door.upper.position,
+                                                                                        [0.35, 0.75, 0.35])
+
+
+def test_every_geom_is_a_real_geom_that_does_not_collide_yet() -> None:
+    cell = load_cell(KITTING)
+    model = build_model(cell).model
+    names = {model.geom(i).name for i in range(model.ngeom)}
+    assert {"table", "tray_a_plate", "tray_b_plate", "wp1_shape", "wp2_shape"} <= names
+    assert not model.geom_contype.any() and not model.geom_conaffinity.any()
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "cell.yaml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("old, new, message", [
+    ("version: 2", "version: 1", r"version: unsupported cell version 1 \(expected 2\)"),
+    ("    publish: true\n", "    publish: yes please\n", r"fixtures\.tray_a\.publish: expected true or false"),
+    ("slot_a2: {fixture: tray_a,", "slot_a2: {fixture: tray_c,", r"frames\.slot_a2\.fixture: no fixture 'tray_c'"),
+    ("  slot_b2: {fixture", "  slot_b2: {colour: red, fixture", r"frames\.slot_b2\.colour: unknown key"),
+    ("name: tray_b_plate", "name: tray_a_plate", r"fixtures\.tray_b\.boxes\[0\]\.name: the name 'tray_a_plate' is "
+     "used twice"),
+    ("  wp2:\n", "  slot_a1:\n", r"objects\.slot_a1: the name 'slot_a1' is used twice"),
+    ("start: {pose: flat, at: slot_a2}", "start: {pose: upright, at: slot_a2}", r"objects\.wp2\.start\.pose: wp2: "
+     "no stable pose 'upright'"),
+    ("start: {pose: flat, at: slot_a2}", "start: {pose: flat, at: slot_c9}", r"objects\.wp2\.start\.at: no frame "
+     "'slot_c9'"),
+    ("start: {pose: flat, at: slot_a2}", "start: {pose: flat, support: shelf}", r"objects\.wp2\.start\.support: no "
+     "support 'shelf'"),
+    ("box: [0.04, 0.04, 0.03]\n    stable_poses: [{name: flat, rotvec_deg: [0, 0, 0]}]\n    start: {pose: flat, "
+     "at: slot_a2}", "box: [0.04, -0.04, 0.03]\n    start: {pose: flat, at: slot_a2}",
+     r"objects\.wp2\.box: expected finite positive numbers"),
+    ("size: [0.24, 0.14, 0.02], rgba: [0.3", "min: [0, 0, 0], max: [0.1, 0.1, 0], rgba: [0.3",
+     r"fixtures\.tray_b\.boxes\[0\]\.max: expected max > min"),
+    ("orientation: [1.0, 0.0, 0.0, 0.0]", "orientation: [1.0, 0.0, 0.0, 0.5]", r"arm\.scan_pose\.orientation: "
+     "quaternion .x y z w. has norm 1.1180"),
+])
+def test_bad_cells_are_one_line_errors_naming_the_line(tmp_path: Path, old: str, new: str, message: str) -> None:
+    text = KITTING.read_text()
+    assert old in text
+    path = _write(tmp_path, text.replace(old, new, 1))
+    with pytest.raises(ConfigError, match=re.escape(f"{path}:") + r"\d+: " + message) as info:
+        load_cell(path)
+    line = int(str(info.value).split(":")[1])
+    changed = text.replace(old, new, 1).splitlines()
+    assert any(part in changed[line - 1] for part in re.split(r"[\s\n{}\[\],:]+", new) if len(part) > 2), \
+        (line, changed[line - 1])
+
+
+ARTICULATED = """\
+version: 2
+arm: {scan_pose: {position: [0.40, -0.30, 0.45], orientation: [1, 0, 0, 0]}}
+fixtures:
+  table: {boxes: [{name: table, min: [-1, -1, -0.04], max: [1, 1, 0]}]}
+  cabinet: {position: [0.5, 0.3, 0.2], boxes: [{size: [0.3, 0.3, 0.4]}]}
+articulations:
+  lid:
+    joint: hinge
+    axis: [0, 0, 1]        # a door hinged at its left edge, swinging open about world z
+    pivot: [0.34, 0.15, 0.2]
+    limits: [0, 90]
+    position: [0.34, 0.30, 0.2]
+    states: {closed: 0, open: 90}
+    start: closed
+    marker: lid_marker
+    handle: {position: [-0.03, 0.1, 0.0]}
+    boxes: [{name: lid_panel, size: [0.01, 0.3, 0.3]}]
+"""
+
+
+def test_a_hinged_articulation_opens_along_its_arc(tmp_path: Path) -> None:
+    sim = Simulator.from_cell(_write(tmp_path, ARTICULATED))
+    lid = sim.cell.articulation("lid")
+    assert sim.articulation_state("lid") == "closed"
+    sim.set_articulation("lid", "open")
+    marker = sim.marker_pose("lid")
+    # 90° about z through the pivot: the marker 0.15 m from the pivot along +y turns to −x of it
+    assert np.allclose(marker.position, [0.34 - 0.15, 0.15, 0.2], atol=1e-9)
+    assert np.rad2deg(so3.angle(marker.orientation)[0]) == pytest.approx(90)
+    sim.set_articulation("lid", 30.0)
+    assert sim.joints["lid"] == pytest.approx(1 / 3) and sim.articulation_state("lid") is None
+    # grasp the handle and pull it along its arc: the lid follows, clamped at its limits
+    sim.set_articulation("lid", "closed")
+    tool = so3.from_matrix(np.array([[0, 0, 1], [0, 1, 0], [-1, 0, 0]], dtype=float).T)[0]  # tool z along +x
+    handle = sim.handle_pose("lid").position
+    sim.execute_waypoints([{"pose": (handle, tool), "gripper": "close"}])
+    assert sim.held == "lid"
+    pulled = lid.pivot + so3.rotate(so3.from_axis_angle(lid.axis, np.deg2rad(40)), handle - lid.pivot)
+    sim.execute_waypoints([{"pose": (pulled, tool), "gripper": "open"}])
+    assert sim.joints["lid"] == pytest.approx(40 / 90, abs=1e-3) and sim.held is None
+    with pytest.raises(ConfigError, match="lid: no state 'ajar'"):
+        sim.set_articulation("lid", "ajar")
+    with pytest.raises(ConfigError, match="outside the joint's limits"):
+        sim.set_articulation("lid", 120.0)
+
+
+def test_stable_poses_are_computed_from_the_convex_hull() -> None:
+    size = np.array([0.06, 0.04, 0.03])
+    vertices = block_vertices(size, (), None)
+    poses = stable_poses_of(vertices)
+    assert len(poses) == 6 and [p.name for p in poses] == [f"Pose {i}" for i in range(6)]
+    heights = [rest_height(vertices, p.quaternion) for p in poses]
+    assert heights == sorted(heights) and heights[0] == pytest.approx(0.015) and heights[-1] == pytest.approx(0.03)
+    for p in poses:  # each rests flat on a face: the lowest vertices form a face of 4
+        z = so3.rotate(p.quaternion[None], vertices)[:, 2]
+        assert np.sum(np.abs(z - z.min()) < 1e-9) == 4
+
+
+def test_a_cell_without_stable_poses_computes_them(tmp_path: Path) -> None:
+    text = KITTING.read_text().replace("    stable_poses: [{name: flat, rotvec_deg: [0, 0, 0]}]\n    start: {pose: "
+                                       "flat, at: slot_a2}", "    start: {pose: Pose 0, at: slot_a2}")
+    cell = load_cell(_write(tmp_path, text))
+    assert len(cell.object("wp2").stable_poses) == 6 and len(cell.object("wp1").stable_poses) == 1
+
+
+@pytest.fixture(scope="module")
+def kitting() -> Simulator:
+    return Simulator.from_cell(KITTING, seed=1)
+
+
+def test_the_kitting_cell_publishes_its_trays_and_slots(kitting: Simulator) -> None:
+    static = {child: p for parent, child, p, _ in kitting.static_transforms() if parent == "world"}
+    assert {"tray_a", "tray_b", "slot_a1", "slot_a2", "slot_b1", "slot_b2"} <= set(static)
+    assert np.linalg.norm(static["slot_a1"] - static["slot_a2"]) == pytest.approx(0.10)
+    assert set(kitting.scene()) == {"world", "tcp", "wp1", "wp2", "tray_a", "tray_b", "slot_a1", "slot_a2",
+                                    "slot_b1", "slot_b2"}
+    for wp, slot in (("wp1", "slot_a1"), ("wp2", "slot_a2")):
+        assert kitting.resting(wp) == ("flat", "tray_a_plate")
+        assert np.allclose(kitting.object_pose(wp).position, static[slot] + [0, 0, 0.015], atol=1e-12)
+
+
+def test_a_release_comes_to_rest_on_the_support_beneath(kitting: Simulator) -> None:
+    sim = Simulator(kitting.cell, kitting.cm)
+    wp = sim.boxes["wp1"].position.copy()
+    slot_b2 = sim.cell.frame("slot_b2").pose.position
+    turned = so3.multiply(so3.from_axis_angle(np.array([0.0, 0.0, 1.0]), 0.2), DOWN)
+    sim.execute_waypoints([{"pose": (wp, DOWN), "gripper": "close"},
+                           {"pose": (slot_b2 + [0.004, -0.003, 0.06], turned), "gripper": "open"}])
+    assert sim.resting("wp1") == ("flat", "tray_b_plate")  # the yaw snaps back to the stable pose
+    assert np.allclose(sim.boxes["wp1"].position, slot_b2 + [0.004, -0.003, 0.015], atol=1e-3)
+    # off the trays: the table
+    sim.execute_waypoints([{"pose": (sim.boxes["wp1"].position, DOWN), "gripper": "close"},
+                           {"pose": (np.array([0.3, 0.0, 0.1]), DOWN), "gripper": "open"}])
+    assert sim.resting("wp1") == ("flat", "table")
+
+
+def test_arrange_puts_objects_where_observed_frames_have_them(kitting: Simulator) -> None:
+    sim = Simulator(kitting.cell, kitting.cm)
+    slot = sim.cell.frame("slot_b2").pose
+    seen = Pose(slot.position + [0.0008, -0.0005, 0.0154], so3.from_axis_angle(np.array([1.0, 0, 0]), 0.01))
+    sim.arrange({"wp2": seen, "wp1": sim.object_pose("wp1")})
+    assert sim.resting("wp2") == ("flat", "tray_b_plate") and sim.resting("wp1") == ("flat", "tray_a_plate")
+    assert np.allclose(sim.boxes["wp2"].position[:2], seen.position[:2]) and sim.boxes["wp2"].position[2] == 0.035
+    sim.place("wp2", Placement("flat", at="slot_a2"))
+    assert np.allclose(sim.object_pose("wp2").position, sim.cell.frame("slot_a2").pose.position + [0, 0, 0.015])
+
+
+MACHINE_TENDING_NAMES = re.compile(r"workpiece|door_marker|\bdoor\b|jaws|\bstand\b|loadable|pose ?0", re.IGNORECASE)
+
+
+def _named(path: Path) -> list[str]:
+    """The identifiers and the string literals (not docstrings) of a module."""
+    tree = ast.parse(path.read_text())
+    docstrings = {id(node.body[0].value) for node in ast.walk(tree)
+                  if isinstance(node, (ast.Module, ast.FunctionDef, ast.ClassDef)) and node.body
+                  and isinstance(node.body[0], ast.Expr) and isinstance(node.body[0].value, ast.Constant)}
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name):
+            out.append(node.id)
+        elif isinstance(node, ast.Attribute):
+            out.append(node.attr)
+        elif isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+            out.append(node.name)
+        elif isinstance(node, ast.arg):
+            out.append(node.arg)
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) and id(node) not in docstrings:
+            out.append(node.value)
+    return out
+
+
+def test_the_simulator_and_replay_name_no_machine_tending_frame() -> None:
+    sources = sorted((ROOT / "symbolctl/sim").glob("*.py")) + [ROOT / "symbolctl/replay.py"]
+    offences = [f"{path.name}: {name!r}" for path in sources for name in _named(path)
+                if MACHINE_TENDING_NAMES.search(name)]
+    assert offences == []
