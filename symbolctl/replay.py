@@ -72,15 +72,14 @@ class Perturbation:
 
         if self.what in {o.name for o in cell.objects}:
             obj = cell.object(self.what)
-            pose, _, where = self.value.partition("@")
-            start = obj.start
-            if where:
-                names = {f.name for f in cell.frames}
-                start = Placement(pose, at=where) if where in names else Placement(pose, support=where)
-                if start.support is not None:
-                    cell.support(where)
-            obj.stable_pose(pose.strip())
-            return "object", Placement(pose.strip(), start.support, start.at)
+            pose, _, where = (part.strip() for part in self.value.partition("@"))
+            obj.stable_pose(pose)
+            if not where:
+                return "object", Placement(pose, obj.start.support, obj.start.at)
+            if where in {f.name for f in cell.frames}:
+                return "object", Placement(pose, at=where)
+            cell.support(where)
+            return "object", Placement(pose, support=where)
         if self.what not in {a.name for a in cell.articulations}:
             names = [o.name for o in cell.objects] + [a.name for a in cell.articulations]
             raise ConfigError(f"no object or articulation {self.what!r} in the cell (there are: {', '.join(names)})")

@@ -230,3 +230,20 @@ def test_the_simulator_and_replay_name_no_machine_tending_frame() -> None:
     offences = [f"{path.name}: {name!r}" for path in sources for name in _named(path)
                 if MACHINE_TENDING_NAMES.search(name)]
     assert offences == []
+
+
+def test_an_absent_object_is_neither_seen_nor_grasped(kitting: Simulator, tmp_path: Path) -> None:
+    from symbolctl.sim.script import load_script, run_script
+
+    sim = Simulator(kitting.cell, kitting.cm)
+    script = tmp_path / "without_wp2.yaml"
+    script.write_text("version: 1\ndwell_s: 0\narrange:\n  wp2: absent\nsegments:\n  - skill: look\n    steps:\n"
+                      "      - scan_pose\n")
+    run_script(load_script(script, sim.cell), sim)
+    assert "wp2" not in sim.scene() and "wp2" not in {c for _, c, *_ in sim.camera_transforms()}
+    assert sim.resting("wp2") is None
+    sim.execute_waypoints([{"pose": (sim.boxes["wp2"].position, DOWN), "gripper": "close"}])
+    assert sim.held is None
+    sim.gripper("open")
+    sim.place("wp2", Placement("flat", at="slot_b2"))
+    assert "wp2" in sim.scene() and sim.resting("wp2") == ("flat", "tray_b_plate")

@@ -188,8 +188,30 @@ def test_perturbations_name_the_cells_objects_and_articulations() -> None:
     assert Perturbation.parse("1:wp1=flat").resolve(kitting) == ("object", Placement("flat", at="slot_a1"))
     assert Perturbation.parse("2:door=open").resolve(tending) == ("articulation", "open")
     for spec, message in (("1:wp3=flat", "no object or articulation 'wp3' in the cell .there are: wp1, wp2"),
-                          ("1:wp1=upright", "wp1: no stable pose 'upright'"), ("1:wp1=flat@shelf", ".*no support 'shelf'")):
+                          ("1:wp1=upright", "wp1: no stable pose 'upright'"),
+                          ("1:wp1=flat@shelf", ".*no support 'shelf'")):
         with pytest.raises(ConfigError, match=re.escape(f"--perturb {spec}: ") + message):
             Perturbation.parse(spec).check(kitting)
     with pytest.raises(ConfigError, match="no state 'ajar'"):
         Perturbation.parse("1:door=ajar").check(tending)
+
+
+def test_a_move_relative_to_an_articulations_handle_at_a_state(tmp_path) -> None:
+    import numpy as np
+
+    from symbolctl.geometry import so3
+    from symbolctl.sim.cell import default_cell_path
+    from symbolctl.sim.script import load_script, target
+
+    script = tmp_path / "door.yaml"
+    script.write_text("version: 1\nsegments:\n  - skill: open_door\n    steps:\n"
+                      "      - move: {frame: door.handle, state: open, orientation: [0, 0, 0, 1], approach: 0.05}\n"
+                      "      - move: {frame: door_marker, position: [0, 0, 0.3], orientation: [1, 0, 0, 0]}\n"
+                      "      - scan_pose\n")
+    sim = Simulator.from_cell(default_cell_path())
+    first, second = (s.move for s in load_script(script, sim.cell).segments[0].steps[:2])
+    door = sim.cell.articulation("door")
+    goal = target(sim, first)
+    assert np.allclose(goal.position, door.upper.position + door.handle.position - [0, 0, 0.05])
+    assert np.allclose(target(sim, second).position, sim.marker_pose("door").position + [0, 0, 0.3])
+    assert so3.angle(so3.multiply(so3.conjugate(goal.orientation), door.upper.orientation))[0] < 1e-12

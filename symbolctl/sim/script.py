@@ -7,6 +7,7 @@ A script (version 1) is what a teacher does in kinesthetic teaching, written dow
     dwell_s: 0.3       # optional: seconds at the scan pose before the first start and after each stop
     arrange:           # optional: the initial arrangement (default: where the cell starts everything)
       wp1: {pose: flat, at: slot_a1}       # an object: a stable pose at a frame, or on a support
+      wp2: absent                           # or not in the cell at all (the camera does not see it)
       door: closed                          # an articulation: a named state or a joint value
     segments:
       - skill: move                         # `start move` … `stop`
@@ -82,7 +83,7 @@ class Script:
     doc: YamlDoc
     seed: int
     dwell_s: float
-    arrange: dict[str, Any]   # object → Placement, articulation → state
+    arrange: dict[str, Any]   # object → Placement (None: absent), articulation → state
     segments: tuple[Segment, ...]
 
     @property
@@ -117,12 +118,15 @@ def load_script(path: str | os.PathLike[str], cell: Cell) -> Script:
     arrange: dict[str, Any] = {}
     raw = data.get("arrange", {})
     if not isinstance(raw, dict):
-        raise doc.error(("arrange",), "expected a mapping: object: {pose, support | at}, articulation: state")
+        raise doc.error(("arrange",), "expected a mapping: object: {pose, support | at} or absent, "
+                        "articulation: state")
     objects = {o.name: o for o in cell.objects}
     joints = {a.name: a for a in cell.articulations}
     for name, value in raw.items():
         at = ("arrange", name)
-        if name in objects:
+        if name in objects and value == "absent":
+            arrange[name] = None
+        elif name in objects:
             where = placement(r, at, value, static, supports)
             _check(doc, at + ("pose",), objects[name].stable_pose, where.pose)
             arrange[name] = where
@@ -237,7 +241,9 @@ def run_script(script: Script, sim: Simulator) -> None:
     """
     doc = script.doc
     for name, value in script.arrange.items():
-        if name in {o.name for o in sim.cell.objects}:
+        if value is None:
+            sim.remove(name)
+        elif name in {o.name for o in sim.cell.objects}:
             sim.place(name, value)
         else:
             sim.set_articulation(name, value)

@@ -51,6 +51,8 @@ POSITION_NOISE = 1e-3    # m, RMS of the camera's position error
 ANGLE_NOISE = np.deg2rad(0.5)  # rad, RMS of the camera's orientation error
 SUPPORT_TOLERANCE = 1e-3  # m: a support this little above an object's lowest point is still beneath it
 
+_OUT_OF_SIGHT = np.array([0.0, 0.0, -10.0])  # where an absent object's body is drawn: under the floor
+
 Waypoint = Mapping[str, Any]  # {"pose": (position, quaternion x y z w), "gripper": "open"|"close"|None, "label"?}
 
 
@@ -80,6 +82,7 @@ class Simulator:
         self._static = cell.static_frames()
         self.boxes: dict[str, Pose] = {}     # each object's box axes in the world
         self.joints: dict[str, float] = {}   # each articulation's fraction of its range, 0 … 1
+        self.absent: set[str] = set()        # objects taken out of the cell (not seen, not graspable)
         self.held: str | None = None         # the object or articulation in the gripper
         self._grip: Pose | None = None       # the held object in the TCP frame
         self._grip_joint = (0.0, 0.0)        # (fraction at the grasp, the TCP along the joint at the grasp)
@@ -138,7 +141,16 @@ class Simulator:
                 pose = self._on_support(frame.pose.position + [0.0, 0.0, height], stable.quaternion, height,
                                         tolerance=0.01)
         self._let_go(name)
+        self.absent.discard(name)
         self.boxes[name] = pose
+        self._update()
+
+    def remove(self, name: str) -> None:
+        """Take object `name` out of the cell: the camera no longer sees it and the gripper cannot take
+        it, until it is placed again (a demonstration without it)."""
+        self.cell.object(name)
+        self._let_go(name)
+        self.absent.add(name)
         self._update()
 
     def set_articulation(self, name: str, state: str | float) -> None:
@@ -290,7 +302,7 @@ class Simulator:
     def resting(self, name: str) -> tuple[str, str] | None:
         """(stable pose, where) for an object at rest: where is the capture frame holding it or the
         support it rests on; None while it is held or anywhere else."""
-        if self.held == name:
+        if self.held == name or name in self.absent:
             return None
         obj = self.cell.object(name)
         p, q = self.boxes[name]
@@ -380,7 +392,7 @@ class Simulator:
     # --- internals ------------------------------------------------------------------------------
 
     def _camera_truth(self) -> dict[str, Pose]:
-        out = {obj.name: self.boxes[obj.name] @ obj.frame for obj in self.cell.objects}
+        out = {obj.name: self.boxes[obj.name] @ obj.frame for obj in self.cell.objects if obj.name not in self.absent}
         for art in self.cell.articulations:
             out[art.marker] = art.part_pose(self.joints[art.name])
         return out
@@ -457,7 +469,8 @@ class Simulator:
     def _try_grasp(self) -> None:
         """Grasp the nearest object centre or handle within `GRASP_RADIUS` of the TCP, if any."""
         tcp = self._tcp()
-        near = [(float(np.linalg.norm(pose.position - tcp.position)), name) for name, pose in self.boxes.items()]
+        near = [(float(np.linalg.norm(pose.position - tcp.position)), name) for name, pose in self.boxes.items()
+                if name not in self.absent]
         near += [(float(np.linalg.norm(self.handle_pose(name).position - tcp.position)), name) for name in self.joints]
         distance, name = min(near, default=(np.inf, ""))
         if distance > GRASP_RADIUS:
@@ -495,7 +508,7 @@ class Simulator:
             art = self.cell.articulation(self.held)
             self.joints[self.held] = float(np.clip(s0 + art.along(self._tcp()[0]) - along0, 0.0, 1.0))
         for name, pose in self.boxes.items():
-            d.mocap_pos[self.cm.mocap[name]] = pose.position
+            d.mocap_pos[self.cm.mocap[name]] = pose.position if name not in self.absent else _OUT_OF_SIGHT
             d.mocap_quat[self.cm.mocap[name]] = so3.to_wxyz(pose.orientation)
         for name, s in self.joints.items():
             part = self.cell.articulation(name).part_pose(s)
