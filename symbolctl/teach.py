@@ -50,7 +50,8 @@ def example_labels(config: Config, examples_path: Path | None, relation: Relatio
 
 
 def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library: Path | None = None,
-          out: Path | None = None, task: str | None = None, segmenter: str = "events", rest_s: float = 2.0,
+          out: Path | None = None, task: str | None = None, segmenter: str | None = None,
+          rest_s: float | None = None, scan_pose: Sequence[float] | None = None, name: str | None = None,
           replace_name: str | None = None, problem_scene: Path | None = None, goal: Path | None = None,
           graph: Path | None = None, graph_relation: str | None = None,
           examples: Path | None = None) -> TeachResult:
@@ -59,6 +60,9 @@ def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library:
     Args:
         out: where to write (default: the `library` directory, or `domains/<task>`).
         task: the PDDL domain name of a new library (default: the config's name).
+        segmenter, rest_s, scan_pose: how to cut the traces (`learning.segment`; default: by their
+            start/stop events, or by the TCP's motion in a trace without them).
+        name: the skill name of demonstrations that have none (default: derived from the effects).
         replace_name: replace this skill with the one learnt (one demonstration).
         problem_scene, goal: also write `problem.pddl` from this scene (.yaml, .jsonl or .mcap) and goal.
         graph: also draw the skill graph (`.png` or `.dot`) of `graph_relation` ("REF,TARGET";
@@ -68,7 +72,7 @@ def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library:
     """
     from symbolctl.formats import pddl
     from symbolctl.grounding.initial_state import trace_of
-    from symbolctl.learning.learn import learn_skill
+    from symbolctl.learning.learn import learn_skill, tool_entity
     from symbolctl.learning.segment import segment
     from symbolctl.skills import add_skill, load_library, save_library
 
@@ -85,7 +89,9 @@ def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library:
     if graph is not None and graph.suffix.lower() not in GRAPH_SUFFIXES:
         raise ConfigError(f"{graph}: the skill graph is drawn as FILE.png or FILE.dot")
     read = [trace_of(path, config) for path in traces]
-    learnt = [learn_skill(seg, config) for tr in read for seg in segment(tr, segmenter, rest_s=rest_s)]
+    options = {"rest_s": rest_s, "scan_pose": scan_pose, "tool": tool_entity(config)}
+    learnt = [learn_skill(seg, config, None if seg.name else name)
+              for tr in read for seg in segment(tr, segmenter, **options)]
     if replace_name is not None and len(learnt) != 1:
         raise LearningError(f"--replace {replace_name} needs exactly one demonstration, got {len(learnt)}")
     rows = []

@@ -24,10 +24,18 @@ def command(
                                              "(default: domains/<task>, or the --library directory).")] = None,
     library: Annotated[Path | None, typer.Option("--library", help="An existing library to add the skills "
                                                  "to.")] = None,
-    segmenter: Annotated[str, typer.Option("--segmenter", help="How to cut traces into skills: events "
-                                           "(start/stop) or rests (states held still).")] = "events",
-    rest_s: Annotated[float, typer.Option("--rest-s", help="--segmenter rests: how long a state must hold "
-                                          "(s).")] = 2.0,
+    segmenter: Annotated[str | None, typer.Option("--segmenter", help="How to cut traces into skills: events "
+                                                  "(start/stop), kinematic (the TCP's rests at its scan pose; "
+                                                  "the default without start/stop events) or rests (states "
+                                                  "held still).")] = None,
+    rest_s: Annotated[float | None, typer.Option("--rest-s", help="How long a rest lasts (s): the TCP still "
+                                                 "(kinematic, default 0.2) or a state held (rests, default "
+                                                 "2).")] = None,
+    scan_pose: Annotated[str | None, typer.Option("--scan-pose", help="kinematic: the TCP's scan pose, X,Y,Z or "
+                                                  "X,Y,Z,QX,QY,QZ,QW in the world frame (default: where it "
+                                                  "rests most).")] = None,
+    name: Annotated[str | None, typer.Option("--name", help="The skill name of demonstrations without a start "
+                                             "event (default: derived from the effects).")] = None,
     replace_name: Annotated[str | None, typer.Option("--replace", help="Replace this skill of the library with "
                                                      "the one learnt (one demonstration).")] = None,
     problem_scene: Annotated[Path | None, typer.Option("--problem", help="Also write problem.pddl from this "
@@ -44,9 +52,10 @@ def command(
 ) -> None:
     """Segment traces into skills, learn each skill's PDDL action model, write the library.
 
-    Each demonstration (start/stop events) gives one action: preconditions and effects from the
-    symbolic states at its start and stop (the paper's Fig. 8), and waypoints stored relative to
-    the entity they depend on. Writes DIR/skills.yaml and DIR/domain.pddl; nothing on an error.
+    Each demonstration (between start/stop events, or between the TCP's rests at its scan pose in
+    a trace without them) gives one action: preconditions and effects from the symbolic states at
+    its start and stop (the paper's Fig. 8), and waypoints stored relative to the entity they
+    depend on. Writes DIR/skills.yaml and DIR/domain.pddl; nothing on an error.
     """
     from symbolctl.cli import display
     from symbolctl.config import load_config
@@ -55,9 +64,14 @@ def command(
 
     if (problem_scene is None) != (goal is None):
         raise typer.BadParameter("--problem and --goal go together", param_hint="--problem/--goal")
+    try:
+        scan = None if scan_pose is None else [float(v) for v in scan_pose.split(",")]
+    except ValueError:
+        raise typer.BadParameter(f"{scan_pose!r}: expected X,Y,Z or X,Y,Z,QX,QY,QZ,QW",
+                                 param_hint="--scan-pose") from None
     result = teach(traces, load_config(config), config, library=library, out=out, task=task, segmenter=segmenter,
-                   rest_s=rest_s, replace_name=replace_name, problem_scene=problem_scene, goal=goal, graph=graph,
-                   graph_relation=graph_relation, examples=examples)
+                   rest_s=rest_s, scan_pose=scan, name=name, replace_name=replace_name, problem_scene=problem_scene,
+                   goal=goal, graph=graph, graph_relation=graph_relation, examples=examples)
     drawn = result.graph
     if as_json:
         display.print_json({"skills": result.learnt, "library_size": len(result.library.skills),

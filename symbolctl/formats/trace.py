@@ -22,6 +22,13 @@ Then records in time order (t in nanoseconds, the log's clock):
   "argument": "<skill name>"|null, "atoms": [...], "poses": {entity: {"position": [x, y, z],
   "orientation": [x, y, z, w]}}}` — a demonstration event, the full (debounced) state at that
   instant and every entity's world pose (ROS quaternion order).
+- `{"t": t, "type": "poses", "poses": {entity: {"position": [...], "orientation": [...]}}}` — a
+  pose sample: every entity's world pose at t. Only in traces without start/stop events, whose
+  kinematics would otherwise be lost (the `kinematic` segmenter reads them): `ground` writes one
+  at the first evaluation instant of each `POSE_SAMPLE_PERIOD_NS` (20 ms) from the trace's first
+  instant, i.e. at most 50 per second (fewer when the log's poses change less often). A trace
+  with start/stop events has none, so its bytes are as they were before this record existed; a
+  reader that predates it refuses such a trace by name ("unknown record type 'poses'").
 
 An atom is `[predicate, reference, target]`; atom lists are sorted; type predicates (`isA<Type>`)
 are not in traces. Keys are written in the order above and floats as Python's shortest
@@ -29,7 +36,8 @@ round-trip repr, so the same inputs give byte-identical files.
 
 MCAP format (`format="mcap"`): the header as metadata `symbolctl-trace` (key `header`), the state
 as JSON messages on `/symbolctl/state` (`{"atoms": full state, "add": [...], "remove": [...]}`,
-one per state or change record), events on `/symbolctl/events` (the JSONL event object), beside
+one per state or change record), events on `/symbolctl/events` (the JSONL event object), pose
+samples on `/symbolctl/poses` (the JSONL pose sample object), beside
 a copy of the source's pose and event topics, so Foxglove shows symbols next to the poses.
 """
 
@@ -54,6 +62,9 @@ FORMAT = "symbolctl-trace"
 VERSION = 1
 STATE_TOPIC = "/symbolctl/state"
 EVENTS_TOPIC = "/symbolctl/events"
+POSES_TOPIC = "/symbolctl/poses"
+BOUNDARY_EVENTS = ("start", "stop")  # a trace with these marks its demonstrations; one without has pose samples
+POSE_SAMPLE_PERIOD_NS = 20_000_000  # 50 Hz: well above the bandwidth of a hand-guided arm's motion
 MAX_NESTING = 16
 # Line breaks to Unicode (str.splitlines, editors) that json.dumps(ensure_ascii=False) leaves raw.
 _LINE_SEPARATORS = (("\u2028", "\\u2028"), ("\u2029", "\\u2029"), ("\x85", "\\u0085"))
@@ -90,7 +101,15 @@ class Event:
     poses: dict[str, PoseRecord]
 
 
-Record = StateRecord | ChangeRecord | Event
+@dataclass(frozen=True)
+class PoseSample:
+    """Every entity's world pose at one instant: the kinematics of a trace without events."""
+
+    t_ns: int
+    poses: dict[str, PoseRecord]
+
+
+Record = StateRecord | ChangeRecord | Event | PoseSample
 
 
 @dataclass
@@ -132,6 +151,9 @@ class Trace:
     def events(self) -> list[Event]:
         return [r for r in self.records if isinstance(r, Event)]
 
+    def pose_samples(self) -> list[PoseSample]:
+        return [r for r in self.records if isinstance(r, PoseSample)]
+
     def summary(self) -> dict[str, Any]:
         """Counts for the CLI's summary (`--json`)."""
         t0, t1 = self.header.get("time_range") or [0, 0]
@@ -158,9 +180,12 @@ def record_to_json(r: Record) -> dict[str, Any]:
         return {"t": r.t_ns, "type": "state", "atoms": _atoms(r.atoms)}
     if isinstance(r, ChangeRecord):
         return {"t": r.t_ns, "type": "change", "add": _atoms(r.add), "remove": _atoms(r.remove)}
+    poses = {name: {"position": [float(v) for v in p], "orientation": [float(v) for v in q]}
+             for name, (p, q) in r.poses.items()}
+    if isinstance(r, PoseSample):
+        return {"t": r.t_ns, "type": "poses", "poses": poses}
     return {"t": r.t_ns, "type": "event", "event": r.kind, "argument": r.argument, "atoms": _atoms(r.state),
-            "poses": {name: {"position": [float(v) for v in p], "orientation": [float(v) for v in q]}
-                      for name, (p, q) in r.poses.items()}}
+            "poses": poses}
 
 
 def _dumps(obj: Any) -> str:
@@ -191,6 +216,7 @@ _STATE_SCHEMA = {
 }
 _EVENT_SCHEMA = {"title": "symbolctl.Event", "type": "object",
                  "properties": {"event": {"type": "string"}, "argument": {"type": ["string", "null"]}}}
+_POSES_SCHEMA = {"title": "symbolctl.Poses", "type": "object", "properties": {"poses": {"type": "object"}}}
 
 
 def _write_mcap(trace: Trace, path: Path) -> None:
@@ -205,10 +231,17 @@ def _write_mcap(trace: Trace, path: Path) -> None:
             "symbolctl.State", "jsonschema", _dumps(_STATE_SCHEMA).encode()))
         event_ch = w.register_channel(EVENTS_TOPIC, "json", w.register_schema(
             "symbolctl.Event", "jsonschema", _dumps(_EVENT_SCHEMA).encode()))
+        poses_ch = None
         state: State = frozenset()
         for r in trace.records:
             if isinstance(r, Event):
                 w.add_message(event_ch, r.t_ns, _dumps(record_to_json(r)).encode(), r.t_ns)
+                continue
+            if isinstance(r, PoseSample):
+                if poses_ch is None:  # registered only when used: a trace with events writes what it did
+                    poses_ch = w.register_channel(POSES_TOPIC, "json", w.register_schema(
+                        "symbolctl.Poses", "jsonschema", _dumps(_POSES_SCHEMA).encode()))
+                w.add_message(poses_ch, r.t_ns, _dumps(record_to_json(r)).encode(), r.t_ns)
                 continue
             if isinstance(r, StateRecord):
                 state, add, remove = r.atoms, r.atoms, frozenset()
@@ -370,28 +403,35 @@ def _record(path: Path, line: int, obj: Any, first: bool) -> Record:
         argument = obj.get("argument")
         if argument is not None and not isinstance(argument, str):
             raise TraceError(f"{path}:{line}: 'argument' must be a string or null")
-        poses = obj.get("poses")
-        if not isinstance(poses, dict):
-            raise TraceError(f"{path}:{line}: 'poses' must map entities to poses")
-        out: dict[str, PoseRecord] = {}
-        for name, pose in poses.items():
-            try:
-                p = tuple(float(v) for v in pose["position"])
-                q = tuple(float(v) for v in pose["orientation"])
-            except (TypeError, KeyError, ValueError):
-                raise TraceError(f"{path}:{line}: pose of {name!r} needs 'position' [x, y, z] and "
-                                 "'orientation' [x, y, z, w]") from None
-            if len(p) != 3 or len(q) != 4:
-                raise TraceError(f"{path}:{line}: pose of {name!r} needs 3 position and 4 orientation values")
-            out[name] = (p, q)  # type: ignore[assignment]
-        return Event(t, event, argument, _atom_list(path, line, obj.get("atoms"), "atoms"), out)
-    raise TraceError(f"{path}:{line}: unknown record type {kind!r} (state, change or event)")
+        return Event(t, event, argument, _atom_list(path, line, obj.get("atoms"), "atoms"), _poses(path, line, obj))
+    if kind == "poses":
+        return PoseSample(t, _poses(path, line, obj))
+    raise TraceError(f"{path}:{line}: unknown record type {kind!r} (state, change, event or poses)")
+
+
+def _poses(path: Path, line: int, obj: dict[str, Any]) -> dict[str, PoseRecord]:
+    poses = obj.get("poses")
+    if not isinstance(poses, dict):
+        raise TraceError(f"{path}:{line}: 'poses' must map entities to poses")
+    out: dict[str, PoseRecord] = {}
+    for name, pose in poses.items():
+        try:
+            p = tuple(float(v) for v in pose["position"])
+            q = tuple(float(v) for v in pose["orientation"])
+        except (TypeError, KeyError, ValueError):
+            raise TraceError(f"{path}:{line}: pose of {name!r} needs 'position' [x, y, z] and "
+                             "'orientation' [x, y, z, w]") from None
+        if len(p) != 3 or len(q) != 4:
+            raise TraceError(f"{path}:{line}: pose of {name!r} needs 3 position and 4 orientation values")
+        out[name] = (p, q)  # type: ignore[assignment]
+    return out
 
 
 def _read_mcap(path: Path) -> Trace:
     from mcap.reader import make_reader
 
     header = None
+    topics = [STATE_TOPIC, EVENTS_TOPIC, POSES_TOPIC]
     rows: list[tuple[int, int, int, bytes]] = []
     try:
         with open(path, "rb") as f:
@@ -401,11 +441,11 @@ def _read_mcap(path: Path) -> Trace:
                     header = meta.metadata.get("header")
             f.seek(0)
             reader = make_reader(f)
-            for _, channel, message in reader.iter_messages(topics=[STATE_TOPIC, EVENTS_TOPIC]):
-                rows.append((message.log_time, int(channel.topic == EVENTS_TOPIC), len(rows), message.data))
+            for _, channel, message in reader.iter_messages(topics=topics):
+                rows.append((message.log_time, topics.index(channel.topic), len(rows), message.data))
     except Exception as exc:
         raise TraceError(f"{path}: cannot read the trace MCAP: {exc}") from None
-    # State before events at the same instant, as in the JSONL file.
+    # State, then events, then pose samples at the same instant, as in the JSONL file.
     rows.sort()
     lines: list[str] = []
     first = True
@@ -413,9 +453,8 @@ def _read_mcap(path: Path) -> Trace:
         try:
             text = data.decode("utf-8")
         except UnicodeDecodeError:
-            raise TraceError(f"{path}: the message on {EVENTS_TOPIC if kind else STATE_TOPIC} at log time {t} ns "
-                             "is not UTF-8 text") from None
-        if kind == 1:
+            raise TraceError(f"{path}: the message on {topics[kind]} at log time {t} ns is not UTF-8 text") from None
+        if kind > 0:  # an event or a pose sample: its JSONL object
             lines.append(text)
             continue
         obj = _json_line(path, len(lines) + 2, text)
@@ -452,8 +491,8 @@ def check_trace_config(tr: Trace, config: Config, path: str | os.PathLike[str]) 
                 problem = f"pose of {name} has a zero quaternion"
             else:
                 continue
-            raise TraceError(f"{_record_place(path, index)}: the {record.kind} event at "
-                             f"{record.t_ns / 1e9:.3f} s has a {problem}")
+            what = f"the {record.kind} event" if isinstance(record, Event) else "the pose sample"
+            raise TraceError(f"{_record_place(path, index)}: {what} at {record.t_ns / 1e9:.3f} s has a {problem}")
 
 
 def _record_place(path: str | os.PathLike[str], index: int) -> str:

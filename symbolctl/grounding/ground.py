@@ -36,7 +36,19 @@ import numpy as np
 from symbolctl.config import Config, Entity
 from symbolctl.errors import GroundingError
 from symbolctl.formats.scene import load_scene
-from symbolctl.formats.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, State, StateRecord, Trace
+from symbolctl.formats.trace import (
+    BOUNDARY_EVENTS,
+    FORMAT,
+    POSE_SAMPLE_PERIOD_NS,
+    VERSION,
+    Atom,
+    ChangeRecord,
+    Event,
+    PoseSample,
+    State,
+    StateRecord,
+    Trace,
+)
 from symbolctl.geometry.pose import Pose
 from symbolctl.geometry.so3 import quaternion_norms
 from symbolctl.grounding import tftree
@@ -274,6 +286,8 @@ class _LogGrounding:
         self.events: list[tuple[RawEvent, dict[str, Pose]]] = []
         self.grid_next = 0
         self.last_poses: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+        self.pose_samples: list[tuple[np.ndarray, Poses]] = []  # while no event marks a demonstration
+        self.last_sample_period = -1
 
     def run(self, progress: Callable[[int, int], None] | None) -> Trace:
         reader = self.reader
@@ -416,6 +430,17 @@ class _LogGrounding:
         self.t_last = int(times[-1])
         self.last_poses = {name: (p[-1].copy(), q[-1].copy()) for name, (p, q) in poses.items()
                            if np.isfinite(p[-1]).all()}
+        if self._marks_demonstrations():  # then the poses at its events are all a trace carries (formats.trace)
+            self.pose_samples.clear()
+            return
+        period = (times - self.t_first) // POSE_SAMPLE_PERIOD_NS
+        first = np.flatnonzero(np.diff(period, prepend=self.last_sample_period) > 0)  # each period's first instant
+        if len(first):
+            self.last_sample_period = int(period[first[-1]])
+            self.pose_samples.append((times[first], {name: (p[first], q[first]) for name, (p, q) in poses.items()}))
+
+    def _marks_demonstrations(self) -> bool:
+        return any(raw.kind in BOUNDARY_EVENTS for raw, _ in self.events)
 
     def _entity_poses(self, times: np.ndarray) -> Poses:
         assert self.chains is not None
@@ -467,8 +492,7 @@ class _LogGrounding:
                                  f"(all poses are known from t={self.t_ready} ns)")
         poses = self._entity_poses(times)
         for k, e in enumerate(events):
-            self.events.append((e, {name: (tuple(p[k].tolist()), tuple(q[k].tolist()))
-                                    for name, (p, q) in poses.items() if np.isfinite(p[k]).all()}))
+            self.events.append((e, _pose_records(poses, k)))
 
     def _raise_not_ready(self) -> None:
         r = self.reader
@@ -532,8 +556,10 @@ class _LogGrounding:
                     break
                 current = s
             events.append(Event(raw.t_ns, raw.kind, raw.argument, current, poses))
-        order = {StateRecord: 0, ChangeRecord: 0, Event: 1}
-        trace.records = sorted(records + events, key=lambda r: (r.t_ns, order[type(r)]))
+        samples = [] if self._marks_demonstrations() else [PoseSample(int(t), _pose_records(poses, k))
+                                                 for times, poses in self.pose_samples for k, t in enumerate(times)]
+        order = {StateRecord: 0, ChangeRecord: 0, Event: 1, PoseSample: 2}
+        trace.records = sorted(records + events + samples, key=lambda r: (r.t_ns, order[type(r)]))
         stats = self.reader.stats
         seen = set(self.reader.frames)
         trace.header = {
@@ -554,3 +580,8 @@ class _LogGrounding:
         trace.final_poses = self.last_poses
         return trace
 
+
+def _pose_records(poses: Poses, k: int) -> dict[str, tuple[tuple[float, ...], tuple[float, ...]]]:
+    """The `k`-th sample of every entity that has a pose then, as a trace record holds it."""
+    return {name: (tuple(p[k].tolist()), tuple(q[k].tolist())) for name, (p, q) in poses.items()
+            if np.isfinite(p[k]).all()}
