@@ -35,20 +35,9 @@ import numpy as np
 
 from symbolctl.config import Config, Entity
 from symbolctl.errors import GroundingError
+from symbolctl.formats import trace as trace_format
 from symbolctl.formats.scene import load_scene
-from symbolctl.formats.trace import (
-    BOUNDARY_EVENTS,
-    FORMAT,
-    POSE_SAMPLE_PERIOD_NS,
-    VERSION,
-    Atom,
-    ChangeRecord,
-    Event,
-    PoseSample,
-    State,
-    StateRecord,
-    Trace,
-)
+from symbolctl.formats.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, State, StateRecord, Trace
 from symbolctl.geometry.pose import Pose
 from symbolctl.geometry.so3 import quaternion_norms
 from symbolctl.grounding import tftree
@@ -286,7 +275,7 @@ class _LogGrounding:
         self.events: list[tuple[RawEvent, dict[str, Pose]]] = []
         self.grid_next = 0
         self.last_poses: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-        self.pose_samples: list[tuple[np.ndarray, Poses]] = []  # while no event marks a demonstration
+        self.pose_samples: list[tuple[np.ndarray, Poses]] = []
         self.last_sample_period = -1
 
     def run(self, progress: Callable[[int, int], None] | None) -> Trace:
@@ -430,17 +419,28 @@ class _LogGrounding:
         self.t_last = int(times[-1])
         self.last_poses = {name: (p[-1].copy(), q[-1].copy()) for name, (p, q) in poses.items()
                            if np.isfinite(p[-1]).all()}
-        if self._marks_demonstrations():  # then the poses at its events are all a trace carries (formats.trace)
+        self._keep_pose_samples(times, poses)
+
+    def _keep_pose_samples(self, times: np.ndarray, poses: Poses) -> None:
+        """Keep the poses at the first instant of each sample period, until an event marks a demonstration
+        (then the poses at its events are all the trace carries: see `formats.trace`)."""
+        if self._marks_demonstrations():
             self.pose_samples.clear()
             return
-        period = (times - self.t_first) // POSE_SAMPLE_PERIOD_NS
-        first = np.flatnonzero(np.diff(period, prepend=self.last_sample_period) > 0)  # each period's first instant
+        period = (times - self.t_first) // trace_format.POSE_SAMPLE_PERIOD_NS
+        first = np.flatnonzero(np.diff(period, prepend=self.last_sample_period) > 0)
         if len(first):
             self.last_sample_period = int(period[first[-1]])
             self.pose_samples.append((times[first], {name: (p[first], q[first]) for name, (p, q) in poses.items()}))
 
     def _marks_demonstrations(self) -> bool:
-        return any(raw.kind in BOUNDARY_EVENTS for raw, _ in self.events)
+        return any(raw.kind in trace_format.BOUNDARY_EVENTS for raw, _ in self.events)
+
+    def _pose_sample_records(self) -> list[trace_format.PoseSample]:
+        if self._marks_demonstrations():
+            return []
+        return [trace_format.PoseSample(int(t), _pose_records(poses, k))
+                for times, poses in self.pose_samples for k, t in enumerate(times)]
 
     def _entity_poses(self, times: np.ndarray) -> Poses:
         assert self.chains is not None
@@ -556,10 +556,8 @@ class _LogGrounding:
                     break
                 current = s
             events.append(Event(raw.t_ns, raw.kind, raw.argument, current, poses))
-        samples = [] if self._marks_demonstrations() else [PoseSample(int(t), _pose_records(poses, k))
-                                                 for times, poses in self.pose_samples for k, t in enumerate(times)]
-        order = {StateRecord: 0, ChangeRecord: 0, Event: 1, PoseSample: 2}
-        trace.records = sorted(records + events + samples, key=lambda r: (r.t_ns, order[type(r)]))
+        order = {StateRecord: 0, ChangeRecord: 0, Event: 1, trace_format.PoseSample: 2}
+        trace.records = sorted(records + events + self._pose_sample_records(), key=lambda r: (r.t_ns, order[type(r)]))
         stats = self.reader.stats
         seen = set(self.reader.frames)
         trace.header = {
