@@ -240,20 +240,29 @@ def _tcp_speed(t: np.ndarray, tcp: Pose) -> np.ndarray:
 
 def _stops(t: np.ndarray, speed: np.ndarray, rest_s: float) -> list[_Stop]:
     """The still spells (rests among them) and the velocity minima, in time order."""
-    from scipy.signal import find_peaks, peak_prominences
-
     still = speed < STILL_SPEED
     edges = np.flatnonzero(np.diff(np.concatenate([[0], still.astype(np.int8), [0]])))
     stops = [_Stop(int(i), int(j) - 1, (t[j - 1] - t[i]) / 1e9 >= rest_s or i == 0 or j == len(t))
              for i, j in zip(edges[::2], edges[1::2])]
-    minima, _ = find_peaks(-speed)
-    minima = minima[~still[minima]]
-    if len(minima):
-        # A minimum m counts when m <= DIP * min(left peak, right peak), and the prominence is min(peaks) - m.
-        prominence = peak_prominences(-speed, minima)[0]
-        deep = speed[minima] <= DIP * (speed[minima] + prominence)
-        stops += [_Stop(int(k), int(k), False) for k in minima[deep]]
+    stops += [_Stop(k, k, False) for k in _velocity_minima(speed)]
     return sorted(stops, key=lambda s: s.first)
+
+
+def _velocity_minima(speed: np.ndarray) -> list[int]:
+    """The local minima of `speed` (not still) below `DIP` times the lower of the highest speeds on either
+    side before the speed drops below the minimum again (its peaks, as a prominence measures them)."""
+    k = np.arange(1, len(speed) - 1)
+    minima = k[(speed[k] < speed[k - 1]) & (speed[k] <= speed[k + 1]) & (speed[k] >= STILL_SPEED)]
+    out = []
+    for i in minima.tolist():
+        m = speed[i]
+        lower_before, lower_after = np.flatnonzero(speed[:i] < m), np.flatnonzero(speed[i + 1:] < m)
+        start = lower_before[-1] + 1 if len(lower_before) else 0
+        end = i + 1 + lower_after[0] if len(lower_after) else len(speed)
+        before, after = speed[start:i].max(), speed[i + 1:end].max()
+        if m <= DIP * min(before, after):
+            out.append(i)
+    return out
 
 
 def _same_pose(a: Pose, b: Pose) -> bool:
