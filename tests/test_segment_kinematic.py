@@ -27,6 +27,7 @@ from symbolctl.formats.trace import (
     write_trace,
 )
 from symbolctl.grounding.ground import ground_log
+from symbolctl.grounding.initial_state import initial_scene
 from symbolctl.learning.segment import default_segmenter, segment
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -250,6 +251,15 @@ def test_without_pose_samples_or_rests_it_says_why() -> None:
     cut.records = [r for r in cut.records if not isinstance(r, PoseSample) or r.t_ns >= 0.6e9]
     with pytest.raises(TraceError, match=r"rests at its scan pose \(at 0\.300, 0\.000, 0\.500\) 1 time\(s\)"):
         segment(cut, tool="Gripper")
+
+
+def test_a_trace_without_events_gives_a_plan_its_last_poses(tmp_path: Path) -> None:
+    path = tmp_path / "t.jsonl"
+    write_trace(pick_and_place(), path)
+    state, poses = initial_scene(path, CONFIG)
+    assert state == S1 and poses is not None
+    np.testing.assert_allclose(poses["Gripper"][0], SCAN, atol=1e-9)
+    np.testing.assert_allclose(poses["Workpiece"][0], PLACE, atol=1e-9)
 
 
 def test_learn_skill_cli_refuses_a_malformed_scan_pose(tmp_path: Path, cli) -> None:

@@ -21,8 +21,8 @@ def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | No
     """The symbolic state, and world poses where known, of a scene YAML, a trace or an MCAP log.
 
     A scene YAML gives both. A trace (.jsonl) gives its last state, and the poses of its last
-    event. An MCAP log is grounded up to `at_s` seconds from its start (default: its end), with
-    every entity's pose at that instant.
+    event or pose sample. An MCAP log is grounded up to `at_s` seconds from its start (default:
+    its end), with every entity's pose at that instant.
     """
     path = Path(path)
     if at_s is not None and not (math.isfinite(at_s) and at_s >= 0):
@@ -37,8 +37,8 @@ def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | No
     states = tr.states()
     if not states:
         raise ConfigError(f"{path}: no symbolic state in it")
-    events = tr.events()
-    poses = tr.final_poses or (events[-1].poses if events else None)
+    posed = [r for r in tr.records if isinstance(r, (trace.Event, trace.PoseSample))]
+    poses = tr.final_poses or (posed[-1].poses if posed else None)
     if poses is not None:
         poses = {k: (np.asarray(p, dtype=float), np.asarray(q, dtype=float)) for k, (p, q) in poses.items()}
     return states[-1][1], poses
