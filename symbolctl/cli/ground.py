@@ -49,7 +49,8 @@ def command(
 
     Every relation of the config is evaluated whenever an input pose changes; changes of the
     symbolic state are kept once they persist --min-dwell seconds, with the demonstration events
-    and every entity's world pose at each event. Writes the trace atomically; prints a summary.
+    and every entity's world pose at each event (without start/stop events: every 20 ms, for
+    learn-skill's kinematic segmenter). Writes the trace atomically; prints a summary.
     """
     from symbolctl.cli import display
     from symbolctl.config import load_config

@@ -11,7 +11,8 @@ NAME = "learn-skill"
 EPILOG = ("Examples:\n\n"
           "  symbolctl learn-skill demos/out/*.jsonl --config configs/machine_tending.yaml\n\n"
           "  symbolctl learn-skill new_demo.mcap --config configs/machine_tending.yaml "
-          "--library domains/machine_tending --graph graph.png --examples configs/machine_tending.examples.yaml")
+          "--library domains/machine_tending --graph graph.png --examples configs/machine_tending.examples.yaml\n\n"
+          "  symbolctl learn-skill demo_without_events.mcap -c configs/machine_tending.yaml --name reorient_p6_p0")
 
 
 def command(
