@@ -251,6 +251,9 @@ def test_without_pose_samples_or_rests_it_says_why() -> None:
     cut.records = [r for r in cut.records if not isinstance(r, PoseSample) or r.t_ns >= 0.6e9]
     with pytest.raises(TraceError, match=r"rests at its scan pose \(at 0\.300, 0\.000, 0\.500\) 1 time\(s\)"):
         segment(cut, tool="Gripper")
+    cut.records = [r for r in cut.records if not isinstance(r, PoseSample) or r.t_ns <= 1.4e9]  # always moving
+    with pytest.raises(TraceError, match=r"pick\.mcap: the TCP never rests \(under 0\.01 m/s for at least 0\.2 s\)"):
+        segment(cut, tool="Gripper")
 
 
 def test_a_trace_without_events_gives_a_plan_its_last_poses(tmp_path: Path) -> None:

@@ -13,8 +13,9 @@ chooses `events` for a trace with start/stop events and `kinematic` for one with
   is a *rest* when it lasts at least `rest_s` (default `REST_S`, 0.2 s) or runs to an end of the
   trace. The *scan pose* is given (`scan_pose`), or the pose of the most rests (ties: the longest
   rest time, then the earliest); poses are the same within `SAME_POSE` (1 cm, 5°). A
-  demonstration spans from the end of one rest at the scan pose to the start of the next; one
-  with no symbolic change and no grasp (the arm moved and came back) is not a demonstration.
+  demonstration spans from the end of one rest at the scan pose to the start of the next, with
+  each entity's mean pose over those rests (a camera's noise averages out) as the poses at its
+  ends; one with no symbolic change and no grasp (the arm moved and came back) is not one.
   Its *stops* are the still spells in between and the velocity minima: local minima of the speed
   below `DIP` (0.3) times the lower of the highest speeds on either side before the speed drops
   below the minimum again (so a slowdown counts, the ripple of a steady motion does not). Each
@@ -195,6 +196,9 @@ def segment_by_kinematics(trace: Trace, tool: str | None = None, rest_s: float |
     tcp = Pose.of([s.poses[tool][0] for s in samples], [s.poses[tool][1] for s in samples])
     stops = _stops(t, _tcp_speed(t, tcp), rest_s)
     rests = [s for s in stops if s.rest]
+    if not rests:
+        raise TraceError(f"{source}: the TCP never rests (under {STILL_SPEED:g} m/s for at least {rest_s:g} s), so "
+                         "no demonstration starts and ends at its scan pose")
     scan = _scan_pose(tcp, t, rests) if scan_pose is None else _given_scan_pose(scan_pose)
     ends = [s for s in rests if _same_pose(Pose(tcp.position[s.first], tcp.orientation[s.first]), scan)]
     if len(ends) < 2:
@@ -277,8 +281,6 @@ def _same_pose(a: Pose, b: Pose) -> bool:
 
 def _scan_pose(tcp: Pose, t: np.ndarray, rests: list[_Stop]) -> Pose:
     """The TCP pose of the most rests (ties: the longest total rest, then the earliest)."""
-    if not rests:
-        raise TraceError(f"the TCP never rests (under {STILL_SPEED:g} m/s for long enough), so it has no scan pose")
     groups: list[list[_Stop]] = []
     for rest in rests:
         here = Pose(tcp.position[rest.first], tcp.orientation[rest.first])
