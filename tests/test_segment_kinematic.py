@@ -29,6 +29,8 @@ from symbolctl.formats.trace import (
 from symbolctl.grounding.ground import ground_log
 from symbolctl.grounding.initial_state import initial_scene
 from symbolctl.learning.segment import default_segmenter, segment
+from symbolctl.sim.cell import default_cell_path
+from symbolctl.sim.script import record_scripts
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG_PATH = ROOT / "configs/machine_tending.yaml"
@@ -55,8 +57,7 @@ compare_segmenters = _load("compare_segmenters")
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("demos")
-    rd = compare_segmenters.record_demos
-    rd.record_demos(out, SKILLS, rd.DEFAULT_CELL, seed=0)
+    record_scripts([compare_segmenters.skill_lists.script(s) for s in SKILLS], out, default_cell_path())
     return out
 
 

@@ -10,7 +10,7 @@ of the event-based one (the object's final pose too). Exit 0 when every skill do
     python demos/machine_tending/compare_segmenters.py [DEMO_DIR] [--skills S ...]
 
 DEMO_DIR (default out/machine_tending/demos, as `make demo` leaves it) is where the recordings
-are; the missing ones are recorded there first (record_demos.py).
+are; the missing ones are recorded there first (from scripts/, as `symbolctl sim record` does).
 """
 
 from __future__ import annotations
@@ -28,13 +28,15 @@ ROOT = HERE.parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(HERE))
 
-import record_demos  # noqa: E402
+import skill_lists  # noqa: E402
 
 from symbolctl.config import Config, load_config  # noqa: E402
 from symbolctl.geometry import so3  # noqa: E402
 from symbolctl.grounding.ground import ground_log  # noqa: E402
 from symbolctl.learning.learn import learn_skill, tool_entity  # noqa: E402
 from symbolctl.learning.segment import segment  # noqa: E402
+from symbolctl.sim.cell import default_cell_path  # noqa: E402
+from symbolctl.sim.script import record_scripts  # noqa: E402
 from symbolctl.skills import Skill, Waypoint  # noqa: E402
 
 CONFIG = ROOT / "configs/machine_tending.yaml"
@@ -100,7 +102,9 @@ def compare(skills: Sequence[str], demo_dir: Path) -> list[dict]:
     """One row per skill: is the model the same, how far apart are the waypoints."""
     missing = [s for s in skills if not (demo_dir / f"{s}.mcap").exists()]
     if missing:
-        record_demos.record_demos(demo_dir, missing, record_demos.DEFAULT_CELL)
+        demo_dir.mkdir(parents=True, exist_ok=True)
+        for skill in missing:
+            record_scripts([skill_lists.script(skill)], demo_dir / f"{skill}.mcap", default_cell_path())
     config = load_config(CONFIG)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -116,7 +120,7 @@ def compare(skills: Sequence[str], demo_dir: Path) -> list[dict]:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("demo_dir", nargs="?", type=Path, default=ROOT / "out/machine_tending/demos")
-    parser.add_argument("--skills", nargs="+", default=list(record_demos.SKILLS))
+    parser.add_argument("--skills", nargs="+", default=list(skill_lists.SKILLS))
     args = parser.parse_args(argv)
     rows = compare(args.skills, args.demo_dir)
     print(f"{'skill':16} {'segments':>8} {'same model':>10} {'waypoints':>9} {'max mm':>7} {'max deg':>7}")
