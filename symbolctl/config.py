@@ -1,11 +1,20 @@
-"""The relations config: entities, the world frame, and the relations that make symbols."""
+"""The relations config: entities, the world frame, and the relations that make symbols.
+
+A relation's `reference` and `target` are each an entity name or `{type: T}`, every entity of type
+T: a relation by type expands over every ordered pair of distinct entities of those types, in
+config order (references outer, targets inner), and the expanded relations are the config's
+relations (what is grounded, shown by `evaluate-partition` and hashed). An entity may be
+`optional: true`: a log without its frame grounds without it (no atoms mention it) instead of
+failing. `learning: {places_must_be_free: false}` switches off the learner's free-place
+preconditions (symbolctl/learning/learn.py); it changes no symbol, so it is not in the hash.
+"""
 
 from __future__ import annotations
 
 import hashlib
 import json
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +40,7 @@ class Entity:
     frame: str
     type: str | None
     is_world: bool = False
+    optional: bool = False  # may be absent from a log: then absent from the state
 
 
 @dataclass(frozen=True)
@@ -42,6 +52,9 @@ class Relation:
     threshold: float
     position_bins: int
     orientation_bins: int
+    # Where a relation by type came from, e.g. "relations[1] ({type: Slot}, {type: Workpiece})"; None for
+    # a relation between two named entities. Not part of the symbols (or the hash).
+    declared: str | None = field(default=None, compare=False)
 
     @property
     def emits_position(self) -> bool:
@@ -63,6 +76,7 @@ class Config:
     orientation_partition: str
     entities: tuple[Entity, ...]
     relations: tuple[Relation, ...]
+    places_must_be_free: bool = True
 
     @property
     def world(self) -> Entity:
@@ -81,7 +95,9 @@ class Config:
             "name": self.name,
             "orientation_partition": self.orientation_partition,
             "entities": [
-                {"name": e.name, "frame": e.frame, "type": e.type, "world": e.is_world}
+                # `optional` only when set, so that configs without it keep their hash.
+                {"name": e.name, "frame": e.frame, "type": e.type, "world": e.is_world,
+                 **({"optional": True} if e.optional else {})}
                 for e in self.entities
             ],
             "relations": [
@@ -110,8 +126,9 @@ class Config:
                               f"(hash {self.hash}): {remedy}")
 
 
-_TOP_KEYS = {"version", "name", "orientation_partition", "entities", "relations"}
-_ENTITY_KEYS = {"name", "frame", "type", "world"}
+_TOP_KEYS = {"version", "name", "orientation_partition", "entities", "relations", "learning"}
+_ENTITY_KEYS = {"name", "frame", "type", "world", "optional"}
+_LEARNING_KEYS = {"places_must_be_free"}
 _RELATION_KEYS = {"reference", "target", "threshold", "position_bins", "orientation_bins"}
 
 
@@ -138,9 +155,20 @@ def parse_config(doc: YamlDoc) -> Config:
                         f"unknown partition {partition!r}; one of: {', '.join(PARTITIONS)}")
 
     entities = _parse_entities(doc, data["entities"])
-    relations = _parse_relations(doc, data["relations"], {e.name for e in entities})
+    relations = _parse_relations(doc, data["relations"], entities)
     return Config(name=name, path=doc.path, orientation_partition=partition,
-                  entities=tuple(entities), relations=tuple(relations))
+                  entities=tuple(entities), relations=tuple(relations),
+                  places_must_be_free=_parse_learning(doc, data.get("learning", {})))
+
+
+def _parse_learning(doc: YamlDoc, item: Any) -> bool:
+    if not isinstance(item, dict):
+        raise doc.error(("learning",), "must be a mapping, e.g. {places_must_be_free: false}")
+    _check_keys(doc, ("learning",), item, _LEARNING_KEYS, required=set())
+    value = item.get("places_must_be_free", True)
+    if not isinstance(value, bool):
+        raise doc.error(("learning", "places_must_be_free"), "must be true or false")
+    return value
 
 
 def _parse_entities(doc: YamlDoc, items: Any) -> list[Entity]:
@@ -167,15 +195,20 @@ def _parse_entities(doc: YamlDoc, items: Any) -> list[Entity]:
         is_world = item.get("world", False)
         if not isinstance(is_world, bool):
             raise doc.error(at + ("world",), "must be true or false")
+        optional = item.get("optional", False)
+        if not isinstance(optional, bool):
+            raise doc.error(at + ("optional",), "must be true or false")
         type_ = item.get("type")
         if is_world:
+            if optional:
+                raise doc.error(at + ("optional",), "the world frame cannot be optional")
             if type_ is not None:
                 raise doc.error(at + ("type",), "the world frame is a PDDL constant and has no type")
         else:
             if type_ is None:
                 raise doc.error(at, "missing field 'type' (names the isA<Type> predicate)")
             type_ = _identifier(doc, at + ("type",), type_)
-        entities.append(Entity(name=name, frame=frame, type=type_, is_world=is_world))
+        entities.append(Entity(name=name, frame=frame, type=type_, is_world=is_world, optional=optional))
     worlds = [i for i, e in enumerate(entities) if e.is_world]
     if len(worlds) != 1:
         at = ("entities", worlds[1]) if worlds else ("entities",)
@@ -183,7 +216,7 @@ def _parse_entities(doc: YamlDoc, items: Any) -> list[Entity]:
     return entities
 
 
-def _parse_relations(doc: YamlDoc, items: Any, entity_names: set[str]) -> list[Relation]:
+def _parse_relations(doc: YamlDoc, items: Any, entities: list[Entity]) -> list[Relation]:
     if not isinstance(items, list) or not items:
         raise doc.error(("relations",), "must be a non-empty list of relations")
     relations: list[Relation] = []
@@ -193,19 +226,13 @@ def _parse_relations(doc: YamlDoc, items: Any, entity_names: set[str]) -> list[R
         if not isinstance(item, dict):
             raise doc.error(at, "each relation must be a mapping")
         _check_keys(doc, at, item, _RELATION_KEYS, required=_RELATION_KEYS)
-        ends = []
-        for key in ("reference", "target"):
-            value = item[key]
-            if not isinstance(value, str) or value not in entity_names:
-                raise doc.error(at + (key,), f"unknown entity {value!r}; entities are: "
-                                f"{', '.join(sorted(entity_names))}")
-            ends.append(value)
-        reference, target = ends
-        if reference == target:
-            raise doc.error(at + ("target",), "reference and target must be different entities")
-        if (reference, target) in pairs:
-            raise doc.error(at, f"the pair ({reference}, {target}) is already relations[{pairs[(reference, target)]}]")
-        pairs[(reference, target)] = i
+        references = _relation_end(doc, at + ("reference",), item["reference"], entities)
+        targets = _relation_end(doc, at + ("target",), item["target"], entities)
+        by_type = isinstance(item["reference"], dict) or isinstance(item["target"], dict)
+        expanded = [(r, t) for r in references for t in targets if r != t]
+        if not expanded:
+            raise doc.error(at + ("target",), "reference and target must be different entities" if not by_type
+                            else "expands to no pair of distinct entities")
         threshold = item["threshold"]
         if isinstance(threshold, bool) or not isinstance(threshold, (int, float)):
             raise doc.error(at + ("threshold",), f"must be a number in metres, got {threshold!r}")
@@ -222,9 +249,36 @@ def _parse_relations(doc: YamlDoc, items: Any, entity_names: set[str]) -> list[R
                 raise doc.error(at + (key,), f"must be at most {MAX_BINS[key]} bins per axis "
                                 f"({MAX_BINS[key] ** 3:,} symbols), got {value}")
             bins.append(value)
-        relations.append(Relation(reference=reference, target=target, threshold=float(threshold),
-                                  position_bins=bins[0], orientation_bins=bins[1]))
+        declared = (f"relations[{i}] ({_end_text(item['reference'])}, {_end_text(item['target'])})"
+                    if by_type else None)
+        for reference, target in expanded:
+            if (reference, target) in pairs:
+                first = pairs[(reference, target)]
+                raise doc.error(at, f"the pair ({reference}, {target}) is already relations[{first}]")
+            pairs[(reference, target)] = i
+            relations.append(Relation(reference=reference, target=target, threshold=float(threshold),
+                                      position_bins=bins[0], orientation_bins=bins[1], declared=declared))
     return relations
+
+
+def _relation_end(doc: YamlDoc, at: tuple[Any, ...], value: Any, entities: list[Entity]) -> list[str]:
+    """The entities a relation's reference or target names: one entity, or `{type: T}`: all of type T."""
+    if isinstance(value, dict):
+        _check_keys(doc, at, value, {"type"}, required={"type"})
+        of_type = [e.name for e in entities if e.type == value["type"]]
+        if not of_type:
+            types = sorted({e.type for e in entities if e.type is not None})
+            raise doc.error(at + ("type",), f"no entity has type {value['type']!r}; types are: {', '.join(types)}")
+        return of_type
+    names = [e.name for e in entities]
+    if not isinstance(value, str) or value not in names:
+        raise doc.error(at, f"unknown entity {value!r}; entities are: {', '.join(sorted(names))}, "
+                        "or {type: T} for every entity of type T")
+    return [value]
+
+
+def _end_text(value: Any) -> str:
+    return f"{{type: {value['type']}}}" if isinstance(value, dict) else str(value)
 
 
 def _check_keys(doc: YamlDoc, at: tuple[Any, ...], item: dict[str, Any], allowed: set[str],

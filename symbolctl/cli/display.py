@@ -71,7 +71,8 @@ def print_tuning_report(report: Any, out: Console) -> None:
     out.print(f"Tuning report for config '{report.config}' (orientation partition: {report.partition})")
     for rel in report.relations:
         out.print()
-        out.print(f"({rel.reference}, {rel.target}): threshold {rel.threshold_m:g} m, "
+        expanded = f" [from {rel.declared}]" if rel.declared else ""
+        out.print(f"({rel.reference}, {rel.target}){expanded}: threshold {rel.threshold_m:g} m, "
                   f"{rel.position_bins}/axis position bins ({rel.position_symbols} symbols), "
                   f"{rel.orientation_bins}/axis orientation bins ({rel.orientation_symbols} symbols)")
         out.print(f"  position boundaries (m): {_fmt(rel.position_boundaries_m)}")

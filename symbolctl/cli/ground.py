@@ -84,6 +84,11 @@ def command(
                    "and were normalised", err=True)
     if summary.get("truncated"):
         typer.echo(f"warning: {summary['truncated']}", err=True)
+    absent = [e.name for e in cfg.entities if e.optional and e.name in summary["entities_never_seen"]]
+    if absent:
+        typer.echo(f"warning: optional {'entity' if len(absent) == 1 else 'entities'} {', '.join(absent)} never "
+                   f"{'appears' if len(absent) == 1 else 'appear'} in {', '.join(map(str, inputs))}: absent from "
+                   "the state", err=True)
     if as_json:
         display.print_json(summary)
         return

@@ -62,6 +62,7 @@ _GRID_BLOCK = 1 << 13
 _MAX_SECONDS = (1 << 60) / 1e9
 
 Poses = dict[str, tuple[np.ndarray, np.ndarray]]
+_IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
 
 class RelationCoder:
@@ -79,8 +80,13 @@ class RelationCoder:
         for r, radix in zip(self.relations, self.radix):
             p_ref, q_ref = poses[r.reference]
             p_t, q_t = poses[r.target]
+            # An optional entity absent from the log has NaN poses: its relations have no symbol (code 0).
+            absent = ~(np.isfinite(p_ref).all(axis=1) & np.isfinite(p_t).all(axis=1))
+            if absent.any():
+                p_ref, q_ref, p_t, q_t = (np.where(absent[:, None], fill, v) for v, fill in
+                                          ((p_ref, 0.0), (q_ref, _IDENTITY), (p_t, 0.0), (q_t, _IDENTITY)))
             s = relation_symbols(r, p_ref, q_ref, p_t, q_t, self.config.orientation_partition)
-            out.append((s.position + 1) * radix + (s.orientation + 1))
+            out.append(np.where(absent, 0, (s.position + 1) * radix + (s.orientation + 1)))
         return np.stack(out)
 
     def atoms(self, i: int, code: int) -> tuple[Atom, ...]:
@@ -123,7 +129,7 @@ def _pose_arrays(config: Config, positions: Mapping[str, Any], quaternions: Mapp
             raise GroundingError(f"unknown entity {name!r}; entities are: "
                                  f"{', '.join(e.name for e in config.entities)}") from None
         if name not in positions:
-            if entity.is_world:
+            if entity.is_world or entity.optional:
                 continue
             raise GroundingError(f"no pose for entity {name!r}")
         p = np.asarray(positions[name], np.float64).reshape(-1, 3)
@@ -136,10 +142,12 @@ def _pose_arrays(config: Config, positions: Mapping[str, Any], quaternions: Mapp
         if len(p) != n or len(q) != n:
             raise GroundingError(f"entity {name!r} has {len(p)} positions and {len(q)} orientations, "
                                  f"others have {n}")
+    k = n or 1
     world = config.world.name
     if world not in poses:
-        k = n or 1
         poses[world] = (np.zeros((k, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (k, 1)))
+    for name in needed - set(poses):  # optional entities the scene leaves out: no atoms mention them
+        poses[name] = (np.full((k, 3), np.nan), np.full((k, 4), np.nan))
     return poses
 
 
@@ -339,8 +347,11 @@ class _LogGrounding:
         if self.reader.frame_index(self.config.world.frame) is None:
             return False
         root = self._root()
+        # An optional entity whose frame has not appeared by the time the others have is absent from
+        # this log: it is grounded like an entity no relation uses (NaN poses, no atoms).
+        present = [e for e in self.used if not e.optional or self.reader.frame_index(e.frame) is not None]
         chains = {}
-        for e in [*self.used, self.config.world]:
+        for e in [*present, self.config.world]:
             frame = self.reader.frame_index(e.frame)
             if frame is None:
                 return False
@@ -352,7 +363,7 @@ class _LogGrounding:
         ready = self.tree.ready_time(edges)
         if ready is None:
             return False
-        self.chains, self.edges, self.t_ready = chains, edges, ready
+        self.chains, self.edges, self.t_ready, self.used = chains, edges, ready, present
         return True
 
     def _evaluate(self, until: int, final: bool = False) -> None:
@@ -476,10 +487,12 @@ class _LogGrounding:
         where = ", ".join(map(str, self.paths))
         world = self.config.world
         for e in [world] + self.used:
-            if r.frame_index(e.frame) is None:
+            if r.frame_index(e.frame) is None and not e.optional:
                 raise GroundingError(f"frame {e.frame!r} of entity {e.name} never appears in {where}; "
                                      f"frames seen: {seen}")
         for e in self.used:
+            if r.frame_index(e.frame) is None:  # an optional entity absent from the log
+                continue
             try:
                 with _naming(where):
                     chain = self.tree.chain(self._frame(e.frame), self._root())

@@ -140,6 +140,7 @@ class RelationReport:
     collisions: list[str]
     splits: list[str]
     suggestions: list[Suggestion]
+    declared: str | None = None  # the relation by type this pair was expanded from
 
 
 @dataclass
@@ -255,7 +256,8 @@ def evaluate_relation(relation: Relation, examples: list[Example], partition: st
                                                                                          relation.position_bins)],
         orientation_boundaries=[round(float(v), 6) for v in ori_bounds],
         orientation_boundaries_deg=[round(float(v), 3) for v in axis_angles_deg(partition, ori_bounds)],
-        examples=results, collisions=collision_msgs, splits=split_msgs, suggestions=suggestions)
+        examples=results, collisions=collision_msgs, splits=split_msgs, suggestions=suggestions,
+        declared=relation.declared)
 
 
 def _suggest(relation: Relation, examples: list[Example], rel_poses: list[tuple[np.ndarray, np.ndarray]],
