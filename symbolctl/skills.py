@@ -15,6 +15,8 @@ skills:
     precondition: [[isAGripper, '?n0'], [isAWorkpiece, '?n1'], [isInRelativeOrientation_59, '?n0', '?n1']]
     add: [[isInRelativeOrientation_77, '?n0', '?n1']]
     delete: [[isInRelativeOrientation_59, '?n0', '?n1']]
+    free_places:                      # only when the skill puts its object into a place (learn.py)
+      - {type: isAWorkpiece, place: [isInRelativePosition_0, '?n0', '?x']}   # no workpiece ?x there
     object: '?n1'                     # the entity the skill manipulates (null: none)
     place_target: null                # the entity the object ends in relation with (null: none)
     waypoints:                        # the TCP pose in the frame of `reference` at the skill's start
@@ -72,9 +74,9 @@ class Skill:
     demonstrations: tuple[dict[str, Any], ...] = field(default_factory=tuple)
 
     @property
-    def signature(self) -> tuple[frozenset, frozenset, frozenset]:
+    def signature(self) -> tuple[frozenset, frozenset, frozenset, frozenset]:
         a = self.action
-        return a.precondition, a.add, a.delete
+        return a.precondition, a.add, a.delete, a.free_places
 
 
 @dataclass
@@ -103,6 +105,9 @@ class SkillLibrary:
             a = s.action
             for atom in a.precondition | a.add | a.delete:
                 predicates[atom[0]] = len(atom) - 1
+            for free in a.free_places:
+                predicates[free.type_predicate] = 1
+                predicates[free.place[0]] = len(free.place) - 1
         return pddl.Domain(name=self.task, predicates=predicates, constants=self.constants,
                            actions=tuple(s.action for s in self.skills))
 
@@ -130,6 +135,9 @@ def library_to_yaml(lib: SkillLibrary) -> str:
             "precondition": _atoms_yaml(s.action.precondition),
             "add": _atoms_yaml(s.action.add),
             "delete": _atoms_yaml(s.action.delete),
+            **({"free_places": [{"type": f.type_predicate, "place": list(f.place)}
+                                for f in pddl.sorted_free_places(s.action.free_places)]}
+               if s.action.free_places else {}),
             "object": s.object,
             "place_target": s.place_target,
             "waypoints": [_waypoint_yaml(w) for w in s.waypoints],
@@ -204,6 +212,7 @@ def load_library(directory: str | os.PathLike[str]) -> SkillLibrary:
 
 _SKILL_KEYS = {"name", "parameters", "demonstrated_with", "precondition", "add", "delete", "object", "place_target",
                "waypoints", "object_final", "demonstrations"}
+_OPTIONAL_SKILL_KEYS = {"object_final", "demonstrations", "free_places"}
 _WAYPOINT_KINDS = ("waypoint", "grasp", "release", "home")
 _GRIPPER_COMMANDS = (None, "open", "close")
 
@@ -211,14 +220,15 @@ _GRIPPER_COMMANDS = (None, "open", "close")
 def _parse_skill(doc: YamlDoc, at: KeyPath, item: Any) -> Skill:
     if not isinstance(item, dict):
         raise doc.error(at, f"a skill must be a mapping, got {item!r}")
-    missing = sorted(_SKILL_KEYS - {"object_final", "demonstrations"} - set(item))
+    missing = sorted(_SKILL_KEYS - _OPTIONAL_SKILL_KEYS - set(item))
     if missing:
         raise doc.error(at, f"malformed skill: missing or wrong field {missing[0]!r}")
     name = _string(doc, at + ("name",), item["name"])
     action = pddl.Action(name=name, parameters=_strings(doc, at + ("parameters",), item["parameters"]),
                          precondition=_atoms(doc, at + ("precondition",), item["precondition"]),
                          add=_atoms(doc, at + ("add",), item["add"]),
-                         delete=_atoms(doc, at + ("delete",), item["delete"]))
+                         delete=_atoms(doc, at + ("delete",), item["delete"]),
+                         free_places=_free_places(doc, at + ("free_places",), item.get("free_places", [])))
     waypoints = item["waypoints"]
     if not isinstance(waypoints, list):
         raise doc.error(at + ("waypoints",), f"must be a list of waypoints, got {waypoints!r}")
@@ -279,6 +289,16 @@ def _atoms(doc: YamlDoc, at: KeyPath, value: Any) -> frozenset[pddl.Atom]:
     return frozenset(tuple(a) for a in value)
 
 
+def _free_places(doc: YamlDoc, at: KeyPath, value: Any) -> frozenset[pddl.FreePlace]:
+    if not isinstance(value, list) or not all(isinstance(f, dict) and set(f) == {"type", "place"} for f in value):
+        raise doc.error(at, f"must be a list of {{type: isA<Type>, place: [predicate, ...]}}, got {value!r}")
+    out = set()
+    for k, f in enumerate(value):
+        place = _atoms(doc, at + (k, "place"), [f["place"]])
+        out.add(pddl.FreePlace(_string(doc, at + (k, "type"), f["type"]), next(iter(place))))
+    return frozenset(out)
+
+
 def add_skill(lib: SkillLibrary, skill: Skill, replace_name: str | None = None) -> str:
     """Add a learnt skill; returns what happened: 'added', 'merged', 'replaced' or 'duplicate of <name>'.
 
@@ -311,5 +331,6 @@ def merge_demonstrations(a: Skill, b: Skill) -> Skill:
         raise LearningError(
             f"skill {a.name}: the demonstrations disagree on the effects: add {diff(a.action.add, b.action.add)}; "
             f"delete {diff(a.action.delete, b.action.delete)} (first vs new demonstration)")
-    action = replace(a.action, precondition=a.action.precondition & b.action.precondition)
+    action = replace(a.action, precondition=a.action.precondition & b.action.precondition,
+                     free_places=a.action.free_places & b.action.free_places)
     return replace(a, action=action, demonstrations=a.demonstrations + b.demonstrations)

@@ -7,7 +7,17 @@ writes back byte-identically.
 from __future__ import annotations
 
 from symbolctl.errors import ConfigError
-from symbolctl.formats.pddl import REQUIREMENTS, Action, Atom, Domain, Problem, check_domain, check_problem
+from symbolctl.formats.pddl import (
+    FREE_PLACE_REQUIREMENTS,
+    REQUIREMENTS,
+    Action,
+    Atom,
+    Domain,
+    FreePlace,
+    Problem,
+    check_domain,
+    check_problem,
+)
 
 
 class _Tokens:
@@ -69,8 +79,10 @@ class _Tokens:
             raise self.error(f"unexpected {self.peek()!r} after the end")
 
 
-def _conjunction(tokens: _Tokens, allow_not: bool) -> tuple[list[Atom], list[Atom]]:
-    """`(and atom… (not atom)…)` or a single atom: (positive, negated)."""
+def _conjunction(tokens: _Tokens, allow_not: bool, free_places: list[FreePlace] | None = None
+                 ) -> tuple[list[Atom], list[Atom]]:
+    """`(and atom… (not atom)…)` or a single atom: (positive, negated); with `free_places`, also
+    `(forall (?x) (imply (type ?x) (not atom)))`, appended to it."""
     positive: list[Atom] = []
     negated: list[Atom] = []
     tokens.expect("(")
@@ -85,11 +97,31 @@ def _conjunction(tokens: _Tokens, allow_not: bool) -> tuple[list[Atom], list[Ato
             tokens.next()
             negated.append(tokens.atom())
             tokens.expect(")")
+        elif (tokens.peek() or "").lower() == "forall" and free_places is not None:
+            free_places.append(_free_place(tokens))
         else:
             tokens.pos -= 1
             positive.append(tokens.atom())
     tokens.expect(")")
     return positive, negated
+
+
+def _free_place(tokens: _Tokens) -> FreePlace:
+    """The rest of `(forall (?x) (imply (type ?x) (not atom)))` after its opening parenthesis."""
+    tokens.expect("forall")
+    tokens.expect("(")
+    (variable,) = tokens.names_until_close("the quantified variable")
+    tokens.expect("(")
+    tokens.expect("imply")
+    type_atom = tokens.atom()
+    if len(type_atom) != 2 or type_atom[1] != variable:
+        raise tokens.error(f"expected ({type_atom[0]} {variable})")
+    tokens.expect("(")
+    tokens.expect("not")
+    place = tokens.atom()
+    for _ in range(3):
+        tokens.expect(")")
+    return FreePlace(type_atom[0], place)
 
 
 def parse_domain(text: str, source: str = "domain.pddl") -> Domain:
@@ -113,9 +145,9 @@ def parse_domain(text: str, source: str = "domain.pddl") -> Domain:
         section = t.next().lower()
         if section == ":requirements":
             at = t.pos
-            reqs = t.names_until_close("a requirement")
-            if any(r.lower() != REQUIREMENTS for r in reqs):
-                raise t.error(f"only {REQUIREMENTS} is supported, got {' '.join(reqs)}", at)
+            reqs = " ".join(t.names_until_close("a requirement")).lower()
+            if reqs not in (REQUIREMENTS, FREE_PLACE_REQUIREMENTS):
+                raise t.error(f"only {REQUIREMENTS} (or {FREE_PLACE_REQUIREMENTS}) is supported, got {reqs}", at)
         elif section == ":constants":
             constants += t.names_until_close("a constant")
         elif section == ":predicates":
@@ -143,20 +175,21 @@ def _parse_action(t: _Tokens) -> Action:
     pre: list[Atom] = []
     add: list[Atom] = []
     delete: list[Atom] = []
+    free_places: list[FreePlace] = []
     while t.peek() != ")":
         key = t.next().lower()
         if key == ":parameters":
             t.expect("(")
             parameters = tuple(t.names_until_close("a parameter"))
         elif key == ":precondition":
-            pre, _ = _conjunction(t, allow_not=False)
+            pre, _ = _conjunction(t, allow_not=False, free_places=free_places)
         elif key == ":effect":
             add, delete = _conjunction(t, allow_not=True)
         else:
             t.pos -= 1
             raise t.error(f"action {name}: unsupported key {key!r}")
     t.next()
-    return Action(name, parameters, frozenset(pre), frozenset(add), frozenset(delete))
+    return Action(name, parameters, frozenset(pre), frozenset(add), frozenset(delete), frozenset(free_places))
 
 
 def parse_problem(text: str, source: str = "problem.pddl",

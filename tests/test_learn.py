@@ -110,6 +110,47 @@ def test_load_skill_takes_the_door_into_its_preconditions() -> None:
     np.testing.assert_allclose(skill.object_final.position, [0, 0, 0], atol=1e-9)
 
 
+def test_a_skill_that_puts_its_object_into_a_place_requires_the_place_free(tmp_path: Path) -> None:
+    """load puts the workpiece between the jaws: no workpiece may be there at the start (the jaws hold
+    one). Not the door's relation: the jaws are the place target (the tightest relation)."""
+    s0, s1 = frozenset({ori(39), DOOR_OPEN}), frozenset({DOOR_OPEN, ("isInRelativePosition_0", "MachineJaws",
+                                                                     "Workpiece")})
+    demo = ("load", s0, s1, [], poses(), poses(workpiece=(0.5, 0.5, 0.2)))
+    skill = learn_skill(segment(demo_trace([demo]))[0], CONFIG)
+    assert skill.action.free_places == {pddl.FreePlace("isAWorkpiece", ("isInRelativePosition_0", "?n2", "?x"))}
+    lib = SkillLibrary("machine_tending", CONFIG.name, CONFIG.hash, ("WRF",))
+    add_skill(lib, skill)
+    skills_path, domain_path = save_library(lib, tmp_path)
+    assert "  free_places:\n  - type: isAWorkpiece\n    place: [isInRelativePosition_0, '?n2', '?x']\n" \
+        in skills_path.read_text()
+    assert load_library(tmp_path).skills[0].action == skill.action
+    assert parse_domain(domain_path.read_text()) == lib.domain()
+    # The config's switch turns it off: the same skill without the condition.
+    off = tmp_path / "off.yaml"
+    off.write_text(CONFIG.path.read_text() + "learning: {places_must_be_free: false}\n")
+    plain = learn_skill(segment(demo_trace([demo], config=load_config(off)))[0], load_config(off))
+    assert plain.action.free_places == frozenset()
+    assert plain.action.precondition == skill.action.precondition
+    assert "free_places" not in library_to_yaml(SkillLibrary("m", "m", "h", ("WRF",), [plain]))
+
+
+def test_a_place_that_held_two_in_the_demonstration_is_not_required_free(tmp_path: Path) -> None:
+    """Only what held in the demonstration is learnt: a place another workpiece was in at the start
+    evidently holds more than one."""
+    path = tmp_path / "two.yaml"
+    path.write_text(CONFIG.path.read_text().replace(
+        "  - {name: MachineJaws,", "  - {name: Spare, type: Workpiece, frame: spare}\n  - {name: MachineJaws,")
+        .replace("relations:\n", "relations:\n  - {reference: MachineJaws, target: Spare, threshold: 0.1, "
+                 "position_bins: 1, orientation_bins: 1}\n"))
+    two = load_config(path)
+    loaded = ("isInRelativePosition_0", "MachineJaws", "Workpiece")
+    spare = ("isInRelativePosition_0", "MachineJaws", "Spare")
+    for s0, free in ((frozenset({ori(39)}), True), (frozenset({ori(39), spare}), False)):
+        demo = ("load", s0, s0 - {ori(39)} | {loaded}, [], poses(), poses(workpiece=(0.5, 0.5, 0.2)))
+        skill = learn_skill(segment(demo_trace([demo], config=two))[0], two)
+        assert bool(skill.action.free_places) is free
+
+
 def test_door_skill_is_a_free_world_frame_parameter() -> None:
     s0, s1 = frozenset({ori(39), DOOR_CLOSED}), frozenset({ori(39), DOOR_OPEN})
     demo = ("open_door", s0, s1, [("grasp", s0, poses()), ("release", s1, poses(door=(0.35, 0.75, 0.35)))],

@@ -15,9 +15,11 @@ from symbolctl.errors import ConfigError
 from symbolctl.formats.pddl import (
     Action,
     Domain,
+    FreePlace,
     Problem,
     domain_pddl,
     ground_action,
+    ground_free_places,
     problem_pddl,
 )
 
@@ -237,3 +239,113 @@ def test_parser_reads_comments_single_atom_goals_and_lower_case_keywords():
     problem = parse_problem(text)
     assert problem.goal == {("isAGripper", "Gripper")}
     assert problem.objects == ("Gripper",)
+
+
+# --- free places (a quantified negative precondition) -------------------------------------------
+
+IN = "isInRelativePosition_0"
+KIT_OBJECTS = ("tray_a", "tray_b", "slot_a1", "slot_a2", "slot_b1", "slot_b2", "wp1", "wp2")
+KIT_FREE_PLACE = "(forall (?x) (imply (isAWorkpiece ?x) (not (isInRelativePosition_0 ?n3 ?x))))"
+
+
+def kitting_move(free: bool = True) -> Domain:
+    """The move the learner learns from wp1 slot_a1 -> slot_b1 (see tests/test_kitting.py)."""
+    ta, tb, sa, sb, w = "?n0", "?n1", "?n2", "?n3", "?n4"
+    move = Action(
+        "move", (ta, tb, sa, sb, w),
+        frozenset({("isATray", ta), ("isATray", tb), ("isASlot", sa), ("isASlot", sb), ("isAWorkpiece", w),
+                   (IN, sa, w), (IN, ta, w), (IN, ta, sa), (IN, tb, sb)}),
+        frozenset({(IN, sb, w), (IN, tb, w)}), frozenset({(IN, sa, w), (IN, ta, w)}),
+        frozenset({FreePlace("isAWorkpiece", (IN, sb, "?x"))}) if free else frozenset())
+    return Domain("kitting", {"isATray": 1, "isASlot": 1, "isAWorkpiece": 1, IN: 2}, ("world",), (move,))
+
+
+def kitting_init(wp1: str = "slot_a1", wp2: str = "slot_a2") -> frozenset:
+    atoms = {("isATray", t) for t in ("tray_a", "tray_b")} | {("isAWorkpiece", w) for w in ("wp1", "wp2")}
+    atoms |= {("isASlot", s) for s in KIT_OBJECTS[2:6]}
+    atoms |= {(IN, "tray_" + s[5], s) for s in KIT_OBJECTS[2:6]}
+    for w, s in (("wp1", wp1), ("wp2", wp2)):
+        atoms |= {(IN, s, w), (IN, "tray_" + s[5], w)}
+    return frozenset(atoms)
+
+
+KIT_GOAL = frozenset({(IN, "tray_b", "wp1"), (IN, "tray_b", "wp2")})
+
+
+def test_a_free_place_is_written_only_where_there_is_one():
+    text = domain_pddl(kitting_move())
+    assert text.startswith("(define (domain kitting)\n(:requirements :strips :negative-preconditions "
+                           ":disjunctive-preconditions :universal-preconditions)\n")
+    assert f"(isInRelativePosition_0 ?n2 ?n4)\n{KIT_FREE_PLACE}\n)\n:effect" in text
+    without = domain_pddl(kitting_move(free=False))
+    assert without.startswith("(define (domain kitting)\n(:requirements :strips)\n")
+    assert "forall" not in without
+    # The tests' parser reads it back to the same model, and it writes back byte-identically.
+    assert parse_domain(text) == kitting_move()
+    assert domain_pddl(parse_domain(text)) == text
+
+
+def test_a_free_place_must_quantify_over_its_own_variable():
+    bad = kitting_move()
+    move = bad.actions[0]
+    for place in ((IN, "?n3", "?n4"), (IN, "?n3", "?y")):
+        broken = Domain(bad.name, bad.predicates, bad.constants, (Action(
+            move.name, move.parameters, move.precondition, move.add, move.delete,
+            frozenset({FreePlace("isAWorkpiece", place)})),))
+        with pytest.raises(ConfigError, match="action move"):
+            domain_pddl(broken)
+
+
+def test_both_readers_accept_a_free_place_and_enforce_it():
+    """Fast Downward's translator and unified-planning's reader parse it, and both honour it: the only
+    plans from wp1 in slot_a1, wp2 in slot_b1 move wp1 into slot_b2."""
+    from fast_downward.translate import normalize, options
+    from fast_downward.translate.pddl_parser import lisp_parser, parsing_functions
+    from unified_planning.io import PDDLReader
+
+    from symbolctl.planning.engines import validate_plan
+    from symbolctl.planning.fast_downward import Planner
+
+    domain = kitting_move()
+    problem = Problem("p", "kitting", KIT_OBJECTS, kitting_init("slot_a1", "slot_b1"), KIT_GOAL)
+    options.set_options(["domain.pddl", "problem.pddl"])
+    task = parsing_functions.parse_task(lisp_parser.parse_nested_list(io.StringIO(domain_pddl(domain))),
+                                        lisp_parser.parse_nested_list(io.StringIO(problem_pddl(problem))))
+    normalize.normalize(task)
+    assert [a.name for a in task.actions] == ["move"]
+    up_problem = PDDLReader().parse_problem_string(domain_pddl(domain), problem_pddl(problem))
+    assert "forall" in str(up_problem.actions[0].preconditions[-1]).lower()
+    into_taken = [("move", "tray_a", "tray_b", "slot_a1", "slot_b1", "wp1")]
+    into_free = [("move", "tray_a", "tray_b", "slot_a1", "slot_b2", "wp1")]
+    assert validate_plan(domain_pddl(domain), problem_pddl(problem), into_free)[0]
+    assert not validate_plan(domain_pddl(domain), problem_pddl(problem), into_taken)[0]
+    without = kitting_move(free=False)
+    assert validate_plan(domain_pddl(without), problem_pddl(problem), into_taken)[0]
+    for translator in ("fast-downward", "direct"):
+        result = Planner(domain, translator=translator).plan(KIT_OBJECTS, problem.init, KIT_GOAL)
+        assert result.actions == into_free, translator
+    # unified-planning's Fast Downward engine too (it refuses the axioms a forall becomes, so symbolctl
+    # expands the free place over the objects before handing the problem over).
+    from symbolctl.planning.engines import plan_with_unified_planning
+
+    assert plan_with_unified_planning(domain_pddl(domain), problem_pddl(problem), "fast-downward-opt").actions \
+        == into_free
+
+
+def test_the_grounding_expands_a_free_place_over_the_objects_of_its_type():
+    from symbolctl.planning.diagnosis import diagnose, shortest_plan_length_bfs
+    from symbolctl.planning.relaxed import ground_library, ground_task
+
+    domain, init = kitting_move(), kitting_init()
+    instance = next(g for g in ground_task(domain, KIT_OBJECTS, init).actions
+                    if g.args == ("tray_a", "tray_b", "slot_a1", "slot_b1", "wp1"))
+    assert instance.absent == {(IN, "slot_b1", "wp1"), (IN, "slot_b1", "wp2")}
+    assert ground_free_places(domain.actions[0], instance.args, init) == instance.absent
+    assert all(g.absent for g in ground_library(domain, KIT_OBJECTS, init))
+    # Breadth-first search honours it: from both parts on tray A, two moves into the two B slots.
+    assert shortest_plan_length_bfs(domain, KIT_OBJECTS, init, KIT_GOAL) == 2
+    both_in_b1 = KIT_GOAL | {(IN, "slot_b1", "wp1"), (IN, "slot_b1", "wp2")}
+    assert shortest_plan_length_bfs(domain, KIT_OBJECTS, init, both_in_b1) is None
+    assert shortest_plan_length_bfs(kitting_move(free=False), KIT_OBJECTS, init, both_in_b1) == 2
+    # The diagnosis still reads such a model (both parts in one slot is reachable when deletes are ignored).
+    assert diagnose(domain, KIT_OBJECTS, init, both_in_b1).unreachable == ()

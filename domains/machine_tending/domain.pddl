@@ -1,5 +1,5 @@
 (define (domain machine_tending)
-(:requirements :strips)
+(:requirements :strips :negative-preconditions :disjunctive-preconditions :universal-preconditions)
 (:constants WRF)
 (:predicates
 (isAGripper ?a0)
@@ -254,6 +254,7 @@
 (isAMachineJaw ?n3)
 (isInRelativeOrientation_39 ?n0 ?n1)
 (isInRelativePosition_46 WRF ?n2)
+(forall (?x) (imply (isAWorkpiece ?x) (not (isInRelativePosition_0 ?n3 ?x))))
 )
 :effect (and
 (isInRelativePosition_0 ?n2 ?n1)

@@ -1232,6 +1232,9 @@ skills:
   - [isInRelativePosition_0, '?n3', '?n1']
   delete:
   - [isInRelativeOrientation_39, '?n0', '?n1']
+  free_places:
+  - type: isAWorkpiece
+    place: [isInRelativePosition_0, '?n3', '?x']
   object: ?n1
   place_target: ?n3
   waypoints:

@@ -4,6 +4,15 @@ We write untyped STRIPS (`(:requirements :strips)`): entity types are the unary 
 predicates of the paper's Fig. 8, so nothing beyond STRIPS is needed and every planner reads it.
 An action renders exactly in the shape of Fig. 8 (one atom per line, adds before `not` deletes).
 
+The one extension is a free place (`FreePlace`, learnt when a skill puts its object into a place):
+a quantified negative precondition, one line per place after the atoms,
+
+    (forall (?x) (imply (isAWorkpiece ?x) (not (isInRelativePosition_0 ?n3 ?x))))
+
+and only a domain with one says so in its requirements (`FREE_PLACE_REQUIREMENTS`; `imply` is
+disjunctive in PDDL's grammar), so a domain without free places is written exactly as before.
+Fast Downward's translator and unified-planning's PDDL reader both read it (tested).
+
 PDDL identifiers are case-insensitive (Fast Downward lower-cases every token and prints plans in
 lower case), so the writer refuses names that only differ in case: a plan read back must map to
 exactly one entity, predicate and action.
@@ -25,6 +34,9 @@ Atom = tuple[str, ...]
 """(predicate, *arguments); lifted arguments are variables `?n0`, `?n1`, …"""
 
 REQUIREMENTS = ":strips"
+FREE_PLACE_REQUIREMENTS = ":strips :negative-preconditions :disjunctive-preconditions :universal-preconditions"
+FREE_VARIABLE = "?x"
+"""The variable a free place quantifies over (the learner's parameters are `?n<i>`)."""
 
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_\-]*\Z")
 _VARIABLE = re.compile(r"\?[A-Za-z][A-Za-z0-9_\-]*\Z")
@@ -40,14 +52,29 @@ def parameter_name(i: int) -> str:
 
 
 @dataclass(frozen=True)
+class FreePlace:
+    """A place that must be free: no object of type `type_predicate` is in `place` (an atom in which
+    `FREE_VARIABLE` stands for that object), e.g. no workpiece in the slot `?n3`."""
+
+    type_predicate: str
+    place: Atom
+
+    def pddl(self) -> str:
+        x = FREE_VARIABLE
+        return f"(forall ({x}) (imply ({self.type_predicate} {x}) (not {format_atom(self.place)})))"
+
+
+@dataclass(frozen=True)
 class Action:
-    """A lifted STRIPS action: preconditions, add and delete effects over `parameters`."""
+    """A lifted STRIPS action: preconditions, add and delete effects over `parameters`, and the places
+    that must be free (quantified negative preconditions)."""
 
     name: str
     parameters: tuple[str, ...]
     precondition: frozenset[Atom]
     add: frozenset[Atom]
     delete: frozenset[Atom]
+    free_places: frozenset[FreePlace] = frozenset()
 
 
 @dataclass(frozen=True)
@@ -97,6 +124,11 @@ def sorted_atoms(atoms: Iterable[Atom]) -> list[Atom]:
     return sorted(atoms, key=atom_key)
 
 
+def sorted_free_places(places: Iterable[FreePlace]) -> list[FreePlace]:
+    """In the writer's order: by place atom, then type."""
+    return sorted(places, key=lambda f: (atom_key(f.place), f.type_predicate))
+
+
 def format_atom(atom: Atom) -> str:
     return "(" + " ".join(atom) + ")"
 
@@ -122,6 +154,23 @@ def ground_action(action: Action, args: Sequence[str]) -> tuple[frozenset[Atom],
         return frozenset((a[0], *(binding.get(x, x) for x in a[1:])) for a in atoms)
 
     return ground(action.precondition), ground(action.add), ground(action.delete)
+
+
+def ground_free_places(action: Action, args: Sequence[str], facts: Iterable[Atom]) -> frozenset[Atom]:
+    """The atoms that must not hold for the instance `args`: each free place expanded over the objects
+    whose type atom is in `facts` (type predicates are static, so the initial state tells the types)."""
+    if not action.free_places:
+        return frozenset()
+    binding = dict(zip(action.parameters, args))
+    typed: dict[str, list[str]] = {}
+    for atom in facts:
+        if len(atom) == 2:
+            typed.setdefault(atom[0], []).append(atom[1])
+    out = set()
+    for free in action.free_places:
+        for obj in typed.get(free.type_predicate, ()):
+            out.add((free.place[0], *(obj if x == FREE_VARIABLE else binding.get(x, x) for x in free.place[1:])))
+    return frozenset(out)
 
 
 # --- checks --------------------------------------------------------------------------------------
@@ -166,6 +215,13 @@ def check_domain(domain: Domain) -> None:
         terms = set(action.parameters) | set(domain.constants)
         for atom in action.precondition | action.add | action.delete:
             _check_atom(atom, domain.predicates, terms, f"action {action.name}")
+        for free in action.free_places:
+            if FREE_VARIABLE in action.parameters or FREE_VARIABLE not in free.place[1:]:
+                raise ConfigError(f"action {action.name}: a free place must quantify over {FREE_VARIABLE}, "
+                                  f"not a parameter: {free.pddl()}")
+            _check_atom((free.type_predicate, FREE_VARIABLE), domain.predicates, {FREE_VARIABLE},
+                        f"action {action.name}")
+            _check_atom(free.place, domain.predicates, terms | {FREE_VARIABLE}, f"action {action.name}")
     _check_distinct_list([a.name for a in domain.actions], "action")
 
 
@@ -211,6 +267,7 @@ def action_pddl(action: Action) -> str:
              f":parameters ( {params} )" if params else ":parameters ( )",
              ":precondition (and"]
     lines += [format_atom(a) for a in sorted_atoms(action.precondition)]
+    lines += [f.pddl() for f in sorted_free_places(action.free_places)]
     lines += [")", ":effect (and"]
     lines += [format_atom(a) for a in sorted_atoms(action.add)]
     lines += [f"(not {format_atom(a)})" for a in sorted_atoms(action.delete)]
@@ -221,7 +278,8 @@ def action_pddl(action: Action) -> str:
 def domain_pddl(domain: Domain) -> str:
     """The domain as PDDL text: predicates sorted, actions in the given order; deterministic."""
     check_domain(domain)
-    lines = [f"(define (domain {domain.name})", f"(:requirements {REQUIREMENTS})"]
+    requirements = FREE_PLACE_REQUIREMENTS if any(a.free_places for a in domain.actions) else REQUIREMENTS
+    lines = [f"(define (domain {domain.name})", f"(:requirements {requirements})"]
     if domain.constants:
         lines.append("(:constants " + " ".join(domain.constants) + ")")
     lines.append("(:predicates")

@@ -20,6 +20,12 @@ skill's start, chosen by this decision tree (after Zanchettin 2023):
 
 At plan time each reference resolves to the grounded entity, whose pose in the scene observed
 before the step maps the waypoints back to the world.
+
+Places must be free (beyond the paper): when the effect activates a place atom for the object
+(an atom relating the place target to the object), the action also requires that no entity of
+the object's type is in that place symbol at the start, `(forall (?x) (imply (isA<Type> ?x) (not
+(place ?x))))`, written as a `pddl.FreePlace`; it is learnt only when it held in the demonstration,
+and switched off by `learning: {places_must_be_free: false}` in the config.
 """
 
 from __future__ import annotations
@@ -84,12 +90,12 @@ def learn_skill(segment: Segment, config: Config, name: str | None = None) -> Sk
     held_here = frozenset(a for a in held if all(x in lift for x in a[1:]))
     given = name or segment.name
     skill_name = pddl_name(given) if given else generated_name(lifted(activated), lifted(deactivated))
-    action = pddl.Action(name=skill_name, parameters=tuple(lift[e] for e in entities),
-                         precondition=types | lifted(deactivated) | lifted(held_here),
-                         add=lifted(activated), delete=lifted(deactivated))
-
     tool = tool_entity(config)
     obj, target = _object_and_target(config, activated, deactivated, tool)
+    free = _free_places(config, s0, activated, obj, target, lift) if config.places_must_be_free else frozenset()
+    action = pddl.Action(name=skill_name, parameters=tuple(lift[e] for e in entities),
+                         precondition=types | lifted(deactivated) | lifted(held_here),
+                         add=lifted(activated), delete=lifted(deactivated), free_places=free)
     waypoints = _waypoints(segment, config, tool, obj, target, lift, where)
     final = None
     if obj is not None and obj in segment.final_poses:
@@ -136,6 +142,26 @@ def _object_and_target(config: Config, activated: State, deactivated: State, too
                 candidates.append((thresholds.get(pair, np.inf), order[other[0]], other[0]))
     target = min(candidates)[2] if candidates else None
     return obj, target
+
+
+def _free_places(config: Config, s0: State, activated: State, obj: str | None, target: str | None,
+                 lift: dict[str, str]) -> frozenset[pddl.FreePlace]:
+    """The places the skill puts its object into, that must be free: each activated atom relating the
+    place target to the object, with the object lifted to `?x` over the object's type. Kept only
+    when it held in the demonstration (no other entity of that type was in that place at the start)."""
+    if obj is None or target is None:
+        return frozenset()
+    obj_type = config.entity(obj).type
+    others = [e.name for e in config.entities if e.type == obj_type and e.name != obj]
+    out = set()
+    for atom in activated:
+        if set(atom[1:]) != {obj, target}:
+            continue
+        if any((atom[0], *(e if x == obj else x for x in atom[1:])) in s0 for e in others):
+            continue  # another one was there: this place holds more than one
+        place = (atom[0], *(pddl.FREE_VARIABLE if x == obj else lift[x] for x in atom[1:]))
+        out.add(pddl.FreePlace(symbols.type_predicate(obj_type), place))
+    return frozenset(out)
 
 
 def _relative_waypoint(kind: str, reference: str, ref_poses: dict[str, PoseRecord], ref_entity: str | None,

@@ -235,7 +235,7 @@ def shortest_plan_length_bfs(domain: Domain, objects: Sequence[str], init: Itera
         nxt = []
         for state in frontier:
             for g in actions:
-                if g.pre <= state:
+                if g.applicable(state):
                     succ = (state - g.delete) | g.add
                     if succ not in seen:
                         if goal <= succ:

@@ -25,6 +25,28 @@ def _up_problem(domain_text: str, problem_text: str) -> Any:
                             ) from None
 
 
+def _expand_free_places(problem: Any) -> None:
+    """Expand each free place (`forall (?x) (imply (isA<Type> ?x) (not place))`) over the objects whose
+    type atom holds initially, in place: the engines hand the PDDL to Fast Downward, whose translator
+    turns a quantified precondition into axioms that its optimal search (LM-cut) refuses. Type
+    predicates are static, so this is the same condition (as symbolctl's own translators expand it)."""
+    em = problem.environment.expression_manager
+    for action in problem.actions:
+        conditions = [part for c in action.preconditions for part in (c.args if c.is_and() else (c,))]
+        if not any(c.is_forall() for c in conditions):
+            continue
+        action.clear_preconditions()
+        for condition in conditions:
+            if not condition.is_forall():
+                action.add_precondition(condition)
+                continue
+            (variable,) = condition.variables()
+            is_type, place = condition.arg(0).args  # (imply (isA<Type> ?x) (not place))
+            for obj in problem.objects(variable.type):
+                if problem.initial_value(is_type.substitute({variable: em.ObjectExp(obj)})).is_true():
+                    action.add_precondition(place.substitute({variable: em.ObjectExp(obj)}))
+
+
 def plan_with_unified_planning(domain_text: str, problem_text: str, engine_name: str,
                                timeout: float | None = None) -> PlanResult:
     """Plan with any installed unified-planning engine (`symbolctl plan --engine up:NAME`).
@@ -37,6 +59,7 @@ def plan_with_unified_planning(domain_text: str, problem_text: str, engine_name:
     from unified_planning.engines import PlanGenerationResultStatus as Status
 
     problem = _up_problem(domain_text, problem_text)
+    _expand_free_places(problem)
     ups.get_environment().credits_stream = None
     try:
         engine = ups.OneshotPlanner(name=engine_name)

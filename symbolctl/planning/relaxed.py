@@ -3,6 +3,10 @@
 The domain's actions are instantiated over the objects, keeping the instances whose preconditions
 are reachable when delete effects are ignored (the relaxation Fast Downward's translator grounds
 with). Both the direct SAS translator and the diagnosis work on it.
+
+A free place (a quantified negative precondition) is expanded over the objects of its type into
+the instance's `absent` atoms. The relaxation ignores them, as Fast Downward's does (an atom that
+must be false can be made false by a delete); the search (breadth-first, the SAS task) checks them.
 """
 
 from __future__ import annotations
@@ -11,18 +15,23 @@ from collections import deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-from symbolctl.formats.pddl import Atom, Domain, ground_action, natural_key, sorted_atoms
+from symbolctl.formats.pddl import Atom, Domain, ground_action, ground_free_places, natural_key, sorted_atoms
 
 
 @dataclass(frozen=True)
 class GroundAction:
-    """One instance of a domain action over concrete objects."""
+    """One instance of a domain action over concrete objects; `absent`: the atoms that must not hold
+    (its free places expanded over the objects)."""
 
     name: str
     args: tuple[str, ...]
     pre: frozenset[Atom]
     add: frozenset[Atom]
     delete: frozenset[Atom]
+    absent: frozenset[Atom] = frozenset()
+
+    def applicable(self, state: frozenset[Atom]) -> bool:
+        return self.pre <= state and self.absent.isdisjoint(state)
 
     @property
     def label(self) -> str:
@@ -47,6 +56,7 @@ def ground_task(domain: Domain, objects: Sequence[str], init: Iterable[Atom]) ->
     Returns:
         The reachable atoms and the applicable instances, in domain order then argument order.
     """
+    init = frozenset(init)
     universe = tuple(dict.fromkeys(tuple(domain.constants) + tuple(objects)))
     reachable: set[Atom] = set()
     by_predicate: dict[str, list[Atom]] = {}
@@ -73,7 +83,8 @@ def ground_task(domain: Domain, objects: Sequence[str], init: Iterable[Atom]) ->
             if (i, args) in found:
                 continue
             pre, add, delete = ground_action(action, args)
-            found[(i, args)] = GroundAction(action.name, args, pre, add, delete)
+            found[(i, args)] = GroundAction(action.name, args, pre, add, delete,
+                                            ground_free_places(action, args, init))
             for atom in sorted_atoms(add):
                 reach(atom)
 
@@ -154,7 +165,8 @@ def ground_library(domain: Domain, objects: Sequence[str],
                 full = {**binding, **dict(zip(free, values))}
                 instances.add(tuple(full[p] for p in action.parameters))
         for args in sorted(instances, key=lambda xs: tuple(natural_key(x) for x in xs)):
-            out.append(GroundAction(action.name, args, *ground_action(action, args)))
+            out.append(GroundAction(action.name, args, *ground_action(action, args),
+                                    ground_free_places(action, args, init)))
     return tuple(out)
 
 

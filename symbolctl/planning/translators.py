@@ -4,7 +4,8 @@
   this process: the reference, and the default.
 - `direct`: the SAS file written straight from our delete-relaxed grounding
   (`symbolctl.planning.relaxed`) with one binary variable per atom. It only handles the untyped
-  STRIPS subset `symbolctl.formats.pddl` writes, skips invariant synthesis (so heuristics see
+  STRIPS subset `symbolctl.formats.pddl` writes (a free place becomes a condition that each of its
+  expanded atoms is false), skips invariant synthesis (so heuristics see
   binary rather than multi-valued variables) and is compared against the real translator in the
   tests.
 
@@ -101,6 +102,7 @@ class FastDownwardTranslator:
             try:
                 with _wall_clock_limit(time_limit), contextlib.redirect_stdout(log):
                     task = self._parsing.parse_task(self._domain_lisp, problem_lisp)
+                    expand_free_places(task)
                     self._normalize.normalize(task)
                     sas_task = self._main.pddl_to_sas(task)
                     out = io.StringIO()
@@ -121,6 +123,37 @@ class FastDownwardTranslator:
                 raise unreachable_error(missing)
             raise NoPlanError("no plan: the translator proved the task unsolvable")
         return out.getvalue()
+
+
+def expand_free_places(task: Any) -> None:
+    """Expand each free place of a parsed Fast Downward task over the objects of its type, in place.
+
+    Fast Downward's translator compiles a universally quantified precondition into axioms, and its
+    optimal heuristics (LM-cut, the default) refuse axioms. The type predicate is static, so the
+    initial state tells which objects the `forall` ranges over: `(forall (?x) (imply (isAWorkpiece ?x)
+    (not (p ?n3 ?x))))` becomes `(not (p ?n3 wp1)) (not (p ?n3 wp2))`, plain negative preconditions
+    (as the direct translator's grounding expands it).
+    """
+    from fast_downward.translate import pddl as fd
+
+    typed: dict[str, list[str]] = {}
+    for fact in task.init:
+        if isinstance(fact, fd.Atom) and len(fact.args) == 1:
+            typed.setdefault(fact.predicate, []).append(fact.args[0])
+    for action in task.actions:
+        pre = action.precondition
+        parts = pre.parts if isinstance(pre, fd.Conjunction) else (pre,)
+        if not any(isinstance(p, fd.UniversalCondition) for p in parts):
+            continue
+        expanded = []
+        for part in parts:
+            if not isinstance(part, fd.UniversalCondition):
+                expanded.append(part)
+                continue
+            (variable,) = (v.name for v in part.parameters)
+            type_literal, place = part.parts[0].parts  # (or (not (isA<Type> ?x)) (not place))
+            expanded += [place.rename_variables({variable: obj}) for obj in typed.get(type_literal.predicate, ())]
+        action.precondition = fd.Conjunction(expanded)
 
 
 class DirectTranslator:
@@ -153,8 +186,13 @@ class DirectTranslator:
         out += ["end_goal"]
         operators = []
         for g in task.actions:
+            # An atom that must not hold (a free place) without a variable never changes: it is true for
+            # good when in init (the action never applies), else false for good (no condition).
+            if any(a not in index and a in init for a in g.absent) or any(a in g.absent for a in g.pre):
+                continue
             # A precondition without a variable never changes and was reachable: always true.
             pre = {index[a]: 0 for a in g.pre if a in index}
+            pre.update({index[a]: 1 for a in g.absent if a in index})
             # PDDL semantics: when an atom is both added and deleted, the add wins.
             post = {index[a]: 1 for a in g.delete if a in index and a not in g.add}
             post.update({index[a]: 0 for a in g.add if a in index})
