@@ -9,6 +9,7 @@ planned from every arrangement of the two parts in the four slots.
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -16,10 +17,17 @@ import pytest
 from fixtures_mcap import Ros2Log
 
 from symbolctl.config import load_config
-from symbolctl.errors import GroundingError
+from symbolctl.errors import GroundingError, NoPlanError
+from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
 from symbolctl.grounding.ground import ground_log, ground_scene
+from symbolctl.learning.learn import learn_skill
+from symbolctl.learning.segment import segment
+from symbolctl.planning.diagnosis import shortest_plan_length_bfs
 from symbolctl.planning.problem import load_goal
+from symbolctl.planning.skillgraph import skill_graph
+from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan
+from symbolctl.skills import SkillLibrary, add_skill
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG_PATH = ROOT / "demos/kitting/kitting.yaml"
@@ -109,3 +117,102 @@ def fixture_poses() -> dict[str, Pose]:
     poses.update({tray: Pose.of(p, IDENTITY) for tray, p in TRAYS.items()})
     poses.update({slot: Pose.of(slot_position(slot), IDENTITY) for slot in SLOTS})
     return poses
+
+
+# --- one move taught, planned from every arrangement ------------------------------------------------
+
+IN = "isInRelativePosition_0"
+
+
+@pytest.fixture(scope="module")
+def library(tmp_path_factory) -> SkillLibrary:
+    (seg,) = segment(ground_log([write_move_demo(tmp_path_factory.mktemp("kitting") / "move.mcap")], CONFIG))
+    lib = SkillLibrary("kitting", CONFIG.name, CONFIG.hash, (CONFIG.world.name,))
+    assert add_skill(lib, learn_skill(seg, CONFIG)) == "added"
+    return lib
+
+
+@pytest.fixture(scope="module")
+def planner(library) -> TaskPlanner:
+    return TaskPlanner(library, CONFIG)
+
+
+def scene(wp1: str, wp2: str, offset=(0.0, 0.0, 0.0), yaw_deg: float = 0.0) -> dict[str, Pose]:
+    """The cell with the parts in slots `wp1` and `wp2`; wp2 shifted by `offset` and turned by `yaw_deg`."""
+    yaw = so3.from_axis_angle(np.array([0.0, 0.0, 1.0]), np.deg2rad(yaw_deg)).reshape(4)
+    return {**fixture_poses(), "wp1": Pose.of(slot_position(wp1), IDENTITY),
+            "wp2": Pose.of(slot_position(wp2) + offset, yaw)}
+
+
+def test_the_learnt_move_is_lifted_typed_and_needs_a_free_slot_on_its_own_tray(library) -> None:
+    (move,) = library.skills
+    a = move.action
+    assert move.demonstrated_with == ("tray_a", "tray_b", "slot_a1", "slot_b1", "wp1")
+    assert a.parameters == ("?n0", "?n1", "?n2", "?n3", "?n4")
+    # The held (Tray, Slot) atoms: the source slot is on the source tray, the target slot on the target tray.
+    assert {(IN, "?n0", "?n2"), (IN, "?n1", "?n3")} <= a.precondition
+    assert a.add == {(IN, "?n3", "?n4"), (IN, "?n1", "?n4")}
+    assert move.object == "?n4" and move.place_target == "?n3"  # the slot: tighter than the tray
+    assert {(f.type_predicate, f.place) for f in a.free_places} == {("isAWorkpiece", (IN, "?n3", "?x"))}
+    # Approach, grasp and lift relative to the part; carry, release, retreat relative to the slot; home in the world.
+    assert [(w.kind, w.reference) for w in move.waypoints] == [
+        ("waypoint", "?n4"), ("grasp", "?n4"), ("waypoint", "?n4"), ("waypoint", "?n3"), ("release", "?n3"),
+        ("waypoint", "?n3"), ("home", "world")]
+    np.testing.assert_allclose(move.waypoints[2].position, [0, 0, LIFT_HEIGHT], atol=1e-6)  # above the part
+
+
+@pytest.mark.parametrize("target", ["slot_b2", "slot_b1"])
+def test_grasp_and_lift_follow_the_part_moved_and_the_place_follows_its_slot(planner, target) -> None:
+    """Wrong 1 of issue 12: taught on wp1 (slot_a1 → slot_b1), applied to wp2 in slot_a2. The lift used to
+    be stored relative to the place target: into slot_b1 it resolved above slot_a1, 10 cm beside wp2."""
+    other = {"slot_b2": "slot_b1", "slot_b1": "slot_b2"}[target]
+    poses = scene(other, "slot_a2", offset=(0.008, -0.006, 0.0), yaw_deg=15.0)
+    result = planner.plan(ground_scene(poses, CONFIG), GOAL)
+    assert result.actions == [("move", "tray_a", "tray_b", "slot_a2", target, "wp2")]
+    (step,) = waypoint_plan(planner, result, ground_scene(poses, CONFIG), GOAL, poses)["steps"]
+    part, slot = Pose.of(*poses["wp2"]).position, slot_position(target)
+    expected = [part + up(APPROACH_HEIGHT), part + up(GRASP_HEIGHT), part + up(LIFT_HEIGHT),
+                slot + up(LIFT_HEIGHT), slot + up(GRASP_HEIGHT), slot + up(APPROACH_HEIGHT)]
+    assert [w["reference"] for w in step["waypoints"][:6]] == ["wp2"] * 3 + [target] * 3
+    for w, where in zip(step["waypoints"], expected):
+        assert np.linalg.norm(np.array(w["position"]) - where) < 0.01, (w, where)
+    np.testing.assert_allclose(step["waypoints"][-1]["position"], SCAN, atol=1e-6)
+    np.testing.assert_allclose(step["expected_poses"]["wp2"]["position"], slot, atol=1e-6)
+
+
+ARRANGEMENTS = list(itertools.permutations(SLOTS, 2))  # (wp1's slot, wp2's slot): 12 arrangements
+
+
+def test_every_arrangement_plans_shortest_with_no_slot_given_two_parts(planner) -> None:
+    """Wrong 2 of issue 12: both parts on tray B used to take 2 steps that released both in slot_b1."""
+    assert len(ARRANGEMENTS) == 12
+    for wp1, wp2 in ARRANGEMENTS:
+        poses = scene(wp1, wp2)
+        state = ground_scene(poses, CONFIG)
+        result = planner.plan(state, GOAL)
+        problem = planner.problem(state, GOAL)
+        shortest = shortest_plan_length_bfs(planner.domain, problem.objects, problem.init, problem.goal)
+        on_b = [s.startswith("slot_b") for s in (wp1, wp2)]
+        assert result.length == shortest == on_b.count(False), (wp1, wp2, result.actions)
+        plan = waypoint_plan(planner, result, state, GOAL, poses)
+        at = {w: Pose.of(*poses[w]).position for w in ("wp1", "wp2")}
+        for step in plan["steps"]:
+            at.update({w: np.array(p["position"]) for w, p in step["expected_poses"].items()})
+            slots = [min(SLOTS, key=lambda s: np.linalg.norm(slot_position(s) - at[w])) for w in at]
+            assert slots[0] != slots[1], (wp1, wp2, result.actions)
+        assert all(at[w][1] > 0.1 for w in at)  # both on tray B (y = 0.25)
+        final = frozenset(map(tuple, plan["steps"][-1]["expected_state"])) if plan["steps"] else state
+        assert GOAL <= final
+
+
+def test_the_direct_translator_agrees_and_the_diagnosis_and_graph_read_the_model(planner, library) -> None:
+    state = ground_scene(scene("slot_a1", "slot_a2"), CONFIG)
+    direct = TaskPlanner(library, CONFIG, translator="direct")
+    assert direct.plan(state, GOAL).length == planner.plan(state, GOAL).length == 2
+    both_in_b1 = frozenset({(IN, "slot_b1", "wp1"), (IN, "slot_b1", "wp2")})
+    with pytest.raises(NoPlanError):
+        planner.plan(state, both_in_b1)
+    lines = planner.diagnose(state, both_in_b1).describe()
+    assert lines[0].startswith("every goal predicate is reachable on its own")
+    graph = skill_graph(library, CONFIG)
+    assert graph.relation == ("slot_a1", "wp1") and graph.nodes == (IN,)

@@ -110,6 +110,34 @@ def test_load_skill_takes_the_door_into_its_preconditions() -> None:
     np.testing.assert_allclose(skill.object_final.position, [0, 0, 0], atol=1e-9)
 
 
+def test_the_lift_is_relative_to_the_object_until_it_clears_its_source() -> None:
+    """Decided by where the object is at each waypoint, not by the waypoint's index. With no source
+    relation (load's only deactivated atom is the gripper's), clearing is moving more than 2 cm."""
+    from symbolctl.learning.learn import LIFT_CLEARANCE_M
+
+    assert LIFT_CLEARANCE_M == 0.02
+    loaded = ("isInRelativePosition_0", "MachineJaws", "Workpiece")
+    s0, s1 = frozenset({ori(39), DOOR_OPEN}), frozenset({DOOR_OPEN, loaded})
+    start, jaws, down = np.array([0.4, -0.3, 0.055]), np.array([0.5, 0.5, 0.2]), (1.0, 0, 0, 0)
+
+    def carried(at, kind="waypoint", state=s0):  # the TCP 1 cm above the workpiece it holds
+        return (kind, state, poses(workpiece=tuple(at), tcp=(tuple(np.add(at, [0, 0, 0.01])), down)))
+
+    final = poses(workpiece=tuple(jaws))
+    lifts = [carried(start + [0, 0, 0.01]), carried(start + [0, 0, 0.12])]  # a wiggle, then clear of the stand
+    demo = ("load", s0, s1, [carried(start, "grasp"), *lifts, carried(jaws + [0, 0, 0.1]),
+                             carried(jaws, "release", s1)], poses(), final)
+    skill = learn_skill(segment(demo_trace([demo]))[0], CONFIG)
+    assert skill.place_target == "?n2"  # the jaws (the door is not in this demonstration's change)
+    assert [w.reference for w in skill.waypoints] == ["?n1", "?n1", "?n1", "?n2", "?n2", "WRF"]
+    np.testing.assert_allclose(skill.waypoints[2].position, [0, 0, 0.13], atol=1e-9)
+    # Straight from the grasp to beside the jaws: the object is nearer its end than its start, a carry.
+    direct = ("load", s0, s1, [carried(start, "grasp"), carried(jaws + [0, 0, 0.1]), carried(jaws, "release", s1)],
+              poses(), final)
+    assert [w.reference for w in learn_skill(segment(demo_trace([direct]))[0], CONFIG).waypoints] == \
+        ["?n1", "?n2", "?n2", "WRF"]
+
+
 def test_a_skill_that_puts_its_object_into_a_place_requires_the_place_free(tmp_path: Path) -> None:
     """load puts the workpiece between the jaws: no workpiece may be there at the start (the jaws hold
     one). Not the door's relation: the jaws are the place target (the tightest relation)."""

@@ -1254,9 +1254,9 @@ skills:
     orientation: [0.217987, -0.592327, 0.369127, 0.682185]
     gripper: close
   - kind: waypoint
-    reference: ?n3
-    position: [-0.1, -0.8, -0.024998]
-    orientation: [1.0e-06, 0.92388, -1.0e-06, 0.382683]
+    reference: ?n1
+    position: [0.052922, 0.041052, -0.09987]
+    orientation: [0.217987, -0.592326, 0.369128, 0.682185]
     gripper: null
   - kind: waypoint
     reference: ?n3

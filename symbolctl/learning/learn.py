@@ -7,19 +7,28 @@ held atoms whose arguments are all parameters or the constant. Effects: A, and `
 
 Waypoints: each `waypoint`, `grasp` and `release` event of the demonstration stores the TCP pose
 (the pose of the entity of type `Gripper`) in the frame of a reference entity, taken at the
-skill's start, chosen by this decision tree (after Zanchettin 2023):
+skill's start, chosen by this decision tree (after Zanchettin 2023). It is decided by what moves,
+as the events' recorded poses show it, never by a waypoint's index:
 
 1. The *object* is the non-world, non-gripper entity in the most atoms of A ∪ D (ties: config
    order); none → every waypoint is in the world frame (a free motion).
 2. The *place target* is another non-world, non-gripper entity that an activated atom relates to
-   the object (several: the relation with the smallest threshold, i.e. the tightest fit).
-3. Up to and including the grasp, waypoints are relative to the object (approach and grasp).
-4. After the grasp, relative to the place target if there is one (transport, place, retreat),
-   else to the object's pose at the start (a reorientation or a door moved along its rail).
+   the object (several: the relation with the smallest threshold, i.e. the tightest fit). The
+   *source* likewise, from the deactivated atoms: where the object was.
+3. The approach, the grasp and the lift are relative to the object's pose at the start. The lift
+   is the `waypoint` events after the grasp up to and including the one at which the object first
+   clears its source: it leaves the source relation's threshold box (with no source: it is more
+   than `LIFT_CLEARANCE_M` from its start position). A waypoint at which the object is already
+   nearer its final position than its start is the carry, not the lift.
+4. From the first waypoint after the lift (the carry, the approach to the place, the release and
+   the retreat), relative to the place target. With no place target (a reorientation, a door
+   moved along its rail), still relative to the object's pose at the start; with no grasp, every
+   waypoint is.
 5. The demonstration's last pose (back at the scan pose) is a `home` waypoint in the world frame.
 
 At plan time each reference resolves to the grounded entity, whose pose in the scene observed
-before the step maps the waypoints back to the world.
+before the step maps the waypoints back to the world, so a skill taught on one object, source and
+target replays on another object of the same type, from another source, to another target.
 
 Places must be free (beyond the paper): when the effect activates a place atom for the object
 (an atom relating the place target to the object), the action also requires that no entity of
@@ -38,7 +47,7 @@ import numpy as np
 from symbolctl.config import Config
 from symbolctl.errors import LearningError
 from symbolctl.formats import pddl
-from symbolctl.formats.trace import PoseRecord, State
+from symbolctl.formats.trace import Event, PoseRecord, State
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
 from symbolctl.learning.segment import Segment
@@ -46,6 +55,9 @@ from symbolctl.skills import Skill, Waypoint
 from symbolctl.symbols import relations as symbols
 
 GRIPPER_TYPE = "Gripper"
+# How far the object must move from its start position to clear a source no relation names: beyond
+# grasp jitter and camera noise (~1 mm), well under any deliberate lift.
+LIFT_CLEARANCE_M = 0.02
 _GRIPPER_COMMAND = {"grasp": "close", "release": "open", "waypoint": None}
 
 
@@ -92,11 +104,12 @@ def learn_skill(segment: Segment, config: Config, name: str | None = None) -> Sk
     skill_name = pddl_name(given) if given else generated_name(lifted(activated), lifted(deactivated))
     tool = tool_entity(config)
     obj, target = _object_and_target(config, activated, deactivated, tool)
+    source = _object_and_target(config, activated, deactivated, tool, toward=deactivated)[1]
     free = _free_places(config, s0, activated, obj, target, lift) if config.places_must_be_free else frozenset()
     action = pddl.Action(name=skill_name, parameters=tuple(lift[e] for e in entities),
                          precondition=types | lifted(deactivated) | lifted(held_here),
                          add=lifted(activated), delete=lifted(deactivated), free_places=free)
-    waypoints = _waypoints(segment, config, tool, obj, target, lift, where)
+    waypoints = _waypoints(segment, config, tool, obj, target, source, lift, where)
     final = None
     if obj is not None and obj in segment.final_poses:
         ref = target if target is not None else obj
@@ -122,8 +135,10 @@ def generated_name(add: frozenset[pddl.Atom], delete: frozenset[pddl.Atom]) -> s
     return "s_" + hashlib.sha256(text.encode()).hexdigest()[:8]
 
 
-def _object_and_target(config: Config, activated: State, deactivated: State, tool: str
-                       ) -> tuple[str | None, str | None]:
+def _object_and_target(config: Config, activated: State, deactivated: State, tool: str,
+                       toward: State | None = None) -> tuple[str | None, str | None]:
+    """The object and the place target: the tightest entity an atom of `toward` (default: the
+    activated atoms) relates to the object; with `toward` the deactivated atoms, the source."""
     world = config.world.name
     order = {e.name: i for i, e in enumerate(config.entities)}
     counts: Counter[str] = Counter(arg for atom in activated | deactivated for arg in atom[1:]
@@ -133,7 +148,7 @@ def _object_and_target(config: Config, activated: State, deactivated: State, too
     obj = min(counts, key=lambda e: (-counts[e], order[e]))
     thresholds = {(r.reference, r.target): r.threshold for r in config.relations}
     candidates = []
-    for atom in activated:
+    for atom in activated if toward is None else toward:
         ends = atom[1:]
         if obj in ends:
             other = [x for x in ends if x != obj]
@@ -177,27 +192,55 @@ def _relative_waypoint(kind: str, reference: str, ref_poses: dict[str, PoseRecor
 
 
 def _waypoints(segment: Segment, config: Config, tool: str, obj: str | None, target: str | None,
-               lift: dict[str, str], where: str) -> tuple[Waypoint, ...]:
+               source: str | None, lift: dict[str, str], where: str) -> tuple[Waypoint, ...]:
     world = config.world.name
     out = []
-    grasped = False
+    phase = "approach"  # then "lift" after the grasp, then "place" once the object has cleared its source
+    cleared = False  # whether the object had cleared its source at the previous waypoint
     for event in segment.waypoints:
         if tool not in event.poses:
             raise LearningError(f"{where}: the {event.kind} event at {event.t_ns / 1e9:.3f} s has no pose of {tool}")
+        if phase == "lift" and (cleared or event.kind != "waypoint" or _nearer_the_end(segment, obj, event)):
+            phase = "place"
         if obj is None:
             ref = None
-        elif not grasped:
-            ref = obj
+        elif phase == "place" and target is not None:
+            ref = target
         else:
-            ref = target if target is not None else obj
+            ref = obj
         out.append(_relative_waypoint(event.kind, lift[ref] if ref else world, segment.initial_poses, ref,
                                       event.poses[tool], _GRIPPER_COMMAND[event.kind], where))
-        if event.kind == "grasp":
-            grasped = True
+        if event.kind == "grasp" and phase == "approach":
+            phase = "lift"
+        if phase == "lift" and obj is not None:
+            cleared = _cleared(config, segment, obj, source, event)
     if tool in segment.final_poses:
         out.append(_relative_waypoint("home", world, segment.initial_poses, None, segment.final_poses[tool], None,
                                       where))
     return tuple(out)
+
+
+def _cleared(config: Config, segment: Segment, obj: str, source: str | None, event: Event) -> bool:
+    """Whether the object has cleared its source at `event`: outside the source relation's threshold
+    box, or with no source more than `LIFT_CLEARANCE_M` from its start position."""
+    if obj not in event.poses or obj not in segment.initial_poses:
+        return True  # nothing tells where the object is: the lift cannot be followed further
+    now = {**segment.initial_poses, **event.poses}
+    relation = next((r for r in config.relations if {r.reference, r.target} == {obj, source}), None)
+    if relation is None or not all(e in now for e in (relation.reference, relation.target)):
+        moved = Pose.of(*now[obj]).position - Pose.of(*segment.initial_poses[obj]).position
+        return float(np.linalg.norm(moved)) > LIFT_CLEARANCE_M
+    relative = Pose.of(*now[relation.target]).relative_to(Pose.of(*now[relation.reference]))
+    return float(np.max(np.abs(relative.position))) > relation.threshold
+
+
+def _nearer_the_end(segment: Segment, obj: str | None, event: Event) -> bool:
+    """Whether the object is nearer its final position than its start at `event` (then it is carried)."""
+    if obj is None or not all(obj in poses for poses in (event.poses, segment.initial_poses, segment.final_poses)):
+        return False
+    now, start, end = (Pose.of(*poses[obj]).position for poses in (event.poses, segment.initial_poses,
+                                                                    segment.final_poses))
+    return bool(np.linalg.norm(now - end) < np.linalg.norm(now - start))
 
 
 def _coarsest_relation_hint(segment: Segment, config: Config) -> str:
