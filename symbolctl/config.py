@@ -263,8 +263,7 @@ def _parse_relations(doc: YamlDoc, items: Any, entities: list[Entity]) -> list[R
 
 def _relation_end(doc: YamlDoc, at: tuple[Any, ...], value: Any, entities: list[Entity]) -> list[str]:
     """The entities a relation's reference or target names: one entity, or `{type: T}`: all of type T."""
-    if isinstance(value, dict):
-        _check_keys(doc, at, value, {"type"}, required={"type"})
+    if isinstance(value, dict) and set(value) == {"type"}:
         of_type = [e.name for e in entities if e.type == value["type"]]
         if not of_type:
             types = sorted({e.type for e in entities if e.type is not None})

@@ -183,7 +183,9 @@ def test_optional_and_learning_switch(tmp_path: Path) -> None:
         ("target: {type: Part}, threshold: 0.03", "target: {type: Widget}, threshold: 0.03", 11,
          "no entity has type 'Widget'; types are: Gripper, Part, Slot"),
         ("reference: tcp,", "reference: {type: Gripper},", 12, None),
-        ("reference: tcp,", "reference: {kind: Gripper},", 12, "unknown key 'kind'"),
+        ("reference: tcp,", "reference: {kind: Gripper},", 12,
+         "unknown entity {'kind': 'Gripper'}; entities are: p1, p2, s1, s2, tcp, world, or {type: T} for every "
+         "entity of type T"),
         ("reference: tcp,", "reference: {type: Slot},", 12, "the pair (s1, p1) is already relations[0]"),
         ("- {reference: {type: Slot}, target: {type: Slot}", "- {reference: s1, target: {type: Slot}", 13, None),
         ("- {reference: {type: Slot}, target: {type: Slot}", "- {reference: tcp, target: {type: Gripper}", 13,
