@@ -110,6 +110,75 @@ def test_load_skill_takes_the_door_into_its_preconditions() -> None:
     np.testing.assert_allclose(skill.object_final.position, [0, 0, 0], atol=1e-9)
 
 
+def test_the_lift_is_relative_to_the_object_until_it_clears_its_source() -> None:
+    """Decided by where the object is at each waypoint, not by the waypoint's index. With no source
+    relation (load's only deactivated atom is the gripper's), clearing is moving more than 2 cm."""
+    from symbolctl.learning.learn import LIFT_CLEARANCE_M
+
+    assert LIFT_CLEARANCE_M == 0.02
+    loaded = ("isInRelativePosition_0", "MachineJaws", "Workpiece")
+    s0, s1 = frozenset({ori(39), DOOR_OPEN}), frozenset({DOOR_OPEN, loaded})
+    start, jaws, down = np.array([0.4, -0.3, 0.055]), np.array([0.5, 0.5, 0.2]), (1.0, 0, 0, 0)
+
+    def carried(at, kind="waypoint", state=s0):  # the TCP 1 cm above the workpiece it holds
+        return (kind, state, poses(workpiece=tuple(at), tcp=(tuple(np.add(at, [0, 0, 0.01])), down)))
+
+    final = poses(workpiece=tuple(jaws))
+    lifts = [carried(start + [0, 0, 0.01]), carried(start + [0, 0, 0.12])]  # a wiggle, then clear of the stand
+    demo = ("load", s0, s1, [carried(start, "grasp"), *lifts, carried(jaws + [0, 0, 0.1]),
+                             carried(jaws, "release", s1)], poses(), final)
+    skill = learn_skill(segment(demo_trace([demo]))[0], CONFIG)
+    assert skill.place_target == "?n2"  # the jaws (the door is not in this demonstration's change)
+    assert [w.reference for w in skill.waypoints] == ["?n1", "?n1", "?n1", "?n2", "?n2", "WRF"]
+    np.testing.assert_allclose(skill.waypoints[2].position, [0, 0, 0.13], atol=1e-9)
+    # Straight from the grasp to beside the jaws: the object is nearer its end than its start, a carry.
+    direct = ("load", s0, s1, [carried(start, "grasp"), carried(jaws + [0, 0, 0.1]), carried(jaws, "release", s1)],
+              poses(), final)
+    assert [w.reference for w in learn_skill(segment(demo_trace([direct]))[0], CONFIG).waypoints] == \
+        ["?n1", "?n2", "?n2", "WRF"]
+
+
+def test_a_skill_that_puts_its_object_into_a_place_requires_the_place_free(tmp_path: Path) -> None:
+    """load puts the workpiece between the jaws: no workpiece may be there at the start (the jaws hold
+    one). Not the door's relation: the jaws are the place target (the tightest relation)."""
+    s0, s1 = frozenset({ori(39), DOOR_OPEN}), frozenset({DOOR_OPEN, ("isInRelativePosition_0", "MachineJaws",
+                                                                     "Workpiece")})
+    demo = ("load", s0, s1, [], poses(), poses(workpiece=(0.5, 0.5, 0.2)))
+    skill = learn_skill(segment(demo_trace([demo]))[0], CONFIG)
+    assert skill.action.free_places == {pddl.FreePlace("isAWorkpiece", ("isInRelativePosition_0", "?n2", "?x"))}
+    lib = SkillLibrary("machine_tending", CONFIG.name, CONFIG.hash, ("WRF",))
+    add_skill(lib, skill)
+    skills_path, domain_path = save_library(lib, tmp_path)
+    assert "  free_places:\n  - type: isAWorkpiece\n    place: [isInRelativePosition_0, '?n2', '?x']\n" \
+        in skills_path.read_text()
+    assert load_library(tmp_path).skills[0].action == skill.action
+    assert parse_domain(domain_path.read_text()) == lib.domain()
+    # The config's switch turns it off: the same skill without the condition.
+    off = tmp_path / "off.yaml"
+    off.write_text(CONFIG.path.read_text() + "learning: {places_must_be_free: false}\n")
+    plain = learn_skill(segment(demo_trace([demo], config=load_config(off)))[0], load_config(off))
+    assert plain.action.free_places == frozenset()
+    assert plain.action.precondition == skill.action.precondition
+    assert "free_places" not in library_to_yaml(SkillLibrary("m", "m", "h", ("WRF",), [plain]))
+
+
+def test_a_place_that_held_two_in_the_demonstration_is_not_required_free(tmp_path: Path) -> None:
+    """Only what held in the demonstration is learnt: a place another workpiece was in at the start
+    evidently holds more than one."""
+    path = tmp_path / "two.yaml"
+    path.write_text(CONFIG.path.read_text().replace(
+        "  - {name: MachineJaws,", "  - {name: Spare, type: Workpiece, frame: spare}\n  - {name: MachineJaws,")
+        .replace("relations:\n", "relations:\n  - {reference: MachineJaws, target: Spare, threshold: 0.1, "
+                 "position_bins: 1, orientation_bins: 1}\n"))
+    two = load_config(path)
+    loaded = ("isInRelativePosition_0", "MachineJaws", "Workpiece")
+    spare = ("isInRelativePosition_0", "MachineJaws", "Spare")
+    for s0, free in ((frozenset({ori(39)}), True), (frozenset({ori(39), spare}), False)):
+        demo = ("load", s0, s0 - {ori(39)} | {loaded}, [], poses(), poses(workpiece=(0.5, 0.5, 0.2)))
+        skill = learn_skill(segment(demo_trace([demo], config=two))[0], two)
+        assert bool(skill.action.free_places) is free
+
+
 def test_door_skill_is_a_free_world_frame_parameter() -> None:
     s0, s1 = frozenset({ori(39), DOOR_CLOSED}), frozenset({ori(39), DOOR_OPEN})
     demo = ("open_door", s0, s1, [("grasp", s0, poses()), ("release", s1, poses(door=(0.35, 0.75, 0.35)))],
