@@ -23,6 +23,8 @@ lint: $(STAMP)
 
 demo: $(STAMP)
 	$(PY) demos/machine_tending/run_demo.py
+	$(PY) demos/kitting/run_demo.py
+	$(PY) demos/summary.py
 
 bench: $(STAMP)
 	$(PY) bench/run.py

@@ -208,6 +208,11 @@ def main() -> int:
         say(f"   {label:18s} {path.relative_to(ROOT)}")
     ok = successes == 9 and all(r[2] for r in rows) and perturbed["success"] and code == 3
     ok = ok and after["plan_length"] < before["plan_length"]
+    write_atomic(out / "summary.json", json.dumps({
+        "rows": [{"start": pose, "length": length, "shortest": shortest, "planner_ms": ms, "success": success,
+                  "replans": replans} for pose, length, shortest, ms, success, replans in rows],
+        "perturbed_success": perturbed["success"], "test3_exit": code,
+        "test4_lengths": [before["plan_length"], after["plan_length"]], "ok": ok}, indent=1) + "\n")
     return 0 if ok else 1
 
 
