@@ -237,3 +237,144 @@ def test_no_files_left_in_the_working_directory(domain, planners, tmp_path, monk
     monkeypatch.chdir(tmp_path)
     planners["direct"].plan(OBJECTS, initial_state(3), GOAL)
     assert os.listdir(tmp_path) == []
+
+
+# --- the default path: the direct translator, its reused grounding, a search process started ahead ----------------
+
+
+def test_auto_is_the_default_and_picks_direct_for_strips(domain):
+    planner = Planner(domain)
+    assert (planner.translator, planner.translator_fallback) == ("direct", None)
+
+
+def test_auto_falls_back_to_fast_downward_and_says_why_for_what_direct_cannot_write(domain):
+    """An action with a field beyond STRIPS (as a quantified precondition would be) is not the direct writer's."""
+    import dataclasses
+
+    @dataclasses.dataclass(frozen=True)
+    class ActionWithCondition(Action):
+        free_places: tuple = ()
+
+    load = domain.action("load")
+    fields = {f.name: getattr(load, f.name) for f in dataclasses.fields(Action)}
+    guarded = Domain(domain.name, domain.predicates, domain.constants,
+                     tuple(ActionWithCondition(**fields, free_places=(("p", "w"),)) if a is load else a
+                           for a in domain.actions))
+    planner = Planner(guarded)
+    assert planner.translator == "fast-downward"
+    assert planner.translator_fallback == "direct translator: action load has free places (beyond STRIPS)"
+    with pytest.raises(ConfigError, match="the direct translator cannot write this library: action load has free "
+                                          "places"):
+        Planner(guarded, translator="direct")
+
+
+def test_direct_grounds_once_per_object_set_and_sets_only_the_initial_state(domain, monkeypatch):
+    from symbolctl.planning import translators
+
+    calls = []
+    real = translators.ground_library
+    monkeypatch.setattr(translators, "ground_library", lambda *args: calls.append(args) or real(*args))
+    planner = Planner(domain, translator="direct")
+    lengths = [planner.plan(OBJECTS, initial_state(pose), GOAL).length for pose in sorted(POSE_SYMBOL)]
+    assert lengths == [DISTANCE_TO_POSE_0[pose] + 3 for pose in sorted(POSE_SYMBOL)]
+    assert len(calls) == 1
+    planner.plan(OBJECTS + ("Spare",), initial_state(0), GOAL)  # another object set: grounded anew
+    assert len(calls) == 2
+
+
+def test_fast_downward_translations_are_kept_per_problem(domain, monkeypatch):
+    planner = Planner(domain, translator="fast-downward")
+    calls = []
+    real = planner._translator._main.pddl_to_sas
+    monkeypatch.setattr(planner._translator._main, "pddl_to_sas", lambda task: calls.append(1) or real(task))
+    first = planner.plan(OBJECTS, initial_state(4), GOAL)
+    again = planner.plan(OBJECTS, initial_state(4), GOAL)
+    other = planner.plan(OBJECTS, initial_state(5), GOAL)
+    assert first.actions == again.actions and other.length == DISTANCE_TO_POSE_0[5] + 3
+    assert len(calls) == 2
+
+
+def test_a_search_process_started_ahead_is_used_and_none_is_left_behind(domain, tmp_path, monkeypatch):
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    planner = Planner(domain)
+    planner.prepare()
+    ahead = planner._spare[0]
+    assert ahead.poll() is None  # waiting for its task
+    assert planner.plan(OBJECTS, initial_state(6), GOAL).length == DISTANCE_TO_POSE_0[6] + 3
+    assert ahead.returncode == 0 and planner._spare is None
+    planner.prepare()
+    waiting = planner._spare[0]
+    planner.close()
+    assert waiting.poll() is not None and os.listdir(tmp_path) == []
+    planner.prepare()
+    planner._spare[0].kill()  # a process that died while it waited is replaced, not reported
+    planner._spare[0].wait()
+    assert planner.plan(OBJECTS, initial_state(6), GOAL).length == DISTANCE_TO_POSE_0[6] + 3
+    assert os.listdir(tmp_path) == []
+
+
+SCENE = """\
+Gripper: {position: [0.4, -0.3, 0.45], orientation: [1, 0, 0, 0]}
+Workpiece: {position: [0.4, -0.3, 0.06], orientation: %s}
+MachineDoor: {position: [0.35, 0.35, 0.35], orientation: [0, 0, 0, 1]}
+MachineJaws: {position: [0.5, 0.5, 0.2], orientation: [0, 0, 0, 1]}
+"""
+
+
+def shipped_task_planners(tmp_path):
+    """TaskPlanners on the committed machine-tending library (one per translator), its goal, and the
+    states of the 9 stable poses of the tuning examples."""
+    import yaml
+
+    from symbolctl.config import load_config
+    from symbolctl.grounding.initial_state import initial_scene
+    from symbolctl.planning.problem import load_goal
+    from symbolctl.planning.waypoints import TaskPlanner
+    from symbolctl.skills import load_library
+
+    config = load_config(ROOT / "configs/machine_tending.yaml")
+    library = load_library(ROOT / "domains/machine_tending")
+    examples = yaml.safe_load((ROOT / "configs/machine_tending.examples.yaml").read_text())["examples"]
+    states = []
+    for i in range(9):
+        pose = next(e for e in examples if e["name"] == f"Pose {i}")["scene"]["Workpiece"]["orientation"]
+        (tmp_path / f"pose_{i}.yaml").write_text(SCENE % pose)
+        states.append(initial_scene(tmp_path / f"pose_{i}.yaml", config)[0])
+    planners = {t: TaskPlanner(library, config, translator=t) for t in ("auto", "fast-downward")}
+    return planners, load_goal(ROOT / "configs/machine_tending.goal.yaml", config), states
+
+
+def test_shipped_library_plans_as_short_as_with_fast_downwards_translator(tmp_path):
+    planners, goal, states = shipped_task_planners(tmp_path)
+    assert planners["auto"].planner.translator == "direct"
+    for state in states:
+        problem = planners["auto"].problem(state, goal)
+        shortest = shortest_plan_length_bfs(planners["auto"].domain, problem.objects, problem.init, problem.goal)
+        lengths = {t: p.plan(state, goal).length for t, p in planners.items()}
+        assert lengths == {"auto": shortest, "fast-downward": shortest}
+    for planner in planners.values():  # each plan started the next replan's search process
+        assert planner.planner._spare is not None
+        planner.planner.close()
+        assert planner.planner._spare is None
+
+
+def test_a_generated_100_pose_library_plans_as_short_as_with_fast_downwards_translator():
+    """bench_plan's generator: a path through 100 poses to the loadable one, plus random arcs."""
+    import random
+
+    sys.path.insert(0, str(ROOT / "bench"))
+    from bench_plan import ENTITIES as BENCH_ENTITIES
+    from bench_plan import GOAL as BENCH_GOAL
+    from bench_plan import initial_state as bench_initial_state
+    from bench_plan import library, synthetic_edges
+
+    domain = library(100, synthetic_edges(100, 150, random.Random(14)))
+    direct, reference = Planner(domain), Planner(domain, translator="fast-downward")
+    assert direct.translator == "direct"
+    for pose in (99, 57, 23, 1):
+        init = bench_initial_state(pose)
+        shortest = shortest_plan_length_bfs(domain, BENCH_ENTITIES, init, BENCH_GOAL)
+        assert direct.plan(BENCH_ENTITIES, init, BENCH_GOAL).length == shortest
+        assert reference.plan(BENCH_ENTITIES, init, BENCH_GOAL).length == shortest

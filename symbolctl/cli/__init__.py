@@ -13,8 +13,10 @@ from typing import Annotated, Any
 import typer
 
 from symbolctl import __version__
-from symbolctl.cli import evaluate_partition, ground, learn_skill, plan, replay
+from symbolctl.cli import coercion, evaluate_partition, ground, learn_skill, plan, replay
 from symbolctl.errors import MAX_ERROR_CHARS, SymbolctlError, one_line
+
+coercion.install()  # typer's option values without importing pydantic, for the plain ones
 
 app = typer.Typer(
     name="symbolctl",

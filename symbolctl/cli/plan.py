@@ -31,9 +31,10 @@ def command(
     alias: Annotated[str | None, typer.Option("--alias", help="Fast Downward alias (default seq-opt-lmcut: "
                                               "A* with LM-cut, optimal).")] = None,
     search: Annotated[str | None, typer.Option("--search", help="A raw Fast Downward --search string.")] = None,
-    translator: Annotated[str, typer.Option("--translator", help="fast-downward (its translator, in-process) or "
-                                            "direct (symbolctl's SAS writer for its STRIPS subset: faster, same "
-                                            "plans).")] = "fast-downward",
+    translator: Annotated[str, typer.Option("--translator", help="auto (direct where it supports the library, "
+                                            "else fast-downward; --json says which and why), direct (symbolctl's "
+                                            "SAS writer for its STRIPS subset: faster, same plan lengths) or "
+                                            "fast-downward (its translator, in-process).")] = "auto",
     invariant_candidates: Annotated[int, typer.Option("--invariant-candidates", min=0, help="Fast Downward "
                                                       "translator: --invariant-generation-max-candidates (its "
                                                       "default, 100000, can take seconds on big "

@@ -5,6 +5,12 @@ replans after every skill, so here the domain is parsed once, a translator from
 `symbolctl.planning.translators` runs inside this process, and the only process started per plan
 is the `downward` search binary, in a temporary directory (it writes `sas_plan` into its working
 directory).
+
+Starting `downward` (a 200 MB binary that registers its plugins before `main`) takes longer than
+searching these tasks, and it reads its task only after that start-up. So `Planner.prepare` starts
+the next search process ahead, waiting on its standard input: `plan` starts it while it grounds
+the scene, and `TaskPlanner` after each plan, for the next replan. Such a process costs no CPU
+while it waits and exits when its input closes, so none outlives this one.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ import math
 import os
 import re
 import resource
+import shutil
 import signal
 import subprocess
 import sys
@@ -35,7 +42,14 @@ from symbolctl.formats.pddl import (
     domain_pddl,
     problem_pddl,
 )
-from symbolctl.planning.translators import DEFAULT_INVARIANT_CANDIDATES, DEFAULT_TRANSLATOR, TRANSLATORS
+from symbolctl.planning.relaxed import unreachable_goals
+from symbolctl.planning.translators import (
+    DEFAULT_INVARIANT_CANDIDATES,
+    DEFAULT_TRANSLATOR,
+    TRANSLATORS,
+    choose_translator,
+    unreachable_error,
+)
 
 DEFAULT_SEARCH = "astar(lmcut())"
 DEFAULT_ALIAS = "seq-opt-lmcut"
@@ -67,8 +81,6 @@ _FAILURES = {
 # Heuristics that are admissible, so A* with them returns optimal plans.
 _ADMISSIBLE = ("lmcut", "blind", "hmax", "ipdb", "cpdbs", "pdb", "zopdbs", "merge_and_shrink",
                "cegar", "cartesian", "operatorcounting", "hm", "landmark_cost_partitioning")
-
-_translate_lock = threading.Lock()
 
 
 @dataclass(frozen=True)
@@ -169,7 +181,9 @@ class Planner:
         domain: the domain (its PDDL text is written once, for the translator).
         alias: a Fast Downward driver alias, e.g. `seq-opt-lmcut` (the default), `lama-first`.
         search: a raw `--search` string, e.g. `astar(blind())`; exclusive with `alias`.
-        translator: `fast-downward` (default) or `direct` (see the module docstring).
+        translator: `auto` (the default: `direct` where it supports the domain, else
+            `fast-downward`; `translator_fallback` says why), `direct` or `fast-downward` (see
+            `symbolctl.planning.translators`).
         translate_time_limit, search_time_limit: seconds of wall-clock time, or None. The
             translate limit applies to the `fast-downward` translator (enforced by SIGALRM, so
             only when planning from the main thread); the direct one takes milliseconds.
@@ -190,8 +204,6 @@ class Planner:
         self.domain_text = domain_pddl(domain)
         if alias is not None and search is not None:
             raise ConfigError("give a Fast Downward alias or a search string, not both")
-        if translator not in TRANSLATORS:
-            raise ConfigError(f"unknown translator {translator!r}; known: {', '.join(sorted(TRANSLATORS))}")
         for name, limit in (("translate time limit", translate_time_limit),
                             ("search time limit", search_time_limit),
                             ("memory limit", memory_limit_mb)):
@@ -207,13 +219,15 @@ class Planner:
                                    else alias_search_options(alias))
             self.optimal = alias.startswith("seq-opt")
             self.name = f"fast-downward {alias}"
-        self.translator = translator
+        self.translator, self.translator_fallback = choose_translator(translator, domain)
         self.translate_time_limit = translate_time_limit
         self.search_time_limit = search_time_limit
         self.memory_limit_mb = memory_limit_mb
         self.binary = Path(binary) if binary is not None else downward_binary()
-        self._translator = TRANSLATORS[translator](self.domain, self.domain_text, invariant_candidates)
+        self._translator = TRANSLATORS[self.translator](self.domain, self.domain_text, invariant_candidates)
         self._names = {n.lower(): n for n in self.domain.constants}
+        self._lock = threading.Lock()
+        self._spare: tuple[subprocess.Popen[str], str] | None = None
 
     def problem(self, objects: Sequence[str], init: Iterable[Atom], goal: Iterable[Atom],
                 name: str = "task") -> Problem:
@@ -247,28 +261,74 @@ class Planner:
         check_problem(problem, self.domain)
         sas = self._translator.translate(problem, self.translate_time_limit)
         translated = time.perf_counter()
-        raw = self._search(sas)
+        try:
+            raw = self._search(sas)
+        except NoPlanError:
+            # The search proves it without saying why; the relaxed grounding names what no action reaches.
+            missing = unreachable_goals(self.domain, problem.objects, problem.init, problem.goal)
+            if missing:
+                raise unreachable_error(missing) from None
+            raise
         done = time.perf_counter()
         names = {**self._names, **{o.lower(): o for o in problem.objects}}
         actions, cost = self._parse_plan(raw, names)
         return PlanResult(actions, cost, self.optimal, (translated - start) * 1e3,
                           (done - translated) * 1e3, (done - start) * 1e3, self.name, raw)
 
+    def prepare(self) -> None:
+        """Start the next search process now, so that the next plan does not wait for its start-up.
+
+        Errors are left to the plan (which starts a process itself when there is none).
+        """
+        with self._lock:
+            if self._spare is None:
+                try:
+                    self._spare = self._start_search()
+                except PlanningError:
+                    pass
+
+    def close(self) -> None:
+        """Stop the search process `prepare` started, if it is still waiting."""
+        with self._lock:
+            spare, self._spare = self._spare, None
+        if spare is not None:
+            proc, tmp = spare
+            proc.kill()
+            proc.communicate()
+            shutil.rmtree(tmp, ignore_errors=True)
+
+    def __del__(self) -> None:
+        try:
+            self.close()
+        except Exception:  # at interpreter exit the modules may be gone; the child exits on its closed input
+            pass
+
+    def _start_search(self) -> tuple[subprocess.Popen[str], str]:
+        """A `downward` process in a new temporary directory, waiting for its task on stdin."""
+        tmp = tempfile.mkdtemp(prefix="symbolctl-fd-")
+        cmd = [str(self.binary), *self.search_options, "--internal-plan-file", "sas_plan"]
+        try:
+            proc = subprocess.Popen(cmd, cwd=tmp, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                    stderr=subprocess.PIPE, text=True)
+        except OSError as exc:
+            shutil.rmtree(tmp, ignore_errors=True)
+            if isinstance(exc, FileNotFoundError):
+                raise PlanningError(f"Fast Downward search binary not found: {self.binary}") from None
+            raise PlanningError(f"cannot run the Fast Downward search binary {self.binary}: "
+                                f"{exc.strerror or exc}") from None
+        self._limit(proc.pid)
+        return proc, tmp
+
     def _search(self, sas: str) -> str:
-        """Run `downward` on the SAS text in a temporary directory; the plan file's text."""
-        with tempfile.TemporaryDirectory(prefix="symbolctl-fd-") as tmp:
-            cmd = [str(self.binary), *self.search_options, "--internal-plan-file", "sas_plan"]
-            try:
-                proc = subprocess.Popen(cmd, cwd=tmp, stdin=subprocess.PIPE,
-                                        stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                        text=True)
-            except FileNotFoundError:
-                raise PlanningError(f"Fast Downward search binary not found: {self.binary}"
-                                    ) from None
-            except OSError as exc:
-                raise PlanningError(f"cannot run the Fast Downward search binary {self.binary}: "
-                                    f"{exc.strerror or exc}") from None
-            self._limit(proc.pid)
+        """Run `downward` on the SAS text (in the process `prepare` started, if any); the plan file's text."""
+        with self._lock:
+            spare, self._spare = self._spare, None
+        if spare is not None and spare[0].poll() is not None:  # killed while it waited: start another
+            spare[0].communicate()
+            shutil.rmtree(spare[1], ignore_errors=True)
+            spare = None
+        proc, tmp = spare if spare is not None else self._start_search()
+        try:
             try:
                 stdout, stderr = proc.communicate(sas, timeout=self.search_time_limit)
             except subprocess.TimeoutExpired:
@@ -284,6 +344,8 @@ class Planner:
                 if not plans:
                     raise PlanningError("Fast Downward reported success but wrote no plan")
                 return plans[-1].read_text(encoding="utf-8")
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
         if code in _NO_PLAN:
             raise NoPlanError("no plan: " + _NO_PLAN[code])
         if code in (22, 24) and self.memory_limit_mb:

@@ -59,6 +59,8 @@ def plan_files(scene: Path, library: Path, goal: Path, config: Config, config_pa
     check_outputs([output, problem_path], [scene, goal, config_path, library / SKILLS_FILE, library / DOMAIN_FILE,
                                            library])
     planner = TaskPlanner(load_library(library), config, **{k: v for k, v in planner_options.items() if v is not None})
+    if engine is None:
+        planner.planner.prepare()  # `downward` starts up while the scene is grounded
     state, poses = initial_scene(scene, config, at)
     goal_atoms = load_goal(goal, config)
     try:
@@ -89,6 +91,8 @@ def plan_files(scene: Path, library: Path, goal: Path, config: Config, config_pa
     return PlanOutcome(summary={
         "plan_length": result.length, "optimal": result.optimal, "planner": result.planner,
         "planner_ms": round(result.translate_ms + result.search_ms, 3),
+        "translator": None if engine is not None else planner.planner.translator,
+        "translator_fallback": None if engine is not None else planner.planner.translator_fallback,
         "total_ms": round((time.perf_counter() - t_start) * 1e3, 1),
         "actions": document["actions"], "output": str(output), "problem": str(problem_path),
         "validation": validation})

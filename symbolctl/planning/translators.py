@@ -1,12 +1,16 @@
 """Translators from a PDDL problem to Fast Downward's SAS input, looked up by name in `TRANSLATORS`.
 
+- `direct`: the SAS file written straight from our grounding (`symbolctl.planning.relaxed`) with one
+  binary variable per atom. It handles the untyped STRIPS subset `symbolctl.formats.pddl` writes
+  (`direct_unsupported` says what else it refuses) and skips invariant synthesis, so heuristics see
+  binary rather than multi-valued variables. A task changes only its initial state and goal from
+  call to call (`replay` replans from every observed state), so the variables and operators are
+  built once per object set and static facts (the `isA<Type>` atoms) and reused; a call writes
+  only the initial state and the goal.
 - `fast-downward`: Fast Downward's own translator (the fast-downward-translate package), run in
-  this process: the reference, and the default.
-- `direct`: the SAS file written straight from our delete-relaxed grounding
-  (`symbolctl.planning.relaxed`) with one binary variable per atom. It only handles the untyped
-  STRIPS subset `symbolctl.formats.pddl` writes, skips invariant synthesis (so heuristics see
-  binary rather than multi-valued variables) and is compared against the real translator in the
-  tests.
+  this process: the reference the tests compare `direct` against, plan length for plan length.
+- `auto` (the default, `choose_translator`): `direct` where it supports the library, else
+  `fast-downward`, with the reason.
 
 A translator is built once per domain and called once per problem: `translate(problem,
 time_limit) -> SAS text`, raising `NoPlanError` when it proves the task unsolvable.
@@ -15,15 +19,16 @@ time_limit) -> SAS text`, raising `NoPlanError` when it proves the task unsolvab
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import signal
 import threading
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
-from symbolctl.errors import NoPlanError, PlanningError, one_line
+from symbolctl.errors import ConfigError, NoPlanError, PlanningError, one_line
 from symbolctl.formats.pddl import Atom, Domain, Problem, format_fact, problem_pddl, sorted_atoms
-from symbolctl.planning.relaxed import ground_task, unreachable_goals
+from symbolctl.planning.relaxed import GroundAction, ground_library, unreachable_goals
 
 # Fast Downward's translator tries up to 100,000 invariant candidates by default: on a library of
 # 100 stable poses that is 20 s per plan, all in invariant synthesis, for the same plans. 1,000
@@ -32,6 +37,8 @@ from symbolctl.planning.relaxed import ground_task, unreachable_goals
 DEFAULT_INVARIANT_CANDIDATES = 1000
 
 _translate_lock = threading.Lock()
+# Translations kept per translator (tasks for `direct`, problems for `fast-downward`), oldest dropped first.
+_CACHE_SIZE = 16
 
 
 class Translator(Protocol):
@@ -63,7 +70,9 @@ def _wall_clock_limit(seconds: float | None):
 
 class FastDownwardTranslator:
     """The real translator, in-process. It keeps its options and counters in module globals and
-    prints progress to stdout, so calls are serialised and stdout is captured."""
+    prints progress to stdout, so calls are serialised and stdout is captured. Its output depends on
+    the initial state (reachability, invariants), so it is kept per problem text, for the same
+    problem again."""
 
     def __init__(self, domain: Domain, domain_text: str,
                  invariant_candidates: int = DEFAULT_INVARIANT_CANDIDATES) -> None:
@@ -81,6 +90,7 @@ class FastDownwardTranslator:
                                             str(invariant_candidates)])
         self._domain = domain
         self._domain_lisp = self._parse_lisp(domain_text, "domain")
+        self._translated: dict[str, str] = {}
 
     def _parse_lisp(self, text: str, what: str) -> list:
         from fast_downward.translate.pddl_parser import ParseError
@@ -93,7 +103,10 @@ class FastDownwardTranslator:
         """SAS text of the task, or raise NoPlanError if the translator proves it unsolvable (naming
         the goal atoms the relaxed grounding cannot reach, when there are any)."""
         from fast_downward.translate.pddl_parser import ParseError
-        problem_lisp = self._parse_lisp(problem_pddl(problem), "problem")
+        problem_text = problem_pddl(problem)
+        if problem_text in self._translated:
+            return self._translated[problem_text]
+        problem_lisp = self._parse_lisp(problem_text, "problem")
         log = io.StringIO()
         with _translate_lock:
             saved = self._options_module.options
@@ -120,40 +133,62 @@ class FastDownwardTranslator:
             if missing:
                 raise unreachable_error(missing)
             raise NoPlanError("no plan: the translator proved the task unsolvable")
+        if len(self._translated) >= _CACHE_SIZE:
+            self._translated.pop(next(iter(self._translated)))
+        self._translated[problem_text] = out.getvalue()
         return out.getvalue()
 
 
-class DirectTranslator:
-    """SAS straight from our relaxed grounding: one binary variable per reachable atom that some
-    action adds or deletes, or that the goal names; the other reachable atoms are in init and
-    never change, so they are dropped (and with them the preconditions on them)."""
+# The fields of `Action` the direct translator writes; any other field an action sets (a condition
+# beyond STRIPS) makes `auto` fall back to Fast Downward's translator.
+_DIRECT_ACTION_FIELDS = frozenset({"name", "parameters", "precondition", "add", "delete"})
 
-    def __init__(self, domain: Domain, domain_text: str = "", invariant_candidates: int = 0) -> None:
-        self._domain = domain  # the text and the invariant synthesis are the real translator's
 
-    def translate(self, problem: Problem, time_limit: float | None = None) -> str:
-        init, goal = problem.init, problem.goal
-        task = ground_task(self._domain, problem.objects, init)
-        missing = [g for g in sorted_atoms(goal) if g not in task.reachable]
-        if missing:
-            raise unreachable_error(missing)
-        changing = {a for g in task.actions for a in g.add | g.delete}
-        atoms = sorted_atoms(a for a in task.reachable if a in changing or a in goal)
+def direct_unsupported(domain: Domain) -> str | None:
+    """Why the direct translator cannot write this domain's tasks, or None when it can."""
+    for action in domain.actions:
+        for f in dataclasses.fields(action):
+            if f.name not in _DIRECT_ACTION_FIELDS and getattr(action, f.name):
+                return f"action {action.name} has {f.name.replace('_', ' ')} (beyond STRIPS)"
+    return None
+
+
+def choose_translator(name: str, domain: Domain) -> tuple[str, str | None]:
+    """The translator to build for `name` (`auto`, `direct` or `fast-downward`), and for `auto` the
+    reason it fell back to `fast-downward` (None when it did not)."""
+    if name not in (*TRANSLATORS, AUTO_TRANSLATOR):
+        raise ConfigError(f"unknown translator {name!r}; known: {', '.join(sorted((*TRANSLATORS, AUTO_TRANSLATOR)))}")
+    unsupported = direct_unsupported(domain) if name in ("direct", AUTO_TRANSLATOR) else None
+    if name == "direct" and unsupported:
+        raise ConfigError(f"the direct translator cannot write this library: {unsupported}; "
+                          "use --translator fast-downward")
+    if name == AUTO_TRANSLATOR:
+        return ("fast-downward", f"direct translator: {unsupported}") if unsupported else ("direct", None)
+    return name, None
+
+
+@dataclasses.dataclass(frozen=True)
+class _GroundedSas:
+    """The parts of a SAS task that do not depend on the initial state: variables and operators."""
+
+    atoms: tuple[Atom, ...]  # variable i is atom i: value 0 true, 1 false
+    index: dict[Atom, int]
+    variables: str
+    operators: str
+
+    @classmethod
+    def of(cls, actions: Sequence[GroundAction], static: frozenset[str]) -> _GroundedSas:
+        """One variable per atom of a non-static predicate that an action mentions."""
+        atoms = tuple(sorted_atoms({a for g in actions for a in g.pre | g.add | g.delete if a[0] not in static}))
         index = {a: i for i, a in enumerate(atoms)}
-        out = ["begin_version", "3", "end_version", "begin_metric", "0", "end_metric",
-               str(len(atoms))]
+        variables = []
         for i, a in enumerate(atoms):
             text = f"{a[0]}({', '.join(a[1:])})"
-            out += ["begin_variable", f"var{i}", "-1", "2", f"Atom {text}",
-                    f"NegatedAtom {text}", "end_variable"]
-        out += ["0", "begin_state"]
-        out += ["0" if a in init else "1" for a in atoms]
-        out += ["end_state", "begin_goal", str(len(goal))]
-        out += [f"{index[g]} 0" for g in sorted(goal, key=index.__getitem__)]
-        out += ["end_goal"]
+            variables += ["begin_variable", f"var{i}", "-1", "2", f"Atom {text}", f"NegatedAtom {text}",
+                          "end_variable"]
         operators = []
-        for g in task.actions:
-            # A precondition without a variable never changes and was reachable: always true.
+        for g in actions:
+            # Static preconditions held when the action was grounded, and hold in every state.
             pre = {index[a]: 0 for a in g.pre if a in index}
             # PDDL semantics: when an atom is both added and deleted, the add wins.
             post = {index[a]: 1 for a in g.delete if a in index and a not in g.add}
@@ -168,9 +203,49 @@ class DirectTranslator:
             op += [f"0 {v} {pre.get(v, -1)} {val}" for v, val in sorted(post.items())]
             op += ["1", "end_operator"]
             operators.append("\n".join(op))
-        out.append(str(len(operators)))
-        out += operators
-        out.append("0")
+        return cls(atoms, index, "\n".join(variables), "\n".join([str(len(operators)), *operators]))
+
+
+class DirectTranslator:
+    """SAS straight from our grounding: every action instance whose static preconditions (on
+    predicates no action changes) hold, one binary variable per other atom they mention. Built once
+    per object set and static facts; each call sets the initial state and the goal."""
+
+    def __init__(self, domain: Domain, domain_text: str = "", invariant_candidates: int = 0) -> None:
+        unsupported = direct_unsupported(domain)
+        if unsupported:
+            raise ConfigError(f"the direct translator cannot write this library: {unsupported}")
+        self._domain = domain  # the text and the invariant synthesis are the real translator's
+        changed = {a[0] for action in domain.actions for a in action.add | action.delete}
+        self._static = frozenset(p for p in domain.predicates if p not in changed)
+        self._grounded: dict[tuple, _GroundedSas] = {}
+
+    def _task(self, problem: Problem) -> _GroundedSas:
+        static_init = frozenset(a for a in problem.init if a[0] in self._static)
+        key = (problem.objects, static_init)
+        task = self._grounded.get(key)
+        if task is None:
+            task = _GroundedSas.of(ground_library(self._domain, problem.objects, static_init), self._static)
+            if len(self._grounded) >= _CACHE_SIZE:
+                self._grounded.pop(next(iter(self._grounded)))
+            self._grounded[key] = task
+        return task
+
+    def translate(self, problem: Problem, time_limit: float | None = None) -> str:
+        init, goal = problem.init, problem.goal
+        task = self._task(problem)
+        # A goal atom without a variable never changes: it holds from the start, or never.
+        if any(g not in task.index and g not in init for g in goal):
+            raise unreachable_error(unreachable_goals(self._domain, problem.objects, init, goal))
+        goal_vars = sorted(task.index[g] for g in goal if g in task.index)
+        out = ["begin_version", "3", "end_version", "begin_metric", "0", "end_metric", str(len(task.atoms))]
+        if task.atoms:
+            out.append(task.variables)
+        out += ["0", "begin_state"]
+        out += ["0" if a in init else "1" for a in task.atoms]
+        out += ["end_state", "begin_goal", str(len(goal_vars))]
+        out += [f"{v} 0" for v in goal_vars]
+        out += ["end_goal", task.operators, "0"]
         return "\n".join(out) + "\n"
 
 
@@ -184,4 +259,5 @@ TRANSLATORS: dict[str, Callable[..., Translator]] = {
     "fast-downward": FastDownwardTranslator,
     "direct": DirectTranslator,
 }
-DEFAULT_TRANSLATOR = "fast-downward"
+AUTO_TRANSLATOR = "auto"
+DEFAULT_TRANSLATOR = AUTO_TRANSLATOR

@@ -71,8 +71,14 @@ class TaskPlanner:
         return build_problem(self.domain, self.config, state, goal)
 
     def plan(self, state: Iterable[pddl.Atom], goal: Iterable[pddl.Atom]) -> PlanResult:
-        """A plan from `state` to `goal`; `NoPlanError` (with what cannot be reached) if there is none."""
-        return self.planner.plan_problem(self.problem(state, goal))
+        """A plan from `state` to `goal`; `NoPlanError` (with what cannot be reached) if there is none.
+
+        Afterwards the next search process is started (`Planner.prepare`): a replan does not wait for it.
+        """
+        try:
+            return self.planner.plan_problem(self.problem(state, goal))
+        finally:
+            self.planner.prepare()
 
     def diagnose(self, state: Iterable[pddl.Atom], goal: Iterable[pddl.Atom]) -> Diagnosis:
         p = self.problem(state, goal)

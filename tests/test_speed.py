@@ -1,0 +1,93 @@
+"""What keeps `symbolctl plan` fast: the modules it does not import, typer's option values without pydantic,
+and which translator it used."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import typer.core
+import typer.main
+from typer._click.exceptions import BadParameter
+from typer._coercion import build_runtime_param
+
+from symbolctl.cli import app
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENE = """\
+Gripper: {position: [0.4, -0.3, 0.45], orientation: [1, 0, 0, 0]}
+Workpiece: {position: [0.4, -0.3, 0.06], orientation: [-0.288061, -0.058823, 0.8562, 0.424832]}
+MachineDoor: {position: [0.35, 0.35, 0.35], orientation: [0, 0, 0, 1]}
+MachineJaws: {position: [0.5, 0.5, 0.2], orientation: [0, 0, 0, 1]}
+"""
+# Heavy modules `plan` has no use for on its default path (each costs tens of milliseconds to import or more).
+DEFERRED = ("pydantic", "unified_planning", "up_fast_downward", "fast_downward", "mujoco", "matplotlib", "scipy",
+            "numba", "mcap", "mcap_ros2", "google.protobuf", "rich", "symbolctl.sim", "symbolctl.tuning",
+            "symbolctl.learning", "symbolctl.logs.reader", "symbolctl.planning.engines")
+
+
+def plan_args(tmp_path: Path) -> list[str]:
+    (tmp_path / "scene.yaml").write_text(SCENE)
+    return ["plan", str(tmp_path / "scene.yaml"), "-l", str(ROOT / "domains/machine_tending"),
+            "-g", str(ROOT / "configs/machine_tending.goal.yaml"), "-c", str(ROOT / "configs/machine_tending.yaml"),
+            "-o", str(tmp_path / "plan.yaml"), "--json"]
+
+
+def test_plan_imports_none_of_the_heavy_modules_it_does_not_need(tmp_path):
+    code = ("import json, sys\n"
+            "from symbolctl.cli import main\n"
+            f"sys.argv = ['symbolctl', *{plan_args(tmp_path)!r}]\n"
+            "try:\n    main()\nexcept SystemExit as exc:\n    assert not exc.code, exc.code\n"
+            "print(json.dumps(sorted(sys.modules)), file=sys.stderr)\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["translator"] == "direct"
+    modules = json.loads(proc.stderr.splitlines()[-1])
+    imported = sorted({d for d in DEFERRED for m in modules if m == d or m.startswith(d + ".")})
+    assert imported == []
+
+
+def test_plan_json_says_which_translator_ran(tmp_path, cli):
+    code, out, err = cli(plan_args(tmp_path))
+    assert code == 0, err
+    summary = json.loads(out)
+    assert (summary["translator"], summary["translator_fallback"], summary["plan_length"]) == ("direct", None, 5)
+    code, out, err = cli([*plan_args(tmp_path), "--translator", "fast-downward"])
+    assert code == 0, err
+    assert (json.loads(out)["translator"], json.loads(out)["plan_length"]) == ("fast-downward", 5)
+
+
+@pytest.fixture(scope="module")
+def commands():
+    group = typer.main.get_command(app)
+    return list(group.commands.values()), group.make_context("symbolctl", [], resilient_parsing=True)
+
+
+def _coerced(runtime, param, value, ctx):
+    try:
+        return "value", repr(runtime.coerce(value, param=param, ctx=ctx))  # repr: nan is nan
+    except BadParameter as exc:
+        return "error", exc.format_message()
+
+
+@pytest.mark.parametrize("value", ["12", "007", "-3", "1.0", "1.5", ".5", "-.5", "1e3", "2E-9", "inf", "nan",
+                                   "1_000", " 4", "x", "", "plan.yaml", str(ROOT / "configs"), "-", None,
+                                   12, 1.5, Path("p.yaml"), ["a", "b"]])
+def test_plain_coercion_gives_typers_own_results_and_errors(value, commands):
+    """Every option of every command, against the pydantic adapter typer would have built."""
+    assert typer.core.build_runtime_param is not build_runtime_param  # symbolctl.cli installed it
+    commands, ctx = commands
+    for command in commands:
+        for param in command.params:
+            if param.type_descriptor.annotation is bool or isinstance(value, list) != (param.nargs == -1
+                                                                                         or param.multiple):
+                continue
+            fast = typer.core.build_runtime_param(param.type_descriptor)
+            reference = build_runtime_param(param.type_descriptor)
+            assert _coerced(fast, param, value, ctx) == _coerced(reference, param, value, ctx), (command.name,
+                                                                                                param.name)
