@@ -3,10 +3,11 @@
 The log is a machine-tending cell written by mcap-ros2-support's writer: a 6-joint arm on /tf at
 250 Hz (one TFMessage of 6 transforms per tick, as robot_state_publisher does), two
 camera-estimated objects at 30 Hz with noise and latency, static transforms, events. In the same
-run it times (a) `mcap_ros2.reader.read_ros2_messages` iterating every decoded message, and
-(b) the whole `symbolctl.grounding.ground.ground_log` with the cell's config; medians of several runs.
-Peak memory of grounding is measured in child processes for a quarter-length and a full-length
-log, to show it is flat in the file's length.
+run, alternating, it times whole processes, start-up included: (a) mcap-ros2-support's decode loop
+(`mcap_ros2.reader.read_ros2_messages`, and `make_reader` with its `DecoderFactory`, iterating every
+decoded message: the faster of the two), and (b) `symbolctl ground LOG -c CONFIG -o TRACE`; medians
+of several runs. Peak memory of grounding is measured in child processes for a quarter-length and a
+full-length log, to show it is flat in the file's length.
 
     .venv/bin/python bench/bench_ground.py [--quick] [--repeats N]
 """
@@ -14,6 +15,7 @@ log, to show it is flat in the file's length.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -39,48 +41,27 @@ def write_log(path: Path, transforms: int) -> float:
     return duration
 
 
-def reference_decode(path: Path) -> int:
-    from mcap_ros2.reader import read_ros2_messages
-    n = 0
-    for msg in read_ros2_messages(str(path)):
-        n += 1
-        _ = msg.ros_msg
-    return n
+DECODE_LOOPS = {
+    "read_ros2_messages": ("import sys\nfrom mcap_ros2.reader import read_ros2_messages\nn = 0\n"
+                           "for msg in read_ros2_messages(sys.argv[1]):\n    n += 1\n    _ = msg.ros_msg\nprint(n)\n"),
+    "make_reader + DecoderFactory": ("import sys\nfrom mcap.reader import make_reader\n"
+                                     "from mcap_ros2.decoder import DecoderFactory\nn = 0\n"
+                                     "with open(sys.argv[1], 'rb') as f:\n"
+                                     "    for _ in make_reader(f, decoder_factories=[DecoderFactory()])"
+                                     ".iter_decoded_messages():\n        n += 1\nprint(n)\n"),
+}
 
 
-def reference_decoded_messages(path: Path) -> int:
-    from mcap.reader import make_reader
-    from mcap_ros2.decoder import DecoderFactory
-    n = 0
-    with open(path, "rb") as f:
-        for _ in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
-            n += 1
-    return n
+def child_env() -> dict[str, str]:
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env.pop("PYTHONDONTWRITEBYTECODE", None)  # byte-code caching on, as for any installed program
+    return env
 
 
-def raw_messages(path: Path) -> int:
-    from mcap.reader import make_reader
-    n = 0
-    with open(path, "rb") as f:
-        for _ in make_reader(f).iter_messages():
-            n += 1
-    return n
-
-
-def ground(path: Path, config_path: Path) -> int:
-    from symbolctl.config import load_config
-    from symbolctl.grounding.ground import ground_log
-    trace = ground_log([path], load_config(config_path))
-    return len(trace.records)
-
-
-def median_time(fn, repeats: int) -> tuple[float, object]:
-    times, out = [], None
-    for _ in range(repeats):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times), out
+def process_s(cmd: list[str]) -> tuple[float, str]:
+    t = time.perf_counter()
+    out = subprocess.run(cmd, cwd=ROOT, env=child_env(), check=True, capture_output=True, text=True).stdout
+    return time.perf_counter() - t, out
 
 
 def peak_rss_mb(path: Path, config_path: Path) -> float:
@@ -106,20 +87,28 @@ def main() -> None:
         duration = write_log(log, transforms)
         print(f"wrote {log.stat().st_size / 1e6:.1f} MB, {transforms:,} transforms, {duration:.0f} s of "
               f"recording in {time.perf_counter() - t:.1f} s")
-        t_read, messages = median_time(lambda: reference_decode(log), args.repeats)
-        t_iter, _ = median_time(lambda: reference_decoded_messages(log), args.repeats)
-        t_raw, _ = median_time(lambda: raw_messages(log), args.repeats)
-        t_ground, records = median_time(lambda: ground(log, config), args.repeats)
-        print(f"    mcap_ros2 read_ros2_messages:                {t_read:.2f} s  ({messages / t_read:,.0f} messages/s)")
-        print(f"    make_reader + DecoderFactory, decoded msgs:  {t_iter:.2f} s  ({messages / t_iter:,.0f} messages/s)")
-        print(f"    mcap iter_messages, no decoding (info):      {t_raw:.2f} s  ({messages / t_raw:,.0f} messages/s)")
-        t_ref = min(t_read, t_iter)
-        print(f"(a) mcap-ros2-support decode loop (the faster of the two): {t_ref:.2f} s  "
-              f"({messages / t_ref:,.0f} messages/s, {transforms / t_ref:,.0f} transforms/s; {messages:,} messages)")
-        print(f"(b) symbolctl ground_log, the whole grounding:             {t_ground:.2f} s  "
-              f"({messages / t_ground:,.0f} messages/s, {transforms / t_ground:,.0f} transforms/s; "
-              f"{records} trace records)")
-        print(f"ratio (a)/(b): {t_ref / t_ground:.1f}x  (target >= 5x)")
+        ground_cmd = [sys.executable, "-m", "symbolctl", "ground", str(log), "-c", str(config), "-o",
+                      str(tmp_path / "trace.jsonl")]
+        process_s(ground_cmd)  # byte-code caches written, file in the page cache
+        times: dict[str, list[float]] = {name: [] for name in (*DECODE_LOOPS, "ground")}
+        messages = 0
+        for _ in range(args.repeats):
+            for name, code in DECODE_LOOPS.items():
+                seconds, out = process_s([sys.executable, "-c", code, str(log)])
+                times[name].append(seconds)
+                messages = int(out)
+            times["ground"].append(process_s(ground_cmd)[0])
+        median = {name: statistics.median(t) for name, t in times.items()}
+        for name in DECODE_LOOPS:
+            print(f"    mcap-ros2-support {name + ' process:':36s} {median[name]:6.2f} s  "
+                  f"({messages / median[name]:,.0f} messages/s)")
+        reference = min(DECODE_LOOPS, key=median.__getitem__)
+        t_ref, t_ground = median[reference], median["ground"]
+        print(f"(a) mcap-ros2-support decode loop, whole process (the faster, {reference}): {t_ref:.2f} s  "
+              f"({transforms / t_ref:,.0f} transforms/s; {messages:,} messages)")
+        print(f"(b) symbolctl ground, whole process:                {t_ground:.2f} s  "
+              f"({transforms / t_ground:,.0f} transforms/s)")
+        print(f"ratio (a)/(b): {t_ref / t_ground:.1f}x  (target >= 15x, whole processes, start-up included)")
         quarter = tmp_path / "quarter.mcap"
         write_log(quarter, transforms // 4)
         rss_q, rss_f = peak_rss_mb(quarter, config), peak_rss_mb(log, config)

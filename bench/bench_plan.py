@@ -1,22 +1,28 @@
-"""Planner speed: `symbolctl.planning.fast_downward.Planner` against unified-planning's OneshotPlanner, same run.
+"""Planner speed on the default path, each figure beside a baseline measured in the same run.
 
-    .venv/bin/python bench/bench_plan.py [--quick] [--json]
+    .venv/bin/python bench/bench_plan.py [--quick] [--json] [--out DIR]
 
-1. Machine tending (9 stable poses, 15 reorientation skills, open/close door, load; goal: loaded
-   and door closed): median planner time over the 9 start poses, for the direct and the real
-   (Fast Downward) translator, and for unified-planning's `fast-downward-opt` and `fast-downward`
-   engines on the same, already parsed, problems. Target (issue 5): median ≤ 15 ms (the paper
-   reports 150 ms).
-2. A fresh process that imports the planner and plans once (the floor of `symbolctl plan`).
-3. Growth: synthetic libraries of 10, 100 and 1,000 reorientation skills over 10-100 stable poses.
+1. `symbolctl plan --json` on the committed machine-tending library from the 9 stable poses:
+   the median `planner_ms` of the default path (the direct translator, its grounding reused, the
+   search process started while the scene is grounded) beside `--translator fast-downward` (Fast
+   Downward's own translator, the reference) and unified-planning's OneshotPlanner
+   `fast-downward-opt` on the same problems, parsed beforehand. Plan lengths must be identical.
+2. A `TaskPlanner` replan (what `replay` does after a skill: plan from another state, the previous
+   plan having started the next search process) beside the same replan with nothing started
+   ahead and Fast Downward's translator (the path before).
+3. The whole `symbolctl plan` process beside the interpreter floor, `python -c "import numpy, yaml"`.
+4. Growth: libraries of 10 skills over 10 poses and of 100 to 1,000 over 100 poses on the default path,
+   with Fast Downward's translator beside it (same plan lengths); a table, and a picture in DIR.
 
-Times are wall clock, medians over repeats; the machine is shared, so read ratios, not digits.
+Runs alternate between candidate and baseline, and figures are medians: the machine is shared, so
+read ratios, not digits. Byte-code caching is switched on for the child processes (the floor has it).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import random
 import statistics
 import subprocess
@@ -27,7 +33,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from symbolctl.formats.pddl import Action, Domain, domain_pddl  # noqa: E402
+from symbolctl.formats.pddl import Action, Domain  # noqa: E402
 from symbolctl.planning.fast_downward import Planner  # noqa: E402
 
 ENTITIES = ("Gripper", "Workpiece", "MachineDoor", "MachineJaws")
@@ -90,31 +96,65 @@ def median_ms(samples: list[float]) -> float:
     return statistics.median(samples)
 
 
-def time_planner(planner: Planner, starts: list[int],
-                 repeats: int) -> tuple[list[float], list[int]]:
-    times, lengths = [], []
+def child_env() -> dict[str, str]:
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
+
+
+SCENE = """\
+Gripper: {position: [0.4, -0.3, 0.45], orientation: [1, 0, 0, 0]}
+Workpiece: {position: [0.4, -0.3, 0.06], orientation: %s}
+MachineDoor: {position: [0.35, 0.35, 0.35], orientation: [0, 0, 0, 1]}
+MachineJaws: {position: [0.5, 0.5, 0.2], orientation: [0, 0, 0, 1]}
+"""
+
+
+def pose_scenes(tmp: Path) -> list[Path]:
+    """Scene files of the 9 stable poses of the tuning examples, the door closed."""
+    import yaml
+
+    examples = yaml.safe_load((ROOT / "configs/machine_tending.examples.yaml").read_text())["examples"]
+    scenes = []
+    for i in range(9):
+        pose = next(e for e in examples if e["name"] == f"Pose {i}")["scene"]["Workpiece"]["orientation"]
+        scenes.append(tmp / f"pose_{i}.yaml")
+        scenes[-1].write_text(SCENE % pose)
+    return scenes
+
+
+def plan_command(scene: Path, output: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "symbolctl", "plan", str(scene), "-l", "domains/machine_tending",
+            "-g", "configs/machine_tending.goal.yaml", "-c", "configs/machine_tending.yaml", "-o", str(output),
+            "--json", *extra]
+
+
+def cli_planner_ms(scenes: list[Path], tmp: Path, repeats: int) -> dict[str, tuple[list[float], list[int]]]:
+    """`planner_ms` and plan lengths of `plan --json` processes, default and Fast Downward's translator
+    alternating."""
+    variants = {"default (auto: direct)": (), "--translator fast-downward": ("--translator", "fast-downward")}
+    out: dict[str, tuple[list[float], list[int]]] = {name: ([], []) for name in variants}
     for _ in range(repeats):
-        for pose in starts:
-            t = time.perf_counter()
-            result = planner.plan(ENTITIES, initial_state(pose), GOAL)
-            times.append((time.perf_counter() - t) * 1e3)
-            lengths.append(result.length)
-    return times, lengths
+        for scene in scenes:
+            for name, extra in variants.items():
+                proc = subprocess.run(plan_command(scene, tmp / "plan.yaml", *extra), cwd=ROOT, env=child_env(),
+                                      check=True, capture_output=True, text=True)
+                summary = json.loads(proc.stdout)
+                out[name][0].append(summary["planner_ms"])
+                out[name][1].append(summary["plan_length"])
+    return out
 
 
-def time_unified_planning(domain: Domain, starts: list[int], engine_name: str,
-                          repeats: int) -> tuple[list[float], list[int]]:
-    """OneshotPlanner on problems parsed beforehand (parsing is not counted against it)."""
+def unified_planning_ms(scenes: list[Path], repeats: int) -> tuple[list[float], list[int]]:
+    """OneshotPlanner fast-downward-opt on the problems `plan` wrote, parsed beforehand (not counted)."""
     import unified_planning.shortcuts as ups
     from unified_planning.io import PDDLReader
 
     ups.get_environment().credits_stream = None
-    planner = Planner(domain)
-    problems = [PDDLReader().parse_problem_string(
-        domain_pddl(domain), planner.problem_text(ENTITIES, initial_state(p), GOAL))
-        for p in starts]
+    problems = [PDDLReader().parse_problem(str(ROOT / "domains/machine_tending/domain.pddl"),
+                                           str(scene.with_suffix(".problem.pddl"))) for scene in scenes]
     times, lengths = [], []
-    with ups.OneshotPlanner(name=engine_name) as engine:
+    with ups.OneshotPlanner(name="fast-downward-opt") as engine:
         for _ in range(repeats):
             for problem in problems:
                 t = time.perf_counter()
@@ -124,138 +164,186 @@ def time_unified_planning(domain: Domain, starts: list[int], engine_name: str,
     return times, lengths
 
 
-def process_ms(repeats: int) -> list[float]:
-    code = ("import sys; sys.path.insert(0, 'bench'); sys.path.insert(0, '.');"
-            "from bench_plan import *;"
-            "Planner(library(9, MACHINE_TENDING_EDGES)).plan(ENTITIES, initial_state(8), GOAL)")
-    out = []
+def replan_ms(scenes: list[Path], repeats: int) -> dict[str, list[float]]:
+    """`TaskPlanner.plan` from each pose in turn, as `replay` replans: 0.1 s after the previous plan (the arm
+    moving; a skill takes seconds), which started the next search process. Beside it, alternating, the same
+    with nothing started ahead, and with Fast Downward's translator too (the path before)."""
+    from symbolctl.config import load_config
+    from symbolctl.grounding.initial_state import initial_scene
+    from symbolctl.planning.problem import load_goal
+    from symbolctl.planning.translators import FastDownwardTranslator
+    from symbolctl.planning.waypoints import TaskPlanner
+    from symbolctl.skills import load_library
+
+    config = load_config(ROOT / "configs/machine_tending.yaml")
+    library = load_library(ROOT / "domains/machine_tending")
+    goal = load_goal(ROOT / "configs/machine_tending.goal.yaml", config)
+    states = [initial_scene(scene, config)[0] for scene in scenes]
+    default = TaskPlanner(library, config)
+    reference = Planner(default.domain, translator="fast-downward")
+    default.plan(states[-1], goal)  # the first plan grounds the library and starts a search process
+    out: dict[str, list[float]] = {"TaskPlanner replan (default)": [], "nothing started ahead (direct)": [],
+                                   "nothing started ahead, Fast Downward's translator": []}
     for _ in range(repeats):
-        t = time.perf_counter()
-        subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True)
-        out.append((time.perf_counter() - t) * 1e3)
+        for state in states:
+            time.sleep(0.1)
+            r = default.plan(state, goal)  # and starts the next search process
+            out["TaskPlanner replan (default)"].append(r.translate_ms + r.search_ms)
+            default.planner.close()
+            time.sleep(0.1)
+            r = default.planner.plan_problem(default.problem(state, goal))
+            out["nothing started ahead (direct)"].append(r.translate_ms + r.search_ms)
+            time.sleep(0.1)
+            reference._translator = FastDownwardTranslator(reference.domain, reference.domain_text)  # no cache
+            r = reference.plan_problem(default.problem(state, goal))
+            out["nothing started ahead, Fast Downward's translator"].append(r.translate_ms + r.search_ms)
+            default.planner.prepare()
+    default.planner.close()
     return out
 
 
-CLI_SCENE = """\
-Gripper: {position: [0.4, -0.3, 0.45], orientation: [1, 0, 0, 0]}
-Workpiece: {position: [0.4, -0.3, 0.06], orientation: %s}
-MachineDoor: {position: [0.35, 0.35, 0.35], orientation: [0, 0, 0, 1]}
-MachineJaws: {position: [0.5, 0.5, 0.2], orientation: [0, 0, 0, 1]}
-"""
-
-
-def cli_process_ms(repeats: int, tmp: Path) -> dict[str, list[float]]:
-    """Wall time of whole processes on the committed machine-tending library, from Pose 6:
-    `symbolctl plan` (both translators), and a process doing the same with unified-planning
-    (PDDL reader + OneshotPlanner fast-downward-opt) on the problem `symbolctl plan` wrote."""
-    import yaml
-
-    examples = yaml.safe_load((ROOT / "configs/machine_tending.examples.yaml").read_text())["examples"]
-    pose6 = next(e for e in examples if e["name"] == "Pose 6")["scene"]["Workpiece"]["orientation"]
-    scene = tmp / "scene.yaml"
-    scene.write_text(CLI_SCENE % pose6)
-    base = [sys.executable, "-m", "symbolctl", "plan", str(scene), "-l", "domains/machine_tending",
-            "-g", "configs/machine_tending.goal.yaml", "-c", "configs/machine_tending.yaml",
-            "-o", str(tmp / "plan.yaml"), "--json"]
-    up = ("import unified_planning.shortcuts as ups\n"
-          "from unified_planning.io import PDDLReader\n"
-          "ups.get_environment().credits_stream = None\n"
-          f"p = PDDLReader().parse_problem('domains/machine_tending/domain.pddl', '{tmp / 'plan.problem.pddl'}')\n"
-          "with ups.OneshotPlanner(name='fast-downward-opt') as planner:\n"
-          "    assert planner.solve(p).plan is not None\n")
-    runs = {"symbolctl plan (default)": base, "symbolctl plan --translator direct": base + ["--translator", "direct"],
-            "unified-planning OneshotPlanner process": [sys.executable, "-c", up]}
+def process_ms(scenes: list[Path], tmp: Path, repeats: int) -> dict[str, list[float]]:
+    """Wall time of whole processes, alternating: `symbolctl plan` from Pose 6 and the interpreter floor."""
+    runs = {"symbolctl plan (default)": plan_command(scenes[6], tmp / "plan.yaml"),
+            'floor: python -c "import numpy, yaml"': [sys.executable, "-c", "import numpy, yaml"]}
+    for cmd in runs.values():  # warm the file cache and write the byte-code caches
+        subprocess.run(cmd, cwd=ROOT, env=child_env(), check=True, capture_output=True)
     out: dict[str, list[float]] = {name: [] for name in runs}
-    subprocess.run(base, cwd=ROOT, check=True, capture_output=True)  # writes plan.problem.pddl, warms caches
     for _ in range(repeats):
         for name, cmd in runs.items():
             t = time.perf_counter()
-            subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True)
+            subprocess.run(cmd, cwd=ROOT, env=child_env(), check=True, capture_output=True)
             out[name].append((time.perf_counter() - t) * 1e3)
     return out
+
+
+def growth(quick: bool, repeats: int) -> list[dict]:
+    """Planner time against library size on the default path (search process started ahead, 0.1 s before
+    each plan), Fast Downward's translator beside it (nothing started ahead: the path before); the first
+    default plan of a library grounds it."""
+    from symbolctl.planning.translators import FastDownwardTranslator
+
+    rng = random.Random(4)
+    sizes = [(10, 10), (100, 100), (300, 100), (1000, 100)]
+    rows = []
+    print(f"{'skills':>6s} {'poses':>6s} {'default ms':>10s} {'translate':>9s} {'search':>7s} {'1st plan':>8s} "
+          f"{'fd-translator ms':>16s} {'ratio':>6s} {'plan lengths':>13s}")
+    for n_skills, n_poses in sizes:
+        domain = library(n_poses, synthetic_edges(n_poses, n_skills, rng))
+        starts = [n_poses - 1, n_poses // 2, n_poses // 3]
+        default, reference = Planner(domain), Planner(domain, translator="fast-downward")
+        first = default.plan(ENTITIES, initial_state(starts[0]), GOAL)
+        results, reference_ms, lengths, reference_lengths = [], [], [], []
+        for _ in range(1 if quick else repeats):
+            for pose in starts:
+                default.prepare()
+                time.sleep(0.1)
+                results.append(default.plan(ENTITIES, initial_state(pose), GOAL))
+                ref = reference.plan_problem(reference.problem(ENTITIES, initial_state(pose), GOAL))
+                reference._translator = FastDownwardTranslator(domain, reference.domain_text)  # no cache
+                reference_ms.append(ref.translate_ms + ref.search_ms)
+                lengths.append(results[-1].length)
+                reference_lengths.append(ref.length)
+        default.close()
+        assert lengths == reference_lengths, (n_skills, n_poses, lengths, reference_lengths)
+        row = {"skills": n_skills, "poses": n_poses,
+               "median_ms": round(median_ms([r.translate_ms + r.search_ms for r in results]), 2),
+               "translate_ms": round(median_ms([r.translate_ms for r in results]), 2),
+               "search_ms": round(median_ms([r.search_ms for r in results]), 2),
+               "first_plan_ms": round(first.translate_ms + first.search_ms, 2),
+               "fast_downward_translator_ms": round(median_ms(reference_ms), 2),
+               "plan_lengths": lengths[:len(starts)]}
+        rows.append(row)
+        print(f"{n_skills:6d} {n_poses:6d} {row['median_ms']:10.1f} {row['translate_ms']:9.2f} "
+              f"{row['search_ms']:7.1f} {row['first_plan_ms']:8.1f} {row['fast_downward_translator_ms']:16.1f} "
+              f"{row['fast_downward_translator_ms'] / row['median_ms']:5.1f}x "
+              f"{'/'.join(map(str, row['plan_lengths'])):>13s}")
+    return rows
+
+
+def growth_plot(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for key, label in (("median_ms", "default (direct translator)"),
+                       ("first_plan_ms", "default, first plan of a library (grounds it)"),
+                       ("fast_downward_translator_ms", "Fast Downward's translator")):
+        ax.plot([r["skills"] for r in rows], [r[key] for r in rows], marker="o", label=label)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("skills in the library (10 poses, then 100)")
+    ax.set_ylabel("planner ms (median of 3 start poses)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats and sizes")
     parser.add_argument("--json", action="store_true", help="print the figures as JSON")
+    parser.add_argument("--out", type=Path, default=ROOT / "out" / "bench", help="where the growth picture goes")
     args = parser.parse_args()
-    repeats = 2 if args.quick else 5
-    report: dict = {"machine_tending": {}, "growth": []}
-
-    domain = library(9, MACHINE_TENDING_EDGES)
-    starts = list(range(9))
-    rows = []
-    direct_times, direct_lengths = time_planner(Planner(domain, translator="direct"), starts,
-                                                repeats)
-    rows.append(("symbolctl Planner, --translator direct", direct_times))
-    fd_times, fd_lengths = time_planner(Planner(domain, translator="fast-downward"), starts,
-                                        repeats)
-    rows.append(("symbolctl Planner, Fast Downward translator (default)", fd_times))
-    assert fd_lengths == direct_lengths
-    for engine in ("fast-downward-opt", "fast-downward"):
-        up_times, up_lengths = time_unified_planning(domain, starts, engine, max(1, repeats // 2))
-        rows.append((f"unified-planning OneshotPlanner {engine}", up_times))
-        if engine == "fast-downward-opt":
-            assert up_lengths == direct_lengths[:len(up_lengths)]
-            baseline = median_ms(up_times)
-    print("Machine tending: 9 start poses, 15 reorientation skills + open/close door + load")
-    print(f"plan lengths per start pose: {direct_lengths[:9]}")
-    print(f"{'planner':52s} {'median ms':>10s} {'max ms':>8s} {'vs up fd-opt':>13s}")
-    for name, times in rows:
-        med = median_ms(times)
-        print(f"{name:52s} {med:10.1f} {max(times):8.1f} {baseline / med:12.1f}x")
-        report["machine_tending"][name] = {"median_ms": round(med, 2),
-                                           "max_ms": round(max(times), 2)}
-    for label, times in (("default translator", fd_times), ("--translator direct", direct_times)):
-        target = median_ms(times)
-        print(f"target: median <= 15 ms with the {label}: {'met' if target <= 15 else 'NOT met'} "
-              f"({target:.1f} ms; the paper reports 150 ms)")
-
-    proc = process_ms(3 if args.quick else 5)
-    print(f"fresh process, import + one plan: median {median_ms(proc):.0f} ms")
-    report["process_ms"] = round(median_ms(proc), 1)
-
+    repeats = 1 if args.quick else 3
+    report: dict = {}
     import tempfile
 
-    with tempfile.TemporaryDirectory() as tmp:
-        cli = cli_process_ms(3 if args.quick else 7, Path(tmp))
-    baseline = median_ms(cli["unified-planning OneshotPlanner process"])
-    print("\nWhole processes, machine-tending library from Pose 6 (target: symbolctl plan <= 500 ms wall)")
-    for name, times in cli.items():
-        print(f"{name:52s} {median_ms(times):8.0f} ms {baseline / median_ms(times):8.1f}x")
-    report["cli_ms"] = {name: round(median_ms(t), 1) for name, t in cli.items()}
+    with tempfile.TemporaryDirectory() as tmp_dir:
+        tmp = Path(tmp_dir)
+        scenes = pose_scenes(tmp)
+        for scene in scenes:  # the problem files unified-planning reads
+            subprocess.run(plan_command(scene, scene.with_suffix(".plan.yaml")), cwd=ROOT, env=child_env(),
+                           check=True, capture_output=True)
+            scene.with_suffix(".plan.problem.pddl").rename(scene.with_suffix(".problem.pddl"))
+        cli = cli_planner_ms(scenes, tmp, repeats)
+        up_times, up_lengths = unified_planning_ms(scenes, 1)
+        default_ms, default_lengths = cli["default (auto: direct)"]
+        fd_ms, fd_lengths = cli["--translator fast-downward"]
+        assert default_lengths == fd_lengths and default_lengths[:9] == up_lengths, (default_lengths, fd_lengths)
+        print("1. symbolctl plan --json, machine-tending library, 9 start poses "
+              f"(plan lengths {default_lengths[:9]}, identical with each translator)")
+        baseline = median_ms(up_times)
+        print(f"   {'planner':54s} {'median ms':>9s} {'ratio':>7s}")
+        for name, times in (("planner_ms, default (direct translator)", default_ms),
+                            ("planner_ms, --translator fast-downward", fd_ms),
+                            ("unified-planning OneshotPlanner fast-downward-opt", up_times)):
+            print(f"   {name:54s} {median_ms(times):9.1f} {baseline / median_ms(times):6.1f}x")
+        verdict = "met" if median_ms(default_ms) <= 10 else "NOT met"
+        print(f"   target: default median <= 10 ms: {verdict} ({median_ms(default_ms):.1f} ms; "
+              f"{median_ms(fd_ms) / median_ms(default_ms):.1f}x faster than Fast Downward's translator, "
+              f"{baseline / median_ms(default_ms):.0f}x than unified-planning)")
+        report["planner_ms"] = {"default": median_ms(default_ms), "fast_downward_translator": median_ms(fd_ms),
+                                "unified_planning": baseline}
 
-    rng = random.Random(4)
-    sizes = [(10, 10), (100, 30), (100, 100), (1000, 100)]
-    print("\nGrowth (synthetic libraries; start poses spread over the graph)")
-    print(f"{'skills':>6s} {'poses':>6s} {'translator':>14s} {'median ms':>10s} "
-          f"{'translate':>10s} {'search':>8s} {'plan len':>9s}")
-    for n_skills, n_poses in sizes:
-        domain = library(n_poses, synthetic_edges(n_poses, n_skills, rng))
-        starts = [n_poses - 1, n_poses // 2, n_poses // 3] if not args.quick else [n_poses - 1]
-        for translator in ("direct", "fast-downward"):
-            planner = Planner(domain, translator=translator)
-            results, times = [], []
-            # The real translator's invariant synthesis takes seconds on big libraries: one run.
-            slow = translator == "fast-downward" and n_skills >= 100
-            for _ in range(1 if slow else max(1, repeats // 2)):
-                for pose in starts[:1] if slow else starts:
-                    t = time.perf_counter()
-                    results.append(planner.plan(ENTITIES, initial_state(pose), GOAL))
-                    times.append((time.perf_counter() - t) * 1e3)
-            row = {"skills": n_skills, "poses": n_poses, "translator": translator,
-                   "median_ms": round(median_ms(times), 2),
-                   "translate_ms": round(median_ms([r.translate_ms for r in results]), 2),
-                   "search_ms": round(median_ms([r.search_ms for r in results]), 2),
-                   "plan_lengths": [r.length for r in results[:len(starts)]]}
-            if translator == "direct":
-                reference_lengths = row["plan_lengths"]
-            assert row["plan_lengths"] == reference_lengths[:len(row["plan_lengths"])]
-            report["growth"].append(row)
-            print(f"{n_skills:6d} {n_poses:6d} {translator:>14s} {row['median_ms']:10.1f} "
-                  f"{row['translate_ms']:10.1f} {row['search_ms']:8.1f} "
-                  f"{'/'.join(map(str, row['plan_lengths'])):>9s}")
+        replans = replan_ms(scenes, repeats)
+        print("\n2. TaskPlanner replans, machine-tending library, from each pose in turn")
+        before = median_ms(replans["nothing started ahead, Fast Downward's translator"])
+        for name, times in replans.items():
+            print(f"   {name:54s} {median_ms(times):9.1f} {before / median_ms(times):6.1f}x")
+        replan = median_ms(replans["TaskPlanner replan (default)"])
+        print(f"   target: replan <= 5 ms: {'met' if replan <= 5 else 'NOT met'} ({replan:.1f} ms)")
+        report["replan_ms"] = {name: median_ms(times) for name, times in replans.items()}
+
+        processes = process_ms(scenes, tmp, 5 if args.quick else 11)
+        plan_wall = median_ms(processes["symbolctl plan (default)"])
+        floor = median_ms(processes['floor: python -c "import numpy, yaml"'])
+        print("\n3. Whole processes, from Pose 6")
+        for name, times in processes.items():
+            print(f"   {name:54s} {median_ms(times):9.0f} ms")
+        print(f"   target: plan <= 2x the floor: {'met' if plan_wall <= 2 * floor else 'NOT met'} "
+              f"({plan_wall / floor:.2f}x)")
+        report["process_ms"] = {"plan": plan_wall, "floor": floor}
+
+    print("\n4. Growth (synthetic libraries; 3 start poses spread over the graph)")
+    report["growth"] = growth(args.quick, repeats)
+    picture = args.out / "plan_growth.png"
+    growth_plot(report["growth"], picture)
+    print(f"   picture: {picture}")
     if args.json:
         print(json.dumps(report, indent=2))
 

@@ -14,6 +14,7 @@ import typer.core
 import typer.main
 from typer._click.exceptions import BadParameter
 from typer._coercion import build_runtime_param
+from typer.testing import CliRunner
 
 from symbolctl.cli import app
 
@@ -68,6 +69,20 @@ def commands():
     return list(group.commands.values()), group.make_context("symbolctl", [], resilient_parsing=True)
 
 
+@pytest.mark.parametrize("args", [["plan", "--help"], ["ground", "-h"], ["--debug", "replay", "--help"],
+                                  ["plan", "--no-such-option"], ["plan"], ["--help"], ["no-such-command"]])
+def test_main_runs_an_app_of_the_one_command_named_and_it_answers_as_the_whole_app(args):
+    from symbolctl.cli import COMMANDS, _app_for
+
+    named = [c for c in COMMANDS if c.NAME in args]
+    assert list(typer.main.get_command(_app_for(args)).commands) == ([named[0].NAME] if named else
+                                                                      [c.NAME for c in COMMANDS])
+    whole = CliRunner().invoke(app, args, prog_name="symbolctl")
+    alone = CliRunner().invoke(_app_for(args), args, prog_name="symbolctl")
+    assert (alone.exit_code, alone.output) == (whole.exit_code, whole.output)
+    assert whole.output.strip()
+
+
 def _coerced(runtime, param, value, ctx):
     try:
         return "value", repr(runtime.coerce(value, param=param, ctx=ctx))  # repr: nan is nan
@@ -91,3 +106,59 @@ def test_plain_coercion_gives_typers_own_results_and_errors(value, commands):
             reference = build_runtime_param(param.type_descriptor)
             assert _coerced(fast, param, value, ctx) == _coerced(reference, param, value, ctx), (command.name,
                                                                                                 param.name)
+
+
+def test_so3_cross_and_rotate_are_numpys_bit_for_bit():
+    """The grounding's compositions lost np.cross's overhead, not a bit of its results."""
+    import numpy as np
+
+    from symbolctl.geometry import so3
+
+    rng = np.random.default_rng(14)
+    for shape_a, shape_b in (((1000, 3), (1000, 3)), ((3,), (7, 3)), ((5, 1, 3), (1, 4, 3))):
+        a, b = rng.normal(size=shape_a) * 1e3, rng.normal(size=shape_b)
+        assert np.array_equal(so3.cross(a, b), np.cross(a, b))
+    q = rng.normal(size=(500, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    v = rng.normal(size=(500, 3))
+    u, w = q[:, :3], q[:, 3:4]
+    t = 2.0 * np.cross(u, v)
+    assert np.array_equal(so3.rotate(q, v), v + w * t + np.cross(u, t))
+    r = rng.normal(size=(500, 4))
+    ax, ay, az, aw = np.moveaxis(q, -1, 0)
+    bx, by, bz, bw = np.moveaxis(r, -1, 0)
+    assert np.array_equal(so3.multiply(q, r), np.stack([aw * bx + ax * bw + ay * bz - az * by,
+                                                        aw * by - ax * bz + ay * bw + az * bx,
+                                                        aw * bz + ax * by - ay * bx + az * bw,
+                                                        aw * bw - ax * bx - ay * by - az * bz], axis=-1))
+
+
+@pytest.mark.parametrize("objects", [("wrote out.jsonl: 1537 records, 1533 state changes, 3 events over 641.02 s",),
+                                     ("  1. (reorient_p6_p0 gripper workpiece)",), (), ("a", "b"), ("two\nlines",),
+                                     ("x" * 160,), ("x " * 81,), ("trailing ",), ("[bold]markup[/bold] [0.1, 0.2]",),
+                                     ("an emoji :smile: code",), ("tab\there",), ("90\u00b0 wide \u4e2d",),
+                                     ("back\\slash ~ {braces} | pipes",)])
+def test_plain_console_prints_what_richs_piped_console_prints(objects):
+    import io
+
+    from rich.console import Console
+
+    from symbolctl.cli.display import PlainConsole
+
+    ours, theirs = io.StringIO(), io.StringIO()
+    PlainConsole(ours).print(*objects)
+    Console(file=theirs, width=160, no_color=True, highlight=False, soft_wrap=False).print(*objects)
+    assert ours.getvalue() == theirs.getvalue()
+
+
+def test_plan_printing_plain_text_on_a_pipe_imports_no_rich(tmp_path):
+    code = ("import json, sys\n"
+            "from symbolctl.cli import main\n"
+            f"sys.argv = ['symbolctl', *{[*plan_args(tmp_path)[:-3], '-o', 'plan.yaml']!r}]\n"
+            "try:\n    main()\nexcept SystemExit as exc:\n    assert not exc.code, exc.code\n"
+            "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] == 'rich')), file=sys.stderr)\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})  # short paths: lines that need no wrapping
+    assert proc.returncode == 0, proc.stderr
+    assert "5 steps (optimal" in proc.stdout
+    assert json.loads(proc.stderr.splitlines()[-1]) == []

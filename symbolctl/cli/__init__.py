@@ -18,19 +18,6 @@ from symbolctl.errors import MAX_ERROR_CHARS, SymbolctlError, one_line
 
 coercion.install()  # typer's option values without importing pydantic, for the plain ones
 
-app = typer.Typer(
-    name="symbolctl",
-    help="Teach a robot arm skills by demonstration: symbols, PDDL skills, plans, replay.",
-    no_args_is_help=True,
-    context_settings={"help_option_names": ["-h", "--help"]},
-    pretty_exceptions_enable=False,
-    rich_markup_mode=None,
-)
-
-COMMANDS = (evaluate_partition, ground, learn_skill, plan, replay)
-for _command in COMMANDS:
-    app.command(_command.NAME, epilog=_command.EPILOG)(_command.command)
-
 
 def _version(value: bool) -> None:
     if value:
@@ -38,13 +25,41 @@ def _version(value: bool) -> None:
         raise typer.Exit()
 
 
-@app.callback()
 def _root(
     debug: Annotated[bool, typer.Option("--debug", help="Show tracebacks instead of one-line errors.")] = False,
     version: Annotated[bool | None, typer.Option("--version", callback=_version, is_eager=True,
                                                  help="Print the version and exit.")] = None,
 ) -> None:
     """`--debug` is read by `main`, before the command runs, so it also covers errors while parsing."""
+
+
+COMMANDS = (evaluate_partition, ground, learn_skill, plan, replay)
+
+
+def _new_app(commands: tuple = COMMANDS) -> typer.Typer:
+    new = typer.Typer(
+        name="symbolctl",
+        help="Teach a robot arm skills by demonstration: symbols, PDDL skills, plans, replay.",
+        no_args_is_help=True,
+        context_settings={"help_option_names": ["-h", "--help"]},
+        pretty_exceptions_enable=False,
+        rich_markup_mode=None,
+    )
+    for command in commands:
+        new.command(command.NAME, epilog=command.EPILOG)(command.command)
+    new.callback()(_root)
+    return new
+
+
+app = _new_app()
+
+
+def _app_for(args: list[str]) -> typer.Typer:
+    """The app with only the command `args` name, if they name one: typer builds the options of every
+    command it has before it runs one, and that is most of its start-up."""
+    name = next((a for a in args if not a.startswith("-")), None)
+    command = next((c for c in COMMANDS if c.NAME == name), None)
+    return app if command is None else _new_app((command,))
 
 
 class Terminated(BaseException):
@@ -73,7 +88,7 @@ def main(argv: list[str] | None = None) -> None:
     handles_sigterm = threading.current_thread() is threading.main_thread()
     previous_sigterm = signal.signal(signal.SIGTERM, _raise_terminated) if handles_sigterm else None
     try:
-        result = app(args=args, prog_name="symbolctl", standalone_mode=False)
+        result = _app_for(args)(args=args, prog_name="symbolctl", standalone_mode=False)
         if isinstance(result, int) and result:  # typer.Exit(code) returns here without standalone mode
             sys.exit(result)
     except SymbolctlError as exc:

@@ -1,11 +1,12 @@
 """Output: JSON for scripts, and for people tables and progress bars (rich), quiet and plain when piped.
 
-rich is imported only when something is drawn, so a `--json` run never loads it.
+rich is imported only when something is drawn: a `--json` run, or plain text on a pipe, never loads it.
 """
 
 from __future__ import annotations
 
 import json
+import re
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -22,12 +23,46 @@ def print_json(data: Any) -> None:
 
 def console(stderr: bool = False) -> Console:
     """A console that draws on a terminal and prints plain, wide text when piped."""
-    from rich.console import Console
-
     stream = sys.stderr if stderr else sys.stdout
     if stream.isatty():
+        from rich.console import Console
+
         return Console(file=stream)
-    return Console(file=stream, width=160, no_color=True, highlight=False, soft_wrap=False)
+    return PlainConsole(stream)  # type: ignore[return-value]
+
+
+_PIPE_WIDTH = 160
+# Text rich's piped console prints as it is: printable ASCII without markup ("["), emoji codes (":x:"), or
+# lines that end in a space or run wider than the console.
+_AS_IS = re.compile(r"(?:[ -Z\\-~]|\n)*")
+_EMOJI_CODE = re.compile(r":\S*:")
+
+
+class PlainConsole:
+    """The console on a pipe: plain wide text (160 columns, no colour). Text it would print as it is, it
+    writes itself, without importing rich; anything else (a table) is drawn by rich's console."""
+
+    is_terminal = False
+
+    def __init__(self, stream: Any) -> None:
+        self._stream = stream
+        self._rich: Console | None = None
+
+    def print(self, *objects: Any) -> None:
+        if all(isinstance(o, str) for o in objects):
+            text = " ".join(objects)
+            lines = text.split("\n")
+            if (_AS_IS.fullmatch(text) and not _EMOJI_CODE.search(text)
+                    and all(len(line) <= _PIPE_WIDTH and not line.endswith(" ") for line in lines)):
+                self._stream.write(text + "\n")
+                self._stream.flush()
+                return
+        if self._rich is None:
+            from rich.console import Console
+
+            self._rich = Console(file=self._stream, width=_PIPE_WIDTH, no_color=True, highlight=False,
+                                 soft_wrap=False)
+        self._rich.print(*objects)
 
 
 @contextmanager

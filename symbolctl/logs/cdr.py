@@ -31,8 +31,14 @@ class Layout:
 
 
 def gather(buf: np.ndarray, starts: np.ndarray, skip: int, width: int) -> np.ndarray:
-    """Rows of `width` bytes at `starts + skip`, as an (M, width) uint8 array."""
-    return buf[(starts + skip)[:, None] + np.arange(width)]
+    """Rows of `width` bytes at `starts + skip`, as an (M, width) uint8 array.
+
+    Rows of a window view over `buf`, copied whole: an index per byte (M × width of them) took twenty
+    times longer, and was the grounding's largest cost.
+    """
+    if len(starts) == 0:
+        return np.zeros((0, width), np.uint8)
+    return np.lib.stride_tricks.sliding_window_view(buf, width)[starts + skip]
 
 
 def cdr_layout(schema: str, msg: bytes) -> Layout | None:

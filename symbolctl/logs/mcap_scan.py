@@ -219,7 +219,7 @@ def _chunk_records(data: bytes, chunk_start_ns: int | None, where: str) -> Itera
 
 
 def _header_field(buf: np.ndarray, off: np.ndarray, skip: int, width: int) -> np.ndarray:
-    return buf[(off + skip)[:, None] + np.arange(width)]
+    return np.lib.stride_tricks.sliding_window_view(buf, width)[off + skip]  # rows copied whole, not byte by byte
 
 
 def _string(data: bytes, pos: int) -> tuple[str, int]:
