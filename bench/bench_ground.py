@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -58,10 +59,15 @@ def child_env() -> dict[str, str]:
     return env
 
 
-def process_s(cmd: list[str]) -> tuple[float, str]:
+def process_s(cmd: list[str]) -> tuple[float, float, str]:
+    """Wall and CPU seconds (user + system, children included) of a process, and its stdout. On a shared machine
+    the CPU time is the steadier of the two: a long process gets a smaller share of the cores than a short one."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
     out = subprocess.run(cmd, cwd=ROOT, env=child_env(), check=True, capture_output=True, text=True).stdout
-    return time.perf_counter() - t, out
+    wall = time.perf_counter() - t
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime, out
 
 
 def peak_rss_mb(path: Path, config_path: Path) -> float:
@@ -91,24 +97,30 @@ def main() -> None:
                       str(tmp_path / "trace.jsonl")]
         process_s(ground_cmd)  # byte-code caches written, file in the page cache
         times: dict[str, list[float]] = {name: [] for name in (*DECODE_LOOPS, "ground")}
+        cpu: dict[str, list[float]] = {name: [] for name in times}
         messages = 0
         for _ in range(args.repeats):
             for name, code in DECODE_LOOPS.items():
-                seconds, out = process_s([sys.executable, "-c", code, str(log)])
+                seconds, cpu_s, out = process_s([sys.executable, "-c", code, str(log)])
                 times[name].append(seconds)
+                cpu[name].append(cpu_s)
                 messages = int(out)
-            times["ground"].append(process_s(ground_cmd)[0])
+            seconds, cpu_s, _ = process_s(ground_cmd)
+            times["ground"].append(seconds)
+            cpu["ground"].append(cpu_s)
         median = {name: statistics.median(t) for name, t in times.items()}
+        median_cpu = {name: statistics.median(t) for name, t in cpu.items()}
         for name in DECODE_LOOPS:
-            print(f"    mcap-ros2-support {name + ' process:':36s} {median[name]:6.2f} s  "
-                  f"({messages / median[name]:,.0f} messages/s)")
+            print(f"    mcap-ros2-support {name + ' process:':36s} {median[name]:6.2f} s, "
+                  f"{median_cpu[name]:6.2f} s CPU ({messages / median[name]:,.0f} messages/s)")
         reference = min(DECODE_LOOPS, key=median.__getitem__)
         t_ref, t_ground = median[reference], median["ground"]
-        print(f"(a) mcap-ros2-support decode loop, whole process (the faster, {reference}): {t_ref:.2f} s  "
-              f"({transforms / t_ref:,.0f} transforms/s; {messages:,} messages)")
-        print(f"(b) symbolctl ground, whole process:                {t_ground:.2f} s  "
-              f"({transforms / t_ground:,.0f} transforms/s)")
-        print(f"ratio (a)/(b): {t_ref / t_ground:.1f}x  (target >= 15x, whole processes, start-up included)")
+        print(f"(a) mcap-ros2-support decode loop, whole process (the faster, {reference}): {t_ref:.2f} s, "
+              f"{median_cpu[reference]:.2f} s CPU ({transforms / t_ref:,.0f} transforms/s; {messages:,} messages)")
+        print(f"(b) symbolctl ground, whole process:                {t_ground:.2f} s, "
+              f"{median_cpu['ground']:.2f} s CPU ({transforms / t_ground:,.0f} transforms/s)")
+        print(f"ratio (a)/(b): {t_ref / t_ground:.1f}x wall, {median_cpu[reference] / median_cpu['ground']:.1f}x CPU "
+              "(target >= 15x, whole processes, start-up included)")
         quarter = tmp_path / "quarter.mcap"
         write_log(quarter, transforms // 4)
         rss_q, rss_f = peak_rss_mb(quarter, config), peak_rss_mb(log, config)

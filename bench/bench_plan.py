@@ -24,6 +24,7 @@ import argparse
 import json
 import os
 import random
+import resource
 import statistics
 import subprocess
 import sys
@@ -208,12 +209,15 @@ def process_ms(scenes: list[Path], tmp: Path, repeats: int) -> dict[str, list[fl
             'floor: python -c "import numpy, yaml"': [sys.executable, "-c", "import numpy, yaml"]}
     for cmd in runs.values():  # warm the file cache and write the byte-code caches
         subprocess.run(cmd, cwd=ROOT, env=child_env(), check=True, capture_output=True)
-    out: dict[str, list[float]] = {name: [] for name in runs}
+    out: dict[str, list[float]] = {name: [] for name in (*runs, *(f"{name}, CPU" for name in runs))}
     for _ in range(repeats):
         for name, cmd in runs.items():
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
             t = time.perf_counter()
             subprocess.run(cmd, cwd=ROOT, env=child_env(), check=True, capture_output=True)
             out[name].append((time.perf_counter() - t) * 1e3)
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            out[f"{name}, CPU"].append((after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime) * 1e3)
     return out
 
 
@@ -330,14 +334,16 @@ def main() -> None:
         report["replan_ms"] = {name: median_ms(times) for name, times in replans.items()}
 
         processes = process_ms(scenes, tmp, 5 if args.quick else 11)
-        plan_wall = median_ms(processes["symbolctl plan (default)"])
-        floor = median_ms(processes['floor: python -c "import numpy, yaml"'])
-        print("\n3. Whole processes, from Pose 6")
+        floor_name = 'floor: python -c "import numpy, yaml"'
+        plan_wall, floor = median_ms(processes["symbolctl plan (default)"]), median_ms(processes[floor_name])
+        plan_cpu = median_ms(processes["symbolctl plan (default), CPU"])
+        floor_cpu = median_ms(processes[f"{floor_name}, CPU"])
+        print("\n3. Whole processes, from Pose 6 (wall, and CPU: user + system, downward included)")
         for name, times in processes.items():
             print(f"   {name:54s} {median_ms(times):9.0f} ms")
         print(f"   target: plan <= 2x the floor: {'met' if plan_wall <= 2 * floor else 'NOT met'} "
-              f"({plan_wall / floor:.2f}x)")
-        report["process_ms"] = {"plan": plan_wall, "floor": floor}
+              f"({plan_wall / floor:.2f}x wall, {plan_cpu / floor_cpu:.2f}x CPU)")
+        report["process_ms"] = {"plan": plan_wall, "floor": floor, "plan_cpu": plan_cpu, "floor_cpu": floor_cpu}
 
     print("\n4. Growth (synthetic libraries; 3 start poses spread over the graph)")
     report["growth"] = growth(args.quick, repeats)
