@@ -1,4 +1,5 @@
-"""Pose-log fixtures written by the real writers (mcap-ros2-support, mcap-protobuf-support, mcap JSON).
+"""Pose-log fixtures written by the real writers (mcap-ros2-support, mcap-ros1-support, mcap-protobuf-support,
+mcap JSON).
 
 `write_cell_log` records a machine-tending cell like the paper's: a 6-joint arm chain on /tf
 (world → base_link static, base_link → link_1 … link_6 moving, link_6 → tool0 → tcp static), a
@@ -98,11 +99,176 @@ class Ros2Log:
         s = self.schema("std_msgs/msg/String", STRING_DEF)
         self.w.write_message(topic, s, {"data": text}, log_time=log_ns, publish_time=log_ns)
 
+    def joint_state(self, log_ns: int, names: Sequence[str], positions: Sequence[float], stamp_ns: int | None = None,
+                    topic: str = "/joint_states") -> None:
+        s = self.schema("sensor_msgs/msg/JointState", JOINT_STATE_DEF)
+        self.w.write_message(topic, s, joint_state_message(log_ns if stamp_ns is None else stamp_ns, names, positions),
+                             log_time=log_ns, publish_time=log_ns)
+
+    def robot_description(self, log_ns: int, urdf: str, topic: str = "/robot_description") -> None:
+        self.event(log_ns, urdf, topic=topic)
+
     def close(self) -> None:
         self.w.finish()
         self.file.close()
 
     def __enter__(self) -> Ros2Log:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+JOINT_STATE_DEF = _msgdef("std_msgs/Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\n"
+                          "float64[] effort\n", [("std_msgs/Header", _HEADER), ("builtin_interfaces/Time", _TIME)])
+
+
+def joint_state_message(stamp_ns: int, names: Sequence[str], positions: Sequence[float]) -> dict[str, Any]:
+    return {"header": {"stamp": _stamp(stamp_ns), "frame_id": ""}, "name": list(names),
+            "position": [float(x) for x in positions], "velocity": [], "effort": []}
+
+
+class Ros2JsonLog:
+    """ROS 2 messages in JSON, as foxglove_bridge and dataset recorders write them: `mcap.writer.Writer`, JSON
+    channels, `jsonschema` schemas named after the ROS 2 types (or no schema at all with `schemaless=True`)."""
+
+    def __init__(self, path: Path, schemaless: bool = False) -> None:
+        from mcap.writer import Writer
+        self.file = open(path, "wb")
+        self.w = Writer(self.file)
+        self.w.start(profile="", library="fixtures")
+        self.schemaless = schemaless
+        self.channels: dict[str, int] = {}
+
+    def _channel(self, topic: str, schema_name: str) -> int:
+        if topic not in self.channels:
+            sid = 0 if self.schemaless else self.w.register_schema(
+                schema_name, "jsonschema", json.dumps({"title": schema_name, "type": "object"}).encode())
+            self.channels[topic] = self.w.register_channel(topic, "json", sid)
+        return self.channels[topic]
+
+    def write(self, topic: str, schema_name: str, log_ns: int, message: Any) -> None:
+        self.w.add_message(self._channel(topic, schema_name), log_ns, json.dumps(message).encode(), log_ns)
+
+    def tf(self, log_ns: int, transforms: Sequence[Tf], stamp_ns: int | None = None, topic: str = "/tf") -> None:
+        stamp = log_ns if stamp_ns is None else stamp_ns
+        self.write(topic, "tf2_msgs/msg/TFMessage", log_ns, {"transforms": [_ros_tf(*t, stamp) for t in transforms]})
+
+    def tf_static(self, log_ns: int, transforms: Sequence[Tf], stamp_ns: int | None = None) -> None:
+        self.tf(log_ns, transforms, stamp_ns, topic="/tf_static")
+
+    def pose(self, topic: str, log_ns: int, frame: str, p: Sequence[float], q: Sequence[float],
+             stamp_ns: int | None = None) -> None:
+        stamp = log_ns if stamp_ns is None else stamp_ns
+        self.write(topic, "geometry_msgs/msg/PoseStamped", log_ns,
+                   {"header": {"stamp": _stamp(stamp), "frame_id": frame},
+                    "pose": {"position": dict(zip("xyz", map(float, p))),
+                             "orientation": dict(zip("xyzw", map(float, q)))}})
+
+    def event(self, log_ns: int, text: str, topic: str = "/demo/events") -> None:
+        self.write(topic, "std_msgs/msg/String", log_ns, {"data": text})
+
+    def joint_state(self, log_ns: int, names: Sequence[str], positions: Sequence[float], stamp_ns: int | None = None,
+                    topic: str = "/joint_states") -> None:
+        self.write(topic, "sensor_msgs/msg/JointState", log_ns,
+                   joint_state_message(log_ns if stamp_ns is None else stamp_ns, names, positions))
+
+    def robot_description(self, log_ns: int, urdf: str, topic: str = "/robot_description") -> None:
+        self.write(topic, "std_msgs/msg/String", log_ns, {"data": urdf})
+
+    def close(self) -> None:
+        self.w.finish()
+        self.file.close()
+
+    def __enter__(self) -> Ros2JsonLog:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+_ROS1_HEADER = "uint32 seq\ntime stamp\nstring frame_id\n"
+_ROS1_TRANSFORM_STAMPED = "Header header\nstring child_frame_id\nTransform transform\n"
+_ROS1_TYPES = {
+    "tf/tfMessage": _msgdef("geometry_msgs/TransformStamped[] transforms\n", [
+        ("geometry_msgs/TransformStamped", _ROS1_TRANSFORM_STAMPED), ("std_msgs/Header", _ROS1_HEADER),
+        ("geometry_msgs/Transform", _TRANSFORM), ("geometry_msgs/Vector3", _VECTOR3),
+        ("geometry_msgs/Quaternion", "float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n")]),
+    "geometry_msgs/PoseStamped": _msgdef("Header header\nPose pose\n", [
+        ("std_msgs/Header", _ROS1_HEADER), ("geometry_msgs/Pose", _POSE), ("geometry_msgs/Point", _POINT),
+        ("geometry_msgs/Quaternion", "float64 x\nfloat64 y\nfloat64 z\nfloat64 w\n")]),
+    "std_msgs/String": "string data\n",
+    "sensor_msgs/JointState": _msgdef("Header header\nstring[] name\nfloat64[] position\nfloat64[] velocity\n"
+                                      "float64[] effort\n", [("std_msgs/Header", _ROS1_HEADER)]),
+}
+
+
+class Ros1Log:
+    """A ROS 1 MCAP (as `mcap convert` makes of a bag) written with `mcap_ros1.writer.Writer`; /tf is
+    `tf/tfMessage` (ROS 1's tf package) or, with `tf_type="tf2_msgs/TFMessage"`, tf2's."""
+
+    def __init__(self, path: Path, tf_type: str = "tf/tfMessage") -> None:
+        from mcap_ros1._vendor.genpy import dynamic
+        from mcap_ros1.writer import Writer
+        self.file = open(path, "wb")
+        self.w = Writer(self.file)
+        self.tf_type = tf_type
+        texts = {**_ROS1_TYPES, tf_type: _ROS1_TYPES["tf/tfMessage"]}
+        self.types: dict[str, Any] = {}
+        for name, text in texts.items():
+            self.types.update(dynamic.generate_dynamic(name, text))
+
+    def _header(self, msg: Any, stamp_ns: int, frame: str) -> None:
+        from mcap_ros1._vendor.genpy import Time
+        msg.header.stamp = Time(stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000)
+        msg.header.frame_id = frame
+
+    def _transform(self, tf: Tf, stamp_ns: int) -> Any:
+        parent, child, p, q = tf
+        m = self.types["geometry_msgs/TransformStamped"]()
+        self._header(m, stamp_ns, parent)
+        m.child_frame_id = child
+        for k, v in zip("xyz", p):
+            setattr(m.transform.translation, k, float(v))
+        for k, v in zip("xyzw", q):
+            setattr(m.transform.rotation, k, float(v))
+        return m
+
+    def tf(self, log_ns: int, transforms: Sequence[Tf], stamp_ns: int | None = None, topic: str = "/tf") -> None:
+        m = self.types[self.tf_type]()
+        m.transforms = [self._transform(t, log_ns if stamp_ns is None else stamp_ns) for t in transforms]
+        self.w.write_message(topic, m, log_time=log_ns, publish_time=log_ns)
+
+    def tf_static(self, log_ns: int, transforms: Sequence[Tf], stamp_ns: int | None = None) -> None:
+        self.tf(log_ns, transforms, stamp_ns, topic="/tf_static")
+
+    def pose(self, topic: str, log_ns: int, frame: str, p: Sequence[float], q: Sequence[float],
+             stamp_ns: int | None = None) -> None:
+        m = self.types["geometry_msgs/PoseStamped"]()
+        self._header(m, log_ns if stamp_ns is None else stamp_ns, frame)
+        for k, v in zip("xyz", p):
+            setattr(m.pose.position, k, float(v))
+        for k, v in zip("xyzw", q):
+            setattr(m.pose.orientation, k, float(v))
+        self.w.write_message(topic, m, log_time=log_ns, publish_time=log_ns)
+
+    def event(self, log_ns: int, text: str, topic: str = "/demo/events") -> None:
+        m = self.types["std_msgs/String"]()
+        m.data = text
+        self.w.write_message(topic, m, log_time=log_ns, publish_time=log_ns)
+
+    def joint_state(self, log_ns: int, names: Sequence[str], positions: Sequence[float], stamp_ns: int | None = None,
+                    topic: str = "/joint_states") -> None:
+        m = self.types["sensor_msgs/JointState"]()
+        self._header(m, log_ns if stamp_ns is None else stamp_ns, "")
+        m.name, m.position = list(names), [float(x) for x in positions]
+        self.w.write_message(topic, m, log_time=log_ns, publish_time=log_ns)
+
+    def close(self) -> None:
+        self.w.finish()
+        self.file.close()
+
+    def __enter__(self) -> Ros1Log:
         return self
 
     def __exit__(self, *exc: Any) -> None:
@@ -287,6 +453,30 @@ def camera_estimates(t_s: float, rng: np.random.Generator, noise_m: float,
     return out
 
 
+ARM_JOINTS = tuple(f"joint_{i + 1}" for i in range(6))
+_AXIS_XYZ = {"x": "1 0 0", "y": "0 1 0", "z": "0 0 1"}
+CELL_URDF = ("<?xml version=\"1.0\"?>\n<robot name=\"cell_arm\">\n"
+             + "".join(f'  <link name="{n}"/>\n' for n in ("base_link", *(f"link_{i + 1}" for i in range(6)),
+                                                           "tool0", "tcp", "finger_left", "finger_right"))
+             + "".join(f'  <joint name="joint_{i + 1}" type="revolute">\n'
+                       f'    <parent link="{"base_link" if i == 0 else f"link_{i}"}"/><child link="link_{i + 1}"/>\n'
+                       f'    <origin xyz="{" ".join(map(str, LINK_OFFSETS[i]))}" rpy="0 0 0"/>\n'
+                       f'    <axis xyz="{_AXIS_XYZ[JOINT_AXES[i]]}"/>\n'
+                       '    <limit lower="-3" upper="3" effort="1" velocity="1"/>\n  </joint>\n' for i in range(6))
+             + '  <joint name="flange" type="fixed"><parent link="link_6"/><child link="tool0"/>\n'
+               '    <origin xyz="0.05 0 0" rpy="0 1.5707963267948966 0"/></joint>\n'
+               '  <joint name="tcp_joint" type="fixed"><parent link="tool0"/><child link="tcp"/>\n'
+               '    <origin xyz="0 0 0.12"/></joint>\n'
+               '  <joint name="finger_left_joint" type="prismatic"><parent link="tool0"/><child link="finger_left"/>\n'
+               '    <origin xyz="0 0.01 0.1"/><axis xyz="0 1 0"/></joint>\n'
+               '  <joint name="finger_right_joint" type="prismatic">\n'
+               '    <parent link="tool0"/><child link="finger_right"/>\n'
+               '    <origin xyz="0 -0.01 0.1"/><axis xyz="0 1 0"/>\n'
+               '    <mimic joint="finger_left_joint" multiplier="-1" offset="0"/></joint>\n'
+               "</robot>\n")
+"""The cell's arm as a URDF: its six revolute joints, tool0 and tcp on fixed joints, and a mimic finger pair."""
+
+
 def world_pose_reference(frame: str, t_s: float) -> tuple[np.ndarray, np.ndarray]:
     """The exact (noise-free) world pose of a cell frame at t, composed with 4x4 matrices."""
     def mat(p: Sequence[float], q: Sequence[float]) -> np.ndarray:
@@ -316,12 +506,19 @@ def write_cell_log(path: Path, *, duration_s: float = 6.0, arm_hz: float = 100.0
                                                           (4.5, "release"), (5.5, "stop")),
                    camera_latency_s: float = 0.05, static_split: bool = True,
                    door: Callable[[np.ndarray], np.ndarray] = door_y, with_camera_static: bool = True,
-                   extra: Callable[[Ros2Log, int], None] | None = None, **writer_kwargs: Any) -> Path:
-    """Write the cell's ROS 2 log: statics (split over two /tf_static messages), arm at `arm_hz`,
-    camera estimates at `camera_hz` stamped `camera_latency_s` before they are logged, events."""
+                   extra: Callable[[Any, int], None] | None = None, log_class: Callable[..., Any] = Ros2Log,
+                   arm_joint_states: bool = False, **writer_kwargs: Any) -> Path:
+    """Write the cell's log: statics (split over two /tf_static messages), arm at `arm_hz`,
+    camera estimates at `camera_hz` stamped `camera_latency_s` before they are logged, events.
+
+    `log_class` is the writer (`Ros2Log`: CDR; `Ros2JsonLog`, `Ros1Log`); with `arm_joint_states` the
+    arm is on /joint_states (joints `ARM_JOINTS`) instead of /tf, and tool0 and tcp are left to the
+    URDF (`CELL_URDF`), as robot_state_publisher's input."""
     rng = np.random.default_rng(seed)
-    with Ros2Log(path, **writer_kwargs) as log:
+    with log_class(path, **writer_kwargs) as log:
         statics = static_transforms() if with_camera_static else static_transforms()[:3]
+        if arm_joint_states:
+            statics = [s for s in statics if s[1] not in ("tool0", "tcp")]
         if static_split:
             log.tf_static(t0_ns, statics[:2], stamp_ns=0)
             log.tf_static(t0_ns, statics[2:], stamp_ns=0)
@@ -336,7 +533,9 @@ def write_cell_log(path: Path, *, duration_s: float = 6.0, arm_hz: float = 100.0
         ticks += [(round(t * 1e9), "event", text) for t, text in events]
         for dt, kind, arg in sorted(ticks, key=lambda x: (x[0], x[1])):
             t = t0_ns + dt
-            if kind == "arm":
+            if kind == "arm" and arm_joint_states:
+                log.joint_state(t, ARM_JOINTS, joint_angles(np.array([dt / 1e9]))[0])
+            elif kind == "arm":
                 log.tf(t, arm_transforms(dt / 1e9))
             elif kind == "cam":
                 for tf in camera_estimates(arg / 1e9, rng, noise_m, door):

@@ -77,16 +77,21 @@ def test_statics_merge_by_child_and_hold_at_all_times() -> None:
     assert tree.ready_time(chain) == 0
 
 
-def test_broken_chain_reparenting_and_static_timed_conflicts() -> None:
+def test_broken_chain_and_tf2s_reparenting_and_static_timed_rules() -> None:
+    # Re-parenting and an edge both static and timed were errors; tf2 accepts both (issue 11), and so does the
+    # tree, with a warning each (the rules in detail: tests/test_real_recordings.py).
     tree = TransformTree(["world", "a", "b", "cam"])
     tree.add(_tr([(0, 3, 2, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))]))
     with pytest.raises(BrokenChain) as info:
         tree.chain(2, 0)
     assert info.value.frame == 3 and info.value.chain == [2]
-    with pytest.raises(GroundingError, match=r"frame 'b' changes parent from 'cam' to 'world' at t=7 ns"):
-        tree.add(_tr([(7, 0, 2, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))]))
-    with pytest.raises(GroundingError, match=r"'b' is published both as a static and as a timed"):
-        tree.add(_tr([(8, 3, 2, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))], static=True))
+    tree.add(_tr([(7, 0, 2, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))]))
+    assert tree.chain(2, 0, at=7) == [2]
+    tree.add(_tr([(8, 3, 2, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0))], static=True))
+    assert tree.edges[2].parents_at(np.array([6, 7, 8, 9])).tolist() == [3, 0, 3, 3]  # the static one at t=8
+    assert [w.split(";")[0] for w in tree.warnings] == [
+        "frame 'b' has more than one parent: 'cam' and 'world' (from t=7 ns)",
+        "the edge 'cam' → 'b' is published both as a static and as a timed transform"]
 
 
 def test_prune_keeps_the_sample_a_later_hold_needs() -> None:

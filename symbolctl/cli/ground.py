@@ -42,10 +42,13 @@ def command(
     skip_bad: Annotated[bool, typer.Option("--skip-bad", help="Skip zero or NaN quaternions instead of "
                                            "failing.")] = False,
     recover: Annotated[bool, typer.Option("--recover", help="Ground what is intact of a truncated file.")] = False,
+    urdf: Annotated[Path | None, typer.Option("--urdf", help="The robot's URDF, for /joint_states (default: the "
+                                              "log's /robot_description, or a URDF attached to it).")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary (or the scene's state) as "
                                           "JSON.")] = False,
 ) -> None:
-    """Ground MCAP pose logs (ROS 2 /tf, Foxglove transforms) or a scene into symbolic states.
+    """Ground MCAP pose logs (ROS 2 or ROS 1 /tf in CDR, ROS 1 or JSON; joint states with a URDF;
+    Foxglove transforms) or a scene into symbolic states.
 
     Every relation of the config is evaluated whenever an input pose changes; changes of the
     symbolic state are kept once they persist --min-dwell seconds, with the demonstration events
@@ -78,7 +81,9 @@ def command(
         summary = trace_file.ground_to_file(
             inputs, cfg, config, output, fmt, topics=topics or None, start=start, end=end, rate_hz=rate,
             interpolate=interpolate, events_topic=events_topic, skip_bad=skip_bad, recover=recover,
-            pose_frames=pose_frames or None, progress=display.byte_progress(advance), **options)
+            pose_frames=pose_frames or None, urdf=urdf, progress=display.byte_progress(advance), **options)
+    for warning in summary.get("warnings", []):
+        typer.echo(f"warning: {warning}", err=True)
     if summary.get("renormalised_quaternions"):
         typer.echo(f"warning: {summary['renormalised_quaternions']} quaternions were not unit length "
                    "and were normalised", err=True)
@@ -92,3 +97,6 @@ def command(
               f"{summary['events']} events over {summary['duration_s']:.2f} s")
     if summary["entities_never_seen"]:
         out.print(f"entities never seen: {', '.join(summary['entities_never_seen'])}")
+    if summary.get("topics_not_read"):
+        out.print("topics not read: " + "; ".join(f"{t} ({why})" for t, why in summary["topics_not_read"].items()),
+                  markup=False, highlight=False)

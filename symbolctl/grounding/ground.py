@@ -11,7 +11,12 @@ seconds). A relation none of whose values persisted that long takes its last val
 
 `start` and `end` are seconds from the log's first message; the trace covers [start, end] and its
 state at `start` uses the poses held from before it; a `start` after the log's last pose is an
-error. Events are dated by their log time.
+error. Events are dated by their log time. Times are on the trace's clock, the transforms' stamps
+(see `symbolctl.logs.reader` for the clock rule: log times moved onto it when they run on another
+clock, zero log times ignored), so `time_range` spans the poses, whatever the log times.
+
+The transform tree follows tf2's rules (`symbolctl.grounding.tftree`): what tf2 accepts is
+accepted, with a warning in the header's `stats.warnings`.
 
 Limits: `rate_hz` is a finite frequency from `MIN_RATE_HZ` to `MAX_RATE_HZ` (the log's clock
 counts nanoseconds), and its grid, from the first instant every entity has a pose to the last
@@ -193,7 +198,7 @@ def ground_log(paths: Sequence[str | os.PathLike[str]], config: Config, *, topic
                start: float | None = None, end: float | None = None, rate_hz: float | None = None,
                interpolate: bool = False, min_dwell: float = DEFAULT_MIN_DWELL_S,
                events_topic: str | None = "/demo/events", skip_bad: bool = False, recover: bool = False,
-               pose_frames: Mapping[str, str] | None = None,
+               pose_frames: Mapping[str, str] | None = None, urdf: str | os.PathLike[str] | None = None,
                progress: Callable[[int, int], None] | None = None) -> Trace:
     """Ground MCAP pose logs into a trace (see the module docstring and `symbolctl.formats.trace`).
 
@@ -210,6 +215,7 @@ def ground_log(paths: Sequence[str | os.PathLike[str]], config: Config, *, topic
         skip_bad: drop transforms with zero or NaN quaternions instead of failing.
         recover: ground what is intact of a truncated or corrupt file instead of failing.
         pose_frames: child frame per pose topic (PoseStamped, PoseInFrame), overriding the default rule.
+        urdf: the robot's URDF, for joint states (default: the one the log holds).
         progress: called with (bytes read, total bytes) after each chunk.
 
     Returns:
@@ -218,7 +224,7 @@ def ground_log(paths: Sequence[str | os.PathLike[str]], config: Config, *, topic
     _check_options(start=start, end=end, rate_hz=rate_hz, min_dwell=min_dwell)
     g = _LogGrounding(paths, config, topics=topics, start=start, end=end, rate_hz=rate_hz,
                       interpolate=interpolate, min_dwell=min_dwell, events_topic=events_topic,
-                      skip_bad=skip_bad, recover=recover, pose_frames=pose_frames)
+                      skip_bad=skip_bad, recover=recover, pose_frames=pose_frames, urdf=urdf)
     return g.run(progress)
 
 
@@ -257,13 +263,14 @@ class _LogGrounding:
 
         self.reader = PoseLogReader(self.paths, topics=opts["topics"], events_topic=opts["events_topic"],
                                     recover=opts["recover"], skip_bad=opts["skip_bad"],
-                                    pose_frames=opts["pose_frames"])
+                                    pose_frames=opts["pose_frames"], urdf=opts["urdf"])
         self.tree = tftree.TransformTree(self.reader.frames, interpolate=opts["interpolate"])
         self.coder = RelationCoder(config)
         self.debounce = [_Debounce(_seconds_ns(opts["min_dwell"])) for _ in config.relations]
         used = {r.reference for r in config.relations} | {r.target for r in config.relations}
         self.used = [e for e in config.entities if e.name in used and not e.is_world]
         self.chains: dict[int, list[int]] | None = None
+        self.chains_version = 0  # the tree's version the chains were resolved at
         self.edges: list[int] = []
         self.t_ready = 0
         self.frontier = -(1 << 62)
@@ -280,10 +287,13 @@ class _LogGrounding:
         for batch in reader.batches():
             with _naming(reader.path):
                 self.tree.add(batch.transforms)
+                if self.chains is not None and self.tree.version != self.chains_version:
+                    self._resolve()  # a parent changed, or a static edge turned timed
                 self.pending.extend(batch.events)
                 self.last_log_ns = max(self.last_log_ns, batch.max_log_ns)
                 if self.opts["end"] is not None and reader.first_log_ns is not None:
-                    reader.stop_after_ns = self._bound("end") + REORDER_WINDOW_NS
+                    # The chunks' log times are on the log's clock.
+                    reader.stop_after_ns = self._bound("end") - reader.log_to_trace(0) + REORDER_WINDOW_NS
                 if batch.max_log_ns >= 0:
                     self._evaluate(batch.max_log_ns - REORDER_WINDOW_NS)
             if progress is not None:
@@ -305,7 +315,7 @@ class _LogGrounding:
 
     def _bound(self, key: str) -> int:
         value = self.opts[key]
-        base = self.reader.first_log_ns or 0
+        base = self.reader.log_to_trace(self.reader.first_log_ns or 0)
         if value is None:
             return base - (1 << 61) if key == "start" else 1 << 62
         return base + _seconds_ns(value)
@@ -348,11 +358,12 @@ class _LogGrounding:
                 chains[frame] = self.tree.chain(frame, root)
             except tftree.BrokenChain:
                 return False
-        edges = sorted({c for chain in chains.values() for c in chain})
+        edges = self.tree.edges_reaching(list(chains), root)
         ready = self.tree.ready_time(edges)
         if ready is None:
             return False
         self.chains, self.edges, self.t_ready = chains, edges, ready
+        self.chains_version = self.tree.version
         return True
 
     def _evaluate(self, until: int, final: bool = False) -> None:
@@ -419,27 +430,45 @@ class _LogGrounding:
 
     def _entity_poses(self, times: np.ndarray) -> Poses:
         assert self.chains is not None
-        in_root = self.tree.world_poses(self.chains, times)
+        if not self.tree.multi_parent:
+            return self._entity_poses_along(self.chains, times)
+        # A frame with two parents (tf2: the parent of its latest sample): the chains of each run of
+        # times with the same parents.
+        root = self._root()
+        parts = []
+        for run in np.split(times, self.tree.parent_changes(times)):
+            try:
+                chains = {f: self.tree.chain(f, root, at=int(run[0])) for f in self.chains}
+            except tftree.BrokenChain as b:
+                raise GroundingError(f"frame {self.reader.frames[b.frame]!r} has no transform to the world frame "
+                                     f"{self.config.world.frame!r} at t={int(run[0])} ns, after a change of "
+                                     "parent") from None
+            parts.append(self._entity_poses_along(chains, run))
+        return {name: (np.concatenate([p[name][0] for p in parts]), np.concatenate([p[name][1] for p in parts]))
+                for name in parts[0]}
+
+    def _entity_poses_along(self, chains: dict[int, list[int]], times: np.ndarray) -> Poses:
+        in_root = self.tree.world_poses(chains, times)
         n = len(times)
         poses: Poses = {}
         for e in self.config.entities:
             if e.is_world:
                 poses[e.name] = (np.zeros((n, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)))
             elif e in self.used:
-                poses[e.name] = self._in_world(in_root, in_root[self._frame(e.frame)])
+                poses[e.name] = self._in_world(chains, in_root, in_root[self._frame(e.frame)])
             else:
-                poses[e.name] = self._optional_pose(e, times, in_root)
+                poses[e.name] = self._optional_pose(e, times, chains, in_root)
         return poses
 
-    def _in_world(self, in_root: dict[int, tuple[np.ndarray, np.ndarray]],
+    def _in_world(self, chains: dict[int, list[int]], in_root: dict[int, tuple[np.ndarray, np.ndarray]],
                   pose: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
         """A pose in the tree root's frame expressed in the world entity's frame."""
         world = self._frame(self.config.world.frame)
-        if not self.chains or not self.chains.get(world):
+        if not chains or not chains.get(world):
             return pose
         return relative_pose(*in_root[world], *pose)
 
-    def _optional_pose(self, e: Entity, times: np.ndarray,
+    def _optional_pose(self, e: Entity, times: np.ndarray, chains: dict[int, list[int]],
                        in_root: dict[int, tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
         """An entity no relation uses: its pose if its chain is complete, else NaN."""
         n = len(times)
@@ -448,13 +477,13 @@ class _LogGrounding:
         if frame is None:
             return nan
         try:
-            chain = self.tree.chain(frame, self._root())
+            chain = self.tree.chain(frame, self._root(), at=int(times[0]))
         except tftree.BrokenChain:
             return nan
         ready = self.tree.ready_time(chain)
         if ready is None or ready > int(times[0]):
             return nan
-        return self._in_world(in_root, self.tree.world_poses({frame: chain}, times)[frame])
+        return self._in_world(chains, in_root, self.tree.world_poses({frame: chain}, times)[frame])
 
     def _event_poses(self, events: list[RawEvent]) -> None:
         if not events:
@@ -477,8 +506,9 @@ class _LogGrounding:
         world = self.config.world
         for e in [world] + self.used:
             if r.frame_index(e.frame) is None:
+                skipped = r.skipped_pose_topics()
                 raise GroundingError(f"frame {e.frame!r} of entity {e.name} never appears in {where}; "
-                                     f"frames seen: {seen}")
+                                     f"frames seen: {seen}" + (f"; topics not read: {skipped}" if skipped else ""))
         for e in self.used:
             try:
                 with _naming(where):
@@ -551,6 +581,13 @@ class _LogGrounding:
                       "entities_never_seen": [e.name for e in self.config.entities
                                               if not e.is_world and e.frame not in seen]},
         }
+        # Only when there is something to say: the traces of clean logs keep their bytes.
+        if self.tree.warnings:
+            trace.header["stats"]["warnings"] = list(self.tree.warnings)
+        if self.reader.skipped:
+            trace.header["stats"]["topics_not_read"] = dict(sorted(self.reader.skipped.items()))
+        if stats.unknown_time:
+            trace.header["stats"]["unknown_time"] = stats.unknown_time
         trace.final_poses = self.last_poses
         return trace
 

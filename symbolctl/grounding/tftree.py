@@ -1,11 +1,26 @@
 """The transform tree: edges child → parent, static and timed, and world poses at many times at once.
 
-- Each frame has at most one parent. Static transforms (from `/tf_static`) are merged by child frame
-  (the newest stamp, then the last read, wins) and hold at all times. A frame that changes parent, or is published both
-  static and timed, is an error: the tree would be ambiguous.
+tf2's rules (ros2/geometry2 at 1b005c6, tf2/src/buffer_core.cpp `BufferCore::setTransformImpl`,
+static_cache.cpp, cache.cpp), not stricter ones; each departure from one tree is one warning
+(`warnings`), never an error:
+- Static transforms (from `/tf_static`) hold at all times; a later static transform of a child
+  replaces the earlier one, whatever the stamps (tf2's `StaticCache::insertData` keeps the last
+  received). One that disagrees (moves the frame by more than `STATIC_JUMP_M` or
+  `STATIC_JUMP_RAD`) is warned about once per frame, with the size of the jump.
+- The same child both static and timed (on `/tf_static` and on `/tf`): tf2 replaces the frame's
+  cache with the kind of each transform that arrives (`allocateFrame` when `is_static` differs), so
+  the latest to arrive wins. Here the edge becomes a timed edge: its timed samples win from the
+  first one on, and a static sample counts as a sample at its own time (its stamp, or its log
+  time when stamped zero) — so a static transform latched before the timed ones holds until the
+  first of them, and one arriving between timed samples holds until the next, as in tf2. A static
+  sample with no time at all is dropped from a timed edge. Warned once per edge.
+- A frame with samples from two parents: as tf2's `TimeCache` (each sample keeps its parent;
+  between two samples of different parents the earlier holds), the parent at time t is the parent
+  of the frame's latest sample at or before t; warned once per frame. A static frame's parent is
+  its latest static transform's.
 - At an evaluation time t an edge's transform is its latest sample with stamp ≤ t (zero-order hold),
   or with `interpolate=True` the linear (translation) / slerp (rotation) blend of the samples either
-  side of t, held after the last one.
+  side of t (held after the last one, and at the earlier one when the two have different parents).
 - Samples are kept per edge and pruned behind the evaluated time, so memory stays flat in the log's
   length.
 - A chain from a frame to the root is at most `MAX_CHAIN_DEPTH` frames long (an error names the
@@ -22,23 +37,37 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from symbolctl.errors import GroundingError
+from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
 
 if TYPE_CHECKING:  # the reader is not needed to hold transforms (the planner's path grounds scenes)
     from symbolctl.logs.reader import Transforms
 
 MAX_CHAIN_DEPTH = 1000
+# A later static transform that moves its frame by more than this is warned about (re-latched
+# copies of the same transform differ by rounding only).
+STATIC_JUMP_M = 1e-6
+STATIC_JUMP_RAD = 1e-6
 
 
 @dataclass
 class _Edge:
+    """A child frame's samples: `par` is each sample's parent (timed), `parent` the latest one's."""
+
     parent: int
     static: bool
     t: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     p: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     q: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
-    pending: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=list)
+    par: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int32))
+    pending: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = field(default_factory=list)
     first_ns: int | None = None
+    static_ns: int = 0  # a static edge's sample's time (its stamp, or log time), 0 if unknown
+    parents: set[int] = field(default_factory=set)
+
+    @property
+    def multi_parent(self) -> bool:
+        return len(self.parents) > 1
 
     def settle(self) -> None:
         """Merge pending samples in stamp order (stable: of equal stamps, the later read wins)."""
@@ -47,11 +76,19 @@ class _Edge:
         t = np.concatenate([self.t] + [x[0] for x in self.pending])
         p = np.concatenate([self.p] + [x[1] for x in self.pending])
         q = np.concatenate([self.q] + [x[2] for x in self.pending])
+        par = np.concatenate([self.par] + [x[3] for x in self.pending])
         self.pending.clear()
         if len(t) > 1 and np.any(t[1:] < t[:-1]):
             order = np.argsort(t, kind="stable")
-            t, p, q = t[order], p[order], q[order]
-        self.t, self.p, self.q = t, p, q
+            t, p, q, par = t[order], p[order], q[order], par[order]
+        self.t, self.p, self.q, self.par = t, p, q, par
+        if len(par):
+            self.parent = int(par[-1])
+
+    def parents_at(self, times: np.ndarray) -> np.ndarray:
+        """The parent at each of `times`: its latest sample's at or before it (the first sample's before any)."""
+        self.settle()
+        return self.par[np.maximum(np.searchsorted(self.t, times, side="right") - 1, 0)]
 
 
 class BrokenChain(Exception):
@@ -69,6 +106,19 @@ class TransformTree:
         self.names = names
         self.interpolate = interpolate
         self.edges: dict[int, _Edge] = {}
+        self.warnings: list[str] = []
+        self.version = 0  # counts the changes of the tree's shape (a parent, a static edge turned timed)
+        self._warned: set[tuple[str, int]] = set()
+
+    @property
+    def multi_parent(self) -> bool:
+        """Whether some timed frame has samples from more than one parent."""
+        return any(e.multi_parent for e in self.edges.values())
+
+    def _warn(self, kind: str, child: int, text: str) -> None:
+        if (kind, child) not in self._warned:
+            self._warned.add((kind, child))
+            self.warnings.append(text)
 
     def add(self, tr: Transforms) -> None:
         """Add a batch of samples (any order)."""
@@ -79,34 +129,85 @@ class TransformTree:
         cuts = np.flatnonzero(np.diff(child)) + 1
         for group in np.split(order, cuts):
             c = int(tr.child[group[0]])
-            parents = np.unique(tr.parent[group])
-            static = bool(tr.static[group[0]])
+            static = tr.static[group]
             edge = self.edges.get(c)
             if edge is None:
-                edge = self.edges[c] = _Edge(int(parents[0]), static)
-            for p in parents:
-                if int(p) != edge.parent:
-                    t = int(tr.stamp_ns[group][tr.parent[group] == p][0])
-                    raise GroundingError(
-                        f"frame {self.names[c]!r} changes parent from {self.names[edge.parent]!r} to "
-                        f"{self.names[int(p)]!r} at t={t} ns; re-parenting frames is not supported")
-            if bool(np.any(tr.static[group] != edge.static)):
-                raise GroundingError(f"frame {self.names[c]!r} is published both as a static and as a "
-                                     f"timed transform (parent {self.names[edge.parent]!r})")
-            if static:
-                # Static transforms are timeless: the newest for a child replaces the others.
-                last = group[-1]
-                edge.t = np.zeros(1, np.int64)
-                edge.p = tr.translation[last][None].copy()
-                edge.q = tr.rotation[last][None].copy()
-                edge.first_ns = 0
-            else:
-                edge.pending.append((tr.stamp_ns[group], tr.translation[group], tr.rotation[group]))
-                first = int(tr.stamp_ns[group].min())
-                edge.first_ns = first if edge.first_ns is None else min(edge.first_ns, first)
+                edge = self.edges[c] = _Edge(int(tr.parent[group[0]]), bool(static.all()))
+            if edge.static and not static.all():
+                self._to_timed(c, edge, group, tr)
+            elif edge.static:
+                self._add_static(c, edge, group, tr)
+                continue
+            elif static.any():
+                self._warn_both(c, int(tr.parent[group[static][0]]))
+            self._add_timed(c, edge, group, tr)
 
-    def chain(self, frame: int, root: int) -> list[int]:
-        """The child frames from `frame` up to (not including) `root`; raises `BrokenChain`."""
+    def _add_static(self, c: int, edge: _Edge, group: np.ndarray, tr: Transforms) -> None:
+        """The last static transform read for a child replaces the others (tf2's StaticCache)."""
+        last = int(group.max())  # the last read: `group` holds indices in read order's positions
+        p, q, parent = tr.translation[last], tr.rotation[last], int(tr.parent[last])
+        if len(edge.p):
+            moved = float(np.linalg.norm(p - edge.p[0]))
+            turned = float(so3.angle(so3.multiply(so3.conjugate(edge.q[0]), q))[0])
+            if moved > STATIC_JUMP_M or turned > STATIC_JUMP_RAD or parent != edge.parent:
+                self._warn("static", c, f"frame {self.names[c]!r}: a later static transform (parent "
+                           f"{self.names[parent]!r}) moves it by {moved:.3f} m and {np.degrees(turned):.1f}°; "
+                           "the latest wins, as in tf2")
+        if parent != edge.parent:
+            self.version += 1
+        edge.parent = parent
+        edge.parents = {parent}
+        edge.t = np.zeros(1, np.int64)
+        edge.p = p[None].copy()
+        edge.q = q[None].copy()
+        edge.par = np.full(1, parent, np.int32)
+        edge.static_ns = int(tr.stamp_ns[last])
+        edge.first_ns = 0
+
+    def _to_timed(self, c: int, edge: _Edge, group: np.ndarray, tr: Transforms) -> None:
+        """A static edge that gets timed samples becomes timed; its static sample counts at its time."""
+        self._warn_both(c, edge.parent)
+        if len(edge.p) and edge.static_ns != 0:
+            edge.pending.append((np.full(1, edge.static_ns, np.int64), edge.p, edge.q, edge.par))
+            edge.first_ns = edge.static_ns
+        else:
+            edge.first_ns = None
+        edge.static = False
+        edge.t, edge.p, edge.q, edge.par = (np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 4)),
+                                            np.zeros(0, np.int32))
+        self.version += 1
+
+    def _warn_both(self, c: int, parent: int) -> None:
+        self._warn("both", c, f"the edge {self.names[parent]!r} → {self.names[c]!r} is published both as a "
+                   "static and as a timed transform; as in tf2, the latest to arrive wins: the timed samples "
+                   "from the first one on, a static one until the next timed sample")
+
+    def _add_timed(self, c: int, edge: _Edge, group: np.ndarray, tr: Transforms) -> None:
+        # A static sample on a timed edge counts at its time; one with no time (0) cannot be placed.
+        keep = group[~(tr.static[group] & (tr.stamp_ns[group] == 0))]
+        if not len(keep):
+            return
+        parents = tr.parent[keep]
+        unique, first = np.unique(parents, return_index=True)
+        for p in unique[np.argsort(first)]:  # `keep` is in stamp order: the parents in the order they appear
+            if int(p) not in edge.parents:
+                edge.parents.add(int(p))
+                if len(edge.parents) > 1:
+                    self.version += 1
+                    t = int(tr.stamp_ns[keep][parents == p][0])
+                    others = ", ".join(repr(self.names[o]) for o in sorted(edge.parents - {int(p)}))
+                    self._warn("parents", c, f"frame {self.names[c]!r} has more than one parent: {others} and "
+                               f"{self.names[int(p)]!r} (from t={t} ns); as in tf2, at each time the parent of "
+                               "its latest sample counts")
+        edge.pending.append((tr.stamp_ns[keep], tr.translation[keep], tr.rotation[keep], parents))
+        first = int(tr.stamp_ns[keep].min())
+        edge.first_ns = first if edge.first_ns is None else min(edge.first_ns, first)
+        if not edge.multi_parent:
+            edge.parent = int(parents[0])
+
+    def chain(self, frame: int, root: int, at: int | None = None) -> list[int]:
+        """The child frames from `frame` up to (not including) `root`, with each frame's parent at time `at`
+        (default: its latest sample's); raises `BrokenChain`."""
         out: list[int] = []
         f = frame
         while f != root:
@@ -114,13 +215,32 @@ class TransformTree:
             if edge is None:
                 raise BrokenChain(f, out, None)
             out.append(f)
-            f = edge.parent
+            f = int(edge.parents_at(np.array([at]))[0]) if at is not None and edge.multi_parent else edge.parent
             if len(out) > len(self.edges):
                 raise GroundingError(f"the transforms above frame {self.names[frame]!r} form a cycle")
             if len(out) > MAX_CHAIN_DEPTH:
                 raise GroundingError(f"the chain of transforms from frame {self.names[frame]!r} to the root "
                                      f"{self.names[root]!r} is more than {MAX_CHAIN_DEPTH:,} frames deep (the limit)")
         return out
+
+    def edges_reaching(self, frames: Sequence[int], root: int) -> list[int]:
+        """Every edge on a chain from `frames` towards `root` through any parent a frame has had."""
+        out: set[int] = set()
+        todo = list(frames)
+        while todo:
+            f = todo.pop()
+            edge = self.edges.get(f)
+            if f == root or edge is None or f in out:
+                continue
+            out.add(f)
+            todo.extend(edge.parents | {edge.parent})
+        return sorted(out)
+
+    def parent_changes(self, times: np.ndarray) -> np.ndarray:
+        """Indices k of sorted `times` where some frame's parent differs from at times[k - 1]."""
+        cuts = [np.flatnonzero(np.diff(e.parents_at(times)) != 0) + 1
+                for e in self.edges.values() if e.multi_parent and not e.static]
+        return np.unique(np.concatenate(cuts)) if cuts else np.zeros(0, np.int64)
 
     def ready_time(self, edges: Sequence[int]) -> int | None:
         """The first time every one of `edges` has a sample (static ones always do), or None."""
@@ -172,6 +292,8 @@ class TransformTree:
         if not self.interpolate:
             return Pose(e.p[i0], e.q[i0])
         i1 = np.minimum(i0 + 1, len(e.t) - 1)
+        if e.multi_parent:  # tf2's TimeCache::getData: samples of two parents are not blended
+            i1 = np.where(e.par[i1] == e.par[i0], i1, i0)
         t0, t1 = e.t[i0], e.t[i1]
         span = (t1 - t0).astype(np.float64)
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -203,7 +325,7 @@ class TransformTree:
             e.settle()
             k = int(np.searchsorted(e.t, until, side="right")) - 1
             if k > 0:
-                e.t, e.p, e.q = e.t[k:], e.p[k:], e.q[k:]
+                e.t, e.p, e.q, e.par = e.t[k:], e.p[k:], e.q[k:], e.par[k:]
 
 
 def slerp(q0: np.ndarray, q1: np.ndarray, a: np.ndarray) -> np.ndarray:

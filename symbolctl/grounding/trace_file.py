@@ -41,4 +41,6 @@ def ground_to_file(inputs: Sequence[Path], config: Config, config_path: Path, ou
     check_outputs([output], [*inputs, config_path])
     trace = ground_log(inputs, config, **options)
     write_trace(trace, output, format=fmt)
-    return {"output": str(output), **trace.summary()}
+    stats = trace.header.get("stats", {})
+    return {"output": str(output), **trace.summary(), "warnings": list(stats.get("warnings", [])),
+            "topics_not_read": dict(stats.get("topics_not_read", {}))}

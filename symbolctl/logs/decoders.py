@@ -5,11 +5,21 @@ chosen by branching: reading another encoding or schema is one entry in `POSE_DE
 a new schema, a function reading its fields) or in `EVENT_DECODERS`.
 
 What is read:
-- ROS 2 (`ros2msg` schemas, CDR): `tf2_msgs/msg/TFMessage`, `geometry_msgs/msg/TransformStamped`,
-  `geometry_msgs/msg/PoseStamped` (in bulk by `symbolctl.logs.cdr`, else by mcap-ros2-support).
+- ROS 2 `tf2_msgs/msg/TFMessage`, `geometry_msgs/msg/TransformStamped` and
+  `geometry_msgs/msg/PoseStamped`: in CDR (`ros2msg` schemas; in bulk by `symbolctl.logs.cdr`, else
+  by mcap-ros2-support), in JSON (as foxglove_bridge, rosbridge and dataset recorders write them;
+  `jsonschema` or no schema) and in ROS 1 (`ros1msg`, by mcap-ros1-support; `tf/tfMessage` is
+  `tf2_msgs/TFMessage`'s ROS 1 ancestor).
 - Foxglove, in protobuf or JSON encoding: `foxglove.FrameTransform`, `foxglove.FrameTransforms`,
   `foxglove.PoseInFrame`.
-- Events: `std_msgs/msg/String` (CDR), or JSON with any schema.
+- JSON messages whose schema is missing or unknown: by their fields (`transforms`,
+  `child_frame_id` + `transform`, `parent_frame_id`, `header` + `pose`, `frame_id` + `pose`);
+  a channel whose first message has none of them is not a pose channel.
+- Events and the robot description: `std_msgs/msg/String` (CDR or ROS 1), or JSON with any schema.
+- Joint states (`sensor_msgs/msg/JointState`, CDR, JSON or ROS 1): names, positions and stamp.
+
+Schema names are matched by what they name, however spelled: `pkg/msg/Type`, `pkg/Type`
+(ROS 1 and some tools), `pkg::msg::Type` (IDL).
 """
 
 from __future__ import annotations
@@ -22,9 +32,18 @@ from dataclasses import dataclass
 from typing import Any
 
 from symbolctl.logs.cdr import ROS_POSE, ROS_TF, ROS_TRANSFORM
-from symbolctl.logs.events import EventParser, cdr_string_event, json_event
+from symbolctl.logs.events import (
+    EventParser,
+    cdr_string,
+    cdr_string_event,
+    json_event,
+    json_string,
+    ros1_string,
+    ros1_string_event,
+)
 
 ROS_STRING = "std_msgs/msg/String"
+ROS_JOINT_STATE = "sensor_msgs/msg/JointState"
 FOX_TRANSFORM = "foxglove.FrameTransform"
 FOX_TRANSFORMS = "foxglove.FrameTransforms"
 FOX_POSE = "foxglove.PoseInFrame"
@@ -53,6 +72,12 @@ def _json_decoder(schema: Any) -> MessageDecoder:
     return json.loads
 
 
+def _ros1_decoder(schema: Any) -> MessageDecoder | None:
+    from mcap_ros1.decoder import DecoderFactory
+
+    return DecoderFactory().decoder_for("ros1", schema)
+
+
 def _get(message: Any, name: str) -> Any:
     return message[name] if isinstance(message, dict) else getattr(message, name)
 
@@ -63,26 +88,33 @@ def _vec(message: Any, name: str, keys: str) -> tuple[float, ...]:
 
 
 def _time_ns(stamp: Any) -> int:
+    """A stamp as nanoseconds: Foxglove JSON `{sec, nsec}`, ROS 2 JSON `{sec, nanosec}`, rosbridge's ROS 1
+    JSON `{secs, nsecs}`, google.protobuf.Timestamp, builtin_interfaces/Time or ROS 1's time."""
     if isinstance(stamp, dict):
-        return int(stamp.get("sec", 0)) * 1_000_000_000 + int(stamp.get("nsec", 0))
+        sec = stamp.get("sec", stamp.get("secs", 0))
+        nsec = stamp.get("nanosec", stamp.get("nsec", stamp.get("nsecs", 0)))
+        return int(sec) * 1_000_000_000 + int(nsec)
     if hasattr(stamp, "seconds"):  # google.protobuf.Timestamp
         return int(stamp.seconds) * 1_000_000_000 + int(stamp.nanos)
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)  # builtin_interfaces/Time
+    if hasattr(stamp, "nanosec"):  # builtin_interfaces/Time
+        return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+    return int(stamp.secs) * 1_000_000_000 + int(stamp.nsecs)  # ROS 1 time
 
 
 def _ros_transform(m: Any) -> list[TransformRow]:
-    tr = m.transform
-    return [(_time_ns(m.header.stamp), m.header.frame_id, m.child_frame_id,
+    tr, header = _get(m, "transform"), _get(m, "header")
+    return [(_time_ns(_get(header, "stamp")), _get(header, "frame_id"), _get(m, "child_frame_id"),
              _vec(tr, "translation", "xyz") + _vec(tr, "rotation", "xyzw"))]
 
 
 def _ros_tf(m: Any) -> list[TransformRow]:
-    return [item for t in m.transforms for item in _ros_transform(t)]
+    return [item for t in _get(m, "transforms") for item in _ros_transform(t)]
 
 
 def _ros_pose(m: Any) -> list[TransformRow]:
-    return [(_time_ns(m.header.stamp), m.header.frame_id, None,
-             _vec(m.pose, "position", "xyz") + _vec(m.pose, "orientation", "xyzw"))]
+    pose, header = _get(m, "pose"), _get(m, "header")
+    return [(_time_ns(_get(header, "stamp")), _get(header, "frame_id"), None,
+             _vec(pose, "position", "xyz") + _vec(pose, "orientation", "xyzw"))]
 
 
 def _fox_transform(m: Any) -> list[TransformRow]:
@@ -98,6 +130,32 @@ def _fox_pose(m: Any) -> list[TransformRow]:
     pose = _get(m, "pose")
     return [(_time_ns(_get(m, "timestamp")), _get(m, "frame_id"), None,
              _vec(pose, "position", "xyz") + _vec(pose, "orientation", "xyzw"))]
+
+
+class NotAPose(ValueError):
+    """A JSON message without the fields of any pose message."""
+
+
+def _json_transform_by_fields(m: Any) -> list[TransformRow]:
+    if isinstance(m, dict) and "child_frame_id" in m and "transform" in m and "header" in m:
+        return _ros_transform(m)
+    if isinstance(m, dict) and "parent_frame_id" in m and "child_frame_id" in m and "translation" in m:
+        return _fox_transform(m)
+    raise NotAPose("no transform fields")
+
+
+def _json_by_fields(m: Any) -> list[TransformRow]:
+    """A JSON message with no known schema, read by its fields (`NotAPose` when it has none of a pose's)."""
+    if not isinstance(m, dict):
+        raise NotAPose("not a JSON object")
+    if isinstance(m.get("transforms"), list):
+        return [item for t in m["transforms"] for item in _json_transform_by_fields(t)]
+    if isinstance(m.get("pose"), dict) and "position" in m["pose"]:
+        if isinstance(m.get("header"), dict):
+            return _ros_pose(m)
+        if "frame_id" in m and "timestamp" in m:
+            return _fox_pose(m)
+    return _json_transform_by_fields(m)
 
 
 @dataclass(frozen=True)
@@ -134,18 +192,58 @@ POSE_DECODERS: dict[tuple[str, str], PoseDecoding] = {
     ("json", FOX_TRANSFORM): PoseDecoding(FOX_TRANSFORM, _json_decoder, _fox_transform),
     ("json", FOX_TRANSFORMS): PoseDecoding(FOX_TRANSFORMS, _json_decoder, _fox_transforms),
     ("json", FOX_POSE): PoseDecoding(FOX_POSE, _json_decoder, _fox_pose),
+    ("json", ROS_TF): PoseDecoding(ROS_TF, _json_decoder, _ros_tf),
+    ("json", ROS_TRANSFORM): PoseDecoding(ROS_TRANSFORM, _json_decoder, _ros_transform),
+    ("json", ROS_POSE): PoseDecoding(ROS_POSE, _json_decoder, _ros_pose),
+    ("ros1", ROS_TF): PoseDecoding(ROS_TF, _ros1_decoder, _ros_tf),
+    ("ros1", ROS_TRANSFORM): PoseDecoding(ROS_TRANSFORM, _ros1_decoder, _ros_transform),
+    ("ros1", ROS_POSE): PoseDecoding(ROS_POSE, _ros1_decoder, _ros_pose),
 }
+# A JSON channel whose schema names no pose message above (or that has no schema): read by its fields.
+JSON_BY_FIELDS = PoseDecoding("JSON by its fields", _json_decoder, _json_by_fields)
 
 EVENT_DECODERS: dict[tuple[str, str], EventParser] = {
     ("cdr", ROS_STRING): cdr_string_event,
+    ("ros1", ROS_STRING): ros1_string_event,
     ("json", ANY_SCHEMA): json_event,
 }
 
+TextDecoder = Callable[[bytes], str]
+"""A `std_msgs/msg/String` message's bytes → its text (the robot description)."""
+
+TEXT_DECODERS: dict[tuple[str, str], TextDecoder] = {
+    ("cdr", ROS_STRING): cdr_string,
+    ("ros1", ROS_STRING): ros1_string,
+    ("json", ANY_SCHEMA): json_string,
+}
+
+JointStateRow = tuple[int, list[str], list[float]]
+"""A joint state: its stamp (ns), joint names and positions."""
+
+
+JOINT_STATE_DECODERS: dict[tuple[str, str], Callable[[Any], MessageDecoder | None]] = {
+    ("cdr", ROS_JOINT_STATE): _ros2_decoder,
+    ("json", ROS_JOINT_STATE): _json_decoder,
+    ("ros1", ROS_JOINT_STATE): _ros1_decoder,
+}
+
+
+def joint_state(m: Any) -> JointStateRow:
+    """A decoded `sensor_msgs/msg/JointState` (any encoding) as (stamp, names, positions)."""
+    return (_time_ns(_get(_get(m, "header"), "stamp")), [str(n) for n in _get(m, "name")],
+            [float(x) for x in _get(m, "position")])
+
+
+# ROS 1's tf package named its message tf/tfMessage; tf2_msgs/TFMessage has the same fields.
+_SCHEMA_ALIASES = {"tf/msg/tfMessage": ROS_TF}
+
 
 def schema_key(name: str) -> str:
-    """A schema name as the tables spell it: ROS 2 bags name types "pkg/msg/Type"; some tools drop the "msg"."""
-    parts = name.split("/")
-    return f"{parts[0]}/msg/{parts[1]}" if len(parts) == 2 else name
+    """A schema name as the tables spell it ("pkg/msg/Type"), however the file spells it: ROS 2 bags
+    name types "pkg/msg/Type", ROS 1 and some tools "pkg/Type", IDL "pkg::msg::Type"."""
+    parts = name.strip().replace("::", "/").split("/")
+    key = f"{parts[0]}/msg/{parts[1]}" if len(parts) == 2 else "/".join(parts)
+    return _SCHEMA_ALIASES.get(key, key)
 
 
 def decoder_for(table: dict[tuple[str, str], Any], message_encoding: str, schema_name: str) -> Any:

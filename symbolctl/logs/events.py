@@ -1,4 +1,4 @@
-"""Demonstration events: their kinds, and an event message (a CDR string or JSON) read as one.
+"""Demonstration events: their kinds, and an event message (a CDR or ROS 1 string, or JSON) read as one.
 
 An event's text is `start <skill-name>`, `stop`, `waypoint`, `grasp` or `release` (an optional
 argument after the kind is kept). JSON may be `{"data": "<text>"}`, `{"event": kind, "argument":
@@ -38,19 +38,52 @@ def split_event(text: str) -> tuple[str, str | None]:
     return parts[0], (parts[1].strip() if len(parts) > 1 else None)
 
 
-def cdr_string_event(raw: bytes) -> tuple[str, str | None]:
+def cdr_string(raw: bytes) -> str:
     """A `std_msgs/msg/String` in little-endian CDR: the encapsulation header, a uint32 length with the NUL, text."""
     (n,) = struct.unpack_from("<I", raw, 4)
-    return split_event(raw[8:8 + n - 1].decode())
+    return raw[8:8 + n - 1].decode()
+
+
+def ros1_string(raw: bytes) -> str:
+    """A `std_msgs/String` in ROS 1 serialization: a uint32 length, the text (no NUL)."""
+    (n,) = struct.unpack_from("<I", raw, 0)
+    if 4 + n > len(raw):
+        raise ValueError(f"a string of {n} bytes in a message of {len(raw)}")
+    return raw[4:4 + n].decode()
+
+
+def _json_text(message: object) -> str | None:
+    if isinstance(message, str):
+        return message
+    if isinstance(message, dict) and isinstance(message.get("data"), str):
+        return message["data"]
+    return None
+
+
+def json_string(raw: bytes) -> str:
+    """A JSON `std_msgs/msg/String` (`{"data": text}`) or a bare JSON string."""
+    text = _json_text(json.loads(raw))
+    if text is None:
+        raise ValueError("expected a string or {\"data\": text}")
+    return text
+
+
+def cdr_string_event(raw: bytes) -> tuple[str, str | None]:
+    """A CDR `std_msgs/msg/String` event."""
+    return split_event(cdr_string(raw))
+
+
+def ros1_string_event(raw: bytes) -> tuple[str, str | None]:
+    """A ROS 1 `std_msgs/String` event."""
+    return split_event(ros1_string(raw))
 
 
 def json_event(raw: bytes) -> tuple[str, str | None]:
     """A JSON event: a bare string, `{"data": text}` or `{"event": kind, "argument": arg}`."""
     message = json.loads(raw)
-    if isinstance(message, str):
-        return split_event(message)
-    if isinstance(message, dict) and isinstance(message.get("data"), str):
-        return split_event(message["data"])
+    text = _json_text(message)
+    if text is not None:
+        return split_event(text)
     if isinstance(message, dict) and isinstance(message.get("event"), str):
         return message["event"].strip(), message.get("argument")
     raise ValueError("expected a string, {\"data\": text} or {\"event\": kind}")

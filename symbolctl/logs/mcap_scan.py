@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 from mcap.opcode import Opcode
-from mcap.records import Channel, Schema
+from mcap.records import Attachment, Channel, Metadata, Schema
 
 from symbolctl.errors import PoseLogError
 
@@ -82,7 +82,8 @@ def record_name(opcode: int) -> str:
 
 
 class McapScan:
-    """A linear scan of one MCAP file: `records()` yields its Schema and Channel records and its `MessageBlock`s.
+    """A linear scan of one MCAP file: `records()` yields its Schema, Channel, Attachment and Metadata
+    records and its `MessageBlock`s.
 
     `bytes_done` counts the bytes scanned so far. On a `CorruptLog`, `pending()` gives the Message
     records outside chunks read before the corruption (everything before it is usable).
@@ -93,7 +94,7 @@ class McapScan:
         self.bytes_done = 0
         self._loose = bytearray()
 
-    def records(self) -> Iterator[Schema | Channel | MessageBlock]:
+    def records(self) -> Iterator[Schema | Channel | Attachment | Metadata | MessageBlock]:
         try:
             f = open(self.path, "rb")
         except FileNotFoundError:
@@ -135,6 +136,8 @@ class McapScan:
                             yield self._flush_loose()
                     elif opcode == Opcode.SCHEMA or opcode == Opcode.CHANNEL:
                         yield _definition(opcode, body, 0, f"{self.path}: the record at byte {offset}")
+                    elif opcode == Opcode.ATTACHMENT or opcode == Opcode.METADATA:
+                        yield _attachment_or_metadata(opcode, body, f"{self.path}: the record at byte {offset}")
                     elif opcode in (Opcode.FOOTER, Opcode.DATA_END):
                         break
                 offset += 9 + length
@@ -225,6 +228,19 @@ def _header_field(buf: np.ndarray, off: np.ndarray, skip: int, width: int) -> np
 def _string(data: bytes, pos: int) -> tuple[str, int]:
     (n,) = struct.unpack_from("<I", data, pos)
     return bytes(data[pos + 4:pos + 4 + n]).decode(), pos + 4 + n
+
+
+def _attachment_or_metadata(opcode: int, body: bytes, where: str) -> Attachment | Metadata:
+    """An Attachment or Metadata record, parsed by mcap's own record reader."""
+    import io
+
+    from mcap.data_stream import ReadDataStream
+
+    try:
+        stream = ReadDataStream(io.BytesIO(body))
+        return Attachment.read(stream) if opcode == Opcode.ATTACHMENT else Metadata.read(stream)
+    except Exception:  # mcap's reader on a corrupt record: struct, decode or length errors
+        raise CorruptLog(f"{where}: a {record_name(opcode)} record is corrupt") from None
 
 
 def _definition(opcode: int, data: bytes, pos: int, where: str) -> Schema | Channel:

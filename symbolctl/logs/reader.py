@@ -6,8 +6,23 @@ is listed there), `symbolctl.logs.cdr` reads ROS 2 messages in bulk, `symbolctl.
 the events (on the events topic, default `/demo/events`).
 
 Rules:
-- A transform's time is its own header stamp; a stamp of exactly zero falls back to the message's
-  log time.
+- The clock: a transform's time is its own header stamp (tf2's clock, and the trace's); a stamp of
+  exactly zero falls back to the message's log time. Log times are moved onto the stamps' clock
+  when the two are different clocks (`CLOCK_SPLIT_NS`: the first timed transform with a stamp and
+  a log time has them more than 60 s apart, e.g. a simulated clock): by the difference measured
+  there, for the zero stamps and the events alike. A log time of zero is unknown: it does not
+  count for the log's start (`first_log_ns`), and a timed transform with neither a stamp nor a log
+  time is dropped and counted (`ReadStats.unknown_time`; tf2 would drop it as old data).
+- Topics whose schema is not read (an unknown schema, a pose schema in an encoding not read, a
+  JSON channel without pose fields, joint states without a URDF) are skipped and listed in
+  `skipped` with the reason; with `topics` naming one, it is an error.
+- Joint states (`sensor_msgs/msg/JointState`) become the transforms robot_state_publisher would
+  publish (`symbolctl.logs.urdf`) once a URDF is known: `urdf` (a file), else the latest of the
+  `robot_description` topic's `std_msgs/msg/String` messages (a topic whose last segment is
+  `robot_description`), an MCAP attachment (named `*.urdf` or `robot_description*`, or of a media
+  type naming urdf) or a metadata record (a `robot_description` or `urdf` key). Attachments and
+  metadata are looked up in the file's summary first, so a URDF written at the end of the file is
+  known before the first joint state; joint states read before any URDF are kept until one is.
 - A pose message (PoseStamped, PoseInFrame) is a transform from its `frame_id` (parent) to a child
   frame named after the topic: the last topic segment that is not `pose`
   (`/vision/workpiece/pose` → `workpiece`, `/door_marker` → `door_marker`), unless `pose_frames`
@@ -24,6 +39,7 @@ Rules:
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,12 +51,29 @@ from mcap.records import Channel, Schema
 from symbolctl.errors import GroundingError, PoseLogError, one_line
 from symbolctl.geometry.so3 import quaternion_norms
 from symbolctl.logs import cdr
-from symbolctl.logs.decoders import EVENT_DECODERS, POSE_DECODERS, POSE_SCHEMAS, PoseDecoding, decoder_for
+from symbolctl.logs.decoders import (
+    EVENT_DECODERS,
+    JOINT_STATE_DECODERS,
+    JSON_BY_FIELDS,
+    POSE_DECODERS,
+    POSE_SCHEMAS,
+    TEXT_DECODERS,
+    NotAPose,
+    PoseDecoding,
+    TextDecoder,
+    decoder_for,
+    joint_state,
+    schema_key,
+)
 from symbolctl.logs.events import EventParser, RawEvent, read_event
 from symbolctl.logs.mcap_scan import CorruptLog, McapScan, MessageBlock
 
 NORM_TOLERANCE = 1e-6
 STATIC_TOPICS = ("/tf_static",)
+CLOCK_SPLIT_NS = 60_000_000_000
+DESCRIPTION_TOPIC = "robot_description"  # the last segment of a robot description topic
+# A topic that may hold poses, named in the error when an entity never appears.
+_POSE_LOOKING = re.compile(r"(^|/)tf(_static)?$|pose|transform|tf2|tfmessage|odom|joint_state", re.IGNORECASE)
 
 
 @dataclass
@@ -92,6 +125,7 @@ class ReadStats:
     skipped: int = 0
     truncated: str | None = None
     messages: int = 0
+    unknown_time: int = 0
 
 
 @dataclass
@@ -104,7 +138,10 @@ class _Channel:
     decoding: PoseDecoding | None = None
     event: EventParser | None = None
     pose_frame: int = -1
-    decode: Any = None  # the message decoder (bytes → message) of a pose channel
+    decode: Any = None  # the message decoder (bytes → message) of a pose or joint state channel
+    joint_states: bool = False
+    description: TextDecoder | None = None
+    read_any: bool = False  # a message of it was read (a JSON channel by fields is then a pose channel)
 
 
 def pose_topic_frame(topic: str) -> str:
@@ -126,11 +163,13 @@ class PoseLogReader:
         skip_bad: drop transforms with zero or non-finite quaternions instead of failing.
         pose_frames: child frame per pose topic, overriding `pose_topic_frame`.
         stop_after_ns: stop reading after a chunk whose messages all have later log times.
+        urdf: the robot's URDF file, for joint states (else the one the log holds, if any).
     """
 
     def __init__(self, paths: Sequence[str | os.PathLike[str]], *, topics: Sequence[str] | None = None,
                  events_topic: str | None = "/demo/events", recover: bool = False, skip_bad: bool = False,
-                 pose_frames: Mapping[str, str] | None = None, stop_after_ns: int | None = None) -> None:
+                 pose_frames: Mapping[str, str] | None = None, stop_after_ns: int | None = None,
+                 urdf: str | os.PathLike[str] | None = None) -> None:
         self.paths = [Path(p) for p in paths]
         self.topics = list(topics) if topics is not None else None
         self.events_topic = events_topic
@@ -150,6 +189,26 @@ class PoseLogReader:
         self.path: Path | None = None  # the file being read
         self._schemas: dict[int, Any] = {}  # of the file being read
         self._channels: dict[int, _Channel] = {}
+        self.skipped: dict[str, str] = {}  # topic → why it is not read
+        self.clock_offset_ns: int | None = None  # trace clock − log clock, once measured
+        self.robot: Any = None  # the URDF's `Robot`, once known
+        self._urdf_given = urdf is not None
+        self._joint_topics: dict[str, int] = {}  # joint state topics read → topic index
+        self._joint_pending: list[tuple[int, np.ndarray, list[str], np.ndarray]] = []
+        self._robot_new = False  # its fixed joints are still to be emitted
+        self._indexed_looked_up: set[Path] = set()
+        if urdf is not None:
+            self._set_robot(_read_urdf_file(Path(urdf)), f"--urdf {urdf}")
+
+    def log_to_trace(self, log_ns: int) -> int:
+        """A log time on the trace's clock (the stamps'): see the clock rule."""
+        return log_ns + (self.clock_offset_ns or 0)
+
+    def skipped_pose_topics(self) -> str:
+        """The topics that look like poses and were not read, each with why (for errors), or ''."""
+        looking = [f"{t} ({why})" for t, why in sorted(self.skipped.items())
+                   if _POSE_LOOKING.search(t) or _POSE_LOOKING.search(self.topics_seen.get(t, ""))]
+        return "; ".join(looking)
 
     def frame_id(self, name: str) -> int:
         """The index of a frame name, adding it to the table."""
@@ -168,6 +227,11 @@ class PoseLogReader:
         for path in self.paths:
             self.path = path
             yield from self._file_batches(path)
+        if self.robot is not None and (self._joint_pending or self._robot_new):
+            # The URDF came after the last joint states (an attachment at the end of a file without summary).
+            transforms = _sanitise(_known_times(Transforms.concatenate(self._robot_transforms()), self), self)
+            yield Batch(transforms, [], -1)
+        self.finish_joint_states()
         if self.topics is not None:
             missing = [t for t in self.topics if t not in self.topics_seen]
             if missing:
@@ -200,8 +264,11 @@ class PoseLogReader:
                         break
                 elif isinstance(record, Schema):
                     self._schemas[record.id] = record
-                elif record.id not in self._channels:
-                    self._channels[record.id] = self._channel(record)
+                elif isinstance(record, Channel):
+                    if record.id not in self._channels:
+                        self._channels[record.id] = self._channel(record)
+                else:
+                    self._description_record(record, f"{path}: {type(record).__name__.lower()} {record.name!r}")
         except CorruptLog as exc:
             corrupt = exc
         finally:
@@ -236,27 +303,155 @@ class PoseLogReader:
             parser = decoder_for(EVENT_DECODERS, message_encoding, name)
             if parser is None:
                 raise PoseLogError(f"{self.path}: events topic {topic!r} has schema {described}; "
-                                   "expected std_msgs/msg/String (CDR) or JSON")
+                                   "expected std_msgs/msg/String (CDR or ROS 1) or JSON")
             return _Channel(topic, index, event=parser)
+        text = decoder_for(TEXT_DECODERS, message_encoding, name)
+        if topic.rstrip("/").rsplit("/", 1)[-1] == DESCRIPTION_TOPIC and text is not None:
+            return _Channel(topic, index, description=text)
         chosen = self.topics is None or topic in self.topics
+        joints = JOINT_STATE_DECODERS.get((message_encoding, schema_key(name)))
         decoding: PoseDecoding | None = decoder_for(POSE_DECODERS, message_encoding, name)
-        if decoding is None:
+        if decoding is None and joints is None and message_encoding == "json":
+            decoding = JSON_BY_FIELDS
+        if decoding is None and joints is None:
+            why = (f"{name} in {message_encoding!r} encoding, which is not read"
+                   if schema_key(name) in POSE_SCHEMAS else "not a pose schema")
             if self.topics is not None and chosen:
-                raise PoseLogError(f"{self.path}: topic {topic!r} has schema {described}, which is not a "
-                                   f"pose schema; readable: {', '.join(POSE_SCHEMAS)} (CDR, protobuf or JSON)")
+                raise _not_a_pose_topic(self.path, topic, described, why)
+            self.skipped.setdefault(topic, f"{described}: {why}")
             return _Channel(topic, index)
         if not chosen:
+            self.skipped.setdefault(topic, "not in --topics")
             return _Channel(topic, index)
+        if joints is not None:
+            return self._joint_channel(topic, index, joints, schema)
         self.topics_read.add(topic)
         channel = _Channel(topic, index, topic in STATIC_TOPICS, decoding)
         if decoding.child_is_topic:
-            channel.pose_frame = self.frame_id(self.pose_frames.get(topic, pose_topic_frame(topic)))
-        try:
-            channel.decode = decoding.decoder(schema)
-        except Exception as exc:  # a third-party parser on the file's text: any failure is the file's
-            raise PoseLogError(f"{self.path}: topic {topic!r}: its {name} schema text cannot be parsed "
-                               f"({type(exc).__name__}: {_first_line(exc)})") from None
+            self._pose_frame(channel)
+        channel.decode = self._message_decoder(decoding.decoder, schema, topic)
         return channel
+
+    def _message_decoder(self, factory: Any, schema: Schema, topic: str) -> Any:
+        try:
+            return factory(schema)
+        except Exception as exc:  # a third-party parser on the file's text: any failure is the file's
+            raise PoseLogError(f"{self.path}: topic {topic!r}: its {schema.name} schema text cannot be parsed "
+                               f"({type(exc).__name__}: {_first_line(exc)})") from None
+
+    def _joint_channel(self, topic: str, index: int, factory: Any, schema: Schema) -> _Channel:
+        """A joint states channel: read, and turned into transforms once a URDF is known."""
+        self.topics_read.add(topic)
+        self._joint_topics[topic] = index
+        if self.robot is None and self.path is not None and self.path not in self._indexed_looked_up:
+            self._indexed_looked_up.add(self.path)
+            self._indexed_description(self.path)
+        return _Channel(topic, index, joint_states=True, decode=self._message_decoder(factory, schema, topic))
+
+    def _indexed_description(self, path: Path) -> None:
+        """A URDF among the attachments and metadata the file's summary indexes (a file without one: none)."""
+        from mcap.reader import make_reader
+
+        try:
+            with open(path, "rb") as f:
+                reader = make_reader(f)
+                if reader.get_summary() is None:
+                    return
+                for record in [*reader.iter_attachments(), *reader.iter_metadata()]:
+                    self._description_record(record, f"{path}: {type(record).__name__.lower()} {record.name!r}")
+        except PoseLogError:
+            raise
+        except Exception:  # a broken summary: the linear scan reads the records where they are
+            return
+
+    def _description_record(self, record: Any, where: str) -> None:
+        """An Attachment or Metadata record: the robot's URDF, if it is one."""
+        if hasattr(record, "media_type"):
+            name, media = record.name.lower(), record.media_type.lower()
+            if not (name.endswith(".urdf") or name.startswith(DESCRIPTION_TOPIC) or "urdf" in media):
+                return
+            texts = [bytes(record.data).decode("utf-8", "replace")]
+        else:
+            texts = [v for k, v in record.metadata.items() if k in (DESCRIPTION_TOPIC, "urdf")]
+        from symbolctl.logs.urdf import looks_like_urdf, parse_urdf
+
+        for text in texts:
+            if looks_like_urdf(text):
+                self._set_robot(parse_urdf(text, where), where)
+
+    def _set_robot(self, robot: Any, where: str) -> None:
+        """The URDF to use from now on (a file given wins over what the log holds)."""
+        if self._urdf_given and self.robot is not None:
+            return
+        if self.robot is not None and self.robot.joints == robot.joints:
+            return
+        self.robot = robot
+        self._robot_new = True
+
+    def _robot_description(self, ch: _Channel, data: bytes, start: np.ndarray, length: np.ndarray) -> None:
+        assert ch.description is not None
+        from symbolctl.logs.urdf import parse_urdf
+
+        for s, n in zip(start, length):
+            try:
+                text = ch.description(data[int(s):int(s) + int(n)])
+            except (ValueError, UnicodeDecodeError) as exc:
+                raise PoseLogError(f"{self.path}: unreadable robot description on {ch.topic}: {exc}") from None
+            self._set_robot(parse_urdf(text, f"{self.path}: {ch.topic}"), f"{self.path}: {ch.topic}")
+
+    def _joint_states(self, ch: _Channel, data: bytes, start: np.ndarray, length: np.ndarray,
+                      log_ns: np.ndarray) -> None:
+        """Decode joint state messages and keep them until `_robot_transforms` turns them into transforms."""
+        for s, n, t in zip(start, length, log_ns):
+            try:
+                stamp, names, positions = joint_state(ch.decode(data[int(s):int(s) + int(n)]))
+            except Exception as exc:
+                raise PoseLogError(f"{self.path}: cannot decode a joint state on {ch.topic} at log time {int(t)} ns: "
+                                   f"{_first_line(exc)}") from None
+            if len(positions) != len(names):
+                raise PoseLogError(f"{self.path}: a joint state on {ch.topic} at log time {int(t)} ns has "
+                                   f"{len(names)} names and {len(positions)} positions")
+            self._joint_pending.append((ch.topic_index, self._stamp(np.array([stamp], np.int64),
+                                                                    np.array([int(t)], np.int64), False),
+                                        names, np.array(positions, np.float64)))
+
+    def _robot_transforms(self) -> list[Transforms]:
+        """The URDF's fixed joints (when it is new) and the kept joint states' transforms, once it is known."""
+        if self.robot is None:
+            return []
+        out = []
+        topic = next(iter(self._joint_topics.values()), 0)
+        if self._robot_new and self._joint_topics:
+            self._robot_new = False
+            fixed = self.robot.fixed_transforms()
+            if fixed:
+                m = len(fixed)
+                out.append(Transforms(
+                    np.zeros(m, np.int64), np.array([self.frame_id(f[0]) for f in fixed], np.int32),
+                    np.array([self.frame_id(f[1]) for f in fixed], np.int32),
+                    np.array([f[2] for f in fixed], np.float64), np.array([f[3] for f in fixed], np.float64),
+                    np.ones(m, bool), np.full(m, topic, np.int32)))
+        groups: dict[tuple[int, tuple[str, ...]], list[tuple[np.ndarray, np.ndarray]]] = {}
+        for topic_index, stamp, names, positions in self._joint_pending:
+            groups.setdefault((topic_index, tuple(names)), []).append((stamp, positions))
+        self._joint_pending.clear()
+        for (topic_index, names), rows in groups.items():
+            stamps = np.concatenate([r[0] for r in rows])
+            positions = np.stack([r[1] for r in rows])
+            m = len(stamps)
+            for parent, child, p, q in self.robot.joint_transforms(names, positions):
+                out.append(Transforms(stamps, np.full(m, self.frame_id(parent), np.int32),
+                                      np.full(m, self.frame_id(child), np.int32), p, q, np.zeros(m, bool),
+                                      np.full(m, topic_index, np.int32)))
+        return out
+
+    def finish_joint_states(self) -> None:
+        """At the end of the log: joint states that never had a URDF are listed as skipped."""
+        if self.robot is None:
+            for topic in self._joint_topics:
+                self.topics_read.discard(topic)
+                self.skipped[topic] = ("sensor_msgs/msg/JointState without a URDF (give --urdf FILE, or record "
+                                       "/robot_description)")
 
     def _batch(self, block: MessageBlock) -> Batch:
         """Decode a block's messages of the channels that are read."""
@@ -264,12 +459,12 @@ class PoseLogReader:
         if not len(block):
             return Batch(Transforms.empty(), [], -1)
         data, log_ns = block.data, block.log_ns
-        first = int(log_ns.min())
-        if self.first_log_ns is None or first < self.first_log_ns:
-            self.first_log_ns = first
+        known = log_ns[log_ns != 0]  # a log time of zero is unknown (the clock rule)
+        if len(known) and (self.first_log_ns is None or int(known.min()) < self.first_log_ns):
+            self.first_log_ns = int(known.min())
         buf = np.frombuffer(data, np.uint8)
         parts: list[Transforms] = []
-        events: list[RawEvent] = []
+        event_rows: list[tuple[_Channel, np.ndarray]] = []
         for cid in np.unique(block.channel):
             ch = self._channels.get(int(cid))
             if ch is None:
@@ -277,16 +472,23 @@ class PoseLogReader:
                                  "defined (corrupt file)")
             rows = np.flatnonzero(block.channel == cid)
             if ch.event is not None:
-                for i in rows:
-                    s = int(block.start[i])
-                    events.append(read_event(ch.event, data[s:s + int(block.length[i])], int(log_ns[i]),
-                                             self.path, ch.topic))
+                event_rows.append((ch, rows))
             elif ch.decoding is not None and ch.decoding.bulk_cdr:
                 parts.extend(self._bulk(ch, buf, data, block.start[rows], block.length[rows], log_ns[rows]))
             elif ch.decoding is not None:
                 parts.append(self._one_by_one(ch, data, block.start[rows], block.length[rows], log_ns[rows]))
-        transforms = _sanitise(Transforms.concatenate(parts), self)
-        return Batch(transforms, events, int(log_ns.max()))
+            elif ch.joint_states:
+                self._joint_states(ch, data, block.start[rows], block.length[rows], log_ns[rows])
+            elif ch.description is not None:
+                self._robot_description(ch, data, block.start[rows], block.length[rows])
+        if self.robot is not None and (self._joint_pending or self._robot_new):
+            parts.extend(self._robot_transforms())
+        # Events after the transforms: the clock offset is measured on them.
+        events = [read_event(ch.event, data[int(block.start[i]):int(block.start[i]) + int(block.length[i])],
+                             self.log_to_trace(int(log_ns[i])), self.path, ch.topic)
+                  for ch, rows in event_rows if ch.event is not None for i in rows]
+        transforms = _sanitise(_known_times(Transforms.concatenate(parts), self), self)
+        return Batch(transforms, events, self.log_to_trace(int(log_ns.max())))
 
     def _bulk(self, ch: _Channel, buf: np.ndarray, data: bytes, start: np.ndarray, length: np.ndarray,
               log_ns: np.ndarray) -> list[Transforms]:
@@ -302,7 +504,7 @@ class PoseLogReader:
             for stamp_ns, parent, child, values in cdr.layout_transforms(layout, block):
                 child_id = ch.pose_frame if child is None else self.frame_id(child)
                 parts.append(Transforms(
-                    _stamp(stamp_ns, log_ns[rows]), np.full(m, self.frame_id(parent), np.int32),
+                    self._stamp(stamp_ns, log_ns[rows], ch.static), np.full(m, self.frame_id(parent), np.int32),
                     np.full(m, child_id, np.int32), values[:, :3], values[:, 3:7], np.full(m, ch.static),
                     np.full(m, ch.topic_index, np.int32)))
             out.append(Transforms.concatenate(parts))
@@ -318,9 +520,23 @@ class PoseLogReader:
             raw = data[int(s):int(s) + int(n)]
             try:
                 items = ch.decoding.transforms(ch.decode(raw))
+            except NotAPose as exc:
+                if ch.decoding is JSON_BY_FIELDS and not ch.read_any:
+                    # A JSON channel of no known schema whose first message is no pose: not a pose channel.
+                    if self.topics is not None:
+                        why = f"not a pose schema, and its first message has no pose fields: {exc}"
+                        raise _not_a_pose_topic(self.path, ch.topic, f"{self.topics_seen[ch.topic]} (json)",
+                                                why) from None
+                    ch.decoding = None
+                    self.topics_read.discard(ch.topic)
+                    self.skipped.setdefault(ch.topic, f"JSON messages without pose fields ({exc})")
+                    return Transforms.empty()
+                raise PoseLogError(f"{self.path}: cannot decode a {ch.decoding.schema} message on {ch.topic} at "
+                                   f"log time {int(t)} ns: {_first_line(exc)}") from None
             except Exception as exc:
                 raise PoseLogError(f"{self.path}: cannot decode a {ch.decoding.schema} message on {ch.topic} at "
                                    f"log time {int(t)} ns: {_first_line(exc)}") from None
+            ch.read_any = True
             for item in items:
                 rows.append(item)
                 logs.append(int(t))
@@ -328,11 +544,54 @@ class PoseLogReader:
         if not m:
             return Transforms.empty()
         values = np.array([r[3] for r in rows], np.float64).reshape(m, 7)
-        child = [ch.pose_frame if r[2] is None else self.frame_id(r[2]) for r in rows]
+        child = [self._pose_frame(ch) if r[2] is None else self.frame_id(r[2]) for r in rows]
         return Transforms(
-            _stamp(np.array([r[0] for r in rows], np.int64), np.array(logs, np.int64)),
+            self._stamp(np.array([r[0] for r in rows], np.int64), np.array(logs, np.int64), ch.static),
             np.array([self.frame_id(r[1]) for r in rows], np.int32), np.array(child, np.int32),
             values[:, :3], values[:, 3:], np.full(m, ch.static), np.full(m, ch.topic_index, np.int32))
+
+
+    def _pose_frame(self, ch: _Channel) -> int:
+        """The child frame of a pose channel's poses (named after its topic), added when first needed."""
+        if ch.pose_frame < 0:
+            ch.pose_frame = self.frame_id(self.pose_frames.get(ch.topic, pose_topic_frame(ch.topic)))
+        return ch.pose_frame
+
+    def _stamp(self, stamp_ns: np.ndarray, log_ns: np.ndarray, static: bool) -> np.ndarray:
+        """Transforms' times on the trace's clock (the clock rule); 0 where neither time is known."""
+        if self.clock_offset_ns is None and not static:
+            both = np.flatnonzero((stamp_ns != 0) & (log_ns != 0))
+            if len(both):
+                diff = int(stamp_ns[both[0]]) - int(log_ns[both[0]])
+                self.clock_offset_ns = diff if abs(diff) > CLOCK_SPLIT_NS else 0
+        return np.where(stamp_ns != 0, stamp_ns, np.where(log_ns != 0, log_ns + (self.clock_offset_ns or 0), 0))
+
+
+def _not_a_pose_topic(path: Path | None, topic: str, described: str, why: str) -> PoseLogError:
+    return PoseLogError(f"{path}: topic {topic!r} has schema {described}, which is {why}; readable: "
+                        f"{', '.join(POSE_SCHEMAS)} (CDR, ROS 1, protobuf or JSON), and sensor_msgs/msg/JointState "
+                        "with a URDF")
+
+
+def _read_urdf_file(path: Path) -> Any:
+    from symbolctl.logs.urdf import parse_urdf
+
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise PoseLogError(f"--urdf {path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise PoseLogError(f"--urdf {path}: cannot read: {exc}") from None
+    return parse_urdf(text, str(path))
+
+
+def _known_times(tr: Transforms, reader: PoseLogReader) -> Transforms:
+    """Drop timed transforms with neither a stamp nor a log time (counted), as the clock rule says."""
+    unknown = (tr.stamp_ns == 0) & ~tr.static
+    if not unknown.any():
+        return tr
+    reader.stats.unknown_time += int(unknown.sum())
+    return tr.select(~unknown)
 
 
 def _names(paths: Sequence[Path]) -> str:
@@ -343,10 +602,6 @@ def _first_line(exc: Exception) -> str:
     """A third-party exception's message as a short single line."""
     lines = str(exc).strip().splitlines() or [type(exc).__name__]
     return one_line(lines[0], 200)
-
-
-def _stamp(stamp_ns: np.ndarray, log_ns: np.ndarray) -> np.ndarray:
-    return np.where(stamp_ns == 0, log_ns, stamp_ns)
 
 
 def _sanitise(tr: Transforms, reader: PoseLogReader) -> Transforms:
