@@ -130,12 +130,13 @@ def joint_state_message(stamp_ns: int, names: Sequence[str], positions: Sequence
 
 class Ros2JsonLog:
     """ROS 2 messages in JSON, as foxglove_bridge and dataset recorders write them: `mcap.writer.Writer`, JSON
-    channels, `jsonschema` schemas named after the ROS 2 types (or no schema at all with `schemaless=True`)."""
+    channels, `jsonschema` schemas named after the ROS 2 types (or no schema at all with `schemaless=True`);
+    `writer_options` go to the `Writer` (e.g. `chunk_size`, `index_types`)."""
 
-    def __init__(self, path: Path, schemaless: bool = False) -> None:
+    def __init__(self, path: Path, schemaless: bool = False, **writer_options: Any) -> None:
         from mcap.writer import Writer
         self.file = open(path, "wb")
-        self.w = Writer(self.file)
+        self.w = Writer(self.file, **writer_options)
         self.w.start(profile="", library="fixtures")
         self.schemaless = schemaless
         self.channels: dict[str, int] = {}

@@ -78,6 +78,7 @@ def test_json_and_ros1_recordings_ground_exactly_as_the_cdr_one(cell, name: str,
     trace = ground_log([path], config)
     assert _records(trace) == reference  # the same doubles, states, events and poses, bit for bit
     assert trace.header["topics"] == ["/demo/events", "/tf", "/tf_static"]
+    assert _records(ground_log([path], config, topics=["/tf", "/tf_static"])) == reference
 
 
 def test_pose_stamped_in_json_and_ros1_is_a_transform_to_the_topics_frame(tmp_path: Path) -> None:
@@ -390,9 +391,9 @@ def _urdf_sources(d: Path) -> dict[str, tuple[Path, dict]]:
         def add(log: Ros2Log, t: int, kind: str = kind) -> None:
             if t == T0 + 2 * S:  # in the middle of the file: found through the summary's index
                 if kind == "attachment":
-                    log.w._writer.add_attachment(t, t, "fr3.urdf", "application/xml", CELL_URDF.encode())
+                    log.w.add_attachment(t, t, "fr3.urdf", "application/xml", CELL_URDF.encode())
                 else:
-                    log.w._writer.add_metadata("robot", {"robot_description": CELL_URDF})
+                    log.w.add_metadata("robot", {"robot_description": CELL_URDF})
         out[kind] = (write_cell_log(d / f"{kind}.mcap", duration_s=3.0, arm_joint_states=True, extra=add), {})
     return out
 
@@ -411,8 +412,27 @@ def test_joint_states_and_a_urdf_ground_to_the_same_states_as_the_links_on_tf(ce
                     np.testing.assert_allclose(got["poses"][entity]["orientation"], pose["orientation"], atol=1e-12)
 
 
-def test_joint_states_with_the_same_links_also_on_tf_give_the_same_symbols(cell) -> None:
+def test_a_urdf_attached_at_the_end_of_a_file_without_summary_is_used_when_reached(cell) -> None:
+    from mcap.writer import IndexType
     d, config, reference = cell
+
+    def attach(log: Ros2JsonLog, t: int) -> None:
+        if t == T0 + 3 * S:
+            log.w.add_attachment(t, t, "robot_description.urdf", "text/xml", CELL_URDF.encode())
+    path = write_cell_log(d / "late.mcap", duration_s=3.0, arm_joint_states=True, extra=attach,
+                          log_class=Ros2JsonLog, chunk_size=4096, index_types=IndexType.NONE,
+                          use_summary_offsets=False, repeat_channels=False, repeat_schemas=False,
+                          use_statistics=False)
+    from mcap.reader import make_reader
+    with open(path, "rb") as f:
+        assert make_reader(f).get_summary() is None  # no index to find the attachment by
+    trace = ground_log([path], config)
+    assert "/joint_states" in trace.header["topics"]
+    assert _symbols(trace) == _symbols_of(reference)  # the joint states and the transforms beside them were kept
+
+
+def _joint_states_beside_tf(path: Path, with_urdf: bool) -> Path:
+    """The cell with its arm on /tf and on /joint_states (robot_state_publisher ran while recording)."""
     written: set[int] = set()
 
     def joint_states_too(log: Ros2Log, t: int) -> None:
@@ -420,13 +440,25 @@ def test_joint_states_with_the_same_links_also_on_tf_give_the_same_symbols(cell)
         if dt % 10_000_000 == 0 and dt <= 3 * S and t not in written:  # each arm tick (100 Hz), once
             written.add(t)
             log.joint_state(t, ARM_JOINTS, joint_angles(np.array([dt / 1e9]))[0])
-        if t == T0:
+        if t == T0 and with_urdf:
             log.robot_description(t, CELL_URDF)
-    path = write_cell_log(d / "both.mcap", duration_s=3.0, extra=joint_states_too)
-    trace = ground_log([path], config)
+    return write_cell_log(path, duration_s=3.0, extra=joint_states_too)
+
+
+def test_joint_states_with_the_same_links_also_on_tf_give_the_same_symbols(cell) -> None:
+    d, config, reference = cell
+    trace = ground_log([_joint_states_beside_tf(d / "both.mcap", with_urdf=True)], config)
     assert trace.header["topics"] == ["/demo/events", "/joint_states", "/tf", "/tf_static"]
     assert _symbols(trace) == _symbols_of(reference)
     assert "warnings" not in trace.header["stats"]  # the same transforms twice: nothing to warn about
+
+
+def test_joint_states_beside_tf_without_a_urdf_are_listed_not_read(cell) -> None:
+    d, config, reference = cell
+    trace = ground_log([_joint_states_beside_tf(d / "no_urdf.mcap", with_urdf=False)], config)
+    assert _records(trace) == reference
+    assert trace.header["stats"]["topics_not_read"] == {
+        "/joint_states": "sensor_msgs/msg/JointState without a URDF (give --urdf FILE, or record /robot_description)"}
 
 
 def test_joint_states_without_a_urdf_are_named_when_the_tcp_never_appears(tmp_path: Path) -> None:

@@ -364,12 +364,15 @@ class _LogGrounding:
             return False
         self.chains, self.edges, self.t_ready = chains, edges, ready
         self.chains_version = self.tree.version
+        if not self.reader.joint_states_needed(edges):
+            self.reader.drop_joint_states()  # /tf has the links too (robot_state_publisher ran): no more decoding
         return True
 
     def _evaluate(self, until: int, final: bool = False) -> None:
         """Ground the times up to `until` (log time less the reorder window; at the end, a sentinel)."""
         if self.chains is None and not self._resolve():
-            self.tree.prune(until)
+            if not self.reader.waiting_for_urdf:  # joint states kept for a URDF still to come need the rest
+                self.tree.prune(until)
             return
         start, end = self._bound("start"), self._bound("end")
         hi = min(until, end)

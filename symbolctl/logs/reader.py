@@ -22,7 +22,8 @@ Rules:
   `robot_description`), an MCAP attachment (named `*.urdf` or `robot_description*`, or of a media
   type naming urdf) or a metadata record (a `robot_description` or `urdf` key). Attachments and
   metadata are looked up in the file's summary first, so a URDF written at the end of the file is
-  known before the first joint state; joint states read before any URDF are kept until one is.
+  known before the first joint state; joint states read before any URDF are kept until one is (and the
+  grounding keeps the transforms beside them meanwhile).
 - A pose message (PoseStamped, PoseInFrame) is a transform from its `frame_id` (parent) to a child
   frame named after the topic: the last topic segment that is not `pose`
   (`/vision/workpiece/pose` → `workpiece`, `/door_marker` → `door_marker`), unless `pose_frames`
@@ -196,9 +197,27 @@ class PoseLogReader:
         self._joint_topics: dict[str, int] = {}  # joint state topics read → topic index
         self._joint_pending: list[tuple[int, np.ndarray, list[str], np.ndarray]] = []
         self._robot_new = False  # its fixed joints are still to be emitted
+        self._urdf_may_come = True  # False once a file's summary shows it holds no URDF
+        self.use_joint_states = True  # False once the grounding needs none (its chains run through other edges)
+        self._joint_children: set[int] = set()  # frames placed by joint states
+        self._other_children: set[int] = set()  # frames placed by anything else
         self._indexed_looked_up: set[Path] = set()
         if urdf is not None:
             self._set_robot(_read_urdf_file(Path(urdf)), f"--urdf {urdf}")
+
+    @property
+    def waiting_for_urdf(self) -> bool:
+        """Joint states are kept until a URDF is known (so the transforms beside them are needed too)."""
+        return self.robot is None and self._urdf_may_come and bool(self._joint_pending)
+
+    def joint_states_needed(self, edges: Sequence[int]) -> bool:
+        """Whether one of `edges` (child frames) is placed by joint states alone."""
+        return any(c in self._joint_children and c not in self._other_children for c in edges)
+
+    def drop_joint_states(self) -> None:
+        """Read no more joint states: the transforms the grounding uses come from elsewhere."""
+        self.use_joint_states = False
+        self._joint_pending.clear()
 
     def log_to_trace(self, log_ns: int) -> int:
         """A log time on the trace's clock (the stamps'): see the clock rule."""
@@ -227,7 +246,8 @@ class PoseLogReader:
         for path in self.paths:
             self.path = path
             yield from self._file_batches(path)
-        if self.robot is not None and (self._joint_pending or self._robot_new):
+        if self.robot is not None and self.use_joint_states and self._joint_topics and (
+                self._joint_pending or self._robot_new):
             # The URDF came after the last joint states (an attachment at the end of a file without summary).
             transforms = _sanitise(_known_times(Transforms.concatenate(self._robot_transforms()), self), self)
             yield Batch(transforms, [], -1)
@@ -355,10 +375,14 @@ class PoseLogReader:
         try:
             with open(path, "rb") as f:
                 reader = make_reader(f)
-                if reader.get_summary() is None:
+                summary = reader.get_summary()
+                if summary is None:
                     return
                 for record in [*reader.iter_attachments(), *reader.iter_metadata()]:
                     self._description_record(record, f"{path}: {type(record).__name__.lower()} {record.name!r}")
+                # Joint states are kept for a URDF only if the file may still bring one.
+                self._urdf_may_come = self.robot is None and any(
+                    c.topic.rstrip("/").rsplit("/", 1)[-1] == DESCRIPTION_TOPIC for c in summary.channels.values())
         except PoseLogError:
             raise
         except Exception:  # a broken summary: the linear scan reads the records where they are
@@ -402,6 +426,8 @@ class PoseLogReader:
     def _joint_states(self, ch: _Channel, data: bytes, start: np.ndarray, length: np.ndarray,
                       log_ns: np.ndarray) -> None:
         """Decode joint state messages and keep them until `_robot_transforms` turns them into transforms."""
+        if not self.use_joint_states or (self.robot is None and not self._urdf_may_come):
+            return
         for s, n, t in zip(start, length, log_ns):
             try:
                 stamp, names, positions = joint_state(ch.decode(data[int(s):int(s) + int(n)]))
@@ -443,6 +469,7 @@ class PoseLogReader:
                 out.append(Transforms(stamps, np.full(m, self.frame_id(parent), np.int32),
                                       np.full(m, self.frame_id(child), np.int32), p, q, np.zeros(m, bool),
                                       np.full(m, topic_index, np.int32)))
+        self._joint_children.update(int(c) for tr in out for c in np.unique(tr.child))
         return out
 
     def finish_joint_states(self) -> None:
@@ -481,8 +508,10 @@ class PoseLogReader:
                 self._joint_states(ch, data, block.start[rows], block.length[rows], log_ns[rows])
             elif ch.description is not None:
                 self._robot_description(ch, data, block.start[rows], block.length[rows])
-        if self.robot is not None and (self._joint_pending or self._robot_new):
-            parts.extend(self._robot_transforms())
+        if self._joint_topics and self.use_joint_states:
+            self._other_children.update(int(c) for p in parts for c in np.unique(p.child))
+            if self.robot is not None and (self._joint_pending or self._robot_new):
+                parts.extend(self._robot_transforms())
         # Events after the transforms: the clock offset is measured on them.
         events = [read_event(ch.event, data[int(block.start[i]):int(block.start[i]) + int(block.length[i])],
                              self.log_to_trace(int(log_ns[i])), self.path, ch.topic)
