@@ -44,7 +44,7 @@ import re
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from mcap.records import Channel, Schema
@@ -68,6 +68,9 @@ from symbolctl.logs.decoders import (
 )
 from symbolctl.logs.events import EventParser, RawEvent, read_event
 from symbolctl.logs.mcap_scan import CorruptLog, McapScan, MessageBlock
+
+if TYPE_CHECKING:  # the URDF's module is imported only when a log has joint states
+    from symbolctl.logs.urdf import Robot
 
 NORM_TOLERANCE = 1e-6
 STATIC_TOPICS = ("/tf_static",)
@@ -192,7 +195,7 @@ class PoseLogReader:
         self._channels: dict[int, _Channel] = {}
         self.skipped: dict[str, str] = {}  # topic → why it is not read
         self.clock_offset_ns: int | None = None  # trace clock − log clock, once measured
-        self.robot: Any = None  # the URDF's `Robot`, once known
+        self.robot: Robot | None = None  # the URDF's, once known
         self._urdf_given = urdf is not None
         self._joint_topics: dict[str, int] = {}  # joint state topics read → topic index
         self._joint_pending: list[tuple[int, np.ndarray, list[str], np.ndarray]] = []
@@ -203,7 +206,7 @@ class PoseLogReader:
         self._other_children: set[int] = set()  # frames placed by anything else
         self._indexed_looked_up: set[Path] = set()
         if urdf is not None:
-            self._set_robot(_read_urdf_file(Path(urdf)), f"--urdf {urdf}")
+            self._set_robot(_read_urdf_file(Path(urdf)))
 
     @property
     def waiting_for_urdf(self) -> bool:
@@ -326,7 +329,7 @@ class PoseLogReader:
                                    "expected std_msgs/msg/String (CDR or ROS 1) or JSON")
             return _Channel(topic, index, event=parser)
         text = decoder_for(TEXT_DECODERS, message_encoding, name)
-        if topic.rstrip("/").rsplit("/", 1)[-1] == DESCRIPTION_TOPIC and text is not None:
+        if _is_description_topic(topic) and text is not None:
             return _Channel(topic, index, description=text)
         chosen = self.topics is None or topic in self.topics
         joints = JOINT_STATE_DECODERS.get((message_encoding, schema_key(name)))
@@ -382,7 +385,7 @@ class PoseLogReader:
                     self._description_record(record, f"{path}: {type(record).__name__.lower()} {record.name!r}")
                 # Joint states are kept for a URDF only if the file may still bring one.
                 self._urdf_may_come = self.robot is None and any(
-                    c.topic.rstrip("/").rsplit("/", 1)[-1] == DESCRIPTION_TOPIC for c in summary.channels.values())
+                    _is_description_topic(c.topic) for c in summary.channels.values())
         except PoseLogError:
             raise
         except Exception:  # a broken summary: the linear scan reads the records where they are
@@ -401,9 +404,9 @@ class PoseLogReader:
 
         for text in texts:
             if looks_like_urdf(text):
-                self._set_robot(parse_urdf(text, where), where)
+                self._set_robot(parse_urdf(text, where))
 
-    def _set_robot(self, robot: Any, where: str) -> None:
+    def _set_robot(self, robot: Robot) -> None:
         """The URDF to use from now on (a file given wins over what the log holds)."""
         if self._urdf_given and self.robot is not None:
             return
@@ -421,7 +424,7 @@ class PoseLogReader:
                 text = ch.description(data[int(s):int(s) + int(n)])
             except (ValueError, UnicodeDecodeError) as exc:
                 raise PoseLogError(f"{self.path}: unreadable robot description on {ch.topic}: {exc}") from None
-            self._set_robot(parse_urdf(text, f"{self.path}: {ch.topic}"), f"{self.path}: {ch.topic}")
+            self._set_robot(parse_urdf(text, f"{self.path}: {ch.topic}"))
 
     def _joint_states(self, ch: _Channel, data: bytes, start: np.ndarray, length: np.ndarray,
                       log_ns: np.ndarray) -> None:
@@ -596,13 +599,17 @@ class PoseLogReader:
         return np.where(stamp_ns != 0, stamp_ns, np.where(log_ns != 0, log_ns + (self.clock_offset_ns or 0), 0))
 
 
+def _is_description_topic(topic: str) -> bool:
+    return topic.rstrip("/").rsplit("/", 1)[-1] == DESCRIPTION_TOPIC
+
+
 def _not_a_pose_topic(path: Path | None, topic: str, described: str, why: str) -> PoseLogError:
     return PoseLogError(f"{path}: topic {topic!r} has schema {described}, which is {why}; readable: "
                         f"{', '.join(POSE_SCHEMAS)} (CDR, ROS 1, protobuf or JSON), and sensor_msgs/msg/JointState "
                         "with a URDF")
 
 
-def _read_urdf_file(path: Path) -> Any:
+def _read_urdf_file(path: Path) -> Robot:
     from symbolctl.logs.urdf import parse_urdf
 
     try:
