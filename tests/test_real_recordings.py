@@ -363,6 +363,27 @@ def test_forward_kinematics_match_yourdfpy() -> None:
                                        atol=1e-12)
 
 
+def test_cdr_joint_states_are_read_as_mcap_ros2_support_reads_them(tmp_path: Path) -> None:
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from symbolctl.logs.cdr import joint_state as fast_joint_state
+    from symbolctl.logs.decoders import joint_state
+
+    path = tmp_path / "js.mcap"
+    cases = [([], []), (["a"], [1.5]), (["joint_1", "j2", "gripper_finger_joint"], [0.1, -2.0, 1e-300]),
+             (["abc", "defg"], [np.pi, -0.0])]
+    with Ros2Log(path) as log:
+        for k, (names, positions) in enumerate(cases):
+            log.joint_state(T0 + k, names, positions, stamp_ns=T0 + 10**9 * k + 7)
+    with open(path, "rb") as f:
+        decoded = list(make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
+    assert len(decoded) == len(cases)
+    for _, _, message, ros in decoded:
+        assert fast_joint_state(message.data) == joint_state(ros)  # the same stamp, names and doubles
+    assert fast_joint_state(b"\x00\x00\x00\x00" + bytes(40)) is None  # big-endian CDR: the reference decoder's
+
+
 def test_joint_states_follow_robot_state_publishers_rules() -> None:
     robot = parse_urdf(ARM_URDF.read_text(), "arm.urdf")
     moved = robot.joint_transforms(["extend", "unknown", "flange_joint"], np.array([[0.1, 1.0, 2.0]]))

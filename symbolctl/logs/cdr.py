@@ -125,3 +125,45 @@ def layout_transforms(layout: Layout, block: np.ndarray
         nsec = np.ascontiguousarray(block[:, stamp_at + 4:stamp_at + 8]).view("<u4")[:, 0].astype(np.int64)
         values = np.ascontiguousarray(block[:, values_at:values_at + 56]).view("<f8")
         yield sec * 1_000_000_000 + nsec, parent, child, values
+
+
+def joint_state(msg: bytes) -> tuple[int, list[str], list[float]] | None:
+    """A little-endian CDR `sensor_msgs/msg/JointState` as (stamp ns, names, positions), or None when it does
+    not fit (big-endian, or a layout this reads not): `struct`, about ten times faster than the reference decoder.
+
+    Its fields: header (stamp: int32 sec, uint32 nanosec; string frame_id), string[] name, float64[]
+    position (velocity and effort are not read). Alignment as in `cdr_layout`.
+    """
+    if msg[:2] != CDR_LE:
+        return None
+    n = len(msg)
+
+    def align(pos: int, k: int) -> int:
+        return 4 + (pos - 4 + k - 1) // k * k
+
+    try:
+        sec, nsec, length = struct.unpack_from("<iII", msg, 4)
+        pos = 16 + length
+        pos = align(pos, 4)
+        (count,) = struct.unpack_from("<I", msg, pos)
+        pos += 4
+        if count > n // 5:
+            return None
+        names = []
+        for _ in range(count):
+            pos = align(pos, 4)
+            (length,) = struct.unpack_from("<I", msg, pos)
+            end = pos + 4 + length
+            if length < 1 or end > n or msg[end - 1] != 0:
+                return None
+            names.append(msg[pos + 4:end - 1].decode())
+            pos = end
+        pos = align(pos, 4)
+        (m,) = struct.unpack_from("<I", msg, pos)
+        pos = align(pos + 4, 8) if m else pos + 4
+        if pos + 8 * m > n:
+            return None
+        positions = list(struct.unpack_from(f"<{m}d", msg, pos))
+    except (struct.error, UnicodeDecodeError):
+        return None
+    return sec * 1_000_000_000 + nsec, names, positions

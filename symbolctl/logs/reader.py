@@ -144,6 +144,7 @@ class _Channel:
     pose_frame: int = -1
     decode: Any = None  # the message decoder (bytes → message) of a pose or joint state channel
     joint_states: bool = False
+    cdr_joint_states: bool = False  # read by `cdr.joint_state` first
     description: TextDecoder | None = None
     read_any: bool = False  # a message of it was read (a JSON channel by fields is then a pose channel)
 
@@ -198,7 +199,7 @@ class PoseLogReader:
         self.robot: Robot | None = None  # the URDF's, once known
         self._urdf_given = urdf is not None
         self._joint_topics: dict[str, int] = {}  # joint state topics read → topic index
-        self._joint_pending: list[tuple[int, np.ndarray, list[str], np.ndarray]] = []
+        self._joint_pending: list[tuple[int, int, int, list[str], list[float]]] = []  # topic, stamp, log time, …
         self._robot_new = False  # its fixed joints are still to be emitted
         self._urdf_may_come = True  # False once a file's summary shows it holds no URDF
         self.use_joint_states = True  # False once the grounding needs none (its chains run through other edges)
@@ -347,7 +348,7 @@ class PoseLogReader:
             self.skipped.setdefault(topic, "not in --topics")
             return _Channel(topic, index)
         if joints is not None:
-            return self._joint_channel(topic, index, joints, schema)
+            return self._joint_channel(topic, index, joints, schema, message_encoding)
         self.topics_read.add(topic)
         channel = _Channel(topic, index, topic in STATIC_TOPICS, decoding)
         if decoding.child_is_topic:
@@ -362,14 +363,15 @@ class PoseLogReader:
             raise PoseLogError(f"{self.path}: topic {topic!r}: its {schema.name} schema text cannot be parsed "
                                f"({type(exc).__name__}: {_first_line(exc)})") from None
 
-    def _joint_channel(self, topic: str, index: int, factory: Any, schema: Schema) -> _Channel:
+    def _joint_channel(self, topic: str, index: int, factory: Any, schema: Schema, message_encoding: str) -> _Channel:
         """A joint states channel: read, and turned into transforms once a URDF is known."""
         self.topics_read.add(topic)
         self._joint_topics[topic] = index
         if self.robot is None and self.path is not None and self.path not in self._indexed_looked_up:
             self._indexed_looked_up.add(self.path)
             self._indexed_description(self.path)
-        return _Channel(topic, index, joint_states=True, decode=self._message_decoder(factory, schema, topic))
+        return _Channel(topic, index, joint_states=True, decode=self._message_decoder(factory, schema, topic),
+                        cdr_joint_states=message_encoding == "cdr")
 
     def _indexed_description(self, path: Path) -> None:
         """A URDF among the attachments and metadata the file's summary indexes (a file without one: none)."""
@@ -431,18 +433,20 @@ class PoseLogReader:
         """Decode joint state messages and keep them until `_robot_transforms` turns them into transforms."""
         if not self.use_joint_states or (self.robot is None and not self._urdf_may_come):
             return
-        for s, n, t in zip(start, length, log_ns):
-            try:
-                stamp, names, positions = joint_state(ch.decode(data[int(s):int(s) + int(n)]))
-            except Exception as exc:
-                raise PoseLogError(f"{self.path}: cannot decode a joint state on {ch.topic} at log time {int(t)} ns: "
-                                   f"{_first_line(exc)}") from None
+        for s, n, t in zip(start.tolist(), length.tolist(), log_ns.tolist()):
+            raw = data[s:s + n]
+            row = cdr.joint_state(raw) if ch.cdr_joint_states else None
+            if row is None:
+                try:
+                    row = joint_state(ch.decode(raw))
+                except Exception as exc:
+                    raise PoseLogError(f"{self.path}: cannot decode a joint state on {ch.topic} at log time {t} ns: "
+                                       f"{_first_line(exc)}") from None
+            stamp, names, positions = row
             if len(positions) != len(names):
-                raise PoseLogError(f"{self.path}: a joint state on {ch.topic} at log time {int(t)} ns has "
+                raise PoseLogError(f"{self.path}: a joint state on {ch.topic} at log time {t} ns has "
                                    f"{len(names)} names and {len(positions)} positions")
-            self._joint_pending.append((ch.topic_index, self._stamp(np.array([stamp], np.int64),
-                                                                    np.array([int(t)], np.int64), False),
-                                        names, np.array(positions, np.float64)))
+            self._joint_pending.append((ch.topic_index, stamp, t, names, positions))
 
     def _robot_transforms(self) -> list[Transforms]:
         """The URDF's fixed joints (when it is new) and the kept joint states' transforms, once it is known."""
@@ -460,13 +464,14 @@ class PoseLogReader:
                     np.array([self.frame_id(f[1]) for f in fixed], np.int32),
                     np.array([f[2] for f in fixed], np.float64), np.array([f[3] for f in fixed], np.float64),
                     np.ones(m, bool), np.full(m, topic, np.int32)))
-        groups: dict[tuple[int, tuple[str, ...]], list[tuple[np.ndarray, np.ndarray]]] = {}
-        for topic_index, stamp, names, positions in self._joint_pending:
-            groups.setdefault((topic_index, tuple(names)), []).append((stamp, positions))
+        groups: dict[tuple[int, tuple[str, ...]], list[tuple[int, int, list[float]]]] = {}
+        for topic_index, stamp, log, names, positions in self._joint_pending:
+            groups.setdefault((topic_index, tuple(names)), []).append((stamp, log, positions))
         self._joint_pending.clear()
         for (topic_index, names), rows in groups.items():
-            stamps = np.concatenate([r[0] for r in rows])
-            positions = np.stack([r[1] for r in rows])
+            stamps = self._stamp(np.array([r[0] for r in rows], np.int64), np.array([r[1] for r in rows], np.int64),
+                                 False)
+            positions = np.array([r[2] for r in rows], np.float64).reshape(len(rows), len(names))
             m = len(stamps)
             for parent, child, p, q in self.robot.joint_transforms(names, positions):
                 out.append(Transforms(stamps, np.full(m, self.frame_id(parent), np.int32),
