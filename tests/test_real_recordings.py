@@ -474,6 +474,21 @@ def test_joint_states_with_the_same_links_also_on_tf_give_the_same_symbols(cell)
     assert "warnings" not in trace.header["stats"]  # the same transforms twice: nothing to warn about
 
 
+def test_joint_states_are_no_longer_decoded_once_the_chains_run_through_tf(tmp_path: Path) -> None:
+    config = load_config(write_config(tmp_path))
+
+    def joint_states(log: Ros2Log, t: int) -> None:
+        if t == T0:
+            log.robot_description(t, CELL_URDF)
+        if (t - T0) % 100_000_000 == 0:  # from 1 s on, joint states that cannot be read (5 positions, 6 names)
+            log.joint_state(t, ARM_JOINTS, joint_angles(np.array([(t - T0) / 1e9]))[0][:5 if t - T0 >= S else 6])
+    path = write_cell_log(tmp_path / "tf_and_js.mcap", duration_s=3.0, extra=joint_states, chunk_size=16_384)
+    with pytest.raises(PoseLogError, match=r"a joint state on /joint_states at log time \d+ ns has 6 names and 5"):
+        PoseLogReader([path]).read_all()  # read on their own, they are an error
+    trace = ground_log([path], config)  # the arm is on /tf: after the first chunks they are not decoded
+    assert trace.header["time_range"] == [T0, T0 + 3 * S]
+
+
 def test_joint_states_beside_tf_without_a_urdf_are_listed_not_read(cell) -> None:
     d, config, reference = cell
     trace = ground_log([_joint_states_beside_tf(d / "no_urdf.mcap", with_urdf=False)], config)
