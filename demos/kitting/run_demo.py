@@ -19,8 +19,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import shlex
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -30,15 +28,17 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
+sys.path.insert(0, str(HERE.parent))
+
+from demo_cli import say, shown, symbolctl, write_observed_scene  # noqa: E402
 
 from symbolctl.config import load_config  # noqa: E402
-from symbolctl.files import dump_yaml, write_atomic  # noqa: E402
+from symbolctl.files import write_atomic  # noqa: E402
 from symbolctl.geometry.pose import Pose  # noqa: E402
 from symbolctl.grounding.initial_state import initial_scene  # noqa: E402
 from symbolctl.planning.diagnosis import shortest_plan_length_bfs  # noqa: E402
 from symbolctl.planning.problem import load_goal  # noqa: E402
 from symbolctl.planning.waypoints import TaskPlanner, read_plan  # noqa: E402
-from symbolctl.replay import observed_scene  # noqa: E402
 from symbolctl.sim import Simulator  # noqa: E402
 from symbolctl.sim.cell import Placement  # noqa: E402
 from symbolctl.skills import load_library  # noqa: E402
@@ -50,29 +50,9 @@ SCRIPT = HERE / "scripts/move_wp1_a1_b1.yaml"
 SLOTS = ("slot_a1", "slot_a2", "slot_b1", "slot_b2")
 PARTS = ("wp1", "wp2")
 TOLERANCE = 0.01  # m: how near the part moved (or its slot) the grasp, lift and release must be
-SYMBOLCTL = [sys.executable, "-m", "symbolctl"]
 
 
-def say(text: str = "") -> None:
-    print(text, flush=True)
 
-
-def shown(path: Path) -> Path:
-    return path.relative_to(ROOT) if path.is_relative_to(ROOT) else path
-
-
-def symbolctl(*args: Any, expect: tuple[int, ...] = (0,), quiet: bool = False) -> subprocess.CompletedProcess:
-    """Run one `symbolctl` command as a user would, showing it."""
-    argv = [str(a) for a in args]
-    shown = "symbolctl " + " ".join(shlex.quote(str(Path(a).relative_to(ROOT)) if a.startswith(str(ROOT)) else a)
-                                    for a in argv)
-    if not quiet:
-        say(f"$ {shown}")
-    proc = subprocess.run(SYMBOLCTL + argv, cwd=ROOT, capture_output=True, text=True)
-    if proc.returncode not in expect:
-        sys.stderr.write(proc.stdout + proc.stderr)
-        raise SystemExit(f"demo: `{shown}` exited {proc.returncode}")
-    return proc
 
 
 def scene_file(path: Path, slots: dict[str, str], seed: int) -> Path:
@@ -81,13 +61,8 @@ def scene_file(path: Path, slots: dict[str, str], seed: int) -> Path:
     for part, slot in slots.items():
         sim.place(part, Placement("flat", at=slot))
     sim.move_to_scan_pose()
-    config = load_config(CONFIG)
-    scene = observed_scene(sim, config)
-    data = {name: {"position": [round(float(v), 6) for v in p], "orientation": [round(float(v), 6) for v in q]}
-            for name, (p, q) in scene.items() if name != config.world.name}
     where = ", ".join(f"{part} in {slot}" for part, slot in slots.items())
-    write_atomic(path, f"# Observed from the scan pose, {where} (simulated camera, seed {seed}).\n" + dump_yaml(data))
-    return path
+    return write_observed_scene(sim, load_config(CONFIG), path, f"{where} (simulated camera, seed {seed})")
 
 
 def crowded_slots(state: list[list[str]], config: Any) -> list[str]:

@@ -15,8 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import shlex
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -25,15 +23,16 @@ from typing import Any
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent))
 
 import skill_lists  # noqa: E402
+from demo_cli import say, symbolctl, write_observed_scene  # noqa: E402
 
 from symbolctl.config import load_config  # noqa: E402
-from symbolctl.files import dump_yaml, write_atomic  # noqa: E402
+from symbolctl.files import write_atomic  # noqa: E402
 from symbolctl.planning.diagnosis import shortest_plan_length_bfs  # noqa: E402
 from symbolctl.planning.problem import load_goal  # noqa: E402
 from symbolctl.planning.waypoints import TaskPlanner  # noqa: E402
-from symbolctl.replay import observed_scene  # noqa: E402
 from symbolctl.sim import Simulator  # noqa: E402
 from symbolctl.sim.cell import Placement, default_cell_path, load_cell  # noqa: E402
 from symbolctl.skills import load_library  # noqa: E402
@@ -42,25 +41,8 @@ CONFIG = ROOT / "configs/machine_tending.yaml"
 EXAMPLES = ROOT / "configs/machine_tending.examples.yaml"
 GOAL = ROOT / "configs/machine_tending.goal.yaml"
 CELL = default_cell_path()
-SYMBOLCTL = [sys.executable, "-m", "symbolctl"]
 
 
-def say(text: str = "") -> None:
-    print(text, flush=True)
-
-
-def symbolctl(*args: Any, expect: tuple[int, ...] = (0,), quiet: bool = False) -> subprocess.CompletedProcess:
-    """Run one `symbolctl` command as a user would, showing it."""
-    argv = [str(a) for a in args]
-    shown = "symbolctl " + " ".join(shlex.quote(str(Path(a).relative_to(ROOT)) if a.startswith(str(ROOT)) else a)
-                                    for a in argv)
-    if not quiet:
-        say(f"$ {shown}")
-    proc = subprocess.run(SYMBOLCTL + argv, cwd=ROOT, capture_output=True, text=True)
-    if proc.returncode not in expect:
-        sys.stderr.write(proc.stdout + proc.stderr)
-        raise SystemExit(f"demo: `{shown}` exited {proc.returncode}")
-    return proc
 
 
 def scene_file(path: Path, pose: str, seed: int) -> Path:
@@ -68,13 +50,8 @@ def scene_file(path: Path, pose: str, seed: int) -> Path:
     sim = Simulator.from_cell(CELL, seed=seed)
     sim.place("workpiece", Placement(pose, support="stand"))
     sim.move_to_scan_pose()
-    config = load_config(CONFIG)
-    scene = observed_scene(sim, config)
-    data = {name: {"position": [round(float(v), 6) for v in p], "orientation": [round(float(v), 6) for v in q]}
-            for name, (p, q) in scene.items() if name != config.world.name}
-    write_atomic(path, f"# Observed from the scan pose, the workpiece in {pose} (simulated camera, seed {seed}).\n"
-                 + dump_yaml(data))
-    return path
+    return write_observed_scene(sim, load_config(CONFIG), path,
+                                f"the workpiece in {pose} (simulated camera, seed {seed})")
 
 
 def learn(traces: list[Path], library: Path, *extra: Any) -> dict[str, Any]:

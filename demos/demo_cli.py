@@ -1,0 +1,47 @@
+"""What the demos share: running `symbolctl` as a user would, and writing the scene the robot observes."""
+
+from __future__ import annotations
+
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+from symbolctl.config import Config
+from symbolctl.files import dump_yaml, write_atomic
+from symbolctl.replay import observed_scene
+
+ROOT = Path(__file__).resolve().parents[1]
+SYMBOLCTL = [sys.executable, "-m", "symbolctl"]
+
+
+def say(text: str = "") -> None:
+    print(text, flush=True)
+
+
+def shown(path: Path) -> Path:
+    """A path as the demo prints it: relative to the repository when inside it."""
+    return path.relative_to(ROOT) if path.is_relative_to(ROOT) else path
+
+
+def symbolctl(*args: Any, expect: tuple[int, ...] = (0,), quiet: bool = False) -> subprocess.CompletedProcess:
+    """Run one `symbolctl` command as a user would, showing it."""
+    argv = [str(a) for a in args]
+    line = "symbolctl " + " ".join(shlex.quote(str(shown(Path(a))) if a.startswith(str(ROOT)) else a) for a in argv)
+    if not quiet:
+        say(f"$ {line}")
+    proc = subprocess.run(SYMBOLCTL + argv, cwd=ROOT, capture_output=True, text=True)
+    if proc.returncode not in expect:
+        sys.stderr.write(proc.stdout + proc.stderr)
+        raise SystemExit(f"demo: `{line}` exited {proc.returncode}")
+    return proc
+
+
+def write_observed_scene(sim: Any, config: Config, path: Path, what: str) -> Path:
+    """The config's entities as the simulated robot observes them now, as a scene YAML headed by `what`."""
+    scene = observed_scene(sim, config)
+    data = {name: {"position": [round(float(v), 6) for v in p], "orientation": [round(float(v), 6) for v in q]}
+            for name, (p, q) in scene.items() if name != config.world.name}
+    write_atomic(path, f"# Observed from the scan pose, {what}.\n" + dump_yaml(data))
+    return path
