@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -303,7 +304,7 @@ def test_a_search_process_started_ahead_is_used_and_none_is_left_behind(domain, 
     ahead = planner._spare[0]
     assert ahead.poll() is None  # waiting for its task
     assert planner.plan(OBJECTS, initial_state(6), GOAL).length == DISTANCE_TO_POSE_0[6] + 3
-    assert ahead.returncode == 0 and planner._spare is None
+    assert planner._spare is None and ahead.wait(timeout=30) == 0  # it exits once its plan is returned
     planner.prepare()
     waiting = planner._spare[0]
     planner.close()
@@ -312,7 +313,27 @@ def test_a_search_process_started_ahead_is_used_and_none_is_left_behind(domain, 
     planner._spare[0].kill()  # a process that died while it waited is replaced, not reported
     planner._spare[0].wait()
     assert planner.plan(OBJECTS, initial_state(6), GOAL).length == DISTANCE_TO_POSE_0[6] + 3
+    planner.close()  # waits for the search that returned its plan to exit
     assert os.listdir(tmp_path) == []
+
+
+def test_a_plan_is_returned_once_written_not_when_the_search_exits(domain, tmp_path, monkeypatch):
+    """`downward` closes the plan file, prints its cost, then prints statistics, frees and exits (as long as
+    the search on these tasks): the plan is returned at the cost line; `close` waits for the exit. An anytime
+    search (`iterated`) may write a better plan after the first, so it is waited for."""
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
+    (tmp_path / "tmp").mkdir()
+    slow_exit = fake_binary(tmp_path, "#!/bin/sh\ncat > /dev/null\necho '; cost = 0 (unit cost)' > sas_plan\n"
+                                      "echo '[t=0.001s, 1 KB] Plan cost: 0'\nsleep 2\nexit 0\n")
+    for search, returns_before_exit in (("astar(lmcut())", True), ("iterated([astar(blind())])", False)):
+        planner = Planner(domain, search=search, binary=slow_exit)
+        start = time.perf_counter()
+        assert planner.plan(OBJECTS, initial_state(0), GOAL).length == 0
+        assert (time.perf_counter() - start < 1.5) == returns_before_exit, search
+        planner.close()
+        assert time.perf_counter() - start >= 2 and os.listdir(tmp_path / "tmp") == []
 
 
 SCENE = """\

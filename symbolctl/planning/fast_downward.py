@@ -15,12 +15,14 @@ while it waits and exits when its input closes, so none outlives this one.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import importlib.util
 import math
 import os
 import re
 import resource
+import selectors
 import shutil
 import signal
 import subprocess
@@ -227,7 +229,10 @@ class Planner:
         self._translator = TRANSLATORS[self.translator](self.domain, self.domain_text, invariant_candidates)
         self._names = {n.lower(): n for n in self.domain.constants}
         self._lock = threading.Lock()
-        self._spare: tuple[subprocess.Popen[str], str] | None = None
+        self._spare: tuple[subprocess.Popen[bytes], str] | None = None
+        # Anytime searches (`iterated`) write a better plan after the first: wait for their exit.
+        self._one_plan = not any("iterated" in option for option in self.search_options)
+        self._finishing: list[threading.Thread] = []  # `_finish` of searches that returned their plan
 
     def problem(self, objects: Sequence[str], init: Iterable[Atom], goal: Iterable[Atom],
                 name: str = "task") -> Problem:
@@ -288,9 +293,13 @@ class Planner:
                     pass
 
     def close(self) -> None:
-        """Stop the search process `prepare` started, if it is still waiting."""
+        """Stop the search process `prepare` started, if it is still waiting, and wait for the searches
+        that returned their plan to exit."""
         with self._lock:
             spare, self._spare = self._spare, None
+            finishing, self._finishing = self._finishing, []
+        for thread in finishing:
+            thread.join()
         if spare is not None:
             proc, tmp = spare
             proc.kill()
@@ -303,13 +312,13 @@ class Planner:
         except Exception:  # at interpreter exit the modules may be gone; the child exits on its closed input
             pass
 
-    def _start_search(self) -> tuple[subprocess.Popen[str], str]:
+    def _start_search(self) -> tuple[subprocess.Popen[bytes], str]:
         """A `downward` process in a new temporary directory, waiting for its task on stdin."""
         tmp = tempfile.mkdtemp(prefix="symbolctl-fd-")
         cmd = [str(self.binary), *self.search_options, "--internal-plan-file", "sas_plan"]
         try:
             proc = subprocess.Popen(cmd, cwd=tmp, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                    stderr=subprocess.PIPE, text=True)
+                                    stderr=subprocess.PIPE)
         except OSError as exc:
             shutil.rmtree(tmp, ignore_errors=True)
             if isinstance(exc, FileNotFoundError):
@@ -320,7 +329,12 @@ class Planner:
         return proc, tmp
 
     def _search(self, sas: str) -> str:
-        """Run `downward` on the SAS text (in the process `prepare` started, if any); the plan file's text."""
+        """Run `downward` on the SAS text (in the process `prepare` started, if any); the plan file's text.
+
+        A search that writes one plan is done once it prints the plan's cost: `downward` closes the plan
+        file before that line, and what follows (statistics, freeing the search space, exiting) takes
+        about as long as the search, so it is waited for in a thread (`_finish`), off the plan's path.
+        """
         with self._lock:
             spare, self._spare = self._spare, None
         if spare is not None and spare[0].poll() is not None:  # killed while it waited: start another
@@ -328,16 +342,23 @@ class Planner:
             shutil.rmtree(spare[1], ignore_errors=True)
             spare = None
         proc, tmp = spare if spare is not None else self._start_search()
+        finish_later = False
         try:
             try:
-                stdout, stderr = proc.communicate(sas, timeout=self.search_time_limit)
+                stdout, stderr, planned = _communicate(proc, sas.encode(), self.search_time_limit,
+                                                       _PLAN_WRITTEN if self._one_plan else None)
             except subprocess.TimeoutExpired:
                 proc.kill()
-                proc.communicate()
+                _communicate(proc, b"", None, None)
                 raise PlanningError(f"search out of time (limit {self.search_time_limit:g} s)"
                                     ) from None
-            except BrokenPipeError:
-                stdout, stderr = proc.communicate()
+            if planned:
+                plan = (Path(tmp) / "sas_plan").read_text(encoding="utf-8")
+                finish_later = True
+                thread = threading.Thread(target=_finish, args=(proc, tmp), name="symbolctl-fd-finish")
+                self._finishing = [t for t in self._finishing if t.is_alive()] + [thread]
+                thread.start()
+                return plan
             code = proc.returncode
             if code in _PLAN_FOUND:
                 plans = sorted(Path(tmp).glob("sas_plan*"), key=lambda p: natural_plan_key(p.name))
@@ -345,7 +366,9 @@ class Planner:
                     raise PlanningError("Fast Downward reported success but wrote no plan")
                 return plans[-1].read_text(encoding="utf-8")
         finally:
-            shutil.rmtree(tmp, ignore_errors=True)
+            if not finish_later:
+                shutil.rmtree(tmp, ignore_errors=True)
+        stdout_text, stderr_text = stdout.decode(errors="replace"), stderr.decode(errors="replace")
         if code in _NO_PLAN:
             raise NoPlanError("no plan: " + _NO_PLAN[code])
         if code in (22, 24) and self.memory_limit_mb:
@@ -353,14 +376,14 @@ class Planner:
         if code in (23, 24) and self.search_time_limit:
             raise PlanningError(f"{_FAILURES[code]} (limit {self.search_time_limit:g} s)")
         if code in _FAILURES:
-            detail = _last_line(stderr) or _last_line(stdout)
+            detail = _last_line(stderr_text) or _last_line(stdout_text)
             raise PlanningError(f"Fast Downward: {_FAILURES[code]}" + (f": {detail}" if detail
                                                                         else ""))
         if code < 0:
             raise PlanningError(f"Fast Downward search crashed: killed by "
                                 f"{signal.Signals(-code).name}")
         raise PlanningError(f"Fast Downward search failed with exit code {code}: "
-                            f"{_last_line(stderr) or _last_line(stdout)}")
+                            f"{_last_line(stderr_text) or _last_line(stdout_text)}")
 
     def _limit(self, pid: int) -> None:
         """Limits on the child, set before it reads its input (so before it allocates much):
@@ -389,6 +412,55 @@ class Planner:
                     raise PlanningError(f"plan step {line}: unknown object {exc}") from None
                 actions.append((action.name, *args))
         return actions, cost if cost is not None else len(actions)
+
+
+# What `downward` prints once the plan file is complete (PlanManager::save_plan closes it first).
+_PLAN_WRITTEN = b"] Plan cost: "
+
+
+def _communicate(proc: subprocess.Popen[bytes], task: bytes, timeout: float | None, done: bytes | None
+                 ) -> tuple[bytes, bytes, bool]:
+    """Give the process its task, and read its output until it exits or, if `done` is given, until its
+    standard output shows `done`: (stdout, stderr, whether `done` was seen). `TimeoutExpired` after
+    `timeout` seconds."""
+    deadline = None if timeout is None else time.monotonic() + timeout
+    assert proc.stdin is not None and proc.stdout is not None and proc.stderr is not None
+    if not proc.stdin.closed:  # `downward` reads all of its task before it prints more than a line: no deadlock
+        with contextlib.suppress(BrokenPipeError):
+            proc.stdin.write(task)
+        with contextlib.suppress(BrokenPipeError):
+            proc.stdin.close()
+    out = {proc.stdout.fileno(): bytearray(), proc.stderr.fileno(): bytearray()}
+    stdout = out[proc.stdout.fileno()]
+    with selectors.DefaultSelector() as selector:
+        for fd in out:
+            selector.register(fd, selectors.EVENT_READ)
+        while selector.get_map():
+            left = None if deadline is None else deadline - time.monotonic()
+            if left is not None and left <= 0:
+                raise subprocess.TimeoutExpired(proc.args, timeout or 0)
+            for key, _ in selector.select(left):
+                data = os.read(key.fd, 65536)
+                if not data:
+                    selector.unregister(key.fd)
+                    continue
+                seen = len(out[key.fd])
+                out[key.fd] += data
+                if done is not None and key.fd == proc.stdout.fileno() and done in stdout[max(0, seen - len(done)):]:
+                    return bytes(stdout), bytes(out[proc.stderr.fileno()]), True
+    proc.wait()
+    stderr = bytes(out[proc.stderr.fileno()])
+    proc.stdout.close()
+    proc.stderr.close()
+    return bytes(stdout), stderr, False
+
+
+def _finish(proc: subprocess.Popen[bytes], tmp: str) -> None:
+    """Read the rest of a search process's output, wait for its exit, remove its directory."""
+    try:
+        _communicate(proc, b"", None, None)  # its input is closed
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
 
 
 def natural_plan_key(name: str) -> tuple[int, str]:
