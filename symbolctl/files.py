@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import contextlib
+import hashlib
+import marshal
 import os
 import secrets
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -83,21 +85,55 @@ def load_yaml(path: str | os.PathLike[str], strict: bool = True) -> YamlDoc:
     except OSError as exc:
         raise _error(f"{path}: cannot read: {exc.strerror or exc}") from None
     if not strict:
-        # symbolctl writes no anchors; only a file with one ("&") can expand, so only then is it measured.
-        if "&" in text:
-            _compose(path, text)
-        try:
-            data = yaml.load(text, Loader=_LOADER)
-        except yaml.YAMLError as exc:
-            raise _yaml_error(path, text, exc) from None
-        except _CONSTRUCTOR_ERRORS as exc:
-            raise _error(f"{path}: invalid YAML value: {exc}") from None
+        cached = _parsed_cache(text)
+        data = _read_parsed(cached)
+        if data is _MISSING:
+            # symbolctl writes no anchors; only a file with one ("&") can expand, so only then is it measured.
+            if "&" in text:
+                _compose(path, text)
+            try:
+                data = yaml.load(text, Loader=_LOADER)
+            except yaml.YAMLError as exc:
+                raise _yaml_error(path, text, exc) from None
+            except _CONSTRUCTOR_ERRORS as exc:
+                raise _error(f"{path}: invalid YAML value: {exc}") from None
+            _write_parsed(cached, data)
         return YamlDoc(path=path, data=data, lines=None, text=text)
     node = _compose(path, text)
     doc = YamlDoc(path=path, data=None)
     if node is not None:
         doc.data = _construct(path, node, (), doc.lines, yaml.constructor.SafeConstructor())
     return doc
+
+
+# Parsed files symbolctl wrote, by the hash of their text: PyYAML builds a skill library's values in Python
+# (25 ms of a 200 ms `plan` process for the machine-tending library), marshal reads them back in 0.3 ms.
+# Like Python's byte-code cache: keyed by content, written atomically, skipped when it cannot be read or written.
+_MISSING = object()
+
+
+def _parsed_cache(text: str) -> Path:
+    root = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(root, "symbolctl", "yaml", f"{hashlib.sha256(text.encode()).hexdigest()[:40]}.marshal")
+
+
+def _read_parsed(cached: Path) -> Any:
+    try:
+        return marshal.loads(cached.read_bytes())
+    except (OSError, EOFError, ValueError, TypeError):
+        return _MISSING
+
+
+def _write_parsed(cached: Path, data: Any) -> None:
+    tmp = cached.with_name(f".{cached.name}.{secrets.token_hex(4)}.tmp")
+    try:
+        blob = marshal.dumps(data)  # ValueError for a value marshal cannot hold (a YAML timestamp): not cached
+        cached.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_bytes(blob)
+        os.replace(tmp, cached)
+    except (OSError, ValueError):
+        with contextlib.suppress(OSError):
+            tmp.unlink()
 
 
 def load_written(path: str | os.PathLike[str], fmt: str, version: int, what: str) -> YamlDoc:

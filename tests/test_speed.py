@@ -163,3 +163,45 @@ def test_plan_printing_plain_text_on_a_pipe_imports_no_rich(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "5 steps (optimal" in proc.stdout
     assert json.loads(proc.stderr.splitlines()[-1]) == []
+
+
+def test_a_written_file_parsed_once_is_read_back_from_the_cache_by_its_text(tmp_path, monkeypatch):
+    """PyYAML builds a skill library's values in Python (most of `load_library`): a parsed written file is kept
+    by the hash of its text, so a changed file is parsed again, and a cache that cannot be read is ignored."""
+    import yaml
+
+    from symbolctl import files
+    from symbolctl.errors import ConfigError
+    from symbolctl.skills import load_library
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    parsed = load_library(ROOT / "domains/machine_tending")
+    (cached,) = (tmp_path / "cache/symbolctl/yaml").iterdir()
+
+    def no_parse(*args, **kwargs):
+        raise AssertionError("parsed again")
+
+    monkeypatch.setattr(yaml, "load", no_parse)
+    again = load_library(ROOT / "domains/machine_tending")
+    assert [s.action for s in again.skills] == [s.action for s in parsed.skills]
+    assert again.skills[0].waypoints == parsed.skills[0].waypoints
+    monkeypatch.undo()
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+
+    cached.write_bytes(b"\x00garbage")  # unreadable: parsed again
+    assert [s.action for s in load_library(ROOT / "domains/machine_tending").skills] == [
+        s.action for s in parsed.skills]
+    library = tmp_path / "lib"
+    library.mkdir()
+    for name in ("skills.yaml", "domain.pddl"):
+        (library / name).write_text((ROOT / "domains/machine_tending" / name).read_text())
+    load_library(library)
+    text = (library / "skills.yaml").read_text()
+    (library / "skills.yaml").write_text(text.replace("version: 1", "version: 7", 1))  # another text: parsed
+    with pytest.raises(ConfigError, match=r"skills.yaml:2: version: unsupported version 7"):
+        load_library(library)
+    (tmp_path / "not-a-directory").write_text("")  # a cache that cannot be written is skipped
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "not-a-directory"))
+    (library / "skills.yaml").write_text(text + "\n")
+    assert len(load_library(library).skills) == len(parsed.skills)
+    assert files._read_parsed(tmp_path / "none") is files._MISSING
