@@ -28,7 +28,8 @@ MachineJaws: {position: [0.5, 0.5, 0.2], orientation: [0, 0, 0, 1]}
 # Heavy modules `plan` has no use for on its default path (each costs tens of milliseconds to import or more).
 DEFERRED = ("pydantic", "unified_planning", "up_fast_downward", "fast_downward", "mujoco", "matplotlib", "scipy",
             "numba", "mcap", "mcap_ros2", "google.protobuf", "rich", "symbolctl.sim", "symbolctl.tuning",
-            "symbolctl.learning", "symbolctl.logs.reader", "symbolctl.planning.engines")
+            "symbolctl.learning", "symbolctl.logs.reader", "symbolctl.planning.engines",
+            "symbolctl.planning.diagnosis")
 
 
 def plan_args(tmp_path: Path) -> list[str]:

@@ -38,7 +38,7 @@ import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -47,10 +47,12 @@ from symbolctl.errors import ConfigError, PlanningError
 from symbolctl.files import dump_yaml, load_written, write_all_atomic
 from symbolctl.formats import pddl
 from symbolctl.geometry.pose import Pose
-from symbolctl.planning.diagnosis import Diagnosis, diagnose
 from symbolctl.planning.fast_downward import Planner, PlanResult
 from symbolctl.planning.problem import build_problem
 from symbolctl.skills import SkillLibrary, Waypoint
+
+if TYPE_CHECKING:
+    from symbolctl.planning.diagnosis import Diagnosis
 
 PLAN_FORMAT = "symbolctl-plan"
 PLAN_VERSION = 1
@@ -81,6 +83,8 @@ class TaskPlanner:
             self.planner.prepare()
 
     def diagnose(self, state: Iterable[pddl.Atom], goal: Iterable[pddl.Atom]) -> Diagnosis:
+        from symbolctl.planning.diagnosis import diagnose  # only when there is no plan
+
         p = self.problem(state, goal)
         return diagnose(self.domain, p.objects, p.init, p.goal)
 
