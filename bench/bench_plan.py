@@ -6,11 +6,12 @@
    the median `planner_ms` of the default path (the direct translator, its grounding reused, the
    search process started while the scene is grounded) beside `--translator fast-downward` (Fast
    Downward's own translator, the reference) and unified-planning's OneshotPlanner
-   `fast-downward-opt` on the same problems, parsed beforehand. Plan lengths must be identical.
+   `fast-downward` with `astar(blind())` on the same problems, parsed beforehand. Plan lengths must be identical.
 2. A `TaskPlanner` replan (what `replay` does after a skill: plan from another state, the previous
    plan having started the next search process) beside the same replan with nothing started
    ahead and Fast Downward's translator (the path before).
-3. The whole `symbolctl plan` process beside the interpreter floor, `python -c "import numpy, yaml"`.
+3. The whole `symbolctl plan` process beside the interpreter floor, `python -c "import numpy, yaml"` (and
+   `plan` with the skill library not yet in the cache of parsed files, `symbolctl.files`).
 4. Growth: libraries of 10 skills over 10 poses and of 100 to 1,000 over 100 poses on the default path,
    with Fast Downward's translator beside it (same plan lengths); a table, and a picture in DIR.
 
@@ -147,7 +148,7 @@ def cli_planner_ms(scenes: list[Path], tmp: Path, repeats: int) -> dict[str, tup
 
 
 def unified_planning_ms(scenes: list[Path], repeats: int) -> tuple[list[float], list[int]]:
-    """OneshotPlanner fast-downward-opt on the problems `plan` wrote, parsed beforehand (not counted)."""
+    """OneshotPlanner fast-downward, A* search, on the problems `plan` wrote, parsed beforehand (not counted)."""
     import unified_planning.shortcuts as ups
     from unified_planning.io import PDDLReader
 
@@ -155,7 +156,9 @@ def unified_planning_ms(scenes: list[Path], repeats: int) -> tuple[list[float], 
     problems = [PDDLReader().parse_problem(str(ROOT / "domains/machine_tending/domain.pddl"),
                                            str(scene.with_suffix(".problem.pddl"))) for scene in scenes]
     times, lengths = [], []
-    with ups.OneshotPlanner(name="fast-downward-opt") as engine:
+    # fast-downward-opt (A* with LM-cut) refuses the axioms Fast Downward's translator makes of the load skill's
+    # free place (a forall); A* with blind search takes them and stays optimal.
+    with ups.OneshotPlanner(name="fast-downward", params={"fast_downward_search_config": "astar(blind())"}) as engine:
         for _ in range(repeats):
             for problem in problems:
                 t = time.perf_counter()
@@ -183,12 +186,15 @@ def replan_ms(scenes: list[Path], repeats: int) -> dict[str, list[float]]:
     default = TaskPlanner(library, config)
     reference = Planner(default.domain, translator="fast-downward")
     default.plan(states[-1], goal)  # the first plan grounds the library and starts a search process
-    out: dict[str, list[float]] = {"TaskPlanner replan (default)": [], "nothing started ahead (direct)": [],
+    out: dict[str, list[float]] = {"TaskPlanner replan (default)": [], "the whole TaskPlanner.plan call": [],
+                                   "nothing started ahead (direct)": [],
                                    "nothing started ahead, Fast Downward's translator": []}
     for _ in range(repeats):
         for state in states:
             time.sleep(0.1)
+            t = time.perf_counter()
             r = default.plan(state, goal)  # and starts the next search process
+            out["the whole TaskPlanner.plan call"].append((time.perf_counter() - t) * 1e3)
             out["TaskPlanner replan (default)"].append(r.translate_ms + r.search_ms)
             default.planner.close()
             time.sleep(0.1)
@@ -204,17 +210,21 @@ def replan_ms(scenes: list[Path], repeats: int) -> dict[str, list[float]]:
 
 
 def process_ms(scenes: list[Path], tmp: Path, repeats: int) -> dict[str, list[float]]:
-    """Wall time of whole processes, alternating: `symbolctl plan` from Pose 6 and the interpreter floor."""
+    """Wall time of whole processes, alternating: `symbolctl plan` from Pose 6 and the interpreter floor, and
+    `plan` with an empty cache of parsed files (`symbolctl.files`: the skill library parsed by PyYAML again)."""
+    cold = "symbolctl plan, the skill library not in the cache"
     runs = {"symbolctl plan (default)": plan_command(scenes[6], tmp / "plan.yaml"),
-            'floor: python -c "import numpy, yaml"': [sys.executable, "-c", "import numpy, yaml"]}
+            'floor: python -c "import numpy, yaml"': [sys.executable, "-c", "import numpy, yaml"],
+            cold: plan_command(scenes[6], tmp / "plan.yaml")}
     for cmd in runs.values():  # warm the file cache and write the byte-code caches
         subprocess.run(cmd, cwd=ROOT, env=child_env(), check=True, capture_output=True)
     out: dict[str, list[float]] = {name: [] for name in (*runs, *(f"{name}, CPU" for name in runs))}
-    for _ in range(repeats):
+    for i in range(repeats):
         for name, cmd in runs.items():
+            env = child_env() if name != cold else dict(child_env(), XDG_CACHE_HOME=str(tmp / f"cache-{i}"))
             before = resource.getrusage(resource.RUSAGE_CHILDREN)
             t = time.perf_counter()
-            subprocess.run(cmd, cwd=ROOT, env=child_env(), check=True, capture_output=True)
+            subprocess.run(cmd, cwd=ROOT, env=env, check=True, capture_output=True)
             out[name].append((time.perf_counter() - t) * 1e3)
             after = resource.getrusage(resource.RUSAGE_CHILDREN)
             out[f"{name}, CPU"].append((after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime) * 1e3)
@@ -315,7 +325,7 @@ def main() -> None:
         print(f"   {'planner':54s} {'median ms':>9s} {'ratio':>7s}")
         for name, times in (("planner_ms, default (direct translator)", default_ms),
                             ("planner_ms, --translator fast-downward", fd_ms),
-                            ("unified-planning OneshotPlanner fast-downward-opt", up_times)):
+                            ("unified-planning OneshotPlanner fast-downward astar", up_times)):
             print(f"   {name:54s} {median_ms(times):9.1f} {baseline / median_ms(times):6.1f}x")
         verdict = "met" if median_ms(default_ms) <= 10 else "NOT met"
         print(f"   target: default median <= 10 ms: {verdict} ({median_ms(default_ms):.1f} ms; "
