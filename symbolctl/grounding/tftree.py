@@ -39,6 +39,7 @@ import numpy as np
 from symbolctl.errors import GroundingError
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
+from symbolctl.logs.cdr import unique
 
 if TYPE_CHECKING:  # the reader is not needed to hold transforms (the planner's path grounds scenes)
     from symbolctl.logs.reader import Transforms
@@ -240,7 +241,7 @@ class TransformTree:
         """Indices k of sorted `times` where some frame's parent differs from at times[k - 1]."""
         cuts = [np.flatnonzero(np.diff(e.parents_at(times)) != 0) + 1
                 for e in self.edges.values() if e.multi_parent and not e.static]
-        return np.unique(np.concatenate(cuts)) if cuts else np.zeros(0, np.int64)
+        return unique(np.concatenate(cuts)) if cuts else np.zeros(0, np.int64)
 
     def ready_time(self, edges: Sequence[int]) -> int | None:
         """The first time every one of `edges` has a sample (static ones always do), or None."""
@@ -275,7 +276,7 @@ class TransformTree:
             e.settle()
             lo, hi = np.searchsorted(e.t, [after, until], side="right")
             parts.append(e.t[lo:hi])
-        return np.unique(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
+        return unique(np.concatenate(parts)) if parts else np.zeros(0, np.int64)
 
     def edge_at(self, c: int, times: np.ndarray) -> Pose:
         """One edge's transform at `times` (N,): positions (N, 3), quaternions (N, 4)."""

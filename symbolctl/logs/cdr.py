@@ -41,6 +41,22 @@ def gather(buf: np.ndarray, starts: np.ndarray, skip: int, width: int) -> np.nda
     return np.lib.stride_tricks.sliding_window_view(buf, width)[starts + skip]
 
 
+def unique(values: np.ndarray) -> np.ndarray:
+    """The sorted distinct values of a 1-D integer array: `np.unique`'s result, by a sort.
+
+    `np.unique` hashes, then sorts what it found, and asks `np.ma` whether the array is masked, which
+    imports numpy.ma (a twentieth of the `ground` process's start-up) on first use; on the few thousand
+    ids and stamps per chunk a sort and a comparison of neighbours take a fraction of its time.
+    """
+    ordered = np.sort(values)
+    if len(ordered) < 2:
+        return ordered
+    keep = np.empty(len(ordered), bool)
+    keep[0] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=keep[1:])
+    return ordered[keep]
+
+
 def cdr_layout(schema: str, msg: bytes) -> Layout | None:
     """Parse one little-endian CDR message of a ROS pose schema into its layout (None if it does not fit).
 
@@ -102,7 +118,7 @@ def layout_groups(schema: str, buf: np.ndarray, start: np.ndarray,
     Yields (layout, indices into `start`, the messages' bytes (M, size)); a layout of None is a
     single message this module cannot read, for the reference decoder.
     """
-    for size in np.unique(length):
+    for size in unique(length):
         rows = np.flatnonzero(length == size)
         block = gather(buf, start[rows], 0, int(size))
         todo = np.arange(len(rows))

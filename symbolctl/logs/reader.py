@@ -477,7 +477,7 @@ class PoseLogReader:
                 out.append(Transforms(stamps, np.full(m, self.frame_id(parent), np.int32),
                                       np.full(m, self.frame_id(child), np.int32), p, q, np.zeros(m, bool),
                                       np.full(m, topic_index, np.int32)))
-        self._joint_children.update(int(c) for tr in out for c in np.unique(tr.child))
+        self._joint_children.update(int(c) for tr in out for c in cdr.unique(tr.child))
         return out
 
     def finish_joint_states(self) -> None:
@@ -500,7 +500,7 @@ class PoseLogReader:
         buf = np.frombuffer(data, np.uint8)
         parts: list[Transforms] = []
         event_rows: list[tuple[_Channel, np.ndarray]] = []
-        for cid in np.unique(block.channel):
+        for cid in cdr.unique(block.channel):
             ch = self._channels.get(int(cid))
             if ch is None:
                 raise CorruptLog(f"{self.path}: a message refers to channel {int(cid)}, which was never "
@@ -517,7 +517,7 @@ class PoseLogReader:
             elif ch.description is not None:
                 self._robot_description(ch, data, block.start[rows], block.length[rows])
         if self._joint_topics and self.use_joint_states:
-            self._other_children.update(int(c) for p in parts for c in np.unique(p.child))
+            self._other_children.update(int(c) for p in parts for c in cdr.unique(p.child))
             if self.robot is not None and (self._joint_pending or self._robot_new):
                 parts.extend(self._robot_transforms())
         # Events after the transforms: the clock offset is measured on them.

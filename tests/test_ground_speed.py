@@ -1,0 +1,50 @@
+"""What keeps `symbolctl ground` fast as a process: the modules it does not import, and the numpy shortcuts it
+takes giving numpy's own results."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+from fixtures_mcap import write_cell_log, write_config
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from symbolctl.logs.cdr import unique
+
+ROOT = Path(__file__).resolve().parents[1]
+# Modules the ground command has no use for on a ROS 2 log of transforms (each costs milliseconds or more).
+DEFERRED = ("numpy.ma",)
+
+
+def test_ground_imports_none_of_the_modules_it_does_not_need(tmp_path):
+    log = tmp_path / "cell.mcap"
+    write_cell_log(log, duration_s=2.0, events=[(0.5, "start open_door"), (1.5, "stop")])
+    args = ["ground", str(log), "-c", str(write_config(tmp_path)), "-o", str(tmp_path / "trace.jsonl")]
+    code = ("import json, sys\n"
+            "from symbolctl.cli import main\n"
+            f"sys.argv = ['symbolctl', *{args!r}]\n"
+            "try:\n    main()\nexcept SystemExit as exc:\n    assert not exc.code, exc.code\n"
+            "print(json.dumps(sorted(sys.modules)), file=sys.stderr)\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "trace.jsonl").stat().st_size > 0
+    modules = json.loads(proc.stderr.splitlines()[-1])
+    imported = sorted({d for d in DEFERRED for m in modules if m == d or m.startswith(d + ".")})
+    assert imported == []
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(st.lists(st.integers(-(1 << 62), 1 << 62) | st.integers(0, 5), max_size=40),
+       st.sampled_from([np.int64, np.int32, np.uint16]))
+def test_unique_is_numpys_unique(values, dtype):
+    info = np.iinfo(dtype)
+    a = np.array([min(max(v, info.min), info.max) for v in values], dtype)
+    got, want = unique(a), np.unique(a)
+    assert got.dtype == want.dtype
+    assert got.tolist() == want.tolist()
