@@ -129,7 +129,9 @@ def layout_groups(schema: str, buf: np.ndarray, start: np.ndarray,
                 yield None, rows[todo[:1]], block[todo[:1]]
                 todo = todo[1:]
                 continue
-            fixed = block[np.ix_(todo, layout.fixed)]
+            # The columns of the rows left, by a plain index when all are left (the usual case): `np.ix_`
+            # indexing on both axes took six times longer.
+            fixed = (block if len(todo) == len(block) else block[todo])[:, layout.fixed]
             same = np.all(fixed == fixed[0], axis=1)
             match = todo[same]
             yield layout, rows[match], block[match]
@@ -143,8 +145,9 @@ def layout_transforms(layout: Layout, block: np.ndarray
     The values are translation x y z and rotation x y z w, as written.
     """
     for stamp_at, parent, child, values_at in layout.items:
-        sec = np.ascontiguousarray(block[:, stamp_at:stamp_at + 4]).view("<i4")[:, 0].astype(np.int64)
-        nsec = np.ascontiguousarray(block[:, stamp_at + 4:stamp_at + 8]).view("<u4")[:, 0].astype(np.int64)
+        stamp = np.ascontiguousarray(block[:, stamp_at:stamp_at + 8])  # int32 sec, uint32 nanosec
+        sec = stamp.view("<i4")[:, 0].astype(np.int64)
+        nsec = stamp.view("<u4")[:, 1].astype(np.int64)
         values = np.ascontiguousarray(block[:, values_at:values_at + 56]).view("<f8")
         yield sec * 1_000_000_000 + nsec, parent, child, values
 
