@@ -48,3 +48,24 @@ def test_unique_is_numpys_unique(values, dtype):
     got, want = unique(a), np.unique(a)
     assert got.dtype == want.dtype
     assert got.tolist() == want.tolist()
+
+
+def test_radial_stretch_is_the_max_norm_formula_bit_for_bit():
+    """‖v‖∞ by elementwise maxima instead of np.max along rows: the same bits, zeros, infinities and NaNs too."""
+    from symbolctl.geometry import so3
+
+    rng = np.random.default_rng(14)
+    v = rng.normal(size=(400, 3)) * np.pi
+    v[:40] = 0.0
+    v[40:60, 1] = -0.0
+    v[60:70, 2] = np.nan
+    v[70:80, 0] = np.inf
+    n2 = np.linalg.norm(v, axis=-1, keepdims=True)
+    ninf = np.max(np.abs(v), axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        want = np.where(ninf > 0, v * (n2 / ninf), 0.0)
+    with np.errstate(invalid="ignore"):
+        got = so3.radial_stretch(v)
+    assert got.tobytes() == want.tobytes()
+    assert so3.radial_stretch(v[0]).tobytes() == want[0].tobytes()
+

@@ -26,7 +26,10 @@ def quaternion_norms(q: np.ndarray) -> np.ndarray:
     """
     with np.errstate(over="ignore"):
         norm = np.sqrt(np.einsum("ij,ij->i", q, q))
-    huge = np.isinf(norm) & np.all(np.isfinite(q), axis=1)
+    inf = np.isinf(norm)
+    if not inf.any():  # the usual case, without a reduction along each short row (slow in numpy)
+        return norm
+    huge = inf & np.all(np.isfinite(q), axis=1)
     if huge.any():
         scale = np.max(np.abs(q[huge]), axis=1, keepdims=True)
         norm[huge] = scale[:, 0] * np.sqrt(np.einsum("ij,ij->i", q[huge] / scale, q[huge] / scale))
@@ -115,7 +118,10 @@ def radial_stretch(v: np.ndarray) -> np.ndarray:
     """The ball of radius π onto the cube [−π, π]³: `c = v·‖v‖₂/‖v‖∞` (paper Eq. 1), c(0) = 0."""
     v = np.asarray(v, dtype=np.float64)
     n2 = np.linalg.norm(v, axis=-1, keepdims=True)
-    ninf = np.max(np.abs(v), axis=-1, keepdims=True)
+    a = np.abs(v)
+    # ‖v‖∞ by two elementwise maxima: the same values as np.max along the last axis (NaN too), in a third of its
+    # time on the grounding's (N, 3) batches.
+    ninf = np.maximum(np.maximum(a[..., 0:1], a[..., 1:2]), a[..., 2:3])
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(ninf > 0, v * (n2 / ninf), 0.0)
 

@@ -189,8 +189,12 @@ class TransformTree:
         if not len(keep):
             return
         parents = tr.parent[keep]
-        unique, first = np.unique(parents, return_index=True)
-        for p in unique[np.argsort(first)]:  # `keep` is in stamp order: the parents in the order they appear
+        if parents[0] == parents[-1] and (parents == parents[0]).all():  # one parent (the usual case)
+            appearing = parents[:1]
+        else:
+            unique, first = np.unique(parents, return_index=True)
+            appearing = unique[np.argsort(first)]
+        for p in appearing:  # `keep` is in stamp order: the parents in the order they appear
             if int(p) not in edge.parents:
                 edge.parents.add(int(p))
                 if len(edge.parents) > 1:

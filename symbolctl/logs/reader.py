@@ -650,7 +650,9 @@ def _sanitise(tr: Transforms, reader: PoseLogReader) -> Transforms:
     if not len(tr):
         return tr
     norm = quaternion_norms(tr.rotation)
-    bad = ~(norm > 1e-9) | ~np.isfinite(norm) | ~np.all(np.isfinite(tr.translation), axis=1)
+    bad = ~(norm > 1e-9) | ~np.isfinite(norm)
+    if not np.isfinite(tr.translation).all():  # checked row by row only then: a reduction along rows is slow
+        bad |= ~np.all(np.isfinite(tr.translation), axis=1)
     if bad.any():
         if not reader.skip_bad:
             i = int(np.flatnonzero(bad)[0])
