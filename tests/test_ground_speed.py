@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 from fixtures_mcap import write_cell_log, write_config
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -69,3 +70,39 @@ def test_radial_stretch_is_the_max_norm_formula_bit_for_bit():
     assert got.tobytes() == want.tobytes()
     assert so3.radial_stretch(v[0]).tobytes() == want[0].tobytes()
 
+
+def _message_record(channel: int, log_ns: int, payload: bytes) -> bytes:
+    import struct
+
+    body = struct.pack("<HIQQ", channel, 0, log_ns, log_ns) + payload
+    return struct.pack("<BQ", 0x05, len(body)) + body
+
+
+def _blocks(data: bytes, indexed: np.ndarray | None) -> list:
+    from symbolctl.logs.mcap_scan import MessageBlock, _chunk_records
+
+    return [(b.start.tolist(), b.length.tolist(), b.channel.tolist(), b.log_ns.tolist()) if isinstance(b, MessageBlock)
+            else b for b in _chunk_records(data, 0, "chunk", indexed)]
+
+
+def test_a_chunks_message_index_gives_the_records_a_walk_finds_and_a_wrong_one_is_not_used(monkeypatch):
+    import struct
+
+    from symbolctl.logs import mcap_scan
+
+    records = [_message_record(c, 10 * i, b"x" * (i % 5)) for i, c in enumerate([1, 2, 1, 1, 3, 2])]
+    data = b"".join(records)
+    offsets = np.cumsum([0] + [len(r) for r in records[:-1]]).astype(np.uint64)
+    walked = _blocks(data, None)
+    monkeypatch.setattr(mcap_scan, "_walk", lambda *a: (_ for _ in ()).throw(AssertionError("walked")))
+    assert _blocks(data, offsets) == walked  # the index used, no walk
+    monkeypatch.undo()
+    for wrong in (offsets[:-1], offsets[1:], np.sort(np.r_[offsets, offsets[2]]), offsets + 1):
+        assert _blocks(data, wrong) == walked  # a wrong index: walked instead
+    schema = struct.pack("<BQ", 0x03, 2 + 4 + 4 + 4) + struct.pack("<HI", 7, 0) + struct.pack("<I", 0) * 2
+    with_schema = _blocks(schema + data, offsets + len(schema))
+    assert with_schema[0].id == 7 and with_schema[1:] == _blocks(schema + data, None)[1:]
+    short = struct.pack("<BQ", 0x05, 4) + b"abcd"
+    for indexed in (None, np.array([0], np.uint64)):
+        with pytest.raises(mcap_scan.CorruptLog, match="shorter than a message header"):
+            _blocks(short, indexed)

@@ -21,9 +21,10 @@ from __future__ import annotations
 import os
 import struct
 import zlib
-from collections.abc import Iterator
+from collections.abc import Generator, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 from mcap.opcode import Opcode
@@ -124,7 +125,7 @@ class McapScan:
                     if self._loose:
                         yield self._flush_loose()
                     data, start_ns, where = self._chunk(body, offset)
-                    for item in _chunk_records(data, start_ns, where):
+                    for item in _chunk_records(data, start_ns, where, _indexed_offsets(f, size)):
                         if isinstance(item, MessageBlock):  # the chunk's last item
                             self.bytes_done += 9 + length
                         yield item
@@ -186,8 +187,76 @@ class McapScan:
         return data, start, where
 
 
-def _chunk_records(data: bytes, chunk_start_ns: int | None, where: str) -> Iterator[Schema | Channel | MessageBlock]:
-    """The Schema and Channel records of a chunk's records, in order, then its Message records as one block."""
+def _chunk_records(data: bytes, chunk_start_ns: int | None, where: str,
+                   indexed: np.ndarray | None = None) -> Iterator[Schema | Channel | MessageBlock]:
+    """The Schema and Channel records of a chunk's records, in order, then its Message records as one block.
+
+    `indexed`: the message offsets the chunk's MessageIndex records give, if any. When they are exactly the
+    records a walk from the chunk's start finds (every one a Message record, each ending where the next
+    starts, the last at the chunk's end), they are used as they are, with no Python loop over the records;
+    otherwise (other records among them, an index that misses a message or is wrong, a corrupt chunk) the
+    records are walked one by one, and errors are found as without an index.
+    """
+    found = None if indexed is None else _indexed_records(data, indexed)
+    if found is None:
+        found = yield from _walk(data, where)
+    off, lengths = found
+    if not len(off):
+        empty = np.zeros(0, np.int64)
+        yield MessageBlock(data, empty, empty, np.zeros(0, np.uint16), empty, chunk_start_ns, where)
+        return
+    buf = np.frombuffer(data, np.uint8)
+    channel = _header_field(buf, off, 0, 2).view("<u2")[:, 0]
+    log_ns = _header_field(buf, off, 6, 8).view("<u8")[:, 0].astype(np.int64)
+    yield MessageBlock(data, off + _MESSAGE_HEADER, lengths - _MESSAGE_HEADER, channel, log_ns, chunk_start_ns, where)
+
+
+def _indexed_offsets(f: BinaryIO, size: int) -> np.ndarray | None:
+    """The message offsets (sorted) the MessageIndex records right after a chunk give; None without one.
+
+    Read ahead, and the file's position put back: the scan reads (and checks) these records again as it
+    always has, so a broken one here only means no offsets.
+    """
+    back = f.tell()
+    parts = []
+    try:
+        while True:
+            head = f.read(9)
+            if len(head) < 9:
+                break
+            opcode, length = _RECORD.unpack(head)
+            if opcode != Opcode.MESSAGE_INDEX or length > size - f.tell():
+                break
+            body = f.read(length)
+            if len(body) < 6:
+                break
+            (records,) = struct.unpack_from("<I", body, 2)  # after the channel id: (log time, offset) u64 pairs
+            if 6 + records > len(body) or records % 16:
+                break
+            parts.append(np.frombuffer(body, "<u8", count=records // 8, offset=6)[1::2])
+    finally:
+        f.seek(back)
+    return np.sort(np.concatenate(parts)) if parts else None
+
+
+def _indexed_records(data: bytes, off: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Message records at `off` (body offsets and lengths), if they are the whole of `data`; else None."""
+    n = len(data)
+    if n < 9 or not len(off) or off[0] != 0 or off[-1] > n - 9:
+        return None
+    buf = np.frombuffer(data, np.uint8)
+    length = _header_field(buf, off.astype(np.int64), 1, 8).view("<u8")[:, 0]
+    if length.max() > n or length.min() < _MESSAGE_HEADER or not (buf[off] == Opcode.MESSAGE).all():
+        return None
+    ends = off + 9 + length  # no overflow: both are at most the chunk's length
+    if ends[-1] != n or not (ends[:-1] == off[1:]).all():
+        return None
+    return off.astype(np.int64) + 9, length.astype(np.int64)
+
+
+def _walk(data: bytes, where: str) -> Generator[Schema | Channel, None, tuple[np.ndarray, np.ndarray]]:
+    """Record by record: yield the Schema and Channel records; return the Message records' body offsets and
+    lengths."""
     unpack = _RECORD.unpack_from
     n = len(data)
     pos = 0
@@ -209,16 +278,7 @@ def _chunk_records(data: bytes, chunk_start_ns: int | None, where: str) -> Itera
         pos += 9 + length
     if pos != n:
         raise CorruptLog(f"{where} is corrupt: its last record runs past its end")
-    off = np.asarray(offsets, np.int64)
-    if not offsets:
-        empty = np.zeros(0, np.int64)
-        yield MessageBlock(data, empty, empty, np.zeros(0, np.uint16), empty, chunk_start_ns, where)
-        return
-    buf = np.frombuffer(data, np.uint8)
-    channel = _header_field(buf, off, 0, 2).view("<u2")[:, 0]
-    log_ns = _header_field(buf, off, 6, 8).view("<u8")[:, 0].astype(np.int64)
-    yield MessageBlock(data, off + _MESSAGE_HEADER, np.asarray(lengths, np.int64) - _MESSAGE_HEADER, channel,
-                       log_ns, chunk_start_ns, where)
+    return np.asarray(offsets, np.int64), np.asarray(lengths, np.int64)
 
 
 def _header_field(buf: np.ndarray, off: np.ndarray, skip: int, width: int) -> np.ndarray:
