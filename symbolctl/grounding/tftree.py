@@ -126,22 +126,24 @@ class TransformTree:
         if not len(tr):
             return
         order = np.lexsort((tr.stamp_ns, tr.child))
-        child = tr.child[order]
-        cuts = np.flatnonzero(np.diff(child)) + 1
-        for group in np.split(order, cuts):
-            c = int(tr.child[group[0]])
-            static = tr.static[group]
+        # Sorted once, each child's samples are then a slice (a view), not a gather per field and child.
+        ordered = tr.select(order)
+        bounds = [0, *(np.flatnonzero(np.diff(ordered.child)) + 1).tolist(), len(order)]
+        for a, b in zip(bounds[:-1], bounds[1:]):
+            group = order[a:b]
+            c = int(ordered.child[a])
+            static = ordered.static[a:b]
             edge = self.edges.get(c)
             if edge is None:
-                edge = self.edges[c] = _Edge(int(tr.parent[group[0]]), bool(static.all()))
+                edge = self.edges[c] = _Edge(int(ordered.parent[a]), bool(static.all()))
             if edge.static and not static.all():
                 self._to_timed(c, edge, group, tr)
             elif edge.static:
                 self._add_static(c, edge, group, tr)
                 continue
             elif static.any():
-                self._warn_both(c, int(tr.parent[group[static][0]]))
-            self._add_timed(c, edge, group, tr)
+                self._warn_both(c, int(ordered.parent[a:b][static][0]))
+            self._add_timed(c, edge, ordered.select(slice(a, b)))
 
     def _add_static(self, c: int, edge: _Edge, group: np.ndarray, tr: Transforms) -> None:
         """The last static transform read for a child replaces the others (tf2's StaticCache)."""
@@ -183,29 +185,32 @@ class TransformTree:
                    "static and as a timed transform; as in tf2, the latest to arrive wins: the timed samples "
                    "from the first one on, a static one until the next timed sample")
 
-    def _add_timed(self, c: int, edge: _Edge, group: np.ndarray, tr: Transforms) -> None:
+    def _add_timed(self, c: int, edge: _Edge, samples: Transforms) -> None:
+        """One child's samples of a batch, in stamp order, on its timed edge."""
         # A static sample on a timed edge counts at its time; one with no time (0) cannot be placed.
-        keep = group[~(tr.static[group] & (tr.stamp_ns[group] == 0))]
-        if not len(keep):
+        unplaced = samples.static & (samples.stamp_ns == 0)
+        if unplaced.any():
+            samples = samples.select(~unplaced)
+        if not len(samples):
             return
-        parents = tr.parent[keep]
+        parents = samples.parent
         if parents[0] == parents[-1] and (parents == parents[0]).all():  # one parent (the usual case)
             appearing = parents[:1]
         else:
             unique, first = np.unique(parents, return_index=True)
             appearing = unique[np.argsort(first)]
-        for p in appearing:  # `keep` is in stamp order: the parents in the order they appear
+        for p in appearing:  # the samples are in stamp order: the parents in the order they appear
             if int(p) not in edge.parents:
                 edge.parents.add(int(p))
                 if len(edge.parents) > 1:
                     self.version += 1
-                    t = int(tr.stamp_ns[keep][parents == p][0])
+                    t = int(samples.stamp_ns[parents == p][0])
                     others = ", ".join(repr(self.names[o]) for o in sorted(edge.parents - {int(p)}))
                     self._warn("parents", c, f"frame {self.names[c]!r} has more than one parent: {others} and "
                                f"{self.names[int(p)]!r} (from t={t} ns); as in tf2, at each time the parent of "
                                "its latest sample counts")
-        edge.pending.append((tr.stamp_ns[keep], tr.translation[keep], tr.rotation[keep], parents))
-        first = int(tr.stamp_ns[keep].min())
+        edge.pending.append((samples.stamp_ns, samples.translation, samples.rotation, parents))
+        first = int(samples.stamp_ns.min())
         edge.first_ns = first if edge.first_ns is None else min(edge.first_ns, first)
         if not edge.multi_parent:
             edge.parent = int(parents[0])

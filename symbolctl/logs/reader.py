@@ -109,7 +109,7 @@ class Transforms:
         return Transforms(*(np.concatenate([getattr(p, f) for p in parts]) for f in
                             ("stamp_ns", "parent", "child", "translation", "rotation", "static", "topic")))
 
-    def select(self, keep: np.ndarray) -> Transforms:
+    def select(self, keep: np.ndarray | slice) -> Transforms:
         return Transforms(self.stamp_ns[keep], self.parent[keep], self.child[keep], self.translation[keep],
                           self.rotation[keep], self.static[keep], self.topic[keep])
 
