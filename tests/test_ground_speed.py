@@ -18,8 +18,9 @@ from hypothesis import strategies as st
 from symbolctl.logs.cdr import unique
 
 ROOT = Path(__file__).resolve().parents[1]
-# Modules the ground command has no use for on a ROS 2 log of transforms (each costs milliseconds or more).
-DEFERRED = ("numpy.ma",)
+# Modules the ground command has no use for on a ROS 2 log of transforms (each costs milliseconds or more; numba,
+# ~0.4 s, only for batches the fused relation kernel takes: 4,096 change times and more).
+DEFERRED = ("numpy.ma", "numba", "symbolctl.planning", "symbolctl.sim", "mujoco")
 
 
 def test_ground_imports_none_of_the_modules_it_does_not_need(tmp_path):
