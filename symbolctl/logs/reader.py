@@ -109,7 +109,7 @@ class Transforms:
         return Transforms(*(np.concatenate([getattr(p, f) for p in parts]) for f in
                             ("stamp_ns", "parent", "child", "translation", "rotation", "static", "topic")))
 
-    def select(self, keep: np.ndarray) -> Transforms:
+    def select(self, keep: np.ndarray | slice) -> Transforms:
         return Transforms(self.stamp_ns[keep], self.parent[keep], self.child[keep], self.translation[keep],
                           self.rotation[keep], self.static[keep], self.topic[keep])
 
@@ -477,7 +477,7 @@ class PoseLogReader:
                 out.append(Transforms(stamps, np.full(m, self.frame_id(parent), np.int32),
                                       np.full(m, self.frame_id(child), np.int32), p, q, np.zeros(m, bool),
                                       np.full(m, topic_index, np.int32)))
-        self._joint_children.update(int(c) for tr in out for c in np.unique(tr.child))
+        self._joint_children.update(int(c) for tr in out for c in cdr.unique(tr.child))
         return out
 
     def finish_joint_states(self) -> None:
@@ -500,7 +500,7 @@ class PoseLogReader:
         buf = np.frombuffer(data, np.uint8)
         parts: list[Transforms] = []
         event_rows: list[tuple[_Channel, np.ndarray]] = []
-        for cid in np.unique(block.channel):
+        for cid in cdr.unique(block.channel):
             ch = self._channels.get(int(cid))
             if ch is None:
                 raise CorruptLog(f"{self.path}: a message refers to channel {int(cid)}, which was never "
@@ -517,7 +517,7 @@ class PoseLogReader:
             elif ch.description is not None:
                 self._robot_description(ch, data, block.start[rows], block.length[rows])
         if self._joint_topics and self.use_joint_states:
-            self._other_children.update(int(c) for p in parts for c in np.unique(p.child))
+            self._other_children.update(int(c) for p in parts for c in cdr.unique(p.child))
             if self.robot is not None and (self._joint_pending or self._robot_new):
                 parts.extend(self._robot_transforms())
         # Events after the transforms: the clock offset is measured on them.
@@ -650,7 +650,9 @@ def _sanitise(tr: Transforms, reader: PoseLogReader) -> Transforms:
     if not len(tr):
         return tr
     norm = quaternion_norms(tr.rotation)
-    bad = ~(norm > 1e-9) | ~np.isfinite(norm) | ~np.all(np.isfinite(tr.translation), axis=1)
+    bad = ~(norm > 1e-9) | ~np.isfinite(norm)
+    if not np.isfinite(tr.translation).all():  # checked row by row only then: a reduction along rows is slow
+        bad |= ~np.all(np.isfinite(tr.translation), axis=1)
     if bad.any():
         if not reader.skip_bad:
             i = int(np.flatnonzero(bad)[0])

@@ -1,0 +1,109 @@
+"""What keeps `symbolctl ground` fast as a process: the modules it does not import, and the numpy shortcuts it
+takes giving numpy's own results."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fixtures_mcap import write_cell_log, write_config
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from symbolctl.logs.cdr import unique
+
+ROOT = Path(__file__).resolve().parents[1]
+# Modules the ground command has no use for on a ROS 2 log of transforms (each costs milliseconds or more; numba,
+# ~0.4 s, only for batches the fused relation kernel takes: 4,096 change times and more).
+DEFERRED = ("numpy.ma", "numba", "symbolctl.planning", "symbolctl.sim", "mujoco")
+
+
+def test_ground_imports_none_of_the_modules_it_does_not_need(tmp_path):
+    log = tmp_path / "cell.mcap"
+    write_cell_log(log, duration_s=2.0, events=[(0.5, "start open_door"), (1.5, "stop")])
+    args = ["ground", str(log), "-c", str(write_config(tmp_path)), "-o", str(tmp_path / "trace.jsonl")]
+    code = ("import json, sys\n"
+            "from symbolctl.cli import main\n"
+            f"sys.argv = ['symbolctl', *{args!r}]\n"
+            "try:\n    main()\nexcept SystemExit as exc:\n    assert not exc.code, exc.code\n"
+            "print(json.dumps(sorted(sys.modules)), file=sys.stderr)\n")
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "trace.jsonl").stat().st_size > 0
+    modules = json.loads(proc.stderr.splitlines()[-1])
+    imported = sorted({d for d in DEFERRED for m in modules if m == d or m.startswith(d + ".")})
+    assert imported == []
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(st.lists(st.integers(-(1 << 62), 1 << 62) | st.integers(0, 5), max_size=40),
+       st.sampled_from([np.int64, np.int32, np.uint16]))
+def test_unique_is_numpys_unique(values, dtype):
+    info = np.iinfo(dtype)
+    a = np.array([min(max(v, info.min), info.max) for v in values], dtype)
+    got, want = unique(a), np.unique(a)
+    assert got.dtype == want.dtype
+    assert got.tolist() == want.tolist()
+
+
+def test_radial_stretch_is_the_max_norm_formula_bit_for_bit():
+    """‖v‖∞ by elementwise maxima instead of np.max along rows: the same bits, zeros, infinities and NaNs too."""
+    from symbolctl.geometry import so3
+
+    rng = np.random.default_rng(14)
+    v = rng.normal(size=(400, 3)) * np.pi
+    v[:40] = 0.0
+    v[40:60, 1] = -0.0
+    v[60:70, 2] = np.nan
+    v[70:80, 0] = np.inf
+    n2 = np.linalg.norm(v, axis=-1, keepdims=True)
+    ninf = np.max(np.abs(v), axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        want = np.where(ninf > 0, v * (n2 / ninf), 0.0)
+    with np.errstate(invalid="ignore"):
+        got = so3.radial_stretch(v)
+    assert got.tobytes() == want.tobytes()
+    assert so3.radial_stretch(v[0]).tobytes() == want[0].tobytes()
+
+
+def _message_record(channel: int, log_ns: int, payload: bytes) -> bytes:
+    import struct
+
+    body = struct.pack("<HIQQ", channel, 0, log_ns, log_ns) + payload
+    return struct.pack("<BQ", 0x05, len(body)) + body
+
+
+def _blocks(data: bytes, indexed: np.ndarray | None) -> list:
+    from symbolctl.logs.mcap_scan import MessageBlock, _chunk_records
+
+    return [(b.start.tolist(), b.length.tolist(), b.channel.tolist(), b.log_ns.tolist()) if isinstance(b, MessageBlock)
+            else b for b in _chunk_records(data, 0, "chunk", indexed)]
+
+
+def test_a_chunks_message_index_gives_the_records_a_walk_finds_and_a_wrong_one_is_not_used(monkeypatch):
+    import struct
+
+    from symbolctl.logs import mcap_scan
+
+    records = [_message_record(c, 10 * i, b"x" * (i % 5)) for i, c in enumerate([1, 2, 1, 1, 3, 2])]
+    data = b"".join(records)
+    offsets = np.cumsum([0] + [len(r) for r in records[:-1]]).astype(np.uint64)
+    walked = _blocks(data, None)
+    monkeypatch.setattr(mcap_scan, "_walk", lambda *a: (_ for _ in ()).throw(AssertionError("walked")))
+    assert _blocks(data, offsets) == walked  # the index used, no walk
+    monkeypatch.undo()
+    for wrong in (offsets[:-1], offsets[1:], np.sort(np.r_[offsets, offsets[2]]), offsets + 1):
+        assert _blocks(data, wrong) == walked  # a wrong index: walked instead
+    schema = struct.pack("<BQ", 0x03, 2 + 4 + 4 + 4) + struct.pack("<HI", 7, 0) + struct.pack("<I", 0) * 2
+    with_schema = _blocks(schema + data, offsets + len(schema))
+    assert with_schema[0].id == 7 and with_schema[1:] == _blocks(schema + data, None)[1:]
+    short = struct.pack("<BQ", 0x05, 4) + b"abcd"
+    for indexed in (None, np.array([0], np.uint64)):
+        with pytest.raises(mcap_scan.CorruptLog, match="shorter than a message header"):
+            _blocks(short, indexed)
