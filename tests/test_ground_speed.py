@@ -3,14 +3,11 @@ takes giving numpy's own results."""
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_imports import imported_of, run_reporting_modules
 from fixtures_mcap import write_cell_log, write_config
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -27,18 +24,9 @@ def test_ground_imports_none_of_the_modules_it_does_not_need(tmp_path):
     log = tmp_path / "cell.mcap"
     write_cell_log(log, duration_s=2.0, events=[(0.5, "start open_door"), (1.5, "stop")])
     args = ["ground", str(log), "-c", str(write_config(tmp_path)), "-o", str(tmp_path / "trace.jsonl")]
-    code = ("import json, sys\n"
-            "from symbolctl.cli import main\n"
-            f"sys.argv = ['symbolctl', *{args!r}]\n"
-            "try:\n    main()\nexcept SystemExit as exc:\n    assert not exc.code, exc.code\n"
-            "print(json.dumps(sorted(sys.modules)), file=sys.stderr)\n")
-    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)})
-    assert proc.returncode == 0, proc.stderr
+    _, modules = run_reporting_modules(args)
     assert (tmp_path / "trace.jsonl").stat().st_size > 0
-    modules = json.loads(proc.stderr.splitlines()[-1])
-    imported = sorted({d for d in DEFERRED for m in modules if m == d or m.startswith(d + ".")})
-    assert imported == []
+    assert imported_of(DEFERRED, modules) == []
 
 
 @settings(max_examples=60, deadline=None, derandomize=True)

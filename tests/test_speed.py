@@ -4,14 +4,12 @@ and which translator it used."""
 from __future__ import annotations
 
 import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import typer.core
 import typer.main
+from cli_imports import imported_of, run_reporting_modules
 from typer._click.exceptions import BadParameter
 from typer._coercion import build_runtime_param
 from typer.testing import CliRunner
@@ -40,18 +38,9 @@ def plan_args(tmp_path: Path) -> list[str]:
 
 
 def test_plan_imports_none_of_the_heavy_modules_it_does_not_need(tmp_path):
-    code = ("import json, sys\n"
-            "from symbolctl.cli import main\n"
-            f"sys.argv = ['symbolctl', *{plan_args(tmp_path)!r}]\n"
-            "try:\n    main()\nexcept SystemExit as exc:\n    assert not exc.code, exc.code\n"
-            "print(json.dumps(sorted(sys.modules)), file=sys.stderr)\n")
-    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)})
-    assert proc.returncode == 0, proc.stderr
+    proc, modules = run_reporting_modules(plan_args(tmp_path))
     assert json.loads(proc.stdout)["translator"] == "direct"
-    modules = json.loads(proc.stderr.splitlines()[-1])
-    imported = sorted({d for d in DEFERRED for m in modules if m == d or m.startswith(d + ".")})
-    assert imported == []
+    assert imported_of(DEFERRED, modules) == []
 
 
 def test_plan_json_says_which_translator_ran(tmp_path, cli):
@@ -154,16 +143,10 @@ def test_plain_console_prints_what_richs_piped_console_prints(objects):
 
 
 def test_plan_printing_plain_text_on_a_pipe_imports_no_rich(tmp_path):
-    code = ("import json, sys\n"
-            "from symbolctl.cli import main\n"
-            f"sys.argv = ['symbolctl', *{[*plan_args(tmp_path)[:-3], '-o', 'plan.yaml']!r}]\n"
-            "try:\n    main()\nexcept SystemExit as exc:\n    assert not exc.code, exc.code\n"
-            "print(json.dumps(sorted(m for m in sys.modules if m.split('.')[0] == 'rich')), file=sys.stderr)\n")
-    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True,
-                          env={**os.environ, "PYTHONPATH": str(ROOT)})  # short paths: lines that need no wrapping
-    assert proc.returncode == 0, proc.stderr
+    # run in tmp_path: short paths, lines that need no wrapping
+    proc, modules = run_reporting_modules([*plan_args(tmp_path)[:-3], "-o", "plan.yaml"], cwd=tmp_path)
     assert "5 steps (optimal" in proc.stdout
-    assert json.loads(proc.stderr.splitlines()[-1]) == []
+    assert imported_of(["rich"], modules) == []
 
 
 def test_a_written_file_parsed_once_is_read_back_from_the_cache_by_its_text(tmp_path, monkeypatch):
