@@ -522,6 +522,16 @@ def test_a_bad_urdf_is_one_line_naming_it(tmp_path: Path, cli) -> None:
     assert code == 2 and "none.urdf: no such file" in err
 
 
+def test_ground_refuses_to_write_its_trace_over_the_urdf(tmp_path: Path, cli) -> None:
+    write_config(tmp_path)
+    urdf = tmp_path / "cell.urdf"
+    urdf.write_text(CELL_URDF)
+    path = write_cell_log(tmp_path / "js.mcap", duration_s=1.0, arm_joint_states=True)
+    code, out, err = cli(["ground", path, "-c", tmp_path / "cell.yaml", "--urdf", urdf, "-o", urdf])
+    assert code == 2 and "cell.urdf" in err and len(err.strip().splitlines()) == 1, err
+    assert urdf.read_text() == CELL_URDF
+
+
 def test_the_cli_grounds_joint_states_with_urdf(tmp_path: Path, cli) -> None:
     write_config(tmp_path)
     (tmp_path / "cell.urdf").write_text(CELL_URDF)

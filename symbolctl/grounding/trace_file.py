@@ -32,13 +32,14 @@ def ground_to_file(inputs: Sequence[Path], config: Config, config_path: Path, ou
     """Ground the logs (`ground_log`'s `options`) and write the trace atomically; its summary.
 
     The output (default: `default_output`) is checked before any work: it must not replace an
-    input, the config included.
+    input, the config and a `--urdf` file included.
     """
     from symbolctl.formats.trace import write_trace
     from symbolctl.grounding.ground import ground_log
 
     output = output if output is not None else default_output(inputs[0], fmt)
-    check_outputs([output], [*inputs, config_path])
+    urdf = options.get("urdf")
+    check_outputs([output], [*inputs, config_path, *([urdf] if urdf is not None else [])])
     trace = ground_log(inputs, config, **options)
     write_trace(trace, output, format=fmt)
     stats = trace.header.get("stats", {})
