@@ -1,11 +1,25 @@
-"""Inverse kinematics of the TCP site: damped least squares within the joint limits, with restarts.
+"""Inverse kinematics of the TCP site, with restarts: damped least squares (`ArmIk`), or mink (`MinkArmIk`).
 
-Deterministic: the restarts are drawn from a generator seeded the same way at every call, so a
-target and a start configuration always give the same answer.
+`ArmIk`, the simulator's, is hand-written damped least squares within the joint limits.
+`MinkArmIk` solves mink's quadratic program (daqp) at each iteration: the TCP frame task under
+the joint limits (`ConfigurationLimit`), the arm's other joints (fingers) frozen, and, for the geom
+pairs the caller gives, mink's `CollisionAvoidanceLimit`. Both take the same steps (at most
+0.25 rad per joint, scaled so that the step keeps its direction), restarts and tolerances.
+
+mink stays beside the simulator's solver, not in it: on the same 527 targets (every IK call of the
+20 demonstrations and the 9 replays, `bench/bench_ik.py`) both reach all of them with the same
+residuals, but mink takes about 3× as long per solve, and the demonstrations recorded through it
+differ (joint paths by ~1e-7 rad, learnt waypoints by up to 8 µm, two demonstrations by a third
+of a second), so the committed library would change. Its collision limits are what it adds: the
+cell's collision geoms are where it will earn its place.
+
+Deterministic: the restarts are drawn from a generator seeded the same way at every call (and
+daqp is deterministic), so a target and a start configuration always give the same answer.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -21,6 +35,14 @@ _CONVERGED_ANGLE = 1e-4
 _DAMPING = 1e-2
 _MAX_STEP = 0.25  # rad per iteration: keeps the linearisation honest far from the target
 _ITERATIONS = 150
+_MINK_DAMPING = _DAMPING ** 2  # mink adds it to JᵀJ: the same damping as (JJᵀ + λ²I) above
+_MINK_SOLVER = "daqp"
+# mink's collision limit acts on pairs nearer than this. An iteration moves a point of the arm by up
+# to 0.25 rad × its lever arm (~0.9 m): the limit must see an obstacle before the step that would cross it.
+_COLLISION_DETECTION = 0.25  # m
+
+# Geom groups for mink's CollisionAvoidanceLimit: ((geoms of A), (geoms of B)) pairs, names or ids.
+GeomPairs = Sequence[tuple[Sequence[int | str], Sequence[int | str]]]
 
 
 @dataclass(frozen=True)
@@ -37,14 +59,16 @@ class IkResult:
         return self.position_error <= POSITION_TOLERANCE and self.angle_error <= ANGLE_TOLERANCE
 
 
-class ArmIk:
-    """IK over the joints `joints` (hinge or slide) of `model` for the pose of site `site`."""
+class _RestartedIk:
+    """What both solvers share: the joint ranges, the restarts, the unwrapping and the error.
 
-    def __init__(self, model: mujoco.MjModel, site: int, joints: tuple[int, ...], base_qpos: np.ndarray,
-                 restarts: int = 8, seed: int = 0) -> None:
+    A solver gives `data` (its own MjData) and `_descend` (from one seed to the target).
+    """
+
+    data: mujoco.MjData
+
+    def __init__(self, model: mujoco.MjModel, site: int, joints: tuple[int, ...], restarts: int, seed: int) -> None:
         self.model = model
-        self.data = mujoco.MjData(model)
-        self.data.qpos[:] = base_qpos
         self.site = site
         self.qadr = np.array([model.jnt_qposadr[j] for j in joints])
         self.dofadr = np.array([model.jnt_dofadr[j] for j in joints])
@@ -61,8 +85,6 @@ class ArmIk:
         self.hinge = np.array([model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE for j in joints])
         self.restarts = restarts
         self.seed = seed
-        self._jacp = np.zeros((3, model.nv))
-        self._jacr = np.zeros((3, model.nv))
         self._quat = np.zeros(4)
         self._local = np.zeros(3)
 
@@ -82,6 +104,7 @@ class ArmIk:
         target_p = np.asarray(position, dtype=np.float64)
         q = np.asarray(quaternion, dtype=np.float64)
         target_wxyz = so3.to_wxyz(q) / np.linalg.norm(q)
+        self._target(target_p, target_wxyz)
         q_start = np.clip(np.asarray(q_start, dtype=np.float64), self.lower, self.upper)
         first = self._unwrap(self._descend(q_start, target_p, target_wxyz), q_start)
         if first.reached:
@@ -112,6 +135,41 @@ class ArmIk:
         return IkResult(q=q, position_error=result.position_error, angle_error=result.angle_error,
                         at_limit=result.at_limit)
 
+    def _target(self, target_p: np.ndarray, target_wxyz: np.ndarray) -> None:
+        """Called once per `solve`, before the descents."""
+
+    def _set(self, q: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def _descend(self, q: np.ndarray, target_p: np.ndarray, target_wxyz: np.ndarray) -> IkResult:
+        raise NotImplementedError
+
+    def _result(self, q: np.ndarray, err_p: np.ndarray, err_r: np.ndarray) -> IkResult:
+        tol = 1e-6
+        at_limit = tuple(int(i) for i in np.flatnonzero((q <= self.lower + tol) | (q >= self.upper - tol)))
+        return IkResult(q=q, position_error=float(np.linalg.norm(err_p)), angle_error=float(np.linalg.norm(err_r)),
+                        at_limit=at_limit)
+
+    def _error_here(self, target_p: np.ndarray, target_wxyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Position error and rotation-vector error at the configuration set last, both in the world frame."""
+        err_p = target_p - self.data.site_xpos[self.site]
+        mat = self.data.site_xmat[self.site]
+        mujoco.mju_mat2Quat(self._quat, mat)
+        mujoco.mju_subQuat(self._local, target_wxyz, self._quat)  # log(current⁻¹ · target), site frame
+        return err_p, mat.reshape(3, 3) @ self._local
+
+
+class ArmIk(_RestartedIk):
+    """Damped least squares over the joints `joints` (hinge or slide) of `model` for the pose of site `site`."""
+
+    def __init__(self, model: mujoco.MjModel, site: int, joints: tuple[int, ...], base_qpos: np.ndarray,
+                 restarts: int = 8, seed: int = 0) -> None:
+        super().__init__(model, site, joints, restarts, seed)
+        self.data = mujoco.MjData(model)
+        self.data.qpos[:] = base_qpos
+        self._jacp = np.zeros((3, model.nv))
+        self._jacr = np.zeros((3, model.nv))
+
     def _set(self, q: np.ndarray) -> None:
         self.data.qpos[self.qadr] = q
         mujoco.mj_kinematics(self.model, self.data)
@@ -132,16 +190,65 @@ class ArmIk:
                 dq *= _MAX_STEP / step
             q = np.clip(q + dq, self.lower, self.upper)
             err_p, err_r = self._error(q, target_p, target_wxyz)
-        tol = 1e-6
-        at_limit = tuple(int(i) for i in np.flatnonzero((q <= self.lower + tol) | (q >= self.upper - tol)))
-        return IkResult(q=q, position_error=float(np.linalg.norm(err_p)), angle_error=float(np.linalg.norm(err_r)),
-                        at_limit=at_limit)
+        return self._result(q, err_p, err_r)
 
     def _error(self, q: np.ndarray, target_p: np.ndarray, target_wxyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Position error and rotation-vector error, both in the world frame."""
         self._set(q)
-        err_p = target_p - self.data.site_xpos[self.site]
-        mat = self.data.site_xmat[self.site]
-        mujoco.mju_mat2Quat(self._quat, mat)
-        mujoco.mju_subQuat(self._local, target_wxyz, self._quat)  # log(current⁻¹ · target), site frame
-        return err_p, mat.reshape(3, 3) @ self._local
+        return self._error_here(target_p, target_wxyz)
+
+
+class MinkArmIk(_RestartedIk):
+    """mink over the joints `joints` of `model` for the pose of site `site` (see the module docstring).
+
+    Args:
+        model, site, joints, base_qpos, restarts, seed: as `ArmIk`.
+        collision_pairs: geom groups kept apart by mink's `CollisionAvoidanceLimit`; none by default
+            (the cell declares none yet).
+    """
+
+    def __init__(self, model: mujoco.MjModel, site: int, joints: tuple[int, ...], base_qpos: np.ndarray,
+                 restarts: int = 8, seed: int = 0, collision_pairs: GeomPairs = ()) -> None:
+        import mink  # ~0.3-1 s to import (qpsolvers): only for this solver
+
+        super().__init__(model, site, joints, restarts, seed)
+        self._mink = mink
+        self.configuration = mink.Configuration(model, np.array(base_qpos, dtype=np.float64))
+        self.data = self.configuration.data
+        self._task = mink.FrameTask(site, "site", position_cost=1.0, orientation_cost=1.0)
+        self._limits = [mink.ConfigurationLimit(model)]
+        if collision_pairs:
+            self._limits.append(mink.CollisionAvoidanceLimit(model, collision_pairs,
+                                                             collision_detection_distance=_COLLISION_DETECTION))
+        arm_dofs = set(int(d) for d in self.dofadr)
+        others = [d for d in range(model.nv) if d not in arm_dofs]
+        self._constraints = [mink.DofFreezingTask(model, others)] if others else []
+
+    def _target(self, target_p: np.ndarray, target_wxyz: np.ndarray) -> None:
+        mink = self._mink
+        self._task.set_target(mink.SE3.from_rotation_and_translation(mink.SO3(target_wxyz), target_p))
+
+    def _set(self, q: np.ndarray) -> None:
+        self.data.qpos[self.qadr] = q
+        self.configuration.update()
+
+    def _descend(self, q: np.ndarray, target_p: np.ndarray, target_wxyz: np.ndarray) -> IkResult:
+        mink = self._mink
+        self._set(q)
+        err_p, err_r = self._error_here(target_p, target_wxyz)
+        for _ in range(_ITERATIONS):
+            if np.linalg.norm(err_p) < _CONVERGED_POSITION and np.linalg.norm(err_r) < _CONVERGED_ANGLE:
+                break
+            try:
+                v = mink.solve_ik(self.configuration, [self._task], 1.0, _MINK_SOLVER, damping=_MINK_DAMPING,
+                                  limits=self._limits, constraints=self._constraints)
+            except mink.NoSolutionFound:
+                break  # the limits admit no step from here: report where it got to
+            step = np.max(np.abs(v))
+            if step > _MAX_STEP:
+                v *= _MAX_STEP / step
+            self.configuration.integrate_inplace(v, 1.0)
+            q = self.data.qpos[self.qadr]
+            if np.any((q < self.lower) | (q > self.upper)):  # an unlimited joint past ±2π
+                self._set(np.clip(q, self.lower, self.upper))
+            err_p, err_r = self._error_here(target_p, target_wxyz)
+        return self._result(self.data.qpos[self.qadr].copy(), err_p, err_r)

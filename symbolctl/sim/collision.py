@@ -1,0 +1,265 @@
+"""Collision checking of joint-space motions with MuJoCo's own distance queries, for any MjModel.
+
+What is checked: the *moving* geoms (every geom on a body below one of the given joints, and the
+geoms of the bodies carried along, such as a grasped object) against the *static* ones (every
+geom not on the robot and not carried), except the allowed pairs. The robot's links are not
+checked against each other (self-collision is not checked here). Names are body names, or the
+geom's name for a geom on the world body (a fixture); allowed pairs are given in those names, by
+the caller (the cell, not this module, says what may touch).
+
+Distances are MuJoCo's `mj_geomDistance`: the signed distance between two geoms, negative when
+they penetrate (by the penetration depth), whatever their `contype`/`conaffinity`.
+
+Resolution. Along the straight joint-space segment q(s) = q0 + s·(q1 − q0), s in [0, 1], no point
+of a moving geom travels farther than L·Δs while s changes by Δs, with L = Σᵢ |Δqᵢ|·Rᵢ: Rᵢ, the
+lever arm of hinge i, bounds the distance from its anchor to any point of a moving geom it carries
+(the chain of joint anchors down to the geom's centre, plus the geom's bounding radius: the same
+in every configuration), and a slide moves a point by its own travel. A check at s measures the
+clearance d, the smallest distance from a moving to a static geom (looked for up to `LOOKAHEAD`,
+5 cm), and the next check is at s + d/L: no point can reach a static geom in between. A clearance
+below `margin` (default 1 mm) is a contact. So no contact between checks is missed; the checks are
+at most 5 cm of travel of the fastest point apart in free space, and `margin` near an obstacle.
+A contact's depth is the deepest penetration of that pair found stepping on at that resolution
+(`margin` of travel) while they stay in contact.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+LOOKAHEAD = 0.05         # m: distances are looked for up to this; the longest step between checks
+DEFAULT_MARGIN = 1e-3    # m: a clearance below this counts as a contact
+
+
+@dataclass(frozen=True)
+class Contact:
+    """The first contact along a segment.
+
+    Attributes:
+        moving, static: the two bodies' names (a fixture's geom name when it sits on the world body).
+        moving_geom, static_geom: the two geoms' names (or `geom<id>` when unnamed).
+        depth: the deepest penetration found (m); negative when they came within the margin
+            without touching (minus the clearance).
+        fraction: where along the segment it was first found (0 at q0, 1 at q1).
+    """
+
+    moving: str
+    static: str
+    moving_geom: str
+    static_geom: str
+    depth: float
+    fraction: float
+
+    def describe(self) -> str:
+        """One line: what hit what, how deep, where along the segment."""
+        how = (f"{self.depth * 1000:.1f} mm deep" if self.depth >= 0
+               else f"within {-self.depth * 1000:.1f} mm")
+        return f"{self.moving} hits {self.static} ({how}) at {self.fraction:.0%} of the segment"
+
+
+class CollisionChecker:
+    """Checks the motions of the joints `joints` of `model` (see the module docstring).
+
+    Args:
+        model: any compiled model.
+        joints: the joints a segment moves (hinge or slide; the arm's, root first).
+        margin: a clearance below this is a contact (m).
+    """
+
+    def __init__(self, model: mujoco.MjModel, joints: Sequence[int], margin: float = DEFAULT_MARGIN) -> None:
+        if not margin > 0:
+            raise ValueError(f"the margin must be positive, got {margin}")
+        self.model = model
+        self.joints = tuple(int(j) for j in joints)
+        self.margin = float(margin)
+        self.qadr = np.array([model.jnt_qposadr[j] for j in self.joints], dtype=int)
+        self.slide = np.array([model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE for j in self.joints])
+        self.data = mujoco.MjData(model)
+        self.checks = 0  # checks made by the last call (a measure of the resolution's cost)
+        joint_bodies = {int(model.jnt_bodyid[j]) for j in self.joints}
+        root = min(joint_bodies, key=lambda b: self._depth(b))
+        while model.body_parentid[root] != 0:
+            root = int(model.body_parentid[root])
+        self._robot = {b for b in range(model.nbody) if self._has_ancestor(b, root)}
+        self._moving_bodies = {b for b in range(model.nbody) if any(self._has_ancestor(b, jb) for jb in joint_bodies)}
+        self._names = [self._name(g) for g in range(model.ngeom)]
+
+    # --- public ---------------------------------------------------------------------------------
+
+    def first_contact(self, data: mujoco.MjData, q0: np.ndarray, q1: np.ndarray, *,
+                      carried: Mapping[str, str] | None = None,
+                      allowed: Iterable[tuple[str, str]] = ()) -> Contact | None:
+        """The first contact on the joint-space segment q0 → q1, or None.
+
+        Args:
+            data: the scene as it is (the rest of its state is copied: the door, the objects).
+            q0, q1: the configurations of `joints` at the two ends.
+            carried: body name → name of the body carrying it (a grasped object and the gripper's
+                body): it moves rigidly with its carrier, as it is placed in `data`.
+            allowed: pairs of names (as `Contact` gives them) that may touch.
+        """
+        q0, q1 = np.asarray(q0, dtype=np.float64), np.asarray(q1, dtype=np.float64)
+        moving, static, grips = self._setup(data, carried or {})
+        pairs = self._pairs(moving, static, allowed)
+        self.checks = 0
+        if len(pairs) == 0:
+            return None
+        speed = self._speed(q0, q1, moving, grips)
+        s = 0.0
+        while True:
+            clearance, pair = self._clearance(q0 + s * (q1 - q0), pairs, grips)
+            if clearance < self.margin:
+                return self._contact(q0, q1, s, speed, pair, grips)
+            if s >= 1.0 or speed == 0.0:
+                return None
+            s = min(1.0, s + clearance / speed)
+
+    def clearance(self, data: mujoco.MjData, q: np.ndarray, *, carried: Mapping[str, str] | None = None,
+                  allowed: Iterable[tuple[str, str]] = ()) -> tuple[float, tuple[str, str] | None]:
+        """The smallest distance (m, capped at `LOOKAHEAD`) at configuration `q`, and the two names."""
+        moving, static, grips = self._setup(data, carried or {})
+        pairs = self._pairs(moving, static, allowed)
+        if len(pairs) == 0:
+            return LOOKAHEAD, None
+        d, pair = self._clearance(np.asarray(q, dtype=np.float64), pairs, grips)
+        return d, None if pair is None else (self._names[pair[0]], self._names[pair[1]])
+
+    # --- internals ------------------------------------------------------------------------------
+
+    def _setup(self, data: mujoco.MjData, carried: Mapping[str, str]
+               ) -> tuple[np.ndarray, np.ndarray, list[tuple[np.ndarray, int, np.ndarray, np.ndarray]]]:
+        """The moving and static geoms, and each carried geom's pose in its carrier's frame."""
+        m, d = self.model, self.data
+        mujoco.mj_copyData(d, m, data)
+        mujoco.mj_kinematics(m, d)
+        carried_bodies: dict[int, int] = {}
+        for body, carrier in carried.items():
+            carried_bodies[self._body(body)] = self._body(carrier)
+        grips = []
+        for body, carrier in carried_bodies.items():
+            geoms = np.flatnonzero(m.geom_bodyid == body)
+            rot = d.xmat[carrier].reshape(3, 3)
+            rel_pos = (d.geom_xpos[geoms] - d.xpos[carrier]) @ rot       # each row: Rᵀ (p − p_carrier)
+            rel_mat = np.einsum("ji,gjk->gik", rot, d.geom_xmat[geoms].reshape(-1, 3, 3))
+            grips.append((geoms, carrier, rel_pos, rel_mat))
+        body_of = m.geom_bodyid
+        is_moving = np.array([body_of[g] in self._moving_bodies or body_of[g] in carried_bodies
+                              for g in range(m.ngeom)], dtype=bool)
+        is_robot = np.array([body_of[g] in self._robot for g in range(m.ngeom)], dtype=bool)
+        return np.flatnonzero(is_moving), np.flatnonzero(~is_moving & ~is_robot), grips
+
+    def _pairs(self, moving: np.ndarray, static: np.ndarray, allowed: Iterable[tuple[str, str]]) -> np.ndarray:
+        ok = {frozenset(p) for p in allowed}
+        pairs = [(a, b) for a in moving for b in static
+                 if frozenset((self._names[a], self._names[b])) not in ok]
+        return np.array(pairs, dtype=int).reshape(-1, 2)
+
+    def _set(self, q: np.ndarray, grips: list[tuple[np.ndarray, int, np.ndarray, np.ndarray]]) -> None:
+        d = self.data
+        d.qpos[self.qadr] = q
+        mujoco.mj_kinematics(self.model, d)
+        for geoms, carrier, rel_pos, rel_mat in grips:
+            rot = d.xmat[carrier].reshape(3, 3)
+            d.geom_xpos[geoms] = d.xpos[carrier] + rel_pos @ rot.T
+            d.geom_xmat[geoms] = np.einsum("ij,gjk->gik", rot, rel_mat).reshape(-1, 9)
+        self.checks += 1
+
+    def _clearance(self, q: np.ndarray, pairs: np.ndarray, grips) -> tuple[float, tuple[int, int] | None]:
+        """The smallest distance over `pairs` at `q` (up to LOOKAHEAD) and the pair at it."""
+        self._set(q, grips)
+        m, d = self.model, self.data
+        a, b = pairs[:, 0], pairs[:, 1]
+        # Broadphase: a lower bound of each pair's distance from bounding spheres (and planes).
+        rb = m.geom_rbound
+        bound = np.linalg.norm(d.geom_xpos[a] - d.geom_xpos[b], axis=1) - rb[a] - rb[b]
+        plane_b = m.geom_type[b] == mujoco.mjtGeom.mjGEOM_PLANE
+        if plane_b.any():
+            normal = d.geom_xmat[b[plane_b]][:, [2, 5, 8]]
+            height = np.einsum("ij,ij->i", normal, d.geom_xpos[a[plane_b]] - d.geom_xpos[b[plane_b]])
+            bound[plane_b] = height - rb[a[plane_b]]
+        unbounded = ((rb[a] == 0) | (rb[b] == 0)) & ~plane_b
+        near = np.flatnonzero((bound < LOOKAHEAD) | unbounded)
+        best, best_pair = LOOKAHEAD, None
+        fromto = np.zeros(6)
+        for k in near:
+            dist = mujoco.mj_geomDistance(m, d, int(a[k]), int(b[k]), LOOKAHEAD, fromto)
+            if dist < best:
+                best, best_pair = float(dist), (int(a[k]), int(b[k]))
+        return best, best_pair
+
+    def _contact(self, q0: np.ndarray, q1: np.ndarray, s: float, speed: float, pair: tuple[int, int] | None,
+                 grips) -> Contact:
+        """The contact of `pair` first found at s, with its deepest penetration while they stay in contact."""
+        assert pair is not None
+        one = np.array([pair], dtype=int)
+        first, deepest, t = s, np.inf, s
+        step = self.margin / speed if speed > 0 else 1.0
+        while True:
+            dist, _ = self._clearance(q0 + t * (q1 - q0), one, grips)
+            if dist >= self.margin:
+                break
+            deepest = min(deepest, dist)
+            if t >= 1.0:
+                break
+            t = min(1.0, t + step)
+        a, b = pair
+        return Contact(moving=self._names[a], static=self._names[b], moving_geom=self._geom_name(a),
+                       static_geom=self._geom_name(b), depth=-float(deepest), fraction=float(first))
+
+    def _speed(self, q0: np.ndarray, q1: np.ndarray, moving: np.ndarray, grips) -> float:
+        """L: the farthest any moving point travels per unit of s (see the module docstring)."""
+        m, d = self.model, self.data
+        self._set(q0, grips)
+        carrier_of = {int(g): carrier for geoms, carrier, _, _ in grips for g in geoms}
+        anchors = d.xanchor[list(self.joints)]
+        levers = np.zeros(len(self.joints))
+        for g in moving:
+            body = carrier_of.get(int(g), int(m.geom_bodyid[g]))
+            upstream = [i for i, j in enumerate(self.joints) if self._has_ancestor(body, int(m.jnt_bodyid[j]))]
+            reach = np.linalg.norm(d.geom_xpos[g] - anchors[upstream[-1]]) + m.geom_rbound[g] if upstream else 0.0
+            for k in range(len(upstream) - 1, -1, -1):
+                i = upstream[k]
+                levers[i] = max(levers[i], reach)
+                if k > 0:
+                    prev = upstream[k - 1]
+                    reach += np.linalg.norm(anchors[i] - anchors[prev])
+                    for slide in (i, prev):  # a slide between the two anchors changes their distance
+                        if self.slide[slide]:
+                            lo, hi = m.jnt_range[self.joints[slide]]
+                            reach += hi - lo
+        per_joint = np.where(self.slide, 1.0, levers)
+        return float(np.abs(q1 - q0) @ per_joint)
+
+    def _depth(self, body: int) -> int:
+        n = 0
+        while body != 0:
+            body = int(self.model.body_parentid[body])
+            n += 1
+        return n
+
+    def _has_ancestor(self, body: int, ancestor: int) -> bool:
+        while True:
+            if body == ancestor:
+                return True
+            if body == 0:
+                return False
+            body = int(self.model.body_parentid[body])
+
+    def _body(self, name: str) -> int:
+        body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if body < 0:
+            raise ValueError(f"no body named {name!r}")
+        return body
+
+    def _geom_name(self, g: int) -> str:
+        return self.model.geom(g).name or f"geom{g}"
+
+    def _name(self, g: int) -> str:
+        body = int(self.model.geom_bodyid[g])
+        if body == 0:
+            return self._geom_name(g)
+        return self.model.body(body).name or f"body{body}"
