@@ -4,8 +4,10 @@ After every skill the arm is back at its scan pose; the scene is observed (the c
 with their noise), grounded with the same config, and compared with the state the plan expected.
 On a mismatch (an execution failure, an external disturbance) the planner plans again from what
 is observed, up to `max_replans` times. A waypoint the arm cannot reach fails the step as on a
-real arm: the arm goes back to the scan pose and the planner takes it from there. The run
-succeeds only when the goal state is observed at the end.
+real arm: the arm goes back to the scan pose, that ground action (skill and arguments) is marked
+failed, and every later plan of the run avoids it (the same failure is never retried). When no
+plan avoids the failed actions, the run stops and `ReplayResult.failure` says which skill failed
+and why. The run succeeds only when the goal state is observed at the end.
 
 Before each step its waypoints are resolved through the reference entities' *observed* poses
 (the plan's precomputed world waypoints are what it expected to see).
@@ -82,6 +84,7 @@ class ReplayResult:
     perturbations: list[str] = field(default_factory=list)
     snapshots: list[str] = field(default_factory=list)
     snapshot_note: str | None = None
+    failure: str | None = None  # the failed step no plan avoids, and why it failed: the run stopped there
     seconds: float = 0.0
 
     def to_dict(self) -> dict[str, Any]:
@@ -157,15 +160,17 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
     snapshot("00_start")
     queue = list(steps)
     done = 0
+    failed: dict[tuple[str, ...], str] = {}  # ground action → why it failed: later plans avoid it
     while True:
         if not queue:
             if goal <= state:
                 break
             if result.replans >= max_replans:
                 break
-            queue, ms = _replan(planner, state, goal, result)
+            queue, ms = _replan(planner, state, goal, result, failed)
             result.steps.append(StepRecord(done, "(replan)", [], "goal not observed: replanned", [], _atoms(state), ms))
             if queue is None:
+                result.failure = _failure(failed)
                 break
             continue
         step = queue.pop(0)
@@ -180,6 +185,7 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
                                     "gripper": w["gripper"], "label": w["kind"]} for w in waypoints])
         except ReplayError as exc:
             outcome, note = "failed", str(exc)
+            failed[tuple(step)] = f"step {done}, {step[0]}({', '.join(step[1:])}) failed: {exc}"
             try:
                 sim.gripper("open")
                 sim.move_to_scan_pose()
@@ -204,9 +210,11 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
             if result.replans >= max_replans:
                 record.note = (record.note + "; " if record.note else "") + f"no replans left ({max_replans})"
                 break
-            queue, record.planner_ms = _replan(planner, state, goal, result)
+            queue, record.planner_ms = _replan(planner, state, goal, result, failed)
             if queue is None:
-                record.note = (record.note + "; " if record.note else "") + "no plan from the observed state"
+                result.failure = _failure(failed)
+                record.note = ((record.note + "; " if record.note else "")
+                               + ("no plan avoids the failed steps" if failed else "no plan from the observed state"))
                 break
     result.final_state = _atoms(state)
     result.success = goal <= state
@@ -214,11 +222,18 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
     return result
 
 
-def _replan(planner: TaskPlanner, state: frozenset, goal: frozenset, result: ReplayResult
-            ) -> tuple[list[tuple[str, ...]] | None, float | None]:
+def _failure(failed: dict[tuple[str, ...], str]) -> str | None:
+    """The line saying which steps failed and why, when no plan avoids them (None: nothing failed)."""
+    if not failed:
+        return None
+    return "; ".join(failed.values()) + "; no plan avoids " + ("it" if len(failed) == 1 else "them")
+
+
+def _replan(planner: TaskPlanner, state: frozenset, goal: frozenset, result: ReplayResult,
+            failed: dict[tuple[str, ...], str]) -> tuple[list[tuple[str, ...]] | None, float | None]:
     result.replans += 1
     try:
-        plan = planner.plan(state, goal)
+        plan = planner.plan(state, goal, forbidden=failed)
     except NoPlanError:
         return None, None
     return list(plan.actions), round(plan.translate_ms + plan.search_ms, 3)

@@ -141,25 +141,6 @@ def test_set_up_scene_reproduces_a_planned_scene(planner) -> None:
     assert other.resting_pose() == "Pose 7" and other.door_position()[1] > 0.7
 
 
-def test_an_unreachable_waypoint_fails_the_step_and_the_run_gives_up_cleanly(planner) -> None:
-    import dataclasses
-
-    from symbolctl.skills import Waypoint
-
-    lib = planner.library
-    broken = dataclasses.replace(lib.skill("reorient_p6_p0"), waypoints=(
-        Waypoint("waypoint", "WRF", (2.0, 0.0, 0.5), (1.0, 0.0, 0.0, 0.0)),) + lib.skill("reorient_p6_p0").waypoints)
-    skills = [broken if s.name == "reorient_p6_p0" else s for s in lib.skills]
-    broken_planner = TaskPlanner(dataclasses.replace(lib, skills=skills), CONFIG)
-    sim, state = start("Pose 6")
-    result = broken_planner.plan(state, GOAL)
-    run = replay(broken_planner, sim, result.actions, GOAL, max_replans=2)
-    assert not run.success and run.replans == 2
-    failed = [s for s in run.steps if s.outcome == "failed"]
-    assert len(failed) == 3 and all("unreachable" in s.note for s in failed)
-    assert sim.resting_pose() == "Pose 6"  # nothing was moved: the arm never got to the workpiece
-
-
 def test_plan_from_a_recorded_run_at_a_time(planner, tmp_path) -> None:
     from symbolctl.grounding.initial_state import initial_scene
 

@@ -59,6 +59,8 @@ def command(
         out = display.console()
         display.print_rows(out, [dataclasses.asdict(s) for s in result.steps],
                            ["index", "skill", "arguments", "outcome", "planner_ms", "note"])
+        if result.failure:
+            out.print(result.failure, markup=False, highlight=False, soft_wrap=True)
         verdict = "goal reached" if result.success else "goal NOT reached"
         out.print(f"{verdict} after {len([s for s in result.steps if s.skill != '(replan)'])} steps, "
                   f"{result.replans} replans, {result.seconds:.1f} s")

@@ -241,11 +241,17 @@ class Planner:
         """
         return self.plan_problem(self.problem(objects, init, goal))
 
-    def plan_problem(self, problem: Problem) -> PlanResult:
-        """Plan for an already built `Problem` of this domain."""
+    def plan_problem(self, problem: Problem, forbidden: Iterable[Sequence[str]] = ()) -> PlanResult:
+        """Plan for an already built `Problem` of this domain.
+
+        Args:
+            forbidden: ground actions, (name, *arguments), the plan must not use (steps that failed
+                on the arm): their operators are taken out of the translated task, so this works
+                the same with every translator.
+        """
         start = time.perf_counter()
         check_problem(problem, self.domain)
-        sas = self._translator.translate(problem, self.translate_time_limit)
+        sas = without_operators(self._translator.translate(problem, self.translate_time_limit), forbidden)
         translated = time.perf_counter()
         raw = self._search(sas)
         done = time.perf_counter()
@@ -327,6 +333,27 @@ class Planner:
                     raise PlanningError(f"plan step {line}: unknown object {exc}") from None
                 actions.append((action.name, *args))
         return actions, cost if cost is not None else len(actions)
+
+
+def without_operators(sas: str, actions: Iterable[Sequence[str]]) -> str:
+    """The SAS task without the operators of these ground actions (names matched without case:
+    Fast Downward's translator writes them in lower case)."""
+    names = {" ".join(a).lower() for a in actions}
+    if not names:
+        return sas
+    lines = sas.split("\n")
+    first = lines.index("begin_operator") if "begin_operator" in lines else len(lines)
+    kept, removed, i = lines[:first], 0, first
+    while i < len(lines) and lines[i] == "begin_operator":
+        end = lines.index("end_operator", i)
+        if lines[i + 1].strip().lower() in names:
+            removed += 1
+        else:
+            kept += lines[i:end + 1]
+        i = end + 1
+    if removed:
+        kept[first - 1] = str(int(kept[first - 1]) - removed)  # the operator count, just before the first one
+    return "\n".join(kept + lines[i:])
 
 
 def natural_plan_key(name: str) -> tuple[int, str]:

@@ -70,9 +70,11 @@ class TaskPlanner:
     def problem(self, state: Iterable[pddl.Atom], goal: Iterable[pddl.Atom]) -> pddl.Problem:
         return build_problem(self.domain, self.config, state, goal)
 
-    def plan(self, state: Iterable[pddl.Atom], goal: Iterable[pddl.Atom]) -> PlanResult:
-        """A plan from `state` to `goal`; `NoPlanError` (with what cannot be reached) if there is none."""
-        return self.planner.plan_problem(self.problem(state, goal))
+    def plan(self, state: Iterable[pddl.Atom], goal: Iterable[pddl.Atom],
+             forbidden: Iterable[tuple[str, ...]] = ()) -> PlanResult:
+        """A plan from `state` to `goal` that uses none of the ground actions `forbidden`
+        ((skill, *arguments)); `NoPlanError` (with what cannot be reached) if there is none."""
+        return self.planner.plan_problem(self.problem(state, goal), forbidden)
 
     def diagnose(self, state: Iterable[pddl.Atom], goal: Iterable[pddl.Atom]) -> Diagnosis:
         p = self.problem(state, goal)
