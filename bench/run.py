@@ -11,7 +11,8 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-BENCHMARKS = ("bench_symbols.py", "bench_uniformity.py", "bench_ground.py", "bench_plan.py", "bench_ik.py")
+BENCHMARKS = ("bench_symbols.py", "bench_uniformity.py", "bench_ground.py", "bench_plan.py", "bench_ik.py",
+              "bench_collision.py")
 
 
 def main() -> int:

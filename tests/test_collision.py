@@ -7,6 +7,8 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
 from symbolctl.sim.collision import LOOKAHEAD, CollisionChecker
 
@@ -90,3 +92,21 @@ def test_the_robot_itself_and_the_table_under_its_base_are_not_contacts(model) -
     checker, data = _checker(model)
     d, pair = checker.clearance(data, np.radians([-90.0]))
     assert pair != ("base", "table") and d > 0
+
+
+@settings(max_examples=10, deadline=None, derandomize=True)
+@given(st.floats(-3.0, 3.0), st.floats(-3.0, 3.0), st.booleans())
+@example(-0.5, 0.5, False)  # through the post
+@example(0.0, 3.0, True)    # the carried part over the kerb
+def test_no_contact_is_missed_that_dense_sampling_finds(q0: float, q1: float, carry: bool) -> None:
+    model = mujoco.MjModel.from_xml_string(ARM)
+    checker, data = _checker(model)
+    carried = {"part": "link"} if carry else None
+    grid = np.linspace(0.0, 1.0, 301)  # 0.02 rad apart at most: the post spans 0.044 rad of the sweep
+    dense = [checker.clearance(data, np.array([q0 + s * (q1 - q0)]), carried=carried)[0] for s in grid]
+    contact = checker.first_contact(data, np.array([q0]), np.array([q1]), carried=carried)
+    touching = [s for s, d in zip(grid, dense) if d < 0]
+    if touching:
+        assert contact is not None and contact.fraction <= touching[0] + 1e-9
+    if contact is not None:  # and nothing is reported that is not within the margin somewhere
+        assert min(dense) < checker.margin + 2e-3

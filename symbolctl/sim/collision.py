@@ -79,7 +79,8 @@ class CollisionChecker:
         self.qadr = np.array([model.jnt_qposadr[j] for j in self.joints], dtype=int)
         self.slide = np.array([model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE for j in self.joints])
         self.data = mujoco.MjData(model)
-        self.checks = 0  # checks made by the last call (a measure of the resolution's cost)
+        self.checks = 0     # checks made by the last `first_contact` (what the resolution costs)
+        self.travel = 0.0   # and its L: the farthest a moving point can travel along the segment (m)
         joint_bodies = {int(model.jnt_bodyid[j]) for j in self.joints}
         root = min(joint_bodies, key=lambda b: self._depth(b))
         while model.body_parentid[root] != 0:
@@ -105,10 +106,10 @@ class CollisionChecker:
         q0, q1 = np.asarray(q0, dtype=np.float64), np.asarray(q1, dtype=np.float64)
         moving, static, grips = self._setup(data, carried or {})
         pairs = self._pairs(moving, static, allowed)
-        self.checks = 0
+        self.checks, self.travel = 0, 0.0
         if len(pairs) == 0:
             return None
-        speed = self._speed(q0, q1, moving, grips)
+        speed = self.travel = self._speed(q0, q1, moving, grips)
         s = 0.0
         while True:
             clearance, pair = self._clearance(q0 + s * (q1 - q0), pairs, grips)
