@@ -36,7 +36,7 @@ from symbolctl.planning.problem import load_goal  # noqa: E402
 from symbolctl.planning.waypoints import TaskPlanner  # noqa: E402
 from symbolctl.replay import observed_scene, replay  # noqa: E402
 from symbolctl.sim import Simulator  # noqa: E402
-from symbolctl.sim.cell import default_cell_path  # noqa: E402
+from symbolctl.sim.cell import Placement, default_cell_path  # noqa: E402
 from symbolctl.sim.collision import CollisionChecker  # noqa: E402
 from symbolctl.skills import load_library  # noqa: E402
 
@@ -62,7 +62,7 @@ def _segments(pose: int, planner: TaskPlanner) -> tuple[Simulator, list[dict[str
                          "skill": skill[0]})
 
     sim._move_to = recorded
-    sim.set_workpiece_pose(f"Pose {pose}")
+    sim.place("workpiece", Placement(f"Pose {pose}", support="stand"))
     sim.move_to_scan_pose()
     state = ground_scene(observed_scene(sim, CONFIG), CONFIG)
     result = replay(planner, sim, planner.plan(state, GOAL).actions, GOAL,

@@ -32,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "demos/machine_tending"))
 
-import record_demos  # noqa: E402
+import skill_lists  # noqa: E402
 
 from symbolctl.config import load_config  # noqa: E402
 from symbolctl.grounding.ground import ground_log, ground_scene  # noqa: E402
@@ -42,8 +42,9 @@ from symbolctl.planning.problem import load_goal  # noqa: E402
 from symbolctl.planning.waypoints import TaskPlanner  # noqa: E402
 from symbolctl.replay import observed_scene, replay  # noqa: E402
 from symbolctl.sim import Simulator, simulator  # noqa: E402
-from symbolctl.sim.cell import default_cell_path  # noqa: E402
+from symbolctl.sim.cell import Placement, default_cell_path  # noqa: E402
 from symbolctl.sim.ik import ArmIk, MinkArmIk  # noqa: E402
+from symbolctl.sim.script import record_scripts  # noqa: E402
 from symbolctl.skills import SkillLibrary, add_skill, load_library, save_library  # noqa: E402
 
 CONFIG = load_config(ROOT / "configs/machine_tending.yaml")
@@ -91,7 +92,7 @@ def _replays() -> int:
     reached = 0
     for i in range(9):
         sim = Simulator.from_cell(CELL, seed=i)
-        sim.set_workpiece_pose(f"Pose {i}")
+        sim.place("workpiece", Placement(f"Pose {i}", support="stand"))
         sim.move_to_scan_pose()
         state = ground_scene(observed_scene(sim, CONFIG), CONFIG)
         reached += replay(planner, sim, planner.plan(state, GOAL).actions, GOAL).success
@@ -99,12 +100,12 @@ def _replays() -> int:
 
 
 def _record(out: Path) -> None:
-    record_demos.record_demos(out, record_demos.SKILLS, CELL)
+    record_scripts([skill_lists.script(skill) for skill in skill_lists.SKILLS], out, CELL)
 
 
 def _learn(demos: Path, out: Path) -> None:
     lib = SkillLibrary("machine_tending", CONFIG.name, CONFIG.hash, (CONFIG.world.name,))
-    for skill in record_demos.SKILLS:
+    for skill in skill_lists.SKILLS:
         for seg in segment(ground_log([demos / f"{skill}.mcap"], CONFIG)):
             add_skill(lib, learn_skill(seg, CONFIG))
     save_library(lib, out)
@@ -171,7 +172,7 @@ def _end_to_end(tmp: Path) -> dict[str, Any]:
                      **_library_difference(lib / "skills.yaml", LIBRARY / "skills.yaml")}
     a, b = (out[name]["demos"] for name in SOLVERS)
     out["identical_mcaps"] = sum((a / f"{s}.mcap").read_bytes() == (b / f"{s}.mcap").read_bytes()
-                                 for s in record_demos.SKILLS)
+                                 for s in skill_lists.SKILLS)
     return out
 
 

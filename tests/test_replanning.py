@@ -20,7 +20,7 @@ from symbolctl.planning.problem import load_goal
 from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan, write_plan
 from symbolctl.replay import observed_scene, replay
 from symbolctl.sim import Simulator
-from symbolctl.sim.cell import default_cell_path
+from symbolctl.sim.cell import Placement, default_cell_path
 from symbolctl.skills import SkillLibrary, Waypoint, load_library, save_library
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -44,7 +44,7 @@ def _unreachable(library: SkillLibrary, name: str) -> SkillLibrary:
 
 def _start(pose: str) -> tuple[Simulator, frozenset]:
     sim = Simulator.from_cell(default_cell_path())
-    sim.set_workpiece_pose(pose)
+    sim.place("workpiece", Placement(pose, support="stand"))
     sim.move_to_scan_pose()
     return sim, ground_scene(observed_scene(sim, CONFIG), CONFIG)
 
