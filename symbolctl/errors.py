@@ -47,6 +47,15 @@ class ReplayError(SymbolctlError):
     """Executing a plan on the simulated arm failed."""
 
 
+class CollisionError(ReplayError):
+    """The arm's motion hits something (`symbolctl.sim.motion`): the line names the segment, the two
+    bodies, the depth and where along the segment; `details` has the same as data (replay's --json)."""
+
+    def __init__(self, message: str, details: dict[str, object]) -> None:
+        super().__init__(message)
+        self.details = details
+
+
 class OutputError(SymbolctlError):
     """An output path cannot be written, or would replace one of the command's inputs."""
 

@@ -4,7 +4,8 @@ After every skill the arm is back at its scan pose; the scene is observed (the c
 with their noise), grounded with the same config, and compared with the state the plan expected.
 On a mismatch (an execution failure, an external disturbance) the planner plans again from what
 is observed, up to `max_replans` times. A waypoint the arm cannot reach fails the step as on a
-real arm: the arm goes back to the scan pose, that ground action (skill and arguments) is marked
+real arm, and so does a motion that collides (`symbolctl.sim.motion`; a snapshot shows the
+contact): the arm goes back to the scan pose, that ground action (skill and arguments) is marked
 failed, and every later plan of the run avoids it (the same failure is never retried). When no
 plan avoids the failed actions, the run stops and `ReplayResult.failure` says which skill failed
 and why. The run succeeds only when the goal state is observed at the end.
@@ -28,7 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from symbolctl.config import Config
-from symbolctl.errors import ConfigError, LearningError, NoPlanError, ReplayError
+from symbolctl.errors import CollisionError, ConfigError, LearningError, NoPlanError, ReplayError
 from symbolctl.formats import pddl
 from symbolctl.geometry.pose import Pose
 from symbolctl.grounding.ground import ground_scene
@@ -104,6 +105,7 @@ class StepRecord:
     observed_state: list[list[str]]
     planner_ms: float | None = None
     note: str = ""
+    collision: dict[str, Any] | None = None  # a failed step's contact: segment, bodies, geoms, depth_mm, fraction
 
 
 @dataclass
@@ -211,13 +213,16 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
         expected = apply_step(library, state, step)
         if progress is not None:
             progress(f"step {done}: {step[0]}({', '.join(step[1:])})")
-        outcome, note = "ok", ""
+        outcome, note, collision = "ok", "", None
         try:
             waypoints, _ = resolve_step(library, config, step, scene)
             sim.execute_waypoints([{"pose": Pose.of(w["position"], w["orientation"]),
                                     "gripper": w["gripper"], "label": w["kind"]} for w in waypoints])
         except ReplayError as exc:
             outcome, note = "failed", str(exc)
+            if isinstance(exc, CollisionError):
+                collision = exc.details
+                snapshot(f"{done:02d}_{step[0]}_collision")  # the arm where it stopped, at the contact
             failed[tuple(step)] = f"step {done}, {step[0]}({', '.join(step[1:])}) failed: {exc}"
             try:
                 sim.gripper("open")
@@ -232,7 +237,8 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
         scene = observed_scene(sim, config)
         state = ground_scene(scene, config)
         snapshot(f"{done:02d}_{step[0]}")
-        record = StepRecord(done, step[0], list(step[1:]), outcome, _atoms(expected), _atoms(state), note=note)
+        record = StepRecord(done, step[0], list(step[1:]), outcome, _atoms(expected), _atoms(state), note=note,
+                            collision=collision)
         result.steps.append(record)
         if state != expected:
             if outcome == "ok":

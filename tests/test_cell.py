@@ -96,6 +96,7 @@ def test_bad_cells_are_one_line_errors_naming_the_line(tmp_path: Path, old: str,
 ARTICULATED = """\
 version: 2
 arm: {scan_pose: {position: [0.40, -0.30, 0.45], orientation: [1, 0, 0, 0]}}
+collision: {check: false}  # the articulation's kinematics are tested here, not a path to its handle
 fixtures:
   table: {boxes: [{name: table, min: [-1, -1, -0.04], max: [1, 1, 0]}]}
   cabinet: {position: [0.5, 0.3, 0.2], boxes: [{size: [0.3, 0.3, 0.4]}]}

@@ -22,10 +22,16 @@ package (`assets/cell.yaml`, `default_cell_path()`). A cell has:
   `states`, the `marker` frame published on `/tf` (a camera estimate: the part's frame), the `handle`
   the gripper takes it by, and its boxes.
 
+- `collision` (optional): `check` (default true: every motion of the arm is checked, `sim.motion`),
+  `margin` (m, default 0.001: a clearance below it is a contact) and `allowed`, pairs of body or geom
+  names that may always touch (the contacts of grasping, carrying and releasing follow from the
+  objects and handles, `sim.motion`).
+
 Lengths are metres, angles degrees, quaternions x y z w, and every name is unique in the cell. Every
-geom is a real box, mesh or capsule, so that a collision checker can use them; none collides yet
-(contype and conaffinity 0: the simulator is kinematic), and the objects and articulations are mocap
-bodies (so an arm's keyframes stay valid).
+geom is a real box, mesh or capsule, named after its box, which the collision checker measures
+(MuJoCo's own distances); none collides in MuJoCo's dynamics (contype and conaffinity 0: the
+simulator is kinematic), and the objects and articulations are mocap bodies (so an arm's keyframes
+stay valid).
 """
 
 from __future__ import annotations
@@ -221,6 +227,15 @@ def _about(axis: np.ndarray, pivot: np.ndarray, angle: float) -> Pose:
 
 
 @dataclass(frozen=True)
+class CollisionRules:
+    """`collision:` of cell.yaml: whether motion is checked, the margin, and pairs that may always touch."""
+
+    check: bool = True
+    margin: float = 1e-3                           # m: a clearance below this is a contact
+    allowed: tuple[tuple[str, str], ...] = ()      # body or geom names
+
+
+@dataclass(frozen=True)
 class Cell:
     """A cell's description from cell.yaml, in SI units, quaternions x y z w."""
 
@@ -233,6 +248,7 @@ class Cell:
     frames: tuple[Frame, ...]
     objects: tuple[MovableObject, ...]
     articulations: tuple[Articulation, ...]
+    collision: CollisionRules = CollisionRules()
 
     def object(self, name: str) -> MovableObject:
         for o in self.objects:
@@ -394,8 +410,8 @@ def load_cell(path: str | os.PathLike[str]) -> Cell:
     """Read and check cell.yaml (version 2); a bad value is a `ConfigError` naming its line."""
     doc = load_yaml(path)
     r = ValueReader(doc)
-    data = r.mapping((), doc.data, {"version", "name", "arm", "fixtures", "frames", "objects", "articulations"},
-                     {"version", "arm"})
+    data = r.mapping((), doc.data, {"version", "name", "arm", "fixtures", "frames", "objects", "articulations",
+                                    "collision"}, {"version", "arm"})
     if data.get("version") != CELL_VERSION:
         raise doc.error(("version",), f"unsupported cell version {data.get('version')!r} (expected {CELL_VERSION})")
     arm = r.mapping(("arm",), data["arm"], {"robot", "tcp_site", "scan_pose"}, {"scan_pose"})
@@ -486,7 +502,27 @@ def load_cell(path: str | os.PathLike[str]) -> Cell:
         tcp_site=r.name(("arm", "tcp_site"), arm.get("tcp_site", DEFAULT_TCP_SITE)),
         scan_pose=Pose(r.vector(("arm", "scan_pose", "position"), scan["position"], 3),
                        r.quaternion(("arm", "scan_pose", "orientation"), scan["orientation"])),
-        fixtures=tuple(fixtures), frames=tuple(frames), objects=tuple(objects), articulations=tuple(articulations))
+        fixtures=tuple(fixtures), frames=tuple(frames), objects=tuple(objects), articulations=tuple(articulations),
+        collision=_collision(r, data.get("collision", {})))
+
+
+def _collision(r: ValueReader, value: Any) -> CollisionRules:
+    """`collision: {check: true, margin: 0.001, allowed: [[a, b], …]}` (each key optional)."""
+    at = ("collision",)
+    value = r.mapping(at, value, {"check", "margin", "allowed"})
+    check = value.get("check", True)
+    if not isinstance(check, bool):
+        raise r.doc.error(at + ("check",), "expected true or false")
+    pairs = value.get("allowed", [])
+    if not isinstance(pairs, list):
+        raise r.doc.error(at + ("allowed",), "expected a list of [name, name] pairs")
+    for i, pair in enumerate(pairs):
+        if not isinstance(pair, list) or len(pair) != 2:
+            raise r.doc.error(at + ("allowed", i), "expected [name, name]")
+        for k, name in enumerate(pair):
+            r.name(at + ("allowed", i, k), name)
+    return CollisionRules(check, r.number(at + ("margin",), value.get("margin", 1e-3), positive=True),
+                          tuple((str(a), str(b)) for a, b in pairs))
 
 
 def _section(r: ValueReader, data: dict[str, Any], key: str) -> dict[str, Any]:
@@ -722,7 +758,7 @@ def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
         body = int(model.jnt_bodyid[j])
         if body in on_chain:
             arm_joints.append(j)
-        elif _has_ancestor(model, body, robot_root):
+        elif has_ancestor(model, body, robot_root):
             finger_joints.append(j)
     if len(arm_joints) < 6:
         raise ConfigError(f"{path}: only {len(arm_joints)} joints between the root and site "
@@ -735,7 +771,8 @@ def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
                      finger_joints=tuple(finger_joints), home=home, mocap=mocap)
 
 
-def _has_ancestor(model: mujoco.MjModel, body: int, ancestor: int) -> bool:
+def has_ancestor(model: mujoco.MjModel, body: int, ancestor: int) -> bool:
+    """Whether `ancestor` (not the world) is `body` or one of its parents."""
     while body != 0:
         if body == ancestor:
             return True

@@ -4,8 +4,8 @@ What is checked: the *moving* geoms (every geom on a body below one of the given
 geoms of the bodies carried along, such as a grasped object) against the *static* ones (every
 geom not on the robot and not carried), except the allowed pairs. The robot's links are not
 checked against each other (self-collision is not checked here). Names are body names, or the
-geom's name for a geom on the world body (a fixture); allowed pairs are given in those names, by
-the caller (the cell, not this module, says what may touch).
+geom's name for a geom on the world body (a fixture); allowed pairs are given in those names, or
+by the geoms' own names (a door's handle), by the caller (the cell, not this module, says what may touch).
 
 Distances are MuJoCo's `mj_geomDistance`: the signed distance between two geoms, negative when
 they penetrate (by the penetration depth), whatever their `contype`/`conaffinity`.
@@ -153,10 +153,27 @@ class CollisionChecker:
         is_robot = np.array([body_of[g] in self._robot for g in range(m.ngeom)], dtype=bool)
         return np.flatnonzero(is_moving), np.flatnonzero(~is_moving & ~is_robot), grips
 
+    def touching(self, data: mujoco.MjData, q: np.ndarray, *, carried: Mapping[str, str] | None = None,
+                 allowed: Iterable[tuple[str, str]] = ()) -> list[tuple[str, str]]:
+        """Every pair of names (moving, static) nearer than the margin at configuration `q`."""
+        moving, static, grips = self._setup(data, carried or {})
+        pairs = self._pairs(moving, static, allowed)
+        self._set(np.asarray(q, dtype=np.float64), grips)
+        fromto = np.zeros(6)
+        out = []
+        for a, b in pairs:
+            name = (self._names[a], self._names[b])
+            if name not in out and mujoco.mj_geomDistance(self.model, self.data, int(a), int(b), self.margin,
+                                                          fromto) < self.margin:
+                out.append(name)
+        return out
+
     def _pairs(self, moving: np.ndarray, static: np.ndarray, allowed: Iterable[tuple[str, str]]) -> np.ndarray:
+        # a pair is allowed by its bodies' names (as `Contact` gives them) or by its geoms' own names
         ok = {frozenset(p) for p in allowed}
+        names = [(self._names[g], self._geom_name(g)) for g in range(self.model.ngeom)]
         pairs = [(a, b) for a in moving for b in static
-                 if frozenset((self._names[a], self._names[b])) not in ok]
+                 if not any(frozenset((x, y)) in ok for x in names[a] for y in names[b])]
         return np.array(pairs, dtype=int).reshape(-1, 2)
 
     def _set(self, q: np.ndarray, grips: list[tuple[np.ndarray, int, np.ndarray, np.ndarray]]) -> None:

@@ -19,7 +19,7 @@ daqp is deterministic), so a target and a start configuration always give the sa
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import mujoco
@@ -94,12 +94,15 @@ class _RestartedIk:
         return self.data.site_xpos[self.site].copy(), so3.from_matrix(self.data.site_xmat[self.site])[0]
 
     def solve(self, position: np.ndarray, quaternion: np.ndarray, q_start: np.ndarray,
-              extra_seeds: tuple[np.ndarray, ...] = ()) -> IkResult:
+              extra_seeds: tuple[np.ndarray, ...] = (), accept: Callable[[np.ndarray], bool] | None = None
+              ) -> IkResult:
         """The configuration reaching the target pose nearest (in joint space) to `q_start`.
 
         Tries `q_start` first and returns at once if it converges; otherwise tries `extra_seeds`
         and `restarts` seeds drawn around `q_start` and in the joint ranges, and returns the
-        converged solution closest to `q_start`, or the one with the smallest residual.
+        converged solution closest to `q_start`, or the one with the smallest residual. With
+        `accept` (e.g. "not in collision"), a converged solution it refuses is taken only when
+        every converged one is refused.
         """
         target_p = np.asarray(position, dtype=np.float64)
         q = np.asarray(quaternion, dtype=np.float64)
@@ -107,7 +110,7 @@ class _RestartedIk:
         self._target(target_p, target_wxyz)
         q_start = np.clip(np.asarray(q_start, dtype=np.float64), self.lower, self.upper)
         first = self._unwrap(self._descend(q_start, target_p, target_wxyz), q_start)
-        if first.reached:
+        if first.reached and (accept is None or accept(first.q)):
             return first
         rng = np.random.default_rng(self.seed)
         n = len(q_start)
@@ -121,6 +124,8 @@ class _RestartedIk:
         results = [first] + [self._unwrap(self._descend(np.clip(s, self.lower, self.upper), target_p, target_wxyz),
                                           q_start) for s in seeds]
         reached = [r for r in results if r.reached]
+        if accept is not None and reached:
+            reached = [r for r in reached if accept(r.q)] or reached
         if reached:
             return min(reached, key=lambda r: float(np.max(np.abs(r.q - q_start))))
         return min(results, key=lambda r: r.position_error + 0.1 * r.angle_error)

@@ -250,9 +250,10 @@ def run_script(script: Script, sim: Simulator) -> None:
     sim.wait(script.dwell_s)
     for segment in script.segments:
         sim.event(f"start {segment.skill}")
-        for step in segment.steps:
+        for k, step in enumerate(segment.steps):
+            after = segment.steps[k + 1].kind if k + 1 < len(segment.steps) else None
             try:
-                _do(sim, step)
+                _do(sim, step, {"grasp": "close", "release": "open"}.get(after or ""))
             except ReplayError as exc:
                 raise doc.error(step.at, str(exc)) from None
         if not sim.at_scan_pose():
@@ -262,9 +263,9 @@ def run_script(script: Script, sim: Simulator) -> None:
         sim.wait(script.dwell_s)
 
 
-def _do(sim: Simulator, step: Step) -> None:
+def _do(sim: Simulator, step: Step, then: str | None) -> None:
     if step.kind == "move":
-        sim.move_through(target(sim, step.move), step.move.label)
+        sim.move_through(target(sim, step.move), step.move.label, then)
     elif step.kind == "grasp":
         if sim.held is not None:
             raise ReplayError(f"grasp: already holding {sim.held}")

@@ -39,6 +39,7 @@ from symbolctl.sim.cell import (
     rest_height,
 )
 from symbolctl.sim.ik import ArmIk, IkResult
+from symbolctl.sim.motion import GRASP, RELEASE, CellCollisions, collision_error
 from symbolctl.sim.record import TfRecorder, Transform
 from symbolctl.sim.render import Snapshotter
 
@@ -87,6 +88,8 @@ class Simulator:
         self._grip: Pose | None = None       # the held object in the TCP frame
         self._grip_joint = (0.0, 0.0)        # (fraction at the grasp, the TCP along the joint at the grasp)
         self._snapshotter: Snapshotter | None = None
+        self.collisions = CellCollisions(self) if cell.collision.check else None
+        self._stopped_from: np.ndarray | None = None  # where the segment a collision stopped began
         for art in cell.articulations:
             self.set_articulation(art.name, art.start)
         for obj in cell.objects:
@@ -95,6 +98,8 @@ class Simulator:
         if not result.reached:
             raise ReplayError(f"the scan pose is unreachable for this arm: {_residual(result)}")
         self.q = result.q
+        if self.collisions is not None:
+            self.collisions.scan_q = self.q.copy()
         self._update()
 
     @classmethod
@@ -187,7 +192,11 @@ class Simulator:
     # --- motion ---------------------------------------------------------------------------------
 
     def move_to_scan_pose(self) -> None:
-        """Move the TCP to the cell's scan pose (no waypoint event)."""
+        """Move the TCP to the cell's scan pose (no waypoint event); stopped by a collision, the arm first
+        backs off along the segment it came by."""
+        if self._stopped_from is not None:
+            self._follow(self.q.copy(), self._stopped_from)
+            self._stopped_from = None
         self._move_to(self.cell.scan_pose, "scan pose")
 
     def at_scan_pose(self) -> bool:
@@ -197,13 +206,15 @@ class Simulator:
         return bool(np.linalg.norm(p - scan.position) <= 1e-3
                     and so3.angle(so3.multiply(so3.conjugate(scan.orientation), q))[0] <= np.deg2rad(0.5))
 
-    def move_through(self, pose: Pose, label: str) -> None:
-        """Move the TCP to a world pose and record a "waypoint" event on arrival.
+    def move_through(self, pose: Pose, label: str, then: str | None = None) -> None:
+        """Move the TCP to a world pose and record a "waypoint" event on arrival; `then` is the gripper
+        action that follows there ("close", "open" or None: what the segment may touch, `sim.motion`).
 
         Raises:
             ReplayError: the pose is unreachable (`label` and the residual); the arm stays where it was.
+            CollisionError: the motion hits something; the arm stops where it does.
         """
-        self._move_to(pose, label)
+        self._move_to(pose, label, {"close": GRASP, "open": RELEASE}.get(then or ""))
         self.event("waypoint")
 
     def execute_waypoints(self, waypoints: Sequence[Waypoint]) -> None:
@@ -222,8 +233,8 @@ class Simulator:
             pose = wp.get("pose")
             if pose is None or len(pose) != 2:
                 raise ReplayError(f"{label}: no pose (expected (position, quaternion x y z w))")
-            self.move_through(Pose.of(*pose), label)
             action = wp.get("gripper")
+            self.move_through(Pose.of(*pose), label, then=action)
             if action is not None:
                 self.gripper(action)
 
@@ -238,6 +249,8 @@ class Simulator:
             self.event("release")
             if self.held in self.boxes:
                 self._settle(self.held)
+            if self.collisions is not None:
+                self.collisions.released = self.held
             self.held, self._grip = None, None
             self._move_fingers(self._finger_range[:, 1])
         else:
@@ -433,11 +446,26 @@ class Simulator:
         floor = max(tops) if tops else bottom
         return Pose(np.array([p[0], p[1], floor + height]), quaternion.copy())
 
-    def _move_to(self, pose: Pose, label: str) -> None:
-        result = self.ik.solve(pose[0], pose[1], self.q, extra_seeds=(self.cm.home[self._qadr],))
+    def _move_to(self, pose: Pose, label: str, then: str | None = None) -> None:
+        guard = self.collisions
+        result = self.ik.solve(pose[0], pose[1], self.q, extra_seeds=(self.cm.home[self._qadr],),
+                               accept=None if guard is None else (lambda q: not guard.collides_at(q, then)))
         if not result.reached:
             raise ReplayError(f"{label}: unreachable: {_residual(result, self.model, self.cm.arm_joints)}")
         q0, q1 = self.q.copy(), result.q
+        path = [q1]
+        if guard is not None:
+            path, contact = guard.path(q0, q1, then)
+            guard.released = None
+            if contact is not None:
+                self._follow(q0, q0 + contact.fraction * (q1 - q0))  # a snapshot now shows the contact
+                self._stopped_from = q0
+                raise collision_error(label, contact)
+        for q in path:
+            self._follow(self.q.copy(), q)
+
+    def _follow(self, q0: np.ndarray, q1: np.ndarray) -> None:
+        """Move the arm along the joint-space segment q0 → q1 on the clock (a cosine speed profile)."""
         seconds = max(MIN_MOVE_S, float(np.max(np.abs(q1 - q0))) / JOINT_SPEED)
         steps = max(1, math.ceil(seconds * 1e9 / TICK_NS))
         for k in range(1, steps + 1):
@@ -466,14 +494,19 @@ class Simulator:
             return np.clip(self.cell.articulation(self.held).handle.radius, lo, hi)
         return lo.copy()
 
+    def grasp_target(self, tcp_position: np.ndarray) -> str | None:
+        """The object or articulation whose centre or handle is nearest `tcp_position`, within `GRASP_RADIUS`."""
+        near = [(float(np.linalg.norm(pose.position - tcp_position)), name) for name, pose in self.boxes.items()
+                if name not in self.absent]
+        near += [(float(np.linalg.norm(self.handle_pose(name).position - tcp_position)), name) for name in self.joints]
+        distance, name = min(near, default=(np.inf, ""))
+        return name if distance <= GRASP_RADIUS else None
+
     def _try_grasp(self) -> None:
         """Grasp the nearest object centre or handle within `GRASP_RADIUS` of the TCP, if any."""
         tcp = self._tcp()
-        near = [(float(np.linalg.norm(pose.position - tcp.position)), name) for name, pose in self.boxes.items()
-                if name not in self.absent]
-        near += [(float(np.linalg.norm(self.handle_pose(name).position - tcp.position)), name) for name in self.joints]
-        distance, name = min(near, default=(np.inf, ""))
-        if distance > GRASP_RADIUS:
+        name = self.grasp_target(tcp.position)
+        if name is None:
             return
         self.held = name
         if name in self.boxes:

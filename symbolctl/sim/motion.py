@@ -1,0 +1,161 @@
+"""Collision-checked motion of a cell's arm: what may touch in each phase, and the first contact of a segment.
+
+Every joint-space segment the simulator moves the arm along is checked with the cell's
+`CollisionChecker` (`symbolctl.sim.collision`: MuJoCo's own distances, every point of the arm
+checked at a resolution that misses no contact): the arm's links, the gripper and a carried object
+against the fixtures, the articulations and the other objects, closer than the cell's margin
+(`collision: margin:`, default 1 mm) being a contact.
+
+Allowed contacts follow the cell's objects and handles, not names in code:
+- grasp: on the segment that ends where the gripper closes, the gripper (the TCP's body and the
+  bodies below it: the fingers) against the object or handle within the grasp radius of its end;
+- release: on the segment that starts where the gripper opened, the gripper against what it let go;
+- carry: a held object moves with the gripper (never checked against it); it may touch what it
+  touches at the start of the segment (lifted off its support at the grasp) and, on the segment
+  that ends where the gripper opens, what it touches at the end (put down on a support, into a
+  holder such as the jaws);
+- handle: while the gripper holds an articulation's handle, the gripper against that part (it moves
+  along its joint with the gripper: it is checked where it is at the segment's start, against the
+  rest of the arm);
+- and the pairs the cell lists (`collision: allowed: [[a, b], …]`, body or geom names).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from symbolctl.errors import CollisionError
+from symbolctl.sim.cell import has_ancestor
+from symbolctl.sim.collision import CollisionChecker, Contact
+
+if TYPE_CHECKING:
+    from symbolctl.sim.simulator import Simulator
+
+GRASP = "grasp"      # the segment ends where the gripper closes
+RELEASE = "release"  # the segment ends where the gripper opens
+PATHS = ("straight", "raised", "retracted", "turned", "scan")  # the ways from one waypoint to the next, in order
+RAISE = 0.10         # m: how far above the higher end the raised path passes
+RETRACT = 0.30       # m: the retracted path's TCP distance from the arm's base axis (world z through the origin)
+
+
+def collision_error(label: str, contact: Contact) -> CollisionError:
+    """The failed step's error: one line (the segment, the two bodies, the depth), and the same as data."""
+    return CollisionError(f"{label}: collision: {contact.describe()}", {
+        "segment": label, "moving": contact.moving, "static": contact.static, "moving_geom": contact.moving_geom,
+        "static_geom": contact.static_geom, "depth_mm": round(contact.depth * 1000, 3),
+        "fraction": round(contact.fraction, 4)})
+
+
+@dataclass(frozen=True)
+class Phase:
+    """What a segment may touch (names as the checker gives them) and what it carries."""
+
+    carried: dict[str, str]
+    allowed: tuple[tuple[str, str], ...]
+
+
+class CellCollisions:
+    """The collision checks of a simulator's arm in its cell (see the module docstring)."""
+
+    def __init__(self, sim: Simulator) -> None:
+        self.sim = sim
+        model = sim.model
+        self.checker = CollisionChecker(model, sim.cm.arm_joints, margin=sim.cell.collision.margin)
+        tcp_body = int(model.site_bodyid[sim.cm.tcp_site])
+        self.tcp_body = model.body(tcp_body).name
+        below = [b for b in range(model.nbody) if has_ancestor(model, b, tcp_body)]
+        self.gripper = tuple(model.body(b).name for b in below)
+        self.extra = tuple(sim.cell.collision.allowed)
+        self.released: str | None = None  # what the gripper opened around at the end of the last segment
+        self.scan_q = sim.q.copy()         # set by the simulator once the arm is at the scan pose
+        self.found = dict.fromkeys(PATHS, 0)  # the paths taken around a collision, by kind
+
+    def phase(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> Phase:
+        """The allowed pairs of the segment q0 → q1, which ends with the gripper action `then`."""
+        sim = self.sim
+        allowed = list(self.extra)
+        carried: dict[str, str] = {}
+        if sim.held in sim.boxes:
+            carried = {sim.held: self.tcp_body}
+            touching = self.checker.touching(sim.data, q0, carried=carried)
+            if then == RELEASE:
+                touching += self.checker.touching(sim.data, q1, carried=carried)
+            allowed += [(a, b) for a, b in touching if a == sim.held]
+        elif sim.held is not None:
+            allowed += [(g, sim.held) for g in self.gripper]
+        if then == GRASP and sim.held is None:
+            target = sim.grasp_target(sim.ik.fk(q1)[0])
+            if target is not None:
+                allowed += [(g, target if target in sim.boxes else f"{target}_handle") for g in self.gripper]
+        if self.released is not None:
+            allowed += [(g, self.released) for g in self.gripper]
+        return Phase(carried, tuple(allowed))
+
+    def first_contact(self, q0: np.ndarray, q1: np.ndarray, then: str | None = None) -> Contact | None:
+        """The first contact of the segment q0 → q1 (None: collision-free)."""
+        phase = self.phase(q0, q1, then)
+        return self.checker.first_contact(self.sim.data, q0, q1, carried=phase.carried, allowed=phase.allowed)
+
+    def path(self, q0: np.ndarray, q1: np.ndarray, then: str | None = None) -> tuple[list[np.ndarray], Contact | None]:
+        """A collision-free joint path from q0 to q1: the configurations after q0 (q1 last), and None;
+        or, when no way around is found, [q1] and the straight segment's first contact.
+
+        Tried in order (`PATHS`, measured by bench/bench_motion.py): the straight segment; the TCP
+        raised by `RAISE` above the higher end, over and down; the TCP pulled in to `RETRACT` from the
+        base's axis at the higher end's height, turned there and out again (around a fixture's corner
+        the arm would sweep through); the tool turned first where it is, then moved; through the scan
+        pose's configuration.
+        """
+        contact = self.first_contact(q0, q1, then)
+        if contact is None:
+            return [q1], None
+        for name in PATHS[1:]:
+            vias = getattr(self, f"_via_{name}")(q0, q1, then)
+            if vias is None:
+                continue
+            points = [q0, *vias, q1]
+            if all(self.first_contact(a, b, then if b is q1 else None) is None for a, b in zip(points, points[1:])):
+                self.found[name] += 1
+                return [*vias, q1], None
+        return [q1], contact
+
+    def _solve(self, position: np.ndarray, quaternion: np.ndarray, q_start: np.ndarray) -> np.ndarray | None:
+        result = self.sim.ik.solve(position, quaternion, q_start, accept=lambda q: not self.collides_at(q))
+        return result.q if result.reached and not self.collides_at(result.q) else None
+
+    def _via_raised(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> list[np.ndarray] | None:
+        (p0, r0), (p1, r1) = self.sim.ik.fk(q0), self.sim.ik.fk(q1)
+        height = max(p0[2], p1[2]) + RAISE
+        up0 = self._solve(np.array([p0[0], p0[1], height]), r0, q0)
+        up1 = None if up0 is None else self._solve(np.array([p1[0], p1[1], height]), r1, q1)
+        return None if up1 is None else [up0, up1]
+
+    def _via_retracted(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> list[np.ndarray] | None:
+        (p0, r0), (p1, r1) = self.sim.ik.fk(q0), self.sim.ik.fk(q1)
+        height = max(p0[2], p1[2])
+        vias = []
+        for p, r, q in ((p0, r0, q0), (p1, r1, q1)):
+            radius = float(np.hypot(p[0], p[1]))
+            xy = p[:2] * min(1.0, RETRACT / radius) if radius > 0 else p[:2]
+            via = self._solve(np.array([xy[0], xy[1], height]), r, q)
+            if via is None:
+                return None
+            vias.append(via)
+        return vias
+
+    def _via_turned(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> list[np.ndarray] | None:
+        (p0, _), (_, r1) = self.sim.ik.fk(q0), self.sim.ik.fk(q1)
+        turned = self._solve(p0, r1, q1)
+        return None if turned is None else [turned]
+
+    def _via_scan(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> list[np.ndarray] | None:
+        return [self.scan_q]
+
+    def collides_at(self, q: np.ndarray, then: str | None = None) -> bool:
+        """Whether configuration `q` (the end of a segment from where the arm is) touches anything not allowed."""
+        phase = self.phase(self.sim.q, q, then)
+        clearance, _ = self.checker.clearance(self.sim.data, q, carried=phase.carried, allowed=phase.allowed)
+        return clearance < self.checker.margin

@@ -1,0 +1,81 @@
+"""Collision-checked motion in the simulator and in replay (`symbolctl.sim.motion`): a plan whose motion
+passes through the cell fails, naming the two bodies, the step, the segment and the depth."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import pytest
+
+from symbolctl.cli import main
+from symbolctl.config import load_config
+from symbolctl.errors import CollisionError
+from symbolctl.geometry.pose import Pose
+from symbolctl.grounding.ground import ground_scene
+from symbolctl.planning.problem import load_goal
+from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan, write_plan
+from symbolctl.replay import observed_scene
+from symbolctl.sim import Simulator
+from symbolctl.sim.cell import default_cell_path
+from symbolctl.skills import Waypoint, load_library, save_library
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG_PATH = ROOT / "configs/machine_tending.yaml"
+CONFIG = load_config(CONFIG_PATH)
+GOAL = load_goal(ROOT / "configs/machine_tending.goal.yaml", CONFIG)
+INTO_THE_STAND = Waypoint("waypoint", "WRF", (0.4, -0.3, 0.03), (1.0, 0.0, 0.0, 0.0))  # 10 mm below its top
+
+
+def _checked_cell(tmp_path: Path) -> Path:
+    """The shipped cell with its collision check on."""
+    text = default_cell_path().read_text()
+    cell = tmp_path / "cell.yaml"
+    cell.write_text(text.replace("collision: {check: false}", "collision: {check: true}"))
+    return cell
+
+
+def test_a_move_into_a_fixture_stops_at_the_contact_and_names_both_bodies(tmp_path) -> None:
+    sim = Simulator.from_cell(_checked_cell(tmp_path))
+    start = sim.q.copy()
+    with pytest.raises(CollisionError) as info:
+        sim.move_through(Pose.of(INTO_THE_STAND.position, INTO_THE_STAND.orientation), "into the stand")
+    details = info.value.details
+    assert details["static"] == "stand" and details["moving"] in ("finger_left", "finger_right")
+    assert details["depth_mm"] > 0 and 0 < details["fraction"] < 1
+    assert str(info.value).startswith(f"into the stand: collision: {details['moving']} hits stand (")
+    # the arm stopped at the contact (a snapshot shows it), and backs off to the scan pose
+    assert sim.q.tolist() != start.tolist() and not sim.at_scan_pose()
+    sim.move_to_scan_pose()
+    assert sim.at_scan_pose()
+
+
+def test_a_plan_through_the_cell_fails_replay_with_exit_1_naming_the_colliding_bodies(tmp_path, capsys) -> None:
+    cell = _checked_cell(tmp_path)
+    library = load_library(ROOT / "domains/machine_tending")
+    skills = [dataclasses.replace(s, waypoints=(INTO_THE_STAND, *s.waypoints)) if s.name == "open_door" else s
+              for s in library.skills]
+    lib_dir = tmp_path / "lib"
+    save_library(dataclasses.replace(library, skills=skills), lib_dir)
+    planner = TaskPlanner(load_library(lib_dir), CONFIG)
+    sim = Simulator.from_cell(cell)
+    sim.move_to_scan_pose()
+    state = ground_scene(observed_scene(sim, CONFIG), CONFIG)
+    plan = tmp_path / "plan.yaml"
+    write_plan(waypoint_plan(planner, planner.plan(state, GOAL), state, GOAL, observed_scene(sim, CONFIG),
+                             library_path=str(lib_dir)), plan)
+    args = ["replay", str(plan), "--config", str(CONFIG_PATH), "--cell", str(cell)]
+    with pytest.raises(SystemExit) as info:
+        main(args + ["--snapshots", str(tmp_path / "snaps")])
+    out = capsys.readouterr().out
+    assert info.value.code == 1
+    line = "step 1, open_door(MachineDoor) failed: waypoint 1/8 (waypoint): collision: finger_"
+    assert line in out and " hits stand (" in out and "mm deep) at " in out and "no plan avoids it" in out
+    with pytest.raises(SystemExit):
+        main(args + ["--json"])
+    result = json.loads(capsys.readouterr().out)
+    step = result["steps"][0]
+    assert step["outcome"] == "failed" and step["collision"]["static"] == "stand"
+    assert step["collision"]["moving"].startswith("finger_") and step["collision"]["depth_mm"] > 0
+    assert result["failure"].startswith(line)
