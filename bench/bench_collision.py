@@ -5,8 +5,9 @@
 Every joint-space segment the simulated arm moves along in the 9 replays (one from each stable
 pose, the committed library) is checked afterwards: the arm's links, gripper and (while held) the
 workpiece against the cell's geoms, finger–workpiece contacts allowed while it is held and
-workpiece–stand contacts at grasp and release. The replay itself is unchanged (nothing stops on a
-contact yet); the figures are the checks per segment, against the fixed step that would give the
+workpiece–stand contacts at grasp and release. The simulator's own check (`sim.motion`, which
+stops on a contact and finds paths around) is off here, so that every straight segment is measured;
+the figures are the checks per segment, against the fixed step that would give the
 same guarantee (every point moving at most 2 × margin between checks), the time per segment, and
 the contacts found, by pair: what the shipped cell must fix before replay can fail on a collision.
 `--quick` replays 3 poses.
@@ -49,6 +50,7 @@ FINGERS = ("finger_left", "finger_right")
 def _segments(pose: int, planner: TaskPlanner) -> tuple[Simulator, list[dict[str, Any]]]:
     """Replay from `pose`; every segment the arm moved along, with the scene at its start."""
     sim = Simulator.from_cell(default_cell_path(), seed=pose)
+    sim.collisions = None
     segments: list[dict[str, Any]] = []
     move = sim._move_to  # the one place the arm moves between IK solutions
     skill = ["start"]

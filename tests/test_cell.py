@@ -35,7 +35,7 @@ def test_the_machine_tending_cell_in_version_2() -> None:
     assert [o.name for o in cell.objects] == ["workpiece"] and [a.name for a in cell.articulations] == ["door"]
     assert list(cell.static_frames()) == ["jaws"]
     jaws = cell.frame("jaws")
-    assert np.array_equal(jaws.pose.position, [0.5, 0.5, 0.2]) and jaws.capture.accepts == {"workpiece": ("Pose 0",)}
+    assert np.array_equal(jaws.pose.position, [0.5, 0.48, 0.2]) and jaws.capture.accepts == {"workpiece": ("Pose 0",)}
     # The housing is solid boxes with the opening the closed door covers: no box of the front wall
     # reaches into the opening (y 0.15 … 0.55, z 0.15 … 0.55 at x 0.361 … 0.367).
     opening = np.array([0.364, 0.35, 0.35])

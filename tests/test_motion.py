@@ -18,7 +18,7 @@ from symbolctl.planning.problem import load_goal
 from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan, write_plan
 from symbolctl.replay import observed_scene
 from symbolctl.sim import Simulator
-from symbolctl.sim.cell import default_cell_path
+from symbolctl.sim.cell import default_cell_path, default_robot_path
 from symbolctl.skills import Waypoint, load_library, save_library
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -28,16 +28,8 @@ GOAL = load_goal(ROOT / "configs/machine_tending.goal.yaml", CONFIG)
 INTO_THE_STAND = Waypoint("waypoint", "WRF", (0.4, -0.3, 0.03), (1.0, 0.0, 0.0, 0.0))  # 10 mm below its top
 
 
-def _checked_cell(tmp_path: Path) -> Path:
-    """The shipped cell with its collision check on."""
-    text = default_cell_path().read_text()
-    cell = tmp_path / "cell.yaml"
-    cell.write_text(text.replace("collision: {check: false}", "collision: {check: true}"))
-    return cell
-
-
 def test_a_move_into_a_fixture_stops_at_the_contact_and_names_both_bodies(tmp_path) -> None:
-    sim = Simulator.from_cell(_checked_cell(tmp_path))
+    sim = Simulator.from_cell(default_cell_path())
     start = sim.q.copy()
     with pytest.raises(CollisionError) as info:
         sim.move_through(Pose.of(INTO_THE_STAND.position, INTO_THE_STAND.orientation), "into the stand")
@@ -51,8 +43,8 @@ def test_a_move_into_a_fixture_stops_at_the_contact_and_names_both_bodies(tmp_pa
     assert sim.at_scan_pose()
 
 
-def test_a_plan_through_the_cell_fails_replay_with_exit_1_naming_the_colliding_bodies(tmp_path, capsys) -> None:
-    cell = _checked_cell(tmp_path)
+def _plan_through_the_stand(tmp_path: Path, cell: Path) -> Path:
+    """A plan whose first step, open_door, starts by moving the fingers 10 mm into the stand."""
     library = load_library(ROOT / "domains/machine_tending")
     skills = [dataclasses.replace(s, waypoints=(INTO_THE_STAND, *s.waypoints)) if s.name == "open_door" else s
               for s in library.skills]
@@ -65,6 +57,12 @@ def test_a_plan_through_the_cell_fails_replay_with_exit_1_naming_the_colliding_b
     plan = tmp_path / "plan.yaml"
     write_plan(waypoint_plan(planner, planner.plan(state, GOAL), state, GOAL, observed_scene(sim, CONFIG),
                              library_path=str(lib_dir)), plan)
+    return plan
+
+
+def test_a_plan_through_the_cell_fails_replay_with_exit_1_naming_the_colliding_bodies(tmp_path, capsys) -> None:
+    cell = default_cell_path()
+    plan = _plan_through_the_stand(tmp_path, cell)
     args = ["replay", str(plan), "--config", str(CONFIG_PATH), "--cell", str(cell)]
     with pytest.raises(SystemExit) as info:
         main(args + ["--snapshots", str(tmp_path / "snaps")])
@@ -79,3 +77,22 @@ def test_a_plan_through_the_cell_fails_replay_with_exit_1_naming_the_colliding_b
     assert step["outcome"] == "failed" and step["collision"]["static"] == "stand"
     assert step["collision"]["moving"].startswith("finger_") and step["collision"]["depth_mm"] > 0
     assert result["failure"].startswith(line)
+
+
+def test_an_arm_given_with_robot_is_checked_the_same_way(tmp_path, capsys) -> None:
+    # The built-in arm under other names stands in for a Menagerie arm (as in test_sim).
+    xml = default_robot_path().read_text()
+    for old, new in (('"finger_left"', '"left_pad"'), ('"finger_right"', '"right_pad"'),
+                     ('site name="tcp"', 'site name="gripper_tip"')):
+        xml = xml.replace(old, new)
+    robot = tmp_path / "other_arm.xml"
+    robot.write_text(xml)
+    cell = default_cell_path()
+    plan = _plan_through_the_stand(tmp_path, cell)
+    with pytest.raises(SystemExit) as info:
+        main(["replay", str(plan), "--config", str(CONFIG_PATH), "--cell", str(cell), "--robot", str(robot),
+              "--tcp-site", "gripper_tip", "--json"])
+    result = json.loads(capsys.readouterr().out)
+    assert info.value.code == 1
+    assert result["steps"][0]["collision"]["static"] == "stand"
+    assert result["steps"][0]["collision"]["moving"] in ("left_pad", "right_pad")

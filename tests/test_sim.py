@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import zlib
 from pathlib import Path
@@ -12,7 +13,7 @@ import pytest
 from symbolctl.errors import ConfigError, ReplayError
 from symbolctl.geometry import so3
 from symbolctl.sim import NoGLBackendError, Simulator, render  # before any other mujoco import: it sets MUJOCO_GL
-from symbolctl.sim.cell import Placement, default_cell_path, default_robot_path, rest_height
+from symbolctl.sim.cell import CollisionRules, Placement, default_cell_path, default_robot_path, rest_height
 
 ROOT = Path(__file__).resolve().parents[1]
 CELL = default_cell_path()
@@ -50,7 +51,9 @@ def test_starts_at_the_scan_pose(sim: Simulator) -> None:
     assert sim.resting(WP) == ("Pose 0", "stand") and sim.articulation_state(DOOR) == "closed"
 
 
-def test_ik_reaches_waypoints_within_tolerance(sim: Simulator) -> None:
+def test_ik_reaches_waypoints_within_tolerance(base_sim: Simulator) -> None:
+    # The IK is tested here, not the paths between the targets (tests/test_motion.py): no collision check.
+    sim = Simulator(dataclasses.replace(base_sim.cell, collision=CollisionRules(check=False)), base_sim.cm, seed=3)
     targets = [((0.45, -0.2, 0.2), DOWN), ((0.3, 0.3, 0.4), _tool([1, 0, -1], [0, 1, 0])),
                ((0.5, -0.1, 0.15), _tool([0, -1, -1], [1, 0, 0]))]
     for p, q in targets:
@@ -132,6 +135,17 @@ def test_release_settles_into_the_nearest_stable_pose(sim: Simulator) -> None:
     assert _angle_deg(q, obj.stable_pose("Pose 2").quaternion) < 1e-6
     assert p[2] == pytest.approx(stand.top + rest_height(obj.vertices, q))
     assert np.allclose(p[:2], above[:2], atol=1e-3)  # it drops straight down
+
+
+def test_a_part_released_a_little_into_the_stand_rests_on_it_not_under_it(sim: Simulator) -> None:
+    # A learnt place waypoint carries the camera's millimetre of error: the part may be let go with its
+    # lowest point 3 mm inside the stand's top. It rests on the stand (it fell through it to the table).
+    centre = sim.boxes[WP][0].copy()
+    sim.execute_waypoints([{"pose": (centre, DOWN), "gripper": "close"}])
+    sim.collisions = None  # the point here is where it settles, not the check of the motion into the stand
+    sim.execute_waypoints([{"pose": (centre - [0.0, 0.0, 0.003], DOWN), "gripper": "open"}])
+    assert sim.resting(WP) == ("Pose 0", "stand")
+    assert sim.boxes[WP][0][2] == pytest.approx(centre[2])
 
 
 def test_release_beside_the_stand_lands_on_the_table(sim: Simulator) -> None:

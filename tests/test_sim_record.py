@@ -111,6 +111,9 @@ def _script(tmp_path: Path, steps: str, name: str = "bad.yaml", extra: str = "")
     ("      - move: {position: [1.5, 0, 0.3], orientation: [1, 0, 0, 0], label: far}\n", "",
      r"segments\[0\]\.steps\[0\]: far: unreachable: \d+\.\d mm", 5),
     ("      - grasp\n", "", r"segments\[0\]\.steps\[0\]: grasp: no object or handle within 2 cm", 5),
+    ("      - move: {position: [0.45, 0.2, 0.01], orientation: [1, 0, 0, 0], label: into the tray}\n", "",
+     r"segments\[0\]\.steps\[0\]: into the tray: collision: finger_(left|right) hits tray_b_plate \(\d+\.\d mm deep\) "
+     r"at \d+% of the segment", 5),
     ("      - move: {frame: tcp, position: [0, 0, 0.05]}\n", "", r"segments\[0\]\.steps: the segment does not end at "
      "the scan pose", 4),
 ])

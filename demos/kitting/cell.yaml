@@ -10,8 +10,9 @@ arm:
     position: [0.45, 0.0, 0.45]
     orientation: [1.0, 0.0, 0.0, 0.0]
 
-# Not yet collision-free for the built-in arm (issue 13): the check is off until it is.
-collision: {check: false}
+# Every motion of the arm is checked (symbolctl/sim/motion.py): a clearance below the margin is a
+# contact; what grasping, carrying and releasing may touch follows from the objects and handles.
+collision: {margin: 0.001}
 
 fixtures:
   table:

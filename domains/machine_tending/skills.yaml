@@ -805,12 +805,12 @@ skills:
     gripper: null
   - kind: waypoint
     reference: ?n1
-    position: [0.000358, -0.000153, 0.00012]
+    position: [0.009476, 0.013262, 0.010944]
     orientation: [0.213812, 0.452364, -0.85491, 0.13704]
     gripper: null
   - kind: grasp
     reference: ?n1
-    position: [0.000358, -0.000153, 0.00012]
+    position: [0.009476, 0.013262, 0.010944]
     orientation: [0.213812, 0.452364, -0.85491, 0.13704]
     gripper: close
   - kind: waypoint
@@ -825,12 +825,12 @@ skills:
     gripper: null
   - kind: waypoint
     reference: ?n1
-    position: [-0.004317, -0.007033, -0.005431]
+    position: [0.006203, 0.008447, 0.007058]
     orientation: [-0.84728, -0.344862, 0.242289, 0.323239]
     gripper: null
   - kind: release
     reference: ?n1
-    position: [-0.004317, -0.007033, -0.005431]
+    position: [0.006203, 0.008447, 0.007058]
     orientation: [-0.84728, -0.344862, 0.242289, 0.323239]
     gripper: open
   - kind: waypoint
@@ -845,7 +845,7 @@ skills:
     gripper: null
   object_final:
     reference: ?n1
-    position: [-0.004568, -0.006638, -0.006326]
+    position: [0.004094, 0.000382, -0.022324]
     orientation: [0.369257, -0.486439, -0.616798, 0.496575]
   demonstrations:
   - {source: reorient_p4_p2.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000005680000000}
@@ -1124,45 +1124,45 @@ skills:
   waypoints:
   - kind: waypoint
     reference: ?n0
-    position: [-0.075944, -0.150786, -0.041873]
+    position: [-0.115944, -0.150847, -0.041974]
     orientation: [0.650952, 0.654904, 0.268032, 0.274811]
     gripper: null
   - kind: waypoint
     reference: ?n0
-    position: [-0.019232, -0.151324, -0.098295]
-    orientation: [0.650952, 0.654904, 0.268032, 0.274811]
+    position: [-0.059231, -0.151384, -0.098395]
+    orientation: [0.650952, 0.654903, 0.268034, 0.274811]
     gripper: null
   - kind: grasp
     reference: ?n0
-    position: [-0.019232, -0.151324, -0.098295]
-    orientation: [0.650952, 0.654904, 0.268032, 0.274811]
+    position: [-0.059231, -0.151384, -0.098395]
+    orientation: [0.650952, 0.654903, 0.268034, 0.274811]
     gripper: close
   - kind: waypoint
     reference: ?n0
-    position: [-0.019825, 0.248652, -0.102695]
-    orientation: [0.650952, 0.654904, 0.268032, 0.274811]
+    position: [-0.059825, 0.248592, -0.102796]
+    orientation: [0.650952, 0.654904, 0.268031, 0.274811]
     gripper: null
   - kind: release
     reference: ?n0
-    position: [-0.019825, 0.248652, -0.102695]
-    orientation: [0.650952, 0.654904, 0.268032, 0.274811]
+    position: [-0.059825, 0.248592, -0.102796]
+    orientation: [0.650952, 0.654904, 0.268031, 0.274811]
     gripper: open
   - kind: waypoint
     reference: ?n0
-    position: [-0.076537, 0.249189, -0.046273]
+    position: [-0.116537, 0.249129, -0.046374]
     orientation: [0.650952, 0.654904, 0.268032, 0.274811]
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.399999, -0.299999, 0.449998]
+    position: [0.4, -0.3, 0.45]
     orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
     reference: ?n0
-    position: [-0.000284, 0.399872, -0.003505]
-    orientation: [-0.005683, -0.000656, 0.003708, 0.999977]
+    position: [-0.00105, 0.399136, -0.00411]
+    orientation: [-0.003082, -0.004433, 0.001459, 0.999984]
   demonstrations:
-  - {source: open_door.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000006470000000}
+  - {source: open_door.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000009640000000}
 - name: close_door
   parameters: ['?n0']
   demonstrated_with: [MachineDoor]
@@ -1178,45 +1178,45 @@ skills:
   waypoints:
   - kind: waypoint
     reference: ?n0
-    position: [-0.075771, -0.149882, -0.042874]
+    position: [-0.11577, -0.149833, -0.042565]
     orientation: [0.654275, 0.654364, 0.266852, 0.269299]
     gripper: null
   - kind: waypoint
     reference: ?n0
-    position: [-0.019641, -0.150134, -0.099877]
+    position: [-0.05964, -0.150085, -0.099568]
     orientation: [0.654275, 0.654364, 0.266852, 0.269299]
     gripper: null
   - kind: grasp
     reference: ?n0
-    position: [-0.019641, -0.150134, -0.099877]
+    position: [-0.05964, -0.150085, -0.099568]
     orientation: [0.654275, 0.654364, 0.266852, 0.269299]
     gripper: close
   - kind: waypoint
     reference: ?n0
-    position: [-0.02012, -0.550132, -0.098577]
+    position: [-0.060119, -0.550083, -0.098269]
     orientation: [0.654275, 0.654364, 0.266852, 0.269299]
     gripper: null
   - kind: release
     reference: ?n0
-    position: [-0.02012, -0.550132, -0.098577]
+    position: [-0.060119, -0.550083, -0.098269]
     orientation: [0.654275, 0.654364, 0.266852, 0.269299]
     gripper: open
   - kind: waypoint
     reference: ?n0
-    position: [-0.076251, -0.549879, -0.041574]
+    position: [-0.11625, -0.54983, -0.041266]
     orientation: [0.654276, 0.654364, 0.266853, 0.269298]
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.399999, -0.3, 0.449999]
+    position: [0.4, -0.3, 0.449999]
     orientation: [1.0, 0.0, 0.0, 0.0]
     gripper: null
   object_final:
     reference: ?n0
-    position: [0.00103, -0.399434, 0.001225]
-    orientation: [-0.004395, 0.005672, -0.001572, 0.999973]
+    position: [0.000757, -0.399927, 0.000902]
+    orientation: [0.001363, 0.001492, 0.001154, 0.999997]
   demonstrations:
-  - {source: close_door.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000006470000000}
+  - {source: close_door.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000009640000000}
 - name: load
   parameters: ['?n0', '?n1', '?n2', '?n3']
   demonstrated_with: [Gripper, Workpiece, MachineDoor, MachineJaws]
@@ -1252,7 +1252,7 @@ skills:
     gripper: close
   - kind: waypoint
     reference: ?n3
-    position: [-0.1, -0.8, -0.024998]
+    position: [-0.1, -0.78, -0.024998]
     orientation: [1.0e-06, 0.92388, -1.0e-06, 0.382683]
     gripper: null
   - kind: waypoint
@@ -1282,7 +1282,7 @@ skills:
     gripper: null
   object_final:
     reference: ?n3
-    position: [-0.000405, -0.000632, -0.000659]
-    orientation: [0.420912, -0.857756, -0.058555, 0.289238]
+    position: [8.1e-05, 0.000253, -0.000596]
+    orientation: [0.42882, -0.854333, -0.058775, 0.287703]
   demonstrations:
-  - {source: load.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000009330000000}
+  - {source: load.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000018530000000}

@@ -154,8 +154,9 @@ class CollisionChecker:
         return np.flatnonzero(is_moving), np.flatnonzero(~is_moving & ~is_robot), grips
 
     def touching(self, data: mujoco.MjData, q: np.ndarray, *, carried: Mapping[str, str] | None = None,
-                 allowed: Iterable[tuple[str, str]] = ()) -> list[tuple[str, str]]:
-        """Every pair of names (moving, static) nearer than the margin at configuration `q`."""
+                 allowed: Iterable[tuple[str, str]] = (), deepest: float = np.inf) -> list[tuple[str, str]]:
+        """Every pair of names (moving, static) nearer than the margin at configuration `q`, and
+        penetrating by no more than `deepest` (m)."""
         moving, static, grips = self._setup(data, carried or {})
         pairs = self._pairs(moving, static, allowed)
         self._set(np.asarray(q, dtype=np.float64), grips)
@@ -163,8 +164,8 @@ class CollisionChecker:
         out = []
         for a, b in pairs:
             name = (self._names[a], self._names[b])
-            if name not in out and mujoco.mj_geomDistance(self.model, self.data, int(a), int(b), self.margin,
-                                                          fromto) < self.margin:
+            if name not in out and -deepest <= mujoco.mj_geomDistance(self.model, self.data, int(a), int(b),
+                                                                      self.margin, fromto) < self.margin:
                 out.append(name)
         return out
 

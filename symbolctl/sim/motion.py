@@ -11,9 +11,8 @@ Allowed contacts follow the cell's objects and handles, not names in code:
   bodies below it: the fingers) against the object or handle within the grasp radius of its end;
 - release: on the segment that starts where the gripper opened, the gripper against what it let go;
 - carry: a held object moves with the gripper (never checked against it); it may touch what it
-  touches at the start of the segment (lifted off its support at the grasp) and, on the segment
-  that ends where the gripper opens, what it touches at the end (put down on a support, into a
-  holder such as the jaws);
+  touches, at most `SEATED` (2 mm: the camera's error) deep, at either end of the segment: lifted
+  off its support at the grasp, put down on a support or into a holder (the jaws) at the release;
 - handle: while the gripper holds an articulation's handle, the gripper against that part (it moves
   along its joint with the gripper: it is checked where it is at the segment's start, against the
   rest of the arm);
@@ -28,6 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from symbolctl.errors import CollisionError
+from symbolctl.geometry import so3
 from symbolctl.sim.cell import has_ancestor
 from symbolctl.sim.collision import CollisionChecker, Contact
 
@@ -36,9 +36,16 @@ if TYPE_CHECKING:
 
 GRASP = "grasp"      # the segment ends where the gripper closes
 RELEASE = "release"  # the segment ends where the gripper opens
-PATHS = ("straight", "raised", "retracted", "turned", "scan")  # the ways from one waypoint to the next, in order
+_Z = np.array([0.0, 0.0, 1.0])
+SEATED = 2e-3        # m: how deep a carried object may sit in what it is lifted off or put down on
+# the ways from one waypoint to the next, tried in this order (`CellCollisions.path`)
+PATHS = ("straight", "raised", "retracted", "backed", "backed_retracted", "turned", "scan", "sampled")
 RAISE = 0.10         # m: how far above the higher end the raised path passes
 RETRACT = 0.30       # m: the retracted path's TCP distance from the arm's base axis (world z through the origin)
+BACK_OFF = 0.08      # m: how far the backed paths leave and reach their ends along the tool's z axis
+SAMPLES = 300        # RRT-Connect's samples before it gives up
+STEP = 0.4           # rad: RRT-Connect's longest edge (each edge checked like any segment)
+SHORTCUTS = 60       # tries at joining two points of the sampled path directly
 
 
 def collision_error(label: str, contact: Contact) -> CollisionError:
@@ -80,9 +87,8 @@ class CellCollisions:
         carried: dict[str, str] = {}
         if sim.held in sim.boxes:
             carried = {sim.held: self.tcp_body}
-            touching = self.checker.touching(sim.data, q0, carried=carried)
-            if then == RELEASE:
-                touching += self.checker.touching(sim.data, q1, carried=carried)
+            touching = [pair for q in (q0, q1) for pair in self.checker.touching(sim.data, q, carried=carried,
+                                                                               deepest=SEATED)]
             allowed += [(a, b) for a, b in touching if a == sim.held]
         elif sim.held is not None:
             allowed += [(g, sim.held) for g in self.gripper]
@@ -106,8 +112,10 @@ class CellCollisions:
         Tried in order (`PATHS`, measured by bench/bench_motion.py): the straight segment; the TCP
         raised by `RAISE` above the higher end, over and down; the TCP pulled in to `RETRACT` from the
         base's axis at the higher end's height, turned there and out again (around a fixture's corner
-        the arm would sweep through); the tool turned first where it is, then moved; through the scan
-        pose's configuration.
+        the arm would sweep through); backed off `BACK_OFF` along the tool's z at both ends (out of a
+        handle or a holder first), alone and with the retracted path between; the tool turned first
+        where it is, then moved; through the scan pose's configuration; and last a path sampled by
+        RRT-Connect (`SAMPLES`, `STEP`), shortcut.
         """
         contact = self.first_contact(q0, q1, then)
         if contact is None:
@@ -134,10 +142,38 @@ class CellCollisions:
         return None if up1 is None else [up0, up1]
 
     def _via_retracted(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> list[np.ndarray] | None:
-        (p0, r0), (p1, r1) = self.sim.ik.fk(q0), self.sim.ik.fk(q1)
-        height = max(p0[2], p1[2])
+        ends = [self.sim.ik.fk(q0), self.sim.ik.fk(q1)]
+        return self._pulled_in(ends, [q0, q1])
+
+    def _via_backed(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> list[np.ndarray] | None:
+        backed = self._backed_off(q0, q1)
+        return None if backed is None else [q for q, end in zip(backed[1], (q0, q1)) if q is not end]
+
+    def _via_backed_retracted(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> list[np.ndarray] | None:
+        backed = self._backed_off(q0, q1)
+        if backed is None:
+            return None
+        ends, (b0, b1) = backed
+        inner = self._pulled_in(ends, [b0, b1])
+        return None if inner is None else [q for q in (b0, *inner, b1) if q is not q0 and q is not q1]
+
+    def _backed_off(self, q0: np.ndarray, q1: np.ndarray):
+        """The TCP `BACK_OFF` back along its own z axis from each end, where the arm reaches that
+        (else the end itself): ((pose, pose), (q, q)), or None when neither end backs off."""
+        ends, qs = [], []
+        for q in (q0, q1):
+            p, r = self.sim.ik.fk(q)
+            back = p - BACK_OFF * so3.rotate(r, _Z)
+            via = self._solve(back, r, q)
+            ends.append((p, r) if via is None else (back, r))
+            qs.append(q if via is None else via)
+        return None if qs[0] is q0 and qs[1] is q1 else (ends, qs)
+
+    def _pulled_in(self, ends, qs: list[np.ndarray]) -> list[np.ndarray] | None:
+        """Each end's TCP pulled in to `RETRACT` from the base's axis, at the higher end's height."""
+        height = max(p[2] for p, _ in ends)
         vias = []
-        for p, r, q in ((p0, r0, q0), (p1, r1, q1)):
+        for (p, r), q in zip(ends, qs):
             radius = float(np.hypot(p[0], p[1]))
             xy = p[:2] * min(1.0, RETRACT / radius) if radius > 0 else p[:2]
             via = self._solve(np.array([xy[0], xy[1], height]), r, q)
@@ -154,8 +190,68 @@ class CellCollisions:
     def _via_scan(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> list[np.ndarray] | None:
         return [self.scan_q]
 
+    def _via_sampled(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> list[np.ndarray] | None:
+        """RRT-Connect in joint space (within ±π of the ends' midpoint and the limits), shortcut."""
+        rng = np.random.default_rng(0)
+        ik = self.sim.ik
+        mid = (q0 + q1) / 2
+        lo, hi = np.maximum(ik.lower, mid - np.pi), np.minimum(ik.upper, mid + np.pi)
+        trees = ([q0], [-1]), ([q1], [-1])
+        for k in range(SAMPLES):
+            grow, other = trees[k % 2], trees[1 - k % 2]
+            new = self._extend(grow, rng.uniform(lo, hi), then)
+            if new is None:
+                continue
+            target = grow[0][new]
+            joined = None
+            while True:
+                step = self._extend(other, target, then)
+                if step is None:
+                    break
+                if np.array_equal(other[0][step], target):
+                    joined = step
+                    break
+            if joined is not None:
+                a, b = (grow, other) if k % 2 == 0 else (other, grow)
+                ia, ib = (new, joined) if k % 2 == 0 else (joined, new)
+                path = _branch(a, ia)[::-1] + _branch(b, ib)
+                return self._shortcut(path, then, rng)[1:-1]
+        return None
+
+    def _extend(self, tree: tuple[list[np.ndarray], list[int]], toward: np.ndarray, then: str | None) -> int | None:
+        """Grow `tree` from its nearest node by at most `STEP` toward `toward`: the new node's index, or None."""
+        nodes, parents = tree
+        near = int(np.argmin([np.max(np.abs(n - toward)) for n in nodes]))
+        delta = toward - nodes[near]
+        longest = float(np.max(np.abs(delta)))
+        q = toward.copy() if longest <= STEP else nodes[near] + delta * (STEP / longest)
+        if self.first_contact(nodes[near], q, None) is not None:
+            return None
+        nodes.append(q)
+        parents.append(near)
+        return len(nodes) - 1
+
+    def _shortcut(self, path: list[np.ndarray], then: str | None, rng: np.random.Generator) -> list[np.ndarray]:
+        for _ in range(SHORTCUTS):
+            if len(path) <= 2:
+                break
+            i, j = sorted(rng.choice(len(path), 2, replace=False))
+            if j - i > 1 and self.first_contact(path[i], path[j], None) is None:
+                path = path[:i + 1] + path[j:]
+        return path
+
     def collides_at(self, q: np.ndarray, then: str | None = None) -> bool:
         """Whether configuration `q` (the end of a segment from where the arm is) touches anything not allowed."""
         phase = self.phase(self.sim.q, q, then)
         clearance, _ = self.checker.clearance(self.sim.data, q, carried=phase.carried, allowed=phase.allowed)
         return clearance < self.checker.margin
+
+
+def _branch(tree: tuple[list[np.ndarray], list[int]], index: int) -> list[np.ndarray]:
+    """The nodes from `index` back to the tree's root."""
+    nodes, parents = tree
+    out = []
+    while index >= 0:
+        out.append(nodes[index])
+        index = parents[index]
+    return out

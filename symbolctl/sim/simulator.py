@@ -5,7 +5,7 @@ dynamic. The arm follows joint-space paths between IK solutions of its waypoints
 clock (10 ms ticks); a grasped object moves rigidly with the TCP; a released one is held by a
 capture frame (e.g. the machine's jaws) when it is within the frame's radius in a stable pose the
 frame accepts, and otherwise settles into its nearest stable pose (by geodesic angle, the yaw
-included) on the highest support surface beneath it, dropping straight down. An articulation moves
+included) on the highest support surface beneath its centre, dropping straight down. An articulation moves
 only along its joint, clamped to its limits, while the gripper holds its handle. A waypoint the arm
 cannot reach within 1 mm / 0.5° (or only past a joint limit) fails the step with a `ReplayError`,
 as on a real arm: the arm stays where it got to.
@@ -50,7 +50,6 @@ GRIPPER_S = 0.3          # s: closing or opening the fingers
 GRASP_RADIUS = 0.02      # m: closing the gripper this close to an object's centre (or a handle) grasps it
 POSITION_NOISE = 1e-3    # m, RMS of the camera's position error
 ANGLE_NOISE = np.deg2rad(0.5)  # rad, RMS of the camera's orientation error
-SUPPORT_TOLERANCE = 1e-3  # m: a support this little above an object's lowest point is still beneath it
 
 _OUT_OF_SIGHT = np.array([0.0, 0.0, -10.0])  # where an absent object's body is drawn: under the floor
 
@@ -234,7 +233,12 @@ class Simulator:
             if pose is None or len(pose) != 2:
                 raise ReplayError(f"{label}: no pose (expected (position, quaternion x y z w))")
             action = wp.get("gripper")
-            self.move_through(Pose.of(*pose), label, then=action)
+            # a learnt skill arrives at a grasp or release, then closes or opens there (the next waypoint)
+            after = waypoints[i + 1] if i + 1 < len(waypoints) else {}
+            then = action
+            if action is None and after.get("pose") is not None and _same_place(after["pose"], pose):
+                then = after.get("gripper")
+            self.move_through(Pose.of(*pose), label, then=then)
             if action is not None:
                 self.gripper(action)
 
@@ -524,8 +528,10 @@ class Simulator:
             self.boxes[name] = Pose(frame.pose.position.copy(), so3.multiply(frame.pose.orientation, stable.quaternion))
             return
         nearest, _ = obj.nearest_stable_pose(q)
-        self.boxes[name] = self._on_support(p, nearest.quaternion, rest_height(obj.vertices, nearest.quaternion),
-                                            tolerance=SUPPORT_TOLERANCE)
+        height = rest_height(obj.vertices, nearest.quaternion)
+        # released partly inside a support (a waypoint's camera error), the object rests on it, not
+        # under it: a support is beneath while the object's centre is above its top
+        self.boxes[name] = self._on_support(p, nearest.quaternion, height, tolerance=height)
 
     def _update(self) -> None:
         """Apply the state to MuJoCo's data, then move what the gripper holds with it."""
@@ -558,6 +564,11 @@ class Simulator:
         if self.recorder is not None:
             self.recorder.sample(self.t_ns, self.static_transforms, self.arm_transforms, self.camera_transforms,
                                  force=force)
+
+
+def _same_place(a: Any, b: Any) -> bool:
+    """Whether two waypoint poses put the TCP at one place (within the IK's tolerance)."""
+    return bool(np.linalg.norm(np.subtract(Pose.of(*a).position, Pose.of(*b).position)) <= 1e-3)
 
 
 def _off(art: Articulation, state: str, seen: Pose) -> float:

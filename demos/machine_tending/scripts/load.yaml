@@ -15,11 +15,11 @@ segments:
       - grasp
       - move: {label: lift, position: [0.4, -0.3, 0.175],
                 orientation: [0.0, 0.9238795325112867, 0.0, 0.3826834323650898]}
-      - move: {label: in front of the jaws, position: [0.32322330470336313, 0.5, 0.3767766952966369],
+      - move: {label: in front of the jaws, position: [0.32322330470336313, 0.48, 0.3767766952966369],
                 orientation: [0.0, 0.9238795325112867, 0.0, 0.3826834323650898]}
-      - move: {label: place in the jaws, position: [0.5, 0.5, 0.2],
+      - move: {label: place in the jaws, position: [0.5, 0.48, 0.2],
                 orientation: [0.0, 0.9238795325112867, 0.0, 0.3826834323650898]}
       - release
-      - move: {label: retreat, position: [0.32322330470336313, 0.5, 0.3767766952966369],
+      - move: {label: retreat, position: [0.32322330470336313, 0.48, 0.3767766952966369],
                 orientation: [0.0, 0.9238795325112867, 0.0, 0.3826834323650898]}
       - scan_pose

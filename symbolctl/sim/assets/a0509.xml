@@ -70,19 +70,20 @@
                   <joint name="joint6" range="-6.2832 6.2832"/>
                   <geom name="link6_flange" type="cylinder" size="0.04 0.012" pos="0 0 -0.012" material="a0509_grey"/>
                   <body name="tool0">
-                    <geom name="gripper_body" type="box" size="0.03 0.05 0.03" pos="0 0 0.03" material="a0509_dark"/>
+                    <inertial pos="0 0 0.03" mass="0.36" diaginertia="0.000408 0.00021599999999999996 0.000408"/>
+                    <geom name="gripper_body" type="box" size="0.03 0.035 0.03" pos="0 0 0.03" material="a0509_dark"/>
                     <site name="tcp" pos="0 0 0.13" size="0.006" rgba="1 0.3 0 1"/>
                     <body name="finger_left">
                       <inertial pos="0 0.006 0.105" mass="0.023039999999999998"
                                 diaginertia="1.2564479999999998e-05 1.339392e-05 1.3823999999999999e-06"/>
                       <joint name="finger_left" class="finger" axis="0 1 0"/>
-                      <geom name="finger_left" class="finger" size="0.012 0.006 0.0325" pos="0 0.006 0.0975"/>
+                      <geom name="finger_left" class="finger" size="0.007 0.006 0.0325" pos="0 0.006 0.0975"/>
                     </body>
                     <body name="finger_right">
                       <inertial pos="0 -0.006 0.105" mass="0.023039999999999998"
                                 diaginertia="1.2564479999999998e-05 1.339392e-05 1.3823999999999999e-06"/>
                       <joint name="finger_right" class="finger" axis="0 -1 0"/>
-                      <geom name="finger_right" class="finger" size="0.012 0.006 0.0325" pos="0 -0.006 0.0975"/>
+                      <geom name="finger_right" class="finger" size="0.007 0.006 0.0325" pos="0 -0.006 0.0975"/>
                     </body>
                   </body>
                 </body>

@@ -10,8 +10,9 @@ arm:
     position: [0.40, -0.30, 0.45]
     orientation: [1.0, 0.0, 0.0, 0.0]
 
-# Not yet collision-free for the built-in arm (issue 13): the check is off until it is.
-collision: {check: false}
+# Every motion of the arm is checked (symbolctl/sim/motion.py): a clearance below the margin is a
+# contact; what grasping, carrying and releasing may touch follows from the objects and handles.
+collision: {margin: 0.001}
 
 fixtures:
   table:
@@ -32,13 +33,14 @@ fixtures:
       - {name: machine_roof, min: [0.361, 0.10, 0.63], max: [0.817, 0.95, 0.636], rgba: [0.78, 0.8, 0.74, 0.25]}
       - {name: machine_side_near, min: [0.361, 0.094, 0.0], max: [0.811, 0.10, 0.63], rgba: [0.78, 0.8, 0.74, 0.25]}
       - {name: machine_side_far, min: [0.361, 0.95, 0.0], max: [0.811, 0.956, 0.63], rgba: [0.78, 0.8, 0.74, 0.25]}
-  vice:                 # inside the machine, behind the door: the jaws on a column
-    position: [0.50, 0.50, 0.20]
+  vice:                 # inside the machine, behind the door: the jaws on a column, 70 mm from the
+    position: [0.50, 0.48, 0.20]   # opening's edge (y 0.55), so that the wrist passes it
     boxes:
       - {name: jaws_base, size: [0.10, 0.10, 0.01], position: [0, 0, -0.02], rgba: [0.45, 0.47, 0.5, 1]}
       - {name: jaws_column, size: [0.06, 0.06, 0.18], position: [0, 0, -0.11], rgba: [0.45, 0.47, 0.5, 1]}
-      - {name: jaw_l, size: [0.048, 0.012, 0.03], position: [0, -0.026, 0], rgba: [0.3, 0.3, 0.33, 1]}
-      - {name: jaw_r, size: [0.048, 0.012, 0.03], position: [0, 0.026, 0], rgba: [0.3, 0.3, 0.33, 1]}
+      # The jaws clamp the workpiece's lower 7 mm: the gripper's fingers, holding it at its centre, pass above them.
+      - {name: jaw_l, size: [0.048, 0.012, 0.015], position: [0, -0.026, -0.0155], rgba: [0.3, 0.3, 0.33, 1]}
+      - {name: jaw_r, size: [0.048, 0.012, 0.015], position: [0, 0.026, -0.0155], rgba: [0.3, 0.3, 0.33, 1]}
 
 frames:
   jaws:                 # a workpiece released within 2 cm of this frame, in Pose 0, is clamped (loaded)
@@ -80,10 +82,11 @@ articulations:
     states: {closed: 0.0, open: 0.4}
     start: closed
     marker: door_marker
-    handle: {position: [-0.02, -0.15, -0.10], radius: 0.008, length: 0.08, axis: [0, 1, 0]}
+    # The handle stands 55 mm off the panel: the open fingers (45 mm each side) clear the panel at the grasp.
+    handle: {position: [-0.06, -0.15, -0.10], radius: 0.008, length: 0.08, axis: [0, 1, 0]}
     boxes:
       - {name: door_panel, size: [0.01, 0.40, 0.40], rgba: [0.55, 0.6, 0.62, 0.85]}
-      - {name: door_handle_posta, size: [0.015, 0.01, 0.01], position: [-0.0125, -0.185, -0.10],
+      - {name: door_handle_posta, size: [0.055, 0.01, 0.01], position: [-0.0325, -0.185, -0.10],
          rgba: [0.15, 0.15, 0.15, 1]}
-      - {name: door_handle_postb, size: [0.015, 0.01, 0.01], position: [-0.0125, -0.115, -0.10],
+      - {name: door_handle_postb, size: [0.055, 0.01, 0.01], position: [-0.0325, -0.115, -0.10],
          rgba: [0.15, 0.15, 0.15, 1]}

@@ -1,0 +1,119 @@
+"""Collision-checked motion (`symbolctl.sim.motion`) on the machine-tending cell: which paths it takes, what it costs.
+
+    .venv/bin/python bench/bench_motion.py [--json]
+
+The 20 demonstrations recorded from their scripts and the 9 replays (one from each stable pose,
+the committed library), with the cell's collision check: every segment the arm moves along, the
+kind of path that served it (`motion.PATHS`: straight, or which way around), the segments no path
+served (collisions: 0 for a shipped cell), and the time spent checking and finding paths against
+the whole run's. Times are wall clock on a shared machine: read ratios.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "demos/machine_tending"))
+
+import skill_lists  # noqa: E402
+
+from symbolctl.config import load_config  # noqa: E402
+from symbolctl.grounding.ground import ground_scene  # noqa: E402
+from symbolctl.planning.problem import load_goal  # noqa: E402
+from symbolctl.planning.waypoints import TaskPlanner  # noqa: E402
+from symbolctl.replay import observed_scene, replay  # noqa: E402
+from symbolctl.sim import Simulator, motion  # noqa: E402
+from symbolctl.sim.cell import Placement, default_cell_path  # noqa: E402
+from symbolctl.sim.script import record_scripts  # noqa: E402
+from symbolctl.skills import load_library  # noqa: E402
+
+CONFIG = load_config(ROOT / "configs/machine_tending.yaml")
+GOAL = load_goal(ROOT / "configs/machine_tending.goal.yaml", CONFIG)
+LIBRARY = ROOT / "domains/machine_tending"
+CELL = default_cell_path()
+
+
+class _Tally:
+    """Every `CellCollisions.path` call: its kind and its time."""
+
+    def __init__(self) -> None:
+        self.kinds = dict.fromkeys(motion.PATHS, 0)
+        self.collisions: list[str] = []
+        self.seconds = 0.0
+        self._path = motion.CellCollisions.path
+
+    def __enter__(self) -> _Tally:
+        tally = self
+
+        def path(guard, q0, q1, then=None):
+            before = dict(guard.found)
+            t = time.perf_counter()
+            points, contact = tally._path(guard, q0, q1, then)
+            tally.seconds += time.perf_counter() - t
+            if contact is not None:
+                tally.collisions.append(contact.describe())
+            else:
+                kind = next((k for k in motion.PATHS[1:] if guard.found[k] != before[k]), "straight")
+                tally.kinds[kind] += 1
+            return points, contact
+
+        motion.CellCollisions.path = path
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        motion.CellCollisions.path = self._path
+
+    def report(self, total_s: float) -> dict[str, Any]:
+        return {"segments": sum(self.kinds.values()) + len(self.collisions), "paths": self.kinds,
+                "collisions": self.collisions, "checking_s": round(self.seconds, 2), "total_s": round(total_s, 2)}
+
+
+def _record() -> dict[str, Any]:
+    with _Tally() as tally, tempfile.TemporaryDirectory(prefix="bench-motion-") as tmp:
+        t = time.perf_counter()
+        record_scripts([skill_lists.script(s) for s in skill_lists.SKILLS], Path(tmp), CELL)
+        return tally.report(time.perf_counter() - t)
+
+
+def _replays() -> dict[str, Any]:
+    planner = TaskPlanner(load_library(LIBRARY), CONFIG)
+    reached = 0
+    with _Tally() as tally:
+        t = time.perf_counter()
+        for i in range(9):
+            sim = Simulator.from_cell(CELL, seed=i)
+            sim.place("workpiece", Placement(f"Pose {i}", support="stand"))
+            sim.move_to_scan_pose()
+            state = ground_scene(observed_scene(sim, CONFIG), CONFIG)
+            reached += replay(planner, sim, planner.plan(state, GOAL).actions, GOAL).success
+        return {"goal reached": reached, **tally.report(time.perf_counter() - t)}
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    report = {"20 demonstrations": _record(), "9 replays": _replays()}
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    for name, r in report.items():
+        paths = ", ".join(f"{k} {v}" for k, v in r["paths"].items() if v)
+        print(f"{name}: {r['segments']} segments ({paths}); {len(r['collisions'])} collisions; "
+              f"checking and paths {r['checking_s']:.1f} s of {r['total_s']:.1f} s"
+              + (f"; goal reached {r['goal reached']}/9" if "goal reached" in r else ""))
+        for c in r["collisions"]:
+            print(f"    {c}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
