@@ -10,6 +10,10 @@ arm:
     position: [0.45, 0.0, 0.45]
     orientation: [1.0, 0.0, 0.0, 0.0]
 
+# Every motion of the arm is checked (symbolctl/sim/motion.py): a clearance below the margin is a
+# contact; what grasping, carrying and releasing may touch follows from the objects and handles.
+collision: {margin: 0.001}
+
 fixtures:
   table:
     boxes: [{name: table, min: [-1.2, -1.2, -0.04], max: [1.2, 1.2, 0.0], rgba: [0.72, 0.68, 0.6, 1]}]
