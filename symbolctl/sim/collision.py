@@ -33,6 +33,8 @@ import numpy as np
 
 LOOKAHEAD = 0.05         # m: distances are looked for up to this; the longest step between checks
 DEFAULT_MARGIN = 1e-3    # m: a clearance below this counts as a contact
+# as plain ints: an array compared with MuJoCo's enum compares element by element in Python (0.4 ms)
+_BOX, _PLANE = int(mujoco.mjtGeom.mjGEOM_BOX), int(mujoco.mjtGeom.mjGEOM_PLANE)
 
 
 @dataclass(frozen=True)
@@ -88,12 +90,14 @@ class CollisionChecker:
         self._robot = {b for b in range(model.nbody) if self._has_ancestor(b, root)}
         self._moving_bodies = {b for b in range(model.nbody) if any(self._has_ancestor(b, jb) for jb in joint_bodies)}
         self._names = [self._name(g) for g in range(model.ngeom)]
+        self._both_names = [(self._names[g], self._geom_name(g)) for g in range(model.ngeom)]
+        self._pair_cache: dict[tuple[bytes, bytes, frozenset], np.ndarray] = {}  # the pairs of one phase
 
     # --- public ---------------------------------------------------------------------------------
 
     def first_contact(self, data: mujoco.MjData, q0: np.ndarray, q1: np.ndarray, *,
                       carried: Mapping[str, str] | None = None,
-                      allowed: Iterable[tuple[str, str]] = ()) -> Contact | None:
+                      allowed: Iterable[tuple[str, str]] = (), depth: bool = True) -> Contact | None:
         """The first contact on the joint-space segment q0 → q1, or None.
 
         Args:
@@ -102,6 +106,8 @@ class CollisionChecker:
             carried: body name → name of the body carrying it (a grasped object and the gripper's
                 body): it moves rigidly with its carrier, as it is placed in `data`.
             allowed: pairs of names (as `Contact` gives them) that may touch.
+            depth: whether to measure the contact's deepest penetration (stepping on at the margin's
+                resolution); without, its depth is the one where it was found (enough for a yes or no).
         """
         q0, q1 = np.asarray(q0, dtype=np.float64), np.asarray(q1, dtype=np.float64)
         moving, static, grips = self._setup(data, carried or {})
@@ -114,7 +120,7 @@ class CollisionChecker:
         while True:
             clearance, pair = self._clearance(q0 + s * (q1 - q0), pairs, grips)
             if clearance < self.margin:
-                return self._contact(q0, q1, s, speed, pair, grips)
+                return self._contact(q0, q1, s, speed if depth else 0.0, pair, grips, clearance)
             if s >= 1.0 or speed == 0.0:
                 return None
             s = min(1.0, s + clearance / speed)
@@ -171,11 +177,14 @@ class CollisionChecker:
 
     def _pairs(self, moving: np.ndarray, static: np.ndarray, allowed: Iterable[tuple[str, str]]) -> np.ndarray:
         # a pair is allowed by its bodies' names (as `Contact` gives them) or by its geoms' own names
-        ok = {frozenset(p) for p in allowed}
-        names = [(self._names[g], self._geom_name(g)) for g in range(self.model.ngeom)]
-        pairs = [(a, b) for a in moving for b in static
-                 if not any(frozenset((x, y)) in ok for x in names[a] for y in names[b])]
-        return np.array(pairs, dtype=int).reshape(-1, 2)
+        ok = frozenset(frozenset(p) for p in allowed)
+        key = (moving.tobytes(), static.tobytes(), ok)
+        if key not in self._pair_cache:
+            names = self._both_names
+            pairs = [(a, b) for a in moving for b in static
+                     if not any(frozenset((x, y)) in ok for x in names[a] for y in names[b])]
+            self._pair_cache[key] = np.array(pairs, dtype=int).reshape(-1, 2)
+        return self._pair_cache[key]
 
     def _set(self, q: np.ndarray, grips: list[tuple[np.ndarray, int, np.ndarray, np.ndarray]]) -> None:
         d = self.data
@@ -192,32 +201,36 @@ class CollisionChecker:
         self._set(q, grips)
         m, d = self.model, self.data
         a, b = pairs[:, 0], pairs[:, 1]
-        # Broadphase: a lower bound of each pair's distance from bounding spheres (and planes).
+        # Broadphase: a lower bound of each pair's distance: from the moving geom's bounding sphere to
+        # the static geom's box (a box geom's own, else its bounding sphere's), or to a plane.
         rb = m.geom_rbound
-        bound = np.linalg.norm(d.geom_xpos[a] - d.geom_xpos[b], axis=1) - rb[a] - rb[b]
-        plane_b = m.geom_type[b] == mujoco.mjtGeom.mjGEOM_PLANE
-        if plane_b.any():
-            normal = d.geom_xmat[b[plane_b]][:, [2, 5, 8]]
-            height = np.einsum("ij,ij->i", normal, d.geom_xpos[a[plane_b]] - d.geom_xpos[b[plane_b]])
-            bound[plane_b] = height - rb[a[plane_b]]
-        unbounded = ((rb[a] == 0) | (rb[b] == 0)) & ~plane_b
-        near = np.flatnonzero((bound < LOOKAHEAD) | unbounded)
+        offset = np.einsum("nji,nj->ni", d.geom_xmat[b].reshape(-1, 3, 3), d.geom_xpos[a] - d.geom_xpos[b])
+        box_b = m.geom_type[b] == _BOX
+        half = np.where(box_b[:, None], m.geom_size[b], 0.0)
+        bound = np.linalg.norm(np.maximum(np.abs(offset) - half, 0.0), axis=1) - rb[a] - np.where(box_b, 0.0, rb[b])
+        plane_b = m.geom_type[b] == _PLANE
+        bound[plane_b] = offset[plane_b, 2] - rb[a[plane_b]]
+        bound[((rb[a] == 0) | (rb[b] == 0)) & ~plane_b] = -np.inf  # unbounded: always measured
         best, best_pair = LOOKAHEAD, None
         fromto = np.zeros(6)
-        for k in near:
-            dist = mujoco.mj_geomDistance(m, d, int(a[k]), int(b[k]), LOOKAHEAD, fromto)
+        near = np.flatnonzero(bound < LOOKAHEAD)
+        for k in near[np.argsort(bound[near], kind="stable")]:
+            if bound[k] >= best:  # sorted: no pair left can be nearer
+                break
+            dist = mujoco.mj_geomDistance(m, d, int(a[k]), int(b[k]), best, fromto)
             if dist < best:
                 best, best_pair = float(dist), (int(a[k]), int(b[k]))
         return best, best_pair
 
     def _contact(self, q0: np.ndarray, q1: np.ndarray, s: float, speed: float, pair: tuple[int, int] | None,
-                 grips) -> Contact:
-        """The contact of `pair` first found at s, with its deepest penetration while they stay in contact."""
+                 grips, found: float) -> Contact:
+        """The contact of `pair` first found at s (at distance `found`), with its deepest penetration
+        while they stay in contact (speed 0: not looked for)."""
         assert pair is not None
         one = np.array([pair], dtype=int)
-        first, deepest, t = s, np.inf, s
+        first, deepest, t = s, found, s
         step = self.margin / speed if speed > 0 else 1.0
-        while True:
+        while speed > 0:
             dist, _ = self._clearance(q0 + t * (q1 - q0), one, grips)
             if dist >= self.margin:
                 break

@@ -100,10 +100,13 @@ class CellCollisions:
             allowed += [(g, self.released) for g in self.gripper]
         return Phase(carried, tuple(allowed))
 
-    def first_contact(self, q0: np.ndarray, q1: np.ndarray, then: str | None = None) -> Contact | None:
-        """The first contact of the segment q0 → q1 (None: collision-free)."""
+    def first_contact(self, q0: np.ndarray, q1: np.ndarray, then: str | None = None,
+                      depth: bool = True) -> Contact | None:
+        """The first contact of the segment q0 → q1 (None: collision-free); `depth`: whether its
+        deepest penetration is measured (a way around only needs yes or no)."""
         phase = self.phase(q0, q1, then)
-        return self.checker.first_contact(self.sim.data, q0, q1, carried=phase.carried, allowed=phase.allowed)
+        return self.checker.first_contact(self.sim.data, q0, q1, carried=phase.carried, allowed=phase.allowed,
+                                          depth=depth)
 
     def path(self, q0: np.ndarray, q1: np.ndarray, then: str | None = None) -> tuple[list[np.ndarray], Contact | None]:
         """A collision-free joint path from q0 to q1: the configurations after q0 (q1 last), and None;
@@ -125,7 +128,8 @@ class CellCollisions:
             if vias is None:
                 continue
             points = [q0, *vias, q1]
-            if all(self.first_contact(a, b, then if b is q1 else None) is None for a, b in zip(points, points[1:])):
+            if all(self.first_contact(a, b, then if b is q1 else None, depth=False) is None
+                   for a, b in zip(points, points[1:])):
                 self.found[name] += 1
                 return [*vias, q1], None
         return [q1], contact
@@ -225,7 +229,7 @@ class CellCollisions:
         delta = toward - nodes[near]
         longest = float(np.max(np.abs(delta)))
         q = toward.copy() if longest <= STEP else nodes[near] + delta * (STEP / longest)
-        if self.first_contact(nodes[near], q, None) is not None:
+        if self.first_contact(nodes[near], q, None, depth=False) is not None:
             return None
         nodes.append(q)
         parents.append(near)
@@ -236,7 +240,7 @@ class CellCollisions:
             if len(path) <= 2:
                 break
             i, j = sorted(rng.choice(len(path), 2, replace=False))
-            if j - i > 1 and self.first_contact(path[i], path[j], None) is None:
+            if j - i > 1 and self.first_contact(path[i], path[j], None, depth=False) is None:
                 path = path[:i + 1] + path[j:]
         return path
 
