@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import os
 import shlex
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +38,13 @@ def symbolctl(*args: Any, expect: tuple[int, ...] = (0,), quiet: bool = False) -
         sys.stderr.write(proc.stdout + proc.stderr)
         raise SystemExit(f"demo: `{line}` exited {proc.returncode}")
     return proc
+
+
+def symbolctl_each(commands: list[tuple[Any, ...]], expect: tuple[int, ...] = (0,)
+                   ) -> list[subprocess.CompletedProcess]:
+    """Run independent `symbolctl` commands (not shown) on every core, their results in the given order."""
+    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
+        return list(pool.map(lambda args: symbolctl(*args, expect=expect, quiet=True), commands))
 
 
 def write_observed_scene(sim: Any, config: Config, path: Path, what: str) -> Path:

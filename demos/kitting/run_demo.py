@@ -30,7 +30,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 sys.path.insert(0, str(HERE.parent))
 
-from demo_cli import say, shown, symbolctl, write_observed_scene  # noqa: E402
+from demo_cli import say, shown, symbolctl, symbolctl_each, write_observed_scene  # noqa: E402
 
 from symbolctl.config import load_config  # noqa: E402
 from symbolctl.files import write_atomic  # noqa: E402
@@ -137,7 +137,7 @@ def main() -> int:
     goal = load_goal(GOAL, config)
     slot_poses = {name: Pose.of(*pose) for name, pose in Simulator.from_cell(CELL).frame_poses().items()
                   if name in SLOTS}
-    rows = []
+    rows, replays = [], []
     for i, (s1, s2) in enumerate(itertools.permutations(SLOTS, 2)):
         name = f"{s1[5:]}_{s2[5:]}"
         scene = scene_file(out / "scenes" / f"{name}.yaml", {"wp1": s1, "wp2": s2}, seed=i)
@@ -149,14 +149,14 @@ def main() -> int:
         problem = planner.problem(state, goal)
         shortest = shortest_plan_length_bfs(planner.domain, problem.objects, problem.init, problem.goal)
         worst, misses = waypoint_misses(plan_path, config, slot_poses)
-        proc = symbolctl("replay", plan_path, "--config", CONFIG, "--cell", CELL, "--seed", i, "--json",
-                         expect=(0, 1), quiet=True)
+        rows.append({"start": f"wp1 {s1[5:]}, wp2 {s2[5:]}", "length": summary["plan_length"],
+                     "shortest": summary["plan_length"] == shortest, "worst_mm": worst * 1000, "misses": misses})
+        replays.append(("replay", plan_path, "--config", CONFIG, "--cell", CELL, "--seed", i, "--json"))
+    for row, proc in zip(rows, symbolctl_each(replays, expect=(0, 1))):
         replayed = json.loads(proc.stdout)
         states = [replayed["final_state"]] + [s["observed_state"] for s in replayed["steps"]]
         crowded = sorted({slot for state in states for slot in crowded_slots(state, config)})
-        rows.append({"start": f"wp1 {s1[5:]}, wp2 {s2[5:]}", "length": summary["plan_length"],
-                     "shortest": summary["plan_length"] == shortest, "crowded": crowded, "worst_mm": worst * 1000,
-                     "misses": misses, "success": replayed["success"], "replans": replayed["replans"]})
+        row.update(crowded=crowded, success=replayed["success"], replans=replayed["replans"])
     say(f"   {'start':16s} {'plan length':>11s} {'shortest (BFS)':>15s} {'two in a slot':>14s} "
         f"{'worst wp mm':>12s} {'replay':>7s} {'replans':>8s}")
     for r in rows:

@@ -26,7 +26,7 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 
 import skill_lists  # noqa: E402
-from demo_cli import say, symbolctl, write_observed_scene  # noqa: E402
+from demo_cli import say, symbolctl, symbolctl_each, write_observed_scene  # noqa: E402
 
 from symbolctl.config import load_config  # noqa: E402
 from symbolctl.files import write_atomic  # noqa: E402
@@ -110,7 +110,7 @@ def main() -> int:
     lib = load_library(library)
     planner = TaskPlanner(lib, config)
     goal = load_goal(GOAL, config)
-    rows = []
+    rows, replays = [], []
     for i, pose in enumerate(p.name for p in load_cell(CELL).object("workpiece").stable_poses):
         scene = scene_file(out / "scenes" / f"pose_{i}.yaml", pose, seed=i)
         plan_path = out / "plans" / f"pose_{i}.yaml"
@@ -120,10 +120,11 @@ def main() -> int:
         state, _ = initial_scene(scene, config)
         problem = planner.problem(state, goal)
         shortest = shortest_plan_length_bfs(planner.domain, problem.objects, problem.init, problem.goal)
-        proc = symbolctl("replay", plan_path, "--config", CONFIG, "--seed", i, "--json", expect=(0, 1), quiet=True)
+        rows.append([pose, summary["plan_length"], summary["plan_length"] == shortest, summary["planner_ms"]])
+        replays.append(("replay", plan_path, "--config", CONFIG, "--seed", i, "--json"))
+    for row, proc in zip(rows, symbolctl_each(replays, expect=(0, 1))):  # after planning: its times are alone
         replayed = json.loads(proc.stdout)
-        rows.append((pose, summary["plan_length"], summary["plan_length"] == shortest, summary["planner_ms"],
-                     replayed["success"], replayed["replans"]))
+        row += [replayed["success"], replayed["replans"]]
     say(f"   {'start pose':10s} {'plan length':>11s} {'shortest (BFS)':>15s} {'planner ms':>11s} "
         f"{'replay':>7s} {'replans':>8s}")
     for pose, length, shortest, ms, ok, replans in rows:
