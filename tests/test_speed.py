@@ -129,7 +129,8 @@ def test_so3_cross_and_rotate_are_numpys_bit_for_bit():
                                      ("x" * 160,), ("x " * 81,), ("trailing ",), ("[bold]markup[/bold] [0.1, 0.2]",),
                                      ("an emoji :smile: code",), ("tab\there",), ("90\u00b0 wide \u4e2d",),
                                      ("back\\slash ~ {braces} | pipes",)])
-def test_plain_console_prints_what_richs_piped_console_prints(objects):
+@pytest.mark.parametrize("options", [{}, {"markup": False, "highlight": False, "soft_wrap": True}])
+def test_plain_console_prints_what_richs_piped_console_prints(objects, options):
     import io
 
     from rich.console import Console
@@ -137,8 +138,8 @@ def test_plain_console_prints_what_richs_piped_console_prints(objects):
     from symbolctl.cli.display import PlainConsole
 
     ours, theirs = io.StringIO(), io.StringIO()
-    PlainConsole(ours).print(*objects)
-    Console(file=theirs, width=160, no_color=True, highlight=False, soft_wrap=False).print(*objects)
+    PlainConsole(ours).print(*objects, **options)
+    Console(file=theirs, width=160, no_color=True, highlight=False, soft_wrap=False).print(*objects, **options)
     assert ours.getvalue() == theirs.getvalue()
 
 

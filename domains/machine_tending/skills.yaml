@@ -60,7 +60,7 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.4, -0.3, 0.45]
+    position: [0.399999, -0.3, 0.449999]
     orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
@@ -125,7 +125,7 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.399999, -0.299999, 0.449999]
+    position: [0.399999, -0.3, 0.449999]
     orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
@@ -190,7 +190,7 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.4, -0.3, 0.45]
+    position: [0.399999, -0.3, 0.449999]
     orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
@@ -320,7 +320,7 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.399999, -0.299999, 0.449998]
+    position: [0.399999, -0.3, 0.449999]
     orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
@@ -515,7 +515,7 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.399999, -0.299999, 0.449998]
+    position: [0.399999, -0.3, 0.449999]
     orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
@@ -580,7 +580,7 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.399999, -0.299999, 0.449999]
+    position: [0.399999, -0.3, 0.449999]
     orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
@@ -645,7 +645,7 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.399999, -0.299999, 0.449999]
+    position: [0.399999, -0.3, 0.449999]
     orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
@@ -710,15 +710,15 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.399999, -0.299999, 0.449999]
-    orientation: [1.0, 0.0, 0.0, 0.0]
+    position: [0.399999, -0.3, 0.449999]
+    orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
     reference: ?n1
-    position: [0.00626, 0.005821, -0.013029]
-    orientation: [-0.539438, 0.448748, -0.103964, 0.704857]
+    position: [0.00634, 0.005562, -0.012322]
+    orientation: [-0.547416, 0.445501, -0.100097, 0.701316]
   demonstrations:
-  - {source: reorient_p0_p4.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000008390000000}
+  - {source: reorient_p0_p4.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000008890000000}
 - name: reorient_p4_p0
   parameters: ['?n0', '?n1']
   demonstrated_with: [Gripper, Workpiece]
@@ -775,7 +775,7 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.399999, -0.299999, 0.449999]
+    position: [0.399999, -0.3, 0.449999]
     orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
@@ -840,7 +840,7 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.399999, -0.299999, 0.449999]
+    position: [0.399999, -0.3, 0.449999]
     orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
@@ -905,7 +905,7 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.4, -0.3, 0.45]
+    position: [0.399999, -0.3, 0.449999]
     orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
@@ -970,8 +970,8 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.399995, -0.299996, 0.449994]
-    orientation: [1.0, -0.0, 1.0e-06, 0.0]
+    position: [0.399999, -0.3, 0.449999]
+    orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
     reference: ?n1
@@ -1035,7 +1035,7 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.4, -0.3, 0.45]
+    position: [0.399999, -0.3, 0.449999]
     orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
@@ -1100,8 +1100,8 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.399996, -0.299997, 0.449995]
-    orientation: [1.0, -0.0, 1.0e-06, 0.0]
+    position: [0.399999, -0.3, 0.449999]
+    orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
     reference: ?n1
@@ -1154,7 +1154,7 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.4, -0.3, 0.45]
+    position: [0.399999, -0.3, 0.449999]
     orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
@@ -1162,7 +1162,7 @@ skills:
     position: [-0.00105, 0.399136, -0.00411]
     orientation: [-0.003082, -0.004433, 0.001459, 0.999984]
   demonstrations:
-  - {source: open_door.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000009640000000}
+  - {source: open_door.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000009620000000}
 - name: close_door
   parameters: ['?n0']
   demonstrated_with: [MachineDoor]
@@ -1208,15 +1208,15 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.4, -0.3, 0.449999]
-    orientation: [1.0, 0.0, 0.0, 0.0]
+    position: [0.399999, -0.3, 0.449999]
+    orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
     reference: ?n0
     position: [0.000757, -0.399927, 0.000902]
     orientation: [0.001363, 0.001492, 0.001154, 0.999997]
   demonstrations:
-  - {source: close_door.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000009640000000}
+  - {source: close_door.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000009620000000}
 - name: load
   parameters: ['?n0', '?n1', '?n2', '?n3']
   demonstrated_with: [Gripper, Workpiece, MachineDoor, MachineJaws]
@@ -1280,12 +1280,12 @@ skills:
     gripper: null
   - kind: home
     reference: WRF
-    position: [0.4, -0.3, 0.45]
-    orientation: [-1.0, 0.0, -0.0, 0.0]
+    position: [0.399999, -0.3, 0.449999]
+    orientation: [1.0, -0.0, 0.0, 0.0]
     gripper: null
   object_final:
     reference: ?n3
-    position: [8.1e-05, 0.000253, -0.000596]
-    orientation: [0.42882, -0.854333, -0.058775, 0.287703]
+    position: [9.7e-05, -0.000729, 0.00023]
+    orientation: [0.424087, -0.855516, -0.057476, 0.291444]
   demonstrations:
-  - {source: load.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000018530000000}
+  - {source: load.mcap, t0_ns: 1700000000300000000, t1_ns: 1700000013640000000}

@@ -48,7 +48,8 @@ class PlainConsole:
         self._stream = stream
         self._rich: Console | None = None
 
-    def print(self, *objects: Any) -> None:
+    def print(self, *objects: Any, **options: Any) -> None:
+        """As rich's `Console.print` (text that prints as it is, with any of its options, prints the same)."""
         if all(isinstance(o, str) for o in objects):
             text = " ".join(objects)
             lines = text.split("\n")
@@ -62,7 +63,7 @@ class PlainConsole:
 
             self._rich = Console(file=self._stream, width=_PIPE_WIDTH, no_color=True, highlight=False,
                                  soft_wrap=False)
-        self._rich.print(*objects)
+        self._rich.print(*objects, **options)
 
 
 @contextmanager

@@ -77,7 +77,6 @@ class CellCollisions:
         self.gripper = tuple(model.body(b).name for b in below)
         self.extra = tuple(sim.cell.collision.allowed)
         self.released: str | None = None  # what the gripper opened around at the end of the last segment
-        self.scan_q = sim.q.copy()         # set by the simulator once the arm is at the scan pose
         self.found = dict.fromkeys(PATHS, 0)  # the paths taken around a collision, by kind
 
     def phase(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> Phase:
@@ -192,7 +191,8 @@ class CellCollisions:
         return None if turned is None else [turned]
 
     def _via_scan(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> list[np.ndarray] | None:
-        return [self.scan_q]
+        scan = self.sim.scan_q
+        return None if np.array_equal(q0, scan) or np.array_equal(q1, scan) else [scan]
 
     def _via_sampled(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> list[np.ndarray] | None:
         """RRT-Connect in joint space (within ±π of the ends' midpoint and the limits), shortcut."""

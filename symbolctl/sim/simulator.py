@@ -97,8 +97,7 @@ class Simulator:
         if not result.reached:
             raise ReplayError(f"the scan pose is unreachable for this arm: {_residual(result)}")
         self.q = result.q
-        if self.collisions is not None:
-            self.collisions.scan_q = self.q.copy()
+        self.scan_q = self.q.copy()  # the arm's configuration at the scan pose: where it returns to
         self._update()
 
     @classmethod
@@ -191,12 +190,12 @@ class Simulator:
     # --- motion ---------------------------------------------------------------------------------
 
     def move_to_scan_pose(self) -> None:
-        """Move the TCP to the cell's scan pose (no waypoint event); stopped by a collision, the arm first
-        backs off along the segment it came by."""
+        """Move the arm to its configuration at the cell's scan pose (no waypoint event); stopped by a
+        collision, the arm first backs off along the segment it came by."""
         if self._stopped_from is not None:
             self._follow(self.q.copy(), self._stopped_from)
             self._stopped_from = None
-        self._move_to(self.cell.scan_pose, "scan pose")
+        self._move_to(self.cell.scan_pose, "scan pose", goal=self.scan_q)
 
     def at_scan_pose(self) -> bool:
         """Whether the TCP is at the scan pose (within the IK's tolerance)."""
@@ -450,13 +449,16 @@ class Simulator:
         floor = max(tops) if tops else bottom
         return Pose(np.array([p[0], p[1], floor + height]), quaternion.copy())
 
-    def _move_to(self, pose: Pose, label: str, then: str | None = None) -> None:
+    def _move_to(self, pose: Pose, label: str, then: str | None = None, goal: np.ndarray | None = None) -> None:
+        """Move the TCP to `pose` (to the arm configuration `goal` when given: no IK)."""
         guard = self.collisions
-        result = self.ik.solve(pose[0], pose[1], self.q, extra_seeds=(self.cm.home[self._qadr],),
-                               accept=None if guard is None else (lambda q: not guard.collides_at(q, then)))
-        if not result.reached:
-            raise ReplayError(f"{label}: unreachable: {_residual(result, self.model, self.cm.arm_joints)}")
-        q0, q1 = self.q.copy(), result.q
+        if goal is None:
+            result = self.ik.solve(pose[0], pose[1], self.q, extra_seeds=(self.cm.home[self._qadr],),
+                                   accept=None if guard is None else (lambda q: not guard.collides_at(q, then)))
+            if not result.reached:
+                raise ReplayError(f"{label}: unreachable: {_residual(result, self.model, self.cm.arm_joints)}")
+            goal = result.q
+        q0, q1 = self.q.copy(), goal.copy()
         path = [q1]
         if guard is not None:
             path, contact = guard.path(q0, q1, then)
@@ -465,18 +467,28 @@ class Simulator:
                 self._follow(q0, q0 + contact.fraction * (q1 - q0))  # a snapshot now shows the contact
                 self._stopped_from = q0
                 raise collision_error(label, contact)
-        for q in path:
-            self._follow(self.q.copy(), q)
+        self._follow(self.q.copy(), *path)
 
-    def _follow(self, q0: np.ndarray, q1: np.ndarray) -> None:
-        """Move the arm along the joint-space segment q0 → q1 on the clock (a cosine speed profile)."""
-        seconds = max(MIN_MOVE_S, float(np.max(np.abs(q1 - q0))) / JOINT_SPEED)
+    def _follow(self, q0: np.ndarray, *points: np.ndarray) -> None:
+        """Move the arm along the joint-space path q0 → points… on the clock: one cosine speed profile over
+        the whole path, so the arm does not stop at a path's corners (only where a waypoint is)."""
+        corners = [q0, *points]
+        lengths = [float(np.max(np.abs(b - a))) for a, b in zip(corners, corners[1:])]
+        total = sum(lengths)
+        seconds = max(MIN_MOVE_S, total / JOINT_SPEED)
         steps = max(1, math.ceil(seconds * 1e9 / TICK_NS))
+        ends = np.cumsum(lengths)
         for k in range(1, steps + 1):
             s = 0.5 - 0.5 * math.cos(math.pi * k / steps)
-            self.q = q0 + s * (q1 - q0)
+            if len(points) == 1:
+                self.q = q0 + s * (points[0] - q0)
+            else:
+                i = min(int(np.searchsorted(ends, s * total)), len(points) - 1)
+                start = ends[i] - lengths[i]
+                f = (s * total - start) / lengths[i] if lengths[i] > 0 else 1.0
+                self.q = corners[i] + f * (corners[i + 1] - corners[i])
             self._tick()
-        self.q = q1.copy()
+        self.q = points[-1].copy()
 
     def _move_fingers(self, target: np.ndarray) -> None:
         f0 = self.fingers.copy()
