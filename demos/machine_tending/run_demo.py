@@ -26,7 +26,7 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 
 import skill_lists  # noqa: E402
-from demo_cli import say, symbolctl, symbolctl_each, write_observed_scene  # noqa: E402
+from demo_cli import say, shown, symbolctl, symbolctl_each, write_observed_scene  # noqa: E402
 
 from symbolctl.config import load_config  # noqa: E402
 from symbolctl.files import write_atomic  # noqa: E402
@@ -97,10 +97,11 @@ def main() -> int:
         say(f"   reusing the {len(skill_lists.SKILLS)} demonstrations in {demos.relative_to(ROOT)}")
 
     say("\n== 3. Grounding them and learning the skill library")
-    traces = {}
-    for skill in skill_lists.SKILLS:
-        traces[skill] = out / "traces" / f"{skill}.jsonl"
-        symbolctl("ground", demos / f"{skill}.mcap", "--config", CONFIG, "-o", traces[skill], quiet=skill != "load")
+    traces = {skill: out / "traces" / f"{skill}.jsonl" for skill in skill_lists.SKILLS}
+    say(f"$ symbolctl ground {shown(demos / 'load.mcap')} --config {shown(CONFIG)} -o {shown(traces['load'])}"
+        "  (and the other 19)")
+    symbolctl_each([("ground", demos / f"{skill}.mcap", "--config", CONFIG, "-o", traces[skill])
+                    for skill in skill_lists.SKILLS])
     result = learn(list(traces.values()), library, "--graph", out / "skill_graph.png", "--examples", EXAMPLES)
     say(f"$ symbolctl learn-skill {out.relative_to(ROOT)}/traces/*.jsonl --config configs/machine_tending.yaml "
         f"--out {library.relative_to(ROOT) if library.is_relative_to(ROOT) else library} --graph ...")
@@ -124,16 +125,17 @@ def main() -> int:
         replays.append(("replay", plan_path, "--config", CONFIG, "--seed", i, "--json"))
     for row, proc in zip(rows, symbolctl_each(replays, expect=(0, 1))):  # after planning: its times are alone
         replayed = json.loads(proc.stdout)
-        row += [replayed["success"], replayed["replans"]]
+        row += [replayed["success"], replayed["replans"], sum(s["collision"] is not None for s in replayed["steps"])]
     say(f"   {'start pose':10s} {'plan length':>11s} {'shortest (BFS)':>15s} {'planner ms':>11s} "
-        f"{'replay':>7s} {'replans':>8s}")
-    for pose, length, shortest, ms, ok, replans in rows:
+        f"{'replay':>7s} {'replans':>8s} {'collisions':>10s}")
+    for pose, length, shortest, ms, ok, replans, collisions in rows:
         say(f"   {pose:10s} {length:11d} {'yes' if shortest else 'NO':>15s} {ms:11.1f} "
-            f"{'success' if ok else 'FAILED':>7s} {replans:8d}")
+            f"{'success' if ok else 'FAILED':>7s} {replans:8d} {collisions:10d}")
     successes = sum(r[4] for r in rows)
     mean_ms = sum(r[3] for r in rows) / len(rows)
     say(f"   {successes}/9 replays reached the goal; every plan shortest: {all(r[2] for r in rows)}; "
-        f"mean planner time {mean_ms:.1f} ms (the paper: 150 ms)")
+        f"{sum(r[6] for r in rows)} collisions (every motion checked); mean planner time {mean_ms:.1f} ms "
+        "(the paper: 150 ms)")
 
     say("\n== 5. A disturbance: after the first skill somebody puts the workpiece back in Pose 4")
     run = out / "runs" / "perturbed.mcap"
@@ -184,11 +186,13 @@ def main() -> int:
                         ("traces", out / "traces"), ("plans", out / "plans"), ("perturbed run", run),
                         ("snapshots", out / "snapshots")):
         say(f"   {label:18s} {path.relative_to(ROOT)}")
-    ok = successes == 9 and all(r[2] for r in rows) and perturbed["success"] and code == 3
+    ok = successes == 9 and all(r[2] for r in rows) and not any(r[6] for r in rows) and perturbed["success"]
+    ok = ok and code == 3
     ok = ok and after["plan_length"] < before["plan_length"]
     write_atomic(out / "summary.json", json.dumps({
         "rows": [{"start": pose, "length": length, "shortest": shortest, "planner_ms": ms, "success": success,
-                  "replans": replans} for pose, length, shortest, ms, success, replans in rows],
+                  "replans": replans, "collisions": collisions}
+                 for pose, length, shortest, ms, success, replans, collisions in rows],
         "perturbed_success": perturbed["success"], "test3_exit": code,
         "test4_lengths": [before["plan_length"], after["plan_length"]], "ok": ok}, indent=1) + "\n")
     return 0 if ok else 1

@@ -39,7 +39,7 @@ RELEASE = "release"  # the segment ends where the gripper opens
 _Z = np.array([0.0, 0.0, 1.0])
 SEATED = 2e-3        # m: how deep a carried object may sit in what it is lifted off or put down on
 # the ways from one waypoint to the next, tried in this order (`CellCollisions.path`)
-PATHS = ("straight", "raised", "retracted", "backed", "backed_retracted", "turned", "scan", "sampled")
+PATHS = ("straight", "retracted", "raised", "backed", "backed_retracted", "turned", "scan", "sampled")
 RAISE = 0.10         # m: how far above the higher end the raised path passes
 RETRACT = 0.30       # m: the retracted path's TCP distance from the arm's base axis (world z through the origin)
 BACK_OFF = 0.08      # m: how far the backed paths leave and reach their ends along the tool's z axis
@@ -112,9 +112,10 @@ class CellCollisions:
         or, when no way around is found, [q1] and the straight segment's first contact.
 
         Tried in order (`PATHS`, measured by bench/bench_motion.py): the straight segment; the TCP
-        raised by `RAISE` above the higher end, over and down; the TCP pulled in to `RETRACT` from the
-        base's axis at the higher end's height, turned there and out again (around a fixture's corner
-        the arm would sweep through); backed off `BACK_OFF` along the tool's z at both ends (out of a
+        pulled in to `RETRACT` from the base's axis at the higher end's height, turned there and out
+        again (around a fixture's corner the arm would sweep through: of the 66 segments that collide
+        in the 9 machine-tending replays, 57 go this way, the other 9 are sampled); the TCP raised by
+        `RAISE` above the higher end, over and down; backed off `BACK_OFF` along the tool's z at both ends (out of a
         handle or a holder first), alone and with the retracted path between; the tool turned first
         where it is, then moved; through the scan pose's configuration; and last a path sampled by
         RRT-Connect (`SAMPLES`, `STEP`), shortcut.
