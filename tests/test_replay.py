@@ -46,29 +46,29 @@ def demos(tmp_path_factory) -> Path:
     return out
 
 
-# sha256 of each demonstration as demos/machine_tending/record_demos.py recorded it (the Python program the
-# scripts were generated from; removed once they gave the same bytes), with mcap's zstd writer of this venv.
+# sha256 of each demonstration as `make demo` records it from its script in the collision-checked cell (issue 13
+# moved the cell and some waypoints, so these changed then), with mcap's zstd writer of this venv.
 TAUGHT = {
-    "close_door": "72baa51808ce94695ace21950f4b65dacb00ee4d3f56b0783e27c19365ebac76",
-    "load": "8f43655e057e81f7240de668ac32edc276f630cf5b8aa0787ca5c73b476ade2e",
-    "open_door": "3bb5d65ab50323e69d83a2b8c6c6c83579e7747a7f73821c0d099924d4b8c8cf",
-    "reorient_p0_p4": "ebf4146b4a6e5906c6680193189243840c017820c4469be5ad87afa33bede2c2",
-    "reorient_p0_p6": "be221149c88396b6a1ad71fadefcf43316e41aa66c29562b39fe0f84515399a3",
-    "reorient_p0_p7": "182b2bae11638afe47bf1b525491c60dad9def1588f1bbed962fd11744ecbf90",
-    "reorient_p1_p3": "6174e4dd06562fd777746eee8dcb927ed2a72a92b9faf9986140b1ab3f559882",
-    "reorient_p1_p8": "6dedbc3cc3231df513ac044c0aeb7820fcdbb76e28bb593c2698ece423c8190a",
-    "reorient_p2_p0": "21b2980643a307ae14d389a00dc23fd68f9e3e11173eeb2862bbf174314ddf2d",
-    "reorient_p2_p6": "e63a614af74747d724cc0dcbd3368465d351b8f13c9c26c45bc804b533ffd77f",
-    "reorient_p3_p0": "e7f4be20e29e9870a379873e6935667512b011978f9bf271f603129319c18ecd",
-    "reorient_p4_p0": "515655ff8e4d6e50c9b64915da8d0ce78f8152d336426d5a2f827c66d7d8023a",
-    "reorient_p4_p2": "b7555cdf7fc850d68dd13947b97fcd7ef27cdc8d9de4c89794205016216b2ae3",
-    "reorient_p5_p7": "ae3cc6d1c6d565c53537ef95403657562cb95633647e2fb07f9bba9f1222e949",
-    "reorient_p6_p0": "94311604a369fa7bdcecf98ed1655c9f5f07fe38efa193d20186cc1fea8daa76",
-    "reorient_p6_p1": "54f6877064d9bf00b9ee40f09c4910dc176a8f5b67e5320baefab1a30a631509",
-    "reorient_p6_p2": "58a1085f25db72940427cf72698fe0f6c6597da124f3916e5baa380324463a93",
-    "reorient_p7_p0": "2c9df50471fffa265dfb5dfdad1086e666044eba8bab43ef4413143af6d9d94f",
-    "reorient_p7_p5": "389c1889924b63d3c0e0be9fc8cd0a6bede35c61229493c928b24e30bbe27354",
-    "reorient_p8_p2": "83453bafe6aa1a613fd82163e968f1bf85b512168190080e5a08fed293acb385",
+    "close_door": "6a3e5bb9f1413a340315cbf93c1d57af67876615adcaf3108cee6aab698bcf89",
+    "load": "ecaaf5cb9e8ae7eac44765bdca5ad79e1624d0f1a581d03f02619540a94c0e9c",
+    "open_door": "6d5c61cbe03d7d477c9a2fd741c6f0239a2ef4e01586c3e37cc07790911efd01",
+    "reorient_p0_p4": "08637134590b8f407a57b2ae66b7c05198a8d9330e40d54f44d74b5918eaa20d",
+    "reorient_p0_p6": "f699fdc8a605b96dc81081a11a8ac565d6102462d54949b46fb59c7e61cca90e",
+    "reorient_p0_p7": "0dce58cbe27f82a9e08ea41aaa8c442ec686a0720c4bc63bc8fc555e3fedc1fa",
+    "reorient_p1_p3": "c2866d493e14140e853aab83b11e71e2ea0eb37d176ab5eebaf93ae569a5c20b",
+    "reorient_p1_p8": "f818e091250a07b4dd889c2a4cfd0e46cd3d347908c6bf2c753a84fde1ceb77e",
+    "reorient_p2_p0": "1442b51ca68aa7331645eadad18f3a997f2a79027ae792715386a4be94dccb16",
+    "reorient_p2_p6": "068dab76c8cb07dd688a8c801ff3a79346b386c892dce6c125fdcb1bb48d6bd9",
+    "reorient_p3_p0": "54bf83ef95577bd9c37a7a82d614e340f400b5ad1056797f1775ceb485e68734",
+    "reorient_p4_p0": "403dd13f3dcd30579ee0655850103ba83b5c70de16c944bd013496bd8609ad5c",
+    "reorient_p4_p2": "22c35a2de16500091ccd676bdd01c7f00ace3ccba51b5f28ceb33365cc1afc31",
+    "reorient_p5_p7": "fff87479754b3bf1cd9e1005bbd1d99829f1bedb614ff3ee6d3c262a51da0fcf",
+    "reorient_p6_p0": "41461ae486e1905dcb7a5076e3d51586edcfb2e9147fcd737b80e62a452bb884",
+    "reorient_p6_p1": "0df2ba633f308d40d919c6a76f195a11bf624075d994e21c3fcaa9ccc8007293",
+    "reorient_p6_p2": "aa17434c420184d60195e27b4768d2140caa66c61c931febba7f27c0baa865c1",
+    "reorient_p7_p0": "51097cb707c7aa5d26c9ab79d643c2614686603ccb3beaecfcc437e3326fa203",
+    "reorient_p7_p5": "08b7e130633306e3f949c67b2f9d936ba0e6fa3ef47e7be008fa3c86d5eda66b",
+    "reorient_p8_p2": "dd118fc45e3167b87055510158ca1c7dff9e9c29290432e3cd66113f88d0d7d6",
 }
 
 
