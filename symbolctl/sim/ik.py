@@ -8,10 +8,11 @@ pairs the caller gives, mink's `CollisionAvoidanceLimit`. Both take the same ste
 
 mink stays beside the simulator's solver, not in it: on the same 527 targets (every IK call of the
 20 demonstrations and the 9 replays, `bench/bench_ik.py`) both reach all of them with the same
-residuals, but mink takes about 3× as long per solve, and the demonstrations recorded through it
-differ (joint paths by ~1e-7 rad, learnt waypoints by up to 8 µm, two demonstrations by a third
-of a second), so the committed library would change. Its collision limits are what it adds: the
-cell's collision geoms are where it will earn its place.
+residuals, but mink takes about 3× as long per solve (median 1.95 ms against 0.61 ms), and the
+simulator solves IK inside its collision search (each way around a collision solves its vias, with
+collision-free restarts: `sim.motion`), where that factor would be paid many times over. Its
+collision limits only keep an approach from closing in (a seed already in collision stays there),
+so the simulator checks whole segments instead (`sim.collision`).
 
 Deterministic: the restarts are drawn from a generator seeded the same way at every call (and
 daqp is deterministic), so a target and a start configuration always give the same answer.
