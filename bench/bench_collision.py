@@ -55,11 +55,11 @@ def _segments(pose: int, planner: TaskPlanner) -> tuple[Simulator, list[dict[str
     move = sim._move_to  # the one place the arm moves between IK solutions
     skill = ["start"]
 
-    def recorded(target, label: str) -> None:
+    def recorded(target, label: str, then: str | None = None, goal: np.ndarray | None = None) -> None:
         before = mujoco.MjData(sim.model)
         mujoco.mj_copyData(before, sim.model, sim.data)
         q0, held = sim.q.copy(), sim.held
-        move(target, label)
+        move(target, label, then, goal)
         segments.append({"data": before, "q0": q0, "q1": sim.q.copy(), "held": held, "label": label,
                          "skill": skill[0]})
 

@@ -113,8 +113,9 @@ class CellCollisions:
 
         Tried in order (`PATHS`, measured by bench/bench_motion.py): the straight segment; the TCP
         pulled in to `RETRACT` from the base's axis at the higher end's height, turned there and out
-        again (around a fixture's corner the arm would sweep through: of the 66 segments that collide
-        in the 9 machine-tending replays, 57 go this way, the other 9 are sampled); the TCP raised by
+        again (around a fixture's corner the arm would sweep through: of the 63 straight segments that
+        collide in bench_motion's 9 replays, 55 go this way, 1 via the scan pose, 7 are sampled, none
+        raised); the TCP raised by
         `RAISE` above the higher end, over and down; backed off `BACK_OFF` along the tool's z at both ends (out of a
         handle or a holder first), alone and with the retracted path between; the tool turned first
         where it is, then moved; through the scan pose's configuration; and last a path sampled by
