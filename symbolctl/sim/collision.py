@@ -92,6 +92,7 @@ class CollisionChecker:
         self._names = [self._name(g) for g in range(model.ngeom)]
         self._both_names = [(self._names[g], self._geom_name(g)) for g in range(model.ngeom)]
         self._pair_cache: dict[tuple[bytes, bytes, frozenset], np.ndarray] = {}  # the pairs of one phase
+        self._bound_cache: dict[bytes, tuple[np.ndarray, ...]] = {}
 
     # --- public ---------------------------------------------------------------------------------
 
@@ -200,17 +201,14 @@ class CollisionChecker:
         """The smallest distance over `pairs` at `q` (up to LOOKAHEAD) and the pair at it."""
         self._set(q, grips)
         m, d = self.model, self.data
-        a, b = pairs[:, 0], pairs[:, 1]
+        a, b, half, radius, plane, unbounded = self._bounds(pairs)
         # Broadphase: a lower bound of each pair's distance: from the moving geom's bounding sphere to
         # the static geom's box (a box geom's own, else its bounding sphere's), or to a plane.
-        rb = m.geom_rbound
         offset = np.einsum("nji,nj->ni", d.geom_xmat[b].reshape(-1, 3, 3), d.geom_xpos[a] - d.geom_xpos[b])
-        box_b = m.geom_type[b] == _BOX
-        half = np.where(box_b[:, None], m.geom_size[b], 0.0)
-        bound = np.linalg.norm(np.maximum(np.abs(offset) - half, 0.0), axis=1) - rb[a] - np.where(box_b, 0.0, rb[b])
-        plane_b = m.geom_type[b] == _PLANE
-        bound[plane_b] = offset[plane_b, 2] - rb[a[plane_b]]
-        bound[((rb[a] == 0) | (rb[b] == 0)) & ~plane_b] = -np.inf  # unbounded: always measured
+        bound = np.linalg.norm(np.maximum(np.abs(offset) - half, 0.0), axis=1) - radius
+        if plane.any():
+            bound[plane] = offset[plane, 2] - m.geom_rbound[a[plane]]
+        bound[unbounded] = -np.inf  # always measured
         best, best_pair = LOOKAHEAD, None
         fromto = np.zeros(6)
         near = np.flatnonzero(bound < LOOKAHEAD)
@@ -221,6 +219,21 @@ class CollisionChecker:
             if dist < best:
                 best, best_pair = float(dist), (int(a[k]), int(b[k]))
         return best, best_pair
+
+    def _bounds(self, pairs: np.ndarray) -> tuple[np.ndarray, ...]:
+        """What the broadphase needs of `pairs`, which do not change with the configuration (cached)."""
+        key = pairs.tobytes()
+        if key not in self._bound_cache:
+            m = self.model
+            a, b = pairs[:, 0].copy(), pairs[:, 1].copy()
+            rb = m.geom_rbound
+            box = m.geom_type[b] == _BOX
+            half = np.where(box[:, None], m.geom_size[b], 0.0)
+            radius = rb[a] + np.where(box, 0.0, rb[b])
+            plane = m.geom_type[b] == _PLANE
+            unbounded = ((rb[a] == 0) | (rb[b] == 0)) & ~plane
+            self._bound_cache[key] = (a, b, half, radius, plane, unbounded)
+        return self._bound_cache[key]
 
     def _contact(self, q0: np.ndarray, q1: np.ndarray, s: float, speed: float, pair: tuple[int, int] | None,
                  grips, found: float) -> Contact:
