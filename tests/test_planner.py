@@ -317,6 +317,26 @@ def test_a_search_process_started_ahead_is_used_and_none_is_left_behind(domain, 
     assert os.listdir(tmp_path) == []
 
 
+def test_a_plan_starts_no_thread_and_its_process_is_reaped_later(domain, tmp_path, monkeypatch):
+    """The search that returned its plan is waited for at the next process start, or when the planner is closed
+    or dropped: no thread per plan (starting one cost more than 1 ms of the plan's time)."""
+    import gc
+    import tempfile
+    import threading
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    planner = Planner(domain)
+    threads = threading.active_count()
+    for pose in (6, 2, 4):
+        time.sleep(0.5)  # the previous search has exited: it is reaped when the next process starts
+        assert planner.plan(OBJECTS, initial_state(pose), GOAL).length == DISTANCE_TO_POSE_0[pose] + 3
+        assert threading.active_count() == threads and len(planner._finishing) == 1
+    returned = [proc for proc, _ in planner._finishing]
+    del planner
+    gc.collect()
+    assert all(proc.returncode is not None for proc in returned) and os.listdir(tmp_path) == []
+
+
 def test_a_plan_is_returned_once_written_not_when_the_search_exits(domain, tmp_path, monkeypatch):
     """`downward` closes the plan file, prints its cost, then prints statistics, frees and exits (as long as
     the search on these tasks): the plan is returned at the cost line; `close` waits for the exit. An anytime

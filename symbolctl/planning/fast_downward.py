@@ -30,6 +30,7 @@ import sys
 import tempfile
 import threading
 import time
+import weakref
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -53,7 +54,9 @@ from symbolctl.planning.translators import (
     unreachable_error,
 )
 
-DEFAULT_SEARCH = "astar(lmcut())"
+# seq-opt-lmcut's search, logging less: `downward` prefixes each log line with its peak memory, read from
+# /proc/self/status, and this process wakes for each line; the plan and its cost line are printed all the same.
+DEFAULT_SEARCH = "astar(lmcut(verbosity=silent),verbosity=silent)"
 DEFAULT_ALIAS = "seq-opt-lmcut"
 
 # driver/returncodes.py of the wheel, and
@@ -232,7 +235,11 @@ class Planner:
         self._spare: tuple[subprocess.Popen[bytes], str] | None = None
         # Anytime searches (`iterated`) write a better plan after the first: wait for their exit.
         self._one_plan = not any("iterated" in option for option in self.search_options)
-        self._finishing: list[threading.Thread] = []  # `_finish` of searches that returned their plan
+        # Searches that returned their plan and may still be running; `_reap` waits for them (a thread per
+        # search to wait instead costs more than 1 ms to start, on the plan's path). The finaliser does it
+        # too when the planner is dropped without `close`, or at exit.
+        self._finishing: list[tuple[subprocess.Popen[bytes], str]] = []
+        weakref.finalize(self, _reap, self._finishing, True)
 
     def problem(self, objects: Sequence[str], init: Iterable[Atom], goal: Iterable[Atom],
                 name: str = "task") -> Problem:
@@ -297,9 +304,7 @@ class Planner:
         that returned their plan to exit."""
         with self._lock:
             spare, self._spare = self._spare, None
-            finishing, self._finishing = self._finishing, []
-        for thread in finishing:
-            thread.join()
+        _reap(self._finishing, True)
         if spare is not None:
             proc, tmp = spare
             proc.kill()
@@ -314,6 +319,7 @@ class Planner:
 
     def _start_search(self) -> tuple[subprocess.Popen[bytes], str]:
         """A `downward` process in a new temporary directory, waiting for its task on stdin."""
+        _reap(self._finishing, False)  # here, not on the plan's path: every plan follows a process start
         tmp = tempfile.mkdtemp(prefix="symbolctl-fd-")
         cmd = [str(self.binary), *self.search_options, "--internal-plan-file", "sas_plan"]
         try:
@@ -333,7 +339,7 @@ class Planner:
 
         A search that writes one plan is done once it prints the plan's cost: `downward` closes the plan
         file before that line, and what follows (statistics, freeing the search space, exiting) takes
-        about as long as the search, so it is waited for in a thread (`_finish`), off the plan's path.
+        about as long as the search, so it is waited for later (`_reap`), off the plan's path.
         """
         with self._lock:
             spare, self._spare = self._spare, None
@@ -355,9 +361,8 @@ class Planner:
             if planned:
                 plan = (Path(tmp) / "sas_plan").read_text(encoding="utf-8")
                 finish_later = True
-                thread = threading.Thread(target=_finish, args=(proc, tmp), name="symbolctl-fd-finish")
-                self._finishing = [t for t in self._finishing if t.is_alive()] + [thread]
-                thread.start()
+                with self._lock:
+                    self._finishing.append((proc, tmp))
                 return plan
             code = proc.returncode
             if code in _PLAN_FOUND:
@@ -455,12 +460,19 @@ def _communicate(proc: subprocess.Popen[bytes], task: bytes, timeout: float | No
     return bytes(stdout), stderr, False
 
 
-def _finish(proc: subprocess.Popen[bytes], tmp: str) -> None:
-    """Read the rest of a search process's output, wait for its exit, remove its directory."""
-    try:
-        _communicate(proc, b"", None, None)  # its input is closed
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+def _reap(finishing: list[tuple[subprocess.Popen[bytes], str]], wait: bool) -> None:
+    """Of the search processes that returned their plan, those that have exited (all, if `wait`): read
+    the rest of their output, wait for their exit, remove their directories, and drop them from the list."""
+    for proc, tmp in list(finishing):
+        if wait or proc.poll() is not None:
+            try:
+                finishing.remove((proc, tmp))
+            except ValueError:  # another thread reaps it
+                continue
+            try:
+                _communicate(proc, b"", None, None)  # its input is closed
+            finally:
+                shutil.rmtree(tmp, ignore_errors=True)
 
 
 def natural_plan_key(name: str) -> tuple[int, str]:
