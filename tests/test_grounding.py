@@ -357,3 +357,25 @@ def test_a_scene_quaternion_of_huge_components_normalises_without_warnings(tmp_p
         warnings.simplefilter("error")
         huge = ground_scene({**scene, "Gripper": ((0.5, 0.0, 0.5), (1e308, 1e308, 0.0, 0.0))}, config)
     assert huge == ground_scene({**scene, "Gripper": ((0.5, 0.0, 0.5), (1.0, 1.0, 0.0, 0.0))}, config)
+
+
+def test_relation_codes_held_between_the_rows_poses_change_at_are_the_codes_of_every_row(tmp_path):
+    """`RelationCoder.codes` with each entity's change rows grounds a relation only where one of its entities
+    moves: the same codes as grounding every row, an absent (NaN) entity included."""
+    from symbolctl.grounding.ground import RelationCoder
+
+    config = load_config(write_config(tmp_path))
+    rng = np.random.default_rng(14)
+    n = 400
+    poses, changes = {}, {}
+    for k, e in enumerate(config.entities):
+        at = np.flatnonzero(np.r_[True, rng.random(n - 1) < 0.1 * (k + 1)])
+        held = np.searchsorted(at, np.arange(n), side="right") - 1
+        q = rng.normal(size=(len(at), 4))
+        p = rng.uniform(-1, 1, size=(len(at), 3))
+        p[rng.random(len(at)) < 0.05] = np.nan
+        poses[e.name] = (p[held], (q / np.linalg.norm(q, axis=1, keepdims=True))[held])
+        changes[e.name] = at
+    coder = RelationCoder(config)
+    np.testing.assert_array_equal(coder.codes(poses, changes), coder.codes(poses))
+    assert len(set(coder.codes(poses)[0].tolist())) > 3  # a test of several symbols, not of one

@@ -129,3 +129,38 @@ def test_a_chain_deeper_than_the_limit_is_an_error() -> None:
     with pytest.raises(GroundingError, match=r"the chain of transforms from frame 'f1001' to the root 'world' is "
                                              r"more than 1,000 frames deep \(the limit\)"):
         _deep_chain(MAX_CHAIN_DEPTH + 1)
+
+
+def test_held_poses_are_composed_where_a_chain_changes_with_the_bits_of_composing_every_row() -> None:
+    """world → a (static) → b (10 ns) → c (static) → d (7 ns), and world → e (3 ns), at times that fall
+    between samples and on them: each pose equals its chain composed edge by edge over all
+    times, bit for bit, and `changes` lists the rows a pose can change at."""
+    from symbolctl.geometry.pose import Pose
+
+    rng = np.random.default_rng(14)
+    names = ["world", "a", "b", "c", "d", "e"]
+
+    def rows(parent: int, child: int, stamps: np.ndarray) -> list:
+        q = rng.normal(size=(len(stamps), 4))
+        return [(int(t), parent, child, tuple(rng.normal(size=3)), tuple(qk / np.linalg.norm(qk)))
+                for t, qk in zip(stamps, q)]
+
+    tree = TransformTree(names)
+    tree.add(_tr(rows(0, 1, np.zeros(1)) + rows(2, 3, np.zeros(1)), static=True))
+    tree.add(_tr(rows(1, 2, np.arange(0, 300, 10)) + rows(3, 4, np.arange(0, 300, 7))
+                 + rows(0, 5, np.arange(0, 300, 3))))
+    chains = {4: tree.chain(4, 0), 2: tree.chain(2, 0), 5: tree.chain(5, 0), 0: []}
+    times = np.unique(rng.integers(0, 300, 120))
+    changes: dict = {}
+    held = tree.world_poses(chains, times, changes)
+    for frame, chain in chains.items():
+        pose = Pose.identity(len(times))
+        for c in reversed(chain):
+            pose = pose @ tree.edge_at(c, times)
+        for got, want in zip(held[frame], pose):
+            assert got.shape == want.shape and got.view(np.int64).tobytes() == want.view(np.int64).tobytes()
+        rows_changed = changes[frame]
+        assert rows_changed[0] == 0 and np.all(np.diff(rows_changed) > 0)
+        between = np.setdiff1d(np.arange(len(times)), rows_changed)
+        np.testing.assert_array_equal(held[frame][0][between], held[frame][0][between - 1])
+    assert len(changes[0]) == 1 and len(changes[2]) < len(changes[4]) < len(times)

@@ -36,6 +36,13 @@ def quaternion_norms(q: np.ndarray) -> np.ndarray:
     return norm
 
 
+def vector_norms(v: np.ndarray) -> np.ndarray:
+    """Euclidean norms of vectors (..., 3): `np.linalg.norm(v, axis=-1)` bit for bit (its squares summed left to
+    right), without its reduction along each short row, slow in numpy on the grounding's batches."""
+    v0, v1, v2 = v[..., 0], v[..., 1], v[..., 2]
+    return np.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+
+
 def canonical(q: np.ndarray) -> np.ndarray:
     """The representative with w > 0, or at w = 0 with the first non-zero of x, y, z positive."""
     q = as_quaternions(q)
@@ -98,7 +105,7 @@ def rotation_vector(q: np.ndarray) -> np.ndarray:
     """Rotation vectors `r·θ`, θ ∈ [0, π], of unit quaternions (N, 4) → (N, 3)."""
     q = canonical(q)
     u, w = q[:, :3], q[:, 3]
-    s = np.linalg.norm(u, axis=1)
+    s = vector_norms(u)
     theta = 2.0 * np.arctan2(s, w)
     with np.errstate(invalid="ignore", divide="ignore"):
         scale = np.where(s > 0, theta / s, 2.0)
@@ -117,7 +124,7 @@ def from_rotation_vector(v: np.ndarray) -> np.ndarray:
 def radial_stretch(v: np.ndarray) -> np.ndarray:
     """The ball of radius π onto the cube [−π, π]³: `c = v·‖v‖₂/‖v‖∞` (paper Eq. 1), c(0) = 0."""
     v = np.asarray(v, dtype=np.float64)
-    n2 = np.linalg.norm(v, axis=-1, keepdims=True)
+    n2 = vector_norms(v)[..., None]
     a = np.abs(v)
     # ‖v‖∞ by two elementwise maxima: the same values as np.max along the last axis (NaN too), in a third of its
     # time on the grounding's (N, 3) batches.

@@ -80,19 +80,34 @@ class RelationCoder:
         self.radix = [r.orientation_bins ** 3 + 1 for r in self.relations]
         self._atoms: dict[tuple[int, int], tuple[Atom, ...]] = {}
 
-    def codes(self, poses: Poses) -> np.ndarray:
-        """Codes (R, N) from world poses {entity: (positions (N, 3), quaternions (N, 4))}."""
+    def codes(self, poses: Poses, changes: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
+        """Codes (R, N) from world poses {entity: (positions (N, 3), quaternions (N, 4))}.
+
+        `changes` may give, per entity, the rows where its pose may differ from the row before (row 0 among
+        them; `tftree.TransformTree.world_poses`): a relation of two such entities is grounded at the rows
+        either changes, and its code held in between.
+        """
         out = []
         for r, radix in zip(self.relations, self.radix):
             p_ref, q_ref = poses[r.reference]
             p_t, q_t = poses[r.target]
+            n, rows = len(p_ref), None
+            if changes is not None and r.reference in changes and r.target in changes:
+                changed = np.zeros(n, bool)
+                changed[changes[r.reference]] = True
+                changed[changes[r.target]] = True
+                if not changed.all():
+                    rows = np.flatnonzero(changed)
+                    p_ref, q_ref, p_t, q_t = p_ref[rows], q_ref[rows], p_t[rows], q_t[rows]
             # An optional entity absent from the log has NaN poses: its relations have no symbol (code 0).
-            absent = ~(np.isfinite(p_ref).all(axis=1) & np.isfinite(p_t).all(axis=1))
+            f_ref, f_t = np.isfinite(p_ref), np.isfinite(p_t)  # by column: np.all along rows is slow in numpy
+            absent = ~(f_ref[:, 0] & f_ref[:, 1] & f_ref[:, 2] & f_t[:, 0] & f_t[:, 1] & f_t[:, 2])
             if absent.any():
                 p_ref, q_ref, p_t, q_t = (np.where(absent[:, None], fill, v) for v, fill in
                                           ((p_ref, 0.0), (q_ref, _IDENTITY), (p_t, 0.0), (q_t, _IDENTITY)))
             s = relation_symbols(r, p_ref, q_ref, p_t, q_t, self.config.orientation_partition)
-            out.append(np.where(absent, 0, (s.position + 1) * radix + (s.orientation + 1)))
+            code = np.where(absent, 0, (s.position + 1) * radix + (s.orientation + 1))
+            out.append(code if rows is None else code[tftree.held_rows(rows, n)])
         return np.stack(out)
 
     def atoms(self, i: int, code: int) -> tuple[Atom, ...]:
@@ -435,8 +450,9 @@ class _LogGrounding:
         return times
 
     def _ground(self, times: np.ndarray) -> None:
-        poses = self._entity_poses(times)
-        codes = self.coder.codes(poses)
+        changes: dict[str, np.ndarray] = {}
+        poses = self._entity_poses(times, changes)
+        codes = self.coder.codes(poses, changes)
         for d, c in zip(self.debounce, codes):
             d.feed(times, c)
         if self.t_first is None:
@@ -467,10 +483,12 @@ class _LogGrounding:
         return [trace_format.PoseSample(int(t), _pose_records(poses, k))
                 for times, poses in self.pose_samples for k, t in enumerate(times)]
 
-    def _entity_poses(self, times: np.ndarray) -> Poses:
+    def _entity_poses(self, times: np.ndarray, changes: dict[str, np.ndarray] | None = None) -> Poses:
+        """The entities' world poses at `times`; `changes`, if given, receives the rows each pose may change at
+        (`RelationCoder.codes`), for the entities where they are known."""
         assert self.chains is not None
         if not self.tree.multi_parent:
-            return self._entity_poses_along(self.chains, times)
+            return self._entity_poses_along(self.chains, times, changes)
         # A frame with two parents (tf2: the parent of its latest sample): the chains of each run of
         # times with the same parents.
         root = self._root()
@@ -486,15 +504,23 @@ class _LogGrounding:
         return {name: (np.concatenate([p[name][0] for p in parts]), np.concatenate([p[name][1] for p in parts]))
                 for name in parts[0]}
 
-    def _entity_poses_along(self, chains: dict[int, list[int]], times: np.ndarray) -> Poses:
-        in_root = self.tree.world_poses(chains, times)
+    def _entity_poses_along(self, chains: dict[int, list[int]], times: np.ndarray,
+                            changes: dict[str, np.ndarray] | None = None) -> Poses:
+        frame_changes: dict[int, np.ndarray] = {}
+        in_root = self.tree.world_poses(chains, times, frame_changes)
         n = len(times)
+        world_is_root = not chains or not chains.get(self._frame(self.config.world.frame))
+        changes = {} if changes is None else changes
         poses: Poses = {}
         for e in self.config.entities:
             if e.is_world:
                 poses[e.name] = (np.zeros((n, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)))
+                changes[e.name] = np.zeros(1, np.intp)
             elif e in self.used:
-                poses[e.name] = self._in_world(chains, in_root, in_root[self._frame(e.frame)])
+                frame = self._frame(e.frame)
+                poses[e.name] = self._in_world(chains, in_root, in_root[frame])
+                if world_is_root and frame in frame_changes:
+                    changes[e.name] = frame_changes[frame]
             else:
                 poses[e.name] = self._optional_pose(e, times, chains, in_root)
         return poses

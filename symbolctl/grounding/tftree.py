@@ -293,12 +293,7 @@ class TransformTree:
         if e.static:
             n = len(times)
             return Pose(np.broadcast_to(e.p[0], (n, 3)), np.broadcast_to(e.q[0], (n, 4)))
-        e.settle()
-        i0 = np.searchsorted(e.t, times, side="right") - 1
-        if np.any(i0 < 0):
-            t = int(times[np.flatnonzero(i0 < 0)[0]])
-            raise GroundingError(f"no transform {self.names[e.parent]!r} → {self.names[c]!r} at or before "
-                                 f"t={t} ns (first at {int(e.t[0]) if len(e.t) else 'never'})")
+        i0 = self._sample_index(c, times)
         if not self.interpolate:
             return Pose(e.p[i0], e.q[i0])
         i1 = np.minimum(i0 + 1, len(e.t) - 1)
@@ -311,9 +306,27 @@ class TransformTree:
         p = e.p[i0] + a[:, None] * (e.p[i1] - e.p[i0])
         return Pose(p, slerp(e.q[i0], e.q[i1], a))
 
-    def world_poses(self, chains: dict[int, list[int]], times: np.ndarray) -> dict[int, Pose]:
-        """World poses of frames at `times`, composing each chain from the root down (shared prefixes once)."""
+    def _sample_index(self, c: int, times: np.ndarray) -> np.ndarray:
+        """The index of a timed edge's latest sample at or before each of `times`."""
+        e = self.edges[c]
+        e.settle()
+        i0 = np.searchsorted(e.t, times, side="right") - 1
+        if np.any(i0 < 0):
+            t = int(times[np.flatnonzero(i0 < 0)[0]])
+            raise GroundingError(f"no transform {self.names[e.parent]!r} → {self.names[c]!r} at or before "
+                                 f"t={t} ns (first at {int(e.t[0]) if len(e.t) else 'never'})")
+        return i0
+
+    def world_poses(self, chains: dict[int, list[int]], times: np.ndarray,
+                    changes: dict[int, np.ndarray] | None = None) -> dict[int, Pose]:
+        """World poses of frames at `times`, composing each chain from the root down (shared prefixes once).
+
+        With samples held (no interpolation), `changes`, if given, receives each frame's rows where its pose
+        may differ from the row before (row 0 among them); elsewhere it repeats it, bit for bit.
+        """
         times = np.asarray(times, np.int64)
+        if not self.interpolate:
+            return self._held_world_poses(chains, times, {} if changes is None else changes)
         root = Pose.identity(len(times))
         memo: dict[int, Pose] = {}
         out = {}
@@ -327,6 +340,42 @@ class TransformTree:
             out[frame] = pose
         return out
 
+    def _held_world_poses(self, chains: dict[int, list[int]], times: np.ndarray,
+                          changes: dict[int, np.ndarray]) -> dict[int, Pose]:
+        """`world_poses` with samples held: a chain's pose changes only at the times one of its timed edges'
+        sample does (a static prefix, never), so each prefix is composed at those rows alone and gathered
+        back. Composing is elementwise: every row has the bits it has composed over all times."""
+        n = len(times)
+        first = np.zeros(1, np.intp)
+        root = (first, Pose.identity(1))
+        memo: dict[int, tuple[np.ndarray, Pose]] = {}  # frame: (the rows its pose changes at, the pose there)
+        out = {}
+        for frame, chain in chains.items():
+            known = next((k for k, c in enumerate(chain) if c in memo), len(chain))
+            rows, pose = memo[chain[known]] if known < len(chain) else root
+            for c in reversed(chain[:known]):
+                e = self.edges[c]
+                if e.static:
+                    m = len(rows)
+                    edge = Pose(np.broadcast_to(e.p[0], (m, 3)), np.broadcast_to(e.q[0], (m, 4)))
+                else:
+                    i0 = self._sample_index(c, times)
+                    changed = np.empty(n, bool)
+                    changed[0] = True
+                    np.not_equal(i0[1:], i0[:-1], out=changed[1:])
+                    changed[rows] = True
+                    at = np.flatnonzero(changed)
+                    if len(at) > len(rows):  # the prefix's pose on the new rows: its latest change's
+                        k = np.searchsorted(rows, at, side="right") - 1
+                        pose, rows = Pose(pose.position[k], pose.orientation[k]), at
+                    edge = Pose(e.p[i0[rows]], e.q[i0[rows]])
+                pose = pose @ edge
+                memo[c] = (rows, pose)
+            held = held_rows(rows, n)
+            out[frame] = Pose(pose.position[held], pose.orientation[held])
+            changes[frame] = rows
+        return out
+
     def prune(self, until: int) -> None:
         """Drop timed samples no evaluation after `until` needs (keep the last one at or before it)."""
         for e in self.edges.values():
@@ -336,6 +385,11 @@ class TransformTree:
             k = int(np.searchsorted(e.t, until, side="right")) - 1
             if k > 0:
                 e.t, e.p, e.q, e.par = e.t[k:], e.p[k:], e.q[k:], e.par[k:]
+
+
+def held_rows(changes: np.ndarray, n: int) -> np.ndarray:
+    """For each of `n` rows, the latest of the sorted rows `changes` (which start at 0) at or before it."""
+    return np.searchsorted(changes, np.arange(n), side="right") - 1
 
 
 def slerp(q0: np.ndarray, q1: np.ndarray, a: np.ndarray) -> np.ndarray:

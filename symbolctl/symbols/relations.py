@@ -46,7 +46,8 @@ def bin_index(values: np.ndarray, boundaries: np.ndarray) -> np.ndarray:
 def position_symbol(positions: np.ndarray, threshold: float, bins: int) -> np.ndarray:
     """Position symbols of relative positions (N, 3): flat bin index, or −1 outside `[−ρ, ρ]³`."""
     p = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
-    active = np.max(np.abs(p), axis=1) <= threshold
+    a = np.abs(p)  # the largest coordinate by two elementwise maxima: np.max along rows is slow in numpy
+    active = np.maximum(np.maximum(a[:, 0], a[:, 1]), a[:, 2]) <= threshold
     i = bin_index(p, position_boundaries(float(threshold), int(bins)))
     k = flat_index(i[:, 0], i[:, 1], i[:, 2], bins)
     return np.where(active, k, INACTIVE).astype(np.int64)
