@@ -345,7 +345,8 @@ def test_a_plan_is_returned_once_written_not_when_the_search_exits(domain, tmp_p
 
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
     (tmp_path / "tmp").mkdir()
-    slow_exit = fake_binary(tmp_path, "#!/bin/sh\ncat > /dev/null\necho '; cost = 0 (unit cost)' > sas_plan\n"
+    slow_exit = fake_binary(tmp_path, "#!/bin/sh\ncat > /dev/null\nfor a; do plan=$a; done\n"  # the plan file, last
+                                      "echo '; cost = 0 (unit cost)' > \"$plan\"\n"
                                       "echo '[t=0.001s, 1 KB] Plan cost: 0'\nsleep 2\nexit 0\n")
     for search, returns_before_exit in (("astar(lmcut())", True), ("iterated([astar(blind())])", False)):
         planner = Planner(domain, search=search, binary=slow_exit)

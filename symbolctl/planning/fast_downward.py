@@ -3,8 +3,8 @@
 The driver script (`fast-downward.py`) would start two extra Python interpreters per plan; `replay`
 replans after every skill, so here the domain is parsed once, a translator from
 `symbolctl.planning.translators` runs inside this process, and the only process started per plan
-is the `downward` search binary, in a temporary directory (it writes `sas_plan` into its working
-directory).
+is the `downward` search binary, in a temporary directory of the planner's (each writes its own plan
+file there).
 
 Starting `downward` (a 200 MB binary that registers its plugins before `main`) takes longer than
 searching these tasks, and it reads its task only after that start-up. So `Planner.prepare` starts
@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import importlib
 import importlib.util
+import itertools
 import math
 import os
 import re
@@ -235,11 +236,14 @@ class Planner:
         self._spare: tuple[subprocess.Popen[bytes], str] | None = None
         # Anytime searches (`iterated`) write a better plan after the first: wait for their exit.
         self._one_plan = not any("iterated" in option for option in self.search_options)
-        # Searches that returned their plan and may still be running; `_reap` waits for them (a thread per
-        # search to wait instead costs more than 1 ms to start, on the plan's path). The finaliser does it
-        # too when the planner is dropped without `close`, or at exit.
+        # Searches that returned their plan and may still be running, with their plan files; `_reap` waits for
+        # them (a thread per search to wait instead costs more than 1 ms to start, on the plan's path). The
+        # searches run in one directory per planner (`_directory`): removing a directory takes milliseconds
+        # here, a file a few microseconds. The finaliser cleans up when the planner is dropped unclosed, or at exit.
         self._finishing: list[tuple[subprocess.Popen[bytes], str]] = []
-        weakref.finalize(self, _reap, self._finishing, True)
+        self._directories: list[str] = []  # the one directory, once made
+        self._runs = itertools.count()
+        weakref.finalize(self, _clean_up, self._finishing, self._directories)
 
     def problem(self, objects: Sequence[str], init: Iterable[Atom], goal: Iterable[Atom],
                 name: str = "task") -> Problem:
@@ -304,12 +308,12 @@ class Planner:
         that returned their plan to exit."""
         with self._lock:
             spare, self._spare = self._spare, None
-        _reap(self._finishing, True)
         if spare is not None:
-            proc, tmp = spare
+            proc, plan_file = spare
             proc.kill()
             proc.communicate()
-            shutil.rmtree(tmp, ignore_errors=True)
+            _remove_plans(plan_file)
+        _clean_up(self._finishing, self._directories)
 
     def __del__(self) -> None:
         try:
@@ -317,22 +321,31 @@ class Planner:
         except Exception:  # at interpreter exit the modules may be gone; the child exits on its closed input
             pass
 
+    def _directory(self) -> str:
+        """The temporary directory this planner's searches run in (made when first needed, removed by `close`).
+
+        Without the lock, which `prepare` holds: two threads may each make one; both are removed by `close`.
+        """
+        if not self._directories:
+            self._directories.append(tempfile.mkdtemp(prefix="symbolctl-fd-"))
+        return self._directories[0]
+
     def _start_search(self) -> tuple[subprocess.Popen[bytes], str]:
-        """A `downward` process in a new temporary directory, waiting for its task on stdin."""
+        """A `downward` process waiting for its task on stdin, and the plan file it will write."""
         _reap(self._finishing, False)  # here, not on the plan's path: every plan follows a process start
-        tmp = tempfile.mkdtemp(prefix="symbolctl-fd-")
-        cmd = [str(self.binary), *self.search_options, "--internal-plan-file", "sas_plan"]
+        directory = self._directory()
+        plan_file = os.path.join(directory, f"sas_plan_{next(self._runs)}")
+        cmd = [str(self.binary), *self.search_options, "--internal-plan-file", plan_file]
         try:
-            proc = subprocess.Popen(cmd, cwd=tmp, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+            proc = subprocess.Popen(cmd, cwd=directory, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                     stderr=subprocess.PIPE)
         except OSError as exc:
-            shutil.rmtree(tmp, ignore_errors=True)
             if isinstance(exc, FileNotFoundError):
                 raise PlanningError(f"Fast Downward search binary not found: {self.binary}") from None
             raise PlanningError(f"cannot run the Fast Downward search binary {self.binary}: "
                                 f"{exc.strerror or exc}") from None
         self._limit(proc.pid)
-        return proc, tmp
+        return proc, plan_file
 
     def _search(self, sas: str) -> str:
         """Run `downward` on the SAS text (in the process `prepare` started, if any); the plan file's text.
@@ -345,9 +358,9 @@ class Planner:
             spare, self._spare = self._spare, None
         if spare is not None and spare[0].poll() is not None:  # killed while it waited: start another
             spare[0].communicate()
-            shutil.rmtree(spare[1], ignore_errors=True)
+            _remove_plans(spare[1])
             spare = None
-        proc, tmp = spare if spare is not None else self._start_search()
+        proc, plan_file = spare if spare is not None else self._start_search()
         finish_later = False
         try:
             try:
@@ -359,20 +372,20 @@ class Planner:
                 raise PlanningError(f"search out of time (limit {self.search_time_limit:g} s)"
                                     ) from None
             if planned:
-                plan = (Path(tmp) / "sas_plan").read_text(encoding="utf-8")
+                plan = Path(plan_file).read_text(encoding="utf-8")
                 finish_later = True
                 with self._lock:
-                    self._finishing.append((proc, tmp))
+                    self._finishing.append((proc, plan_file))
                 return plan
             code = proc.returncode
             if code in _PLAN_FOUND:
-                plans = sorted(Path(tmp).glob("sas_plan*"), key=lambda p: natural_plan_key(p.name))
+                plans = sorted(_plan_files(plan_file), key=lambda p: natural_plan_key(p.name))
                 if not plans:
                     raise PlanningError("Fast Downward reported success but wrote no plan")
                 return plans[-1].read_text(encoding="utf-8")
         finally:
             if not finish_later:
-                shutil.rmtree(tmp, ignore_errors=True)
+                _remove_plans(plan_file)
         stdout_text, stderr_text = stdout.decode(errors="replace"), stderr.decode(errors="replace")
         if code in _NO_PLAN:
             raise NoPlanError("no plan: " + _NO_PLAN[code])
@@ -463,16 +476,35 @@ def _communicate(proc: subprocess.Popen[bytes], task: bytes, timeout: float | No
 def _reap(finishing: list[tuple[subprocess.Popen[bytes], str]], wait: bool) -> None:
     """Of the search processes that returned their plan, those that have exited (all, if `wait`): read
     the rest of their output, wait for their exit, remove their directories, and drop them from the list."""
-    for proc, tmp in list(finishing):
+    for proc, plan_file in list(finishing):
         if wait or proc.poll() is not None:
             try:
-                finishing.remove((proc, tmp))
+                finishing.remove((proc, plan_file))
             except ValueError:  # another thread reaps it
                 continue
             try:
                 _communicate(proc, b"", None, None)  # its input is closed
             finally:
-                shutil.rmtree(tmp, ignore_errors=True)
+                _remove_plans(plan_file)
+
+
+def _clean_up(finishing: list[tuple[subprocess.Popen[bytes], str]], directories: list[str]) -> None:
+    """Wait for the searches that returned their plan, and remove the planner's directory."""
+    _reap(finishing, True)
+    while directories:
+        shutil.rmtree(directories.pop(), ignore_errors=True)
+
+
+def _plan_files(plan_file: str) -> list[Path]:
+    """The plan file and the numbered ones an anytime search writes beside it (`sas_plan_3.1`, …)."""
+    path = Path(plan_file)
+    return [p for p in (path, *path.parent.glob(path.name + ".*")) if p.exists()]
+
+
+def _remove_plans(plan_file: str) -> None:
+    for path in _plan_files(plan_file):
+        with contextlib.suppress(OSError):
+            path.unlink()
 
 
 def natural_plan_key(name: str) -> tuple[int, str]:
