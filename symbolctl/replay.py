@@ -281,7 +281,7 @@ def _replan(planner: TaskPlanner, state: frozenset, goal: frozenset, result: Rep
 def replay_plan_file(plan_path: Path, config: Config, config_path: Path, *, library: Path | None = None,
                      cell: Path | None = None, robot: Path | None = None, tcp_site: str | None = None,
                      perturbations: Sequence[str] = (), record: Path | None = None, snapshots: Path | None = None,
-                     max_replans: int = 5, seed: int = 0,
+                     max_replans: int = 5, seed: int = 0, physics: bool = False,
                      progress: Callable[[str], None] | None = None) -> ReplayResult:
     """Replay `plan.yaml` on the simulated cell (what `symbolctl replay` does).
 
@@ -292,6 +292,7 @@ def replay_plan_file(plan_path: Path, config: Config, config_path: Path, *, libr
         perturbations: `Perturbation.parse` texts.
         record: write the run as a ROS 2 MCAP (nothing is left of it when the replay fails).
         snapshots: a directory for a PNG after each step.
+        physics: replay under MuJoCo's dynamics (`symbolctl.sim.physics`) instead of kinematics.
 
     The plan is checked against the config and the library, and every output against the inputs,
     before anything moves.
@@ -312,7 +313,12 @@ def replay_plan_file(plan_path: Path, config: Config, config_path: Path, *, libr
     planner = TaskPlanner(load_library(lib_dir), config)
     check_plan(waypoint_plan, planner)
     parsed = [Perturbation.parse(p) for p in perturbations]
-    sim = Simulator.from_cell(cell, robot=robot, tcp_site=tcp_site, seed=seed)
+    if physics:
+        from symbolctl.sim.physics import PhysicsSimulator
+
+        sim = PhysicsSimulator.from_cell(cell, robot=robot, tcp_site=tcp_site, seed=seed)
+    else:
+        sim = Simulator.from_cell(cell, robot=robot, tcp_site=tcp_site, seed=seed)
     for p in parsed:
         p.check(sim.cell)
     try:

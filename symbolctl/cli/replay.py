@@ -12,7 +12,9 @@ EPILOG = ("Examples:\n\n"
           "  symbolctl replay plan.yaml -c configs/machine_tending.yaml --record run.mcap --snapshots shots/\n\n"
           "  symbolctl replay plan.yaml -c configs/machine_tending.yaml --perturb '1:workpiece=Pose 3' --json\n\n"
           "  symbolctl replay plan.yaml -c configs/machine_tending.yaml --robot ~/mujoco_menagerie/"
-          "universal_robots_ur5e/ur5e.xml --tcp-site attachment_site")
+          "universal_robots_ur5e/ur5e.xml --tcp-site attachment_site\n\n"
+          "  symbolctl replay plan.yaml -c configs/machine_tending.yaml --physics   # MuJoCo's dynamics: "
+          "the part carried by friction")
 
 
 def command(
@@ -35,6 +37,9 @@ def command(
     max_replans: Annotated[int, typer.Option("--max-replans", min=0, help="How many times to replan at "
                                              "most.")] = 5,
     seed: Annotated[int, typer.Option("--seed", help="Seed of the camera noise and the IK restarts.")] = 0,
+    physics: Annotated[bool, typer.Option("--physics", help="Replay under MuJoCo's dynamics: the arm's actuators "
+                                          "track the planned joint paths, the fingers hold the part by friction, "
+                                          "a released part falls, the door moves on its joint (slower).")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
 ) -> None:
     """Execute a plan on the simulated arm, checking the world after each skill and replanning.
@@ -53,7 +58,7 @@ def command(
     say = (lambda text: err.print(text)) if not as_json and err.is_terminal else None
     result = replay_plan_file(plan, load_config(config), config, library=library, cell=cell, robot=robot,
                               tcp_site=tcp_site, perturbations=perturb or [], record=record, snapshots=snapshots,
-                              max_replans=max_replans, seed=seed, progress=say)
+                              max_replans=max_replans, seed=seed, physics=physics, progress=say)
     if as_json:
         display.print_json({**result.to_dict(), "record": None if record is None else str(record)})
     else:

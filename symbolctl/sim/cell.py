@@ -31,12 +31,14 @@ Lengths are metres, angles degrees, quaternions x y z w, and every name is uniqu
 geom is a real box, mesh or capsule, named after its box, which the collision checker measures
 (MuJoCo's own distances); none collides in MuJoCo's dynamics (contype and conaffinity 0: the
 simulator is kinematic), and the objects and articulations are mocap bodies (so an arm's keyframes
-stay valid).
+stay valid). The dynamic cell of `replay --physics` (`build_model(dynamics=...)`, `sim.physics`) is the
+same description with every geom colliding, free objects and jointed articulations.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -721,8 +723,13 @@ def default_cell_path() -> Path:
 
 
 def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
-                tcp_site: str | None = None) -> CellModel:
+                tcp_site: str | None = None, dynamics: Callable[[mujoco.MjSpec, Cell, str], None] | None = None
+                ) -> CellModel:
     """Compile the cell around the arm in `robot` (an MJCF path; default the cell's arm).
+
+    With `dynamics` (`symbolctl.sim.physics.add_dynamics`), the same cell for MuJoCo's dynamics: every
+    geom collides, each object is a free body and each articulation a body on its joint (not mocap
+    bodies), and `dynamics(spec, cell, tcp_site)` adds what the arm needs (actuators, options) before it is compiled.
 
     Raises:
         ConfigError: the MJCF cannot be read or compiled, or has no site called `tcp_site`.
@@ -733,7 +740,9 @@ def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
         spec = mujoco.MjSpec.from_file(str(path))
     except (ValueError, mujoco.FatalError) as exc:
         raise ConfigError(f"{path}: cannot load the robot MJCF: {one_line(str(exc))}") from None
-    _add_cell(spec, cell)
+    _add_cell(spec, cell, dynamic=dynamics is not None)
+    if dynamics is not None:
+        dynamics(spec, cell, site_name)
     try:
         model = spec.compile()
     except (ValueError, mujoco.FatalError) as exc:
@@ -751,14 +760,15 @@ def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
     on_chain = set(chain)
     arm_joints, finger_joints = [], []
     for j in range(model.njnt):
-        jtype = model.jnt_type[j]
-        if jtype in (mujoco.mjtJoint.mjJNT_FREE, mujoco.mjtJoint.mjJNT_BALL):
+        body = int(model.jnt_bodyid[j])
+        if not has_ancestor(model, body, robot_root):
+            continue  # the cell's (an object's free joint, a door's slide)
+        if model.jnt_type[j] in (mujoco.mjtJoint.mjJNT_FREE, mujoco.mjtJoint.mjJNT_BALL):
             raise ConfigError(f"{path}: joint {model.joint(j).name!r} is free or ball; "
                               "an arm has hinge and slide joints only")
-        body = int(model.jnt_bodyid[j])
         if body in on_chain:
             arm_joints.append(j)
-        elif has_ancestor(model, body, robot_root):
+        else:
             finger_joints.append(j)
     if len(arm_joints) < 6:
         raise ConfigError(f"{path}: only {len(arm_joints)} joints between the root and site "
@@ -766,7 +776,8 @@ def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
     key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
     home = model.key_qpos[key].copy() if key >= 0 else model.qpos0.copy()
     mocap = {name: int(model.body_mocapid[model.body(name).id])
-             for name in [o.name for o in cell.objects] + [a.name for a in cell.articulations]}
+             for name in [o.name for o in cell.objects] + [a.name for a in cell.articulations]
+             if model.body_mocapid[model.body(name).id] >= 0}
     return CellModel(model=model, tcp_site=site, chain=tuple(chain), arm_joints=tuple(arm_joints),
                      finger_joints=tuple(finger_joints), home=home, mocap=mocap)
 
@@ -781,38 +792,53 @@ def has_ancestor(model: mujoco.MjModel, body: int, ancestor: int) -> bool:
 
 
 _BOX = mujoco.mjtGeom.mjGEOM_BOX
+# Contact bits of the dynamic cell: a cell geom collides with the arm and with the cell, an arm geom
+# only with the cell (an arm's own links never collide: the motion planner keeps them apart).
+CELL_CONTACT = {"contype": 1, "conaffinity": 3}
+ARM_CONTACT = {"contype": 2, "conaffinity": 0}
+_KINEMATIC = {"contype": 0, "conaffinity": 0}
 
 
-def _geom(parent: Any, kind: Any = _BOX, **kwargs: Any) -> Any:
-    # Real geoms a collision checker can use; none collides in the kinematic simulator.
-    return parent.add_geom(type=kind, contype=0, conaffinity=0, **kwargs)
+def _geom(parent: Any, kind: Any = _BOX, dynamic: bool = False, **kwargs: Any) -> Any:
+    # Real geoms a collision checker can use; they collide in MuJoCo's dynamics only in the dynamic cell.
+    return parent.add_geom(type=kind, **(CELL_CONTACT if dynamic else _KINEMATIC), **kwargs)
 
 
-def _box_geom(parent: Any, box: Box) -> None:
-    _geom(parent, name=box.name, pos=box.pose.position, quat=so3.to_wxyz(box.pose.orientation), size=box.size / 2,
-          rgba=list(box.rgba))
+def _box_geom(parent: Any, box: Box, dynamic: bool) -> None:
+    _geom(parent, dynamic=dynamic, name=box.name, pos=box.pose.position, quat=so3.to_wxyz(box.pose.orientation),
+          size=box.size / 2, rgba=list(box.rgba))
 
 
-def _add_cell(spec: mujoco.MjSpec, cell: Cell) -> None:
+def _add_cell(spec: mujoco.MjSpec, cell: Cell, dynamic: bool = False) -> None:
     world = spec.worldbody
     spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
     world.add_light(name="cell_key", pos=[0.2, -0.8, 2.0], dir=[0.1, 0.4, -1.0], diffuse=[0.6, 0.6, 0.6])
     for fixture in cell.fixtures:
         for box in fixture.boxes:
-            _box_geom(world, box)
+            _box_geom(world, box, dynamic)
     for frame in cell.frames:
         world.add_site(name=frame.name, pos=frame.pose.position, quat=so3.to_wxyz(frame.pose.orientation),
                        size=[0.005, 0, 0], rgba=[0.1, 0.6, 0.2, 0.6])
     for obj in cell.objects:
         spec.add_mesh(name=f"{obj.name}_shape", uservert=obj.vertices.ravel().tolist())
-        body = world.add_body(name=obj.name, mocap=True, pos=[0, 0, -1])
-        _geom(body, mujoco.mjtGeom.mjGEOM_MESH, name=f"{obj.name}_shape", meshname=f"{obj.name}_shape",
+        body = world.add_body(name=obj.name, mocap=not dynamic, pos=[0, 0, -1])
+        if dynamic:
+            body.add_freejoint(name=obj.name)
+        _geom(body, mujoco.mjtGeom.mjGEOM_MESH, dynamic, name=f"{obj.name}_shape", meshname=f"{obj.name}_shape",
               rgba=list(obj.rgba))
     for art in cell.articulations:
-        body = world.add_body(name=art.name, mocap=True, pos=art.lower.position,
+        body = world.add_body(name=art.name, mocap=not dynamic, pos=art.lower.position,
                               quat=so3.to_wxyz(art.lower.orientation))
+        if dynamic:
+            # the joint at the lower limit's pose, in the body's frame; its value runs over the range from 0
+            inverse = art.lower.inverse()
+            body.add_joint(name=art.name, type=mujoco.mjtJoint.mjJNT_SLIDE if art.joint == "slide"
+                           else mujoco.mjtJoint.mjJNT_HINGE, axis=so3.rotate(inverse.orientation, art.axis),
+                           pos=inverse.apply(art.pivot) if art.joint == "hinge" else [0, 0, 0],
+                           range=[0.0, art.limits[1] - art.limits[0]], limited=mujoco.mjtLimited.mjLIMITED_TRUE)
         for box in art.boxes:
-            _box_geom(body, box)
+            _box_geom(body, box, dynamic)
         h = art.handle
-        _geom(body, mujoco.mjtGeom.mjGEOM_CAPSULE, name=f"{art.name}_handle", size=[h.radius, h.length / 2, 0],
-              pos=h.position, quat=so3.to_wxyz(so3.conjugate(_turn_down(-h.axis))), rgba=[0.15, 0.15, 0.15, 1])
+        _geom(body, mujoco.mjtGeom.mjGEOM_CAPSULE, dynamic, name=f"{art.name}_handle",
+              size=[h.radius, h.length / 2, 0], pos=h.position, quat=so3.to_wxyz(so3.conjugate(_turn_down(-h.axis))),
+              rgba=[0.15, 0.15, 0.15, 1])

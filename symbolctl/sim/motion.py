@@ -79,6 +79,7 @@ class CellCollisions:
         self.released: str | None = None  # what the gripper opened around at the end of the last segment
         self.scan_q = sim.q.copy()         # set by the simulator once the arm is at the scan pose
         self.found = dict.fromkeys(PATHS, 0)  # the paths taken around a collision, by kind
+        self.seated = SEATED               # how deep a carried object may sit at a segment's ends (m)
 
     def phase(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> Phase:
         """The allowed pairs of the segment q0 → q1, which ends with the gripper action `then`."""
@@ -88,7 +89,7 @@ class CellCollisions:
         if sim.held in sim.boxes:
             carried = {sim.held: self.tcp_body}
             touching = [pair for q in (q0, q1) for pair in self.checker.touching(sim.data, q, carried=carried,
-                                                                               deepest=SEATED)]
+                                                                               deepest=self.seated)]
             allowed += [(a, b) for a, b in touching if a == sim.held]
         elif sim.held is not None:
             allowed += [(g, sim.held) for g in self.gripper]

@@ -1,0 +1,148 @@
+"""`replay --physics` (`symbolctl.sim.physics`): the part carried by friction, dropped by the opened fingers,
+the door moved on its joint by the gripper, and a whole machine-tending replay, deterministic."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import re
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from symbolctl.cli import main
+from symbolctl.config import load_config
+from symbolctl.errors import ReplayError
+from symbolctl.geometry.pose import Pose
+from symbolctl.grounding.ground import ground_scene
+from symbolctl.planning.problem import load_goal
+from symbolctl.planning.waypoints import TaskPlanner, resolve_step, waypoint_plan, write_plan
+from symbolctl.replay import observed_scene
+from symbolctl.sim import physics
+from symbolctl.sim.cell import default_cell_path
+from symbolctl.sim.physics import PhysicsSimulator
+from symbolctl.skills import load_library, save_library
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG_PATH = ROOT / "configs/machine_tending.yaml"
+CONFIG = load_config(CONFIG_PATH)
+GOAL = load_goal(ROOT / "configs/machine_tending.goal.yaml", CONFIG)
+DOWN = np.array([1.0, 0.0, 0.0, 0.0])  # tool z down, the fingers closing along world y
+STAND_TOP = 0.04
+
+
+def _sim() -> PhysicsSimulator:
+    return PhysicsSimulator.from_cell(default_cell_path(), noise=False)
+
+
+def _grasp(sim: PhysicsSimulator) -> np.ndarray:
+    """Grasp the workpiece where it starts (Pose 0 on the stand) at its centre, from above; its centre."""
+    centre = sim.boxes["workpiece"].position.copy()
+    sim.execute_waypoints([{"pose": Pose(centre + [0, 0, 0.1], DOWN), "gripper": None},
+                           {"pose": Pose(centre.copy(), DOWN), "gripper": "close"}])
+    assert sim.held == "workpiece"
+    return centre
+
+
+def _on_the_stand(sim: PhysicsSimulator) -> bool:
+    p, q = sim.boxes["workpiece"]
+    upright = abs(abs(q[3]) - 1.0) < 1e-3  # Pose 0 is the identity
+    return bool(upright and abs(p[2] - (STAND_TOP + 0.015)) < 1e-3 and np.all(np.abs(p[:2] - [0.40, -0.30]) < 0.08))
+
+
+def test_the_part_is_a_free_body_carried_by_friction_and_put_back_on_its_support() -> None:
+    sim = _sim()
+    model = sim.model
+    assert model.neq == 0 or all(model.eq_type[i] != mujoco.mjtEq.mjEQ_WELD for i in range(model.neq))
+    assert model.jnt_type[model.joint("workpiece").id] == mujoco.mjtJoint.mjJNT_FREE
+    centre = _grasp(sim)
+    lifted = centre + [0.0, 0.10, 0.15]
+    sim.execute_waypoints([{"pose": Pose(centre + [0, 0, 0.15], DOWN), "gripper": None},
+                           {"pose": Pose(lifted, DOWN), "gripper": None}])
+    carried = sim.boxes["workpiece"].position
+    assert carried[2] > centre[2] + 0.14 and np.linalg.norm(carried - sim._tcp().position) < 0.01
+    assert all(sim._touches(f, model.body("workpiece").id) for f in sim._finger_bodies)  # held by the fingers
+    sim.execute_waypoints([{"pose": Pose(centre + [0, 0, 0.15], DOWN), "gripper": None},
+                           {"pose": Pose(centre + [0, 0, 0.001], DOWN), "gripper": "open"},
+                           {"pose": Pose(centre + [0, 0, 0.1], DOWN), "gripper": None}])
+    assert sim.held is None and _on_the_stand(sim)
+    assert sim.tracking_error < 0.005  # the actuators track the planned joint path within 5 mm at the TCP
+
+
+def test_the_part_drops_when_the_fingers_open_mid_air_and_settles_on_the_stand() -> None:
+    sim = _sim()
+    centre = _grasp(sim)
+    sim.execute_waypoints([{"pose": Pose(centre + [0, 0, 0.08], DOWN), "gripper": None}])
+    assert sim.boxes["workpiece"].position[2] > centre[2] + 0.07
+    sim.gripper("open")  # 65 mm above the stand: it falls, and comes to rest by contact
+    assert sim.held is None and sim._object_speed("workpiece") < physics.SETTLED_SPEED
+    assert _on_the_stand(sim)
+
+
+def test_a_part_that_slips_in_a_weak_grasp_fails_the_move(monkeypatch) -> None:
+    monkeypatch.setattr(physics, "FINGER_FORCE", 0.3)  # 0.9 N of friction for a 1.8 N part
+    sim = _sim()
+    centre = _grasp(sim)
+    with pytest.raises(ReplayError, match=r"^lift: workpiece slipped in the grasp \(moved \d+ mm"):
+        sim.move_through(Pose(centre + [0, 0, 0.15], DOWN), "lift")
+
+
+def test_the_gripper_slides_the_door_open_on_its_joint() -> None:
+    sim = _sim()
+    library = load_library(ROOT / "domains/machine_tending")
+    waypoints, _ = resolve_step(library, CONFIG, ("open_door", "MachineDoor"), observed_scene(sim, CONFIG))
+    assert sim.joints["door"] == 0.0
+    door = sim.model.body("door").id
+    sim.execute_waypoints([{"pose": Pose.of(w["position"], w["orientation"]), "gripper": w["gripper"],
+                            "label": w["kind"]} for w in waypoints])
+    # on its slide joint, pulled by the fingers around its handle: at open (0.4 m) within the lag allowed
+    assert sim.data.qpos[sim._art_adr["door"]] > 0.4 - physics.DOOR_LAG
+    assert np.allclose(sim.data.xpos[door][[0, 2]], [0.35, 0.35], atol=1e-6)
+    assert ground_scene(observed_scene(sim, CONFIG), CONFIG) >= {("isInRelativePosition_46", "WRF", "MachineDoor")}
+
+
+@pytest.fixture(scope="module")
+def physics_replays(tmp_path_factory) -> list[tuple[int, str]]:
+    """The machine-tending replay from Pose 0 under physics, twice, through the CLI: (exit code, --json)."""
+    tmp = tmp_path_factory.mktemp("physics")
+    planner = TaskPlanner(load_library(ROOT / "domains/machine_tending"), CONFIG)
+    sim = PhysicsSimulator.from_cell(default_cell_path())
+    scene = observed_scene(sim, CONFIG)
+    state = ground_scene(scene, CONFIG)
+    lib_dir = tmp / "lib"
+    save_library(planner.library, lib_dir)
+    write_plan(waypoint_plan(planner, planner.plan(state, GOAL), state, GOAL, scene, library_path=str(lib_dir)),
+               tmp / "plan.yaml")
+    runs = []
+    for _ in range(2):
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            try:
+                main(["replay", str(tmp / "plan.yaml"), "--config", str(CONFIG_PATH), "--physics", "--json"])
+                code = 0
+            except SystemExit as exc:
+                code = int(exc.code or 0)
+        runs.append((code, out.getvalue()))
+    return runs
+
+
+def test_a_physics_replay_loads_the_machine(physics_replays) -> None:
+    code, text = physics_replays[0]
+    result = json.loads(text)
+    assert code == 0 and result["success"] and result["failure"] is None
+    assert [s["skill"] for s in result["steps"]] == ["open_door", "load", "close_door"]
+    assert all(s["outcome"] == "ok" for s in result["steps"])
+
+
+def _without_wall_clock(text: str) -> str:
+    """The --json text without its wall-clock figures (the run's seconds, the planner's milliseconds)."""
+    return re.sub(r'\n\s*"(seconds|planner_ms)": [^,\n]+,?', "", text)
+
+
+def test_a_physics_replay_is_deterministic(physics_replays) -> None:
+    (code_a, a), (code_b, b) = physics_replays
+    assert code_a == code_b and '"seconds"' in a
+    assert _without_wall_clock(a) == _without_wall_clock(b)
