@@ -19,6 +19,7 @@ import shlex
 import subprocess
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -75,6 +76,15 @@ def scene_file(path: Path, pose: str, seed: int) -> Path:
     write_atomic(path, f"# Observed from the scan pose, the workpiece in {pose} (simulated camera, seed {seed}).\n"
                  + dump_yaml(data))
     return path
+
+
+def replay(plan_path: Path, seed: int, *extra: str) -> dict[str, Any]:
+    """`symbolctl replay --json` of a plan (exit 0 or 1): its result, and for a failed run the cause."""
+    proc = symbolctl("replay", plan_path, "--config", CONFIG, "--seed", seed, *extra, "--json", expect=(0, 1),
+                     quiet=True)
+    result = json.loads(proc.stdout)
+    failed = [f"step {s['index']} {s['skill']}: {s['note']}" for s in result["steps"] if s["outcome"] == "failed"]
+    return {**result, "failure": result["failure"] or ("; ".join(failed) or None)}
 
 
 def learn(traces: list[Path], library: Path, *extra: Any) -> dict[str, Any]:
@@ -134,6 +144,7 @@ def main() -> int:
     planner = TaskPlanner(lib, config)
     goal = load_goal(GOAL, config)
     rows = []
+    planned = []
     for i, pose in enumerate(p.name for p in load_cell(CELL).object("workpiece").stable_poses):
         scene = scene_file(out / "scenes" / f"pose_{i}.yaml", pose, seed=i)
         plan_path = out / "plans" / f"pose_{i}.yaml"
@@ -143,19 +154,26 @@ def main() -> int:
         state, _ = initial_scene(scene, config)
         problem = planner.problem(state, goal)
         shortest = shortest_plan_length_bfs(planner.domain, problem.objects, problem.init, problem.goal)
-        proc = symbolctl("replay", plan_path, "--config", CONFIG, "--seed", i, "--json", expect=(0, 1), quiet=True)
-        replayed = json.loads(proc.stdout)
-        rows.append((pose, summary["plan_length"], summary["plan_length"] == shortest, summary["planner_ms"],
-                     replayed["success"], replayed["replans"]))
+        planned.append((i, pose, plan_path, summary, shortest))
+    # the physics replays (`replay --physics`) run one after another beside the kinematic ones: one more core
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        physics = [pool.submit(replay, plan_path, i, "--physics") for i, _, plan_path, _, _ in planned]
+        for i, pose, plan_path, summary, shortest in planned:
+            replayed = replay(plan_path, i)
+            rows.append((pose, summary["plan_length"], summary["plan_length"] == shortest, summary["planner_ms"],
+                         replayed["success"], replayed["replans"], physics[i].result()))
     say(f"   {'start pose':10s} {'plan length':>11s} {'shortest (BFS)':>15s} {'planner ms':>11s} "
-        f"{'replay':>7s} {'replans':>8s}")
-    for pose, length, shortest, ms, ok, replans in rows:
+        f"{'replay':>7s} {'replans':>8s} {'physics':>8s}")
+    for pose, length, shortest, ms, ok, replans, phys in rows:
         say(f"   {pose:10s} {length:11d} {'yes' if shortest else 'NO':>15s} {ms:11.1f} "
-            f"{'success' if ok else 'FAILED':>7s} {replans:8d}")
+            f"{'success' if ok else 'FAILED':>7s} {replans:8d} {'success' if phys['success'] else 'FAILED':>8s}"
+            + ("" if phys["success"] else f"  {phys['failure'] or 'goal not observed'}"))
     successes = sum(r[4] for r in rows)
     mean_ms = sum(r[3] for r in rows) / len(rows)
     say(f"   {successes}/9 replays reached the goal; every plan shortest: {all(r[2] for r in rows)}; "
         f"mean planner time {mean_ms:.1f} ms (the paper: 150 ms)")
+    say(f"   physics (replay --physics: MuJoCo's dynamics, the part carried by friction): "
+        f"{sum(r[6]['success'] for r in rows)}/9 reached the goal")
 
     say("\n== 5. A disturbance: after the first skill somebody puts the workpiece back in Pose 4")
     run = out / "runs" / "perturbed.mcap"
