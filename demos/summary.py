@@ -21,7 +21,9 @@ def main() -> int:
     kitting = json.loads((args.out / "kitting/summary.json").read_text())
     rows = [
         ("machine tending", "9 stable poses", tending["rows"],
-         f"disturbance recovered: {tending['perturbed_success']}; Test 3 exit {tending['test3_exit']}, then solved; "
+         f"collisions: {sum(r['collisions'] for r in tending['rows'])}; physics "
+         f"{sum(r['physics'] for r in tending['rows'])}/{len(tending['rows'])}; disturbance recovered: "
+         f"{tending['perturbed_success']}; Test 3 exit {tending['test3_exit']}, then solved; "
          f"Test 4: {tending['test4_lengths'][0]} -> {tending['test4_lengths'][1]} steps"),
         ("kitting", "12 arrangements", kitting["rows"],
          f"slots with two parts: {sum(bool(r['crowded']) for r in kitting['rows'])}; grasp, lift and release "

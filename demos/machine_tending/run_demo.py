@@ -54,6 +54,14 @@ def scene_file(path: Path, pose: str, seed: int) -> Path:
                                 f"the workpiece in {pose} (simulated camera, seed {seed})")
 
 
+def _failure(result: dict[str, Any]) -> str | None:
+    """Why a `replay --json` run did not reach the goal (None when it did)."""
+    if result["success"]:
+        return None
+    failed = [f"step {s['index']} {s['skill']}: {s['note']}" for s in result["steps"] if s["outcome"] == "failed"]
+    return result["failure"] or "; ".join(failed) or "goal not observed"
+
+
 def learn(traces: list[Path], library: Path, *extra: Any) -> dict[str, Any]:
     proc = symbolctl("learn-skill", *traces, "--config", CONFIG, "--out", library, *extra, "--json", quiet=True)
     return json.loads(proc.stdout)
@@ -123,19 +131,25 @@ def main() -> int:
         shortest = shortest_plan_length_bfs(planner.domain, problem.objects, problem.init, problem.goal)
         rows.append([pose, summary["plan_length"], summary["plan_length"] == shortest, summary["planner_ms"]])
         replays.append(("replay", plan_path, "--config", CONFIG, "--seed", i, "--json"))
-    for row, proc in zip(rows, symbolctl_each(replays, expect=(0, 1))):  # after planning: its times are alone
-        replayed = json.loads(proc.stdout)
-        row += [replayed["success"], replayed["replans"], sum(s["collision"] is not None for s in replayed["steps"])]
+    # after planning (its times are measured alone); each plan replayed kinematically and under physics
+    done = symbolctl_each(replays + [(*args, "--physics") for args in replays], expect=(0, 1))
+    for row, kinematic, physics in zip(rows, done[:len(rows)], done[len(rows):]):
+        replayed, phys = json.loads(kinematic.stdout), json.loads(physics.stdout)
+        row += [replayed["success"], replayed["replans"], sum(s["collision"] is not None for s in replayed["steps"]),
+                phys["success"], _failure(phys)]
     say(f"   {'start pose':10s} {'plan length':>11s} {'shortest (BFS)':>15s} {'planner ms':>11s} "
-        f"{'replay':>7s} {'replans':>8s} {'collisions':>10s}")
-    for pose, length, shortest, ms, ok, replans, collisions in rows:
+        f"{'replay':>7s} {'replans':>8s} {'collisions':>10s} {'physics':>8s}")
+    for pose, length, shortest, ms, ok, replans, collisions, phys_ok, why in rows:
         say(f"   {pose:10s} {length:11d} {'yes' if shortest else 'NO':>15s} {ms:11.1f} "
-            f"{'success' if ok else 'FAILED':>7s} {replans:8d} {collisions:10d}")
+            f"{'success' if ok else 'FAILED':>7s} {replans:8d} {collisions:10d} {'success' if phys_ok else 'FAILED':>8s}"
+            + ("" if phys_ok else f"  {why}"))
     successes = sum(r[4] for r in rows)
     mean_ms = sum(r[3] for r in rows) / len(rows)
     say(f"   {successes}/9 replays reached the goal; every plan shortest: {all(r[2] for r in rows)}; "
         f"{sum(r[6] for r in rows)} collisions (every motion checked); mean planner time {mean_ms:.1f} ms "
         "(the paper: 150 ms)")
+    say(f"   physics (replay --physics: MuJoCo's dynamics, the part carried by friction): "
+        f"{sum(r[7] for r in rows)}/9 reached the goal")
 
     say("\n== 5. A disturbance: after the first skill somebody puts the workpiece back in Pose 4")
     run = out / "runs" / "perturbed.mcap"
@@ -191,8 +205,8 @@ def main() -> int:
     ok = ok and after["plan_length"] < before["plan_length"]
     write_atomic(out / "summary.json", json.dumps({
         "rows": [{"start": pose, "length": length, "shortest": shortest, "planner_ms": ms, "success": success,
-                  "replans": replans, "collisions": collisions}
-                 for pose, length, shortest, ms, success, replans, collisions in rows],
+                  "replans": replans, "collisions": collisions, "physics": physics, "physics_failure": why}
+                 for pose, length, shortest, ms, success, replans, collisions, physics, why in rows],
         "perturbed_success": perturbed["success"], "test3_exit": code,
         "test4_lengths": [before["plan_length"], after["plan_length"]], "ok": ok}, indent=1) + "\n")
     return 0 if ok else 1
