@@ -141,8 +141,8 @@ def main() -> int:
         f"{'replay':>7s} {'replans':>8s} {'collisions':>10s} {'physics':>8s}")
     for pose, length, shortest, ms, ok, replans, collisions, phys_ok, why in rows:
         say(f"   {pose:10s} {length:11d} {'yes' if shortest else 'NO':>15s} {ms:11.1f} "
-            f"{'success' if ok else 'FAILED':>7s} {replans:8d} {collisions:10d} {'success' if phys_ok else 'FAILED':>8s}"
-            + ("" if phys_ok else f"  {why}"))
+            f"{'success' if ok else 'FAILED':>7s} {replans:8d} {collisions:10d} "
+            f"{'success' if phys_ok else 'FAILED':>8s}" + ("" if phys_ok else f"  {why}"))
     successes = sum(r[4] for r in rows)
     mean_ms = sum(r[3] for r in rows) / len(rows)
     say(f"   {successes}/9 replays reached the goal; every plan shortest: {all(r[2] for r in rows)}; "
