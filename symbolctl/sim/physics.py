@@ -163,7 +163,8 @@ class PhysicsSimulator(Simulator):
         self._object_dof = {o.name: int(m.jnt_dofadr[m.joint(o.name).id]) for o in cell.objects}
         self._art_adr = {a.name: int(m.jnt_qposadr[m.joint(a.name).id]) for a in cell.articulations}
         self._q_ref: np.ndarray | None = None
-        self._segment: tuple[np.ndarray, int, int] | None = None  # the path's knots, its start and duration (ns)
+        # the path being followed: its knots, its pieces' lengths, its start and duration (ns)
+        self._segment: tuple[np.ndarray, np.ndarray, int, int] | None = None
         self._v_ref = np.zeros(len(cm.arm_joints))
         self._finger_ref = np.array([m.jnt_range[j, 1] for j in cm.finger_joints])
         self.tracking_error = 0.0  # m: the largest TCP distance from the reference path so far
@@ -173,7 +174,6 @@ class PhysicsSimulator(Simulator):
             # the contact pushes it back in the fingers (and a slip beyond fails the step)
             self.collisions.seated = SLIP_POSITION
         self._set_gains()
-        self._scan_q = self.q.copy()
         self._q_ref = self.q.copy()
         self._update()
         self._settle_objects()
@@ -204,21 +204,9 @@ class PhysicsSimulator(Simulator):
     # --- motion ---------------------------------------------------------------------------------
 
     def move_to_scan_pose(self) -> None:
-        """Move the arm to the scan pose's joint configuration, the one it had there at the start (a real
-        cell's taught home: every skill then starts from the configuration its demonstration started
-        from, and the wrist does not wind up over the run), by the collision-checked path; then let the
-        objects come to rest."""
-        if self._stopped_from is not None:
-            self._follow(self.q.copy(), self._stopped_from)
-            self._stopped_from = None
-        path = [self._scan_q]
-        if self.collisions is not None:
-            path, contact = self.collisions.path(self.q.copy(), self._scan_q)
-            self.collisions.released = None
-            if contact is not None:
-                raise collision_error("scan pose", contact)
-        for q in path:
-            self._follow(self.q.copy(), q)
+        """As the kinematic mode (to the scan pose's joint configuration from the start, by the
+        collision-checked path), then let the objects come to rest."""
+        super().move_to_scan_pose()
         self._check_hold("scan pose")
         self._settle_objects()
 
@@ -257,11 +245,11 @@ class PhysicsSimulator(Simulator):
         else:
             raise ReplayError(f"unknown gripper action {action!r} (expected 'open' or 'close')")
 
-    def _move_to(self, pose: Pose, label: str, then: str | None = None) -> None:
+    def _move_to(self, pose: Pose, label: str, then: str | None = None, goal: np.ndarray | None = None) -> None:
         if self.held in self.joints:
             self._move_linearly(pose, label)
         else:
-            super()._move_to(pose, label, then)
+            super()._move_to(pose, label, then, goal)
         self._check_hold(label)
 
     def _move_linearly(self, pose: Pose, label: str) -> None:
@@ -326,18 +314,18 @@ class PhysicsSimulator(Simulator):
                                   + f": {(art.limits[0] + self.joints[name] * span) * scale:.3f} {unit}, the "
                                   f"gripper took it to {(art.limits[0] + pulled * span) * scale:.3f} {unit}")
 
-    def _follow(self, q0: np.ndarray, q1: np.ndarray) -> None:
-        """Track the joint-space segment q0 → q1 (the kinematic mode's cosine profile, its reference
-        taken at every physics step), then wait for the arm to settle at q1 (at most `SETTLE_S`)."""
-        self._follow_path(np.array([q0, q1]))
+    def _follow(self, q0: np.ndarray, *points: np.ndarray) -> None:
+        """Track the joint-space path q0 → points… (the kinematic mode's cosine profile, its reference
+        taken at every physics step), then wait for the arm to settle at its end (at most `SETTLE_S`)."""
+        self._follow_path(np.array([q0, *points]))
 
     def _follow_path(self, knots: np.ndarray) -> None:
-        """Track the joint-space polyline through `knots` (equal pieces) on one cosine profile, timed as the
-        kinematic mode times a segment (its fastest joint's travel), then settle at its end."""
-        travel = float(np.max(np.sum(np.abs(np.diff(knots, axis=0)), axis=0)))
-        seconds = max(MIN_MOVE_S, travel / JOINT_SPEED)
+        """Track the joint-space polyline through `knots` on one cosine profile over its length (each
+        piece's fastest joint's travel), timed as the kinematic mode times it, then settle at its end."""
+        lengths = np.max(np.abs(np.diff(knots, axis=0)), axis=1)
+        seconds = max(MIN_MOVE_S, float(lengths.sum()) / JOINT_SPEED)
         steps = max(1, math.ceil(seconds * 1e9 / TICK_NS))
-        self._segment = (knots, self.t_ns, steps * TICK_NS)
+        self._segment = (knots, lengths, self.t_ns, steps * TICK_NS)
         for _ in range(steps):
             self._tick()
             self._measure_tracking()
@@ -354,14 +342,18 @@ class PhysicsSimulator(Simulator):
         """The arm's reference position and velocity at time `t_ns` of the path being followed."""
         if self._segment is None:
             return
-        knots, start, duration = self._segment
-        pieces = len(knots) - 1
+        knots, lengths, start, duration = self._segment
+        total = float(lengths.sum())
         phase = math.pi * min(1.0, (t_ns - start) / duration)
-        s = (0.5 - 0.5 * math.cos(phase)) * pieces
-        i = min(int(s), pieces - 1)
+        along = (0.5 - 0.5 * math.cos(phase)) * total
+        ends = np.cumsum(lengths)
+        i = min(int(np.searchsorted(ends, along)), len(lengths) - 1)
         dq = knots[i + 1] - knots[i]
-        self._q_ref = knots[i] + (s - i) * dq
-        self._v_ref = (math.pi / (2 * duration * 1e-9)) * math.sin(phase) * pieces * dq
+        if lengths[i] == 0:
+            self._q_ref, self._v_ref = knots[i + 1].copy(), np.zeros_like(dq)
+            return
+        self._q_ref = knots[i] + (along - (ends[i] - lengths[i])) / lengths[i] * dq
+        self._v_ref = (math.pi / (2 * duration * 1e-9)) * math.sin(phase) * total * dq / lengths[i]
 
     def _move_fingers(self, target: np.ndarray) -> None:
         """Ramp the fingers' set point to `target` over `GRIPPER_S`, then as long again to squeeze or open."""
