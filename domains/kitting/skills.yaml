@@ -76,7 +76,7 @@ skills:
     gripper: null
   - kind: home
     reference: world
-    position: [0.449998, -0.0, 0.449998]
+    position: [0.449999, -0.0, 0.449999]
     orientation: [-1.0, -0.0, -0.0, 0.0]
     gripper: null
   object_final:
