@@ -14,8 +14,10 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+# --dist loadscope: a module's tests on one worker, so its expensive fixtures (the recorded demonstrations,
+# the physics replays) are made once, not once per worker (measured: 165 s against 213 s for the suite)
 test: $(STAMP)
-	$(PY) -m pytest -n auto
+	$(PY) -m pytest -n auto --dist loadscope
 	$(PY) -m ruff check symbolctl tests bench demos
 
 lint: $(STAMP)
