@@ -39,7 +39,7 @@ def command(
     seed: Annotated[int, typer.Option("--seed", help="Seed of the camera noise and the IK restarts.")] = 0,
     physics: Annotated[bool, typer.Option("--physics", help="Replay under MuJoCo's dynamics: the arm's actuators "
                                           "track the planned joint paths, the fingers hold the part by friction, "
-                                          "a released part falls, the door moves on its joint (about 1.1x the "
+                                          "a released part falls, the door moves on its joint (about 3x the "
                                           "time).")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
 ) -> None:

@@ -315,9 +315,12 @@ class PhysicsSimulator(Simulator):
                                   f"gripper took it to {(art.limits[0] + pulled * span) * scale:.3f} {unit}")
 
     def _follow(self, q0: np.ndarray, *points: np.ndarray) -> None:
-        """Track the joint-space path q0 → points… (the kinematic mode's cosine profile, its reference
-        taken at every physics step), then wait for the arm to settle at its end (at most `SETTLE_S`)."""
-        self._follow_path(np.array([q0, *points]))
+        """Track the joint-space path q0 → points… piece by piece, each on the kinematic mode's cosine
+        profile (its reference taken at every physics step) and settled at its end (at most `SETTLE_S`):
+        through a path's corners on one profile the TCP strayed up to 10.4 mm from the checked path,
+        piece by piece 3 mm (`bench/bench_physics.py`)."""
+        for a, b in zip((q0, *points), points):
+            self._follow_path(np.array([a, b]))
 
     def _follow_path(self, knots: np.ndarray) -> None:
         """Track the joint-space polyline through `knots` on one cosine profile over its length (each
