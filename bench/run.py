@@ -12,7 +12,7 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 BENCHMARKS = ("bench_symbols.py", "bench_uniformity.py", "bench_ground.py", "bench_plan.py", "bench_ik.py",
-              "bench_collision.py", "bench_motion.py")
+              "bench_collision.py", "bench_motion.py", "bench_physics.py")
 
 
 def main() -> int:
