@@ -59,7 +59,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--poses", type=int, nargs="+", default=list(range(9)))
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--quick", action="store_true", help="3 start poses (0, 4, 8)")
     args = parser.parse_args()
+    if args.quick:
+        args.poses = [0, 4, 8]
     planner = TaskPlanner(load_library(LIBRARY), CONFIG)
     rows = [(run(planner, i, Simulator), run(planner, i, PhysicsSimulator)) for i in args.poses]
     medians = {mode: {k: statistics.median(r[m][k] for r in rows) for k in ("wall_s", "cpu_s")}
