@@ -83,12 +83,12 @@ def _record() -> dict[str, Any]:
         return tally.report(time.perf_counter() - t)
 
 
-def _replays() -> dict[str, Any]:
+def _replays(poses: list[int]) -> dict[str, Any]:
     planner = TaskPlanner(load_library(LIBRARY), CONFIG)
     reached = 0
     with _Tally() as tally:
         t = time.perf_counter()
-        for i in range(9):
+        for i in poses:
             sim = Simulator.from_cell(CELL, seed=i)
             sim.place("workpiece", Placement(f"Pose {i}", support="stand"))
             sim.move_to_scan_pose()
@@ -100,8 +100,10 @@ def _replays() -> dict[str, Any]:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--quick", action="store_true", help="3 replays (poses 0, 4, 8)")
     args = parser.parse_args()
-    report = {"20 demonstrations": _record(), "9 replays": _replays()}
+    poses = [0, 4, 8] if args.quick else list(range(9))
+    report = {"20 demonstrations": _record(), f"{len(poses)} replays": _replays(poses)}
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
@@ -109,7 +111,7 @@ def main() -> int:
         paths = ", ".join(f"{k} {v}" for k, v in r["paths"].items() if v)
         print(f"{name}: {r['segments']} segments ({paths}); {len(r['collisions'])} collisions; "
               f"checking and paths {r['checking_s']:.1f} s of {r['total_s']:.1f} s"
-              + (f"; goal reached {r['goal reached']}/9" if "goal reached" in r else ""))
+              + (f"; goal reached {r['goal reached']}/{len(poses)}" if "goal reached" in r else ""))
         for c in r["collisions"]:
             print(f"    {c}")
     return 0
