@@ -63,6 +63,32 @@ class Contact:
         return f"{self.moving} hits {self.static} ({how}) at {self.fraction:.0%} of the segment"
 
 
+@dataclass(frozen=True)
+class _Pairs:
+    """Geom pairs to check, (moving a[k], static b[k]), with what the broadphase needs of them (which
+    does not change with the configuration): the static box's half sizes (0 for another geom), the
+    bounding radius to subtract, which static geom is a plane, and which pairs have no bound."""
+
+    a: np.ndarray
+    b: np.ndarray
+    half: np.ndarray
+    radius: np.ndarray
+    plane: np.ndarray
+    unbounded: np.ndarray
+
+    @classmethod
+    def of(cls, model: mujoco.MjModel, pairs: np.ndarray) -> _Pairs:
+        a, b = pairs[:, 0].copy(), pairs[:, 1].copy()
+        rb = model.geom_rbound
+        box = model.geom_type[b] == _BOX
+        plane = model.geom_type[b] == _PLANE
+        return cls(a, b, np.where(box[:, None], model.geom_size[b], 0.0), rb[a] + np.where(box, 0.0, rb[b]),
+                   plane, ((rb[a] == 0) | (rb[b] == 0)) & ~plane)
+
+    def __len__(self) -> int:
+        return len(self.a)
+
+
 class CollisionChecker:
     """Checks the motions of the joints `joints` of `model` (see the module docstring).
 
@@ -91,8 +117,7 @@ class CollisionChecker:
         self._moving_bodies = {b for b in range(model.nbody) if any(self._has_ancestor(b, jb) for jb in joint_bodies)}
         self._names = [self._name(g) for g in range(model.ngeom)]
         self._both_names = [(self._names[g], self._geom_name(g)) for g in range(model.ngeom)]
-        self._pair_cache: dict[tuple[bytes, bytes, frozenset], np.ndarray] = {}  # the pairs of one phase
-        self._bound_cache: dict[bytes, tuple[np.ndarray, ...]] = {}
+        self._pair_cache: dict[tuple[bytes, bytes, frozenset], _Pairs] = {}  # the pairs of one phase
 
     # --- public ---------------------------------------------------------------------------------
 
@@ -169,14 +194,14 @@ class CollisionChecker:
         self._set(np.asarray(q, dtype=np.float64), grips)
         fromto = np.zeros(6)
         out = []
-        for a, b in pairs:
+        for a, b in zip(pairs.a, pairs.b):
             name = (self._names[a], self._names[b])
             if name not in out and -deepest <= mujoco.mj_geomDistance(self.model, self.data, int(a), int(b),
                                                                       self.margin, fromto) < self.margin:
                 out.append(name)
         return out
 
-    def _pairs(self, moving: np.ndarray, static: np.ndarray, allowed: Iterable[tuple[str, str]]) -> np.ndarray:
+    def _pairs(self, moving: np.ndarray, static: np.ndarray, allowed: Iterable[tuple[str, str]]) -> _Pairs:
         # a pair is allowed by its bodies' names (as `Contact` gives them) or by its geoms' own names
         ok = frozenset(frozenset(p) for p in allowed)
         key = (moving.tobytes(), static.tobytes(), ok)
@@ -184,7 +209,7 @@ class CollisionChecker:
             names = self._both_names
             pairs = [(a, b) for a in moving for b in static
                      if not any(frozenset((x, y)) in ok for x in names[a] for y in names[b])]
-            self._pair_cache[key] = np.array(pairs, dtype=int).reshape(-1, 2)
+            self._pair_cache[key] = _Pairs.of(self.model, np.array(pairs, dtype=int).reshape(-1, 2))
         return self._pair_cache[key]
 
     def _set(self, q: np.ndarray, grips: list[tuple[np.ndarray, int, np.ndarray, np.ndarray]]) -> None:
@@ -197,11 +222,12 @@ class CollisionChecker:
             d.geom_xmat[geoms] = np.einsum("ij,gjk->gik", rot, rel_mat).reshape(-1, 9)
         self.checks += 1
 
-    def _clearance(self, q: np.ndarray, pairs: np.ndarray, grips) -> tuple[float, tuple[int, int] | None]:
+    def _clearance(self, q: np.ndarray, pairs: _Pairs, grips) -> tuple[float, tuple[int, int] | None]:
         """The smallest distance over `pairs` at `q` (up to LOOKAHEAD) and the pair at it."""
         self._set(q, grips)
         m, d = self.model, self.data
-        a, b, half, radius, plane, unbounded = self._bounds(pairs)
+        a, b, half, radius, plane, unbounded = (pairs.a, pairs.b, pairs.half, pairs.radius, pairs.plane,
+                                                pairs.unbounded)
         # Broadphase: a lower bound of each pair's distance: from the moving geom's bounding sphere to
         # the static geom's box (a box geom's own, else its bounding sphere's), or to a plane.
         offset = np.einsum("nji,nj->ni", d.geom_xmat[b].reshape(-1, 3, 3), d.geom_xpos[a] - d.geom_xpos[b])
@@ -220,27 +246,12 @@ class CollisionChecker:
                 best, best_pair = float(dist), (int(a[k]), int(b[k]))
         return best, best_pair
 
-    def _bounds(self, pairs: np.ndarray) -> tuple[np.ndarray, ...]:
-        """What the broadphase needs of `pairs`, which do not change with the configuration (cached)."""
-        key = pairs.tobytes()
-        if key not in self._bound_cache:
-            m = self.model
-            a, b = pairs[:, 0].copy(), pairs[:, 1].copy()
-            rb = m.geom_rbound
-            box = m.geom_type[b] == _BOX
-            half = np.where(box[:, None], m.geom_size[b], 0.0)
-            radius = rb[a] + np.where(box, 0.0, rb[b])
-            plane = m.geom_type[b] == _PLANE
-            unbounded = ((rb[a] == 0) | (rb[b] == 0)) & ~plane
-            self._bound_cache[key] = (a, b, half, radius, plane, unbounded)
-        return self._bound_cache[key]
-
     def _contact(self, q0: np.ndarray, q1: np.ndarray, s: float, speed: float, pair: tuple[int, int] | None,
                  grips, found: float) -> Contact:
         """The contact of `pair` first found at s (at distance `found`), with its deepest penetration
         while they stay in contact (speed 0: not looked for)."""
         assert pair is not None
-        one = np.array([pair], dtype=int)
+        one = _Pairs.of(self.model, np.array([pair], dtype=int))
         first, deepest, t = s, found, s
         step = self.margin / speed if speed > 0 else 1.0
         while speed > 0:

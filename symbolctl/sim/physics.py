@@ -227,12 +227,7 @@ class PhysicsSimulator(Simulator):
                 if not all(touching):
                     raise ReplayError(f"grasp: the fingers closed without holding {target} (touched by "
                                       f"{sum(touching)} of {len(touching)} fingers)")
-                self.held = target
-                tcp = self._tcp()
-                if target in self.boxes:
-                    self._grip = self.boxes[target].relative_to(tcp)
-                else:
-                    self._grip_joint = (self.joints[target], self.cell.articulation(target).along(tcp.position))
+                self._hold(target, self._tcp())
             self.event("grasp")
         elif action == "open":
             self.event("release")

@@ -522,8 +522,11 @@ class Simulator:
         """Grasp the nearest object centre or handle within `GRASP_RADIUS` of the TCP, if any."""
         tcp = self._tcp()
         name = self.grasp_target(tcp.position)
-        if name is None:
-            return
+        if name is not None:
+            self._hold(name, tcp)
+
+    def _hold(self, name: str, tcp: Pose) -> None:
+        """Hold object or articulation `name` as it is now against the TCP at `tcp`."""
         self.held = name
         if name in self.boxes:
             self._grip = self.boxes[name].relative_to(tcp)
