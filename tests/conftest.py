@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+import symbolctl.sim  # noqa: F401  first: it picks MuJoCo's GL backend, which must precede any `import mujoco`
 from symbolctl.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
