@@ -80,6 +80,14 @@ def _write(tmp_path: Path, text: str) -> Path:
      r"fixtures\.tray_b\.boxes\[0\]\.max: expected max > min"),
     ("orientation: [1.0, 0.0, 0.0, 0.0]", "orientation: [1.0, 0.0, 0.0, 0.5]", r"arm\.scan_pose\.orientation: "
      "quaternion .x y z w. has norm 1.1180"),
+    ("collision: {margin: 0.001}", "collision: {check: maybe}", r"collision\.check: expected true or false"),
+    ("collision: {margin: 0.001}", "collision: {margin: -0.001}", r"collision\.margin: expected finite positive "
+     "numbers"),
+    ("collision: {margin: 0.001}", "collision: {allowed: stand}", r"collision\.allowed: expected a list of "
+     r"\[name, name\] pairs"),
+    ("collision: {margin: 0.001}", "collision: {allowed: [[stand, tray_a, tray_b]]}",
+     r"collision\.allowed\[0\]: expected \[name, name\]"),
+    ("collision: {margin: 0.001}", "collision: {margin: 0.001, depth: 2}", r"collision\.depth: unknown key"),
 ])
 def test_bad_cells_are_one_line_errors_naming_the_line(tmp_path: Path, old: str, new: str, message: str) -> None:
     text = KITTING.read_text()
