@@ -301,19 +301,51 @@ def test_a_search_process_started_ahead_is_used_and_none_is_left_behind(domain, 
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     planner = Planner(domain)
     planner.prepare()
-    ahead = planner._spare[0]
+    ahead = planner._spare.proc
     assert ahead.poll() is None  # waiting for its task
     assert planner.plan(OBJECTS, initial_state(6), GOAL).length == DISTANCE_TO_POSE_0[6] + 3
     assert planner._spare is None and ahead.wait(timeout=30) == 0  # it exits once its plan is returned
     planner.prepare()
-    waiting = planner._spare[0]
+    waiting = planner._spare.proc
     planner.close()
     assert waiting.poll() is not None and os.listdir(tmp_path) == []
     planner.prepare()
-    planner._spare[0].kill()  # a process that died while it waited is replaced, not reported
-    planner._spare[0].wait()
+    planner._spare.proc.kill()  # a process that died while it waited is replaced, not reported
+    planner._spare.proc.wait()
     assert planner.plan(OBJECTS, initial_state(6), GOAL).length == DISTANCE_TO_POSE_0[6] + 3
     planner.close()  # waits for the search that returned its plan to exit
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_waiting_search_process_reads_the_start_of_the_next_task_ahead(domain, tmp_path, monkeypatch):
+    """The direct translator starts every task of an object set alike (its variables): the process started
+    ahead is given that start while it waits. A task that starts otherwise (another object set) goes to a new
+    process, whole."""
+    import tempfile
+
+    from symbolctl.planning import fast_downward
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    planner = Planner(domain, translator="direct")
+    given = []
+    real_run = fast_downward._Search.run
+    monkeypatch.setattr(fast_downward._Search, "run",
+                        lambda search, task, timeout: given.append((search.given, task)) or real_run(search, task,
+                                                                                                     timeout))
+    assert planner.plan(OBJECTS, initial_state(6), GOAL).length == DISTANCE_TO_POSE_0[6] + 3
+    planner.prepare()
+    ahead = planner._spare
+    start = ahead.given
+    assert start.startswith(b"begin_version") and start.endswith(b"end_variable\n0\n")  # no mutex groups
+    assert planner.plan(OBJECTS, initial_state(2), GOAL).length == DISTANCE_TO_POSE_0[2] + 3
+    assert given[-1][0] == start and given[-1][1].startswith(start)  # the rest of it went to the same process
+    planner.prepare()
+    spare = planner._spare
+    with_spare = frozenset(initial_state(0)) | {("isAWorkpiece", "Spare")}
+    assert planner.plan(OBJECTS + ("Spare",), with_spare, GOAL).length == DISTANCE_TO_POSE_0[0] + 3
+    assert spare.proc.returncode is not None  # replaced: a new process, given the start of this task
+    assert given[-1][0] != start and given[-1][1].startswith(given[-1][0])
+    planner.close()
     assert os.listdir(tmp_path) == []
 
 
@@ -331,7 +363,7 @@ def test_a_plan_starts_no_thread_and_its_process_is_reaped_later(domain, tmp_pat
         time.sleep(0.5)  # the previous search has exited: it is reaped when the next process starts
         assert planner.plan(OBJECTS, initial_state(pose), GOAL).length == DISTANCE_TO_POSE_0[pose] + 3
         assert threading.active_count() == threads and len(planner._finishing) == 1
-    returned = [proc for proc, _ in planner._finishing]
+    returned = [search.proc for search in planner._finishing]
     del planner
     gc.collect()
     assert all(proc.returncode is not None for proc in returned) and os.listdir(tmp_path) == []

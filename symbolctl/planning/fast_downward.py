@@ -3,8 +3,9 @@
 The driver script (`fast-downward.py`) would start two extra Python interpreters per plan; `replay`
 replans after every skill, so here the domain is parsed once, a translator from
 `symbolctl.planning.translators` runs inside this process, and the only process started per plan
-is the `downward` search binary, in a temporary directory of the planner's (each writes its own plan
-file there).
+is the `downward` search binary, in a temporary directory of the planner's. Each writes its plan
+into a named pipe there, read as it is written, and its log into files, read only when it fails
+(`_Search`): this process sleeps until the plan is complete, not woken for each line logged.
 
 Starting `downward` (a 200 MB binary that registers its plugins before `main`) takes longer than
 searching these tasks, and it reads its task only after that start-up. So `Planner.prepare` starts
@@ -23,7 +24,7 @@ import math
 import os
 import re
 import resource
-import selectors
+import select
 import shutil
 import signal
 import subprocess
@@ -63,6 +64,9 @@ DEFAULT_ALIAS = "seq-opt-lmcut"
 # driver/returncodes.py of the wheel, and
 # https://www.fast-downward.org/latest/documentation/exit-codes/
 _PLAN_FOUND = {0, 1, 2, 3}
+# Bytes of a task given to a waiting search process ahead (`Planner._task_start`): within a pipe's buffer (64 KiB
+# on Linux, 16 KiB on macOS), so that giving them does not wait for the process to start reading.
+_TASK_START_MAX = 16384
 _NO_PLAN = {
     10: "the translator proved the task unsolvable",
     11: "the search proved the task unsolvable",
@@ -233,7 +237,11 @@ class Planner:
         self._translator = TRANSLATORS[self.translator](self.domain, self.domain_text, invariant_candidates)
         self._names = {n.lower(): n for n in self.domain.constants}
         self._lock = threading.Lock()
-        self._spare: tuple[subprocess.Popen[bytes], str] | None = None
+        self._spare: _Search | None = None
+        # The start of the last task, up to its initial state (its variables and mutex groups), given to the
+        # process `prepare` starts to read while it waits: the direct translator writes the same start for
+        # every task of an object set. Kept short enough for a pipe's buffer, so that giving it never waits.
+        self._task_start = b""
         # Anytime searches (`iterated`) write a better plan after the first: wait for their exit.
         self._one_plan = not any("iterated" in option for option in self.search_options)
         # Searches that returned their plan and may still be running, with their plan files; `_reap` waits for
@@ -315,10 +323,7 @@ class Planner:
         with self._lock:
             spare, self._spare = self._spare, None
         if spare is not None:
-            proc, plan_file = spare
-            proc.kill()
-            proc.communicate()
-            _remove_plans(plan_file)
+            spare.kill()
         _clean_up(self._finishing, self._directories)
 
     def __del__(self) -> None:
@@ -336,63 +341,59 @@ class Planner:
             self._directories.append(tempfile.mkdtemp(prefix="symbolctl-fd-"))
         return self._directories[0]
 
-    def _start_search(self) -> tuple[subprocess.Popen[bytes], str]:
-        """A `downward` process waiting for its task on stdin, and the plan file it will write."""
+    def _start_search(self) -> _Search:
+        """A `downward` process waiting for its task on stdin."""
         _reap(self._finishing, False)  # here, not on the plan's path: every plan follows a process start
-        directory = self._directory()
-        plan_file = os.path.join(directory, f"sas_plan_{next(self._runs)}")
-        cmd = [str(self.binary), *self.search_options, "--internal-plan-file", plan_file]
-        try:
-            proc = subprocess.Popen(cmd, cwd=directory, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                    stderr=subprocess.PIPE)
-        except OSError as exc:
-            if isinstance(exc, FileNotFoundError):
-                raise PlanningError(f"Fast Downward search binary not found: {self.binary}") from None
-            raise PlanningError(f"cannot run the Fast Downward search binary {self.binary}: "
-                                f"{exc.strerror or exc}") from None
-        self._limit(proc.pid)
-        return proc, plan_file
+        cmd = [str(self.binary), *self.search_options]
+        search = _Search(cmd, self._directory(), next(self._runs), self._one_plan)
+        self._limit(search.proc.pid)
+        search.give(self._task_start)
+        return search
 
     def _search(self, sas: str) -> str:
         """Run `downward` on the SAS text (in the process `prepare` started, if any); the plan file's text.
 
-        A search that writes one plan is done once it prints the plan's cost: `downward` closes the plan
-        file before that line, and what follows (statistics, freeing the search space, exiting) takes
-        about as long as the search, so it is waited for later (`_reap`), off the plan's path.
+        A search that writes one plan is done once its plan is written: what follows (statistics, freeing
+        the search space, exiting) takes about as long as the search, so it is waited for later (`_reap`),
+        off the plan's path.
         """
         with self._lock:
             spare, self._spare = self._spare, None
-        if spare is not None and spare[0].poll() is not None:  # killed while it waited: start another
-            spare[0].communicate()
-            _remove_plans(spare[1])
+        if spare is not None and spare.proc.poll() is not None:  # killed while it waited: start another
+            spare.kill()
             spare = None
-        proc, plan_file = spare if spare is not None else self._start_search()
-        finish_later = False
+        task = sas.encode()
+        if spare is not None and not task.startswith(spare.given):  # it read the start of another task
+            spare.kill()
+            spare = None
+        if self.translator == "direct":
+            start = task.find(b"begin_state")
+            self._task_start = task[:start] if 0 < start <= _TASK_START_MAX else b""
+        search = spare if spare is not None else self._start_search()
         try:
-            try:
-                stdout, stderr, planned = _communicate(proc, sas.encode(), self.search_time_limit,
-                                                       _PLAN_WRITTEN if self._one_plan else None)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                _communicate(proc, b"", None, None)
-                raise PlanningError(f"search out of time (limit {self.search_time_limit:g} s)"
-                                    ) from None
-            if planned:
-                plan = Path(plan_file).read_text(encoding="utf-8")
-                finish_later = True
-                with self._lock:
-                    self._finishing.append((proc, plan_file))
-                return plan
-            code = proc.returncode
+            plan = search.run(task, self.search_time_limit)
+        except subprocess.TimeoutExpired:
+            search.kill()
+            raise PlanningError(f"search out of time (limit {self.search_time_limit:g} s)") from None
+        except BaseException:
+            search.kill()
+            raise
+        if plan is not None:
+            with self._lock:
+                self._finishing.append(search)
+            return plan
+        try:
+            code = search.proc.returncode
             if code in _PLAN_FOUND:
-                plans = sorted(_plan_files(plan_file), key=lambda p: natural_plan_key(p.name))
+                # A one-plan search's plan file is a named pipe: it exited without writing to it.
+                plans = [] if search.one_plan else sorted(_plan_files(search.plan_file),
+                                                          key=lambda p: natural_plan_key(p.name))
                 if not plans:
                     raise PlanningError("Fast Downward reported success but wrote no plan")
                 return plans[-1].read_text(encoding="utf-8")
+            stdout_text, stderr_text = search.output()
         finally:
-            if not finish_later:
-                _remove_plans(plan_file)
-        stdout_text, stderr_text = stdout.decode(errors="replace"), stderr.decode(errors="replace")
+            search.remove()
         if code in _NO_PLAN:
             raise NoPlanError("no plan: " + _NO_PLAN[code])
         if code in (22, 24) and self.memory_limit_mb:
@@ -411,7 +412,7 @@ class Planner:
 
     def _limit(self, pid: int) -> None:
         """Limits on the child, set before it reads its input (so before it allocates much):
-        CPU seconds (a backstop: the wall-clock limit is in `communicate`) and address space."""
+        CPU seconds (a backstop: the wall-clock limit is in `_Search.run`) and address space."""
         if self.search_time_limit is not None:
             seconds = math.ceil(self.search_time_limit) + 1
             resource.prlimit(pid, resource.RLIMIT_CPU, (seconds, seconds + 1))
@@ -438,63 +439,128 @@ class Planner:
         return actions, cost if cost is not None else len(actions)
 
 
-# What `downward` prints once the plan file is complete (PlanManager::save_plan closes it first).
-_PLAN_WRITTEN = b"] Plan cost: "
+class _Search:
+    """One `downward` process in the planner's directory, and the files it writes there.
 
+    Its task goes to its standard input. Its output goes to files, read only when it fails: from a pipe,
+    this process would wake for each line it logs. A search that writes one plan writes it into a named
+    pipe, read as it is written (its closing ends the plan; no file is written and read back); an anytime
+    search writes numbered plan files beside it. Its exit shows as the end of a pipe whose other end
+    only it holds (portable, unlike a pidfd).
+    """
 
-def _communicate(proc: subprocess.Popen[bytes], task: bytes, timeout: float | None, done: bytes | None
-                 ) -> tuple[bytes, bytes, bool]:
-    """Give the process its task, and read its output until it exits or, if `done` is given, until its
-    standard output shows `done`: (stdout, stderr, whether `done` was seen). `TimeoutExpired` after
-    `timeout` seconds."""
-    deadline = None if timeout is None else time.monotonic() + timeout
-    assert proc.stdin is not None and proc.stdout is not None and proc.stderr is not None
-    if not proc.stdin.closed:  # `downward` reads all of its task before it prints more than a line: no deadlock
+    def __init__(self, cmd: list[str], directory: str, run: int, one_plan: bool) -> None:
+        self.plan_file = os.path.join(directory, f"sas_plan_{run}")
+        self.one_plan = one_plan
+        self.proc: subprocess.Popen[bytes] | None = None
+        self.plan_fd: int | None = None
+        self.exit_fd: int | None = None
+        self.given = b""  # the start of its task, given ahead
+        if one_plan:
+            os.mkfifo(self.plan_file)
+            # Opened before the child opens it to write, so that its open does not wait for a reader.
+            self.plan_fd = os.open(self.plan_file, os.O_RDONLY | os.O_NONBLOCK)
+        self.exit_fd, exit_w = os.pipe()
+        try:
+            with open(self.plan_file + ".out", "wb") as out, open(self.plan_file + ".err", "wb") as err:
+                self.proc = subprocess.Popen([*cmd, "--internal-plan-file", self.plan_file], cwd=directory,
+                                             stdin=subprocess.PIPE, stdout=out, stderr=err, pass_fds=(exit_w,))
+        except OSError as exc:
+            self.remove()
+            if isinstance(exc, FileNotFoundError) and not os.path.exists(cmd[0]):
+                raise PlanningError(f"Fast Downward search binary not found: {cmd[0]}") from None
+            raise PlanningError(f"cannot run the Fast Downward search binary {cmd[0]}: "
+                                f"{exc.strerror or exc}") from None
+        finally:
+            os.close(exit_w)
+
+    def give(self, task_start: bytes) -> None:
+        """Give the process the start of its task to read while it waits for the rest."""
+        assert self.proc is not None and self.proc.stdin is not None
+        if task_start:
+            with contextlib.suppress(BrokenPipeError):  # it died: the plan starts another
+                self.proc.stdin.write(task_start)
+                self.proc.stdin.flush()
+            self.given = task_start
+
+    def run(self, task: bytes, timeout: float | None) -> str | None:
+        """Give the process the rest of its task (it starts with what `give` gave); the plan once it is written,
+        or None once the process exited without writing one here (an anytime search, or a failure: its exit
+        code says which). `TimeoutExpired` after `timeout` seconds."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        stdin = self.proc.stdin
+        assert stdin is not None
+        with contextlib.suppress(BrokenPipeError):  # `downward` reads all of its task before it writes a plan
+            stdin.write(task[len(self.given):])
         with contextlib.suppress(BrokenPipeError):
-            proc.stdin.write(task)
-        with contextlib.suppress(BrokenPipeError):
-            proc.stdin.close()
-    out = {proc.stdout.fileno(): bytearray(), proc.stderr.fileno(): bytearray()}
-    stdout = out[proc.stdout.fileno()]
-    with selectors.DefaultSelector() as selector:
-        for fd in out:
-            selector.register(fd, selectors.EVENT_READ)
-        while selector.get_map():
-            left = None if deadline is None else deadline - time.monotonic()
+            stdin.close()
+        poller = select.poll()
+        if self.plan_fd is not None:
+            poller.register(self.plan_fd, select.POLLIN)
+        poller.register(self.exit_fd, select.POLLIN)
+        plan = bytearray()
+        while True:
+            left = None if deadline is None else (deadline - time.monotonic()) * 1e3
             if left is not None and left <= 0:
-                raise subprocess.TimeoutExpired(proc.args, timeout or 0)
-            for key, _ in selector.select(left):
-                data = os.read(key.fd, 65536)
-                if not data:
-                    selector.unregister(key.fd)
+                raise subprocess.TimeoutExpired(self.proc.args, timeout or 0)
+            ready = {fd for fd, _ in poller.poll(left)}
+            if self.plan_fd in ready:  # before the exit: a plan written just before it is read
+                data = os.read(self.plan_fd, 65536)
+                if data:
+                    plan += data
                     continue
-                seen = len(out[key.fd])
-                out[key.fd] += data
-                if done is not None and key.fd == proc.stdout.fileno() and done in stdout[max(0, seen - len(done)):]:
-                    return bytes(stdout), bytes(out[proc.stderr.fileno()]), True
-    proc.wait()
-    stderr = bytes(out[proc.stderr.fileno()])
-    proc.stdout.close()
-    proc.stderr.close()
-    return bytes(stdout), stderr, False
+                text = plan.decode("utf-8", errors="replace")
+                if text.rstrip().rpartition("\n")[2].startswith("; cost"):
+                    return text
+                poller.unregister(self.plan_fd)  # cut short (the process died writing it): its exit code tells
+                self.plan_fd = _close(self.plan_fd)
+            elif self.exit_fd in ready:
+                self.proc.wait()
+                return None
+
+    def output(self) -> tuple[str, str]:
+        """What the process printed to its standard output and error."""
+        return tuple(Path(self.plan_file + suffix).read_text(errors="replace") for suffix in (".out", ".err"))
+
+    def kill(self) -> None:
+        self.proc.kill()
+        self.proc.wait()
+        self.remove()
+
+    def exited(self) -> bool:
+        return self.proc.poll() is not None
+
+    def remove(self) -> None:
+        """Close this side's ends of the pipes, and remove the files (the process has exited)."""
+        if self.proc is not None and self.proc.stdin is not None:
+            self.proc.stdin.close()
+        self.plan_fd = _close(self.plan_fd)
+        self.exit_fd = _close(self.exit_fd)
+        for path in (*_plan_files(self.plan_file), Path(self.plan_file + ".out"), Path(self.plan_file + ".err")):
+            with contextlib.suppress(OSError):
+                path.unlink()
 
 
-def _reap(finishing: list[tuple[subprocess.Popen[bytes], str]], wait: bool) -> None:
-    """Of the search processes that returned their plan, those that have exited (all, if `wait`): read
-    the rest of their output, wait for their exit, remove their directories, and drop them from the list."""
-    for proc, plan_file in list(finishing):
-        if wait or proc.poll() is not None:
+def _close(fd: int | None) -> None:
+    """Close `fd` if it is open; None, for the attribute that held it."""
+    if fd is not None:
+        os.close(fd)
+
+
+def _reap(finishing: list[_Search], wait: bool) -> None:
+    """Of the search processes that returned their plan, those that have exited (all, if `wait`): wait for
+    their exit, remove their files, and drop them from the list."""
+    for search in list(finishing):
+        if wait or search.exited():
             try:
-                finishing.remove((proc, plan_file))
+                finishing.remove(search)
             except ValueError:  # another thread reaps it
                 continue
-            try:
-                _communicate(proc, b"", None, None)  # its input is closed
-            finally:
-                _remove_plans(plan_file)
+            search.proc.wait()
+            search.remove()
 
 
-def _clean_up(finishing: list[tuple[subprocess.Popen[bytes], str]], directories: list[str]) -> None:
+def _clean_up(finishing: list[_Search], directories: list[str]) -> None:
     """Wait for the searches that returned their plan, and remove the planner's directory."""
     _reap(finishing, True)
     while directories:
@@ -504,13 +570,7 @@ def _clean_up(finishing: list[tuple[subprocess.Popen[bytes], str]], directories:
 def _plan_files(plan_file: str) -> list[Path]:
     """The plan file and the numbered ones an anytime search writes beside it (`sas_plan_3.1`, …)."""
     path = Path(plan_file)
-    return [p for p in (path, *path.parent.glob(path.name + ".*")) if p.exists()]
-
-
-def _remove_plans(plan_file: str) -> None:
-    for path in _plan_files(plan_file):
-        with contextlib.suppress(OSError):
-            path.unlink()
+    return [p for p in (path, *path.parent.glob(path.name + ".[0-9]*")) if p.exists()]
 
 
 def without_operators(sas: str, actions: Iterable[Sequence[str]]) -> str:
