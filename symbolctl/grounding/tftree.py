@@ -356,8 +356,7 @@ class TransformTree:
             for c in reversed(chain[:known]):
                 e = self.edges[c]
                 if e.static:
-                    m = len(rows)
-                    edge = Pose(np.broadcast_to(e.p[0], (m, 3)), np.broadcast_to(e.q[0], (m, 4)))
+                    edge = Pose(e.p[0], e.q[0])  # one pose, broadcast over the rows
                 else:
                     i0 = self._sample_index(c, times)
                     changed = np.empty(n, bool)
@@ -366,13 +365,11 @@ class TransformTree:
                     changed[rows] = True
                     at = np.flatnonzero(changed)
                     if len(at) > len(rows):  # the prefix's pose on the new rows: its latest change's
-                        k = np.searchsorted(rows, at, side="right") - 1
-                        pose, rows = Pose(pose.position[k], pose.orientation[k]), at
-                    edge = Pose(e.p[i0[rows]], e.q[i0[rows]])
+                        pose, rows = pose.take(np.searchsorted(rows, at, side="right") - 1), at
+                    edge = Pose(e.p, e.q).take(i0.take(rows))
                 pose = pose @ edge
                 memo[c] = (rows, pose)
-            held = held_rows(rows, n)
-            out[frame] = Pose(pose.position[held], pose.orientation[held])
+            out[frame] = pose.take(held_rows(rows, n))
             changes[frame] = rows
         return out
 

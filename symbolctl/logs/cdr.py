@@ -121,35 +121,37 @@ def layout_groups(schema: str, buf: np.ndarray, start: np.ndarray,
     for size in unique(length):
         rows = np.flatnonzero(length == size)
         block = gather(buf, start[rows], 0, int(size))
-        todo = np.arange(len(rows))
-        while len(todo):
-            first = block[todo[0]].tobytes()
+        while len(rows):
+            first = block[0].tobytes()
             layout = cdr_layout(schema, first) if first[:2] == CDR_LE else None
             if layout is None:
-                yield None, rows[todo[:1]], block[todo[:1]]
-                todo = todo[1:]
+                yield None, rows[:1], block[:1]
+                rows, block = rows[1:], block[1:]
                 continue
-            # The columns of the rows left, by a plain index when all are left (the usual case): `np.ix_`
-            # indexing on both axes took six times longer.
-            fixed = (block if len(todo) == len(block) else block[todo])[:, layout.fixed]
+            fixed = block.take(layout.fixed, axis=1)
             same = np.all(fixed == fixed[0], axis=1)
-            match = todo[same]
-            yield layout, rows[match], block[match]
-            todo = todo[~same]
+            if same.all():  # the usual case: the block as it is, not a copy of its rows
+                yield layout, rows, block
+                break
+            yield layout, rows[same], block[same]
+            rows, block = rows[~same], block[~same]
 
 
-def layout_transforms(layout: Layout, block: np.ndarray
-                      ) -> Iterator[tuple[np.ndarray, str, str | None, np.ndarray]]:
-    """Per transform of `layout`: (header stamps (M,) ns, parent, child or None, values (M, 7)) of the messages `block`.
+def layout_transforms(layout: Layout, block: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Every transform of `layout` in the messages `block` (M of them), transform by transform (each message's
+    first, then each message's second, …): header stamps (k·M,) ns and values (k·M, 7), translation x y z and
+    rotation x y z w as written.
 
-    The values are translation x y z and rotation x y z w, as written.
+    Each field is copied once, from a view of its bytes in every message straight into the result.
     """
-    for stamp_at, parent, child, values_at in layout.items:
-        stamp = np.ascontiguousarray(block[:, stamp_at:stamp_at + 8])  # int32 sec, uint32 nanosec
-        sec = stamp.view("<i4")[:, 0].astype(np.int64)
-        nsec = stamp.view("<u4")[:, 1].astype(np.int64)
-        values = np.ascontiguousarray(block[:, values_at:values_at + 56]).view("<f8")
-        yield sec * 1_000_000_000 + nsec, parent, child, values
+    m, k = len(block), len(layout.items)
+    stamps = np.empty((k, m), np.int64)
+    values = np.empty((k, m, 7))
+    for i, (stamp_at, _, _, values_at) in enumerate(layout.items):
+        stamp = block[:, stamp_at:stamp_at + 8]  # int32 sec, uint32 nanosec
+        np.add(stamp.view("<i4")[:, 0].astype(np.int64) * 1_000_000_000, stamp.view("<u4")[:, 1], out=stamps[i])
+        values[i] = block[:, values_at:values_at + 56].view("<f8")
+    return stamps.reshape(k * m), values.reshape(k * m, 7)
 
 
 def joint_state(msg: bytes) -> tuple[int, list[str], list[float]] | None:

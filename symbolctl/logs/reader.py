@@ -110,8 +110,14 @@ class Transforms:
                             ("stamp_ns", "parent", "child", "translation", "rotation", "static", "topic")))
 
     def select(self, keep: np.ndarray | slice) -> Transforms:
-        return Transforms(self.stamp_ns[keep], self.parent[keep], self.child[keep], self.translation[keep],
-                          self.rotation[keep], self.static[keep], self.topic[keep])
+        """The rows of a slice, a boolean mask or indices (by `np.take`: numpy's fancy indexing copies the rows of
+        the (N, 3) and (N, 4) arrays one by one, ten times slower)."""
+        if isinstance(keep, slice):
+            return Transforms(self.stamp_ns[keep], self.parent[keep], self.child[keep], self.translation[keep],
+                              self.rotation[keep], self.static[keep], self.topic[keep])
+        rows = np.flatnonzero(keep) if keep.dtype == bool else keep
+        return Transforms(*(a.take(rows, axis=0) for a in (self.stamp_ns, self.parent, self.child, self.translation,
+                                                             self.rotation, self.static, self.topic)))
 
 
 @dataclass
@@ -536,15 +542,16 @@ class PoseLogReader:
             if layout is None:
                 out.append(self._one_by_one(ch, data, start[rows], length[rows], log_ns[rows]))
                 continue
-            parts = []
-            m = len(rows)
-            for stamp_ns, parent, child, values in cdr.layout_transforms(layout, block):
-                child_id = ch.pose_frame if child is None else self.frame_id(child)
-                parts.append(Transforms(
-                    self._stamp(stamp_ns, log_ns[rows], ch.static), np.full(m, self.frame_id(parent), np.int32),
-                    np.full(m, child_id, np.int32), values[:, :3], values[:, 3:7], np.full(m, ch.static),
-                    np.full(m, ch.topic_index, np.int32)))
-            out.append(Transforms.concatenate(parts))
+            stamp_ns, values = cdr.layout_transforms(layout, block)
+            m, k = len(rows), len(layout.items)
+            parents, children = [], []
+            for _, parent, child, _ in layout.items:  # frames numbered as they appear: child, then parent
+                children.append(ch.pose_frame if child is None else self.frame_id(child))
+                parents.append(self.frame_id(parent))
+            out.append(Transforms(
+                self._stamp(stamp_ns, np.tile(log_ns[rows], k), ch.static), np.repeat(np.array(parents, np.int32), m),
+                np.repeat(np.array(children, np.int32), m), values[:, :3], values[:, 3:], np.full(k * m, ch.static),
+                np.full(k * m, ch.topic_index, np.int32)))
         return out
 
     def _one_by_one(self, ch: _Channel, data: bytes, start: np.ndarray, length: np.ndarray,
