@@ -379,3 +379,41 @@ def test_relation_codes_held_between_the_rows_poses_change_at_are_the_codes_of_e
     coder = RelationCoder(config)
     np.testing.assert_array_equal(coder.codes(poses, changes), coder.codes(poses))
     assert len(set(coder.codes(poses)[0].tolist())) > 3  # a test of several symbols, not of one
+
+
+def test_grounding_in_blocks_of_batches_gives_the_trace_of_grounding_after_every_batch(tmp_path, monkeypatch):
+    """Grounding waits for more batches only while they add samples after the times due (`_wait_or_ground`): a
+    sample logged later than the reorder window, a static transform moved mid-log, a frame given a new parent
+    (whose chain brings sample times of its own) and a static frame turned timed each ground what is due first,
+    so the trace is the one of grounding after every chunk, byte for byte."""
+    from symbolctl.grounding import ground
+
+    moved_camera = ((1.2, 0.4, 1.5), (0.0, 0.9238795325112867, 0.0, 0.3826834323650898))
+
+    def extra(log: Ros2Log, t: int) -> None:
+        if (t - T0) % 40_000_000 == 0:  # a conveyor no entity uses yet, stamped between the arm's samples
+            log.tf(t, [("world", "conveyor", (0.5, 0.0, 0.1), (0.0, 0.0, 0.0, 1.0))], stamp_ns=t - 7_000_000)
+        if t == T0 + 2_000_000_000:  # a door estimate logged 1.5 s after its stamp, far away
+            log.tf(t, [("camera_link", "door_marker", (5.0, 5.0, 5.0), (0.0, 0.0, 0.0, 1.0))],
+                   stamp_ns=t - 1_500_000_000)
+        if t == T0 + 3_000_000_000:
+            log.tf_static(t, [("world", "camera_link", *moved_camera)], stamp_ns=0)
+        if t >= T0 + 4_000_000_000 and (t - T0) % 40_000_000 == 0:  # the workpiece, now on the conveyor
+            log.tf(t, [("conveyor", "workpiece", (0.1, 0.1, 0.1), (0.0, 0.0, 0.0, 1.0))], stamp_ns=t - 7_000_000)
+        if t == T0 + 4_500_000_000:  # the tool frame's static transform latched again, then published on /tf
+            log.tf_static(t, [("link_6", "tool0", (0.05, 0, 0), (0.0, 0.7071067811865476, 0.0, 0.7071067811865476))],
+                          stamp_ns=0)
+        if t == T0 + 5_000_000_000:
+            log.tf(t, [("link_6", "tool0", (0.05, 0, 0), (0.0, 0.7071067811865476, 0.0, 0.7071067811865476))])
+
+    # 25 Hz arm samples leave most 20 ms pose sample periods to other samples; no start/stop events keeps them.
+    path = write_cell_log(tmp_path / "cell.mcap", arm_hz=25.0, events=(), extra=extra, chunk_size=4096)
+    config = load_config(write_config(tmp_path))
+    traces = []
+    for every in (0, 1 << 62):  # after every chunk; as late as the rule allows
+        monkeypatch.setattr(ground, "_GROUND_EVERY_TRANSFORMS", every)
+        trace = ground_log([path], config, min_dwell=0.0)
+        write_trace(trace, tmp_path / f"{every}.jsonl")
+        traces.append((tmp_path / f"{every}.jsonl").read_bytes())
+    assert traces[0] == traces[1]
+    assert len(trace.header["stats"]["warnings"]) == 3  # the moved static, the second parent, static and timed

@@ -55,6 +55,10 @@ DEFAULT_MIN_DWELL_S = 0.15
 # Transforms may be logged out of stamp order (a camera estimate is logged after later arm states);
 # a time is evaluated once the log has moved this far past it.
 REORDER_WINDOW_NS = 1_000_000_000
+# The times due are grounded once this many transforms have been read since the last grounding: fewer, larger
+# numpy calls (a chunk of bench/bench_ground.py's log holds ~10,600; at 32,768 the whole `ground` process takes
+# about a sixth less time than grounding after every chunk).
+_GROUND_EVERY_TRANSFORMS = 1 << 15
 # --rate: a grid finer than the log's nanosecond clock repeats instants, one coarser than 1e-9 Hz
 # (a step of 31 years) has a single instant (and its step overflows a float), and a cap on the grid's
 # instants keeps a high rate over a long log from running for minutes (10^6 instants of the
@@ -304,6 +308,9 @@ class _LogGrounding:
         self.pending: list[RawEvent] = []
         self.events: list[tuple[RawEvent, dict[str, Pose]]] = []
         self.grid_next = 0
+        self.due: int | None = None  # the latest time due for grounding and not yet grounded (`_wait_or_ground`)
+        self.due_path: Path | None = None  # the file being read when it fell due (for errors)
+        self.due_transforms = 0
         self.last_poses: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.pose_samples: list[tuple[np.ndarray, Poses]] = []
         self.last_sample_period = -1
@@ -311,6 +318,9 @@ class _LogGrounding:
     def run(self, progress: Callable[[int, int], None] | None) -> Trace:
         reader = self.reader
         for batch in reader.batches():
+            if self.due is not None and (reader.path != self.due_path
+                                         or not self.tree.grows_after(batch.transforms, self.due)):
+                self._ground_due()
             with _naming(reader.path):
                 self.tree.add(batch.transforms)
                 if self.chains is not None and self.tree.version != self.chains_version:
@@ -321,11 +331,12 @@ class _LogGrounding:
                     # The chunks' log times are on the log's clock.
                     reader.stop_after_ns = self._bound("end") - reader.log_to_trace(0) + REORDER_WINDOW_NS
                 if batch.max_log_ns >= 0:
-                    self._evaluate(batch.max_log_ns - REORDER_WINDOW_NS)
+                    self._wait_or_ground(batch.max_log_ns - REORDER_WINDOW_NS, len(batch.transforms))
             if progress is not None:
                 progress(reader.bytes_done, reader.bytes_total)
         if reader.first_log_ns is None:
             raise GroundingError(f"no pose messages in {', '.join(map(str, self.paths))}")
+        self._ground_due()
         with _naming(", ".join(map(str, self.paths))):
             self._evaluate(1 << 62, final=True)
         if self.chains is None:
@@ -396,6 +407,31 @@ class _LogGrounding:
         if not self.reader.joint_states_needed(edges):
             self.reader.drop_joint_states()  # /tf has the links too (robot_state_publisher ran): no more decoding
         return True
+
+    def _wait_or_ground(self, until: int, transforms: int) -> None:
+        """The times up to `until` are due: ground them now, or with those of the next batches.
+
+        Grounding may wait while the next batches only add samples later than the times due, on timed edges the
+        tree has, from parents they have had (`run` grounds what is due before any other batch): held samples,
+        the times' poses and change times are then what they are now, bit for bit. So it waits, for fewer,
+        larger numpy calls, once the trace has begun, when the times are pose changes with samples held, and
+        without --start or --end (their bounds move with the log's first log time, which a later chunk may
+        lower).
+        """
+        self.due = until if self.due is None else max(self.due, until)
+        self.due_path = self.reader.path
+        self.due_transforms += transforms
+        o = self.opts
+        may_wait = (self.t_first is not None and o["rate_hz"] is None and not o["interpolate"]
+                    and o["start"] is None and o["end"] is None)
+        if not may_wait or self.due_transforms >= _GROUND_EVERY_TRANSFORMS:
+            self._ground_due()
+
+    def _ground_due(self) -> None:
+        if self.due is not None:
+            with _naming(self.due_path):
+                self._evaluate(self.due)
+            self.due, self.due_transforms = None, 0
 
     def _evaluate(self, until: int, final: bool = False) -> None:
         """Ground the times up to `until` (log time less the reorder window; at the end, a sentinel)."""

@@ -215,6 +215,20 @@ class TransformTree:
         if not edge.multi_parent:
             edge.parent = int(parents[0])
 
+    def grows_after(self, tr: Transforms, t: int) -> bool:
+        """Whether adding `tr` leaves the tree at and before time `t` as it is, and its shape too: every sample
+        stamped after `t`, on a timed edge the tree has, from a parent that edge has had (a static sample on a
+        timed edge counts at its stamp)."""
+        if not len(tr):
+            return True
+        if int(tr.stamp_ns.min()) <= t:
+            return False
+        for pair in unique(tr.child.astype(np.int64) << 32 | tr.parent.astype(np.int64)).tolist():
+            edge = self.edges.get(pair >> 32)
+            if edge is None or edge.static or (pair & 0xFFFFFFFF) not in edge.parents:
+                return False
+        return True
+
     def chain(self, frame: int, root: int, at: int | None = None) -> list[int]:
         """The child frames from `frame` up to (not including) `root`, with each frame's parent at time `at`
         (default: its latest sample's); raises `BrokenChain`."""
