@@ -16,7 +16,7 @@ from symbolctl.logs.cdr import unique
 
 ROOT = Path(__file__).resolve().parents[1]
 # Modules the ground command has no use for on a ROS 2 log of transforms (each costs milliseconds or more; numba,
-# ~0.4 s, only for batches the fused relation kernel takes: 4,096 change times and more).
+# ~0.4 s, only once the pose pairs left to ground make its import pay: see the last test).
 DEFERRED = ("numpy.ma", "numba", "symbolctl.planning", "symbolctl.sim", "mujoco")
 
 
@@ -95,3 +95,28 @@ def test_a_chunks_message_index_gives_the_records_a_walk_finds_and_a_wrong_one_i
     for indexed in (None, np.array([0], np.uint64)):
         with pytest.raises(mcap_scan.CorruptLog, match="shorter than a message header"):
             _blocks(short, indexed)
+
+
+def test_the_relation_kernel_is_used_only_when_numbas_import_pays(tmp_path, monkeypatch):
+    """Batches of the kernel's size go to numpy while the pose pairs left to ground, projected from the bytes read,
+    would take less time in numpy than importing numba (a 1M-transform log: ~350,000 pairs), and to the kernel
+    once they would take more."""
+    import sys
+    import types
+
+    from symbolctl.config import load_config
+    from symbolctl.grounding import ground
+    from symbolctl.symbols import relations
+
+    def kernel(*args):
+        raise AssertionError("the numba kernel was called")
+
+    monkeypatch.setitem(sys.modules, "symbolctl.symbols._relation_kernel",
+                        types.SimpleNamespace(relation_symbols=kernel))
+    monkeypatch.setattr(relations, "_KERNEL_MIN_BATCH", 16)  # every batch of this short log is the kernel's size
+    log = write_cell_log(tmp_path / "cell.mcap", duration_s=3.0, chunk_size=8192)
+    config = load_config(write_config(tmp_path))
+    assert ground.ground_log([log], config).states()
+    monkeypatch.setattr(ground, "_NUMBA_IMPORT_S", 0.0)  # an import that always pays
+    with pytest.raises(AssertionError, match="kernel was called"):
+        ground.ground_log([log], config)

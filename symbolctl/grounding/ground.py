@@ -68,6 +68,11 @@ MIN_RATE_HZ = 1e-9
 MAX_RATE_HZ = 1e9
 MAX_RATE_INSTANTS = 1_000_000
 _GRID_BLOCK = 1 << 13
+# The relation kernel's numba import takes ~0.45 s; a pose pair takes ~0.55 µs in numpy, ~0.03 µs in the kernel
+# (measured here): the kernel pays once a grounding has more than ~800,000 pairs left (bench/bench_ground.py's
+# 1M transforms make ~350,000).
+_NUMBA_IMPORT_S = 0.45
+_NUMPY_S_PER_PAIR = 0.55e-6
 # Times in seconds beyond this (~36 years) are clamped to it: as far past any log's end as needed.
 _MAX_SECONDS = (1 << 60) / 1e9
 
@@ -76,12 +81,18 @@ _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
 
 class RelationCoder:
-    """Each relation's (position, orientation) symbol pair as one integer code, and back to atoms."""
+    """Each relation's (position, orientation) symbol pair as one integer code, and back to atoms.
 
-    def __init__(self, config: Config) -> None:
+    `kernel`: whether large batches may go through the numba relation kernel (`relation_symbols`); `pairs`
+    counts the pose pairs grounded.
+    """
+
+    def __init__(self, config: Config, kernel: bool = True) -> None:
         self.config = config
         self.relations = config.relations
         self.radix = [r.orientation_bins ** 3 + 1 for r in self.relations]
+        self.kernel = kernel
+        self.pairs = 0
         self._atoms: dict[tuple[int, int], tuple[Atom, ...]] = {}
 
     def codes(self, poses: Poses, changes: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
@@ -109,7 +120,8 @@ class RelationCoder:
             if absent.any():
                 p_ref, q_ref, p_t, q_t = (np.where(absent[:, None], fill, v) for v, fill in
                                           ((p_ref, 0.0), (q_ref, _IDENTITY), (p_t, 0.0), (q_t, _IDENTITY)))
-            s = relation_symbols(r, p_ref, q_ref, p_t, q_t, self.config.orientation_partition)
+            s = relation_symbols(r, p_ref, q_ref, p_t, q_t, self.config.orientation_partition, self.kernel)
+            self.pairs += len(p_ref)
             code = np.where(absent, 0, (s.position + 1) * radix + (s.orientation + 1))
             out.append(code if rows is None else code[tftree.held_rows(rows, n)])
         return np.stack(out)
@@ -293,7 +305,7 @@ class _LogGrounding:
                                     recover=opts["recover"], skip_bad=opts["skip_bad"],
                                     pose_frames=opts["pose_frames"], urdf=opts["urdf"])
         self.tree = tftree.TransformTree(self.reader.frames, interpolate=opts["interpolate"])
-        self.coder = RelationCoder(config)
+        self.coder = RelationCoder(config, kernel=False)  # until numba's import pays (`_ground`)
         self.debounce = [_Debounce(_seconds_ns(opts["min_dwell"])) for _ in config.relations]
         used = {r.reference for r in config.relations} | {r.target for r in config.relations}
         self.used = [e for e in config.entities if e.name in used and not e.is_world]
@@ -489,6 +501,8 @@ class _LogGrounding:
         changes: dict[str, np.ndarray] = {}
         poses = self._entity_poses(times, changes)
         codes = self.coder.codes(poses, changes)
+        if not self.coder.kernel and self._numba_pays():
+            self.coder.kernel = True
         for d, c in zip(self.debounce, codes):
             d.feed(times, c)
         if self.t_first is None:
@@ -497,6 +511,15 @@ class _LogGrounding:
         self.last_poses = {name: (p[-1].copy(), q[-1].copy()) for name, (p, q) in poses.items()
                            if np.isfinite(p[-1]).all()}
         self._keep_pose_samples(times, poses)
+
+    def _numba_pays(self) -> bool:
+        """Whether the numba relation kernel pays for its import in the rest of this grounding: the pose pairs
+        still to ground (projected from those grounded and the bytes read so far) take longer in numpy."""
+        done = self.reader.bytes_done
+        if not done:
+            return False
+        rest = self.coder.pairs * max(self.reader.bytes_total - done, 0) / done
+        return rest * _NUMPY_S_PER_PAIR > _NUMBA_IMPORT_S
 
     def _keep_pose_samples(self, times: np.ndarray, poses: Poses) -> None:
         """Keep the poses at the first instant of each sample period, until an event marks a demonstration

@@ -76,14 +76,16 @@ class RelationSymbols:
 
 
 def relation_symbols(relation: Relation, p_ref: np.ndarray, q_ref: np.ndarray, p_target: np.ndarray,
-                     q_target: np.ndarray, partition: str = "stretched-adjusted") -> RelationSymbols:
+                     q_target: np.ndarray, partition: str = "stretched-adjusted",
+                     kernel: bool = True) -> RelationSymbols:
     """Ground one relation over N pose pairs at once (positions (N, 3), quaternions (N, 4)).
 
     Batches of `_relation_kernel.MIN_BATCH` pairs or more go through a fused, parallel numba
-    kernel that gives the same symbols (and imports numba on first use); smaller ones stay here.
+    kernel that gives the same symbols (and imports numba on first use); smaller ones stay here,
+    and so do all with `kernel=False` (for a caller whose work is too small for numba's import to pay).
     """
     p_ref = np.asarray(p_ref, dtype=np.float64).reshape(-1, 3)
-    if len(p_ref) >= _KERNEL_MIN_BATCH:
+    if kernel and len(p_ref) >= _KERNEL_MIN_BATCH:
         from symbolctl.symbols import _relation_kernel
 
         pos, ori = _relation_kernel.relation_symbols(
