@@ -17,7 +17,8 @@ from symbolctl.logs.cdr import unique
 ROOT = Path(__file__).resolve().parents[1]
 # Modules the ground command has no use for on a ROS 2 log of transforms (each costs milliseconds or more; numba,
 # ~0.4 s, only once the pose pairs left to ground make its import pay: see the last test).
-DEFERRED = ("numpy.ma", "numba", "symbolctl.planning", "symbolctl.sim", "mujoco")
+DEFERRED = ("numpy.ma", "numpy.polynomial", "numba", "symbolctl.formats.pddl", "symbolctl.planning", "symbolctl.sim",
+            "mujoco")
 
 
 def test_ground_imports_none_of_the_modules_it_does_not_need(tmp_path):

@@ -5,11 +5,13 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from symbolctl.config import Config
 from symbolctl.files import check_outputs
-from symbolctl.formats import pddl
+
+if TYPE_CHECKING:  # for the scene's atoms' type only: grounding a log needs nothing of the PDDL writer
+    from symbolctl.formats import pddl
 
 FORMATS = ("jsonl", "mcap")
 

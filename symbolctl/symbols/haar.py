@@ -27,7 +27,15 @@ from functools import lru_cache
 import numpy as np
 
 PI = np.pi
-_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(64)
+
+
+@lru_cache(maxsize=1)
+def _gauss_legendre() -> tuple[np.ndarray, np.ndarray]:
+    """The 64 Gauss–Legendre nodes and weights, computed on first use: numpy.polynomial takes ~10 ms to import,
+    which every command importing the partitions (the config does) would pay."""
+    return np.polynomial.legendre.leggauss(64)
+
+
 _BISECTIONS = 60  # π/2^60 ≈ 3e-18: below one ulp of any boundary
 
 
@@ -51,10 +59,11 @@ def _upper_cdf(a: np.ndarray) -> np.ndarray:
     a = np.clip(a, 0.0, PI)
     g = (a - np.sin(a)) / PI
     # θ from a to π at the Gauss–Legendre nodes, one row per a.
+    nodes, weights = _gauss_legendre()
     half = 0.5 * (PI - a)[:, None]
-    theta = half * (_NODES[None, :] + 1.0) + a[:, None]
+    theta = half * (nodes[None, :] + 1.0) + a[:, None]
     h = 0.5 + (3.0 / PI) * np.arctan(a[:, None] / np.sqrt(2.0 * theta * theta + a[:, None] ** 2))
-    integral = np.sum(_WEIGHTS[None, :] * (1.0 - np.cos(theta)) / PI * h, axis=1) * half[:, 0]
+    integral = np.sum(weights[None, :] * (1.0 - np.cos(theta)) / PI * h, axis=1) * half[:, 0]
     return (1.0 + g) / 6.0 + (2.0 / 3.0) * (g + integral)
 
 
