@@ -164,3 +164,28 @@ def test_held_poses_are_composed_where_a_chain_changes_with_the_bits_of_composin
         between = np.setdiff1d(np.arange(len(times)), rows_changed)
         np.testing.assert_array_equal(held[frame][0][between], held[frame][0][between - 1])
     assert len(changes[0]) == 1 and len(changes[2]) < len(changes[4]) < len(times)
+
+
+def test_a_batch_is_added_child_by_child_in_stamp_order_the_first_read_first() -> None:
+    """`add` takes each child's rows as a view when they are one run (as decoded batches come) and gathers them
+    otherwise; either way a child's samples are taken in stamp order, the first read first among equal stamps (so
+    the later read wins a tie, and a frame's parents appear in stamp order), as a sort by child and stamp gives."""
+    rng = np.random.default_rng(14)
+    rows = [(int(t), int(rng.choice([0, 1])) if child == 2 else child - 1, child, tuple(rng.normal(size=3).tolist()),
+             (0.0, 0.0, 0.0, 1.0)) for child in (1, 2, 3) for t in rng.choice(40, 30)]
+    read = [rows[i] for i in rng.permutation(len(rows))]  # the children interleaved: no child is one run
+    by_child = sorted(read, key=lambda r: r[2])  # one run per child, stamps out of order (a stable sort)
+    by_stamp = sorted(read, key=lambda r: (r[2], r[0]))  # the order a sort by child and stamp gives
+    got = []
+    for batch in (read, by_child, by_stamp):
+        tree = TransformTree(["world", "a", "b", "c"])
+        tree.add(_tr(batch))
+        for e in tree.edges.values():
+            e.settle()
+        got.append((tree.warnings, {c: (e.t.tolist(), e.p.tolist(), e.par.tolist(), e.parent)
+                                    for c, e in tree.edges.items()}))
+    assert got[0] == got[1] == got[2]
+    for c, (t, p, par, _) in got[0][1].items():
+        want = [r for r in by_stamp if r[2] == c]
+        assert (t, p, par) == ([r[0] for r in want], [list(r[3]) for r in want], [r[1] for r in want])
+    assert len(got[0][0]) == 1 and "more than one parent" in got[0][0][0]

@@ -125,29 +125,28 @@ class TransformTree:
         """Add a batch of samples (any order)."""
         if not len(tr):
             return
-        order = np.lexsort((tr.stamp_ns, tr.child))
-        # Sorted once, each child's samples are then a slice (a view), not a gather per field and child.
-        ordered = tr.select(order)
-        bounds = [0, *(np.flatnonzero(np.diff(ordered.child)) + 1).tolist(), len(order)]
-        for a, b in zip(bounds[:-1], bounds[1:]):
-            group = order[a:b]
-            c = int(ordered.child[a])
-            static = ordered.static[a:b]
+        for rows in _child_groups(tr.child):
+            samples = tr.select(rows)
+            t = samples.stamp_ns
+            if len(t) > 1 and np.any(t[1:] < t[:-1]):  # in stamp order, the first read first among equal stamps
+                samples = samples.select(np.argsort(t, kind="stable"))
+            c = int(samples.child[0])
+            static = samples.static
             edge = self.edges.get(c)
             if edge is None:
-                edge = self.edges[c] = _Edge(int(ordered.parent[a]), bool(static.all()))
+                edge = self.edges[c] = _Edge(int(samples.parent[0]), bool(static.all()))
             if edge.static and not static.all():
-                self._to_timed(c, edge, group, tr)
+                self._to_timed(c, edge)
             elif edge.static:
-                self._add_static(c, edge, group, tr)
+                self._add_static(c, edge, _last(rows), tr)
                 continue
             elif static.any():
-                self._warn_both(c, int(ordered.parent[a:b][static][0]))
-            self._add_timed(c, edge, ordered.select(slice(a, b)))
+                self._warn_both(c, int(samples.parent[static][0]))
+            self._add_timed(c, edge, samples)
 
-    def _add_static(self, c: int, edge: _Edge, group: np.ndarray, tr: Transforms) -> None:
-        """The last static transform read for a child replaces the others (tf2's StaticCache)."""
-        last = int(group.max())  # the last read: `group` holds indices in read order's positions
+    def _add_static(self, c: int, edge: _Edge, last: int, tr: Transforms) -> None:
+        """The last static transform read for a child (at index `last` of `tr`) replaces the others (tf2's
+        StaticCache)."""
         p, q, parent = tr.translation[last], tr.rotation[last], int(tr.parent[last])
         if len(edge.p):
             moved = float(np.linalg.norm(p - edge.p[0]))
@@ -167,7 +166,7 @@ class TransformTree:
         edge.static_ns = int(tr.stamp_ns[last])
         edge.first_ns = 0
 
-    def _to_timed(self, c: int, edge: _Edge, group: np.ndarray, tr: Transforms) -> None:
+    def _to_timed(self, c: int, edge: _Edge) -> None:
         """A static edge that gets timed samples becomes timed; its static sample counts at its time."""
         self._warn_both(c, edge.parent)
         if len(edge.p) and edge.static_ns != 0:
@@ -396,6 +395,24 @@ class TransformTree:
             k = int(np.searchsorted(e.t, until, side="right")) - 1
             if k > 0:
                 e.t, e.p, e.q, e.par = e.t[k:], e.p[k:], e.q[k:], e.par[k:]
+
+
+def _child_groups(child: np.ndarray) -> list[slice | np.ndarray]:
+    """Each child's rows of a batch, in read order, children ascending: slices (views) when each child's rows are
+    one run, as a batch's decoded transforms come (a layout's transforms one after the other), else indices."""
+    cuts = (np.flatnonzero(child[1:] != child[:-1]) + 1).tolist()
+    starts, ends = [0, *cuts], [*cuts, len(child)]
+    firsts = child[starts].tolist()
+    if len(set(firsts)) == len(firsts):
+        return [slice(a, b) for _, a, b in sorted(zip(firsts, starts, ends))]
+    order = np.argsort(child, kind="stable")
+    bounds = [0, *(np.flatnonzero(np.diff(child[order])) + 1).tolist(), len(order)]
+    return [order[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def _last(rows: slice | np.ndarray) -> int:
+    """The last read of a child's rows (`_child_groups`)."""
+    return rows.stop - 1 if isinstance(rows, slice) else int(rows.max())
 
 
 def held_rows(changes: np.ndarray, n: int) -> np.ndarray:
