@@ -182,3 +182,15 @@ def test_planner_path_imports_neither_numba_nor_unified_planning() -> None:
     from pathlib import Path
 
     subprocess.run([sys.executable, "-c", code], check=True, cwd=Path(__file__).resolve().parents[1])
+
+
+def test_one_orientation_bin_is_symbol_zero_as_every_partitions_map_and_binning_give() -> None:
+    """`orientation_symbol` skips the partition's map for one bin per axis: its symbols are the map's and the
+    binning's, for any quaternion (the world-relative relations of the configs have one orientation bin)."""
+    q = np.vstack([so3.haar_random(np.random.default_rng(14), 200), [[0, 0, 0, 1.0], [0, 0, 0, -1.0], [1, 0, 0, 0],
+                                                                     [0, 0, 0, 0], [np.nan] * 4, [np.inf, 0, 0, 1]]])
+    for name, part in PARTITIONS.items():
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            i = symbols.bin_index(part.to_cube(q), part.boundaries(1))
+        mapped = symbols.flat_index(i[:, 0], i[:, 1], i[:, 2], 1)
+        assert symbols.orientation_symbol(q, 1, name).tolist() == mapped.tolist() == [0] * len(q), name

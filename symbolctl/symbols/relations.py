@@ -57,6 +57,8 @@ def orientation_symbol(quaternions_xyzw: np.ndarray, bins: int,
                        partition: str = "stretched-adjusted") -> np.ndarray:
     """Orientation symbols of relative orientations given as unit quaternions (N, 4), x y z w."""
     part = get_partition(partition)
+    if bins == 1:  # one bin per axis: symbol 0 whatever the cube coordinates (the map is skipped, NaN included)
+        return np.zeros(len(so3.as_quaternions(quaternions_xyzw)), np.int64)
     c = part.to_cube(so3.as_quaternions(quaternions_xyzw))
     i = bin_index(c, part.boundaries(int(bins)))
     return flat_index(i[:, 0], i[:, 1], i[:, 2], bins).astype(np.int64)
