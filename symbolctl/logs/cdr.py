@@ -34,11 +34,13 @@ def gather(buf: np.ndarray, starts: np.ndarray, skip: int, width: int) -> np.nda
     """Rows of `width` bytes at `starts + skip`, as an (M, width) uint8 array.
 
     Rows of a window view over `buf`, copied whole: an index per byte (M × width of them) took twenty
-    times longer, and was the grounding's largest cost.
+    times longer, and was the grounding's largest cost. The view is made by `np.ndarray` itself:
+    `sliding_window_view`'s checks took longer than the copy of a chunk's message headers.
     """
     if len(starts) == 0:
         return np.zeros((0, width), np.uint8)
-    return np.lib.stride_tricks.sliding_window_view(buf, width)[starts + skip]
+    windows = np.ndarray((len(buf) - width + 1, width), np.uint8, buffer=buf, strides=(1, 1))
+    return windows[starts + skip]
 
 
 def unique(values: np.ndarray) -> np.ndarray:

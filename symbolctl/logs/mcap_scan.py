@@ -31,6 +31,7 @@ from mcap.opcode import Opcode
 from mcap.records import Attachment, Channel, Metadata, Schema
 
 from symbolctl.errors import PoseLogError
+from symbolctl.logs.cdr import gather
 
 MAGIC = b"\x89MCAP0\r\n"
 """The bytes every MCAP file starts (and ends) with."""
@@ -206,8 +207,8 @@ def _chunk_records(data: bytes, chunk_start_ns: int | None, where: str,
         yield MessageBlock(data, empty, empty, np.zeros(0, np.uint16), empty, chunk_start_ns, where)
         return
     buf = np.frombuffer(data, np.uint8)
-    channel = _header_field(buf, off, 0, 2).view("<u2")[:, 0]
-    log_ns = _header_field(buf, off, 6, 8).view("<u8")[:, 0].astype(np.int64)
+    channel = gather(buf, off, 0, 2).view("<u2")[:, 0]
+    log_ns = gather(buf, off, 6, 8).view("<u8")[:, 0].astype(np.int64)
     yield MessageBlock(data, off + _MESSAGE_HEADER, lengths - _MESSAGE_HEADER, channel, log_ns, chunk_start_ns, where)
 
 
@@ -245,7 +246,7 @@ def _indexed_records(data: bytes, off: np.ndarray) -> tuple[np.ndarray, np.ndarr
     if n < 9 or not len(off) or off[0] != 0 or off[-1] > n - 9:
         return None
     buf = np.frombuffer(data, np.uint8)
-    length = _header_field(buf, off.astype(np.int64), 1, 8).view("<u8")[:, 0]
+    length = gather(buf, off.astype(np.int64), 1, 8).view("<u8")[:, 0]
     if length.max() > n or length.min() < _MESSAGE_HEADER or not (buf[off] == Opcode.MESSAGE).all():
         return None
     ends = off + 9 + length  # no overflow: both are at most the chunk's length
@@ -279,10 +280,6 @@ def _walk(data: bytes, where: str) -> Generator[Schema | Channel, None, tuple[np
     if pos != n:
         raise CorruptLog(f"{where} is corrupt: its last record runs past its end")
     return np.asarray(offsets, np.int64), np.asarray(lengths, np.int64)
-
-
-def _header_field(buf: np.ndarray, off: np.ndarray, skip: int, width: int) -> np.ndarray:
-    return np.lib.stride_tricks.sliding_window_view(buf, width)[off + skip]  # rows copied whole, not byte by byte
 
 
 def _string(data: bytes, pos: int) -> tuple[str, int]:
