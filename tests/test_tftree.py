@@ -132,13 +132,13 @@ def test_a_chain_deeper_than_the_limit_is_an_error() -> None:
 
 
 def test_held_poses_are_composed_where_a_chain_changes_with_the_bits_of_composing_every_row() -> None:
-    """world → a (static) → b (10 ns) → c (static) → d (7 ns), and world → e (3 ns), at times that fall
-    between samples and on them: each pose equals its chain composed edge by edge over all
-    times, bit for bit, and `changes` lists the rows a pose can change at."""
+    """world → a (static) → b (10 ns) → c (static) → d (7 ns) → f (7 ns, d's stamps: one message's transforms)
+    → g (10 ns), and world → e (3 ns), at times that fall between samples and on them: each pose equals its chain
+    composed edge by edge over all times, bit for bit, and `changes` lists the rows a pose can change at."""
     from symbolctl.geometry.pose import Pose
 
     rng = np.random.default_rng(14)
-    names = ["world", "a", "b", "c", "d", "e"]
+    names = ["world", "a", "b", "c", "d", "e", "f", "g"]
 
     def rows(parent: int, child: int, stamps: np.ndarray) -> list:
         q = rng.normal(size=(len(stamps), 4))
@@ -148,8 +148,9 @@ def test_held_poses_are_composed_where_a_chain_changes_with_the_bits_of_composin
     tree = TransformTree(names)
     tree.add(_tr(rows(0, 1, np.zeros(1)) + rows(2, 3, np.zeros(1)), static=True))
     tree.add(_tr(rows(1, 2, np.arange(0, 300, 10)) + rows(3, 4, np.arange(0, 300, 7))
-                 + rows(0, 5, np.arange(0, 300, 3))))
-    chains = {4: tree.chain(4, 0), 2: tree.chain(2, 0), 5: tree.chain(5, 0), 0: []}
+                 + rows(0, 5, np.arange(0, 300, 3)) + rows(4, 6, np.arange(0, 300, 7))
+                 + rows(6, 7, np.arange(0, 300, 10))))
+    chains = {4: tree.chain(4, 0), 2: tree.chain(2, 0), 5: tree.chain(5, 0), 7: tree.chain(7, 0), 0: []}
     times = np.unique(rng.integers(0, 300, 120))
     changes: dict = {}
     held = tree.world_poses(chains, times, changes)

@@ -366,19 +366,27 @@ class TransformTree:
         for frame, chain in chains.items():
             known = next((k for k, c in enumerate(chain) if c in memo), len(chain))
             rows, pose = memo[chain[known]] if known < len(chain) else root
+            above: tuple[np.ndarray, np.ndarray] | None = None  # the timed edge above: its stamps, sample index
             for c in reversed(chain[:known]):
                 e = self.edges[c]
                 if e.static:
                     edge = Pose(e.p[0], e.q[0])  # one pose, broadcast over the rows
                 else:
-                    i0 = self._sample_index(c, times)
-                    changed = np.empty(n, bool)
-                    changed[0] = True
-                    np.not_equal(i0[1:], i0[:-1], out=changed[1:])
-                    changed[rows] = True
-                    at = np.flatnonzero(changed)
-                    if len(at) > len(rows):  # the prefix's pose on the new rows: its latest change's
-                        pose, rows = pose.take(np.searchsorted(rows, at, side="right") - 1), at
+                    e.settle()
+                    if above is not None and len(above[0]) == len(e.t) and np.array_equal(above[0], e.t):
+                        # Stamped as the edge above (one message's transforms): the same samples, whose changes
+                        # are among the rows already.
+                        i0 = above[1]
+                    else:
+                        i0 = self._sample_index(c, times)
+                        changed = np.empty(n, bool)
+                        changed[0] = True
+                        np.not_equal(i0[1:], i0[:-1], out=changed[1:])
+                        changed[rows] = True
+                        at = np.flatnonzero(changed)
+                        if len(at) > len(rows):  # the prefix's pose on the new rows: its latest change's
+                            pose, rows = pose.take(np.searchsorted(rows, at, side="right") - 1), at
+                        above = (e.t, i0)
                     edge = Pose(e.p, e.q).take(i0.take(rows))
                 pose = pose @ edge
                 memo[c] = (rows, pose)
