@@ -105,14 +105,14 @@ def brute_relation(relation: Relation, p_ref, q_ref, p_t, q_t, partition: str) -
 def test_vectorised_relation_matches_per_pose(partition: str) -> None:
     rng = np.random.default_rng(7)
     n = 300
-    relation = Relation("A", "B", 0.6, 3, 5)
     p_ref, p_t = rng.uniform(-0.5, 0.5, (n, 3)), rng.uniform(-0.5, 0.5, (n, 3))
     q_ref, q_t = so3.haar_random(rng, n), so3.haar_random(rng, n)
-    got = symbols.relation_symbols(relation, p_ref, q_ref, p_t, q_t, partition)
-    for i in range(n):
-        pos, ori = brute_relation(relation, p_ref[i], q_ref[i:i + 1], p_t[i], q_t[i:i + 1], partition)
-        assert got.position[i] == pos
-        assert got.orientation[i] == (ori if pos >= 0 else -1)
+    for relation in (Relation("A", "B", 0.6, 3, 5), Relation("A", "B", 0.6, 3, 1)):  # one bin: position only
+        got = symbols.relation_symbols(relation, p_ref, q_ref, p_t, q_t, partition)
+        for i in range(n):
+            pos, ori = brute_relation(relation, p_ref[i], q_ref[i:i + 1], p_t[i], q_t[i:i + 1], partition)
+            assert got.position[i] == pos
+            assert got.orientation[i] == (ori if pos >= 0 else -1)
 
 
 def test_relative_pose_known_value() -> None:

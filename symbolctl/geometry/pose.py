@@ -67,9 +67,13 @@ class Pose(NamedTuple):
 
     def relative_to(self, reference: Pose) -> Pose:
         """This pose expressed in `reference`'s frame: `p = R_refᵀ(p − p_ref)`, `R = R_refᵀ R` (the paper's)."""
-        inv = so3.conjugate(reference.orientation)
-        return Pose(so3.rotate(inv, np.asarray(self.position, dtype=np.float64) - reference.position),
-                    so3.multiply(inv, self.orientation))
+        return Pose(self.position_relative_to(reference),
+                    so3.multiply(so3.conjugate(reference.orientation), self.orientation))
+
+    def position_relative_to(self, reference: Pose) -> np.ndarray:
+        """`relative_to(reference).position` alone (a relation with one orientation bin needs no orientation)."""
+        return so3.rotate(so3.conjugate(reference.orientation),
+                          np.asarray(self.position, dtype=np.float64) - reference.position)
 
     def apply(self, points: np.ndarray) -> np.ndarray:
         """Points (..., 3) given in this pose's frame, mapped to its parent frame."""

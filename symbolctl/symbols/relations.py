@@ -96,11 +96,14 @@ def relation_symbols(relation: Relation, p_ref: np.ndarray, q_ref: np.ndarray, p
             position_boundaries(relation.threshold, relation.position_bins), partition,
             get_partition(partition).boundaries(relation.orientation_bins))
         return RelationSymbols(position=pos, orientation=ori)
-    p, q = relative_pose(p_ref, q_ref, p_target, q_target)
-    p = p.reshape(-1, 3)
-    q = q.reshape(-1, 4)
-    pos = position_symbol(p, relation.threshold, relation.position_bins)
-    ori = orientation_symbol(q, relation.orientation_bins, partition)
+    target, reference = Pose(p_target, q_target), Pose(p_ref, q_ref)
+    if relation.orientation_bins == 1:  # its orientation symbol is 0 whatever the orientation (`orientation_symbol`)
+        pos = position_symbol(target.position_relative_to(reference).reshape(-1, 3), relation.threshold,
+                              relation.position_bins)
+        return RelationSymbols(position=pos, orientation=np.where(pos >= 0, 0, INACTIVE))
+    p, q = target.relative_to(reference)
+    pos = position_symbol(p.reshape(-1, 3), relation.threshold, relation.position_bins)
+    ori = orientation_symbol(q.reshape(-1, 4), relation.orientation_bins, partition)
     ori = np.where(pos >= 0, ori, INACTIVE)
     return RelationSymbols(position=pos, orientation=ori)
 
