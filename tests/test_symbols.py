@@ -105,14 +105,14 @@ def brute_relation(relation: Relation, p_ref, q_ref, p_t, q_t, partition: str) -
 def test_vectorised_relation_matches_per_pose(partition: str) -> None:
     rng = np.random.default_rng(7)
     n = 300
-    relation = Relation("A", "B", 0.6, 3, 5)
     p_ref, p_t = rng.uniform(-0.5, 0.5, (n, 3)), rng.uniform(-0.5, 0.5, (n, 3))
     q_ref, q_t = so3.haar_random(rng, n), so3.haar_random(rng, n)
-    got = symbols.relation_symbols(relation, p_ref, q_ref, p_t, q_t, partition)
-    for i in range(n):
-        pos, ori = brute_relation(relation, p_ref[i], q_ref[i:i + 1], p_t[i], q_t[i:i + 1], partition)
-        assert got.position[i] == pos
-        assert got.orientation[i] == (ori if pos >= 0 else -1)
+    for relation in (Relation("A", "B", 0.6, 3, 5), Relation("A", "B", 0.6, 3, 1)):  # one bin: position only
+        got = symbols.relation_symbols(relation, p_ref, q_ref, p_t, q_t, partition)
+        for i in range(n):
+            pos, ori = brute_relation(relation, p_ref[i], q_ref[i:i + 1], p_t[i], q_t[i:i + 1], partition)
+            assert got.position[i] == pos
+            assert got.orientation[i] == (ori if pos >= 0 else -1)
 
 
 def test_relative_pose_known_value() -> None:
@@ -182,3 +182,15 @@ def test_planner_path_imports_neither_numba_nor_unified_planning() -> None:
     from pathlib import Path
 
     subprocess.run([sys.executable, "-c", code], check=True, cwd=Path(__file__).resolve().parents[1])
+
+
+def test_one_orientation_bin_is_symbol_zero_as_every_partitions_map_and_binning_give() -> None:
+    """`orientation_symbol` skips the partition's map for one bin per axis: its symbols are the map's and the
+    binning's, for any quaternion (the world-relative relations of the configs have one orientation bin)."""
+    q = np.vstack([so3.haar_random(np.random.default_rng(14), 200), [[0, 0, 0, 1.0], [0, 0, 0, -1.0], [1, 0, 0, 0],
+                                                                     [0, 0, 0, 0], [np.nan] * 4, [np.inf, 0, 0, 1]]])
+    for name, part in PARTITIONS.items():
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            i = symbols.bin_index(part.to_cube(q), part.boundaries(1))
+        mapped = symbols.flat_index(i[:, 0], i[:, 1], i[:, 2], 1)
+        assert symbols.orientation_symbol(q, 1, name).tolist() == mapped.tolist() == [0] * len(q), name

@@ -132,13 +132,13 @@ def test_a_chain_deeper_than_the_limit_is_an_error() -> None:
 
 
 def test_held_poses_are_composed_where_a_chain_changes_with_the_bits_of_composing_every_row() -> None:
-    """world → a (static) → b (10 ns) → c (static) → d (7 ns), and world → e (3 ns), at times that fall
-    between samples and on them: each pose equals its chain composed edge by edge over all
-    times, bit for bit, and `changes` lists the rows a pose can change at."""
+    """world → a (static) → b (10 ns) → c (static) → d (7 ns) → f (7 ns, d's stamps: one message's transforms)
+    → g (10 ns), and world → e (3 ns), at times that fall between samples and on them: each pose equals its chain
+    composed edge by edge over all times, bit for bit, and `changes` lists the rows a pose can change at."""
     from symbolctl.geometry.pose import Pose
 
     rng = np.random.default_rng(14)
-    names = ["world", "a", "b", "c", "d", "e"]
+    names = ["world", "a", "b", "c", "d", "e", "f", "g"]
 
     def rows(parent: int, child: int, stamps: np.ndarray) -> list:
         q = rng.normal(size=(len(stamps), 4))
@@ -148,8 +148,9 @@ def test_held_poses_are_composed_where_a_chain_changes_with_the_bits_of_composin
     tree = TransformTree(names)
     tree.add(_tr(rows(0, 1, np.zeros(1)) + rows(2, 3, np.zeros(1)), static=True))
     tree.add(_tr(rows(1, 2, np.arange(0, 300, 10)) + rows(3, 4, np.arange(0, 300, 7))
-                 + rows(0, 5, np.arange(0, 300, 3))))
-    chains = {4: tree.chain(4, 0), 2: tree.chain(2, 0), 5: tree.chain(5, 0), 0: []}
+                 + rows(0, 5, np.arange(0, 300, 3)) + rows(4, 6, np.arange(0, 300, 7))
+                 + rows(6, 7, np.arange(0, 300, 10))))
+    chains = {4: tree.chain(4, 0), 2: tree.chain(2, 0), 5: tree.chain(5, 0), 7: tree.chain(7, 0), 0: []}
     times = np.unique(rng.integers(0, 300, 120))
     changes: dict = {}
     held = tree.world_poses(chains, times, changes)
@@ -164,3 +165,28 @@ def test_held_poses_are_composed_where_a_chain_changes_with_the_bits_of_composin
         between = np.setdiff1d(np.arange(len(times)), rows_changed)
         np.testing.assert_array_equal(held[frame][0][between], held[frame][0][between - 1])
     assert len(changes[0]) == 1 and len(changes[2]) < len(changes[4]) < len(times)
+
+
+def test_a_batch_is_added_child_by_child_in_stamp_order_the_first_read_first() -> None:
+    """`add` takes each child's rows as a view when they are one run (as decoded batches come) and gathers them
+    otherwise; either way a child's samples are taken in stamp order, the first read first among equal stamps (so
+    the later read wins a tie, and a frame's parents appear in stamp order), as a sort by child and stamp gives."""
+    rng = np.random.default_rng(14)
+    rows = [(int(t), int(rng.choice([0, 1])) if child == 2 else child - 1, child, tuple(rng.normal(size=3).tolist()),
+             (0.0, 0.0, 0.0, 1.0)) for child in (1, 2, 3) for t in rng.choice(40, 30)]
+    read = [rows[i] for i in rng.permutation(len(rows))]  # the children interleaved: no child is one run
+    by_child = sorted(read, key=lambda r: r[2])  # one run per child, stamps out of order (a stable sort)
+    by_stamp = sorted(read, key=lambda r: (r[2], r[0]))  # the order a sort by child and stamp gives
+    got = []
+    for batch in (read, by_child, by_stamp):
+        tree = TransformTree(["world", "a", "b", "c"])
+        tree.add(_tr(batch))
+        for e in tree.edges.values():
+            e.settle()
+        got.append((tree.warnings, {c: (e.t.tolist(), e.p.tolist(), e.par.tolist(), e.parent)
+                                    for c, e in tree.edges.items()}))
+    assert got[0] == got[1] == got[2]
+    for c, (t, p, par, _) in got[0][1].items():
+        want = [r for r in by_stamp if r[2] == c]
+        assert (t, p, par) == ([r[0] for r in want], [list(r[3]) for r in want], [r[1] for r in want])
+    assert len(got[0][0]) == 1 and "more than one parent" in got[0][0][0]

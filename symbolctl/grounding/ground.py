@@ -55,6 +55,10 @@ DEFAULT_MIN_DWELL_S = 0.15
 # Transforms may be logged out of stamp order (a camera estimate is logged after later arm states);
 # a time is evaluated once the log has moved this far past it.
 REORDER_WINDOW_NS = 1_000_000_000
+# The times due are grounded once this many transforms have been read since the last grounding: fewer, larger
+# numpy calls (a chunk of bench/bench_ground.py's log holds ~10,600; at 32,768 the whole `ground` process takes
+# about a sixth less time than grounding after every chunk).
+_GROUND_EVERY_TRANSFORMS = 1 << 15
 # --rate: a grid finer than the log's nanosecond clock repeats instants, one coarser than 1e-9 Hz
 # (a step of 31 years) has a single instant (and its step overflows a float), and a cap on the grid's
 # instants keeps a high rate over a long log from running for minutes (10^6 instants of the
@@ -64,6 +68,11 @@ MIN_RATE_HZ = 1e-9
 MAX_RATE_HZ = 1e9
 MAX_RATE_INSTANTS = 1_000_000
 _GRID_BLOCK = 1 << 13
+# The relation kernel's numba import takes ~0.45 s; a pose pair takes ~0.55 µs in numpy, ~0.03 µs in the kernel
+# (measured here): the kernel pays once a grounding has more than ~800,000 pairs left (bench/bench_ground.py's
+# 1M transforms make ~350,000).
+_NUMBA_IMPORT_S = 0.45
+_NUMPY_S_PER_PAIR = 0.55e-6
 # Times in seconds beyond this (~36 years) are clamped to it: as far past any log's end as needed.
 _MAX_SECONDS = (1 << 60) / 1e9
 
@@ -72,12 +81,18 @@ _IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
 
 class RelationCoder:
-    """Each relation's (position, orientation) symbol pair as one integer code, and back to atoms."""
+    """Each relation's (position, orientation) symbol pair as one integer code, and back to atoms.
 
-    def __init__(self, config: Config) -> None:
+    `kernel`: whether large batches may go through the numba relation kernel (`relation_symbols`); `pairs`
+    counts the pose pairs grounded.
+    """
+
+    def __init__(self, config: Config, kernel: bool = True) -> None:
         self.config = config
         self.relations = config.relations
         self.radix = [r.orientation_bins ** 3 + 1 for r in self.relations]
+        self.kernel = kernel
+        self.pairs = 0
         self._atoms: dict[tuple[int, int], tuple[Atom, ...]] = {}
 
     def codes(self, poses: Poses, changes: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
@@ -105,7 +120,8 @@ class RelationCoder:
             if absent.any():
                 p_ref, q_ref, p_t, q_t = (np.where(absent[:, None], fill, v) for v, fill in
                                           ((p_ref, 0.0), (q_ref, _IDENTITY), (p_t, 0.0), (q_t, _IDENTITY)))
-            s = relation_symbols(r, p_ref, q_ref, p_t, q_t, self.config.orientation_partition)
+            s = relation_symbols(r, p_ref, q_ref, p_t, q_t, self.config.orientation_partition, self.kernel)
+            self.pairs += len(p_ref)
             code = np.where(absent, 0, (s.position + 1) * radix + (s.orientation + 1))
             out.append(code if rows is None else code[tftree.held_rows(rows, n)])
         return np.stack(out)
@@ -289,7 +305,7 @@ class _LogGrounding:
                                     recover=opts["recover"], skip_bad=opts["skip_bad"],
                                     pose_frames=opts["pose_frames"], urdf=opts["urdf"])
         self.tree = tftree.TransformTree(self.reader.frames, interpolate=opts["interpolate"])
-        self.coder = RelationCoder(config)
+        self.coder = RelationCoder(config, kernel=False)  # until numba's import pays (`_ground`)
         self.debounce = [_Debounce(_seconds_ns(opts["min_dwell"])) for _ in config.relations]
         used = {r.reference for r in config.relations} | {r.target for r in config.relations}
         self.used = [e for e in config.entities if e.name in used and not e.is_world]
@@ -304,6 +320,9 @@ class _LogGrounding:
         self.pending: list[RawEvent] = []
         self.events: list[tuple[RawEvent, dict[str, Pose]]] = []
         self.grid_next = 0
+        self.due: int | None = None  # the latest time due for grounding and not yet grounded (`_wait_or_ground`)
+        self.due_path: Path | None = None  # the file being read when it fell due (for errors)
+        self.due_transforms = 0
         self.last_poses: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         self.pose_samples: list[tuple[np.ndarray, Poses]] = []
         self.last_sample_period = -1
@@ -311,6 +330,9 @@ class _LogGrounding:
     def run(self, progress: Callable[[int, int], None] | None) -> Trace:
         reader = self.reader
         for batch in reader.batches():
+            if self.due is not None and (reader.path != self.due_path
+                                         or not self.tree.grows_after(batch.transforms, self.due)):
+                self._ground_due()
             with _naming(reader.path):
                 self.tree.add(batch.transforms)
                 if self.chains is not None and self.tree.version != self.chains_version:
@@ -321,11 +343,12 @@ class _LogGrounding:
                     # The chunks' log times are on the log's clock.
                     reader.stop_after_ns = self._bound("end") - reader.log_to_trace(0) + REORDER_WINDOW_NS
                 if batch.max_log_ns >= 0:
-                    self._evaluate(batch.max_log_ns - REORDER_WINDOW_NS)
+                    self._wait_or_ground(batch.max_log_ns - REORDER_WINDOW_NS, len(batch.transforms))
             if progress is not None:
                 progress(reader.bytes_done, reader.bytes_total)
         if reader.first_log_ns is None:
             raise GroundingError(f"no pose messages in {', '.join(map(str, self.paths))}")
+        self._ground_due()
         with _naming(", ".join(map(str, self.paths))):
             self._evaluate(1 << 62, final=True)
         if self.chains is None:
@@ -397,6 +420,31 @@ class _LogGrounding:
             self.reader.drop_joint_states()  # /tf has the links too (robot_state_publisher ran): no more decoding
         return True
 
+    def _wait_or_ground(self, until: int, transforms: int) -> None:
+        """The times up to `until` are due: ground them now, or with those of the next batches.
+
+        Grounding may wait while the next batches only add samples later than the times due, on timed edges the
+        tree has, from parents they have had (`run` grounds what is due before any other batch): held samples,
+        the times' poses and change times are then what they are now, bit for bit. So it waits, for fewer,
+        larger numpy calls, once the trace has begun, when the times are pose changes with samples held, and
+        without --start or --end (their bounds move with the log's first log time, which a later chunk may
+        lower).
+        """
+        self.due = until if self.due is None else max(self.due, until)
+        self.due_path = self.reader.path
+        self.due_transforms += transforms
+        o = self.opts
+        may_wait = (self.t_first is not None and o["rate_hz"] is None and not o["interpolate"]
+                    and o["start"] is None and o["end"] is None)
+        if not may_wait or self.due_transforms >= _GROUND_EVERY_TRANSFORMS:
+            self._ground_due()
+
+    def _ground_due(self) -> None:
+        if self.due is not None:
+            with _naming(self.due_path):
+                self._evaluate(self.due)
+            self.due, self.due_transforms = None, 0
+
     def _evaluate(self, until: int, final: bool = False) -> None:
         """Ground the times up to `until` (log time less the reorder window; at the end, a sentinel)."""
         if self.chains is None and not self._resolve():
@@ -453,6 +501,8 @@ class _LogGrounding:
         changes: dict[str, np.ndarray] = {}
         poses = self._entity_poses(times, changes)
         codes = self.coder.codes(poses, changes)
+        if not self.coder.kernel and self._numba_pays():
+            self.coder.kernel = True
         for d, c in zip(self.debounce, codes):
             d.feed(times, c)
         if self.t_first is None:
@@ -461,6 +511,15 @@ class _LogGrounding:
         self.last_poses = {name: (p[-1].copy(), q[-1].copy()) for name, (p, q) in poses.items()
                            if np.isfinite(p[-1]).all()}
         self._keep_pose_samples(times, poses)
+
+    def _numba_pays(self) -> bool:
+        """Whether the numba relation kernel pays for its import in the rest of this grounding: the pose pairs
+        still to ground (projected from those grounded and the bytes read so far) take longer in numpy."""
+        done = self.reader.bytes_done
+        if not done:
+            return False
+        rest = self.coder.pairs * max(self.reader.bytes_total - done, 0) / done
+        return rest * _NUMPY_S_PER_PAIR > _NUMBA_IMPORT_S
 
     def _keep_pose_samples(self, times: np.ndarray, poses: Poses) -> None:
         """Keep the poses at the first instant of each sample period, until an event marks a demonstration

@@ -125,29 +125,28 @@ class TransformTree:
         """Add a batch of samples (any order)."""
         if not len(tr):
             return
-        order = np.lexsort((tr.stamp_ns, tr.child))
-        # Sorted once, each child's samples are then a slice (a view), not a gather per field and child.
-        ordered = tr.select(order)
-        bounds = [0, *(np.flatnonzero(np.diff(ordered.child)) + 1).tolist(), len(order)]
-        for a, b in zip(bounds[:-1], bounds[1:]):
-            group = order[a:b]
-            c = int(ordered.child[a])
-            static = ordered.static[a:b]
+        for rows in _child_groups(tr.child):
+            samples = tr.select(rows)
+            t = samples.stamp_ns
+            if len(t) > 1 and np.any(t[1:] < t[:-1]):  # in stamp order, the first read first among equal stamps
+                samples = samples.select(np.argsort(t, kind="stable"))
+            c = int(samples.child[0])
+            static = samples.static
             edge = self.edges.get(c)
             if edge is None:
-                edge = self.edges[c] = _Edge(int(ordered.parent[a]), bool(static.all()))
+                edge = self.edges[c] = _Edge(int(samples.parent[0]), bool(static.all()))
             if edge.static and not static.all():
-                self._to_timed(c, edge, group, tr)
+                self._to_timed(c, edge)
             elif edge.static:
-                self._add_static(c, edge, group, tr)
+                self._add_static(c, edge, _last(rows), tr)
                 continue
             elif static.any():
-                self._warn_both(c, int(ordered.parent[a:b][static][0]))
-            self._add_timed(c, edge, ordered.select(slice(a, b)))
+                self._warn_both(c, int(samples.parent[static][0]))
+            self._add_timed(c, edge, samples)
 
-    def _add_static(self, c: int, edge: _Edge, group: np.ndarray, tr: Transforms) -> None:
-        """The last static transform read for a child replaces the others (tf2's StaticCache)."""
-        last = int(group.max())  # the last read: `group` holds indices in read order's positions
+    def _add_static(self, c: int, edge: _Edge, last: int, tr: Transforms) -> None:
+        """The last static transform read for a child (at index `last` of `tr`) replaces the others (tf2's
+        StaticCache)."""
         p, q, parent = tr.translation[last], tr.rotation[last], int(tr.parent[last])
         if len(edge.p):
             moved = float(np.linalg.norm(p - edge.p[0]))
@@ -167,7 +166,7 @@ class TransformTree:
         edge.static_ns = int(tr.stamp_ns[last])
         edge.first_ns = 0
 
-    def _to_timed(self, c: int, edge: _Edge, group: np.ndarray, tr: Transforms) -> None:
+    def _to_timed(self, c: int, edge: _Edge) -> None:
         """A static edge that gets timed samples becomes timed; its static sample counts at its time."""
         self._warn_both(c, edge.parent)
         if len(edge.p) and edge.static_ns != 0:
@@ -214,6 +213,20 @@ class TransformTree:
         edge.first_ns = first if edge.first_ns is None else min(edge.first_ns, first)
         if not edge.multi_parent:
             edge.parent = int(parents[0])
+
+    def grows_after(self, tr: Transforms, t: int) -> bool:
+        """Whether adding `tr` leaves the tree at and before time `t` as it is, and its shape too: every sample
+        stamped after `t`, on a timed edge the tree has, from a parent that edge has had (a static sample on a
+        timed edge counts at its stamp)."""
+        if not len(tr):
+            return True
+        if int(tr.stamp_ns.min()) <= t:
+            return False
+        for pair in unique(tr.child.astype(np.int64) << 32 | tr.parent.astype(np.int64)).tolist():
+            edge = self.edges.get(pair >> 32)
+            if edge is None or edge.static or (pair & 0xFFFFFFFF) not in edge.parents:
+                return False
+        return True
 
     def chain(self, frame: int, root: int, at: int | None = None) -> list[int]:
         """The child frames from `frame` up to (not including) `root`, with each frame's parent at time `at`
@@ -353,26 +366,31 @@ class TransformTree:
         for frame, chain in chains.items():
             known = next((k for k, c in enumerate(chain) if c in memo), len(chain))
             rows, pose = memo[chain[known]] if known < len(chain) else root
+            above: tuple[np.ndarray, np.ndarray] | None = None  # the timed edge above: its stamps, sample index
             for c in reversed(chain[:known]):
                 e = self.edges[c]
                 if e.static:
-                    m = len(rows)
-                    edge = Pose(np.broadcast_to(e.p[0], (m, 3)), np.broadcast_to(e.q[0], (m, 4)))
+                    edge = Pose(e.p[0], e.q[0])  # one pose, broadcast over the rows
                 else:
-                    i0 = self._sample_index(c, times)
-                    changed = np.empty(n, bool)
-                    changed[0] = True
-                    np.not_equal(i0[1:], i0[:-1], out=changed[1:])
-                    changed[rows] = True
-                    at = np.flatnonzero(changed)
-                    if len(at) > len(rows):  # the prefix's pose on the new rows: its latest change's
-                        k = np.searchsorted(rows, at, side="right") - 1
-                        pose, rows = Pose(pose.position[k], pose.orientation[k]), at
-                    edge = Pose(e.p[i0[rows]], e.q[i0[rows]])
+                    e.settle()
+                    if above is not None and len(above[0]) == len(e.t) and np.array_equal(above[0], e.t):
+                        # Stamped as the edge above (one message's transforms): the same samples, whose changes
+                        # are among the rows already.
+                        i0 = above[1]
+                    else:
+                        i0 = self._sample_index(c, times)
+                        changed = np.empty(n, bool)
+                        changed[0] = True
+                        np.not_equal(i0[1:], i0[:-1], out=changed[1:])
+                        changed[rows] = True
+                        at = np.flatnonzero(changed)
+                        if len(at) > len(rows):  # the prefix's pose on the new rows: its latest change's
+                            pose, rows = pose.take(np.searchsorted(rows, at, side="right") - 1), at
+                        above = (e.t, i0)
+                    edge = Pose(e.p, e.q).take(i0.take(rows))
                 pose = pose @ edge
                 memo[c] = (rows, pose)
-            held = held_rows(rows, n)
-            out[frame] = Pose(pose.position[held], pose.orientation[held])
+            out[frame] = pose.take(held_rows(rows, n))
             changes[frame] = rows
         return out
 
@@ -387,9 +405,28 @@ class TransformTree:
                 e.t, e.p, e.q, e.par = e.t[k:], e.p[k:], e.q[k:], e.par[k:]
 
 
+def _child_groups(child: np.ndarray) -> list[slice | np.ndarray]:
+    """Each child's rows of a batch, in read order, children ascending: slices (views) when each child's rows are
+    one run, as a batch's decoded transforms come (a layout's transforms one after the other), else indices."""
+    cuts = (np.flatnonzero(child[1:] != child[:-1]) + 1).tolist()
+    starts, ends = [0, *cuts], [*cuts, len(child)]
+    firsts = child[starts].tolist()
+    if len(set(firsts)) == len(firsts):
+        return [slice(a, b) for _, a, b in sorted(zip(firsts, starts, ends))]
+    order = np.argsort(child, kind="stable")
+    bounds = [0, *(np.flatnonzero(np.diff(child[order])) + 1).tolist(), len(order)]
+    return [order[a:b] for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def _last(rows: slice | np.ndarray) -> int:
+    """The last read of a child's rows (`_child_groups`)."""
+    return rows.stop - 1 if isinstance(rows, slice) else int(rows.max())
+
+
 def held_rows(changes: np.ndarray, n: int) -> np.ndarray:
-    """For each of `n` rows, the latest of the sorted rows `changes` (which start at 0) at or before it."""
-    return np.searchsorted(changes, np.arange(n), side="right") - 1
+    """For each of `n` rows, the latest of the sorted rows `changes` (which start at 0) at or before it: each
+    index repeated up to the next change (`searchsorted(changes, arange(n), "right") - 1`, in a third of its time)."""
+    return np.repeat(np.arange(len(changes)), np.diff(changes, append=n))
 
 
 def slerp(q0: np.ndarray, q1: np.ndarray, a: np.ndarray) -> np.ndarray:

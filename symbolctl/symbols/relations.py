@@ -57,6 +57,8 @@ def orientation_symbol(quaternions_xyzw: np.ndarray, bins: int,
                        partition: str = "stretched-adjusted") -> np.ndarray:
     """Orientation symbols of relative orientations given as unit quaternions (N, 4), x y z w."""
     part = get_partition(partition)
+    if bins == 1:  # one bin per axis: symbol 0 whatever the cube coordinates (the map is skipped, NaN included)
+        return np.zeros(len(so3.as_quaternions(quaternions_xyzw)), np.int64)
     c = part.to_cube(so3.as_quaternions(quaternions_xyzw))
     i = bin_index(c, part.boundaries(int(bins)))
     return flat_index(i[:, 0], i[:, 1], i[:, 2], bins).astype(np.int64)
@@ -76,14 +78,16 @@ class RelationSymbols:
 
 
 def relation_symbols(relation: Relation, p_ref: np.ndarray, q_ref: np.ndarray, p_target: np.ndarray,
-                     q_target: np.ndarray, partition: str = "stretched-adjusted") -> RelationSymbols:
+                     q_target: np.ndarray, partition: str = "stretched-adjusted",
+                     kernel: bool = True) -> RelationSymbols:
     """Ground one relation over N pose pairs at once (positions (N, 3), quaternions (N, 4)).
 
     Batches of `_relation_kernel.MIN_BATCH` pairs or more go through a fused, parallel numba
-    kernel that gives the same symbols (and imports numba on first use); smaller ones stay here.
+    kernel that gives the same symbols (and imports numba on first use); smaller ones stay here,
+    and so do all with `kernel=False` (for a caller whose work is too small for numba's import to pay).
     """
     p_ref = np.asarray(p_ref, dtype=np.float64).reshape(-1, 3)
-    if len(p_ref) >= _KERNEL_MIN_BATCH:
+    if kernel and len(p_ref) >= _KERNEL_MIN_BATCH:
         from symbolctl.symbols import _relation_kernel
 
         pos, ori = _relation_kernel.relation_symbols(
@@ -92,11 +96,14 @@ def relation_symbols(relation: Relation, p_ref: np.ndarray, q_ref: np.ndarray, p
             position_boundaries(relation.threshold, relation.position_bins), partition,
             get_partition(partition).boundaries(relation.orientation_bins))
         return RelationSymbols(position=pos, orientation=ori)
-    p, q = relative_pose(p_ref, q_ref, p_target, q_target)
-    p = p.reshape(-1, 3)
-    q = q.reshape(-1, 4)
-    pos = position_symbol(p, relation.threshold, relation.position_bins)
-    ori = orientation_symbol(q, relation.orientation_bins, partition)
+    target, reference = Pose(p_target, q_target), Pose(p_ref, q_ref)
+    if relation.orientation_bins == 1:  # its orientation symbol is 0 whatever the orientation (`orientation_symbol`)
+        pos = position_symbol(target.position_relative_to(reference).reshape(-1, 3), relation.threshold,
+                              relation.position_bins)
+        return RelationSymbols(position=pos, orientation=np.where(pos >= 0, 0, INACTIVE))
+    p, q = target.relative_to(reference)
+    pos = position_symbol(p.reshape(-1, 3), relation.threshold, relation.position_bins)
+    ori = orientation_symbol(q.reshape(-1, 4), relation.orientation_bins, partition)
     ori = np.where(pos >= 0, ori, INACTIVE)
     return RelationSymbols(position=pos, orientation=ori)
 
