@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import os
 import struct
-import zlib
 from collections.abc import Generator, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
 import numpy as np
+from isal.isal_zlib import crc32  # zlib's CRC-32 with ISA-L's SIMD: 5x zlib.crc32 here
 from mcap.opcode import Opcode
 from mcap.records import Attachment, Channel, Metadata, Schema
 
@@ -183,7 +183,7 @@ class McapScan:
             raise
         except Exception as exc:
             raise CorruptLog(f"{where} cannot be decompressed ({exc})") from None
-        if len(data) != size or (crc and zlib.crc32(data) != crc):
+        if len(data) != size or (crc and crc32(data) != crc):
             raise CorruptLog(f"{where} is corrupt (size or CRC mismatch)")
         return data, start, where
 
