@@ -105,6 +105,7 @@ def test_the_relation_kernel_is_used_only_when_numbas_import_pays(tmp_path, monk
     import sys
     import types
 
+    from symbolctl import symbols
     from symbolctl.config import load_config
     from symbolctl.grounding import ground
     from symbolctl.symbols import relations
@@ -112,8 +113,10 @@ def test_the_relation_kernel_is_used_only_when_numbas_import_pays(tmp_path, monk
     def kernel(*args):
         raise AssertionError("the numba kernel was called")
 
-    monkeypatch.setitem(sys.modules, "symbolctl.symbols._relation_kernel",
-                        types.SimpleNamespace(relation_symbols=kernel))
+    fake = types.SimpleNamespace(relation_symbols=kernel)
+    monkeypatch.setitem(sys.modules, "symbolctl.symbols._relation_kernel", fake)
+    # and on the package, where `from symbolctl.symbols import _relation_kernel` finds it once another test imported it
+    monkeypatch.setattr(symbols, "_relation_kernel", fake, raising=False)
     monkeypatch.setattr(relations, "_KERNEL_MIN_BATCH", 16)  # every batch of this short log is the kernel's size
     log = write_cell_log(tmp_path / "cell.mcap", duration_s=3.0, chunk_size=8192)
     config = load_config(write_config(tmp_path))
