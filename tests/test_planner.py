@@ -203,6 +203,17 @@ def test_missing_corrupted_and_crashing_binaries(domain, tmp_path):
         Planner(domain, binary=silent).plan(OBJECTS, init, GOAL)
 
 
+def test_a_directory_the_search_cannot_use_is_one_error(domain, tmp_path, monkeypatch):
+    """The planner's directory is unwritable (or gone): a PlanningError naming it, not an OSError."""
+    planner = Planner(domain)
+    gone = tmp_path / "gone"
+    monkeypatch.setattr(planner, "_directory", lambda: str(gone))
+    planner.prepare()  # errors are left to the plan
+    assert planner._spare is None
+    with pytest.raises(PlanningError, match=f"cannot make the search's plan pipe in {gone}: No such file"):
+        planner.plan(OBJECTS, initial_state(0), GOAL)
+
+
 def test_validate_plan_rejects_bad_plans(domain, planners):
     problem = planners["direct"].problem_text(OBJECTS, initial_state(1), GOAL)
     text = domain_pddl(domain)

@@ -456,11 +456,15 @@ class _Search:
         self.plan_fd: int | None = None
         self.exit_fd: int | None = None
         self.given = b""  # the start of its task, given ahead
-        if one_plan:
-            os.mkfifo(self.plan_file)
-            # Opened before the child opens it to write, so that its open does not wait for a reader.
-            self.plan_fd = os.open(self.plan_file, os.O_RDONLY | os.O_NONBLOCK)
-        self.exit_fd, exit_w = os.pipe()
+        try:
+            if one_plan:
+                os.mkfifo(self.plan_file)
+                # Opened before the child opens it to write, so that its open does not wait for a reader.
+                self.plan_fd = os.open(self.plan_file, os.O_RDONLY | os.O_NONBLOCK)
+            self.exit_fd, exit_w = os.pipe()
+        except OSError as exc:
+            self.remove()
+            raise PlanningError(f"cannot make the search's plan pipe in {directory}: {exc.strerror or exc}") from None
         try:
             with open(self.plan_file + ".out", "wb") as out, open(self.plan_file + ".err", "wb") as err:
                 self.proc = subprocess.Popen([*cmd, "--internal-plan-file", self.plan_file], cwd=directory,
