@@ -22,34 +22,23 @@ import statistics
 import sys
 import time
 from collections import defaultdict
-from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
+from cell_replays import CELL, CONFIG, LIBRARY, replay_from_pose
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from symbolctl.planning.waypoints import TaskPlanner
+from symbolctl.sim import Simulator
+from symbolctl.sim.collision import CollisionChecker
+from symbolctl.skills import load_library
 
-from symbolctl.config import load_config  # noqa: E402
-from symbolctl.grounding.ground import ground_scene  # noqa: E402
-from symbolctl.planning.problem import load_goal  # noqa: E402
-from symbolctl.planning.waypoints import TaskPlanner  # noqa: E402
-from symbolctl.replay import observed_scene, replay  # noqa: E402
-from symbolctl.sim import Simulator  # noqa: E402
-from symbolctl.sim.cell import Placement, default_cell_path  # noqa: E402
-from symbolctl.sim.collision import CollisionChecker  # noqa: E402
-from symbolctl.skills import load_library  # noqa: E402
-
-CONFIG = load_config(ROOT / "configs/machine_tending.yaml")
-GOAL = load_goal(ROOT / "configs/machine_tending.goal.yaml", CONFIG)
-LIBRARY = ROOT / "domains/machine_tending"
 FINGERS = ("finger_left", "finger_right")
 
 
 def _segments(pose: int, planner: TaskPlanner) -> tuple[Simulator, list[dict[str, Any]]]:
     """Replay from `pose`; every segment the arm moved along, with the scene at its start."""
-    sim = Simulator.from_cell(default_cell_path(), seed=pose)
+    sim = Simulator.from_cell(CELL, seed=pose)
     sim.collisions = None
     segments: list[dict[str, Any]] = []
     move = sim._move_to  # the one place the arm moves between IK solutions
@@ -64,11 +53,7 @@ def _segments(pose: int, planner: TaskPlanner) -> tuple[Simulator, list[dict[str
                          "skill": skill[0]})
 
     sim._move_to = recorded
-    sim.place("workpiece", Placement(f"Pose {pose}", support="stand"))
-    sim.move_to_scan_pose()
-    state = ground_scene(observed_scene(sim, CONFIG), CONFIG)
-    result = replay(planner, sim, planner.plan(state, GOAL).actions, GOAL,
-                    progress=lambda text: skill.__setitem__(0, text.split(": ", 1)[1]))
+    result = replay_from_pose(planner, sim, pose, progress=lambda text: skill.__setitem__(0, text.split(": ", 1)[1]))
     assert result.success, f"the replay from Pose {pose} failed"
     return sim, segments
 

@@ -27,30 +27,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from cell_replays import CELL, CONFIG, LIBRARY, replay_from_pose, skill_lists
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "demos/machine_tending"))
+from symbolctl.grounding.ground import ground_log
+from symbolctl.learning.learn import learn_skill
+from symbolctl.learning.segment import segment
+from symbolctl.planning.waypoints import TaskPlanner
+from symbolctl.sim import Simulator, simulator
+from symbolctl.sim.ik import ArmIk, MinkArmIk
+from symbolctl.sim.script import record_scripts
+from symbolctl.skills import SkillLibrary, add_skill, load_library, save_library
 
-import skill_lists  # noqa: E402
-
-from symbolctl.config import load_config  # noqa: E402
-from symbolctl.grounding.ground import ground_log, ground_scene  # noqa: E402
-from symbolctl.learning.learn import learn_skill  # noqa: E402
-from symbolctl.learning.segment import segment  # noqa: E402
-from symbolctl.planning.problem import load_goal  # noqa: E402
-from symbolctl.planning.waypoints import TaskPlanner  # noqa: E402
-from symbolctl.replay import observed_scene, replay  # noqa: E402
-from symbolctl.sim import Simulator, simulator  # noqa: E402
-from symbolctl.sim.cell import Placement, default_cell_path  # noqa: E402
-from symbolctl.sim.ik import ArmIk, MinkArmIk  # noqa: E402
-from symbolctl.sim.script import record_scripts  # noqa: E402
-from symbolctl.skills import SkillLibrary, add_skill, load_library, save_library  # noqa: E402
-
-CONFIG = load_config(ROOT / "configs/machine_tending.yaml")
-GOAL = load_goal(ROOT / "configs/machine_tending.goal.yaml", CONFIG)
-LIBRARY = ROOT / "domains/machine_tending"
-CELL = default_cell_path()
 SOLVERS = {"mink": MinkArmIk, "damped least squares": ArmIk}
 
 
@@ -91,11 +78,7 @@ def _replays() -> int:
     planner = TaskPlanner(load_library(LIBRARY), CONFIG)
     reached = 0
     for i in range(9):
-        sim = Simulator.from_cell(CELL, seed=i)
-        sim.place("workpiece", Placement(f"Pose {i}", support="stand"))
-        sim.move_to_scan_pose()
-        state = ground_scene(observed_scene(sim, CONFIG), CONFIG)
-        reached += replay(planner, sim, planner.plan(state, GOAL).actions, GOAL).success
+        reached += replay_from_pose(planner, Simulator.from_cell(CELL, seed=i), i).success
     return reached
 
 

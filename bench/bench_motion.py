@@ -13,32 +13,17 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "demos/machine_tending"))
+from cell_replays import CELL, CONFIG, LIBRARY, replay_from_pose, skill_lists
 
-import skill_lists  # noqa: E402
-
-from symbolctl.config import load_config  # noqa: E402
-from symbolctl.grounding.ground import ground_scene  # noqa: E402
-from symbolctl.planning.problem import load_goal  # noqa: E402
-from symbolctl.planning.waypoints import TaskPlanner  # noqa: E402
-from symbolctl.replay import observed_scene, replay  # noqa: E402
-from symbolctl.sim import Simulator, motion  # noqa: E402
-from symbolctl.sim.cell import Placement, default_cell_path  # noqa: E402
-from symbolctl.sim.script import record_scripts  # noqa: E402
-from symbolctl.skills import load_library  # noqa: E402
-
-CONFIG = load_config(ROOT / "configs/machine_tending.yaml")
-GOAL = load_goal(ROOT / "configs/machine_tending.goal.yaml", CONFIG)
-LIBRARY = ROOT / "domains/machine_tending"
-CELL = default_cell_path()
+from symbolctl.planning.waypoints import TaskPlanner
+from symbolctl.sim import Simulator, motion
+from symbolctl.sim.script import record_scripts
+from symbolctl.skills import load_library
 
 
 class _Tally:
@@ -89,11 +74,7 @@ def _replays(poses: list[int]) -> dict[str, Any]:
     with _Tally() as tally:
         t = time.perf_counter()
         for i in poses:
-            sim = Simulator.from_cell(CELL, seed=i)
-            sim.place("workpiece", Placement(f"Pose {i}", support="stand"))
-            sim.move_to_scan_pose()
-            state = ground_scene(observed_scene(sim, CONFIG), CONFIG)
-            reached += replay(planner, sim, planner.plan(state, GOAL).actions, GOAL).success
+            reached += replay_from_pose(planner, Simulator.from_cell(CELL, seed=i), i).success
         return {"goal reached": reached, **tally.report(time.perf_counter() - t)}
 
 

@@ -15,37 +15,22 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
-import sys
 import time
-from pathlib import Path
 from typing import Any
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+from cell_replays import CELL, CONFIG, LIBRARY, replay_from_pose
 
-from symbolctl.config import load_config  # noqa: E402
-from symbolctl.grounding.ground import ground_scene  # noqa: E402
-from symbolctl.planning.problem import load_goal  # noqa: E402
-from symbolctl.planning.waypoints import TaskPlanner  # noqa: E402
-from symbolctl.replay import observed_scene, replay  # noqa: E402
-from symbolctl.sim import Simulator  # noqa: E402
-from symbolctl.sim.cell import Placement, default_cell_path  # noqa: E402
-from symbolctl.sim.physics import PhysicsSimulator  # noqa: E402
-from symbolctl.skills import load_library  # noqa: E402
-
-CONFIG = load_config(ROOT / "configs/machine_tending.yaml")
-GOAL = load_goal(ROOT / "configs/machine_tending.goal.yaml", CONFIG)
-LIBRARY = ROOT / "domains/machine_tending"
+from symbolctl.planning.waypoints import TaskPlanner
+from symbolctl.sim import Simulator
+from symbolctl.sim.physics import PhysicsSimulator
+from symbolctl.skills import load_library
 
 
 def run(planner: TaskPlanner, pose: int, cls: type[Simulator]) -> dict[str, Any]:
     """One replay from `pose` on a simulator of class `cls`, timed."""
     wall, cpu = time.perf_counter(), time.process_time()
-    sim = cls.from_cell(default_cell_path(), seed=pose)
-    sim.place("workpiece", Placement(f"Pose {pose}", support="stand"))
-    sim.move_to_scan_pose()
-    state = ground_scene(observed_scene(sim, CONFIG), CONFIG)
-    result = replay(planner, sim, planner.plan(state, GOAL).actions, GOAL)
+    sim = cls.from_cell(CELL, seed=pose)
+    result = replay_from_pose(planner, sim, pose)
     out = {"pose": pose, "success": result.success, "replans": result.replans,
            "failed_steps": [f"{s.skill}: {s.note}" for s in result.steps if s.outcome == "failed"],
            "wall_s": round(time.perf_counter() - wall, 2), "cpu_s": round(time.process_time() - cpu, 2)}
