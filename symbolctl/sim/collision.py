@@ -115,6 +115,9 @@ class CollisionChecker:
             root = int(model.body_parentid[root])
         self._robot = {b for b in range(model.nbody) if self._has_ancestor(b, root)}
         self._moving_bodies = {b for b in range(model.nbody) if any(self._has_ancestor(b, jb) for jb in joint_bodies)}
+        # Per geom, whether its body moves with the joints and whether it is part of the robot (fixed per model).
+        self._moving_geom = np.isin(model.geom_bodyid, sorted(self._moving_bodies))
+        self._robot_geom = np.isin(model.geom_bodyid, sorted(self._robot))
         self._names = [self._name(g) for g in range(model.ngeom)]
         self._both_names = [(self._names[g], self._geom_name(g)) for g in range(model.ngeom)]
         self._pair_cache: dict[tuple[bytes, bytes, frozenset], _Pairs] = {}  # the pairs of one phase
@@ -179,11 +182,8 @@ class CollisionChecker:
             rel_pos = (d.geom_xpos[geoms] - d.xpos[carrier]) @ rot       # each row: Rᵀ (p − p_carrier)
             rel_mat = np.einsum("ji,gjk->gik", rot, d.geom_xmat[geoms].reshape(-1, 3, 3))
             grips.append((geoms, carrier, rel_pos, rel_mat))
-        body_of = m.geom_bodyid
-        is_moving = np.array([body_of[g] in self._moving_bodies or body_of[g] in carried_bodies
-                              for g in range(m.ngeom)], dtype=bool)
-        is_robot = np.array([body_of[g] in self._robot for g in range(m.ngeom)], dtype=bool)
-        return np.flatnonzero(is_moving), np.flatnonzero(~is_moving & ~is_robot), grips
+        is_moving = self._moving_geom | np.isin(m.geom_bodyid, sorted(carried_bodies))
+        return np.flatnonzero(is_moving), np.flatnonzero(~is_moving & ~self._robot_geom), grips
 
     def touching(self, data: mujoco.MjData, q: np.ndarray, *, carried: Mapping[str, str] | None = None,
                  allowed: Iterable[tuple[str, str]] = (), deepest: float = np.inf) -> list[tuple[str, str]]:
