@@ -52,6 +52,7 @@ from symbolctl.errors import ConfigError, one_line
 from symbolctl.files import YamlDoc, load_yaml
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
+from symbolctl.sim.collision import has_ancestor
 
 DEFAULT_ROBOT = "a0509.xml"
 BUILT_IN_ROBOT = "built-in"
@@ -780,15 +781,6 @@ def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
              if model.body_mocapid[model.body(name).id] >= 0}
     return CellModel(model=model, tcp_site=site, chain=tuple(chain), arm_joints=tuple(arm_joints),
                      finger_joints=tuple(finger_joints), home=home, mocap=mocap)
-
-
-def has_ancestor(model: mujoco.MjModel, body: int, ancestor: int) -> bool:
-    """Whether `ancestor` (not the world) is `body` or one of its parents."""
-    while body != 0:
-        if body == ancestor:
-            return True
-        body = int(model.body_parentid[body])
-    return False
 
 
 _BOX = mujoco.mjtGeom.mjGEOM_BOX

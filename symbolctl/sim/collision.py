@@ -113,8 +113,8 @@ class CollisionChecker:
         root = min(joint_bodies, key=lambda b: self._depth(b))
         while model.body_parentid[root] != 0:
             root = int(model.body_parentid[root])
-        self._robot = {b for b in range(model.nbody) if self._has_ancestor(b, root)}
-        self._moving_bodies = {b for b in range(model.nbody) if any(self._has_ancestor(b, jb) for jb in joint_bodies)}
+        self._robot = {b for b in range(model.nbody) if has_ancestor(model, b, root)}
+        self._moving_bodies = {b for b in range(model.nbody) if any(has_ancestor(model, b, jb) for jb in joint_bodies)}
         # Per geom, whether its body moves with the joints and whether it is part of the robot (fixed per model).
         self._moving_geom = np.isin(model.geom_bodyid, sorted(self._moving_bodies))
         self._robot_geom = np.isin(model.geom_bodyid, sorted(self._robot))
@@ -275,7 +275,7 @@ class CollisionChecker:
         levers = np.zeros(len(self.joints))
         for g in moving:
             body = carrier_of.get(int(g), int(m.geom_bodyid[g]))
-            upstream = [i for i, j in enumerate(self.joints) if self._has_ancestor(body, int(m.jnt_bodyid[j]))]
+            upstream = [i for i, j in enumerate(self.joints) if has_ancestor(m, body, int(m.jnt_bodyid[j]))]
             reach = np.linalg.norm(d.geom_xpos[g] - anchors[upstream[-1]]) + m.geom_rbound[g] if upstream else 0.0
             for k in range(len(upstream) - 1, -1, -1):
                 i = upstream[k]
@@ -297,14 +297,6 @@ class CollisionChecker:
             n += 1
         return n
 
-    def _has_ancestor(self, body: int, ancestor: int) -> bool:
-        while True:
-            if body == ancestor:
-                return True
-            if body == 0:
-                return False
-            body = int(self.model.body_parentid[body])
-
     def _body(self, name: str) -> int:
         body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
         if body < 0:
@@ -319,3 +311,12 @@ class CollisionChecker:
         if body == 0:
             return self._geom_name(g)
         return self.model.body(body).name or f"body{body}"
+
+
+def has_ancestor(model: mujoco.MjModel, body: int, ancestor: int) -> bool:
+    """Whether `ancestor` (not the world) is `body` or one of its parents."""
+    while body != 0:
+        if body == ancestor:
+            return True
+        body = int(model.body_parentid[body])
+    return False

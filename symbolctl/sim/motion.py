@@ -28,8 +28,7 @@ import numpy as np
 
 from symbolctl.errors import CollisionError
 from symbolctl.geometry import so3
-from symbolctl.sim.cell import has_ancestor
-from symbolctl.sim.collision import CollisionChecker, Contact
+from symbolctl.sim.collision import CollisionChecker, Contact, has_ancestor
 
 if TYPE_CHECKING:
     from symbolctl.sim.simulator import Simulator

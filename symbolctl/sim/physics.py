@@ -52,7 +52,8 @@ import numpy as np
 from symbolctl.errors import ReplayError
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
-from symbolctl.sim.cell import ARM_CONTACT, Cell, CellModel, build_model, has_ancestor, load_cell
+from symbolctl.sim.cell import ARM_CONTACT, Cell, CellModel, build_model, load_cell
+from symbolctl.sim.collision import has_ancestor
 from symbolctl.sim.motion import collision_error
 from symbolctl.sim.simulator import GRIPPER_S, JOINT_SPEED, MIN_MOVE_S, TICK_NS, Simulator
 
