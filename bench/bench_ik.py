@@ -52,10 +52,12 @@ class _Recorded:
     def __getattr__(self, name: str) -> Any:
         return getattr(self.ik, name)
 
-    def solve(self, position, quaternion, q_start, extra_seeds=()):
+    def solve(self, position, quaternion, q_start, extra_seeds=(), accept=None):
+        """The simulator's solve (its `accept`, "not in collision", included); the target is recorded without
+        it, and `_solve_all` solves every target again with each solver the same way."""
         self.calls.append((np.array(position, dtype=float), np.array(quaternion, dtype=float),
                            np.array(q_start, dtype=float), tuple(np.array(s) for s in extra_seeds)))
-        return self.ik.solve(position, quaternion, q_start, extra_seeds)
+        return self.ik.solve(position, quaternion, q_start, extra_seeds, accept)
 
 
 def _with_solver(solver: type, run, *args: Any) -> tuple[Any, list[_Recorded]]:
