@@ -1,17 +1,26 @@
 # symbolctl: `make demo` and `make test` are all a newcomer needs.
+# Both install exact versions from uv.lock (hashes included); pyproject.toml keeps compatible ranges for users who
+# `pip install` symbolctl into their own environment.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
+UV := $(VENV)/bin/uv
 STAMP := $(VENV)/.installed
+LATEST := .venv-latest
 
-.PHONY: install test lint demo bench bench-quick clean
+.PHONY: install test lint demo bench bench-quick lock repin test-latest clean
 
 install: $(STAMP)
 
-$(STAMP): pyproject.toml
+# uv itself is the one package pip installs, from requirements-bootstrap.txt (pinned, hashed); uv then installs
+# the lock. --locked: refuse a uv.lock that no longer matches pyproject.toml instead of re-resolving it.
+# --inexact: keep pip and uv, which the lock does not list.
+$(UV):
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[dev]'
+	$(PY) -m pip install --quiet --require-hashes -r requirements-bootstrap.txt
+
+$(STAMP): pyproject.toml uv.lock | $(UV)
+	$(UV) sync --quiet --locked --extra dev --inexact --python $(PY)
 	touch $(STAMP)
 
 # --dist loadscope: a module's tests on one worker, so its expensive fixtures (the recorded demonstrations,
@@ -34,5 +43,23 @@ bench: $(STAMP)
 bench-quick: $(STAMP)
 	$(PY) bench/run.py --quick
 
+# Upgrade: every dependency to its newest release within pyproject.toml's ranges, then the environment to it.
+# Afterwards run `make repin` and `make test`, and check `git diff domains/` (see the README's "Upgrading").
+lock: | $(UV)
+	$(UV) lock --upgrade
+	$(MAKE) install
+
+# The sha256 of the recorded demonstrations (tests/data/taught_demos.json), recorded again in this environment,
+# with the versions of the libraries that make those bytes.
+repin: $(STAMP)
+	$(PY) tests/taught_demos.py --write
+
+# What an upgrade would break, before it is taken: the suite in a separate environment of the newest releases
+# (not the lock). Not part of .ci/run.
+test-latest: | $(UV)
+	$(UV) venv --quiet --allow-existing --python $(PY) $(LATEST)
+	$(UV) pip install --quiet --upgrade --python $(LATEST)/bin/python -e '.[dev]'
+	$(LATEST)/bin/python -m pytest -n auto --dist loadscope
+
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) $(LATEST) build *.egg-info

@@ -6,7 +6,6 @@ grounded by `ground_log`, learnt by `learn_skill`: what `make demo` does, withou
 
 from __future__ import annotations
 
-import hashlib
 import json
 import sys
 from pathlib import Path
@@ -32,6 +31,7 @@ from symbolctl.skills import SkillLibrary, add_skill, save_library
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "demos/machine_tending"))
 import skill_lists  # noqa: E402
+import taught_demos  # noqa: E402
 
 CONFIG = load_config(ROOT / "configs/machine_tending.yaml")
 GOAL = load_goal(ROOT / "configs/machine_tending.goal.yaml", CONFIG)
@@ -46,35 +46,10 @@ def demos(tmp_path_factory) -> Path:
     return out
 
 
-# sha256 of each demonstration as `make demo` records it from its script in the collision-checked cell (issue 13
-# moved the cell and some waypoints, so these changed then), with mcap's zstd writer of this venv.
-TAUGHT = {
-    "close_door": "6a3e5bb9f1413a340315cbf93c1d57af67876615adcaf3108cee6aab698bcf89",
-    "load": "ecaaf5cb9e8ae7eac44765bdca5ad79e1624d0f1a581d03f02619540a94c0e9c",
-    "open_door": "6d5c61cbe03d7d477c9a2fd741c6f0239a2ef4e01586c3e37cc07790911efd01",
-    "reorient_p0_p4": "08637134590b8f407a57b2ae66b7c05198a8d9330e40d54f44d74b5918eaa20d",
-    "reorient_p0_p6": "f699fdc8a605b96dc81081a11a8ac565d6102462d54949b46fb59c7e61cca90e",
-    "reorient_p0_p7": "0dce58cbe27f82a9e08ea41aaa8c442ec686a0720c4bc63bc8fc555e3fedc1fa",
-    "reorient_p1_p3": "c2866d493e14140e853aab83b11e71e2ea0eb37d176ab5eebaf93ae569a5c20b",
-    "reorient_p1_p8": "f818e091250a07b4dd889c2a4cfd0e46cd3d347908c6bf2c753a84fde1ceb77e",
-    "reorient_p2_p0": "1442b51ca68aa7331645eadad18f3a997f2a79027ae792715386a4be94dccb16",
-    "reorient_p2_p6": "068dab76c8cb07dd688a8c801ff3a79346b386c892dce6c125fdcb1bb48d6bd9",
-    "reorient_p3_p0": "54bf83ef95577bd9c37a7a82d614e340f400b5ad1056797f1775ceb485e68734",
-    "reorient_p4_p0": "403dd13f3dcd30579ee0655850103ba83b5c70de16c944bd013496bd8609ad5c",
-    "reorient_p4_p2": "22c35a2de16500091ccd676bdd01c7f00ace3ccba51b5f28ceb33365cc1afc31",
-    "reorient_p5_p7": "fff87479754b3bf1cd9e1005bbd1d99829f1bedb614ff3ee6d3c262a51da0fcf",
-    "reorient_p6_p0": "41461ae486e1905dcb7a5076e3d51586edcfb2e9147fcd737b80e62a452bb884",
-    "reorient_p6_p1": "0df2ba633f308d40d919c6a76f195a11bf624075d994e21c3fcaa9ccc8007293",
-    "reorient_p6_p2": "aa17434c420184d60195e27b4768d2140caa66c61c931febba7f27c0baa865c1",
-    "reorient_p7_p0": "51097cb707c7aa5d26c9ab79d643c2614686603ccb3beaecfcc437e3326fa203",
-    "reorient_p7_p5": "08b7e130633306e3f949c67b2f9d936ba0e6fa3ef47e7be008fa3c86d5eda66b",
-    "reorient_p8_p2": "dd118fc45e3167b87055510158ca1c7dff9e9c29290432e3cd66113f88d0d7d6",
-}
-
-
 def test_the_scripts_record_exactly_the_taught_demonstrations(demos) -> None:
-    got = {s: hashlib.sha256((demos / f"{s}.mcap").read_bytes()).hexdigest() for s in skill_lists.SKILLS}
-    assert got == TAUGHT
+    # The pins name the library versions they were recorded under; a mismatch says which and how to re-pin.
+    got = taught_demos.digests(demos)
+    assert got == taught_demos.pinned()["sha256"], taught_demos.mismatch_message(got)
 
 
 @pytest.fixture(scope="session")
