@@ -75,7 +75,8 @@ def main() -> None:
     pins = {"versions": versions(), "sha256": got}
     if args.write:
         PINS.write_text(json.dumps(pins, indent=2, sort_keys=True) + "\n")
-        print(f"wrote {PINS.relative_to(ROOT)} ({len(got)} demonstrations, {', '.join(f'{k} {v}' for k, v in pins['versions'].items())})")
+        libraries = ", ".join(f"{k} {v}" for k, v in pins["versions"].items())
+        print(f"wrote {PINS.relative_to(ROOT)} ({len(got)} demonstrations, {libraries})")
     elif PINS.exists() and got != pinned()["sha256"]:
         sys.exit(mismatch_message(got))
     else:
