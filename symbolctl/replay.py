@@ -15,8 +15,12 @@ Before each step its waypoints are resolved through the reference entities' *obs
 
 Perturbations (`--perturb`), by the cell's names: `K:workpiece=Pose 3` puts object `workpiece` into
 its stable pose "Pose 3" where the cell starts it (its start support or frame) after step K (1-based),
-`K:wp1=flat@slot_b2` at a frame or on a support, `K:door=open` sets an articulation to a named state
-(or a joint value), `0:…` before the first step.
+`K:wp1=flat@slot_b2` at a frame or on a support (a fixture or its box, another object: `blk2=flat@blk1`,
+an articulation's box: `part=flat@drawer_floor`), `K:door=open` sets an articulation to a named state
+(or a joint value), `0:…` before the first step. What rests on the object or the articulation moves with it.
+
+The cell starts as the plan's initial scene had it (`set_up_scene`: the poses the plan was made from,
+`Simulator.arrange`), stacked and contained objects included, not where the cell file starts it.
 """
 
 from __future__ import annotations
@@ -81,7 +85,9 @@ class Perturbation:
                 return "object", Placement(pose, obj.start.support, obj.start.at)
             if where in {f.name for f in cell.frames}:
                 return "object", Placement(pose, at=where)
-            cell.support(where)
+            if where not in cell.support_names():
+                raise ConfigError(f"no support {where!r} (nor a frame: give a frame, a fixture or one of its boxes, an "
+                                  "object, or an articulation's box)")
             return "object", Placement(pose, support=where)
         if self.what not in {a.name for a in cell.articulations}:
             names = [o.name for o in cell.objects] + [a.name for a in cell.articulations]

@@ -8,7 +8,8 @@ package (`assets/cell.yaml`, `default_cell_path()`). A cell has:
 - `fixtures`: named rigid things (table, machine housing, stand, trays), each a pose in the world and a
   list of solid boxes in its frame (`size` + `position`/`orientation`, or `min`/`max` corners). A
   fixture with `publish: true` is a TF frame (on `/tf_static`). The top face of every upright box is a
-  support surface: a released object comes to rest on the highest one beneath it.
+  support surface: a released object comes to rest on the highest one beneath it (or on another
+  object's flat top face, or on an articulation's upright box: `sim.simulator`).
 - `frames`: named frames on fixtures (slots, marks, the jaws), published on `/tf_static`. A frame with
   `capture:` holds an object released within `radius` of it in one of the stable poses it `accepts`
   (within `tolerance_deg`), as the machine's jaws do.
@@ -16,7 +17,10 @@ package (`assets/cell.yaml`, `default_cell_path()`). A cell has:
   given stable pose that rests on no face of the box gets a bevel cut for it, as the machine-tending
   workpiece has), the published frame's offset from the box axes (`frame_position`, `frame_rotvec_deg`),
   its stable poses (each a rotation vector of the box on a flat surface; computed from the convex hull
-  when not given) and where it starts. The object's frame is published on `/tf` as a camera estimate.
+  when not given) and where it starts: `{pose, support}` centred on the top face of a fixture, a box,
+  another object or an articulation's box; or `{pose, at: FRAME}`, which puts the box's *centre* at a
+  holder frame (`capture:`), but on a plain frame puts its *bottom* there (it rests on the support
+  beneath the frame's x, y). The object's frame is published on `/tf` as a camera estimate.
 - `articulations`: sliding or hinged parts (doors, drawers): `joint` (slide | hinge), `axis` (world),
   `pivot` (hinge), `limits` (m or degrees from `pose`, the part's frame at joint value 0), named
   `states`, the `marker` frame published on `/tf` (a camera estimate: the part's frame), the `handle`
@@ -38,7 +42,7 @@ same description with every geom colliding, free objects and jointed articulatio
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -46,7 +50,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from scipy.spatial import ConvexHull, HalfspaceIntersection
+from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
 from symbolctl.errors import ConfigError, one_line
 from symbolctl.files import YamlDoc, load_yaml
@@ -120,7 +124,9 @@ class Frame:
 
 @dataclass(frozen=True)
 class Placement:
-    """Where an object starts or is put: a stable pose on a support (centred) or at a frame."""
+    """Where an object starts or is put: a stable pose centred on a support (a fixture or its box,
+    another object, an articulation's box) or at a frame (a holder's: the box's centre there; a plain
+    frame's: the box resting on the support beneath it)."""
 
     pose: str
     support: str | None = None
@@ -292,6 +298,12 @@ class Cell:
                 if b.name == name:
                     return b
         raise ConfigError(f"{self.path}: no support {name!r} (a fixture or one of its upright boxes)")
+
+    def support_names(self) -> set[str]:
+        """What `Placement.support` may name: a fixture or one of its boxes, an object (its top face), or an
+        articulation's box (a drawer's floor: it carries what rests on it)."""
+        return ({f.name for f in self.fixtures} | {b.name for f in self.fixtures for b in f.boxes}
+                | {o.name for o in self.objects} | {b.name for a in self.articulations for b in a.boxes})
 
     def static_frames(self) -> dict[str, Pose]:
         """The frames published on `/tf_static` (world poses): the published fixtures, then the frames."""
@@ -477,7 +489,13 @@ def load_cell(path: str | os.PathLike[str]) -> Cell:
                               {str(k): tuple(v) for k, v in accepts.items()})
         frames.append(Frame(name, parent @ r.pose(at, item), capture))
     frame_names = {f.name for f in frames}
-    support_names = {f.name for f in fixtures} | {b.name for f in fixtures for b in f.boxes}
+    # read before the objects: an object may start on an articulation's box (a part in a drawer)
+    articulations = []
+    for name, item in _section(r, data, "articulations").items():
+        at = ("articulations", name)
+        articulations.append(_articulation(r, at, unique(at, name), item, unique))
+    support_names = ({f.name for f in fixtures} | {b.name for f in fixtures for b in f.boxes}
+                     | set(map(str, objects_raw)) | {b.name for a in articulations for b in a.boxes})
 
     objects = []
     for name, item in objects_raw.items():
@@ -492,11 +510,7 @@ def load_cell(path: str | os.PathLike[str]) -> Cell:
                         o.stable_pose(n)
                     except ConfigError as exc:
                         raise doc.error(("frames", f.name, "capture", "accepts", obj), str(exc)) from None
-
-    articulations = []
-    for name, item in _section(r, data, "articulations").items():
-        at = ("articulations", name)
-        articulations.append(_articulation(r, at, unique(at, name), item, unique))
+    _check_stacking(doc, objects)
     cell_name = data.get("name", Path(path).stem)
     if not isinstance(cell_name, str):
         raise doc.error(("name",), "expected a name")
@@ -526,6 +540,36 @@ def _collision(r: ValueReader, value: Any) -> CollisionRules:
             r.name(at + ("allowed", i, k), name)
     return CollisionRules(check, r.number(at + ("margin",), value.get("margin", 1e-3), positive=True),
                           tuple((str(a), str(b)) for a, b in pairs))
+
+
+def _check_stacking(doc: YamlDoc, objects: list[MovableObject]) -> None:
+    """An object may start on another object, never on itself or on one resting on it."""
+    on = {o.name: o.start.support for o in objects}
+    for o in objects:
+        chain, below = [o.name], on[o.name]
+        while below in on and len(chain) <= len(on):  # a cycle that misses `o` is found at its own objects
+            chain.append(below)
+            if below == o.name:
+                raise doc.error(("objects", o.name, "start", "support"), "an object cannot start on itself"
+                                if len(chain) == 2 else f"the objects start on each other: {' on '.join(chain)}")
+            below = on[below]
+
+
+def start_order(objects: Sequence[MovableObject]) -> list[MovableObject]:
+    """The objects in the order to put them where they start: each after the object it starts on."""
+    by_name = {o.name: o for o in objects}
+    out: list[MovableObject] = []
+
+    def add(o: MovableObject) -> None:
+        if o in out:
+            return
+        if o.start.support in by_name:
+            add(by_name[o.start.support])
+        out.append(o)
+
+    for o in objects:
+        add(o)
+    return out
 
 
 def _section(r: ValueReader, data: dict[str, Any], key: str) -> dict[str, Any]:
@@ -578,12 +622,14 @@ def _object(r: ValueReader, at: tuple[Any, ...], name: str, item: Any, frames: s
 
 
 def placement(r: ValueReader, at: tuple[Any, ...], value: Any, frames: set[str], supports: set[str]) -> Placement:
-    """`{pose: P, support: S}` or `{pose: P, at: FRAME}` (also what a script's arrangement uses)."""
+    """`{pose: P, support: S}` or `{pose: P, at: FRAME}` (also what a script's arrangement uses); `supports`:
+    `Cell.support_names()`."""
     value = r.mapping(at, value, {"pose", "support", "at"}, {"pose"})
     if ("support" in value) == ("at" in value):
-        raise r.doc.error(at, "give either support: FIXTURE_OR_BOX or at: FRAME")
+        raise r.doc.error(at, "give either support: FIXTURE_OBJECT_OR_BOX or at: FRAME")
     if "support" in value and value["support"] not in supports:
-        raise r.doc.error(at + ("support",), f"no support {value['support']!r} (a fixture or one of its boxes)")
+        raise r.doc.error(at + ("support",), f"no support {value['support']!r} (a fixture or one of its boxes, "
+                          "an object, or an articulation's box)")
     if "at" in value and value["at"] not in frames:
         raise r.doc.error(at + ("at",), f"no frame {value['at']!r} (there are: {', '.join(sorted(frames)) or 'none'})")
     return Placement(str(value["pose"]), value.get("support"), value.get("at"))
@@ -691,6 +737,21 @@ def _turn_down(n: np.ndarray) -> np.ndarray:
     if np.linalg.norm(axis) < 1e-12:
         return np.array([0.0, 0.0, 0.0, 1.0]) if n @ down > 0 else np.array([1.0, 0.0, 0.0, 0.0])
     return so3.from_axis_angle(axis / np.linalg.norm(axis), float(np.arccos(np.clip(n @ down, -1, 1))))
+
+
+def top_face(vertices: np.ndarray, pose: Pose, flat: float = 1e-6) -> tuple[float, np.ndarray] | None:
+    """The flat top face of a shape (`vertices` in its axes) at world `pose`: its height and its
+    corners' x, y (K, 2); None when the shape's top is an edge or a corner (nothing can rest on it)."""
+    world = so3.rotate(np.asarray(pose.orientation)[None], vertices) + pose.position
+    top = float(world[:, 2].max())
+    corners = world[world[:, 2] >= top - flat, :2]
+    if len(corners) < 3:
+        return None
+    try:
+        hull = ConvexHull(corners)
+    except QhullError:  # the corners are on a line: no face
+        return None
+    return top, corners[hull.vertices]
 
 
 def rest_height(vertices: np.ndarray, quaternion: np.ndarray) -> float:

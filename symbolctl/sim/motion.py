@@ -10,7 +10,7 @@ Allowed contacts follow the cell's objects and handles, not names in code:
 - grasp: on the segment that ends where the gripper closes, the gripper (the TCP's body and the
   bodies below it: the fingers) against the object or handle within the grasp radius of its end;
 - release: on the segment that starts where the gripper opened, the gripper against what it let go;
-- carry: a held object moves with the gripper (never checked against it); it may touch what it
+- carry: a held object, and what rests on it, moves with the gripper (never checked against it); it may touch what it
   touches, at most `SEATED` (2 mm: the camera's error) deep, at either end of the segment: lifted
   off its support at the grasp, put down on a support or into a holder (the jaws) at the release;
 - handle: while the gripper holds an articulation's handle, the gripper against that part (it moves
@@ -85,7 +85,8 @@ class CellCollisions:
         allowed = list(self.extra)
         carried: dict[str, str] = {}
         if sim.held in sim.boxes:
-            carried = {sim.held: self.tcp_body}
+            # what rests on the held object goes with it (`Simulator`): carried too, not an obstacle
+            carried = {name: self.tcp_body for name in (sim.held, *(rider for rider, _ in sim._riders))}
             touching = [pair for q in (q0, q1) for pair in self.checker.touching(sim.data, q, carried=carried,
                                                                                deepest=self.seated)]
             allowed += [(a, b) for a, b in touching if a == sim.held]

@@ -7,6 +7,7 @@ A script (version 1) is what a teacher does in kinesthetic teaching, written dow
     dwell_s: 0.3       # optional: seconds at the scan pose before the first start and after each stop
     arrange:           # optional: the initial arrangement (default: where the cell starts everything)
       wp1: {pose: flat, at: slot_a1}       # an object: a stable pose at a frame, or on a support
+      blk2: {pose: flat, support: wp1}     # on another object's top face (or an articulation's box)
       wp2: absent                           # or not in the cell at all (the camera does not see it)
       door: closed                          # an articulation: a named state or a joint value
     segments:
@@ -26,9 +27,10 @@ Steps:
   backs off d metres along the tool's z axis. A "waypoint" event on arrival. `label` names it in errors.
 - `grasp` (close the gripper on the object or handle within 2 cm, event "grasp"), `release` ("release",
   open it: an object settles), `wait: SECONDS`, `scan_pose` (to the scan pose, no event).
-A segment must end at the scan pose. The recording is exactly what `symbolctl.sim.record` lays out:
-ROS 2 `/tf_static`, `/tf` and `/demo/events`, with the camera noise of the simulator; the same script,
-cell, arm and seed give a byte-identical file.
+A segment must end at the scan pose. An object that ends inside another object or an articulation's box
+(after the arrangement, after a release) is an error naming both. The recording is exactly what
+`symbolctl.sim.record` lays out: ROS 2 `/tf_static`, `/tf` and `/demo/events`, with the camera noise
+of the simulator; the same script, cell, arm and seed give a byte-identical file.
 """
 
 from __future__ import annotations
@@ -114,7 +116,7 @@ def load_script(path: str | os.PathLike[str], cell: Cell) -> Script:
         raise doc.error(("dwell_s",), "expected seconds >= 0")
     frames = frames_of(cell)
     static = {f.name for f in cell.frames}
-    supports = {f.name for f in cell.fixtures} | {b.name for f in cell.fixtures for b in f.boxes}
+    supports = cell.support_names()
     arrange: dict[str, Any] = {}
     raw = data.get("arrange", {})
     if not isinstance(raw, dict):
@@ -241,26 +243,45 @@ def run_script(script: Script, sim: Simulator) -> None:
     """
     doc = script.doc
     for name, value in script.arrange.items():
-        if value is None:
-            sim.remove(name)
-        elif name in {o.name for o in sim.cell.objects}:
-            sim.place(name, value)
-        else:
-            sim.set_articulation(name, value)
+        try:
+            if value is None:
+                sim.remove(name)
+            elif name in {o.name for o in sim.cell.objects}:
+                sim.place(name, value)
+            else:
+                sim.set_articulation(name, value)
+        except ConfigError as exc:
+            raise doc.error(("arrange", name), str(exc)) from None
+    _check_overlaps(doc, ("arrange",), sim)
     sim.wait(script.dwell_s)
     for segment in script.segments:
         sim.event(f"start {segment.skill}")
+        released = sim.held
         for k, step in enumerate(segment.steps):
             after = segment.steps[k + 1].kind if k + 1 < len(segment.steps) else None
             try:
                 _do(sim, step, {"grasp": "close", "release": "open"}.get(after or ""))
             except ReplayError as exc:
                 raise doc.error(step.at, str(exc)) from None
+            if step.kind == "release":
+                _check_overlaps(doc, step.at, sim, released)
+            released = sim.held
         if not sim.at_scan_pose():
             raise doc.error(segment.at + ("steps",), "the segment does not end at the scan pose (end it with "
                             "`- scan_pose`)")
         sim.event("stop")
         sim.wait(script.dwell_s)
+
+
+def _check_overlaps(doc: YamlDoc, at: tuple[Any, ...], sim: Simulator, released: str | None = None) -> None:
+    """A recording in which an object ends inside another object or a moving part is an error, naming both
+    (the object just `released` first)."""
+    pairs = [(b, a, d) if b == released else (a, b, d) for a, b, d in sim.overlaps()]
+    for name, other, depth in sorted(pairs, key=lambda pair: pair[0] != released):
+        owner = next((f"{a.name}'s box {other}" for a in sim.cell.articulations if other in {b.name for b in a.boxes}),
+                     other)
+        raise doc.error(at, f"{name} ends inside {owner} ({depth * 1000:.1f} mm deep): released over "
+                        "the edge of what is beneath it, or a part moved into it")
 
 
 def _do(sim: Simulator, step: Step, then: str | None) -> None:

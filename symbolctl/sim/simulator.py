@@ -5,8 +5,16 @@ dynamic. The arm follows joint-space paths between IK solutions of its waypoints
 clock (10 ms ticks); a grasped object moves rigidly with the TCP; a released one is held by a
 capture frame (e.g. the machine's jaws) when it is within the frame's radius in a stable pose the
 frame accepts, and otherwise settles into its nearest stable pose (by geodesic angle, the yaw
-included) on the highest support surface beneath its centre, dropping straight down. An articulation moves
-only along its joint, clamped to its limits, while the gripper holds its handle. A waypoint the arm
+included) on the highest support surface beneath its centre, dropping straight down. A support is the
+top face of a fixture's upright box, the flat top face of another object, or an articulation's box that
+is upright where the joint is (a drawer's floor, a shelf). An articulation moves only along its joint,
+clamped to its limits, while the gripper holds its handle.
+
+What rests on an object or an articulation moves with it, rigidly, and so does what rests on that: a
+block on a carried block, a part in a sliding drawer; while it is carried, and when it is put
+somewhere (`place`, `set_articulation`: an arrangement, a perturbation). What rests on what is read
+from the geometry when the motion starts (an object whose bottom is within `RESTING` of the top of the
+support beneath its centre rests on it), so the kinematic and the physics mode agree on it. A waypoint the arm
 cannot reach within 1 mm / 0.5° (or only past a joint limit) fails the step with a `ReplayError`,
 as on a real arm: the arm stays where it got to.
 
@@ -19,7 +27,8 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import mujoco
@@ -30,6 +39,7 @@ from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
 from symbolctl.sim.cell import (
     Articulation,
+    Box,
     Cell,
     CellModel,
     MovableObject,
@@ -37,6 +47,8 @@ from symbolctl.sim.cell import (
     build_model,
     load_cell,
     rest_height,
+    start_order,
+    top_face,
 )
 from symbolctl.sim.ik import ArmIk, IkResult
 from symbolctl.sim.motion import GRASP, RELEASE, CellCollisions, collision_error
@@ -51,7 +63,22 @@ GRASP_RADIUS = 0.02      # m: closing the gripper this close to an object's cent
 POSITION_NOISE = 1e-3    # m, RMS of the camera's position error
 ANGLE_NOISE = np.deg2rad(0.5)  # rad, RMS of the camera's orientation error
 
+RESTING = 1e-3           # m: an object whose bottom is this close to a support's top face rests on it
+OVERLAP = 1e-3           # m: two objects (or an object and a moving part) deeper in each other overlap
+
 _OUT_OF_SIGHT = np.array([0.0, 0.0, -10.0])  # where an absent object's body is drawn: under the floor
+
+
+@dataclass(frozen=True)
+class Support:
+    """A horizontal face a released object can rest on: a fixture's box, an articulation's box or an
+    object, with what it moves with (`owner`: the articulation or the object; None for a fixture)."""
+
+    name: str
+    owner: str | None
+    top: float
+    centre: np.ndarray                  # x, y of the face's middle (where a placement centres an object)
+    covers: Callable[[np.ndarray], bool]  # whether a point lies above (or below) the face
 
 Waypoint = Mapping[str, Any]  # {"pose": (position, quaternion x y z w), "gripper": "open"|"close"|None, "label"?}
 
@@ -86,12 +113,13 @@ class Simulator:
         self.held: str | None = None         # the object or articulation in the gripper
         self._grip: Pose | None = None       # the held object in the TCP frame
         self._grip_joint = (0.0, 0.0)        # (fraction at the grasp, the TCP along the joint at the grasp)
+        self._riders: list[tuple[str, Pose]] = []  # what rests on the held thing: each in its frame (`_carried`)
         self._snapshotter: Snapshotter | None = None
         self.collisions = CellCollisions(self) if cell.collision.check else None
         self._stopped_from: np.ndarray | None = None  # where the segment a collision stopped began
         for art in cell.articulations:
             self.set_articulation(art.name, art.start)
-        for obj in cell.objects:
+        for obj in start_order(cell.objects):
             self.place(obj.name, obj.start)
         result = self.ik.solve(*cell.scan_pose, self.q)
         if not result.reached:
@@ -121,31 +149,33 @@ class Simulator:
     # --- state set from outside (scene set-up, perturbations, scripts) ---------------------------
 
     def place(self, name: str, placement: Placement) -> None:
-        """Put object `name` in a stable pose: centred on a support's top face (`placement.support`),
-        held by a capture frame, or at another frame's x, y on the support beneath it (`placement.at`).
+        """Put object `name` in a stable pose: centred on a support's top face (`placement.support`: a
+        fixture or its box, another object, an articulation's box), held by a capture frame, or at another
+        frame's x, y on the support beneath it (`placement.at`). What rests on it goes with it.
 
         Raises:
-            ConfigError: no such object, stable pose, support or frame.
+            ConfigError: no such object, stable pose, support or frame; a support that rests on the object,
+                or an articulation's box that is not horizontal where the joint is.
         """
         obj = self.cell.object(name)
         stable = obj.stable_pose(placement.pose)
         height = rest_height(obj.vertices, stable.quaternion)
+        riders = self._resting_on(name)
         if placement.support is not None:
-            box = self.cell.support(placement.support)
-            centre = box.pose.position.copy()
-            centre[2] = box.top + height
-            pose = Pose(centre, stable.quaternion.copy())
+            support = self._support(placement.support, name, {rider for rider, _ in riders})
+            pose = Pose(np.array([*support.centre, support.top + height]), stable.quaternion.copy())
         else:
             frame = self.cell.frame(placement.at or "")
             if frame.capture is not None:
                 pose = Pose(frame.pose.position.copy(), so3.multiply(frame.pose.orientation, stable.quaternion))
             else:
                 # the frame marks the surface: the box rests on the support at (or just below) it
-                pose = self._on_support(frame.pose.position + [0.0, 0.0, height], stable.quaternion, height,
-                                        tolerance=0.01)
+                pose, _ = self._on_support(frame.pose.position + [0.0, 0.0, height], stable.quaternion, height,
+                                           tolerance=0.01, exclude={name, *(rider for rider, _ in riders)})
         self._let_go(name)
         self.absent.discard(name)
         self.boxes[name] = pose
+        self._carry(pose, riders)
         self._update()
 
     def remove(self, name: str) -> None:
@@ -159,28 +189,36 @@ class Simulator:
     def set_articulation(self, name: str, state: str | float) -> None:
         """Put an articulation at a named state ("open") or a joint value (m, or degrees for a hinge),
         releasing its handle if held."""
-        fraction = self.cell.articulation(name).fraction(state)
+        art = self.cell.articulation(name)
+        fraction = art.fraction(state)
         self._let_go(name)
+        riders = self._resting_on(name) if name in self.joints else []
         self.joints[name] = fraction
+        self._carry(art.part_pose(fraction), riders)
         self._update()
 
     def arrange(self, frames: Mapping[str, Pose]) -> None:
         """Put the movable parts where `frames` (world poses, by the frame names this cell publishes)
         have them: each articulation at the named state nearest its marker; each object held by a
-        capture frame within whose radius it is, else in its nearest stable pose on the support beneath."""
+        capture frame within whose radius it is, else in its nearest stable pose on the support beneath
+        (a fixture, an articulation's box, or an object arranged before it: the lowest are put first)."""
         for art in self.cell.articulations:
             if art.marker in frames:
                 seen = Pose.of(*frames[art.marker])
                 self.set_articulation(art.name, min(art.states, key=lambda state, a=art: _off(a, state, seen)))
+        observed = {}
         for obj in self.cell.objects:
-            if obj.name not in frames:
-                continue
-            p, q = Pose.of(*frames[obj.name]) @ obj.frame.inverse()
+            if obj.name in frames:
+                p, q = Pose.of(*frames[obj.name]) @ obj.frame.inverse()
+                stable, _ = obj.nearest_stable_pose(q)
+                observed[obj.name] = (p, q, stable, rest_height(obj.vertices, stable.quaternion))
+        pending = set(observed)
+        for name in sorted(observed, key=lambda n: observed[n][0][2] - observed[n][3]):  # stable: the cell's order
+            obj, (p, q, stable, height) = self.cell.object(name), observed[name]
+            pending.discard(name)
             placement = self._captured_by(obj, p, q)
             if placement is None:
-                stable, _ = obj.nearest_stable_pose(q)
-                pose = self._on_support(p, stable.quaternion, rest_height(obj.vertices, stable.quaternion),
-                                        tolerance=0.01)
+                pose, _ = self._on_support(p, stable.quaternion, height, tolerance=0.01, exclude={name, *pending})
                 self._let_go(obj.name)
                 self.boxes[obj.name] = pose
                 self._update()
@@ -254,7 +292,7 @@ class Simulator:
                 self._settle(self.held)
             if self.collisions is not None:
                 self.collisions.released = self.held
-            self.held, self._grip = None, None
+            self.held, self._grip, self._riders = None, None, []
             self._move_fingers(self._finger_range[:, 1])
         else:
             raise ReplayError(f"unknown gripper action {action!r} (expected 'open' or 'close')")
@@ -331,10 +369,49 @@ class Simulator:
         if angle >= 1e-6:
             return None
         height = rest_height(obj.vertices, q)
-        for box in self.cell.supports:
-            if box.covers(p) and abs(p[2] - box.top - height) < 1e-9:
-                return stable.name, box.name
+        for support in self.supports(exclude={name}):
+            if support.covers(p) and abs(p[2] - support.top - height) < 1e-9:
+                return stable.name, support.name
         return None
+
+    def supports(self, exclude: set[str] = frozenset()) -> list[Support]:
+        """Where a released object can come to rest now: the fixtures' upright boxes, the articulations'
+        boxes that are upright where their joints are, and the flat top faces of the objects in the cell
+        (not held, not in `exclude`), in that order."""
+        out = [Support(box.name, None, box.top, box.pose.position[:2], box.covers) for box in self.cell.supports]
+        for art in self.cell.articulations:
+            part = art.part_pose(self.joints[art.name])
+            for b in art.boxes:
+                box = Box(b.name, part @ b.pose, b.size, b.rgba)
+                if box.upright:
+                    out.append(Support(box.name, art.name, box.top, box.pose.position[:2], box.covers))
+        for obj in self.cell.objects:
+            if obj.name in exclude or obj.name in self.absent or obj.name == self.held or obj.name not in self.boxes:
+                continue
+            face = top_face(obj.vertices, self.boxes[obj.name])
+            if face is not None:
+                top, corners = face
+                out.append(Support(obj.name, obj.name, top, corners.mean(axis=0),
+                                   lambda point, c=corners: _inside(c, point[:2])))
+        return out
+
+    def overlaps(self) -> list[tuple[str, str, float]]:
+        """Objects inside another object or a moving part (deeper than `OVERLAP`): (object, the other
+        object or the articulation's box, depth m), in the cell's order."""
+        m, d = self.model, self.data
+        present = [o.name for o in self.cell.objects if o.name not in self.absent]
+        geom = {name: m.geom(f"{name}_shape").id for name in present}
+        others = [(name, geom[name]) for name in present] + [
+            (b.name, m.geom(b.name).id) for a in self.cell.articulations for b in a.boxes]
+        out, fromto = [], np.zeros(6)
+        for i, name in enumerate(present):
+            for other, g in others:
+                if other == name or (other in geom and present.index(other) <= i):
+                    continue
+                distance = mujoco.mj_geomDistance(m, d, geom[name], g, OVERLAP, fromto)
+                if distance < -OVERLAP:
+                    out.append((name, other, -float(distance)))
+        return out
 
     def articulation_state(self, name: str) -> str | None:
         """The named state an articulation is at ("open"), or None between states."""
@@ -427,7 +504,7 @@ class Simulator:
 
     def _let_go(self, name: str) -> None:
         if self.held == name:
-            self.held, self._grip = None, None
+            self.held, self._grip, self._riders = None, None, []
 
     def _captured_by(self, obj: MovableObject, p: np.ndarray, q: np.ndarray) -> Placement | None:
         """The capture frame that holds `obj` released at (p, q), as a placement, or None."""
@@ -441,13 +518,62 @@ class Simulator:
                 return Placement(stable.name, at=frame.name)
         return None
 
-    def _on_support(self, p: np.ndarray, quaternion: np.ndarray, height: float, tolerance: float) -> Pose:
+    def _on_support(self, p: np.ndarray, quaternion: np.ndarray, height: float, tolerance: float,
+                    exclude: set[str] = frozenset()) -> tuple[Pose, Support | None]:
         """The box at x, y of `p`, resting on the highest support beneath its lowest point (or left
-        where it is when there is none)."""
+        where it is when there is none), and that support; `exclude`: objects that are no support."""
         bottom = p[2] - height
-        tops = [box.top for box in self.cell.supports if box.covers(p) and bottom >= box.top - tolerance]
-        floor = max(tops) if tops else bottom
-        return Pose(np.array([p[0], p[1], floor + height]), quaternion.copy())
+        beneath = [s for s in self.supports(exclude) if s.covers(p) and bottom >= s.top - tolerance]
+        support = max(beneath, key=lambda s: s.top, default=None)  # the first of the highest: a fixture's
+        floor = support.top if support is not None else bottom
+        return Pose(np.array([p[0], p[1], floor + height]), quaternion.copy()), support
+
+    def _support(self, name: str, placed: str, riders: set[str]) -> Support:
+        """The support called `name` (a fixture's: its highest box) for object `placed`, or a `ConfigError`."""
+        if name == placed or name in riders:
+            raise ConfigError(f"cannot put {placed} on {name}: " + ("it is the same object" if name == placed
+                                                                     else f"{name} rests on {placed}"))
+        if any(f.name == name for f in self.cell.fixtures):
+            name = self.cell.support(name).name
+        for support in self.supports(exclude={placed}):
+            if support.name == name:
+                return support
+        if name in self.absent or name == self.held:
+            raise ConfigError(f"cannot put {placed} on {name}: it is {'held' if name == self.held else 'absent'}")
+        raise ConfigError(f"no support {name!r}: " + ("its top is not a flat face" if name in self.boxes else
+                                                       "not horizontal where its articulation is now"
+                                                       if name in self.cell.support_names() else
+                                                       "a fixture or one of its boxes, an object, or an "
+                                                       "articulation's box"))
+
+    def _resting_on(self, name: str) -> list[tuple[str, Pose]]:
+        """What rests on object or articulation `name`, and on that, and so on: each object with its box
+        pose in `name`'s frame (an object's box axes, an articulation's part frame)."""
+        if name not in self.boxes and name not in self.joints:
+            return []  # not in the cell yet
+        on: dict[str, str] = {}
+        for obj in self.cell.objects:
+            if obj.name in self.boxes and obj.name not in self.absent and obj.name != self.held:
+                p, q = self.boxes[obj.name]
+                bottom = p[2] - rest_height(obj.vertices, q)
+                beneath = [s for s in self.supports(exclude={obj.name})
+                           if s.covers(p) and bottom >= s.top - RESTING]
+                support = max(beneath, key=lambda s: s.top, default=None)
+                if support is not None and support.owner is not None and bottom - support.top <= RESTING:
+                    on[obj.name] = support.owner
+        frame = self.boxes[name] if name in self.boxes else self.marker_pose(name)
+        riders, below = [], {name}
+        while True:
+            more = [o for o, owner in on.items() if owner in below and o not in below]
+            if not more:
+                return [(o, self.boxes[o].relative_to(frame)) for o in riders]
+            riders += more
+            below.update(more)
+
+    def _carry(self, frame: Pose, riders: list[tuple[str, Pose]]) -> None:
+        """Move what rests on a thing with it, to where the thing's frame is now."""
+        for name, relative in riders:
+            self.boxes[name] = frame @ relative
 
     def _move_to(self, pose: Pose, label: str, then: str | None = None, goal: np.ndarray | None = None) -> None:
         """Move the TCP to `pose` (to the arm configuration `goal` when given: no IK)."""
@@ -527,6 +653,7 @@ class Simulator:
 
     def _hold(self, name: str, tcp: Pose) -> None:
         """Hold object or articulation `name` as it is now against the TCP at `tcp`."""
+        self._riders = self._resting_on(name)
         self.held = name
         if name in self.boxes:
             self._grip = self.boxes[name].relative_to(tcp)
@@ -546,7 +673,10 @@ class Simulator:
         height = rest_height(obj.vertices, nearest.quaternion)
         # released partly inside a support (a waypoint's camera error), the object rests on it, not
         # under it: a support is beneath while the object's centre is above its top
-        self.boxes[name] = self._on_support(p, nearest.quaternion, height, tolerance=height)
+        riders = {rider for rider, _ in self._riders}
+        self.boxes[name], _ = self._on_support(p, nearest.quaternion, height, tolerance=height,
+                                               exclude={name, *riders})
+        self._carry(self.boxes[name], self._riders)
 
     def _update(self) -> None:
         """Apply the state to MuJoCo's data, then move what the gripper holds with it."""
@@ -557,10 +687,12 @@ class Simulator:
         mujoco.mj_kinematics(self.model, d)
         if self.held in self.boxes and self._grip is not None:
             self.boxes[self.held] = self._tcp() @ self._grip
+            self._carry(self.boxes[self.held], self._riders)
         elif self.held in self.joints:
             s0, along0 = self._grip_joint
             art = self.cell.articulation(self.held)
             self.joints[self.held] = float(np.clip(s0 + art.along(self._tcp()[0]) - along0, 0.0, 1.0))
+            self._carry(art.part_pose(self.joints[self.held]), self._riders)
         for name, pose in self.boxes.items():
             d.mocap_pos[self.cm.mocap[name]] = pose.position if name not in self.absent else _OUT_OF_SIGHT
             d.mocap_quat[self.cm.mocap[name]] = so3.to_wxyz(pose.orientation)
@@ -579,6 +711,13 @@ class Simulator:
         if self.recorder is not None:
             self.recorder.sample(self.t_ns, self.static_transforms, self.arm_transforms, self.camera_transforms,
                                  force=force)
+
+
+def _inside(corners: np.ndarray, point: np.ndarray) -> bool:
+    """Whether x, y `point` lies in the convex polygon `corners` (K, 2, in order), its edges included."""
+    edges = np.roll(corners, -1, axis=0) - corners
+    cross = edges[:, 0] * (point[1] - corners[:, 1]) - edges[:, 1] * (point[0] - corners[:, 0])
+    return bool(np.all(cross >= -1e-12) or np.all(cross <= 1e-12))
 
 
 def _same_place(a: Any, b: Any) -> bool:
