@@ -147,3 +147,11 @@ def test_a_block_on_a_block_is_carried_in_the_collision_checks(cell) -> None:
     assert sim.held == "blk1" and [r for r, _ in sim._riders] == ["blk2"]
     sim.move_through(Pose(p + [0, 0, 0.15], down), "lift")
     assert sim.boxes["blk2"].position[2] == pytest.approx(p[2] + 0.15 + SIDE, abs=1e-3)
+
+
+def test_taking_a_block_out_from_under_another_drops_it(cell) -> None:
+    sim = _sim(cell)
+    sim.place("blk3", Placement("flat", support="blk2"))
+    sim.remove("blk1")
+    assert _where(sim) == {"blk1": None, "blk2": ("flat", "pad_a"), "blk3": ("flat", "blk2")}
+    assert sim.overlaps() == []

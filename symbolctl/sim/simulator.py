@@ -180,10 +180,16 @@ class Simulator:
 
     def remove(self, name: str) -> None:
         """Take object `name` out of the cell: the camera no longer sees it and the gripper cannot take
-        it, until it is placed again (a demonstration without it)."""
+        it, until it is placed again (a demonstration without it). What rested on it drops onto the
+        support beneath."""
         self.cell.object(name)
+        riders = self._resting_on(name)
         self._let_go(name)
         self.absent.add(name)
+        for rider, _ in riders:  # the lowest first: each lands on what is beneath it by then
+            obj, (p, q) = self.cell.object(rider), self.boxes[rider]
+            self.boxes[rider], _ = self._on_support(p, q, rest_height(obj.vertices, q), tolerance=RESTING,
+                                                    exclude={rider})
         self._update()
 
     def set_articulation(self, name: str, state: str | float) -> None:
