@@ -29,8 +29,10 @@ def command(
     tcp_site: Annotated[str | None, typer.Option("--tcp-site", help="The TCP site of --robot.")] = None,
     perturb: Annotated[list[str] | None, typer.Option("--perturb", help="K:OBJECT=POSE[@WHERE] or "
                                                       "K:ARTICULATION=STATE, by the cell's names (e.g. "
-                                                      "1:workpiece=Pose 3, 2:door=open): a disturbance after "
-                                                      "step K (repeatable).")] = None,
+                                                      "1:workpiece=Pose 3, 2:door=open, 1:blk3=flat@blk1): a "
+                                                      "disturbance after step K (repeatable); WHERE is a frame, a "
+                                                      "fixture or its box, an object or an articulation's box.")
+                 ] = None,
     record: Annotated[Path | None, typer.Option("--record", help="Record the run as ROS 2 /tf MCAP.")] = None,
     snapshots: Annotated[Path | None, typer.Option("--snapshots", help="Write a PNG after each step "
                                                    "here.")] = None,
