@@ -11,6 +11,7 @@ replay runs under `--physics`, through the command line.
 from __future__ import annotations
 
 import itertools
+import json
 import re
 from pathlib import Path
 
@@ -24,12 +25,12 @@ from symbolctl.learning.learn import learn_skill
 from symbolctl.learning.segment import segment
 from symbolctl.planning.diagnosis import shortest_plan_length_bfs
 from symbolctl.planning.problem import load_goal
-from symbolctl.planning.waypoints import TaskPlanner
+from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan, write_plan
 from symbolctl.replay import Perturbation, observed_scene, replay, set_up_scene
 from symbolctl.sim import Simulator
 from symbolctl.sim.cell import Placement
 from symbolctl.sim.script import load_script, record_scripts
-from symbolctl.skills import SkillLibrary, add_skill
+from symbolctl.skills import SkillLibrary, add_skill, save_library
 
 DATA = Path(__file__).resolve().parent / "data/drawer"
 CELL = DATA / "cell.yaml"
@@ -119,6 +120,22 @@ def test_the_put_away_plan_replays_under_physics(planner) -> None:
     part, drawer = sim.boxes["part"], sim.marker_pose("drawer")
     assert part.position[2] - 0.015 == pytest.approx(drawer.position[2], abs=2e-3)
     assert np.linalg.norm(part.position[:2] - drawer.position[:2]) < 0.01
+
+
+def test_replay_starts_the_cell_from_the_plans_poses_with_the_part_in_the_closed_drawer(planner, tmp_path: Path,
+                                                                                         cli) -> None:
+    scene = _observed("drawer_floor", "closed", seed=5)  # the cell file starts the part on the tray
+    start = ground_scene(scene, CONFIG)
+    result = planner.plan(start, GOALS["taken_out"])
+    lib, plan = tmp_path / "lib", tmp_path / "plan.yaml"
+    save_library(planner.library, lib)
+    write_plan(waypoint_plan(planner, result, start, GOALS["taken_out"], scene, library_path=str(lib)), plan)
+    code, out, err = cli(["replay", plan, "--config", CONFIG_PATH, "--cell", CELL, "--json"])
+    run = json.loads(out)
+    assert code == 0 and run["success"] and run["replans"] == 0, err
+    assert [s["skill"] for s in run["steps"]] == ["open_drawer", "take_out", "close_drawer"]
+    assert [s["outcome"] for s in run["steps"]] == ["ok", "ok", "ok"]
+    assert list(IN_DRAWER) in run["steps"][0]["observed_state"]  # opened with the part in it
 
 
 def test_what_is_in_the_drawer_slides_with_it() -> None:

@@ -546,11 +546,12 @@ class Simulator:
                 return support
         if name in self.absent or name == self.held:
             raise ConfigError(f"cannot put {placed} on {name}: it is {'held' if name == self.held else 'absent'}")
-        raise ConfigError(f"no support {name!r}: " + ("its top is not a flat face" if name in self.boxes else
-                                                       "not horizontal where its articulation is now"
-                                                       if name in self.cell.support_names() else
-                                                       "a fixture or one of its boxes, an object, or an "
-                                                       "articulation's box"))
+        moving = {b.name for a in self.cell.articulations for b in a.boxes}
+        raise ConfigError(f"no support {name!r}: " + (
+            "its top is not a flat face" if name in self.boxes else
+            "not horizontal where its articulation is now" if name in moving else
+            "not an upright box" if name in self.cell.support_names() else
+            "a fixture or one of its boxes, an object, or an articulation's box"))
 
     def _resting_on(self, name: str) -> list[tuple[str, Pose]]:
         """What rests on object or articulation `name`, and on that, and so on: each object with its box
