@@ -14,9 +14,10 @@ What rests on an object or an articulation moves with it, rigidly, and so does w
 block on a carried block, a part in a sliding drawer; while it is carried, and when it is put
 somewhere (`place`, `set_articulation`: an arrangement, a perturbation). What rests on what is read
 from the geometry when the motion starts (an object whose bottom is within `RESTING` of the top of the
-support beneath its centre rests on it), so the kinematic and the physics mode agree on it. A waypoint the arm
-cannot reach within 1 mm / 0.5° (or only past a joint limit) fails the step with a `ReplayError`,
-as on a real arm: the arm stays where it got to.
+support beneath its centre rests on it), so the kinematic and the physics mode agree on it.
+
+A waypoint the arm cannot reach within 1 mm / 0.5° (or only past a joint limit) fails the step with
+a `ReplayError`, as on a real arm: the arm stays where it got to.
 
 The camera-estimated frames (each object's frame, each articulation's marker) get seeded noise when
 observed (`scene`, recordings): ~1 mm and ~0.5° RMS. Same cell, arm, seed and calls → the same
@@ -113,7 +114,7 @@ class Simulator:
         self.held: str | None = None         # the object or articulation in the gripper
         self._grip: Pose | None = None       # the held object in the TCP frame
         self._grip_joint = (0.0, 0.0)        # (fraction at the grasp, the TCP along the joint at the grasp)
-        self._riders: list[tuple[str, Pose]] = []  # what rests on the held thing: each in its frame (`_carried`)
+        self._riders: list[tuple[str, Pose]] = []  # what rests on the held thing, in its frame (`_carry`)
         self._snapshotter: Snapshotter | None = None
         self.collisions = CellCollisions(self) if cell.collision.check else None
         self._stopped_from: np.ndarray | None = None  # where the segment a collision stopped began
