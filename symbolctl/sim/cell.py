@@ -739,9 +739,10 @@ def _turn_down(n: np.ndarray) -> np.ndarray:
     return so3.from_axis_angle(axis / np.linalg.norm(axis), float(np.arccos(np.clip(n @ down, -1, 1))))
 
 
-def top_face(vertices: np.ndarray, pose: Pose, flat: float = 1e-6) -> tuple[float, np.ndarray] | None:
+def top_face(vertices: np.ndarray, pose: Pose, flat: float = 1e-4) -> tuple[float, np.ndarray] | None:
     """The flat top face of a shape (`vertices` in its axes) at world `pose`: its height and its
-    corners' x, y (K, 2); None when the shape's top is an edge or a corner (nothing can rest on it)."""
+    corners' x, y (K, 2), the corners within `flat` of the top (0.1 mm: an object at rest under physics
+    may lean a little); None when the top is an edge or a corner (nothing rests on it)."""
     world = so3.rotate(np.asarray(pose.orientation)[None], vertices) + pose.position
     top = float(world[:, 2].max())
     corners = world[world[:, 2] >= top - flat, :2]
