@@ -6,7 +6,6 @@ from __future__ import annotations
 import contextlib
 import io
 import json
-import re
 from pathlib import Path
 
 import mujoco
@@ -105,8 +104,9 @@ def test_the_gripper_slides_the_door_open_on_its_joint() -> None:
 
 
 @pytest.fixture(scope="module")
-def physics_replays(tmp_path_factory) -> list[tuple[int, str]]:
-    """The machine-tending replay from Pose 0 under physics, twice, through the CLI: (exit code, --json)."""
+def physics_replays(tmp_path_factory) -> list[tuple[int, str, list]]:
+    """The machine-tending replay from Pose 0 under physics, twice, through the CLI: (exit code, --json, the
+    arm's joint configuration at every tick). The second run also records an MCAP and writes snapshots."""
     tmp = tmp_path_factory.mktemp("physics")
     planner = TaskPlanner(load_library(ROOT / "domains/machine_tending"), CONFIG)
     sim = PhysicsSimulator.from_cell(default_cell_path())
@@ -117,20 +117,30 @@ def physics_replays(tmp_path_factory) -> list[tuple[int, str]]:
     write_plan(waypoint_plan(planner, planner.plan(state, GOAL), state, GOAL, scene, library_path=str(lib_dir)),
                tmp / "plan.yaml")
     runs = []
-    for _ in range(2):
-        out = io.StringIO()
-        with contextlib.redirect_stdout(out):
+    for observing in ([], ["--record", str(tmp / "run.mcap"), "--snapshots", str(tmp / "shots")]):
+        out, path = io.StringIO(), []
+        sample = PhysicsSimulator._sample
+
+        def logged(self, force: bool = False, path=path, sample=sample) -> None:
+            if not force:  # once per tick (an event of a recording samples again, at the same time)
+                path.append((self.t_ns, tuple(self.q.tolist())))
+            sample(self, force)
+
+        with pytest.MonkeyPatch.context() as m, contextlib.redirect_stdout(out):
+            m.setattr(PhysicsSimulator, "_sample", logged)
             try:
-                main(["replay", str(tmp / "plan.yaml"), "--config", str(CONFIG_PATH), "--physics", "--json"])
+                main(["replay", str(tmp / "plan.yaml"), "--config", str(CONFIG_PATH), "--physics", "--json",
+                      *observing])
                 code = 0
             except SystemExit as exc:
                 code = int(exc.code or 0)
-        runs.append((code, out.getvalue()))
+        runs.append((code, out.getvalue(), path))
+    assert (tmp / "run.mcap").stat().st_size > 0
     return runs
 
 
 def test_a_physics_replay_loads_the_machine(physics_replays) -> None:
-    code, text = physics_replays[0]
+    code, text, _ = physics_replays[0]
     result = json.loads(text)
     assert code == 0 and result["success"] and result["failure"] is None
     assert [s["skill"] for s in result["steps"]] == ["open_door", "load", "close_door"]
@@ -138,11 +148,20 @@ def test_a_physics_replay_loads_the_machine(physics_replays) -> None:
 
 
 def _without_wall_clock(text: str) -> str:
-    """The --json text without its wall-clock figures (the run's seconds, the planner's milliseconds)."""
-    return re.sub(r'\n\s*"(seconds|planner_ms)": [^,\n]+,?', "", text)
+    """The --json text without its wall-clock figures (the run's seconds, the planner's milliseconds) and
+    without what says where a run was recorded (`record`, `snapshots`, `snapshot_note`)."""
+    result = json.loads(text)
+    for key in ("seconds", "record", "snapshots", "snapshot_note"):
+        result.pop(key)
+    for step in result["steps"]:
+        step.pop("planner_ms")
+    return json.dumps(result)
 
 
-def test_a_physics_replay_is_deterministic(physics_replays) -> None:
-    (code_a, a), (code_b, b) = physics_replays
-    assert code_a == code_b and '"seconds"' in a
+def test_a_physics_replay_is_deterministic_and_recording_does_not_change_it(physics_replays) -> None:
+    # The same plan and seed, without and with --record and --snapshots: the same outcome, and the arm at
+    # the same joint configuration at every tick of the clock (bit for bit).
+    (code_a, a, path_a), (code_b, b, path_b) = physics_replays
+    assert code_a == code_b == 0 and '"seconds"' in a and len(path_a) > 1000
     assert _without_wall_clock(a) == _without_wall_clock(b)
+    assert path_a == path_b

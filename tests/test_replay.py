@@ -167,3 +167,51 @@ def test_plan_from_a_recorded_run_at_a_time(planner, tmp_path) -> None:
     assert abs(poses["Workpiece"][0][2] - 0.06) < 0.01
     end, poses = initial_scene(tmp_path / "run.mcap", CONFIG)
     assert GOAL <= end and abs(poses["Workpiece"][0][0] - 0.5) < 0.01
+
+
+def _replay_joint_path(args: list[str], monkeypatch) -> tuple[list[tuple[int, tuple[float, ...]]], dict | str]:
+    """`symbolctl replay ARGS`: the arm's joint configuration at every tick of the clock, and what it printed
+    (with --json the result, without what says where the run was recorded and the wall-clock figures)."""
+    import contextlib
+    import io
+
+    path: list[tuple[int, tuple[float, ...]]] = []
+    sample = Simulator._sample
+
+    def logged(self, force: bool = False) -> None:
+        if not force:  # once per tick (an event of a recording samples again, at the same time)
+            path.append((self.t_ns, tuple(self.q.tolist())))
+        sample(self, force)
+
+    with monkeypatch.context() as m:
+        m.setattr(Simulator, "_sample", logged)
+        out = io.StringIO()
+        with contextlib.redirect_stdout(out):
+            main(args)
+    if "--json" not in args:
+        return path, out.getvalue()
+    result = json.loads(out.getvalue())
+    for key in ("seconds", "record", "snapshots", "snapshot_note"):
+        result.pop(key)
+    for step in result["steps"]:
+        step.pop("planner_ms")
+    return path, result
+
+
+def test_recording_and_snapshots_leave_the_replay_unchanged(planner, tmp_path, monkeypatch) -> None:
+    # The camera samples of a recording draw their noise from a stream of their own: they do not change
+    # what the replay observes after each step, hence its waypoints, its motion and its outcome.
+    sim, state = start("Pose 7", seed=7)
+    path = tmp_path / "plan.yaml"
+    save_library(planner.library, tmp_path / "lib")
+    write_plan(waypoint_plan(planner, planner.plan(state, GOAL), state, GOAL, observed_scene(sim, CONFIG),
+                             library_path=str(tmp_path / "lib")), path)
+    args = ["replay", str(path), "--config", str(ROOT / "configs/machine_tending.yaml"), "--seed", "7"]
+    plain, text = _replay_joint_path(args, monkeypatch)
+    as_json, plain_result = _replay_joint_path(args + ["--json"], monkeypatch)
+    observed, observed_result = _replay_joint_path(
+        args + ["--json", "--record", str(tmp_path / "run.mcap"), "--snapshots", str(tmp_path / "shots")],
+        monkeypatch)
+    assert (tmp_path / "run.mcap").stat().st_size > 0 and len(plain) > 1000 and "goal reached" in text
+    assert plain_result["success"] and observed_result == plain_result
+    assert as_json == plain and observed == plain  # the same joint configuration at the same time, tick by tick

@@ -65,7 +65,13 @@ class Simulator:
         self.model = cm.model
         self.data = mujoco.MjData(self.model)
         self.data.qpos[:] = cm.home
+        # Two streams of camera noise from one seed: what the robot observes (`scene`) and what a recording
+        # writes (`camera_transforms`). With one, recording drew noise the next observation would have
+        # drawn, so `--record` changed the observed scene, the waypoints resolved through it and the run
+        # (a drawer cell's physics replay failed with it and succeeded without). Either stream alone
+        # draws what the single one did: a replay and a recorded demonstration stay byte-identical.
         self.rng = np.random.default_rng(seed)
+        self.recording_rng = np.random.default_rng(seed)
         self.noise = noise
         self.t_ns = 0
         self.recorder: TfRecorder | None = None
@@ -281,7 +287,7 @@ class Simulator:
             out[name] = Pose(self.data.xpos[body].copy(), so3.from_wxyz(self.data.xquat[body]))
         out["tcp"] = self._tcp()
         for name, pose in self._camera_truth().items():
-            out[name] = self._noisy(pose) if noise and self.noise else pose
+            out[name] = self._noisy(pose, self.rng) if noise and self.noise else pose
         for name, pose in self._static.items():
             out[name] = Pose(pose.position.copy(), pose.orientation.copy())
         return out
@@ -386,9 +392,11 @@ class Simulator:
         return [(names[i], names[i + 1], rel_p[i], rel_q[i]) for i in range(len(rel_p)) if not self._fixed[i]]
 
     def camera_transforms(self, noise: bool = True) -> list[Transform]:
-        """World → each object and world → each articulation marker, as the camera estimates them."""
+        """World → each object and world → each articulation marker, as the camera estimates them (for a
+        recording: the noise from `recording_rng`, not from the observations' stream)."""
         truth = self._camera_truth()
-        return [("world", name, *(self._noisy(pose) if noise and self.noise else pose)) for name, pose in truth.items()]
+        return [("world", name, *(self._noisy(pose, self.recording_rng) if noise and self.noise else pose))
+                for name, pose in truth.items()]
 
     def _chain_relative(self) -> tuple[list[str], list[np.ndarray], list[np.ndarray]]:
         """Each chain body in its parent's frame (MuJoCo's quaternion functions: this runs at 100 Hz)."""
@@ -413,10 +421,11 @@ class Simulator:
             out[art.marker] = art.part_pose(self.joints[art.name])
         return out
 
-    def _noisy(self, pose: Pose) -> Pose:
+    @staticmethod
+    def _noisy(pose: Pose, rng: np.random.Generator) -> Pose:
         p, q = pose
-        dp = self.rng.normal(0.0, POSITION_NOISE / math.sqrt(3), 3)
-        dr = self.rng.normal(0.0, ANGLE_NOISE / math.sqrt(3), 3)
+        dp = rng.normal(0.0, POSITION_NOISE / math.sqrt(3), 3)
+        dr = rng.normal(0.0, ANGLE_NOISE / math.sqrt(3), 3)
         return Pose(p + dp, so3.multiply(so3.from_rotation_vector(dr)[0], q))
 
     def _tcp(self) -> Pose:
