@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import json
 import re
 from pathlib import Path
 
@@ -19,8 +20,10 @@ from symbolctl.sim.cell import (
     build_model,
     default_cell_path,
     load_cell,
+    mass_properties,
     rest_height,
     stable_poses_of,
+    support_of,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -166,6 +169,90 @@ def test_a_cell_without_stable_poses_computes_them(tmp_path: Path) -> None:
                                        "flat, at: slot_a2}", "    start: {pose: Pose 0, at: slot_a2}")
     cell = load_cell(_write(tmp_path, text))
     assert len(cell.object("wp2").stable_poses) == 6 and len(cell.object("wp1").stable_poses) == 1
+
+
+def test_the_mass_properties_of_a_box_and_of_the_bevelled_workpiece() -> None:
+    size = np.array([0.06, 0.04, 0.03])
+    volume, centroid, inertia = mass_properties(block_vertices(size, (), None))
+    assert volume == pytest.approx(np.prod(size)) and np.allclose(centroid, 0, atol=1e-15)
+    assert np.allclose(inertia, np.diag([(size[1] ** 2 + size[2] ** 2), (size[0] ** 2 + size[2] ** 2),
+                                         (size[0] ** 2 + size[1] ** 2)]) * volume / 12, rtol=1e-9, atol=1e-20)
+    # the bevels take material off the -x and -y edges: uniformly dense, its centroid moves away from them
+    workpiece = load_cell(default_cell_path()).object("workpiece")
+    _, centroid, _ = mass_properties(workpiece.vertices)
+    assert np.allclose(centroid * 1000, [0.583, 0.726, 0.256], atol=1e-3)
+
+
+def test_every_stable_pose_of_the_shipped_workpiece_rests_3_mm_inside_its_face() -> None:
+    workpiece = load_cell(default_cell_path()).object("workpiece")
+    margins = {p.name: workpiece.support(p).margin * 1000 for p in workpiece.stable_poses}
+    assert len(margins) == 9 and min(margins.values()) >= 3.0, margins
+    assert workpiece.com_given and np.allclose(workpiece.centre_of_mass, [-0.009, -0.005, 0.002])
+    # uniformly dense, Pose 7 would tip over its bevel's edge and Poses 6 and 8 rest within 1.1 mm of theirs
+    _, centroid, _ = mass_properties(workpiece.vertices)
+    uniform = {p.name: support_of(workpiece.vertices, p.quaternion, centroid).margin * 1000
+               for p in workpiece.stable_poses}
+    assert [round(uniform[f"Pose {i}"], 1) for i in (6, 7, 8)] == [1.1, -4.5, 0.7]
+
+
+def test_a_support_polygon_is_the_face_and_an_edge_is_no_support() -> None:
+    vertices = block_vertices(np.array([0.06, 0.04, 0.03]), (), None)
+    flat = support_of(vertices, np.array([0.0, 0.0, 0.0, 1.0]), np.array([0.01, 0.0, 0.0]))
+    assert flat.kind == "face" and len(flat.polygon) == 4 and np.allclose(flat.polygon[:, 2], -0.015)
+    assert flat.margin == pytest.approx(0.02)  # 30 mm to the +x edge less 10 mm, 20 mm to the y edges
+    edge = support_of(vertices, so3.from_axis_angle(np.array([1.0, 0.0, 0.0]), np.pi / 4), np.zeros(3))
+    assert edge.kind == "edge" and edge.margin < 0
+
+
+def test_a_given_stable_pose_that_tips_is_an_error_naming_its_margin(tmp_path: Path) -> None:
+    text = default_cell_path().read_text()
+    line = next(x for x in text.splitlines() if x.strip().startswith("centre_of_mass:"))
+    path = _write(tmp_path, text.replace(line + "\n", ""))
+    with pytest.raises(ConfigError, match=re.escape(f"{path}:") + r"\d+: objects\.workpiece\.stable_poses\[6\]: "
+                       r"Pose 6 of workpiece is not stable: its centre of mass is only 1\.1 mm inside the face it "
+                       r"rests on \(min_stability_mm: 2;") as info:
+        load_cell(path)
+    number = int(str(info.value).split(":")[1])
+    assert "Pose 6" in text.replace(line + "\n", "").splitlines()[number - 1]
+    path = _write(tmp_path, text.replace(line + "\n", "").replace("bevel_depth: 0.8", "min_stability_mm: 0.5\n"
+                                                                     "    bevel_depth: 0.8"))
+    with pytest.raises(ConfigError, match=r"stable_poses\[7\]: Pose 7 of workpiece is not stable: its centre of "
+                       r"mass is 4\.5 mm outside the face it rests on \(min_stability_mm: 0\.5"):
+        load_cell(path)
+    path = _write(tmp_path, text.replace("centre_of_mass: [-0.009,", "centre_of_mass: [-0.031,"))
+    with pytest.raises(ConfigError, match=r"objects\.workpiece\.centre_of_mass: the centre of mass must lie inside"):
+        load_cell(path)
+
+
+def test_a_computed_stable_pose_too_near_an_edge_is_dropped_with_a_note(tmp_path: Path) -> None:
+    # a 40 x 40 x 30 mm block weighted 1 mm from its +x face: on the four faces around x it rests 1 mm from an edge
+    text = KITTING.read_text().replace("    stable_poses: [{name: flat, rotvec_deg: [0, 0, 0]}]\n    start: {pose: "
+                                       "flat, at: slot_a2}", "    centre_of_mass: [0.019, 0, 0]\n"
+                                       "    start: {pose: Pose 0, at: slot_a2}")
+    wp2 = load_cell(_write(tmp_path, text)).object("wp2")
+    assert len(wp2.stable_poses) == 2 and len(wp2.notes) == 4
+    assert all(abs(so3.rotate(so3.conjugate(p.quaternion), np.array([0.0, 0.0, -1.0]))[0]) > 0.99
+               for p in wp2.stable_poses)  # on the +x and -x faces only
+    assert "wp2: the face with normal [0.0, 1.0, 0.0] (box axes) is not a stable pose: the centre of mass is 1.0 mm " \
+           "inside it, min_stability_mm is 2" in wp2.notes
+
+
+def test_sim_check_shows_the_margins_of_every_stable_pose(tmp_path: Path, cli) -> None:
+    code, out, _ = cli(["sim", "check", default_cell_path()])
+    assert code == 0
+    rows = [line.split() for line in out.splitlines()]
+    assert rows[1] == ["object", *[t for i in range(9) for t in ("Pose", str(i))]]
+    assert rows[2] == ["workpiece", "8.0", "8.0", "6.0", "13.0", "13.0", "8.0", "3.5", "3.5", "3.5"]
+    code, out, _ = cli(["sim", "check", default_cell_path(), "--json"])
+    workpiece = json.loads(out)["objects"][0]
+    assert code == 0 and workpiece["centre_of_mass"] == "given" and workpiece["min_stability_mm"] == 2
+    seven = workpiece["stable_poses"][7]
+    assert seven["name"] == "Pose 7" and seven["rests_on"] == "face" and seven["margin_mm"] == 3.54
+    assert len(seven["support_polygon_mm"]) == 5
+    bad = _write(tmp_path, default_cell_path().read_text().replace("centre_of_mass: [-0.009,", "centre_of_mass: [0.0,"))
+    code, out, err = cli(["sim", "check", bad])
+    assert code == 2 and out == "" and err.startswith("error: ") and len(err.strip().splitlines()) == 1
+    assert "Pose 7 of workpiece is not stable: its centre of mass is" in err
 
 
 @pytest.fixture(scope="module")

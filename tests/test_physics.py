@@ -21,7 +21,7 @@ from symbolctl.planning.problem import load_goal
 from symbolctl.planning.waypoints import TaskPlanner, resolve_step, waypoint_plan, write_plan
 from symbolctl.replay import observed_scene
 from symbolctl.sim import physics
-from symbolctl.sim.cell import default_cell_path
+from symbolctl.sim.cell import Placement, default_cell_path, mass_properties
 from symbolctl.sim.physics import PhysicsSimulator
 from symbolctl.skills import load_library, save_library
 
@@ -165,3 +165,18 @@ def test_a_physics_replay_is_deterministic_and_recording_does_not_change_it(phys
     assert code_a == code_b == 0 and '"seconds"' in a and len(path_a) > 1000
     assert _without_wall_clock(a) == _without_wall_clock(b)
     assert path_a == path_b
+
+
+def test_the_workpiece_stays_in_each_of_its_9_stable_poses_on_the_stand() -> None:
+    # cell.yaml's centre of mass is the body's (MuJoCo's inertial frame), its mass the aluminium solid's; in each
+    # pose it is >= 3.5 mm inside the face it rests on (`sim check`): put there, it stays (Pose 7 used to tip)
+    sim = _sim()
+    body = sim.model.body("workpiece").id
+    obj = sim.cell.object("workpiece")
+    assert np.allclose(sim.model.body_ipos[body], obj.centre_of_mass) and sim.model.body_mass[body] == \
+        pytest.approx(physics.PART_DENSITY * mass_properties(obj.vertices)[0])
+    for pose in obj.stable_poses:
+        sim.place("workpiece", Placement(pose.name, support="stand"))
+        sim.wait(1.0)
+        nearest, angle = obj.nearest_stable_pose(sim.boxes["workpiece"].orientation)
+        assert nearest.name == pose.name and np.rad2deg(angle) < 1.0, (pose.name, nearest.name, np.rad2deg(angle))

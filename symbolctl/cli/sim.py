@@ -1,14 +1,17 @@
-"""`symbolctl sim`: the simulated cell. `sim record` turns demonstration scripts into MCAP recordings."""
+"""`symbolctl sim`: the simulated cell. `sim record` turns demonstration scripts into MCAP recordings; `sim check`
+shows how stably each object rests in each of its stable poses."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Annotated
 
+import numpy as np
 import typer
 
 NAME = "sim"
-app = typer.Typer(name=NAME, help="The simulated cell: record scripted demonstrations.", no_args_is_help=True,
+app = typer.Typer(name=NAME, help="The simulated cell: record scripted demonstrations, check a cell.",
+                  no_args_is_help=True,
                   context_settings={"help_option_names": ["-h", "--help"]}, rich_markup_mode=None)
 
 RECORD_EPILOG = ("Examples:\n\n"
@@ -54,3 +57,58 @@ def record_command(
     for r in done:
         out.print(f"recorded {r.output}: {', '.join(r.skills)} ({r.duration_s:.1f} s simulated, "
                   f"{r.messages} messages, {r.bytes / 1000:.0f} kB, seed {r.seed})")
+
+
+CHECK_EPILOG = ("Examples:\n\n"
+                "  symbolctl sim check symbolctl/sim/assets/cell.yaml\n\n"
+                "  symbolctl sim check demos/kitting/cell.yaml --json")
+
+
+@app.command("check", epilog=CHECK_EPILOG)
+def check_command(
+    cell: Annotated[Path, typer.Argument(help="The cell (cell.yaml, version 2).")],
+    as_json: Annotated[bool, typer.Option("--json", help="Print the margins as JSON, with each support "
+                                          "polygon.")] = False,
+) -> None:
+    """Read and check a cell, and show each object's stable poses: the face each rests on (its support
+    polygon) and how far inside it the centre of mass projects (the margin, mm).
+
+    A given stable pose whose margin is under the object's min_stability_mm (default 2) makes the cell
+    an error naming the pose and its margin (exit 2); a computed one is dropped, with a note.
+    """
+    from symbolctl.cli import display
+    from symbolctl.sim.cell import load_cell
+
+    loaded = load_cell(cell)
+    objects = []
+    for obj in loaded.objects:
+        poses = []
+        for pose in obj.stable_poses:
+            support = obj.support(pose)
+            poses.append({"name": pose.name, "rests_on": support.kind, "margin_mm": round(support.margin * 1000, 2),
+                          "support_polygon_mm": np.round(support.polygon * 1000, 3).tolist()})
+        objects.append({"name": obj.name, "centre_of_mass_mm": np.round(obj.centre_of_mass * 1000, 3).tolist(),
+                        "centre_of_mass": "given" if obj.com_given else "the solid's centroid",
+                        "min_stability_mm": round(obj.min_stability * 1000, 3), "stable_poses": poses,
+                        "notes": list(obj.notes)})
+    if as_json:
+        display.print_json({"cell": str(cell), "objects": objects})
+        return
+    out = display.console()
+    names = sorted({p["name"] for o in objects for p in o["stable_poses"]}, key=_pose_order)
+    rows = [{"object": o["name"], **{n: "" for n in names},
+             **{p["name"]: f"{p['margin_mm']:.1f}" for p in o["stable_poses"]}} for o in objects]
+    out.print(f"{cell}: the centre of mass's margin inside the face each stable pose rests on (mm)")
+    display.print_rows(out, rows, ["object", *names])
+    for o in objects:
+        least = min(o["stable_poses"], key=lambda p: p["margin_mm"])
+        out.print(f"{o['name']}: {len(o['stable_poses'])} stable poses, the least margin {least['margin_mm']:.1f} mm "
+                  f"({least['name']}; min_stability_mm {o['min_stability_mm']:g}); centre of mass "
+                  f"{o['centre_of_mass_mm']} mm ({o['centre_of_mass']})")
+        for note in o["notes"]:
+            out.print(f"note: {note}", markup=False, highlight=False)
+
+
+def _pose_order(name: str) -> tuple[int, str]:
+    digits = "".join(ch for ch in name if ch.isdigit())
+    return (int(digits) if digits else -1, name)

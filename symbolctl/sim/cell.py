@@ -17,6 +17,10 @@ package (`assets/cell.yaml`, `default_cell_path()`). A cell has:
   workpiece has), the published frame's offset from the box axes (`frame_position`, `frame_rotvec_deg`),
   its stable poses (each a rotation vector of the box on a flat surface; computed from the convex hull
   when not given) and where it starts. The object's frame is published on `/tf` as a camera estimate.
+  Every stable pose is checked: the centre of mass (`centre_of_mass`, box axes, for a part not
+  uniformly dense; default the solid's centroid) must project at least `min_stability_mm` (default 2)
+  inside the face the pose rests on (its support polygon, `MovableObject.support`). A given pose under
+  it is an error naming the pose and its margin; a computed one is dropped, with a note (`notes`).
 - `articulations`: sliding or hinged parts (doors, drawers): `joint` (slide | hinge), `axis` (world),
   `pivot` (hinge), `limits` (m or degrees from `pose`, the part's frame at joint value 0), named
   `states`, the `marker` frame published on `/tf` (a camera estimate: the part's frame), the `handle`
@@ -46,7 +50,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from scipy.spatial import ConvexHull, HalfspaceIntersection
+from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
 from symbolctl.errors import ConfigError, one_line
 from symbolctl.files import YamlDoc, load_yaml
@@ -60,6 +64,8 @@ DEFAULT_CELL = "cell.yaml"  # the machine-tending cell, shipped as package data 
 DEFAULT_TCP_SITE = "tcp"
 CELL_VERSION = 2
 _UPRIGHT = 1e-9  # a box whose z axis is this close to world z has a support face on top
+MIN_STABILITY_MM = 2.0  # default: a stable pose's centre of mass at least this far inside the face it rests on
+_ON_FACE = 1e-6  # m: a vertex this close to the lowest one touches the surface (rotation vectors in degrees)
 
 
 @dataclass(frozen=True)
@@ -137,6 +143,16 @@ class MovableObject:
     start: Placement
     rgba: tuple[float, ...]
     vertices: np.ndarray = field(repr=False)  # (M, 3) of the (bevelled) box, box axes
+    # where the weight acts (box axes): the solid's centroid, or `centre_of_mass` of cell.yaml for a part
+    # that is not uniformly dense (`com_given`); MuJoCo's dynamics then use it (`sim.physics`)
+    centre_of_mass: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    com_given: bool = False
+    min_stability: float = MIN_STABILITY_MM / 1000  # m
+    notes: tuple[str, ...] = ()  # computed stable poses dropped for their margin
+
+    def support(self, pose: StablePose) -> Support:
+        """The face the object rests on in stable pose `pose`, and its centre of mass's margin inside it."""
+        return support_of(self.vertices, pose.quaternion, self.centre_of_mass)
 
     def stable_pose(self, name: str) -> StablePose:
         """The stable pose called `name` ("Pose 3"; "3" and "p3" are accepted too)."""
@@ -153,6 +169,21 @@ class MovableObject:
                   for s in self.stable_poses]
         k = int(np.argmin(angles))
         return self.stable_poses[k], float(angles[k])
+
+
+@dataclass(frozen=True)
+class Support:
+    """What an object rests on in a stable pose: the support polygon (the convex hull of the vertices
+    that touch the surface, box axes) and the margin of the centre of mass's projection inside it (m:
+    its distance to the nearest edge; negative outside, by as much as it is beyond the farthest edge
+    it crosses)."""
+
+    polygon: np.ndarray  # (K, 3), box axes, in order around the face
+    margin: float
+
+    @property
+    def kind(self) -> str:
+        return {1: "corner", 2: "edge"}.get(len(self.polygon), "face")
 
 
 @dataclass(frozen=True)
@@ -538,7 +569,7 @@ def _section(r: ValueReader, data: dict[str, Any], key: str) -> dict[str, Any]:
 def _object(r: ValueReader, at: tuple[Any, ...], name: str, item: Any, frames: set[str], supports: set[str]
             ) -> MovableObject:
     item = r.mapping(at, item, {"box", "bevel_depth", "frame_position", "frame_rotvec_deg", "stable_poses", "start",
-                                "rgba"}, {"box", "start"})
+                                "rgba", "centre_of_mass", "min_stability_mm"}, {"box", "start"})
     size = r.vector(at + ("box",), item["box"], 3, positive=True)
     bevel = None
     if "bevel_depth" in item:
@@ -566,10 +597,32 @@ def _object(r: ValueReader, at: tuple[Any, ...], name: str, item: Any, frames: s
         vertices = block_vertices(size, poses, bevel)
     else:
         vertices = block_vertices(size, (), None)
-        poses = stable_poses_of(vertices)
+        poses = None
+    com_given = "centre_of_mass" in item
+    com = r.vector(at + ("centre_of_mass",), item["centre_of_mass"], 3) if com_given else mass_properties(vertices)[1]
+    if com_given and np.any(ConvexHull(vertices).equations @ np.append(com, 1.0) >= 0):
+        raise r.doc.error(at + ("centre_of_mass",), "the centre of mass must lie inside the object")
+    min_mm = r.number(at + ("min_stability_mm",), item.get("min_stability_mm", MIN_STABILITY_MM), positive=True)
+    notes = []
+    if poses is None:
+        # computed: every face the centre of mass projects inside; those too near an edge are dropped
+        for normal, _, support in rest_faces(vertices, com):
+            if 1e-9 < support.margin < min_mm / 1000:
+                notes.append(f"{name}: the face with normal {np.round(normal, 3).tolist()} (box axes) is not a "
+                             f"stable pose: the centre of mass is {support.margin * 1000:.1f} mm inside it, "
+                             f"min_stability_mm is {min_mm:g}")
+        poses = stable_poses_of(vertices, com, min_mm / 1000)
+    else:
+        for i, pose in enumerate(poses):
+            support = support_of(vertices, pose.quaternion, com)
+            if support.margin < min_mm / 1000:
+                where = "only {:.1f} mm inside" if support.margin >= 0 else "{:.1f} mm outside"
+                raise r.doc.error(at + ("stable_poses", i), f"{pose.name} of {name} is not stable: its centre of mass "
+                                  f"is {where.format(abs(support.margin) * 1000)} the {support.kind} it "
+                                  f"rests on (min_stability_mm: {min_mm:g}; `symbolctl sim check` shows the margins)")
     start = placement(r, at + ("start",), item["start"], frames, supports)
     obj = MovableObject(name, size, bevel, frame, tuple(poses), start, r.rgba(at, item, (0.9, 0.55, 0.1, 1.0)),
-                        vertices)
+                        vertices, com, com_given, min_mm / 1000, tuple(notes))
     try:
         obj.stable_pose(start.pose)
     except ConfigError as exc:
@@ -662,27 +715,68 @@ def block_vertices(size: np.ndarray, stable_poses: Any, bevel_depth: float | Non
     return points[ConvexHull(points).vertices]
 
 
-def stable_poses_of(vertices: np.ndarray) -> list[StablePose]:
-    """The faces of the convex hull the shape can rest on (its centre above the face), lowest centre
-    first: each as the shortest rotation turning the face's normal down, named "Pose 0", "Pose 1", …"""
+def rest_faces(vertices: np.ndarray, centre_of_mass: np.ndarray) -> list[tuple[np.ndarray, StablePose, Support]]:
+    """Every face of the convex hull the shape can rest on, lowest centre first: (its outward normal in
+    the box axes, the shortest rotation turning it down as an unnamed stable pose, its `Support`)."""
     hull = ConvexHull(vertices)
     faces: dict[tuple[float, ...], float] = {}
     for eq in hull.equations:
-        key = tuple(np.round(eq[:3], 9))
-        faces[key] = float(-eq[3])  # the face's distance from the centre
+        faces[tuple(np.round(eq[:3], 9))] = float(-eq[3])  # the face's distance from the centre
     found = []
-    for normal, distance in faces.items():
-        n = np.array(normal)
-        on_face = vertices[np.abs(vertices @ n - distance) < 1e-9]
-        u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
-        u /= np.linalg.norm(u)
-        v = np.cross(n, u)
-        pts = np.stack([on_face @ u, on_face @ v], axis=1)
-        inside = ConvexHull(pts).equations
-        if np.all(inside[:, 2] < -1e-9):  # the centre's projection (the origin) strictly inside the face
-            found.append((distance, normal, _turn_down(n)))
-    found.sort(key=lambda f: (f[0], f[1]))
-    return [StablePose(f"Pose {i}", q) for i, (_, _, q) in enumerate(found)]
+    for normal, _ in sorted(faces.items(), key=lambda f: (f[1], f[0])):  # lowest centre first
+        q = _turn_down(np.array(normal))
+        found.append((np.array(normal), StablePose("", q), support_of(vertices, q, centre_of_mass)))
+    return found
+
+
+def stable_poses_of(vertices: np.ndarray, centre_of_mass: np.ndarray | None = None,
+                    min_margin: float = 0.0) -> list[StablePose]:
+    """The faces of the convex hull the shape rests on stably (its centre of mass, default the box's
+    centre, more than `min_margin` inside the face), lowest centre first: each as the shortest rotation
+    turning the face's normal down, named "Pose 0", "Pose 1", …"""
+    com = np.zeros(3) if centre_of_mass is None else centre_of_mass
+    stable = [pose for _, pose, support in rest_faces(vertices, com) if support.margin > max(min_margin, 1e-9)]
+    return [StablePose(f"Pose {i}", pose.quaternion) for i, pose in enumerate(stable)]
+
+
+def support_of(vertices: np.ndarray, quaternion: np.ndarray, centre_of_mass: np.ndarray) -> Support:
+    """The support polygon of the shape resting on a flat surface with orientation `quaternion`, and the
+    margin of its centre of mass inside it (`Support`)."""
+    q = np.asarray(quaternion)
+    world = so3.rotate(q[None], vertices)
+    touching = np.abs(world[:, 2] - world[:, 2].min()) < _ON_FACE
+    flat, com = world[touching][:, :2], so3.rotate(q, centre_of_mass)[:2]
+    try:
+        hull = ConvexHull(flat)
+    except QhullError:  # fewer than 3 points off one line: it stands on a corner or an edge
+        ends = flat[[np.argmin(flat @ d) for d in (np.array([1.0, 0.3]), -np.array([1.0, 0.3]))]]
+        ends = ends[:1] if np.allclose(ends[0], ends[1]) else ends
+        polygon = vertices[touching][[int(np.flatnonzero(np.all(flat == e, axis=1))[0]) for e in ends]]
+        a, b = ends[0], ends[-1]
+        t = 0.0 if len(ends) == 1 else float(np.clip((com - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0))
+        return Support(polygon, -float(np.linalg.norm(com - (a + t * (b - a)))))
+    margin = float(np.min(-(hull.equations[:, :2] @ com + hull.equations[:, 2])))
+    return Support(vertices[touching][hull.vertices], margin)
+
+
+def mass_properties(vertices: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Volume (m³), centroid (m) and inertia tensor per unit density about the centroid (m⁵) of the
+    convex solid `vertices` spans, uniformly dense: the sum over the tetrahedra from an inner point to
+    the hull's triangles."""
+    hull = ConvexHull(vertices)
+    inner = vertices.mean(axis=0)
+    tets = np.stack([np.broadcast_to(inner, (len(hull.simplices), 3)), *np.moveaxis(vertices[hull.simplices], 1, 0)],
+                    axis=1)  # (T, 4, 3)
+    edges = tets[:, 1:] - tets[:, :1]
+    volumes = np.abs(np.linalg.det(edges)) / 6
+    volume = float(volumes.sum())
+    centroid = (volumes[:, None] * tets.mean(axis=1)).sum(axis=0) / volume
+    # a tetrahedron's second moment ∫ r rᵀ dV = V/20 (Σ_i r_i r_iᵀ + (Σ_i r_i)(Σ_i r_i)ᵀ), about the centroid
+    r = tets - centroid
+    second = (volumes[:, None, None] / 20 * (np.einsum("tij,tik->tjk", r, r)
+                                              + np.einsum("tj,tk->tjk", r.sum(axis=1), r.sum(axis=1)))).sum(axis=0)
+    inertia = np.trace(second) * np.eye(3) - second
+    return volume, centroid, inertia
 
 
 def _turn_down(n: np.ndarray) -> np.ndarray:

@@ -52,7 +52,7 @@ import numpy as np
 from symbolctl.errors import ReplayError
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
-from symbolctl.sim.cell import ARM_CONTACT, Cell, CellModel, build_model, load_cell
+from symbolctl.sim.cell import ARM_CONTACT, Cell, CellModel, build_model, load_cell, mass_properties
 from symbolctl.sim.collision import has_ancestor
 from symbolctl.sim.motion import collision_error
 from symbolctl.sim.simulator import GRIPPER_S, JOINT_SPEED, MIN_MOVE_S, TICK_NS, Simulator
@@ -135,6 +135,15 @@ def add_dynamics(spec: mujoco.MjSpec, cell: Cell, tcp_site: str) -> None:
                           solref=COUPLING_SOLREF, solimp=FINGER_SOLIMP)
     for obj in cell.objects:
         spec.geom(f"{obj.name}_shape").density = PART_DENSITY
+        if obj.com_given:
+            # a part not uniformly dense (cell.yaml's `centre_of_mass`): its mass and inertia are the uniform
+            # solid's, its weight acts at the given centre of mass (what decides whether a pose tips)
+            volume, _, inertia = mass_properties(obj.vertices)
+            body = spec.body(obj.name)
+            body.explicitinertial = True
+            body.mass = PART_DENSITY * volume
+            body.ipos = obj.centre_of_mass
+            body.fullinertia = PART_DENSITY * inertia[[0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2]]
     reach = max((float(np.linalg.norm(o.size)) / 2 for o in cell.objects), default=0.0)
     for frame in cell.frames:
         if frame.capture is None:

@@ -52,6 +52,12 @@ objects:
     # A 60 x 40 x 30 mm block with three bevelled edges: 6 faces + 3 bevels = 9 stable poses.
     box: [0.06, 0.04, 0.03]
     bevel_depth: 0.8    # a bevel's plane at this fraction of the way from the centre to the edge it cuts
+    # Not uniformly dense: its centre of mass (box axes, m) lies toward the bevelled -x, -y end (uniformly
+    # dense it would be at [0.6, 0.7, 0.3] mm, and Pose 7 would tip: 4.5 mm outside its bevel). With it every
+    # stable pose rests with its centre of mass >= 3.5 mm inside its face (`symbolctl sim check`). No bevel
+    # depth alone does it: the Pose 7 bevel holds the centroid only when it cuts the -x face past its middle,
+    # and then Pose 5 tips (README, "Stable poses").
+    centre_of_mass: [-0.009, -0.005, 0.002]
     # The workpiece reference frame (what the camera estimates) relative to the block's axes,
     # as a rotation vector. Chosen so that the 9 stable poses, seen from the TCP at the scan pose,
     # fall in 9 different symbols of the 5-bin stretched-adjusted partition with >= 5.6 deg margin
