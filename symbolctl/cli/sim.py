@@ -87,7 +87,7 @@ def check_command(
             support = obj.support(pose)
             poses.append({"name": pose.name, "rests_on": support.kind, "margin_mm": round(support.margin * 1000, 2),
                           "support_polygon_mm": np.round(support.polygon * 1000, 3).tolist()})
-        objects.append({"name": obj.name, "centre_of_mass_mm": np.round(obj.centre_of_mass * 1000, 3).tolist(),
+        objects.append({"name": obj.name, "centre_of_mass_mm": (np.round(obj.centre_of_mass * 1000, 3) + 0.0).tolist(),
                         "centre_of_mass": "given" if obj.com_given else "the solid's centroid",
                         "min_stability_mm": round(obj.min_stability * 1000, 3), "stable_poses": poses,
                         "notes": list(obj.notes)})
@@ -102,7 +102,8 @@ def check_command(
     display.print_rows(out, rows, ["object", *names])
     for o in objects:
         least = min(o["stable_poses"], key=lambda p: p["margin_mm"])
-        out.print(f"{o['name']}: {len(o['stable_poses'])} stable poses, the least margin {least['margin_mm']:.1f} mm "
+        count = len(o["stable_poses"])
+        out.print(f"{o['name']}: {count} stable pose{'s' if count != 1 else ''}, the least margin {least['margin_mm']:.1f} mm "
                   f"({least['name']}; min_stability_mm {o['min_stability_mm']:g}); centre of mass "
                   f"{o['centre_of_mass_mm']} mm ({o['centre_of_mass']})")
         for note in o["notes"]:
