@@ -103,8 +103,9 @@ def check_command(
     for o in objects:
         least = min(o["stable_poses"], key=lambda p: p["margin_mm"])
         count = len(o["stable_poses"])
-        out.print(f"{o['name']}: {count} stable pose{'s' if count != 1 else ''}, the least margin {least['margin_mm']:.1f} mm "
-                  f"({least['name']}; min_stability_mm {o['min_stability_mm']:g}); centre of mass "
+        out.print(f"{o['name']}: {count} stable pose{'s' if count != 1 else ''}, the least margin "
+                  f"{least['margin_mm']:.1f} mm ({least['name']}; min_stability_mm {o['min_stability_mm']:g}); "
+                  f"centre of mass "
                   f"{o['centre_of_mass_mm']} mm ({o['centre_of_mass']})")
         for note in o["notes"]:
             out.print(f"note: {note}", markup=False, highlight=False)
