@@ -4,6 +4,7 @@ the door moved on its joint by the gripper, and a whole machine-tending replay, 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import json
 from pathlib import Path
@@ -21,7 +22,7 @@ from symbolctl.planning.problem import load_goal
 from symbolctl.planning.waypoints import TaskPlanner, resolve_step, waypoint_plan, write_plan
 from symbolctl.replay import observed_scene
 from symbolctl.sim import physics
-from symbolctl.sim.cell import Placement, default_cell_path, mass_properties
+from symbolctl.sim.cell import Placement, build_model, default_cell_path, mass_properties
 from symbolctl.sim.physics import PhysicsSimulator
 from symbolctl.skills import load_library, save_library
 
@@ -167,16 +168,27 @@ def test_a_physics_replay_is_deterministic_and_recording_does_not_change_it(phys
     assert path_a == path_b
 
 
+def _rests(sim: PhysicsSimulator, pose: str) -> tuple[str, float]:
+    """Put the workpiece on the stand in `pose` and let 1 s pass: the stable pose it is nearest, and how far (deg)."""
+    sim.place("workpiece", Placement(pose, support="stand"))
+    sim.wait(1.0)
+    nearest, angle = sim.cell.object("workpiece").nearest_stable_pose(sim.boxes["workpiece"].orientation)
+    return nearest.name, float(np.rad2deg(angle))
+
+
 def test_the_workpiece_stays_in_each_of_its_9_stable_poses_on_the_stand() -> None:
     # cell.yaml's centre of mass is the body's (MuJoCo's inertial frame), its mass the aluminium solid's; in each
-    # pose it is >= 3.5 mm inside the face it rests on (`sim check`): put there, it stays (Pose 7 used to tip)
+    # pose it is >= 3.5 mm inside the face it rests on (`sim check`): put there, it stays
     sim = _sim()
     body = sim.model.body("workpiece").id
     obj = sim.cell.object("workpiece")
+    volume, centroid, _ = mass_properties(obj.vertices)
     assert np.allclose(sim.model.body_ipos[body], obj.centre_of_mass) and sim.model.body_mass[body] == \
-        pytest.approx(physics.PART_DENSITY * mass_properties(obj.vertices)[0])
+        pytest.approx(physics.PART_DENSITY * volume)
     for pose in obj.stable_poses:
-        sim.place("workpiece", Placement(pose.name, support="stand"))
-        sim.wait(1.0)
-        nearest, angle = obj.nearest_stable_pose(sim.boxes["workpiece"].orientation)
-        assert nearest.name == pose.name and np.rad2deg(angle) < 1.0, (pose.name, nearest.name, np.rad2deg(angle))
+        name, angle = _rests(sim, pose.name)
+        assert name == pose.name and angle < 1.0, (pose.name, name, angle)
+    # uniformly dense (its centre of mass the centroid, 4.5 mm outside Pose 7's face), Pose 7 tips onto Pose 0
+    uniform = dataclasses.replace(sim.cell, objects=(dataclasses.replace(obj, centre_of_mass=centroid),))
+    assert _rests(PhysicsSimulator(uniform, build_model(uniform, dynamics=physics.add_dynamics), noise=False),
+                  "Pose 7")[0] == "Pose 0"
