@@ -238,6 +238,8 @@ def test_a_computed_stable_pose_too_near_an_edge_is_dropped_with_a_note(tmp_path
 
 
 def test_sim_check_shows_the_margins_of_every_stable_pose(tmp_path: Path, cli) -> None:
+    code, out, _ = cli(["sim", "check", "--help"])
+    assert code == 0 and "symbolctl sim check demos/kitting/cell.yaml --json" in out
     code, out, _ = cli(["sim", "check", default_cell_path()])
     assert code == 0
     rows = [line.split() for line in out.splitlines()]
