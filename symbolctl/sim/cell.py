@@ -749,11 +749,11 @@ def support_of(vertices: np.ndarray, quaternion: np.ndarray, centre_of_mass: np.
     try:
         hull = ConvexHull(flat)
     except QhullError:  # fewer than 3 points off one line: it stands on a corner or an edge
-        ends = flat[[np.argmin(flat @ d) for d in (np.array([1.0, 0.3]), -np.array([1.0, 0.3]))]]
-        ends = ends[:1] if np.allclose(ends[0], ends[1]) else ends
-        polygon = vertices[touching][[int(np.flatnonzero(np.all(flat == e, axis=1))[0]) for e in ends]]
-        a, b = ends[0], ends[-1]
-        t = 0.0 if len(ends) == 1 else float(np.clip((com - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0))
+        apart = np.linalg.norm(flat[:, None] - flat[None], axis=2)
+        i, j = np.unravel_index(int(np.argmax(apart)), apart.shape)  # the edge's ends (i == j: a corner)
+        polygon = vertices[touching][[i] if i == j else [i, j]]
+        a, b = flat[i], flat[j]
+        t = 0.0 if i == j else float(np.clip((com - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0))
         return Support(polygon, -float(np.linalg.norm(com - (a + t * (b - a)))))
     margin = float(np.min(-(hull.equations[:, :2] @ com + hull.equations[:, 2])))
     return Support(vertices[touching][hull.vertices], margin)
