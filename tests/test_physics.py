@@ -4,9 +4,9 @@ the door moved on its joint by the gripper, and a whole machine-tending replay, 
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import json
-import re
 from pathlib import Path
 
 import mujoco
@@ -22,7 +22,7 @@ from symbolctl.planning.problem import load_goal
 from symbolctl.planning.waypoints import TaskPlanner, resolve_step, waypoint_plan, write_plan
 from symbolctl.replay import observed_scene
 from symbolctl.sim import physics
-from symbolctl.sim.cell import default_cell_path
+from symbolctl.sim.cell import Placement, build_model, default_cell_path, mass_properties
 from symbolctl.sim.physics import PhysicsSimulator
 from symbolctl.skills import load_library, save_library
 
@@ -105,8 +105,9 @@ def test_the_gripper_slides_the_door_open_on_its_joint() -> None:
 
 
 @pytest.fixture(scope="module")
-def physics_replays(tmp_path_factory) -> list[tuple[int, str]]:
-    """The machine-tending replay from Pose 0 under physics, twice, through the CLI: (exit code, --json)."""
+def physics_replays(tmp_path_factory) -> list[tuple[int, str, list]]:
+    """The machine-tending replay from Pose 0 under physics, twice, through the CLI: (exit code, --json, the
+    arm's joint configuration at every tick). The second run also records an MCAP and writes snapshots."""
     tmp = tmp_path_factory.mktemp("physics")
     planner = TaskPlanner(load_library(ROOT / "domains/machine_tending"), CONFIG)
     sim = PhysicsSimulator.from_cell(default_cell_path())
@@ -117,20 +118,30 @@ def physics_replays(tmp_path_factory) -> list[tuple[int, str]]:
     write_plan(waypoint_plan(planner, planner.plan(state, GOAL), state, GOAL, scene, library_path=str(lib_dir)),
                tmp / "plan.yaml")
     runs = []
-    for _ in range(2):
-        out = io.StringIO()
-        with contextlib.redirect_stdout(out):
+    for observing in ([], ["--record", str(tmp / "run.mcap"), "--snapshots", str(tmp / "shots")]):
+        out, path = io.StringIO(), []
+        sample = PhysicsSimulator._sample
+
+        def logged(self, force: bool = False, path=path, sample=sample) -> None:
+            if not force:  # once per tick (an event of a recording samples again, at the same time)
+                path.append((self.t_ns, tuple(self.q.tolist())))
+            sample(self, force)
+
+        with pytest.MonkeyPatch.context() as m, contextlib.redirect_stdout(out):
+            m.setattr(PhysicsSimulator, "_sample", logged)
             try:
-                main(["replay", str(tmp / "plan.yaml"), "--config", str(CONFIG_PATH), "--physics", "--json"])
+                main(["replay", str(tmp / "plan.yaml"), "--config", str(CONFIG_PATH), "--physics", "--json",
+                      *observing])
                 code = 0
             except SystemExit as exc:
                 code = int(exc.code or 0)
-        runs.append((code, out.getvalue()))
+        runs.append((code, out.getvalue(), path))
+    assert (tmp / "run.mcap").stat().st_size > 0
     return runs
 
 
 def test_a_physics_replay_loads_the_machine(physics_replays) -> None:
-    code, text = physics_replays[0]
+    code, text, _ = physics_replays[0]
     result = json.loads(text)
     assert code == 0 and result["success"] and result["failure"] is None
     assert [s["skill"] for s in result["steps"]] == ["open_door", "load", "close_door"]
@@ -138,11 +149,46 @@ def test_a_physics_replay_loads_the_machine(physics_replays) -> None:
 
 
 def _without_wall_clock(text: str) -> str:
-    """The --json text without its wall-clock figures (the run's seconds, the planner's milliseconds)."""
-    return re.sub(r'\n\s*"(seconds|planner_ms)": [^,\n]+,?', "", text)
+    """The --json text without its wall-clock figures (the run's seconds, the planner's milliseconds) and
+    without what says where a run was recorded (`record`, `snapshots`, `snapshot_note`)."""
+    result = json.loads(text)
+    for key in ("seconds", "record", "snapshots", "snapshot_note"):
+        result.pop(key)
+    for step in result["steps"]:
+        step.pop("planner_ms")
+    return json.dumps(result)
 
 
-def test_a_physics_replay_is_deterministic(physics_replays) -> None:
-    (code_a, a), (code_b, b) = physics_replays
-    assert code_a == code_b and '"seconds"' in a
+def test_a_physics_replay_is_deterministic_and_recording_does_not_change_it(physics_replays) -> None:
+    # The same plan and seed, without and with --record and --snapshots: the same outcome, and the arm at
+    # the same joint configuration at every tick of the clock (bit for bit).
+    (code_a, a, path_a), (code_b, b, path_b) = physics_replays
+    assert code_a == code_b == 0 and '"seconds"' in a and len(path_a) > 1000
     assert _without_wall_clock(a) == _without_wall_clock(b)
+    assert path_a == path_b
+
+
+def _rests(sim: PhysicsSimulator, pose: str) -> tuple[str, float]:
+    """Put the workpiece on the stand in `pose` and let 1 s pass: the stable pose it is nearest, and how far (deg)."""
+    sim.place("workpiece", Placement(pose, support="stand"))
+    sim.wait(1.0)
+    nearest, angle = sim.cell.object("workpiece").nearest_stable_pose(sim.boxes["workpiece"].orientation)
+    return nearest.name, float(np.rad2deg(angle))
+
+
+def test_the_workpiece_stays_in_each_of_its_9_stable_poses_on_the_stand() -> None:
+    # cell.yaml's centre of mass is the body's (MuJoCo's inertial frame), its mass the aluminium solid's; in each
+    # pose it is >= 3.5 mm inside the face it rests on (`sim check`): put there, it stays
+    sim = _sim()
+    body = sim.model.body("workpiece").id
+    obj = sim.cell.object("workpiece")
+    volume, centroid, _ = mass_properties(obj.vertices)
+    assert np.allclose(sim.model.body_ipos[body], obj.centre_of_mass) and sim.model.body_mass[body] == \
+        pytest.approx(physics.PART_DENSITY * volume)
+    for pose in obj.stable_poses:
+        name, angle = _rests(sim, pose.name)
+        assert name == pose.name and angle < 1.0, (pose.name, name, angle)
+    # uniformly dense (its centre of mass the centroid, 4.5 mm outside Pose 7's face), Pose 7 tips onto Pose 0
+    uniform = dataclasses.replace(sim.cell, objects=(dataclasses.replace(obj, centre_of_mass=centroid),))
+    assert _rests(PhysicsSimulator(uniform, build_model(uniform, dynamics=physics.add_dynamics), noise=False),
+                  "Pose 7")[0] == "Pose 0"
