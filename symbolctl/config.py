@@ -6,7 +6,8 @@ config order (references outer, targets inner), and the expanded relations are t
 relations (what is grounded, shown by `evaluate-partition` and hashed). An entity may be
 `optional: true`: a log without its frame grounds without it (no atoms mention it) instead of
 failing. `learning: {places_must_be_free: false}` switches off the learner's free-place
-preconditions (symbolctl/learning/learn.py); it changes no symbol, so it is not in the hash.
+preconditions, `learning: {objects_must_be_free: false}` its free-object ones
+(symbolctl/learning/learn.py); they change no symbol, so they are not in the hash.
 """
 
 from __future__ import annotations
@@ -77,6 +78,7 @@ class Config:
     entities: tuple[Entity, ...]
     relations: tuple[Relation, ...]
     places_must_be_free: bool = True
+    objects_must_be_free: bool = True
 
     @property
     def world(self) -> Entity:
@@ -128,7 +130,7 @@ class Config:
 
 _TOP_KEYS = {"version", "name", "orientation_partition", "entities", "relations", "learning"}
 _ENTITY_KEYS = {"name", "frame", "type", "world", "optional"}
-_LEARNING_KEYS = {"places_must_be_free"}
+_LEARNING_KEYS = ("places_must_be_free", "objects_must_be_free")
 _RELATION_KEYS = {"reference", "target", "threshold", "position_bins", "orientation_bins"}
 
 
@@ -158,17 +160,20 @@ def parse_config(doc: YamlDoc) -> Config:
     relations = _parse_relations(doc, data["relations"], entities)
     return Config(name=name, path=doc.path, orientation_partition=partition,
                   entities=tuple(entities), relations=tuple(relations),
-                  places_must_be_free=_parse_learning(doc, data.get("learning", {})))
+                  **_parse_learning(doc, data.get("learning", {})))
 
 
-def _parse_learning(doc: YamlDoc, item: Any) -> bool:
+def _parse_learning(doc: YamlDoc, item: Any) -> dict[str, bool]:
     if not isinstance(item, dict):
         raise doc.error(("learning",), "must be a mapping, e.g. {places_must_be_free: false}")
-    _check_keys(doc, ("learning",), item, _LEARNING_KEYS, required=set())
-    value = item.get("places_must_be_free", True)
-    if not isinstance(value, bool):
-        raise doc.error(("learning", "places_must_be_free"), "must be true or false")
-    return value
+    _check_keys(doc, ("learning",), item, set(_LEARNING_KEYS), required=set())
+    out = {}
+    for key in _LEARNING_KEYS:
+        value = item.get(key, True)
+        if not isinstance(value, bool):
+            raise doc.error(("learning", key), "must be true or false")
+        out[key] = value
+    return out
 
 
 def _parse_entities(doc: YamlDoc, items: Any) -> list[Entity]:

@@ -17,6 +17,7 @@ skills:
     delete: [[isInRelativeOrientation_59, '?n0', '?n1']]
     free_places:                      # only when the skill puts its object into a place (learn.py)
       - {type: isAWorkpiece, place: [isInRelativePosition_0, '?n0', '?x']}   # no workpiece ?x there
+    distinct: [['?n2', '?n3']]        # only with parameters of one type: (not (= ?n2 ?n3))
     object: '?n1'                     # the entity the skill manipulates (null: none)
     place_target: null                # the entity the object ends in relation with (null: none)
     waypoints:                        # the TCP pose in the frame of `reference` at the skill's start
@@ -34,8 +35,9 @@ entity, whose pose in the scene before the step maps the waypoints back to the w
 
 from __future__ import annotations
 
+import itertools
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -44,6 +46,7 @@ from symbolctl.config import Config
 from symbolctl.errors import ConfigError, LearningError
 from symbolctl.files import Content, KeyPath, YamlDoc, dump_yaml, load_written, write_all_atomic
 from symbolctl.formats import pddl
+from symbolctl.symbols.predicates import is_type_predicate
 
 FORMAT = "symbolctl-skills"
 VERSION = 1
@@ -74,9 +77,9 @@ class Skill:
     demonstrations: tuple[dict[str, Any], ...] = field(default_factory=tuple)
 
     @property
-    def signature(self) -> tuple[frozenset, frozenset, frozenset, frozenset]:
+    def signature(self) -> tuple[frozenset, ...]:
         a = self.action
-        return a.precondition, a.add, a.delete, a.free_places
+        return a.precondition, a.add, a.delete, a.free_places, a.distinct
 
 
 @dataclass
@@ -138,6 +141,7 @@ def library_to_yaml(lib: SkillLibrary) -> str:
             **({"free_places": [{"type": f.type_predicate, "place": list(f.place)}
                                 for f in pddl.sorted_free_places(s.action.free_places)]}
                if s.action.free_places else {}),
+            **({"distinct": [list(p) for p in pddl.sorted_pairs(s.action.distinct)]} if s.action.distinct else {}),
             "object": s.object,
             "place_target": s.place_target,
             "waypoints": [_waypoint_yaml(w) for w in s.waypoints],
@@ -212,7 +216,7 @@ def load_library(directory: str | os.PathLike[str]) -> SkillLibrary:
 
 _SKILL_KEYS = {"name", "parameters", "demonstrated_with", "precondition", "add", "delete", "object", "place_target",
                "waypoints", "object_final", "demonstrations"}
-_OPTIONAL_SKILL_KEYS = {"object_final", "demonstrations", "free_places"}
+_OPTIONAL_SKILL_KEYS = {"object_final", "demonstrations", "free_places", "distinct"}
 _WAYPOINT_KINDS = ("waypoint", "grasp", "release", "home")
 _GRIPPER_COMMANDS = (None, "open", "close")
 
@@ -228,7 +232,8 @@ def _parse_skill(doc: YamlDoc, at: KeyPath, item: Any) -> Skill:
                          precondition=_atoms(doc, at + ("precondition",), item["precondition"]),
                          add=_atoms(doc, at + ("add",), item["add"]),
                          delete=_atoms(doc, at + ("delete",), item["delete"]),
-                         free_places=_free_places(doc, at + ("free_places",), item.get("free_places", [])))
+                         free_places=_free_places(doc, at + ("free_places",), item.get("free_places", [])),
+                         distinct=_pairs(doc, at + ("distinct",), item.get("distinct", [])))
     waypoints = item["waypoints"]
     if not isinstance(waypoints, list):
         raise doc.error(at + ("waypoints",), f"must be a list of waypoints, got {waypoints!r}")
@@ -299,12 +304,20 @@ def _free_places(doc: YamlDoc, at: KeyPath, value: Any) -> frozenset[pddl.FreePl
     return frozenset(out)
 
 
+def _pairs(doc: YamlDoc, at: KeyPath, value: Any) -> frozenset[tuple[str, str]]:
+    if not isinstance(value, list) or not all(
+            isinstance(p, list) and len(p) == 2 and all(isinstance(x, str) and x for x in p) for p in value):
+        raise doc.error(at, f"must be a list of parameter pairs [['?n0', '?n1'], ...], got {value!r}")
+    return frozenset(pddl.distinct_pair(*p) for p in value)
+
+
 def add_skill(lib: SkillLibrary, skill: Skill, replace_name: str | None = None) -> str:
     """Add a learnt skill; returns what happened: 'added', 'merged', 'replaced' or 'duplicate of <name>'.
 
-    The same name again is another demonstration of that skill: preconditions are intersected and
-    the effects must agree. Another name with the same preconditions and effects is a duplicate
-    and is not added. `replace_name` replaces that skill with this one.
+    The same name again is another demonstration of that skill, merged by role
+    (`merge_demonstrations`): its effects must agree under a bijection of the parameters. Another
+    name with the same preconditions and effects is a duplicate and is not added. `replace_name` replaces that
+    skill with this one.
     """
     if replace_name is not None:
         old = lib.skill(replace_name)
@@ -321,16 +334,134 @@ def add_skill(lib: SkillLibrary, skill: Skill, replace_name: str | None = None) 
     return "added"
 
 
+# Bijections tried for the closest match that an error shows (the merge itself prunes by effects as it goes).
+_CLOSEST_MATCH_LIMIT = 100_000
+
+
 def merge_demonstrations(a: Skill, b: Skill) -> Skill:
-    """Two demonstrations of one skill: intersect preconditions; effects must agree."""
-    if (a.action.add, a.action.delete) != (b.action.add, b.action.delete):
-        def diff(x: frozenset, y: frozenset) -> str:
-            only_a = ", ".join(pddl.format_atom(t) for t in pddl.sorted_atoms(x - y)) or "-"
-            only_b = ", ".join(pddl.format_atom(t) for t in pddl.sorted_atoms(y - x)) or "-"
-            return f"{only_a} vs {only_b}"
-        raise LearningError(
-            f"skill {a.name}: the demonstrations disagree on the effects: add {diff(a.action.add, b.action.add)}; "
-            f"delete {diff(a.action.delete, b.action.delete)} (first vs new demonstration)")
-    action = replace(a.action, precondition=a.action.precondition & b.action.precondition,
-                     free_places=a.action.free_places & b.action.free_places)
+    """Two demonstrations of one skill, merged by role: `b`'s parameters mapped onto `a`'s by the
+    bijection under which the types and the add and delete effects agree (`role_bijection`); then
+    the preconditions are intersected, and every free place and distinct pair kept only if both have
+    it. `a`'s parameters, waypoints and entities stay."""
+    mapping = role_bijection(a.action, b.action)
+    if mapping is None:
+        raise LearningError(f"skill {a.name}: the demonstrations disagree on the effects: "
+                            f"{_closest_match(a.action, b.action)} (first vs new demonstration)")
+    other = rename_action(b.action, mapping)
+    action = replace(a.action, precondition=a.action.precondition & other.precondition,
+                     free_places=a.action.free_places & other.free_places,
+                     distinct=a.action.distinct & other.distinct)
     return replace(a, action=action, demonstrations=a.demonstrations + b.demonstrations)
+
+
+def parameter_types(action: pddl.Action) -> dict[str, frozenset[str]]:
+    """Each parameter's type predicates (`isA<Type>` preconditions over it)."""
+    types: dict[str, set[str]] = {p: set() for p in action.parameters}
+    for atom in action.precondition:
+        if len(atom) == 2 and atom[1] in types and is_type_predicate(atom[0]):
+            types[atom[1]].add(atom[0])
+    return {p: frozenset(t) for p, t in types.items()}
+
+
+def rename_action(action: pddl.Action, mapping: Mapping[str, str]) -> pddl.Action:
+    """The action with its parameters renamed by `mapping` (constants and `?x` stay)."""
+    def atoms(xs: Iterable[pddl.Atom]) -> frozenset[pddl.Atom]:
+        return frozenset((x[0], *(mapping.get(v, v) for v in x[1:])) for x in xs)
+
+    return replace(action, parameters=tuple(mapping[p] for p in action.parameters),
+                   precondition=atoms(action.precondition), add=atoms(action.add), delete=atoms(action.delete),
+                   free_places=frozenset(pddl.FreePlace(f.type_predicate, next(iter(atoms([f.place]))))
+                                         for f in action.free_places),
+                   distinct=frozenset(pddl.distinct_pair(mapping[x], mapping[y]) for x, y in action.distinct))
+
+
+def _type_preserving(a: pddl.Action, b: pddl.Action) -> Iterator[dict[str, str]]:
+    """Every bijection of `b`'s parameters onto `a`'s that keeps each parameter's types, in order:
+    `b`'s parameters in turn, each to `a`'s candidates in parameter order (the identity first)."""
+    types_a, types_b = parameter_types(a), parameter_types(b)
+
+    def extend(i: int, mapping: dict[str, str]) -> Iterator[dict[str, str]]:
+        if i == len(b.parameters):
+            yield dict(mapping)
+            return
+        p = b.parameters[i]
+        for q in a.parameters:
+            if q not in mapping.values() and types_a[q] == types_b[p]:
+                mapping[p] = q
+                yield from extend(i + 1, mapping)
+                del mapping[p]
+
+    if sorted(map(sorted, types_a.values())) == sorted(map(sorted, types_b.values())):
+        yield from extend(0, {})
+
+
+def role_bijections(a: pddl.Action, b: pddl.Action) -> list[dict[str, str]]:
+    """Every type-preserving bijection of `b`'s parameters onto `a`'s under which `b`'s add and delete
+    effects are exactly `a`'s, in `_type_preserving`'s order. Partial mappings are pruned as soon as
+    an effect atom whose arguments are all mapped is not one of `a`'s."""
+    if (len(a.parameters), len(a.add), len(a.delete)) != (len(b.parameters), len(b.add), len(b.delete)):
+        return []
+    types_a, types_b = parameter_types(a), parameter_types(b)
+    params = set(b.parameters)
+    found: list[dict[str, str]] = []
+
+    def fits(mapping: dict[str, str]) -> bool:
+        for mine, theirs in ((b.add, a.add), (b.delete, a.delete)):
+            for atom in mine:
+                if all(x in mapping or x not in params for x in atom[1:]):
+                    if (atom[0], *(mapping.get(x, x) for x in atom[1:])) not in theirs:
+                        return False
+        return True
+
+    def extend(i: int, mapping: dict[str, str]) -> None:
+        if i == len(b.parameters):
+            found.append(dict(mapping))
+            return
+        p = b.parameters[i]
+        for q in a.parameters:
+            if q not in mapping.values() and types_a[q] == types_b[p]:
+                mapping[p] = q
+                if fits(mapping):
+                    extend(i + 1, mapping)
+                del mapping[p]
+
+    extend(0, {})
+    return found
+
+
+def role_bijection(a: pddl.Action, b: pddl.Action) -> dict[str, str] | None:
+    """The bijection `merge_demonstrations` merges under (None: there is none). Of several, the one
+    that keeps the most preconditions, free places and distinct pairs (the most specific merge);
+    ties: the first in `role_bijections`' order, so the identity when it fits."""
+    def kept(mapping: dict[str, str]) -> int:
+        other = rename_action(b, mapping)
+        return (len(a.precondition & other.precondition) + len(a.free_places & other.free_places)
+                + len(a.distinct & other.distinct))
+
+    candidates = role_bijections(a, b)
+    return max(candidates, key=kept) if candidates else None  # max keeps the first of equal ones
+
+
+def _closest_match(a: pddl.Action, b: pddl.Action) -> str:
+    """What differs between the two demonstrations' effects under the type-preserving bijection that
+    differs least (ties: the first), or how their parameters' types differ when none keeps them."""
+    def diff(x: frozenset, y: frozenset) -> str:
+        only_a = ", ".join(pddl.format_atom(t) for t in pddl.sorted_atoms(x - y)) or "-"
+        only_b = ", ".join(pddl.format_atom(t) for t in pddl.sorted_atoms(y - x)) or "-"
+        return f"{only_a} vs {only_b}"
+
+    best = None
+    for mapping in itertools.islice(_type_preserving(a, b), _CLOSEST_MATCH_LIMIT):
+        other = rename_action(b, mapping)
+        cost = len(a.add ^ other.add) + len(a.delete ^ other.delete)
+        if best is None or cost < best[0]:
+            best = (cost, mapping, other)
+    if best is None:
+        def typed(action: pddl.Action) -> str:
+            types = parameter_types(action)
+            return ", ".join(f"{p} {'/'.join(sorted(types[p])) or '(untyped)'}" for p in action.parameters)
+        return f"no bijection of the parameters keeps their types: {typed(a)} vs {typed(b)}"
+    _, mapping, other = best
+    shown = ", ".join(f"{p}->{q}" for p, q in mapping.items() if p != q) or "the identity"
+    return (f"no bijection of the parameters makes them agree; the closest ({shown}): "
+            f"add {diff(a.add, other.add)}; delete {diff(a.delete, other.delete)}")

@@ -4,14 +4,19 @@ We write untyped STRIPS (`(:requirements :strips)`): entity types are the unary 
 predicates of the paper's Fig. 8, so nothing beyond STRIPS is needed and every planner reads it.
 An action renders exactly in the shape of Fig. 8 (one atom per line, adds before `not` deletes).
 
-The one extension is a free place (`FreePlace`, learnt when a skill puts its object into a place):
-a quantified negative precondition, one line per place after the atoms,
+Two extensions, each declared in the requirements only by a domain that uses it (`requirements`),
+so a domain without them is written exactly as before:
 
-    (forall (?x) (imply (isAWorkpiece ?x) (not (isInRelativePosition_0 ?n3 ?x))))
+- a free place (`FreePlace`, learnt when a skill puts its object into a place, or for the object it
+  moves): a quantified negative precondition, one line per place after the atoms,
 
-and only a domain with one says so in its requirements (`FREE_PLACE_REQUIREMENTS`; `imply` is
-disjunctive in PDDL's grammar), so a domain without free places is written exactly as before.
-Fast Downward's translator and unified-planning's PDDL reader both read it (tested).
+      (forall (?x) (imply (isAWorkpiece ?x) (not (isInRelativePosition_0 ?n3 ?x))))
+
+  (`FREE_PLACE_REQUIREMENTS`; `imply` is disjunctive in PDDL's grammar);
+- distinct parameters (`Action.distinct`, learnt for parameters of one type): `(not (= ?n0 ?n1))`,
+  one line per pair after the atoms (`:equality`).
+
+Fast Downward's translator and unified-planning's PDDL reader both read them (tested).
 
 PDDL identifiers are case-insensitive (Fast Downward lower-cases every token and prints plans in
 lower case), so the writer refuses names that only differ in case: a plan read back must map to
@@ -34,6 +39,7 @@ Atom = tuple[str, ...]
 """(predicate, *arguments); lifted arguments are variables `?n0`, `?n1`, …"""
 
 REQUIREMENTS = ":strips"
+EQUALITY_REQUIREMENT = ":equality"
 FREE_PLACE_REQUIREMENTS = ":strips :negative-preconditions :disjunctive-preconditions :universal-preconditions"
 FREE_VARIABLE = "?x"
 """The variable a free place quantifies over (the learner's parameters are `?n<i>`)."""
@@ -66,8 +72,9 @@ class FreePlace:
 
 @dataclass(frozen=True)
 class Action:
-    """A lifted STRIPS action: preconditions, add and delete effects over `parameters`, and the places
-    that must be free (quantified negative preconditions)."""
+    """A lifted STRIPS action: preconditions, add and delete effects over `parameters`, the places
+    that must be free (quantified negative preconditions), and the pairs of parameters that must be
+    bound to different objects (each pair sorted, `natural_key` order)."""
 
     name: str
     parameters: tuple[str, ...]
@@ -75,6 +82,7 @@ class Action:
     add: frozenset[Atom]
     delete: frozenset[Atom]
     free_places: frozenset[FreePlace] = frozenset()
+    distinct: frozenset[tuple[str, str]] = frozenset()
 
 
 @dataclass(frozen=True)
@@ -129,6 +137,20 @@ def sorted_free_places(places: Iterable[FreePlace]) -> list[FreePlace]:
     return sorted(places, key=lambda f: (atom_key(f.place), f.type_predicate))
 
 
+def sorted_pairs(pairs: Iterable[tuple[str, str]]) -> list[tuple[str, str]]:
+    """Distinct pairs in the writer's order."""
+    return sorted(pairs, key=lambda p: (natural_key(p[0]), natural_key(p[1])))
+
+
+def distinct_pair(a: str, b: str) -> tuple[str, str]:
+    """The pair `(a, b)` in its canonical order (`natural_key`), as `Action.distinct` holds it."""
+    return (a, b) if natural_key(a) <= natural_key(b) else (b, a)
+
+
+def format_distinct(pair: tuple[str, str]) -> str:
+    return f"(not (= {pair[0]} {pair[1]}))"
+
+
 def format_atom(atom: Atom) -> str:
     return "(" + " ".join(atom) + ")"
 
@@ -154,6 +176,14 @@ def ground_action(action: Action, args: Sequence[str]) -> tuple[frozenset[Atom],
         return frozenset((a[0], *(binding.get(x, x) for x in a[1:])) for a in atoms)
 
     return ground(action.precondition), ground(action.add), ground(action.delete)
+
+
+def binds_distinct(action: Action, args: Sequence[str]) -> bool:
+    """Whether the instance `args` binds every pair of `action.distinct` to two different objects."""
+    if not action.distinct:
+        return True
+    binding = dict(zip(action.parameters, args))
+    return all(binding[a] != binding[b] for a, b in action.distinct)
 
 
 def ground_free_places(action: Action, args: Sequence[str], facts: Iterable[Atom]) -> frozenset[Atom]:
@@ -222,6 +252,10 @@ def check_domain(domain: Domain) -> None:
             _check_atom((free.type_predicate, FREE_VARIABLE), domain.predicates, {FREE_VARIABLE},
                         f"action {action.name}")
             _check_atom(free.place, domain.predicates, terms | {FREE_VARIABLE}, f"action {action.name}")
+        for pair in action.distinct:
+            if len(pair) != 2 or pair[0] == pair[1] or not set(pair) <= set(action.parameters):
+                raise ConfigError(f"action {action.name}: distinct parameters must be two of its parameters, "
+                                  f"got {pair!r}")
     _check_distinct_list([a.name for a in domain.actions], "action")
 
 
@@ -267,6 +301,7 @@ def action_pddl(action: Action) -> str:
              f":parameters ( {params} )" if params else ":parameters ( )",
              ":precondition (and"]
     lines += [format_atom(a) for a in sorted_atoms(action.precondition)]
+    lines += [format_distinct(p) for p in sorted_pairs(action.distinct)]
     lines += [f.pddl() for f in sorted_free_places(action.free_places)]
     lines += [")", ":effect (and"]
     lines += [format_atom(a) for a in sorted_atoms(action.add)]
@@ -275,11 +310,20 @@ def action_pddl(action: Action) -> str:
     return "\n".join(lines)
 
 
+def requirements(domain: Domain) -> str:
+    """`:strips`, with what the domain's extensions need: `:equality` for distinct parameters, the
+    `FREE_PLACE_REQUIREMENTS` for free places."""
+    base = FREE_PLACE_REQUIREMENTS if any(a.free_places for a in domain.actions) else REQUIREMENTS
+    if any(a.distinct for a in domain.actions):
+        first, _, rest = base.partition(" ")
+        return " ".join(x for x in (first, EQUALITY_REQUIREMENT, rest) if x)
+    return base
+
+
 def domain_pddl(domain: Domain) -> str:
     """The domain as PDDL text: predicates sorted, actions in the given order; deterministic."""
     check_domain(domain)
-    requirements = FREE_PLACE_REQUIREMENTS if any(a.free_places for a in domain.actions) else REQUIREMENTS
-    lines = [f"(define (domain {domain.name})", f"(:requirements {requirements})"]
+    lines = [f"(define (domain {domain.name})", f"(:requirements {requirements(domain)})"]
     if domain.constants:
         lines.append("(:constants " + " ".join(domain.constants) + ")")
     lines.append("(:predicates")

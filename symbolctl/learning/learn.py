@@ -1,9 +1,12 @@
 """Learning a skill's PDDL action model and waypoints from one demonstration (paper section 3.2).
 
 From the initial and final states of a segment: activated A = S1∖S0, deactivated D = S0∖S1,
-held H = S0∩S1. The parameters are the entities in A ∪ D (in config order), lifted to `?n0 ?n1 …`;
-the world frame stays a constant. Preconditions: the parameters' type predicates, D, and the
-held atoms whose arguments are all parameters or the constant. Effects: A, and `not` D.
+held H = S0∩S1. The parameters are the entities the demonstration names as its arguments (`start
+<skill> <entity> …`, in that order), then the other entities in A ∪ D (in config order), lifted to
+`?n0 ?n1 …`; the world frame stays a constant. Preconditions: the parameters' type predicates, D,
+and the held atoms whose arguments are all parameters or the constant. Effects: A, and `not` D.
+Parameters of one type were bound to different entities, so they must stay different: `(not (=
+?a ?b))` for each such pair (`pddl.Action.distinct`).
 
 Waypoints: each `waypoint`, `grasp` and `release` event of the demonstration stores the TCP pose
 (the pose of the entity of type `Gripper`) in the frame of a reference entity, taken at the
@@ -35,12 +38,23 @@ Places must be free (beyond the paper): when the effect activates a place atom f
 the object's type is in that place symbol at the start, `(forall (?x) (imply (isA<Type> ?x) (not
 (place ?x))))`, written as a `pddl.FreePlace`; it is learnt only when it held in the demonstration,
 and switched off by `learning: {places_must_be_free: false}` in the config.
+
+The moved object must be free (beyond the paper), when the skill puts its object into a place: the
+object may itself be a place of the kind it leaves or enters. For each atom `p(E, object)` of A ∪ D
+(E its place target or its source, neither the world nor the gripper) and each type T whose every
+entity x (but the object) the config relates to the object, `(object, x)`, with the partition of
+`(E, object)` (the same threshold and bins, so `p` means the same there), the action requires that
+no entity of type T is in `p` of the object, `(forall (?x) (imply (isA<T> ?x) (not (p object
+?x))))`: nothing stands on the block being moved. Learnt only when it held at the start, switched
+off by `learning: {objects_must_be_free: false}`.
 """
 
 from __future__ import annotations
 
+import itertools
 import re
 from collections import Counter
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -79,10 +93,53 @@ def check_entities(config: Config, state: State, where: str) -> None:
                                     f"{config.name}")
 
 
-def learn_skill(segment: Segment, config: Config, name: str | None = None) -> Skill:
-    """The action model and waypoints of one demonstration."""
+def split_arguments(text: str, config: Config, where: str) -> tuple[str, tuple[str, ...]]:
+    """A demonstrated skill name and the arguments it names: `stack blk2 blk1` → (`stack`, (blk2, blk1))
+    when every word after the first is an entity of the config; a name without such words is all name.
+
+    Raises:
+        LearningError: some words after the first name entities and others do not (a misspelt entity).
+    """
+    first, *rest = text.split()
+    names = {e.name for e in config.entities}
+    known = [w for w in rest if w in names]
+    if not known:
+        return text, ()
+    unknown = [w for w in rest if w not in names]
+    if unknown:
+        raise LearningError(f"{where}: 'start {text}' names the arguments {', '.join(known)}, but "
+                            f"{', '.join(repr(w) for w in unknown)} is no entity of config {config.name}")
+    return first, tuple(rest)
+
+
+def check_arguments(arguments: Sequence[str], config: Config, where: str) -> tuple[str, ...]:
+    """Named arguments: entities of the config, not the world frame (a constant), each once."""
+    names = {e.name for e in config.entities}
+    for arg in arguments:
+        if arg not in names:
+            raise LearningError(f"{where}: argument {arg!r} is not an entity of config {config.name} "
+                                f"(entities: {', '.join(sorted(names))})")
+        if arg == config.world.name:
+            raise LearningError(f"{where}: argument {arg!r} is the world frame, a PDDL constant, not a parameter")
+    twice = next((a for a, n in Counter(arguments).items() if n > 1), None)
+    if twice is not None:
+        raise LearningError(f"{where}: argument {twice!r} is named twice")
+    return tuple(arguments)
+
+
+def learn_skill(segment: Segment, config: Config, name: str | None = None,
+                arguments: Sequence[str] | None = None) -> Skill:
+    """The action model and waypoints of one demonstration.
+
+    Args:
+        name: the skill name when the segment has none (no `start <name>` event).
+        arguments: the entities the demonstration names as the skill's first parameters, when its
+            start event names none.
+    """
     where = segment.describe()
     check_entities(config, segment.initial | segment.final, where)
+    given, named = split_arguments(segment.name, config, where) if segment.name else (name, ())
+    named = check_arguments(named or arguments or (), config, where)
     s0, s1 = segment.initial, segment.final
     activated, deactivated, held = s1 - s0, s0 - s1, s0 & s1
     if not activated and not deactivated:
@@ -91,7 +148,7 @@ def learn_skill(segment: Segment, config: Config, name: str | None = None) -> Sk
     world = config.world.name
     order = {e.name: i for i, e in enumerate(config.entities)}
     involved = {arg for atom in activated | deactivated for arg in atom[1:] if arg != world}
-    entities = sorted(involved, key=order.__getitem__)
+    entities = [*named, *sorted(involved - set(named), key=order.__getitem__)]
     lift = {entity: pddl.parameter_name(i) for i, entity in enumerate(entities)}
     lift[world] = world
 
@@ -100,15 +157,18 @@ def learn_skill(segment: Segment, config: Config, name: str | None = None) -> Sk
 
     types = frozenset((symbols.type_predicate(config.entity(e).type), lift[e]) for e in entities)
     held_here = frozenset(a for a in held if all(x in lift for x in a[1:]))
-    given = name or segment.name
     skill_name = pddl_name(given) if given else generated_name(lifted(activated), lifted(deactivated))
     tool = tool_entity(config)
     obj, target = _object_and_target(config, activated, deactivated, tool)
     source = _object_and_target(config, activated, deactivated, tool, toward=deactivated)[1]
     free = _free_places(config, s0, activated, obj, target, lift) if config.places_must_be_free else frozenset()
+    if config.objects_must_be_free:
+        free |= _free_object(config, s0, activated | deactivated, obj, target, tool, lift)
+    distinct = frozenset(pddl.distinct_pair(lift[a], lift[b]) for a, b in itertools.combinations(entities, 2)
+                         if config.entity(a).type == config.entity(b).type)
     action = pddl.Action(name=skill_name, parameters=tuple(lift[e] for e in entities),
                          precondition=types | lifted(deactivated) | lifted(held_here),
-                         add=lifted(activated), delete=lifted(deactivated), free_places=free)
+                         add=lifted(activated), delete=lifted(deactivated), free_places=free, distinct=distinct)
     waypoints = _waypoints(segment, config, tool, obj, target, source, lift, where)
     final = None
     if obj is not None and obj in segment.final_poses:
@@ -176,6 +236,32 @@ def _free_places(config: Config, s0: State, activated: State, obj: str | None, t
             continue  # another one was there: this place holds more than one
         place = (atom[0], *(pddl.FREE_VARIABLE if x == obj else lift[x] for x in atom[1:]))
         out.add(pddl.FreePlace(symbols.type_predicate(obj_type), place))
+    return frozenset(out)
+
+
+def _free_object(config: Config, s0: State, changed: State, obj: str | None, target: str | None, tool: str,
+                 lift: dict[str, str]) -> frozenset[pddl.FreePlace]:
+    """Nothing may be in the moved object's place: for each changed atom `p(E, object)` (E a place
+    target or source, not the world or the gripper), and each type all of whose entities the config
+    relates to the object with the partition of `(E, object)`, none of them in `p` of the object.
+    Only for a skill that puts its object into a place; kept when it held at the start."""
+    if obj is None or target is None:
+        return frozenset()
+    world = config.world.name
+    partition = {(r.reference, r.target): (r.threshold, r.position_bins, r.orientation_bins)
+                 for r in config.relations}
+    out = set()
+    for atom in changed:
+        if len(atom) != 3 or atom[2] != obj or atom[1] in (world, tool) or (atom[1], obj) not in partition:
+            continue
+        kind = partition[(atom[1], obj)]
+        for obj_type in sorted({e.type for e in config.entities if not e.is_world and e.name not in (obj, tool)}):
+            members = [e.name for e in config.entities if e.type == obj_type and e.name not in (obj, tool)]
+            if not members or not all(partition.get((obj, x)) == kind for x in members):
+                continue  # `p` of the object means something else for some entity of this type
+            if any((atom[0], obj, x) in s0 for x in members):
+                continue  # one was there: the object was not free
+            out.add(pddl.FreePlace(symbols.type_predicate(obj_type), (atom[0], lift[obj], pddl.FREE_VARIABLE)))
     return frozenset(out)
 
 

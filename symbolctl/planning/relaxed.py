@@ -7,6 +7,8 @@ with). Both the direct SAS translator and the diagnosis work on it.
 A free place (a quantified negative precondition) is expanded over the objects of its type into
 the instance's `absent` atoms. The relaxation ignores them, as Fast Downward's does (an atom that
 must be false can be made false by a delete); the search (breadth-first, the SAS task) checks them.
+Distinct parameters (`(not (= ?a ?b))`) are static: an instance binding such a pair to one object
+is never made.
 """
 
 from __future__ import annotations
@@ -15,7 +17,15 @@ from collections import deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
-from symbolctl.formats.pddl import Atom, Domain, ground_action, ground_free_places, natural_key, sorted_atoms
+from symbolctl.formats.pddl import (
+    Atom,
+    Domain,
+    binds_distinct,
+    ground_action,
+    ground_free_places,
+    natural_key,
+    sorted_atoms,
+)
 
 
 @dataclass(frozen=True)
@@ -80,7 +90,7 @@ def ground_task(domain: Domain, objects: Sequence[str], init: Iterable[Atom]) ->
         for values in _product(universe, len(free)):
             full = {**binding, **dict(zip(free, values))}
             args = tuple(full[p] for p in action.parameters)
-            if (i, args) in found:
+            if (i, args) in found or not binds_distinct(action, args):
                 continue
             pre, add, delete = ground_action(action, args)
             found[(i, args)] = GroundAction(action.name, args, pre, add, delete,
@@ -163,7 +173,9 @@ def ground_library(domain: Domain, objects: Sequence[str],
             free = [p for p in action.parameters if p not in binding]
             for values in _product(universe, len(free)):
                 full = {**binding, **dict(zip(free, values))}
-                instances.add(tuple(full[p] for p in action.parameters))
+                args = tuple(full[p] for p in action.parameters)
+                if binds_distinct(action, args):
+                    instances.add(args)
         for args in sorted(instances, key=lambda xs: tuple(natural_key(x) for x in xs)):
             out.append(GroundAction(action.name, args, *ground_action(action, args),
                                     ground_free_places(action, args, init)))

@@ -2,8 +2,9 @@
 
 - `direct`: the SAS file written straight from our grounding (`symbolctl.planning.relaxed`) with one
   binary variable per atom. It handles the untyped STRIPS subset `symbolctl.formats.pddl` writes,
-  with free places (a condition that each of its expanded atoms is false; `direct_unsupported` says
-  what else it refuses), and skips invariant synthesis, so heuristics see
+  with free places (a condition that each of its expanded atoms is false) and distinct parameters
+  (no instance binds such a pair to one object; `direct_unsupported` says what else it refuses),
+  and skips invariant synthesis, so heuristics see
   binary rather than multi-valued variables. A task changes only its initial state and goal from
   call to call (`replay` replans from every observed state), so the variables and operators are
   built once per object set and static facts (the `isA<Type>` atoms) and reused; a call writes
@@ -174,7 +175,7 @@ def expand_free_places(task: Any) -> None:
 
 # The fields of `Action` the direct translator writes; any other field an action sets (a condition
 # beyond STRIPS) makes `auto` fall back to Fast Downward's translator.
-_DIRECT_ACTION_FIELDS = frozenset({"name", "parameters", "precondition", "add", "delete", "free_places"})
+_DIRECT_ACTION_FIELDS = frozenset({"name", "parameters", "precondition", "add", "delete", "free_places", "distinct"})
 
 
 def direct_unsupported(domain: Domain) -> str | None:

@@ -23,8 +23,15 @@ def orientation_predicate(k: int) -> str:
     return f"{ORIENTATION_FAMILY}_{k}"
 
 
+TYPE_PREFIX = "isA"
+
+
 def type_predicate(type_name: str) -> str:
-    return f"isA{type_name}"
+    return f"{TYPE_PREFIX}{type_name}"
+
+
+def is_type_predicate(predicate: str) -> bool:
+    return predicate.startswith(TYPE_PREFIX) and len(predicate) > len(TYPE_PREFIX)
 
 
 def symbol_family(predicate: str) -> tuple[str, int] | None:
