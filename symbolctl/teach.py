@@ -52,8 +52,9 @@ def example_labels(config: Config, examples_path: Path | None, relation: Relatio
 def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library: Path | None = None,
           out: Path | None = None, task: str | None = None, segmenter: str | None = None,
           rest_s: float | None = None, scan_pose: Sequence[float] | None = None, name: str | None = None,
-          replace_name: str | None = None, problem_scene: Path | None = None, goal: Path | None = None,
-          graph: Path | None = None, graph_relation: str | None = None,
+          arguments: Sequence[str] | None = None, replace_name: str | None = None,
+          problem_scene: Path | None = None, goal: Path | None = None, graph: Path | None = None,
+          graph_relation: str | None = None,
           examples: Path | None = None) -> TeachResult:
     """Learn every demonstration of `traces` into a new library, or into `library`, and write it.
 
@@ -63,6 +64,8 @@ def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library:
         segmenter, rest_s, scan_pose: how to cut the traces (`learning.segment`; default: by their
             start/stop events, or by the TCP's motion in a trace without them).
         name: the skill name of demonstrations that have none (default: derived from the effects).
+        arguments: the entities that demonstrations without a start event name as the skill's first
+            parameters, in that order (`learning.learn`).
         replace_name: replace this skill with the one learnt (one demonstration).
         problem_scene, goal: also write `problem.pddl` from this scene (.yaml, .jsonl or .mcap) and goal.
         graph: also draw the skill graph (`.png` or `.dot`) of `graph_relation` ("REF,TARGET";
@@ -90,7 +93,7 @@ def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library:
         raise ConfigError(f"{graph}: the skill graph is drawn as FILE.png or FILE.dot")
     read = [trace_of(path, config) for path in traces]
     options = {"rest_s": rest_s, "scan_pose": scan_pose, "tool": tool_entity(config)}
-    learnt = [learn_skill(seg, config, None if seg.name else name)
+    learnt = [learn_skill(seg, config, None if seg.name else name, None if seg.name else arguments)
               for tr in read for seg in segment(tr, segmenter, **options)]
     if replace_name is not None and len(learnt) != 1:
         raise LearningError(f"--replace {replace_name} needs exactly one demonstration, got {len(learnt)}")

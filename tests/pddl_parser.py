@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from symbolctl.errors import ConfigError
 from symbolctl.formats.pddl import (
+    EQUALITY_REQUIREMENT,
     FREE_PLACE_REQUIREMENTS,
     REQUIREMENTS,
     Action,
@@ -79,10 +80,10 @@ class _Tokens:
             raise self.error(f"unexpected {self.peek()!r} after the end")
 
 
-def _conjunction(tokens: _Tokens, allow_not: bool, free_places: list[FreePlace] | None = None
-                 ) -> tuple[list[Atom], list[Atom]]:
+def _conjunction(tokens: _Tokens, allow_not: bool, free_places: list[FreePlace] | None = None,
+                 distinct: list[tuple[str, str]] | None = None) -> tuple[list[Atom], list[Atom]]:
     """`(and atom… (not atom)…)` or a single atom: (positive, negated); with `free_places`, also
-    `(forall (?x) (imply (type ?x) (not atom)))`, appended to it."""
+    `(forall (?x) (imply (type ?x) (not atom)))`, appended to it; with `distinct`, also `(not (= ?a ?b))`."""
     positive: list[Atom] = []
     negated: list[Atom] = []
     tokens.expect("(")
@@ -93,7 +94,16 @@ def _conjunction(tokens: _Tokens, allow_not: bool, free_places: list[FreePlace] 
     tokens.next()
     while tokens.peek() == "(":
         tokens.next()
-        if (tokens.peek() or "").lower() == "not" and allow_not:
+        if (tokens.peek() or "").lower() == "not" and distinct is not None:
+            tokens.next()
+            tokens.expect("(")
+            tokens.expect("=")
+            pair = tokens.names_until_close("two parameters")
+            if len(pair) != 2:
+                raise tokens.error(f"(= ...) takes two parameters, got {pair}")
+            distinct.append((pair[0], pair[1]))
+            tokens.expect(")")
+        elif (tokens.peek() or "").lower() == "not" and allow_not:
             tokens.next()
             negated.append(tokens.atom())
             tokens.expect(")")
@@ -146,8 +156,10 @@ def parse_domain(text: str, source: str = "domain.pddl") -> Domain:
         if section == ":requirements":
             at = t.pos
             reqs = " ".join(t.names_until_close("a requirement")).lower()
-            if reqs not in (REQUIREMENTS, FREE_PLACE_REQUIREMENTS):
-                raise t.error(f"only {REQUIREMENTS} (or {FREE_PLACE_REQUIREMENTS}) is supported, got {reqs}", at)
+            allowed = {REQUIREMENTS, FREE_PLACE_REQUIREMENTS, f"{REQUIREMENTS} {EQUALITY_REQUIREMENT}",
+                       FREE_PLACE_REQUIREMENTS.replace(REQUIREMENTS, f"{REQUIREMENTS} {EQUALITY_REQUIREMENT}", 1)}
+            if reqs not in allowed:
+                raise t.error(f"only {' or '.join(sorted(allowed))} is supported, got {reqs}", at)
         elif section == ":constants":
             constants += t.names_until_close("a constant")
         elif section == ":predicates":
@@ -176,20 +188,22 @@ def _parse_action(t: _Tokens) -> Action:
     add: list[Atom] = []
     delete: list[Atom] = []
     free_places: list[FreePlace] = []
+    distinct: list[tuple[str, str]] = []
     while t.peek() != ")":
         key = t.next().lower()
         if key == ":parameters":
             t.expect("(")
             parameters = tuple(t.names_until_close("a parameter"))
         elif key == ":precondition":
-            pre, _ = _conjunction(t, allow_not=False, free_places=free_places)
+            pre, _ = _conjunction(t, allow_not=False, free_places=free_places, distinct=distinct)
         elif key == ":effect":
             add, delete = _conjunction(t, allow_not=True)
         else:
             t.pos -= 1
             raise t.error(f"action {name}: unsupported key {key!r}")
     t.next()
-    return Action(name, parameters, frozenset(pre), frozenset(add), frozenset(delete), frozenset(free_places))
+    return Action(name, parameters, frozenset(pre), frozenset(add), frozenset(delete), frozenset(free_places),
+                  frozenset(distinct))
 
 
 def parse_problem(text: str, source: str = "problem.pddl",

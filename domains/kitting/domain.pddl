@@ -1,5 +1,5 @@
 (define (domain kitting)
-(:requirements :strips :negative-preconditions :disjunctive-preconditions :universal-preconditions)
+(:requirements :strips :equality :negative-preconditions :disjunctive-preconditions :universal-preconditions)
 (:constants world)
 (:predicates
 (isASlot ?a0)
@@ -19,6 +19,8 @@
 (isInRelativePosition_0 ?n0 ?n4)
 (isInRelativePosition_0 ?n1 ?n3)
 (isInRelativePosition_0 ?n2 ?n4)
+(not (= ?n0 ?n1))
+(not (= ?n2 ?n3))
 (forall (?x) (imply (isAWorkpiece ?x) (not (isInRelativePosition_0 ?n3 ?x))))
 )
 :effect (and

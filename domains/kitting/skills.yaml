@@ -26,6 +26,9 @@ skills:
   free_places:
   - type: isAWorkpiece
     place: [isInRelativePosition_0, '?n3', '?x']
+  distinct:
+  - ['?n0', '?n1']
+  - ['?n2', '?n3']
   object: ?n4
   place_target: ?n3
   waypoints:

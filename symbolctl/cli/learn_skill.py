@@ -37,6 +37,10 @@ def command(
                                                   "rests most).")] = None,
     name: Annotated[str | None, typer.Option("--name", help="The skill name of demonstrations without a start "
                                              "event (default: derived from the effects).")] = None,
+    arguments: Annotated[str | None, typer.Option("--arguments", help="ENTITY,ENTITY,...: the skill's first "
+                                                  "parameters, in order, for demonstrations without a start "
+                                                  "event (a start event names them: `start stack blk2 "
+                                                  "blk1`).")] = None,
     replace_name: Annotated[str | None, typer.Option("--replace", help="Replace this skill of the library with "
                                                      "the one learnt (one demonstration).")] = None,
     problem_scene: Annotated[Path | None, typer.Option("--problem", help="Also write problem.pddl from this "
@@ -71,7 +75,9 @@ def command(
         raise typer.BadParameter(f"{scan_pose!r}: expected X,Y,Z or X,Y,Z,QX,QY,QZ,QW",
                                  param_hint="--scan-pose") from None
     result = teach(traces, load_config(config), config, library=library, out=out, task=task, segmenter=segmenter,
-                   rest_s=rest_s, scan_pose=scan, name=name, replace_name=replace_name, problem_scene=problem_scene,
+                   rest_s=rest_s, scan_pose=scan, name=name,
+                   arguments=None if arguments is None else [a.strip() for a in arguments.split(",")],
+                   replace_name=replace_name, problem_scene=problem_scene,
                    goal=goal, graph=graph, graph_relation=graph_relation, examples=examples)
     drawn = result.graph
     if as_json:

@@ -11,6 +11,7 @@ A script (version 1) is what a teacher does in kinesthetic teaching, written dow
       door: closed                          # an articulation: a named state or a joint value
     segments:
       - skill: move                         # `start move` … `stop`
+        arguments: [wp1, slot_b1]           # optional: `start move wp1 slot_b1`, the skill's first parameters
         steps:
           - move: {frame: wp1, position: [0, 0, 0], orientation: [1, 0, 0, 0], approach: 0.08}
           - grasp
@@ -76,6 +77,7 @@ class Segment:
     skill: str
     steps: tuple[Step, ...]
     at: tuple[Any, ...]
+    arguments: tuple[str, ...] = ()  # entities of the relations config, named in the start event
 
 
 @dataclass(frozen=True)
@@ -142,15 +144,21 @@ def load_script(path: str | os.PathLike[str], cell: Cell) -> Script:
     segments = []
     for i, item in enumerate(items):
         at = ("segments", i)
-        item = r.mapping(at, item, {"skill", "steps"}, {"skill", "steps"})
+        item = r.mapping(at, item, {"skill", "arguments", "steps"}, {"skill", "steps"})
         skill = r.name(at + ("skill",), item["skill"])
         if any(c.isspace() for c in skill):
             raise doc.error(at + ("skill",), "a skill name has no spaces")
+        arguments = item.get("arguments", [])
+        if not isinstance(arguments, list):
+            raise doc.error(at + ("arguments",), "expected a list of entity names, e.g. [blk2, blk1]")
+        for k, arg in enumerate(arguments):
+            if not isinstance(arg, str) or not arg or any(c.isspace() for c in arg):
+                raise doc.error(at + ("arguments", k), f"expected an entity name without spaces, got {arg!r}")
         steps = item["steps"]
         if not isinstance(steps, list) or not steps:
             raise doc.error(at + ("steps",), "expected a non-empty list of steps")
         segments.append(Segment(skill, tuple(_step(r, at + ("steps", k), s, frames, joints)
-                                             for k, s in enumerate(steps)), at))
+                                             for k, s in enumerate(steps)), at, tuple(arguments)))
     return Script(doc, seed, dwell, arrange, tuple(segments))
 
 
@@ -249,7 +257,7 @@ def run_script(script: Script, sim: Simulator) -> None:
             sim.set_articulation(name, value)
     sim.wait(script.dwell_s)
     for segment in script.segments:
-        sim.event(f"start {segment.skill}")
+        sim.event(" ".join(("start", segment.skill, *segment.arguments)))
         for k, step in enumerate(segment.steps):
             after = segment.steps[k + 1].kind if k + 1 < len(segment.steps) else None
             try:
