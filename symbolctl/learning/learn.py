@@ -132,13 +132,14 @@ def learn_skill(segment: Segment, config: Config, name: str | None = None,
     """The action model and waypoints of one demonstration.
 
     Args:
-        name: the skill name when the segment has none (no `start <name>` event).
+        name: the skill name (default: the segment's, from its `start <name>` event).
         arguments: the entities the demonstration names as the skill's first parameters, when its
             start event names none.
     """
     where = segment.describe()
     check_entities(config, segment.initial | segment.final, where)
-    given, named = split_arguments(segment.name, config, where) if segment.name else (name, ())
+    demonstrated, named = split_arguments(segment.name, config, where) if segment.name else (None, ())
+    given = name or demonstrated
     named = check_arguments(named or arguments or (), config, where)
     s0, s1 = segment.initial, segment.final
     activated, deactivated, held = s1 - s0, s0 - s1, s0 & s1
