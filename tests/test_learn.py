@@ -247,7 +247,8 @@ def test_library_merge_duplicate_replace_and_round_trip(tmp_path: Path) -> None:
     other = learn_skill(segment(demo_trace([reorientation("r_a", 16, 8)]))[0], CONFIG)
     with pytest.raises(LearningError, match=r"disagree on the effects: no bijection of the parameters makes them "
                                             r"agree; the closest \(the identity\): add "
-                                            r"\(isInRelativeOrientation_37 \?n0 \?n1\) vs \(isInRelativeOrientation_8 \?n0 \?n1\)"):
+                                            r"\(isInRelativeOrientation_37 \?n0 \?n1\) vs "
+                                            r"\(isInRelativeOrientation_8 \?n0 \?n1\)"):
         add_skill(lib, other)
     assert add_skill(lib, other, replace_name="r_a") == "replaced"
     assert lib.skill("r_a").action.add == {("isInRelativeOrientation_8", "?n0", "?n1")}
