@@ -398,3 +398,19 @@ def test_objects_must_be_free_is_true_or_false(tmp_path) -> None:
     path.write_text(CONFIG_TEXT + "learning: {objects_must_be_free: 1}\n")
     with pytest.raises(ConfigError, match=r"c.yaml:\d+: .*objects_must_be_free.*must be true or false"):
         load_config(path)
+
+
+@pytest.mark.parametrize(("bad", "error"), [
+    ("  - ['?n1']\n", r"skills.yaml:\d+: .*distinct.*must be a list of parameter pairs"),
+    ("  - ['?n1', '?n7']\n", r"skills.yaml:\d+: .*distinct parameters must be two of its parameters"),
+])
+def test_a_malformed_distinct_pair_in_skills_yaml_is_an_error_naming_the_line(config, tmp_path, bad, error) -> None:
+    from symbolctl.errors import ConfigError
+
+    save_library(library(config, STACK), tmp_path)
+    path = tmp_path / "skills.yaml"
+    text = path.read_text()
+    assert "  distinct:\n  - ['?n1', '?n2']\n" in text
+    path.write_text(text.replace("  distinct:\n  - ['?n1', '?n2']\n", "  distinct:\n" + bad))
+    with pytest.raises(ConfigError, match=error):
+        load_library(tmp_path)
