@@ -76,11 +76,6 @@ class Skill:
     object_final: Waypoint | None
     demonstrations: tuple[dict[str, Any], ...] = field(default_factory=tuple)
 
-    @property
-    def signature(self) -> tuple[frozenset, ...]:
-        a = self.action
-        return a.precondition, a.add, a.delete, a.free_places, a.distinct
-
 
 @dataclass
 class SkillLibrary:
@@ -316,8 +311,8 @@ def add_skill(lib: SkillLibrary, skill: Skill, replace_name: str | None = None) 
 
     The same name again is another demonstration of that skill, merged by role
     (`merge_demonstrations`): its effects must agree under a bijection of the parameters. Another
-    name with the same preconditions and effects is a duplicate and is not added. `replace_name` replaces that
-    skill with this one.
+    name with the same model (up to the order of its parameters) is a duplicate and is not added.
+    `replace_name` replaces that skill with this one.
     """
     if replace_name is not None:
         old = lib.skill(replace_name)
@@ -328,7 +323,7 @@ def add_skill(lib: SkillLibrary, skill: Skill, replace_name: str | None = None) 
             lib.skills[i] = merge_demonstrations(old, skill)
             return "merged"
     for old in lib.skills:
-        if old.signature == skill.signature:
+        if _same_model(old.action, skill.action):
             return f"duplicate of {old.name}"
     lib.skills.append(skill)
     return "added"
@@ -352,6 +347,15 @@ def merge_demonstrations(a: Skill, b: Skill) -> Skill:
                      free_places=a.action.free_places & other.free_places,
                      distinct=a.action.distinct & other.distinct)
     return replace(a, action=action, demonstrations=a.demonstrations + b.demonstrations)
+
+
+def _same_model(a: pddl.Action, b: pddl.Action) -> bool:
+    """Whether `b` is `a` with its parameters renamed: the same model, whatever order they came in."""
+    for mapping in role_bijections(a, b):
+        other = rename_action(b, mapping)
+        if (other.precondition, other.free_places, other.distinct) == (a.precondition, a.free_places, a.distinct):
+            return True
+    return False
 
 
 def parameter_types(action: pddl.Action) -> dict[str, frozenset[str]]:

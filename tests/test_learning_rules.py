@@ -292,6 +292,13 @@ def test_several_bijections_choose_the_one_keeping_the_most_preconditions(config
     assert lib.skills[0].action.precondition == first.action.precondition
 
 
+def test_the_same_model_under_another_name_is_a_duplicate_whatever_its_parameters_order(config) -> None:
+    lib = library(config, STACK)
+    again = learn_skill(demo("put_on blk2 blk1", *STACK[1:], 1), config)
+    assert again.action.parameters == ("?n0", "?n1", "?n2") and again.demonstrated_with[0] == "blk2"
+    assert add_skill(lib, again) == "duplicate of stack" and len(lib.skills) == 1
+
+
 def test_no_bijection_is_an_error_that_shows_the_closest_match(config) -> None:
     lib = library(config, STACK)
     # "stack" demonstrated by putting blk2 from blk1 onto a pad: the effects cannot agree.
