@@ -113,14 +113,14 @@ def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library:
     graph_obj = None
     if graph is not None:
         from symbolctl.planning.skillgraph import (
-            default_relation,
+            choose_relation,
             find_relation,
             plot_skill_graph,
             skill_graph,
             to_dot,
         )
 
-        relation = find_relation(config, graph_relation) if graph_relation else default_relation(config)
+        relation = find_relation(config, graph_relation) if graph_relation else choose_relation(lib, config)
         graph_obj = drawn = skill_graph(lib, config, relation, example_labels(config, examples, relation))
         also[graph] = to_dot(drawn) if graph.suffix.lower() == ".dot" else (lambda tmp: plot_skill_graph(drawn, tmp))
     written = [str(p) for p in (*save_library(lib, out_dir, also), *also)]

@@ -25,7 +25,7 @@ from symbolctl.learning.learn import learn_skill
 from symbolctl.learning.segment import segment
 from symbolctl.planning.diagnosis import shortest_plan_length_bfs
 from symbolctl.planning.problem import load_goal
-from symbolctl.planning.skillgraph import skill_graph
+from symbolctl.planning.skillgraph import AWAY, find_relation, skill_graph, to_dot
 from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan
 from symbolctl.skills import SkillLibrary, add_skill
 
@@ -214,5 +214,27 @@ def test_the_direct_translator_agrees_and_the_diagnosis_and_graph_read_the_model
         planner.plan(state, both_in_b1)
     lines = planner.diagnose(state, both_in_b1).describe()
     assert lines[0].startswith("every goal predicate is reachable on its own")
-    graph = skill_graph(library, CONFIG)
-    assert graph.relation == ("slot_a1", "wp1") and graph.nodes == (IN,)
+
+
+def test_the_skill_graph_of_a_position_relation_has_the_skill_between_its_symbol_and_away(library) -> None:
+    """A one-bin position relation: its symbol and `away` (the part beyond the threshold) as nodes."""
+    graph = skill_graph(library, CONFIG)  # every relation of wp1 has one arc: the first slot's is chosen
+    assert graph.relation == ("slot_a1", "wp1") and graph.kind == "position"
+    assert graph.nodes == (IN, AWAY) and graph.arcs == ((IN, AWAY, "move"),)
+    into = skill_graph(library, CONFIG, find_relation(CONFIG, "slot_b1,wp1"))
+    assert into.arcs == ((AWAY, IN, "move"),) and '"away" -> "isInRelativePosition_0" [label="move"]' in to_dot(into)
+    # wp2 did not move in the demonstration: no skill changes its relations as it was demonstrated.
+    assert skill_graph(library, CONFIG, find_relation(CONFIG, "slot_a2,wp2")).arcs == ()
+
+
+def test_learn_skill_draws_the_chosen_position_relation(tmp_path: Path, cli) -> None:
+    trace = tmp_path / "move.jsonl"
+    assert cli(["ground", write_move_demo(tmp_path / "move.mcap"), "--config", CONFIG_PATH, "-o", trace])[0] == 0
+    dot = tmp_path / "graph.dot"
+    args = ["learn-skill", trace, "--config", CONFIG_PATH, "--out", tmp_path / "lib", "--graph", dot]
+    assert cli(args + ["--graph-relation", "tray_b,wp1"])[0] == 0
+    text = dot.read_text()
+    assert 'position symbols of (tray_b, wp1)' in text and '"away" -> "isInRelativePosition_0" [label="move"]' in text
+    code, _, err = cli(args[:-1] + [tmp_path / "other.dot", "--graph-relation", "tray_c,wp1"])
+    assert code == 2 and "error: no relation (tray_c,wp1) in config kitting" in err
+    assert not (tmp_path / "other.dot").exists()

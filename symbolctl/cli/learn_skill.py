@@ -45,8 +45,8 @@ def command(
     graph: Annotated[Path | None, typer.Option("--graph", help="Draw the skill graph (Fig. 7): FILE.png or "
                                                "FILE.dot.")] = None,
     graph_relation: Annotated[str | None, typer.Option("--graph-relation", help="REF,TARGET of the graph "
-                                                       "(default: the first relation with orientation "
-                                                       "bins).")] = None,
+                                                       "(default: the one with the most skill arcs; "
+                                                       "ties to the first with orientation bins).")] = None,
     examples: Annotated[Path | None, typer.Option("--examples", help="Tuning examples: label graph "
                                                   "nodes.")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,

@@ -7,6 +7,12 @@ as a precondition (e.g. the only pose that can be loaded) are highlighted in yel
 which no sequence of skills reaches them are drawn grey with a red rim, and each weakly connected
 part gets its own colour, so a library that cannot get from one part to another is visible at a
 glance (the paper's Fig. 7 and 10).
+
+A position relation (kitting's slots and parts, stacking's pads and blocks) mostly has one bin:
+its one symbol holds or no symbol does (the target is beyond the threshold). Its graph therefore
+has one more node, `AWAY` ("not within the threshold"): a skill that deletes the symbol without
+adding another is an arc to it, one that adds it without deleting another an arc from it. Without
+that node a one-bin relation would show "0 skills" however many skills change it.
 """
 
 from __future__ import annotations
@@ -20,6 +26,8 @@ from symbolctl.formats import pddl
 from symbolctl.planning.symbol_graph import OnGraph, SymbolGraph
 from symbolctl.skills import SkillLibrary
 from symbolctl.symbols.predicates import FAMILIES, symbol_family
+
+AWAY = "away"  # the node of a position relation where none of its symbols holds
 
 
 @dataclass
@@ -65,6 +73,15 @@ def default_relation(config: Config) -> Relation:
     return config.relations[0]
 
 
+def choose_relation(library: SkillLibrary, config: Config) -> Relation:
+    """The relation whose graph has the most skill arcs; ties (and a library without arcs) go to the
+    relation `default_relation` prefers, then to config order."""
+    first = default_relation(config)
+    ordered = sorted(config.relations, key=lambda r: (r != first, r.orientation_bins == 1, r.position_bins == 1))
+    counts = [len(skill_graph(library, config, r).arcs) for r in ordered]
+    return ordered[counts.index(max(counts))]
+
+
 def find_relation(config: Config, spec: str) -> Relation:
     """`REF,TARGET` → the config's relation."""
     parts = [p.strip() for p in spec.split(",")]
@@ -77,8 +94,8 @@ def find_relation(config: Config, spec: str) -> Relation:
 
 def skill_graph(library: SkillLibrary, config: Config, relation: Relation | None = None,
                 labels: dict[str, str] | None = None) -> SkillGraph:
-    """The graph of `relation` (default: `default_relation`); `labels` maps predicate → example name."""
-    relation = relation or default_relation(config)
+    """The graph of `relation` (default: `choose_relation`); `labels` maps predicate → example name."""
+    relation = relation or choose_relation(library, config)
     kind = "orientation" if relation.emits_orientation else "position"
     family = FAMILIES[kind]
     pair = (relation.reference, relation.target)
@@ -99,19 +116,24 @@ def skill_graph(library: SkillLibrary, config: Config, relation: Relation | None
             return sorted(out, key=pddl.natural_key)
 
         deleted, added, needed = mine(a.delete), mine(a.add), mine(a.precondition)
+        if kind == "position" and bool(deleted) != bool(added):
+            (deleted if not deleted else added).append(AWAY)  # out of the threshold, or into it
         nodes.update(deleted + added + needed)
         for x in deleted:
             for y in added:
                 arcs.append((x, y, skill.name))
         if needed and not (deleted and added):
             highlight.update(needed)
-    ordered = sorted(nodes, key=lambda n: (pddl.natural_key((labels or {}).get(n, "~")), pddl.natural_key(n)))
+    ordered = sorted(nodes, key=lambda n: (n == AWAY, pddl.natural_key((labels or {}).get(n, "~")),
+                                           pddl.natural_key(n)))
     graph = SymbolGraph(family, *pair, tuple(ordered),
                         tuple(sorted(arcs, key=lambda t: tuple(pddl.natural_key(x) for x in t))))
     return SkillGraph(graph, kind, labels=dict(labels or {}), highlight=highlight)
 
 
 def _node_text(graph: SkillGraph, node: str) -> str:
+    if node == AWAY:
+        return "not within\\nthe threshold"
     k = node.rsplit("_", 1)[1]
     return f"{graph.labels[node]}\\n({k})" if node in graph.labels else k
 
