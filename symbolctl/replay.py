@@ -5,10 +5,13 @@ with their noise), grounded with the same config, and compared with the state th
 On a mismatch (an execution failure, an external disturbance) the planner plans again from what
 is observed, up to `max_replans` times. A waypoint the arm cannot reach fails the step as on a
 real arm, and so does a motion that collides (`symbolctl.sim.motion`; a snapshot shows the
-contact): the arm goes back to the scan pose, that ground action (skill and arguments) is marked
-failed, and every later plan of the run avoids it (the same failure is never retried). When no
-plan avoids the failed actions, the run stops and `ReplayResult.failure` says which skill failed
-and why. The run succeeds only when the goal state is observed at the end.
+contact): the arm goes back to the scan pose, and that ground action (skill and arguments) is
+marked failed in the observed symbolic state it was tried in. Every later plan made from that same
+state avoids it (the same failure is never retried there); once the world has changed (a block
+taken off, a door opened) the planner may choose it again. When no plan from the observed state
+avoids the actions that failed in it, the run stops and `ReplayResult.failure` says which skills
+failed and why. Every retry is a replan, so `max_replans` bounds the attempts. The run succeeds
+only when the goal state is observed at the end.
 
 Before each step its waypoints are resolved through the reference entities' *observed* poses
 (the plan's precomputed world waypoints are what it expected to see).
@@ -195,7 +198,8 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
     snapshot("00_start")
     queue = list(steps)
     done = 0
-    failed: dict[tuple[str, ...], str] = {}  # ground action → why it failed: later plans avoid it
+    # (ground action, the observed state it was tried in) → why it failed: plans from that state avoid it
+    failed: dict[tuple[tuple[str, ...], frozenset], str] = {}
     while True:
         if not queue:
             if goal <= state:
@@ -205,7 +209,7 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
             queue, ms = _replan(planner, state, goal, result, failed)
             result.steps.append(StepRecord(done, "(replan)", [], "goal not observed: replanned", [], _atoms(state), ms))
             if queue is None:
-                result.failure = _failure(failed)
+                result.failure = _failure(failed, state)
                 break
             continue
         step = queue.pop(0)
@@ -223,7 +227,7 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
             if isinstance(exc, CollisionError):
                 collision = exc.details
                 snapshot(f"{done:02d}_{step[0]}_collision")  # the arm where it stopped, at the contact
-            failed[tuple(step)] = f"step {done}, {step[0]}({', '.join(step[1:])}) failed: {exc}"
+            failed[tuple(step), state] = f"step {done}, {step[0]}({', '.join(step[1:])}) failed: {exc}"
             try:
                 sim.gripper("open")
                 sim.move_to_scan_pose()
@@ -251,9 +255,10 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
                 break
             queue, record.planner_ms = _replan(planner, state, goal, result, failed)
             if queue is None:
-                result.failure = _failure(failed)
+                result.failure = _failure(failed, state)
                 record.note = ((record.note + "; " if record.note else "")
-                               + ("no plan avoids the failed steps" if failed else "no plan from the observed state"))
+                               + ("no plan avoids the failed steps" if result.failure
+                                  else "no plan from the observed state"))
                 break
     result.final_state = _atoms(state)
     result.success = goal <= state
@@ -261,18 +266,24 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
     return result
 
 
-def _failure(failed: dict[tuple[str, ...], str]) -> str | None:
-    """The line saying which steps failed and why, when no plan avoids them (None: nothing failed)."""
-    if not failed:
+def _failed_in(failed: dict[tuple[tuple[str, ...], frozenset], str], state: frozenset) -> dict[tuple[str, ...], str]:
+    """The ground actions that failed in `state` (what a plan from it must avoid), and why."""
+    return {action: why for (action, tried_in), why in failed.items() if tried_in == state}
+
+
+def _failure(failed: dict[tuple[tuple[str, ...], frozenset], str], state: frozenset) -> str | None:
+    """The line saying which steps failed in `state` and why, when no plan avoids them (None: none did)."""
+    here = _failed_in(failed, state)
+    if not here:
         return None
-    return "; ".join(failed.values()) + "; no plan avoids " + ("it" if len(failed) == 1 else "them")
+    return "; ".join(here.values()) + "; no plan avoids " + ("it" if len(here) == 1 else "them")
 
 
 def _replan(planner: TaskPlanner, state: frozenset, goal: frozenset, result: ReplayResult,
-            failed: dict[tuple[str, ...], str]) -> tuple[list[tuple[str, ...]] | None, float | None]:
+            failed: dict[tuple[tuple[str, ...], frozenset], str]) -> tuple[list[tuple[str, ...]] | None, float | None]:
     result.replans += 1
     try:
-        plan = planner.plan(state, goal, forbidden=failed)
+        plan = planner.plan(state, goal, forbidden=_failed_in(failed, state))
     except NoPlanError:
         return None, None
     return list(plan.actions), round(plan.translate_ms + plan.search_ms, 3)

@@ -1,4 +1,5 @@
-"""Replanning after a failed step: the failed ground action is avoided, and never retried.
+"""Replanning after a failed step: the failed ground action is avoided from the state it failed in,
+and retried once the world has changed.
 
 The committed library (what `make demo` learns: tests/test_replay.py checks it), with one skill's
 first waypoint moved out of the arm's reach.
@@ -18,7 +19,7 @@ from symbolctl.errors import NoPlanError
 from symbolctl.grounding.ground import ground_scene
 from symbolctl.planning.problem import load_goal
 from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan, write_plan
-from symbolctl.replay import observed_scene, replay
+from symbolctl.replay import Perturbation, observed_scene, replay
 from symbolctl.sim import Simulator
 from symbolctl.sim.cell import Placement, default_cell_path
 from symbolctl.skills import SkillLibrary, Waypoint, load_library, save_library
@@ -93,3 +94,31 @@ def test_an_unreachable_step_without_another_route_fails_once_with_one_clear_lin
     result = json.loads(capsys.readouterr().out)
     assert result["failure"].startswith(line) and result["failure"].endswith("; no plan avoids it")
     assert [s["outcome"] for s in result["steps"]] == ["failed"] and result["replans"] == 1
+
+
+def _out_of_reach_while_the_door_is_closed(library: SkillLibrary, name: str) -> SkillLibrary:
+    """The library with a first waypoint for `name` relative to the door: 0.3 m beyond the arm's reach
+    while the door is closed (its marker at y = 0.35), within it once the door has slid open (y = 0.75)."""
+    by_the_door = Waypoint("waypoint", "MachineDoor", (0.0, -1.0, 0.1), (1.0, 0.0, 0.0, 0.0))
+    skills = [dataclasses.replace(s, waypoints=(by_the_door, *s.waypoints)) if s.name == name else s
+              for s in library.skills]
+    return dataclasses.replace(library, skills=skills)
+
+
+def test_a_failed_step_is_retried_once_the_world_has_changed(library) -> None:
+    planner = TaskPlanner(_out_of_reach_while_the_door_is_closed(library, "reorient_p6_p0"), CONFIG)
+    sim, state = _start("Pose 6")
+    steps = planner.plan(state, GOAL).actions
+    assert steps[0] == ("reorient_p6_p0", "Gripper", "Workpiece")
+    # The door is opened after the failed step: the state differs, so the shortest plan (reorient_p6_p0
+    # again, then load and close) may use the step that failed with the door closed.
+    run = replay(planner, sim, steps, GOAL, perturbations=[Perturbation.parse("1:door=open")])
+    assert run.success and run.failure is None and run.replans == 1
+    assert [(s.skill, s.outcome) for s in run.steps] == [
+        ("reorient_p6_p0", "failed"), ("reorient_p6_p0", "ok"), ("load", "ok"), ("close_door", "ok")]
+    assert "unreachable" in run.steps[0].note
+    # Without the change it is avoided from the same state, as before: the route through Pose 2.
+    sim, state = _start("Pose 6")
+    again = replay(planner, sim, steps, GOAL)
+    assert again.success and [s.skill for s in again.steps][:3] == ["reorient_p6_p0", "reorient_p6_p2",
+                                                                     "reorient_p2_p0"]
