@@ -6,12 +6,14 @@ import os
 import shlex
 import subprocess
 import sys
+from collections.abc import Collection
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
 from symbolctl.config import Config
 from symbolctl.files import dump_yaml, write_atomic
+from symbolctl.planning.waypoints import pose_yaml
 from symbolctl.replay import observed_scene
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,7 +52,19 @@ def symbolctl_each(commands: list[tuple[Any, ...]], expect: tuple[int, ...] = (0
 def write_observed_scene(sim: Any, config: Config, path: Path, what: str) -> Path:
     """The config's entities as the simulated robot observes them now, as a scene YAML headed by `what`."""
     scene = observed_scene(sim, config)
-    data = {name: {"position": [round(float(v), 6) for v in p], "orientation": [round(float(v), 6) for v in q]}
-            for name, (p, q) in scene.items() if name != config.world.name}
+    data = {name: pose_yaml(pose) for name, pose in scene.items() if name != config.world.name}
     write_atomic(path, f"# Observed from the scan pose, {what}.\n" + dump_yaml(data))
     return path
+
+
+def crowded_places(state: list[list[str]], config: Config, place: str, thing: str,
+            predicates: Collection[str] | None = None) -> list[str]:
+    """The places (entities of type `place`) that two or more things (of type `thing`) are in, in a state
+    (atoms as lists); with `predicates`, only atoms of those predicates count."""
+    kind = {e.name: e.type for e in config.entities}
+    count: dict[str, int] = {}
+    for predicate, reference, *target in state:
+        if target and kind.get(reference) == place and kind.get(target[0]) == thing and (
+                predicates is None or predicate in predicates):
+            count[reference] = count.get(reference, 0) + 1
+    return sorted(name for name, n in count.items() if n > 1)

@@ -36,7 +36,7 @@ from symbolctl.errors import CollisionError, ConfigError, LearningError, NoPlanE
 from symbolctl.formats import pddl
 from symbolctl.geometry.pose import Pose
 from symbolctl.grounding.ground import ground_scene
-from symbolctl.planning.waypoints import TaskPlanner, WaypointPlan, apply_step, resolve_step
+from symbolctl.planning.waypoints import TaskPlanner, WaypointPlan, apply_step, pose_yaml, resolve_step
 
 
 @dataclass(frozen=True)
@@ -123,6 +123,8 @@ class ReplayResult:
     snapshot_note: str | None = None
     failure: str | None = None  # the failed step no plan avoids, and why it failed: the run stopped there
     seconds: float = 0.0
+    # the entities' poses as observed at the end (the camera's estimates): name → position, orientation
+    final_scene: dict[str, dict[str, list[float]]] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -261,6 +263,7 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
                                   else "no plan from the observed state"))
                 break
     result.final_state = _atoms(state)
+    result.final_scene = {name: pose_yaml(pose) for name, pose in scene.items()}
     result.success = goal <= state
     result.seconds = round(time.perf_counter() - t0, 3)
     return result

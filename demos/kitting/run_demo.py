@@ -30,7 +30,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 sys.path.insert(0, str(HERE.parent))
 
-from demo_cli import say, shown, symbolctl, symbolctl_each, write_observed_scene  # noqa: E402
+from demo_cli import crowded_places, say, shown, symbolctl, symbolctl_each, write_observed_scene  # noqa: E402
 
 from symbolctl.config import load_config  # noqa: E402
 from symbolctl.files import write_atomic  # noqa: E402
@@ -63,16 +63,6 @@ def scene_file(path: Path, slots: dict[str, str], seed: int) -> Path:
     sim.move_to_scan_pose()
     where = ", ".join(f"{part} in {slot}" for part, slot in slots.items())
     return write_observed_scene(sim, load_config(CONFIG), path, f"{where} (simulated camera, seed {seed})")
-
-
-def crowded_slots(state: list[list[str]], config: Any) -> list[str]:
-    """The slots that two or more parts are in, in a state (atoms as lists)."""
-    kind = {e.name: e.type for e in config.entities}
-    count: dict[str, int] = {}
-    for _, reference, *target in state:
-        if target and kind.get(reference) == "Slot" and kind.get(target[0]) == "Workpiece":
-            count[reference] = count.get(reference, 0) + 1
-    return sorted(slot for slot, n in count.items() if n > 1)
 
 
 def waypoint_misses(plan_path: Path, config: Any, slot_poses: dict[str, Pose]) -> tuple[float, list[str]]:
@@ -155,7 +145,7 @@ def main() -> int:
     for row, proc in zip(rows, symbolctl_each(replays, expect=(0, 1))):
         replayed = json.loads(proc.stdout)
         states = [replayed["final_state"]] + [s["observed_state"] for s in replayed["steps"]]
-        crowded = sorted({slot for state in states for slot in crowded_slots(state, config)})
+        crowded = sorted({slot for state in states for slot in crowded_places(state, config, "Slot", "Workpiece")})
         row.update(crowded=crowded, success=replayed["success"], replans=replayed["replans"])
     say(f"   {'start':16s} {'plan length':>11s} {'shortest (BFS)':>15s} {'two in a slot':>14s} "
         f"{'worst wp mm':>12s} {'replay':>7s} {'replans':>8s}")

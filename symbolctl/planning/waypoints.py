@@ -105,7 +105,8 @@ def apply_step(library: SkillLibrary, state: State, step: tuple[str, ...]) -> St
     return (frozenset(state) - delete) | add
 
 
-def _pose_yaml(pose: Pose) -> dict[str, list[float]]:
+def pose_yaml(pose: Pose) -> dict[str, list[float]]:
+    """A pose as YAML/JSON writes it: position and orientation, rounded to 6 decimals (um, 1e-6)."""
     p, q = pose
     if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):  # YAML would hold `.nan`
         raise PlanningError(f"a pose in the plan is not finite: position {list(p)}, orientation {list(q)}")
@@ -130,7 +131,7 @@ def resolve_step(library: SkillLibrary, config: Config, step: tuple[str, ...], p
             reference = Pose.of(*poses[entity])
         return (reference @ Pose.of(w.position, w.orientation)).canonical()
 
-    waypoints = [{"kind": w.kind, "reference": binding.get(w.reference, w.reference), **_pose_yaml(in_world(w)),
+    waypoints = [{"kind": w.kind, "reference": binding.get(w.reference, w.reference), **pose_yaml(in_world(w)),
                   "gripper": w.gripper} for w in skill.waypoints]
     moved: dict[str, Pose] = {}
     if skill.object is not None and skill.object_final is not None:
@@ -153,7 +154,7 @@ def waypoint_plan(planner: TaskPlanner, result: PlanResult, state: State, goal: 
             waypoints, moved = resolve_step(lib, config, step, current)
             current.update(moved)
             entry["waypoints"] = waypoints
-            entry["expected_poses"] = {k: _pose_yaml(v) for k, v in sorted(moved.items())}
+            entry["expected_poses"] = {k: pose_yaml(v) for k, v in sorted(moved.items())}
         steps.append(entry)
     return {
         "format": PLAN_FORMAT, "version": PLAN_VERSION,
@@ -161,7 +162,7 @@ def waypoint_plan(planner: TaskPlanner, result: PlanResult, state: State, goal: 
         "library": library_path,
         "planner": {"name": result.planner, "optimal": result.optimal},
         "initial_state": [list(a) for a in pddl.sorted_atoms(initial)],
-        "initial_poses": None if poses is None else {k: _pose_yaml(v) for k, v in sorted(poses.items())},
+        "initial_poses": None if poses is None else {k: pose_yaml(v) for k, v in sorted(poses.items())},
         "goal": [list(a) for a in pddl.sorted_atoms(goal)],
         "actions": ["(" + " ".join(a.lower() for a in step) + ")" for step in result.actions],
         "steps": steps,
