@@ -35,6 +35,7 @@ lint: $(STAMP)
 demo: $(STAMP)
 	$(PY) demos/machine_tending/run_demo.py
 	$(PY) demos/kitting/run_demo.py
+	$(PY) demos/stacking/run_demo.py
 	$(PY) demos/summary.py
 
 bench: $(STAMP)

@@ -64,6 +64,8 @@ TOLERANCE = 0.01                    # m: how near where it belongs each block of
 def scene_file(path: Path, on: dict[str, str], seed: int) -> Path:
     """The scene the robot observes from its scan pose with the blocks arranged as `on`, as a scene YAML."""
     sim = Simulator.from_cell(CELL, seed=seed)
+    for block in on:
+        sim.remove(block)  # off the cell's start pads first: a block put on a pad lands on what is there
     for block, under in blocks_world.bottom_up(blocks_world.arrangement(on)):
         sim.place(block, Placement("flat", support=under))
     sim.move_to_scan_pose()
@@ -118,18 +120,19 @@ def main() -> int:
     say(f"\n== Stacking 3. {len(STARTS)} start arrangements (goal: blk1, blk2, blk3 in a tower on one pad)")
     pads = {name: pose.position for name, pose in Simulator.from_cell(CELL).frame_poses().items()
             if name in blocks_world.PADS}
-    rows, replays = [], []
-    for i, (start, on) in enumerate(STARTS.items()):
-        name = start.replace(" ", "_").replace(",", "")
-        scene = scene_file(out / "scenes" / f"{name}.yaml", on, seed=i)
-        plan_path = out / "plans" / f"{name}.yaml"
-        proc = symbolctl("plan", scene, "--library", library, "--goal", GOAL, "--config", CONFIG, "-o", plan_path,
-                         "--json", quiet=True)
+    plans = {start: out / "plans" / f"{start.replace(' ', '_').replace(',', '')}.yaml" for start in STARTS}
+    # each plan, and then each replay, from its own process on every core (they are independent)
+    planned = symbolctl_each([("plan", scene_file(out / "scenes" / plans[start].name, on, seed=i), "--library",
+                               library, "--goal", GOAL, "--config", CONFIG, "-o", plans[start], "--json")
+                              for i, (start, on) in enumerate(STARTS.items())])
+    rows = []
+    for (start, on), proc in zip(STARTS.items(), planned):
         length = json.loads(proc.stdout)["plan_length"]
         true_shortest = len(blocks_world.shortest_plan(blocks_world.arrangement(on)))
         rows.append({"start": start, "length": length, "true_shortest": true_shortest,
                      "shortest": length == true_shortest})
-        replays.append(("replay", plan_path, "--config", CONFIG, "--cell", CELL, "--seed", i, "--json"))
+    replays = [("replay", plans[start], "--config", CONFIG, "--cell", CELL, "--seed", i, "--json")
+               for i, start in enumerate(STARTS)]
     for row, proc in zip(rows, symbolctl_each(replays, expect=(0, 1))):
         replayed = json.loads(proc.stdout)
         states = [replayed["final_state"]] + [s["observed_state"] for s in replayed["steps"]]

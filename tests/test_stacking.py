@@ -1,0 +1,122 @@
+"""The stacking task (issue 21): blocks on blocks, learnt from one `stack` and one `unstack`.
+
+The two scripts of demos/stacking/ are recorded once per module on the simulated cell, grounded and
+learnt as `make demo` does (without the command-line processes). The plans from every start of the
+demo must be as long as the shortest in the true blocks world (demos/stacking/blocks_world.py,
+written without the learnt model), and a tower taken apart and built again on the arm.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+from symbolctl.config import load_config
+from symbolctl.errors import NoPlanError
+from symbolctl.grounding.ground import ground_log, ground_scene
+from symbolctl.learning.learn import learn_skill
+from symbolctl.learning.segment import segment
+from symbolctl.planning.problem import load_goal
+from symbolctl.planning.skillgraph import AWAY, skill_graph
+from symbolctl.planning.waypoints import TaskPlanner
+from symbolctl.replay import observed_scene, replay
+from symbolctl.sim import Simulator
+from symbolctl.sim.cell import Placement
+from symbolctl.sim.script import record_scripts
+from symbolctl.skills import SkillLibrary, add_skill, save_library
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "demos/stacking"))
+sys.path.insert(0, str(ROOT / "demos"))
+import blocks_world  # noqa: E402
+import run_demo as stacking  # noqa: E402
+
+CONFIG = load_config(stacking.CONFIG)
+GOAL = load_goal(stacking.GOAL, CONFIG)
+
+
+# --- the true blocks world ------------------------------------------------------------------------
+
+def test_the_true_blocks_world_finds_the_shortest_tower() -> None:
+    lengths = {name: len(blocks_world.shortest_plan(blocks_world.arrangement(on)))
+               for name, on in stacking.STARTS.items()}
+    assert lengths == {"all on pads": 2, "on pads, reversed": 2, "blk3 on the wrong block": 3,
+                       "tower to take apart": 3, "blk2 on blk3": 3, "upside down": 4, "half built": 1}
+    tower = blocks_world.arrangement({"blk1": "pad_b", "blk2": "blk1", "blk3": "blk2"})
+    assert blocks_world.shortest_plan(tower) == []
+    # From the tower only its top can move, onto a free pad; nothing ever stands on two things.
+    assert [m for m, _ in blocks_world.moves(tower)] == [("unstack", "blk3", "pad_a"), ("unstack", "blk3", "pad_c")]
+    for bad in ({"blk1": "pad_a", "blk2": "pad_a", "blk3": "pad_b"}, {"blk1": "blk2", "blk2": "blk1", "blk3": "pad_a"},
+                {"blk1": "pad_a", "blk2": "blk2", "blk3": "pad_b"}, {"blk1": "pad_a", "blk2": "pad_b"}):
+        with pytest.raises(ValueError):
+            blocks_world.arrangement(bad)
+
+
+# --- learnt from the recorded demonstrations -----------------------------------------------------
+
+@pytest.fixture(scope="module")
+def library(tmp_path_factory) -> SkillLibrary:
+    demos = tmp_path_factory.mktemp("stacking")
+    record_scripts(list(stacking.SCRIPTS), demos, stacking.CELL)
+    lib = SkillLibrary("stacking", CONFIG.name, CONFIG.hash, (CONFIG.world.name,))
+    for script in stacking.SCRIPTS:
+        (seg,) = segment(ground_log([demos / f"{script.stem}.mcap"], CONFIG))
+        assert add_skill(lib, learn_skill(seg, CONFIG)) == "added"
+    return lib
+
+
+@pytest.fixture(scope="module")
+def planner(library) -> TaskPlanner:
+    return TaskPlanner(library, CONFIG)
+
+
+def test_committed_library_is_what_make_demo_learns(library, tmp_path) -> None:
+    save_library(library, tmp_path)
+    for name in ("skills.yaml", "domain.pddl"):
+        assert (ROOT / "domains/stacking" / name).read_text() == (tmp_path / name).read_text(), name
+
+
+def observe(on: dict[str, str], seed: int = 0) -> tuple[Simulator, frozenset]:
+    sim = Simulator.from_cell(stacking.CELL, seed=seed)
+    for block in on:
+        sim.remove(block)  # off the cell's start pads first: a block put on a pad lands on what is there
+    for block, under in blocks_world.bottom_up(blocks_world.arrangement(on)):
+        sim.place(block, Placement("flat", support=under))
+    sim.move_to_scan_pose()
+    return sim, ground_scene(observed_scene(sim, CONFIG), CONFIG)
+
+
+def test_every_start_plans_as_short_as_the_true_blocks_world(planner) -> None:
+    for i, (name, on) in enumerate(stacking.STARTS.items()):
+        _, state = observe(on, seed=i)
+        plan = planner.plan(state, GOAL)
+        assert plan.length == len(blocks_world.shortest_plan(blocks_world.arrangement(on))), (name, plan.actions)
+
+
+def test_a_block_is_never_stacked_on_itself_nor_a_tower_moved_whole(planner) -> None:
+    _, state = observe({"blk1": "pad_a", "blk2": "blk1", "blk3": "pad_c"})
+    with pytest.raises(NoPlanError):
+        planner.plan(state, frozenset({(stacking.ON, "blk3", "blk3")}))
+    # blk1 onto blk3: blk2 must come off first (2 steps), not ride along on blk1 (1 step).
+    assert planner.plan(state, frozenset({(stacking.ON, "blk3", "blk1")})).actions[0][0] == "unstack"
+    assert planner.plan(state, frozenset({(stacking.ON, "blk3", "blk1")})).length == 2
+
+
+def test_the_skill_graph_shows_stack_and_unstack_between_two_blocks(library) -> None:
+    graph = skill_graph(library, CONFIG)
+    assert graph.relation == ("blk1", "blk2") and graph.nodes == (stacking.ON, AWAY)
+    assert graph.arcs == ((AWAY, stacking.ON, "stack"), (stacking.ON, AWAY, "unstack"))
+
+
+def test_a_tower_is_taken_apart_and_built_on_the_arm(planner) -> None:
+    on = stacking.STARTS["tower to take apart"]
+    sim, state = observe(on, seed=3)
+    run = replay(planner, sim, planner.plan(state, GOAL).actions, GOAL)
+    assert run.success and run.replans == 0 and [s.skill for s in run.steps] == ["unstack", "stack", "stack"]
+    assert all(s.collision is None for s in run.steps)
+    for observed in [s.observed_state for s in run.steps]:
+        assert stacking.doubled(observed, CONFIG) == []
+    pads = {name: pose.position for name, pose in sim.frame_poses().items() if name in blocks_world.PADS}
+    assert stacking.tower_error(run.final_scene, pads) <= stacking.TOLERANCE
