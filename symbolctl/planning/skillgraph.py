@@ -133,7 +133,7 @@ def skill_graph(library: SkillLibrary, config: Config, relation: Relation | None
 
 def _node_text(graph: SkillGraph, node: str) -> str:
     if node == AWAY:
-        return "not within\\nthe threshold"
+        return "away\\n(none)"  # no symbol of the relation holds: the target is beyond the threshold
     k = node.rsplit("_", 1)[1]
     return f"{graph.labels[node]}\\n({k})" if node in graph.labels else k
 
