@@ -14,9 +14,10 @@ What rests on an object or an articulation moves with it, rigidly, and so does w
 block on a carried block, a part in a sliding drawer; while it is carried, and when it is put
 somewhere (`place`, `set_articulation`: an arrangement, a perturbation). What rests on what is read
 from the geometry when the motion starts (an object whose bottom is within `RESTING` of the top of the
-support beneath its centre rests on it), so the kinematic and the physics mode agree on it. A waypoint the arm
-cannot reach within 1 mm / 0.5° (or only past a joint limit) fails the step with a `ReplayError`,
-as on a real arm: the arm stays where it got to.
+support beneath its centre rests on it), so the kinematic and the physics mode agree on it.
+
+A waypoint the arm cannot reach within 1 mm / 0.5° (or only past a joint limit) fails the step with
+a `ReplayError`, as on a real arm: the arm stays where it got to.
 
 The camera-estimated frames (each object's frame, each articulation's marker) get seeded noise when
 observed (`scene`, recordings): ~1 mm and ~0.5° RMS. Same cell, arm, seed and calls → the same
@@ -113,7 +114,7 @@ class Simulator:
         self.held: str | None = None         # the object or articulation in the gripper
         self._grip: Pose | None = None       # the held object in the TCP frame
         self._grip_joint = (0.0, 0.0)        # (fraction at the grasp, the TCP along the joint at the grasp)
-        self._riders: list[tuple[str, Pose]] = []  # what rests on the held thing: each in its frame (`_carried`)
+        self._riders: list[tuple[str, Pose]] = []  # what rests on the held thing, in its frame (`_carry`)
         self._snapshotter: Snapshotter | None = None
         self.collisions = CellCollisions(self) if cell.collision.check else None
         self._stopped_from: np.ndarray | None = None  # where the segment a collision stopped began
@@ -180,10 +181,16 @@ class Simulator:
 
     def remove(self, name: str) -> None:
         """Take object `name` out of the cell: the camera no longer sees it and the gripper cannot take
-        it, until it is placed again (a demonstration without it)."""
+        it, until it is placed again (a demonstration without it). What rested on it drops onto the
+        support beneath."""
         self.cell.object(name)
+        riders = self._resting_on(name)
         self._let_go(name)
         self.absent.add(name)
+        for rider, _ in riders:  # the lowest first: each lands on what is beneath it by then
+            obj, (p, q) = self.cell.object(rider), self.boxes[rider]
+            self.boxes[rider], _ = self._on_support(p, q, rest_height(obj.vertices, q), tolerance=RESTING,
+                                                    exclude={rider})
         self._update()
 
     def set_articulation(self, name: str, state: str | float) -> None:
@@ -540,11 +547,12 @@ class Simulator:
                 return support
         if name in self.absent or name == self.held:
             raise ConfigError(f"cannot put {placed} on {name}: it is {'held' if name == self.held else 'absent'}")
-        raise ConfigError(f"no support {name!r}: " + ("its top is not a flat face" if name in self.boxes else
-                                                       "not horizontal where its articulation is now"
-                                                       if name in self.cell.support_names() else
-                                                       "a fixture or one of its boxes, an object, or an "
-                                                       "articulation's box"))
+        moving = {b.name for a in self.cell.articulations for b in a.boxes}
+        raise ConfigError(f"no support {name!r}: " + (
+            "its top is not a flat face" if name in self.boxes else
+            "not horizontal where its articulation is now" if name in moving else
+            "not an upright box" if name in self.cell.support_names() else
+            "a fixture or one of its boxes, an object, or an articulation's box"))
 
     def _resting_on(self, name: str) -> list[tuple[str, Pose]]:
         """What rests on object or articulation `name`, and on that, and so on: each object with its box
