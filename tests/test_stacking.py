@@ -11,6 +11,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from symbolctl.config import load_config
@@ -120,3 +121,17 @@ def test_a_tower_is_taken_apart_and_built_on_the_arm(planner) -> None:
         assert stacking.doubled(observed, CONFIG) == []
     pads = {name: pose.position for name, pose in sim.frame_poses().items() if name in blocks_world.PADS}
     assert stacking.tower_error(run.final_scene, pads) <= stacking.TOLERANCE
+
+
+def test_the_demo_checks_see_a_doubled_place_and_a_leaning_tower() -> None:
+    pad, on = "isInRelativePosition_0", stacking.ON
+    assert stacking.doubled([[pad, "pad_a", "blk1"], [on, "blk1", "blk2"]], CONFIG) == []
+    assert stacking.doubled([[pad, "pad_a", "blk1"], [pad, "pad_a", "blk2"]], CONFIG) == ["pad_a"]
+    assert stacking.doubled([[on, "blk1", "blk2"], [on, "blk1", "blk3"]], CONFIG) == ["blk1"]
+    inside = [[stacking.INSIDE, "blk1", "blk2"], [stacking.INSIDE, "blk2", "blk1"]]
+    assert stacking.doubled(inside, CONFIG) == ["blk1 inside blk2"]
+    pads = {"pad_a": [0.45, -0.15, 0.005], "pad_b": [0.45, 0.0, 0.005]}
+    tower = {b: {"position": [0.45, -0.15, 0.03 + 0.04 * k]} for k, b in enumerate(blocks_world.TOWER)}
+    assert stacking.tower_error(tower, {k: np.asarray(v) for k, v in pads.items()}) == pytest.approx(0.0, abs=1e-9)
+    tower["blk3"]["position"][0] += 0.012  # the top block 12 mm off
+    assert stacking.tower_error(tower, {k: np.asarray(v) for k, v in pads.items()}) == pytest.approx(0.012)
