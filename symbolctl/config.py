@@ -32,6 +32,12 @@ DEFAULT_PARTITION = "stretched-adjusted"
 MAX_BINS = {"position_bins": 100, "orientation_bins": 32}
 
 
+def tf2_frame_id(name: str) -> str:
+    """A frame id as tf2 sees it: one leading slash stripped (tf2's `stripSlash`), so tf1's `/base_link` is
+    tf2's `base_link`; configs and logs may spell a frame either way."""
+    return name[1:] if name.startswith("/") else name
+
+
 @dataclass(frozen=True)
 class Entity:
     """Something whose pose is tracked. `type` names the `isA<Type>` predicate (None for the world)."""
@@ -187,6 +193,8 @@ def _parse_entities(doc: YamlDoc, items: Any) -> list[Entity]:
             raise doc.error(at + ("name",), f"duplicate entity name {name!r} (first at entities[{names[name]}])")
         names[name] = i
         frame = item["frame"]
+        if isinstance(frame, str):
+            frame = tf2_frame_id(frame)  # "/base_link" and "base_link" are one frame, as in the logs
         if not isinstance(frame, str) or not frame:
             raise doc.error(at + ("frame",), "must be a non-empty frame id")
         if frame in frames:

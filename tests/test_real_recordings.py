@@ -516,7 +516,7 @@ def test_a_bad_urdf_is_one_line_naming_it(tmp_path: Path, cli) -> None:
         ground_log([path], config, urdf=bad)
     bad.write_text("<robot")
     code, out, err = cli(["ground", path, "-c", tmp_path / "cell.yaml", "--urdf", bad])
-    assert code == 2 and err.startswith("error: ") and "bad.urdf: the URDF is not XML" in err
+    assert code == 2 and err.startswith("error: ") and "bad.urdf:1: the URDF is not XML" in err
     assert len(err.strip().splitlines()) == 1 and not (tmp_path / "cell.jsonl").exists()
     code, out, err = cli(["ground", path, "-c", tmp_path / "cell.yaml", "--urdf", tmp_path / "none.urdf"])
     assert code == 2 and "none.urdf: no such file" in err

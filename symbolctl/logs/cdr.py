@@ -1,11 +1,13 @@
-"""CDR pose messages in bulk: one message's layout, then the stamps and doubles of every message sharing it, with numpy.
+"""CDR (and ROS 1) pose messages in bulk: one message's layout, then the stamps and doubles of every message sharing it,
+with numpy.
 
 CDR messages are not decoded one by one. The messages of a channel are grouped by length; one
 message per group is parsed to find its layout (where the stamps, frame strings and doubles
 sit), every message whose layout-defining bytes (sequence counts, string lengths and string
 bytes) equal the parsed one's has the same layout, and its stamps and doubles are then read for
 the whole group at once. Anything else (big-endian CDR, other layouts) is left to the reference
-decoder (mcap-ros2-support), which is also what the tests compare this against.
+decoder (mcap-ros2-support), which is also what the tests compare this against. ROS 1's serialization
+(`ros1_layout`) is read the same way, its reference decoder mcap-ros1-support.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ class Layout:
 
     items: list[tuple[int, str, str | None, int]] = field(default_factory=list)
     fixed: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    unsigned_sec: bool = False  # ROS 1's time: uint32 seconds (ROS 2's: int32)
 
 
 def gather(buf: np.ndarray, starts: np.ndarray, skip: int, width: int) -> np.ndarray:
@@ -113,9 +116,59 @@ def cdr_layout(schema: str, msg: bytes) -> Layout | None:
     return layout
 
 
-def layout_groups(schema: str, buf: np.ndarray, start: np.ndarray,
-                  length: np.ndarray) -> Iterator[tuple[Layout | None, np.ndarray, np.ndarray]]:
-    """The messages at `start` (byte offsets into `buf`, `length` bytes each) grouped by layout.
+def ros1_layout(schema: str, msg: bytes) -> Layout | None:
+    """Parse one ROS 1 message of a ROS pose schema into its layout (None if it does not fit).
+
+    ROS 1's serialization: little-endian, no alignment; a string is a uint32 length and its bytes (no
+    NUL); a Header is uint32 seq, time (uint32 sec, uint32 nsec), string frame_id. The seq is not part
+    of the layout (it differs from message to message); the rest is as in `cdr_layout`.
+    """
+    fixed: list[range] = []
+    layout = Layout(unsigned_sec=True)
+    n = len(msg)
+
+    def string(pos: int) -> tuple[str, int]:
+        (length,) = struct.unpack_from("<I", msg, pos)
+        end = pos + 4 + length
+        if end > n:
+            raise ValueError("bad string")
+        fixed.append(range(pos, end))
+        return msg[pos + 4:end].decode(), end
+
+    def stamped(pos: int, has_child: bool) -> int:
+        stamp_at = pos + 4  # after the seq
+        parent, pos = string(pos + 12)
+        child = None
+        if has_child:
+            child, pos = string(pos)
+        if pos + 56 > n:
+            raise ValueError("short")
+        layout.items.append((stamp_at, parent, child, pos))
+        return pos + 56
+
+    try:
+        if schema == ROS_TF:
+            (count,) = struct.unpack_from("<I", msg, 0)
+            fixed.append(range(0, 4))
+            if count > n // 76:  # the shortest TransformStamped: header 12 + two empty strings 8 + 56
+                return None
+            pos = 4
+            for _ in range(count):
+                pos = stamped(pos, True)
+        else:
+            pos = stamped(0, schema == ROS_TRANSFORM)
+    except (ValueError, struct.error, UnicodeDecodeError):
+        return None
+    if pos != n:  # no padding in ROS 1: anything left is not the layout we know
+        return None
+    layout.fixed = np.concatenate([np.arange(r.start, r.stop) for r in fixed])
+    return layout
+
+
+def layout_groups(schema: str, buf: np.ndarray, start: np.ndarray, length: np.ndarray,
+                  ros1: bool = False) -> Iterator[tuple[Layout | None, np.ndarray, np.ndarray]]:
+    """The messages at `start` (byte offsets into `buf`, `length` bytes each) grouped by layout; CDR, or ROS 1's
+    serialization with `ros1`.
 
     Yields (layout, indices into `start`, the messages' bytes (M, size)); a layout of None is a
     single message this module cannot read, for the reference decoder.
@@ -125,7 +178,10 @@ def layout_groups(schema: str, buf: np.ndarray, start: np.ndarray,
         block = gather(buf, start[rows], 0, int(size))
         while len(rows):
             first = block[0].tobytes()
-            layout = cdr_layout(schema, first) if first[:2] == CDR_LE else None
+            if ros1:
+                layout = ros1_layout(schema, first)
+            else:
+                layout = cdr_layout(schema, first) if first[:2] == CDR_LE else None
             if layout is None:
                 yield None, rows[:1], block[:1]
                 rows, block = rows[1:], block[1:]
@@ -150,8 +206,9 @@ def layout_transforms(layout: Layout, block: np.ndarray) -> tuple[np.ndarray, np
     stamps = np.empty((k, m), np.int64)
     values = np.empty((k, m, 7))
     for i, (stamp_at, _, _, values_at) in enumerate(layout.items):
-        stamp = block[:, stamp_at:stamp_at + 8]  # int32 sec, uint32 nanosec
-        np.add(stamp.view("<i4")[:, 0].astype(np.int64) * 1_000_000_000, stamp.view("<u4")[:, 1], out=stamps[i])
+        stamp = block[:, stamp_at:stamp_at + 8]  # int32 sec (ROS 1: uint32), uint32 nanosec
+        sec = stamp.view("<u4" if layout.unsigned_sec else "<i4")[:, 0].astype(np.int64)
+        np.add(sec * 1_000_000_000, stamp.view("<u4")[:, 1], out=stamps[i])
         values[i] = block[:, values_at:values_at + 56].view("<f8")
     return stamps.reshape(k * m), values.reshape(k * m, 7)
 

@@ -8,8 +8,8 @@ What is read:
 - ROS 2 `tf2_msgs/msg/TFMessage`, `geometry_msgs/msg/TransformStamped` and
   `geometry_msgs/msg/PoseStamped`: in CDR (`ros2msg` schemas; in bulk by `symbolctl.logs.cdr`, else
   by mcap-ros2-support), in JSON (as foxglove_bridge, rosbridge and dataset recorders write them;
-  `jsonschema` or no schema) and in ROS 1 (`ros1msg`, by mcap-ros1-support; `tf/tfMessage` is
-  `tf2_msgs/TFMessage`'s ROS 1 ancestor).
+  `jsonschema` or no schema) and in ROS 1 (`ros1msg`; in bulk by `symbolctl.logs.cdr`, else by
+  mcap-ros1-support; `tf/tfMessage` is `tf2_msgs/TFMessage`'s ROS 1 ancestor).
 - Foxglove, in protobuf or JSON encoding: `foxglove.FrameTransform`, `foxglove.FrameTransforms`,
   `foxglove.PoseInFrame`.
 - JSON messages whose schema is missing or unknown: by their fields (`transforms`,
@@ -169,12 +169,14 @@ class PoseDecoding:
         transforms: a decoded message → its (stamp, parent, child or None for the topic's frame,
             translation x y z and rotation x y z w).
         bulk_cdr: its messages may be read in bulk by `symbolctl.logs.cdr` (else one by one).
+        bulk_ros1: the same, for ROS 1's serialization (`cdr.ros1_layout`).
     """
 
     schema: str
     decoder: Callable[[Any], MessageDecoder | None]
     transforms: Callable[[Any], list[TransformRow]]
     bulk_cdr: bool = False
+    bulk_ros1: bool = False
 
     @property
     def child_is_topic(self) -> bool:
@@ -195,9 +197,9 @@ POSE_DECODERS: dict[tuple[str, str], PoseDecoding] = {
     ("json", ROS_TF): PoseDecoding(ROS_TF, _json_decoder, _ros_tf),
     ("json", ROS_TRANSFORM): PoseDecoding(ROS_TRANSFORM, _json_decoder, _ros_transform),
     ("json", ROS_POSE): PoseDecoding(ROS_POSE, _json_decoder, _ros_pose),
-    ("ros1", ROS_TF): PoseDecoding(ROS_TF, _ros1_decoder, _ros_tf),
-    ("ros1", ROS_TRANSFORM): PoseDecoding(ROS_TRANSFORM, _ros1_decoder, _ros_transform),
-    ("ros1", ROS_POSE): PoseDecoding(ROS_POSE, _ros1_decoder, _ros_pose),
+    ("ros1", ROS_TF): PoseDecoding(ROS_TF, _ros1_decoder, _ros_tf, bulk_ros1=True),
+    ("ros1", ROS_TRANSFORM): PoseDecoding(ROS_TRANSFORM, _ros1_decoder, _ros_transform, bulk_ros1=True),
+    ("ros1", ROS_POSE): PoseDecoding(ROS_POSE, _ros1_decoder, _ros_pose, bulk_ros1=True),
 }
 # A JSON channel whose schema names no pose message above (or that has no schema): read by its fields.
 JSON_BY_FIELDS = PoseDecoding("JSON by its fields", _json_decoder, _json_by_fields)

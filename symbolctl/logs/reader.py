@@ -49,6 +49,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from mcap.records import Channel, Schema
 
+from symbolctl.config import tf2_frame_id
 from symbolctl.errors import GroundingError, PoseLogError, one_line
 from symbolctl.geometry.so3 import quaternion_norms
 from symbolctl.logs import cdr
@@ -240,16 +241,20 @@ class PoseLogReader:
         return "; ".join(looking)
 
     def frame_id(self, name: str) -> int:
-        """The index of a frame name, adding it to the table."""
+        """The index of a frame name, adding it to the table; `/a` and `a` are one frame (`tf2_frame_id`)."""
         index = self._frame_index.get(name)
         if index is None:
-            index = self._frame_index[name] = len(self.frames)
-            self.frames.append(name)
+            stripped = tf2_frame_id(name)
+            index = self._frame_index.get(stripped)
+            if index is None:
+                index = self._frame_index[stripped] = len(self.frames)
+                self.frames.append(stripped)
+            self._frame_index[name] = index
         return index
 
     def frame_index(self, name: str) -> int | None:
         """The index of a frame name seen so far (in a transform), or None."""
-        return self._frame_index.get(name)
+        return self._frame_index.get(tf2_frame_id(name))
 
     def batches(self) -> Iterator[Batch]:
         """Yield one `Batch` per chunk of every file; check the chosen topics at the end."""
@@ -514,7 +519,7 @@ class PoseLogReader:
             rows = np.flatnonzero(block.channel == cid)
             if ch.event is not None:
                 event_rows.append((ch, rows))
-            elif ch.decoding is not None and ch.decoding.bulk_cdr:
+            elif ch.decoding is not None and (ch.decoding.bulk_cdr or ch.decoding.bulk_ros1):
                 parts.extend(self._bulk(ch, buf, data, block.start[rows], block.length[rows], log_ns[rows]))
             elif ch.decoding is not None:
                 parts.append(self._one_by_one(ch, data, block.start[rows], block.length[rows], log_ns[rows]))
@@ -535,10 +540,10 @@ class PoseLogReader:
 
     def _bulk(self, ch: _Channel, buf: np.ndarray, data: bytes, start: np.ndarray, length: np.ndarray,
               log_ns: np.ndarray) -> list[Transforms]:
-        """CDR messages by layout (`symbolctl.logs.cdr`); those it cannot read, one by one."""
+        """CDR or ROS 1 messages by layout (`symbolctl.logs.cdr`); those it cannot read, one by one."""
         assert ch.decoding is not None
         out: list[Transforms] = []
-        for layout, rows, block in cdr.layout_groups(ch.decoding.schema, buf, start, length):
+        for layout, rows, block in cdr.layout_groups(ch.decoding.schema, buf, start, length, ch.decoding.bulk_ros1):
             if layout is None:
                 out.append(self._one_by_one(ch, data, start[rows], length[rows], log_ns[rows]))
                 continue

@@ -26,9 +26,11 @@ forward kinematics.
 from __future__ import annotations
 
 import math
+import re
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
+from xml.parsers import expat
 
 import numpy as np
 
@@ -121,12 +123,45 @@ def _floats(text: str | None, n: int, default: tuple[float, ...], what: str) -> 
     return values
 
 
-def parse_urdf(text: str, where: str) -> Robot:
-    """A URDF's joints; a URDF that does not parse is a `PoseLogError` naming `where` and the joint."""
+_COMMENT = re.compile(r"<!--(.*?)-->", re.DOTALL)
+
+
+class _EntityDeclared(Exception):
+    pass
+
+
+def _xml_root(text: str, where: str) -> ET.Element:
+    """The URDF's XML as urdfdom reads it (TinyXML): a BOM and `--` inside comments are accepted, which expat
+    refuses; entities are never expanded (a DOCTYPE declaring one is refused at its declaration, so a
+    billion-laughs file costs nothing). Errors name `where` and the line."""
+    text = text.removeprefix("\ufeff")
+    # Comments are dropped anyway: blank their dashes (same length, same lines) so expat reads past them.
+    text = _COMMENT.sub(lambda m: "<!--" + m.group(1).replace("-", " ") + "-->", text)
+    builder = ET.TreeBuilder()
+    parser = expat.ParserCreate()
+
+    def entity(name: str, *_: object) -> None:
+        raise _EntityDeclared(name)
+
+    parser.EntityDeclHandler = entity
+    parser.StartElementHandler = builder.start
+    parser.EndElementHandler = builder.end
+    parser.CharacterDataHandler = builder.data
     try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        raise PoseLogError(f"{where}: the URDF is not XML: {exc}") from None
+        parser.Parse(text, True)
+    except _EntityDeclared as exc:
+        raise PoseLogError(f"{where}:{parser.CurrentLineNumber}: the URDF declares the XML entity {exc.args[0]!r}; "
+                           "entities are not expanded (urdfdom does not either)") from None
+    except expat.ExpatError as exc:
+        raise PoseLogError(f"{where}:{exc.lineno}: the URDF is not XML: {expat.ErrorString(exc.code)} "
+                           f"(column {exc.offset + 1})") from None
+    return builder.close()
+
+
+def parse_urdf(text: str, where: str) -> Robot:
+    """A URDF's joints; a URDF that does not parse is a `PoseLogError` naming `where` (and the line, or the
+    joint)."""
+    root = _xml_root(text, where)
     if root.tag != "robot":
         raise PoseLogError(f"{where}: the URDF's root element is <{root.tag}>, not <robot>")
     joints = []
