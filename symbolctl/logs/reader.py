@@ -1,6 +1,7 @@
-"""Reading pose logs (MCAP): transforms and demonstration events, streamed chunk by chunk.
+"""Reading pose logs (MCAP, ROS 1 bags, ROS 2 bags): transforms and demonstration events, streamed chunk by chunk.
 
-`PoseLogReader` ties the pieces together: `symbolctl.logs.mcap_scan` reads the container,
+`PoseLogReader` ties the pieces together: `symbolctl.logs.mcap_scan` reads the container (and
+`symbolctl.logs.bags` the bags, into the same records),
 `symbolctl.logs.decoders` chooses each channel's decoder from its (encoding, schema) (what is read
 is listed there), `symbolctl.logs.cdr` reads ROS 2 messages in bulk, `symbolctl.logs.events` reads
 the events (on the events topic, default `/demo/events`).
@@ -52,7 +53,7 @@ from mcap.records import Channel, Schema
 from symbolctl.config import tf2_frame_id
 from symbolctl.errors import GroundingError, PoseLogError, one_line
 from symbolctl.geometry.so3 import quaternion_norms
-from symbolctl.logs import cdr
+from symbolctl.logs import bags, cdr
 from symbolctl.logs.decoders import (
     EVENT_DECODERS,
     JOINT_STATE_DECODERS,
@@ -68,7 +69,7 @@ from symbolctl.logs.decoders import (
     schema_key,
 )
 from symbolctl.logs.events import EventParser, RawEvent, read_event
-from symbolctl.logs.mcap_scan import CorruptLog, McapScan, MessageBlock
+from symbolctl.logs.mcap_scan import CorruptLog, MessageBlock
 
 if TYPE_CHECKING:  # the URDF's module is imported only when a log has joint states
     from symbolctl.logs.urdf import Robot
@@ -165,10 +166,11 @@ def pose_topic_frame(topic: str) -> str:
 
 
 class PoseLogReader:
-    """Streams the transforms and events of one or more MCAP files, in file order.
+    """Streams the transforms and events of one or more pose logs, in file order.
 
     Args:
-        paths: MCAP files, read one after the other (e.g. the splits of one recording).
+        paths: MCAP files, ROS 1 bags, ROS 2 bag directories or `.db3` files, read one after the other (e.g. the
+            splits of one recording).
         topics: pose topics to read; None reads every topic with a pose schema.
         events_topic: the demonstration events topic (read if present).
         recover: on a truncated or corrupt file, keep what came before instead of failing.
@@ -196,7 +198,7 @@ class PoseLogReader:
         self.topics_read: set[str] = set()
         self.first_log_ns: int | None = None
         self.stats = ReadStats()
-        self.bytes_total = sum(p.stat().st_size for p in self.paths if p.exists())
+        self.bytes_total = sum(bags.size_of(p) for p in self.paths)
         self.bytes_done = 0
         self.path: Path | None = None  # the file being read
         self._schemas: dict[int, Any] = {}  # of the file being read
@@ -213,6 +215,7 @@ class PoseLogReader:
         self._joint_children: set[int] = set()  # frames placed by joint states
         self._other_children: set[int] = set()  # frames placed by anything else
         self._indexed_looked_up: set[Path] = set()
+        self._kind = "mcap"  # of the file being read (`bags.Source.kind`)
         if urdf is not None:
             self._set_robot(_read_urdf_file(Path(urdf)))
 
@@ -259,8 +262,9 @@ class PoseLogReader:
     def batches(self) -> Iterator[Batch]:
         """Yield one `Batch` per chunk of every file; check the chosen topics at the end."""
         for path in self.paths:
-            self.path = path
-            yield from self._file_batches(path)
+            for source in bags.sources(path):  # a ROS 2 bag directory: its files, in time order
+                self.path = source.path
+                yield from self._file_batches(source)
         if self.robot is not None and self.use_joint_states and self._joint_topics and (
                 self._joint_pending or self._robot_new):
             # The URDF came after the last joint states (an attachment at the end of a file without summary).
@@ -281,10 +285,12 @@ class PoseLogReader:
             events.extend(batch.events)
         return Transforms.concatenate(parts), events
 
-    def _file_batches(self, path: Path) -> Iterator[Batch]:
+    def _file_batches(self, source: bags.Source) -> Iterator[Batch]:
         """One file's batches; a corrupt file fails, or with `recover` ends where the corruption starts."""
         self._schemas, self._channels = {}, {}
-        scan = McapScan(path)
+        path = source.path
+        self._kind = source.kind
+        scan = bags.scan(source)
         done_before = self.bytes_done
         records = scan.records()
         corrupt: CorruptLog | None = None
@@ -378,7 +384,8 @@ class PoseLogReader:
         """A joint states channel: read, and turned into transforms once a URDF is known."""
         self.topics_read.add(topic)
         self._joint_topics[topic] = index
-        if self.robot is None and self.path is not None and self.path not in self._indexed_looked_up:
+        if (self.robot is None and self.path is not None and self._kind == "mcap"
+                and self.path not in self._indexed_looked_up):
             self._indexed_looked_up.add(self.path)
             self._indexed_description(self.path)
         return _Channel(topic, index, joint_states=True, decode=self._message_decoder(factory, schema, topic),

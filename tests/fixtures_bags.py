@@ -1,0 +1,151 @@
+"""Bags written by rosbags' writers, converted from an MCAP recording (CDR, as the simulator and Ros2Log write
+them): a ROS 2 bag (sqlite3 or MCAP storage, split into several files as rosbag2 splits), a single `.db3`, and a
+ROS 1 bag (messages re-serialised by genpy, mcap-ros1-support's vendored ROS 1 library, with ROS 1's types)."""
+
+from __future__ import annotations
+
+import io
+import shutil
+from pathlib import Path
+from typing import Any
+
+import yaml
+from fixtures_mcap import _ROS1_TYPES
+
+ROS1_TYPE_OF = {"tf2_msgs/msg/TFMessage": "tf2_msgs/TFMessage", "std_msgs/msg/String": "std_msgs/String",
+                "geometry_msgs/msg/PoseStamped": "geometry_msgs/PoseStamped",
+                "sensor_msgs/msg/JointState": "sensor_msgs/JointState"}
+
+
+def _mcap_messages(src: Path) -> list[tuple[str, str, bytes, int, int]]:
+    """(topic, schema name, schema text, log time, CDR bytes) of every message, in log time order."""
+    from mcap.reader import make_reader
+    out = []
+    with open(src, "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
+            out.append((channel.topic, schema.name, schema.data, message.log_time, message.data))
+    return out
+
+
+def ros2_bag(src: Path, dst: Path, storage: str = "sqlite3", split: int = 1) -> Path:
+    """The MCAP `src` as a ROS 2 bag directory `dst` (rosbags' writer), its messages copied as they are; with
+    `split` > 1 written as that many bags of consecutive messages, merged into one directory with one
+    metadata.yaml listing every file, as rosbag2 writes a bag split by size."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    messages = _mcap_messages(src)
+    plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+    per = -(-len(messages) // split)
+    parts = []
+    for k in range(split):
+        part = dst.parent / f"{dst.name}.part{k}"
+        with Writer(part, version=9, storage_plugin=plugin) as w:
+            conns: dict[str, Any] = {}
+            # Every part has every topic (rosbag2 registers each topic in each file it opens).
+            for topic, name, text, _, _ in messages:
+                if topic not in conns:
+                    conns[topic] = w.add_connection(topic, name, msgdef=text.decode(), rihs01="RIHS01_" + "0" * 64)
+            for topic, _, _, t, data in messages[k * per:(k + 1) * per]:
+                w.write(conns[topic], t, data)
+        parts.append(part)
+    if split == 1:
+        parts[0].rename(dst)
+        return dst
+    dst.mkdir()
+    metas = []
+    for k, part in enumerate(parts):
+        meta = yaml.safe_load((part / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        (name,) = meta["relative_file_paths"]
+        new = f"{dst.name}_{k}{Path(name).suffix}"
+        shutil.move(part / name, dst / new)
+        for entry in meta["files"]:
+            entry["path"] = new
+        meta["relative_file_paths"] = [new]
+        metas.append(meta)
+        shutil.rmtree(part)
+    merged = metas[0]
+    merged["relative_file_paths"] = [m["relative_file_paths"][0] for m in metas]
+    merged["files"] = [e for m in metas for e in m["files"]]
+    merged["message_count"] = sum(m["message_count"] for m in metas)
+    for i, topic in enumerate(merged["topics_with_message_count"]):
+        topic["message_count"] = sum(m["topics_with_message_count"][i]["message_count"] for m in metas)
+    end = max(m["starting_time"]["nanoseconds_since_epoch"] + m["duration"]["nanoseconds"] for m in metas)
+    merged["duration"]["nanoseconds"] = end - merged["starting_time"]["nanoseconds_since_epoch"]
+    (dst / "metadata.yaml").write_text(yaml.safe_dump({"rosbag2_bagfile_information": merged}, sort_keys=False))
+    return dst
+
+
+def db3(src: Path, dst: Path) -> Path:
+    """The MCAP `src` as a single `.db3` file (the storage file of a sqlite3 ROS 2 bag, without its directory)."""
+    bag = ros2_bag(src, dst.parent / (dst.stem + "_bag"))
+    (name,) = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]["relative_file_paths"]
+    shutil.move(bag / name, dst)
+    shutil.rmtree(bag)
+    return dst
+
+
+class _Ros1Types:
+    def __init__(self) -> None:
+        from mcap_ros1._vendor.genpy import dynamic
+        self.types: dict[str, Any] = {}
+        self.texts = {**_ROS1_TYPES, "tf2_msgs/TFMessage": _ROS1_TYPES["tf/tfMessage"]}
+        for name, text in self.texts.items():
+            self.types.update(dynamic.generate_dynamic(name, text))
+
+    def convert(self, ros2: Any, cls: Any) -> Any:
+        """A ROS 2 message (mcap-ros2-support's) as the ROS 1 genpy message of `cls`, field by field."""
+        from mcap_ros1._vendor.genpy import Time
+        out = cls()
+        for slot, kind in zip(cls.__slots__, cls._slot_types):
+            if kind == "time":
+                stamp = getattr(ros2, slot)
+                setattr(out, slot, Time(stamp.sec, stamp.nanosec))
+                continue
+            if slot == "seq":
+                continue
+            value = getattr(ros2, slot)
+            base = kind.split("[")[0]
+            sub = self._class(base)
+            if sub is None:
+                setattr(out, slot, list(value) if kind.endswith("]") else value)
+            elif kind.endswith("]"):
+                setattr(out, slot, [self.convert(v, sub) for v in value])
+            else:
+                setattr(out, slot, self.convert(value, sub))
+        return out
+
+    def _class(self, base: str) -> Any:
+        if base == "time":
+            return None
+        for name in (base, f"std_msgs/{base}", f"geometry_msgs/{base}"):
+            if name in self.types:
+                return self.types[name]
+        if base == "Header":
+            return self.types["std_msgs/Header"]
+        return None
+
+
+def ros1_bag(src: Path, dst: Path, compression: str | None = None, tf_type: str = "tf2_msgs/TFMessage") -> Path:
+    """The MCAP `src` as a ROS 1 bag (rosbags' writer; `compression` "bz2" or "lz4"); /tf in `tf_type`."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.rosbag1 import Writer
+    types = _Ros1Types()
+    w = Writer(dst)
+    if compression:
+        w.set_compression(getattr(Writer.CompressionFormat, compression.upper()))
+    conns: dict[str, Any] = {}
+    with w, open(src, "rb") as f:
+        for schema, channel, message, ros2 in make_reader(f, decoder_factories=[DecoderFactory()]
+                                                          ).iter_decoded_messages(log_time_order=True):
+            name = ROS1_TYPE_OF[schema.name]
+            if name == "tf2_msgs/TFMessage":
+                name = tf_type
+            cls = types.types[name]
+            if channel.topic not in conns:
+                pkg, _, base = name.partition("/")
+                conns[channel.topic] = w.add_connection(channel.topic, f"{pkg}/msg/{base}", msgdef=types.texts[name],
+                                                        md5sum=cls._md5sum, callerid="/fixtures")
+            buf = io.BytesIO()
+            types.convert(ros2, cls).serialize(buf)
+            w.write(conns[channel.topic], message.log_time, buf.getvalue())
+    return dst
