@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import io
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -124,28 +125,56 @@ class _Ros1Types:
         return None
 
 
-def ros1_bag(src: Path, dst: Path, compression: str | None = None, tf_type: str = "tf2_msgs/TFMessage") -> Path:
-    """The MCAP `src` as a ROS 1 bag (rosbags' writer; `compression` "bz2" or "lz4"); /tf in `tf_type`."""
+def ros1_bag(src: Path, dst: Path, compression: str | None = None, tf_type: str = "tf2_msgs/TFMessage",
+             publisher: Callable[[str, int], tuple[str, str]] | None = None, shuffle: int = 0) -> Path:
+    """The MCAP `src` as a ROS 1 bag (rosbags' writer; `compression` "bz2" or "lz4"); /tf in `tf_type`.
+
+    `publisher(topic, k)` gives the k-th message of a topic its (callerid, ROS 1 /tf type): one connection per
+    publisher and type, as a bag of several publishers holds them. `shuffle` > 1 writes the messages in a
+    different order than their times within each run of that many (the bag's time field keeps their times).
+    """
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
     from rosbags.rosbag1 import Writer
     types = _Ros1Types()
-    w = Writer(dst)
-    if compression:
-        w.set_compression(getattr(Writer.CompressionFormat, compression.upper()))
-    conns: dict[str, Any] = {}
-    with w, open(src, "rb") as f:
+    rows = []
+    counts: dict[str, int] = {}
+    with open(src, "rb") as f:
         for schema, channel, message, ros2 in make_reader(f, decoder_factories=[DecoderFactory()]
                                                           ).iter_decoded_messages(log_time_order=True):
             name = ROS1_TYPE_OF[schema.name]
+            caller = "/fixtures"
+            k = counts[channel.topic] = counts.get(channel.topic, -1) + 1
             if name == "tf2_msgs/TFMessage":
                 name = tf_type
+                if publisher is not None:
+                    caller, name = publisher(channel.topic, k)
             cls = types.types[name]
-            if channel.topic not in conns:
-                pkg, _, base = name.partition("/")
-                conns[channel.topic] = w.add_connection(channel.topic, f"{pkg}/msg/{base}", msgdef=types.texts[name],
-                                                        md5sum=cls._md5sum, callerid="/fixtures")
             buf = io.BytesIO()
             types.convert(ros2, cls).serialize(buf)
-            w.write(conns[channel.topic], message.log_time, buf.getvalue())
+            rows.append((channel.topic, caller, name, message.log_time, buf.getvalue()))
+    if shuffle > 1:
+        rows = [r for i in range(0, len(rows), shuffle) for r in reversed(rows[i:i + shuffle])]
+    w = Writer(dst)
+    if compression:
+        w.set_compression(getattr(Writer.CompressionFormat, compression.upper()))
+    conns: dict[tuple[str, str, str], Any] = {}
+    with w:
+        for topic, caller, name, t, data in rows:
+            if (topic, caller, name) not in conns:
+                pkg, _, base = name.partition("/")
+                conns[topic, caller, name] = w.add_connection(topic, f"{pkg}/msg/{base}", msgdef=types.texts[name],
+                                                              md5sum=types.types[name]._md5sum, callerid=caller)
+            w.write(conns[topic, caller, name], t, data)
+    return dst
+
+
+def unindexed(bag: Path, dst: Path) -> Path:
+    """A ROS 1 bag as a recorder that was killed leaves it: its chunks, no index (the bag header's index_pos 0)."""
+    import struct
+    data = bytearray(bag.read_bytes())
+    at = data.index(b"index_pos=")
+    (index_pos,) = struct.unpack_from("<Q", data, at + len(b"index_pos="))
+    struct.pack_into("<Q", data, at + len(b"index_pos="), 0)
+    dst.write_bytes(bytes(data[:index_pos]))
     return dst

@@ -15,7 +15,8 @@ EPILOG = ("Examples:\n\n"
 
 
 def command(
-    inputs: Annotated[list[Path], typer.Argument(help="MCAP pose logs of one recording (in order), or one "
+    inputs: Annotated[list[Path], typer.Argument(help="Pose logs of one recording (in order): MCAP files, "
+                                                 "ROS 1 .bag files, ROS 2 bag directories or .db3 files; or one "
                                                  "scene .yaml.")],
     config: Annotated[Path, typer.Option("--config", "-c", help="The relations config.")],
     output: Annotated[Path | None, typer.Option("--output", "-o", help="The trace file (default: the first "
@@ -47,7 +48,7 @@ def command(
     as_json: Annotated[bool, typer.Option("--json", help="Print the summary (or the scene's state) as "
                                           "JSON.")] = False,
 ) -> None:
-    """Ground MCAP pose logs (ROS 2 or ROS 1 /tf in CDR, ROS 1 or JSON; joint states with a URDF;
+    """Ground pose logs (MCAP, ROS 1 bags, ROS 2 bags: /tf in CDR, ROS 1 or JSON; joint states with a URDF;
     Foxglove transforms) or a scene into symbolic states.
 
     Every relation of the config is evaluated whenever an input pose changes; changes of the
@@ -77,7 +78,9 @@ def command(
             raise typer.BadParameter(f"{spec!r}: expected TOPIC=FRAME", param_hint="--pose-frame")
         pose_frames[topic] = frame
     options = {} if min_dwell is None else {"min_dwell": min_dwell}
-    total = sum(p.stat().st_size for p in inputs if p.exists())
+    from symbolctl.logs.bags import size_of
+
+    total = sum(size_of(p) for p in inputs)
     with display.progress_bar(f"grounding {inputs[0].name}", max(total, 1)) as advance:
         summary = trace_file.ground_to_file(
             inputs, cfg, config, output, fmt, topics=topics or None, start=start, end=end, rate_hz=rate,

@@ -16,7 +16,8 @@ EPILOG = ("Examples:\n\n"
 
 
 def command(
-    traces: Annotated[list[Path], typer.Argument(help="Traces (.jsonl from `symbolctl ground`) or MCAP logs.")],
+    traces: Annotated[list[Path], typer.Argument(help="Traces (.jsonl from `symbolctl ground`) or pose logs "
+                                                 "(MCAP, ROS 1 .bag, ROS 2 bag directory or .db3).")],
     config: Annotated[Path, typer.Option("--config", "-c", help="The relations config the traces were "
                                          "grounded with.")],
     task: Annotated[str | None, typer.Option("--task", help="PDDL domain name (default: the config's "
@@ -40,7 +41,7 @@ def command(
     replace_name: Annotated[str | None, typer.Option("--replace", help="Replace this skill of the library with "
                                                      "the one learnt (one demonstration).")] = None,
     problem_scene: Annotated[Path | None, typer.Option("--problem", help="Also write problem.pddl from this "
-                                                       "scene (.yaml scene, .jsonl trace or .mcap log)...")] = None,
+                                                       "scene (.yaml scene, .jsonl trace or pose log)...")] = None,
     goal: Annotated[Path | None, typer.Option("--goal", help="...and this goal file (YAML).")] = None,
     graph: Annotated[Path | None, typer.Option("--graph", help="Draw the skill graph (Fig. 7): FILE.png or "
                                                "FILE.dot.")] = None,

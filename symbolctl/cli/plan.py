@@ -18,7 +18,7 @@ EPILOG = ("Examples:\n\n"
 
 def command(
     scene: Annotated[Path, typer.Argument(help="The initial scene: a scene .yaml, a trace .jsonl (its last "
-                                          "state) or an MCAP log.")],
+                                          "state) or a pose log (MCAP, ROS 1 .bag, ROS 2 bag).")],
     library: Annotated[Path, typer.Option("--library", "-l", help="Skill library directory (skills.yaml, "
                                           "domain.pddl).")],
     goal: Annotated[Path, typer.Option("--goal", "-g", help="Goal file (YAML): predicates, or a goal scene.")],

@@ -1,4 +1,5 @@
-"""The state a plan starts from: the symbolic state and world poses of a scene YAML, a trace or an MCAP log."""
+"""The state a plan starts from: the symbolic state and world poses of a scene YAML, a trace or a pose log (MCAP,
+ROS 1 bag, ROS 2 bag)."""
 
 from __future__ import annotations
 
@@ -31,8 +32,11 @@ def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | No
     if suffix in (".yaml", ".yml"):
         scene = load_scene(path, config)
         return ground.ground_scene(scene, config), scene
-    if suffix not in (".jsonl", ".mcap"):
-        raise ConfigError(f"{path}: a scene is a .yaml scene, a .jsonl trace or an .mcap log")
+    from symbolctl.logs.bags import is_pose_log  # the log modules, loaded only for a log
+
+    if suffix != ".jsonl" and not is_pose_log(path):
+        raise ConfigError(f"{path}: a scene is a .yaml scene, a .jsonl trace or a pose log (.mcap, ROS 1 .bag, "
+                          "ROS 2 bag directory or .db3)")
     tr = trace_of(path, config, end_s=at_s)
     states = tr.states()
     if not states:
@@ -46,10 +50,12 @@ def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | No
 
 
 def trace_of(path: str | os.PathLike[str], config: Config, end_s: float | None = None) -> trace.Trace:
-    """The trace of an .mcap log, grounded with `config` up to `end_s` seconds (default: its end), or of
-    any other file read as a trace, checked to be made with `config`."""
+    """The trace of a pose log (MCAP, ROS 1 bag, ROS 2 bag: `bags.is_pose_log`), grounded with `config` up to
+    `end_s` seconds (default: its end), or of any other file read as a trace, checked to be made with `config`."""
+    from symbolctl.logs.bags import is_pose_log  # the log modules, loaded only for a log
+
     path = Path(path)
-    if path.suffix.lower() == ".mcap":
+    if path.suffix.lower() != ".jsonl" and is_pose_log(path):
         return ground.ground_log([path], config, end=end_s)
     tr = trace.read_trace(path)
     trace.check_trace_config(tr, config, path)
