@@ -28,10 +28,11 @@ def _mcap_messages(src: Path) -> list[tuple[str, str, bytes, int, int]]:
     return out
 
 
-def ros2_bag(src: Path, dst: Path, storage: str = "sqlite3", split: int = 1) -> Path:
+def ros2_bag(src: Path, dst: Path, storage: str = "sqlite3", split: int = 1,
+             custom_data: dict[str, str] | None = None) -> Path:
     """The MCAP `src` as a ROS 2 bag directory `dst` (rosbags' writer), its messages copied as they are; with
     `split` > 1 written as that many bags of consecutive messages, merged into one directory with one
-    metadata.yaml listing every file, as rosbag2 writes a bag split by size."""
+    metadata.yaml listing every file, as rosbag2 writes a bag split by size; `custom_data` into its metadata."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     messages = _mcap_messages(src)
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
@@ -47,6 +48,8 @@ def ros2_bag(src: Path, dst: Path, storage: str = "sqlite3", split: int = 1) -> 
                     conns[topic] = w.add_connection(topic, name, msgdef=text.decode(), rihs01="RIHS01_" + "0" * 64)
             for topic, _, _, t, data in messages[k * per:(k + 1) * per]:
                 w.write(conns[topic], t, data)
+            for key, value in (custom_data or {}).items():
+                w.set_custom_data(key, value)
         parts.append(part)
     if split == 1:
         parts[0].rename(dst)
@@ -126,12 +129,14 @@ class _Ros1Types:
 
 
 def ros1_bag(src: Path, dst: Path, compression: str | None = None, tf_type: str = "tf2_msgs/TFMessage",
-             publisher: Callable[[str, int], tuple[str, str]] | None = None, shuffle: int = 0) -> Path:
+             publisher: Callable[[str, int], tuple[str, str]] | None = None, shuffle: int = 0,
+             chunk_bytes: int | None = None) -> Path:
     """The MCAP `src` as a ROS 1 bag (rosbags' writer; `compression` "bz2" or "lz4"); /tf in `tf_type`.
 
     `publisher(topic, k)` gives the k-th message of a topic its (callerid, ROS 1 /tf type): one connection per
     publisher and type, as a bag of several publishers holds them. `shuffle` > 1 writes the messages in a
     different order than their times within each run of that many (the bag's time field keeps their times).
+    `chunk_bytes`: the writer's chunk size (default 1 MiB).
     """
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
@@ -156,6 +161,8 @@ def ros1_bag(src: Path, dst: Path, compression: str | None = None, tf_type: str 
     if shuffle > 1:
         rows = [r for i in range(0, len(rows), shuffle) for r in reversed(rows[i:i + shuffle])]
     w = Writer(dst)
+    if chunk_bytes is not None:
+        w.chunk_threshold = chunk_bytes
     if compression:
         w.set_compression(getattr(Writer.CompressionFormat, compression.upper()))
     conns: dict[tuple[str, str, str], Any] = {}

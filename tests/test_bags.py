@@ -4,14 +4,19 @@ rosbags' writers), tf2's frame names and URDF as urdfdom reads it."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 from fixtures_bags import db3, ros1_bag, ros2_bag, unindexed
-from fixtures_mcap import Ros1Log
+from fixtures_mcap import CELL_CONFIG, CELL_URDF, Ros1Log, Ros2Log, write_cell_log, write_config
 
+from symbolctl.config import load_config
+from symbolctl.formats.trace import record_to_json
 from symbolctl.geometry.so3 import quaternion_norms
+from symbolctl.grounding.ground import ground_log
 from symbolctl.logs.reader import PoseLogReader, pose_topic_frame
 
 T0 = 1_700_000_000_000_000_000
@@ -143,3 +148,204 @@ def test_learn_skill_and_plan_at_take_bags_as_they_take_mcap(demos, cli, tmp_pat
         s, p = initial_scene(log, config, 3.0)
         assert s == state and {k: (v[0].tolist(), v[1].tolist()) for k, v in p.items()} == {
             k: (v[0].tolist(), v[1].tolist()) for k, v in poses.items()}
+
+
+# Errors: what an input is, from its first bytes ---------------------------------------------------------------
+
+
+def _one_line_error(cli, args: list, tmp_path: Path) -> str:
+    before = sorted(p.name for p in tmp_path.iterdir())
+    code, _, err = cli(args)
+    assert code == 2 and err.startswith("error: ") and err.count("\n") == 1 and "Traceback" not in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # no partial output
+    return err
+
+
+def test_an_input_of_no_format_read_says_what_its_first_bytes_show(cli, tmp_path: Path) -> None:
+    import sqlite3
+
+    cases = {}
+    (tmp_path / "notes.bag").write_text("hello, not a bag")
+    cases["notes.bag"] = r"notes\.bag: not an MCAP file, a ROS 1 bag or a ROS 2 bag: .* unknown"
+    (tmp_path / "old.bag").write_bytes(b"#ROSBAG V1.2\n" + b"\0" * 64)
+    cases["old.bag"] = r"old\.bag: a ROS 1 bag of format version 1\.2; only version 2\.0 is read"
+    con = sqlite3.connect(tmp_path / "other.db3")
+    con.execute("CREATE TABLE t (x)")
+    con.commit()
+    con.close()
+    cases["other.db3"] = r"other\.db3: sqlite3, but not a ROS 2 bag that can be read"
+    (tmp_path / "bag_dir").mkdir()
+    (tmp_path / "bag_dir" / "bag_dir_0.db3").write_bytes(b"SQLite format 3\0")
+    cases["bag_dir"] = r"bag_dir: a ROS 2 bag directory without metadata\.yaml"
+    (tmp_path / "empty_dir").mkdir()
+    cases["empty_dir"] = r"empty_dir: a directory \(no metadata\.yaml: not a ROS 2 bag\)"
+    for name, pattern in cases.items():
+        err = _one_line_error(cli, ["ground", tmp_path / name, "-c", CONFIG, "-o", tmp_path / "out.jsonl"], tmp_path)
+        assert re.search(pattern, err), (name, err)
+
+
+def test_a_split_bag_with_a_missing_file_names_it(demos, cli, tmp_path: Path) -> None:
+    bag = ros2_bag(demos["open_door"], tmp_path / "split", "mcap", split=3)
+    (bag / "split_1.mcap").unlink()
+    err = _one_line_error(cli, ["ground", bag, "-c", CONFIG, "-o", tmp_path / "out.jsonl"], tmp_path)
+    assert re.search(r"split: split_1\.mcap is missing: metadata\.yaml lists 3 storage files \(split_0\.mcap, "
+                     r"split_1\.mcap, split_2\.mcap\)", err), err
+    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: [1, 2\n")
+    err = _one_line_error(cli, ["ground", bag, "-c", CONFIG, "-o", tmp_path / "out.jsonl"], tmp_path)
+    assert re.search(r"split/metadata\.yaml:\d+: not YAML", err), err
+
+
+def test_a_truncated_ros1_bag_names_the_byte_and_recovers_what_is_intact(demos, tmp_path: Path) -> None:
+    from symbolctl.errors import PoseLogError
+
+    bag = ros1_bag(demos["load"], tmp_path / "load.bag", chunk_bytes=1 << 15)
+    data = bag.read_bytes()
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(data[:len(data) * 2 // 3])  # inside a chunk record
+    with pytest.raises(PoseLogError, match=rf"cut\.bag: truncated at byte {len(data) * 2 // 3}: the record starting "
+                                           r"at byte \d+ needs \d+ bytes, \d+ are left \(use --recover"):
+        PoseLogReader([cut]).read_all()
+    reader = PoseLogReader([cut], recover=True)
+    tr, _ = reader.read_all()
+    whole, _ = PoseLogReader([bag]).read_all()
+    assert 0 < len(tr) < len(whole) and "truncated" in reader.stats.truncated
+
+
+# Several connections on one topic -----------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def cell(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Any, Path, list[dict]]:
+    """The CDR cell log (3 s), its config, and its grounded records: the reference."""
+    d = tmp_path_factory.mktemp("cell")
+    config = load_config(write_config(d))
+    path = write_cell_log(d / "cdr.mcap", duration_s=3.0)
+    return d, config, path, _records(ground_log([path], config))
+
+
+def _records(trace: Any) -> list[dict]:
+    return [record_to_json(r) for r in trace.records]
+
+
+def test_one_topic_of_several_publishers_and_both_tf_types_is_one_stream_in_time_order(cell) -> None:
+    from rosbags.rosbag1 import Reader
+
+    d, config, src, reference = cell
+    publishers = [("/robot_state_publisher", "tf2_msgs/TFMessage"), ("/camera_node", "tf2_msgs/TFMessage"),
+                  ("/legacy_tf1_node", "tf/tfMessage")]
+    # Connections interleaved in the file, and written out of time order (runs of 5 reversed): read in time order.
+    bag = ros1_bag(src, d / "publishers.bag", publisher=lambda topic, k: publishers[k % 3], shuffle=5)
+    with Reader(bag) as r:
+        tf = [(c.ext.callerid, c.msgtype) for c in r.connections if c.topic == "/tf"]
+    assert sorted(tf) == sorted([("/robot_state_publisher", "tf2_msgs/msg/TFMessage"),
+                                 ("/camera_node", "tf2_msgs/msg/TFMessage"), ("/legacy_tf1_node", "tf/msg/tfMessage")])
+    trace = ground_log([bag], config)
+    assert _records(trace) == reference
+    assert trace.header["topics"] == ["/demo/events", "/tf", "/tf_static"]
+    reader = PoseLogReader([bag])
+    batches = [b for b in reader.batches() if len(b.transforms)]
+    log = [e.t_ns for b in batches for e in b.events]
+    assert log == sorted(log) and len(log) == 4
+
+
+# Frame ids as tf2 sees them -----------------------------------------------------------------------------------
+
+
+class _SlashedLog(Ros2Log):
+    """tf1's spelling: every frame id with a leading slash (on every other message with `every=2`)."""
+
+    def __init__(self, path: Path, every: int = 1) -> None:
+        super().__init__(path)
+        self.every, self.k = every, 0
+
+    def tf(self, log_ns: int, transforms: Any, stamp_ns: int | None = None, topic: str = "/tf") -> None:
+        self.k += 1
+        if self.k % self.every == 0:
+            transforms = [("/" + p, "/" + c, t, q) for p, c, t, q in transforms]
+        super().tf(log_ns, transforms, stamp_ns, topic)
+
+
+def test_base_link_config_grounds_a_slash_log_and_the_other_way_round(cell) -> None:
+    d, config, src, reference = cell
+    slashed = write_cell_log(d / "slashed.mcap", duration_s=3.0, log_class=_SlashedLog)
+    mixed = write_cell_log(d / "mixed.mcap", duration_s=3.0, log_class=lambda p: _SlashedLog(p, every=2))
+    (d / "slash").mkdir(exist_ok=True)
+    slash_config = load_config(write_config(d / "slash", CELL_CONFIG.replace("frame: ", "frame: /")))
+    assert [e.frame for e in slash_config.entities] == [e.frame for e in config.entities]
+    assert slash_config.hash == config.hash
+    for log, cfg in ((slashed, config), (src, slash_config), (mixed, config), (mixed, slash_config)):
+        assert _records(ground_log([log], cfg)) == reference
+    reader = PoseLogReader([mixed])
+    reader.read_all()
+    assert not any(f.startswith("/") for f in reader.frames)  # "/tcp" and "tcp" are one frame
+
+
+def test_a_config_naming_a_frame_twice_by_its_slash_is_an_error(tmp_path: Path) -> None:
+    from symbolctl.errors import ConfigError
+
+    text = CELL_CONFIG.replace("{name: Door, frame: door_marker", "{name: Door, frame: /tcp")
+    with pytest.raises(ConfigError, match=r"frame 'tcp' is already used by entities\[1\]"):
+        load_config(write_config(tmp_path, text))
+
+
+# URDF as urdfdom reads it; joint states and the robot description from bags ------------------------------------
+
+
+def test_a_urdf_with_double_dashes_in_comments_and_a_bom_loads(tmp_path: Path) -> None:
+    from symbolctl.logs.urdf import parse_urdf
+
+    plain = parse_urdf(CELL_URDF, "plain")
+    odd = CELL_URDF.replace("<robot", "<!-- generated -- by xacro --- do not edit --->\n<robot", 1)
+    path = tmp_path / "pr2-like.urdf"
+    path.write_bytes(b"\xef\xbb\xbf" + odd.encode())
+    reader = PoseLogReader([], urdf=path)
+    assert reader.robot is not None and reader.robot.joints == plain.joints and len(plain.joints) > 3
+
+
+def test_a_billion_laughs_urdf_is_refused_at_its_first_entity_and_xml_errors_name_file_and_line(
+        cell, cli, tmp_path: Path) -> None:
+    d, _, src, _ = cell
+    laughs = "".join(f'<!ENTITY lol{i} "{f"&lol{i - 1};" * 10}">\n' for i in range(1, 10))
+    bomb = tmp_path / "bomb.urdf"
+    bomb.write_text(f'<?xml version="1.0"?>\n<!DOCTYPE robot [\n<!ENTITY lol0 "lol">\n{laughs}]>\n'
+                    '<robot name="&lol9;"/>\n')
+    err = _one_line_error(cli, ["ground", src, "-c", d / "cell.yaml", "--urdf", bomb, "-o", tmp_path / "o.jsonl"],
+                          tmp_path)
+    assert "bomb.urdf:3: the URDF declares the XML entity 'lol0'; entities are not expanded" in err, err
+    broken = tmp_path / "broken.urdf"
+    broken.write_text('<robot name="r">\n  <link name="a"/>\n  <joint name="j">\n</robot>\n')
+    err = _one_line_error(cli, ["ground", src, "-c", d / "cell.yaml", "--urdf", broken, "-o", tmp_path / "o.jsonl"],
+                          tmp_path)
+    assert "broken.urdf:4: the URDF is not XML: mismatched tag" in err, err
+
+
+def test_joint_states_with_the_robot_description_or_custom_data_of_a_bag_ground_as_the_mcap(cell) -> None:
+    d, config, _, _ = cell
+
+    def description(log: Ros2Log, t: int) -> None:
+        if t == T0:
+            log.robot_description(t, CELL_URDF)
+    src = write_cell_log(d / "joints.mcap", duration_s=3.0, arm_joint_states=True, extra=description, t0_ns=T0)
+    want = _records(ground_log([src], config))
+    assert want
+    for log in (ros2_bag(src, d / "joints_sqlite3"), ros1_bag(src, d / "joints.bag"),
+                ros2_bag(src, d / "joints_split", "mcap", split=3)):
+        assert _records(ground_log([log], config)) == want, log
+    plain = write_cell_log(d / "joints_plain.mcap", duration_s=3.0, arm_joint_states=True, t0_ns=T0)
+    for storage in ("sqlite3", "mcap"):
+        bag = ros2_bag(plain, d / f"custom_{storage}", storage, custom_data={"robot_description": CELL_URDF})
+        assert _records(ground_log([bag], config)) == want, storage
+
+
+def test_a_sqlite3_bag_without_message_definitions_reads_them_from_rosbags_type_store(cell) -> None:
+    import sqlite3
+
+    d, config, src, reference = cell
+    bag = db3(src, d / "pre_iron.db3")
+    con = sqlite3.connect(bag)
+    # As `ros2 bag record` wrote sqlite3 bags before Iron: database schema 3, no message definitions.
+    con.execute("DROP TABLE message_definitions")
+    con.execute("UPDATE schema SET schema_version = 3")
+    con.commit()
+    con.close()
+    assert _records(ground_log([bag], config)) == reference

@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from mcap.records import Channel, Metadata, Schema
+from mcap.records import Channel, Schema
 
 from symbolctl.errors import PoseLogError
 from symbolctl.logs.cdr import gather
@@ -54,6 +54,7 @@ class Source:
 
     path: Path
     kind: str  # "mcap", "ros1" or "rosbag2"
+    custom_data: tuple[tuple[str, str], ...] = ()  # a ROS 2 bag directory's metadata.yaml `custom_data`
 
 
 def describe(first: bytes, path: Path | None = None) -> str:
@@ -154,9 +155,11 @@ def _bag_directory(path: Path) -> list[Source]:
     if missing:
         raise PoseLogError(f"{path}: {missing[0].name} is missing: {METADATA} lists {len(files)} storage "
                            f"file{'s' if len(files) > 1 else ''} ({', '.join(f.name for f in files)})")
+    custom = info.get("custom_data")
+    custom_data = tuple((str(k), str(v)) for k, v in custom.items()) if isinstance(custom, dict) else ()
     compressed = str(info.get("compression_mode") or "").lower() not in ("", "none")
     if info.get("storage_identifier") != "mcap" or compressed:
-        return [Source(path, "rosbag2")]
+        return [Source(path, "rosbag2", custom_data)]
     starts = {}
     for entry in info.get("files") or []:  # per-file start times (rosbag2 metadata version 5 on)
         try:
@@ -164,7 +167,8 @@ def _bag_directory(path: Path) -> list[Source]:
         except (KeyError, TypeError, ValueError):
             continue
     order = sorted(range(len(files)), key=lambda i: (starts.get(files[i].name, 0), i))
-    return [Source(files[i], "mcap") for i in order]
+    # The custom data once, with the first file (a URDF in it is known before the first joint state).
+    return [Source(files[i], "mcap", custom_data if k == 0 else ()) for k, i in enumerate(order)]
 
 
 # ROS 1 -------------------------------------------------------------------------------------------------------
@@ -377,8 +381,8 @@ class Ros1BagScan:
 
 class Rosbag2Scan:
     """A ROS 2 bag read by rosbags (sqlite3 storage, a single `.db3`, or compressed): its connections as Schema
-    and Channel records (a type's definition, when the bag has none, from rosbags' ROS 2 type store), its
-    `custom_data` as a Metadata record, then its messages in blocks."""
+    and Channel records (a type's definition, when the bag has none, from rosbags' ROS 2 type store), then its
+    messages in blocks."""
 
     def __init__(self, path: Path) -> None:
         self.path = path
@@ -388,14 +392,15 @@ class Rosbag2Scan:
     def pending(self) -> MessageBlock | None:
         return None
 
-    def records(self) -> Iterator[Schema | Channel | Metadata | MessageBlock]:
+    def records(self) -> Iterator[Schema | Channel | MessageBlock]:
         from rosbags.rosbag2 import Reader
 
         try:
             reader = Reader(self.path)
             reader.open()
         except Exception as exc:  # rosbags' errors, sqlite3's and the file system's: each the file's
-            raise PoseLogError(f"{self.path}: cannot read the ROS 2 bag: {_first(exc)}") from None
+            what = "sqlite3, but not" if self.path.is_file() else "not"
+            raise PoseLogError(f"{self.path}: {what} a ROS 2 bag that can be read ({_first(exc)})") from None
         try:
             yield from self._records(reader)
         except PoseLogError:
@@ -407,11 +412,7 @@ class Rosbag2Scan:
         finally:
             reader.close()
 
-    def _records(self, reader: Any) -> Iterator[Schema | Channel | Metadata | MessageBlock]:
-        custom = getattr(reader.storage, "metadata", None)
-        custom = getattr(custom, "custom", None) or {}
-        if custom:
-            yield Metadata(name="custom_data", metadata={str(k): str(v) for k, v in custom.items()})
+    def _records(self, reader: Any) -> Iterator[Schema | Channel | MessageBlock]:
         for conn in reader.connections:
             yield Schema(id=conn.id, name=conn.msgtype, encoding="ros2msg", data=_ros2_definition(conn))
             encoding = getattr(conn.ext, "serialization_format", "cdr")

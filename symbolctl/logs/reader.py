@@ -48,7 +48,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from mcap.records import Channel, Schema
+from mcap.records import Channel, Metadata, Schema
 
 from symbolctl.config import tf2_frame_id
 from symbolctl.errors import GroundingError, PoseLogError, one_line
@@ -290,6 +290,9 @@ class PoseLogReader:
         self._schemas, self._channels = {}, {}
         path = source.path
         self._kind = source.kind
+        if source.custom_data:  # a ROS 2 bag's metadata.yaml custom_data: read as an MCAP metadata record
+            self._description_record(Metadata(name="custom_data", metadata=dict(source.custom_data)),
+                                     f"{(path if path.is_dir() else path.parent) / bags.METADATA}: custom_data")
         scan = bags.scan(source)
         done_before = self.bytes_done
         records = scan.records()
