@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from fixtures_mcap import _ROS1_TYPES
+from fixtures_mcap import _ROS1_TYPES, Ros1Log
 
 ROS1_TYPE_OF = {"tf2_msgs/msg/TFMessage": "tf2_msgs/TFMessage", "std_msgs/msg/String": "std_msgs/String",
                 "geometry_msgs/msg/PoseStamped": "geometry_msgs/PoseStamped",
@@ -185,3 +185,34 @@ def unindexed(bag: Path, dst: Path) -> Path:
     struct.pack_into("<Q", data, at + len(b"index_pos="), 0)
     dst.write_bytes(bytes(data[:index_pos]))
     return dst
+
+
+class Ros1BagLog(Ros1Log):
+    """A ROS 1 bag written as `Ros1Log` writes its MCAP (the same genpy messages, `write_cell_log`'s interface),
+    by rosbags' ROS 1 writer; one connection per topic."""
+
+    def __init__(self, path: Path, tf_type: str = "tf2_msgs/TFMessage") -> None:
+        from mcap_ros1._vendor.genpy import dynamic
+        from rosbags.rosbag1 import Writer
+        self.tf_type = tf_type
+        self.texts = {**_ROS1_TYPES, tf_type: _ROS1_TYPES["tf/tfMessage"]}
+        self.types: dict[str, Any] = {}
+        for name, text in self.texts.items():
+            self.types.update(dynamic.generate_dynamic(name, text))
+        self.bag = Writer(path)
+        self.bag.open()
+        self.conns: dict[str, Any] = {}
+        self.w = self  # Ros1Log writes its messages through self.w.write_message
+
+    def write_message(self, topic: str, msg: Any, log_time: int, publish_time: int) -> None:
+        conn = self.conns.get(topic)
+        if conn is None:
+            pkg, _, base = msg._type.partition("/")
+            conn = self.conns[topic] = self.bag.add_connection(topic, f"{pkg}/msg/{base}", msgdef=self.texts[msg._type],
+                                                               md5sum=msg._md5sum, callerid="/fixtures")
+        buf = io.BytesIO()
+        msg.serialize(buf)
+        self.bag.write(conn, log_time, buf.getvalue())
+
+    def close(self) -> None:
+        self.bag.close()

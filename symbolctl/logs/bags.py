@@ -23,7 +23,7 @@ share one layout (as every writer writes them), as `McapScan` does. Measured on 
 from __future__ import annotations
 
 import bz2
-import mmap
+import os
 import struct
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -221,43 +221,41 @@ class Ros1BagScan:
         except OSError as exc:
             raise PoseLogError(f"{self.path}: cannot read: {exc.strerror or exc}") from None
         with f:
+            size = os.fstat(f.fileno()).st_size
             if f.read(len(ROS1_MAGIC)) != ROS1_MAGIC:
                 raise PoseLogError(f"{self.path}: not a ROS 1 bag of format version 2.0")
-            # Mapped, not read: memory stays flat in the bag's length (each chunk is copied as it is read).
-            with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as data:
-                yield from self._records(data)
-
-    def _records(self, data: Any) -> Iterator[Schema | Channel | MessageBlock]:
-        n = len(data)
-        pos = len(ROS1_MAGIC)
-        while pos < n:
-            header_at, data_at, end = self._record(data, pos, n, f"{self.path}: truncated at byte {n}:", pos)
-            fields = _fields(data, header_at, data_at - 4, f"{self.path}: the record at byte {pos}")
-            op = fields.get(b"op", b"\x00")[0]
-            if op == _CHUNK:
-                where = f"{self.path}: the chunk at byte {pos}"
-                yield from self._chunk(self._decompress(fields, data[data_at:end], where), where)
-            elif op == _CONNECTION:
-                yield from self._connection(fields, data, data_at, end, f"{self.path}: the record at byte {pos}")
-            elif op == _MSG_DATA:  # a message outside chunks (no writer does this, but the format allows it)
-                yield from self._chunk(data[pos:end], f"{self.path}: the message at byte {pos}")
-            self.bytes_done = end
-            pos = end
-
-    def _record(self, data: bytes, pos: int, n: int, truncated: str, offset: int) -> tuple[int, int, int]:
-        """A record's header start, data start and end; a record running past `n` is a `CorruptLog`."""
-        if pos + 4 > n:
-            raise CorruptLog(f"{truncated} a record header starting at byte {offset} is cut off")
-        (hl,) = struct.unpack_from("<I", data, pos)
-        if pos + 8 + hl > n:
-            raise CorruptLog(f"{truncated} the record starting at byte {offset} needs {hl + 8} bytes or more, "
-                             f"{n - pos} are left")
-        (dl,) = struct.unpack_from("<I", data, pos + 4 + hl)
-        end = pos + 8 + hl + dl
-        if end > n:
-            raise CorruptLog(f"{truncated} the record starting at byte {offset} needs {end - pos} bytes, "
-                             f"{n - pos} are left")
-        return pos + 4, pos + 8 + hl, end
+            pos = len(ROS1_MAGIC)
+            truncated = f"{self.path}: truncated at byte {size}:"
+            while pos < size:  # record by record, each chunk read (and decompressed) alone: memory stays flat
+                head = f.read(4)
+                if len(head) < 4:
+                    raise CorruptLog(f"{truncated} a record header starting at byte {pos} is cut off")
+                (hl,) = struct.unpack("<I", head)
+                if pos + 8 + hl > size:
+                    raise CorruptLog(f"{truncated} the record starting at byte {pos} needs {hl + 8} bytes or more, "
+                                     f"{size - pos} are left")
+                header = f.read(hl)
+                (dl,) = struct.unpack("<I", f.read(4))
+                end = pos + 8 + hl + dl
+                if end > size:
+                    raise CorruptLog(f"{truncated} the record starting at byte {pos} needs {end - pos} bytes, "
+                                     f"{size - pos} are left")
+                where = f"{self.path}: the record at byte {pos}"
+                fields = _fields(header, 0, hl, where)
+                op = fields.get(b"op", b"\x00")[0]
+                if op not in (_CHUNK, _CONNECTION, _MSG_DATA):  # the index, the bag header: not needed
+                    f.seek(dl, os.SEEK_CUR)
+                    self.bytes_done = pos = end
+                    continue
+                body = f.read(dl)
+                self.bytes_done = pos = end  # before the chunk's block is yielded, as `McapScan` counts
+                if op == _CHUNK:
+                    where = f"{self.path}: the chunk at byte {end - 8 - hl - dl}"
+                    yield from self._chunk(self._decompress(fields, body, where), where)
+                elif op == _CONNECTION:
+                    yield from self._connection(fields, body, 0, dl, where)
+                else:  # a message outside chunks (no writer does this, but the format allows it)
+                    yield from self._chunk(head + header + struct.pack("<I", dl) + body, where)
 
     def _decompress(self, fields: dict[bytes, bytes], body: bytes, where: str) -> bytes:
         compression = _text(fields.get(b"compression"))
