@@ -7,7 +7,9 @@ run, alternating, it times whole processes, start-up included: (a) mcap-ros2-sup
 (`mcap_ros2.reader.read_ros2_messages`, and `make_reader` with its `DecoderFactory`, iterating every
 decoded message: the faster of the two), and (b) `symbolctl ground LOG -c CONFIG -o TRACE`; medians
 of several runs. Peak memory of grounding is measured in child processes for a quarter-length and a
-full-length log, to show it is flat in the file's length.
+full-length log, to show it is flat in the file's length. Beside it, (c): the same transforms as a ROS 1 bag
+(rosbags' writer, genpy's messages: tests/fixtures_bags.py), grounded in the same loop; target: within 1.5x
+the CDR log's time.
 
     .venv/bin/python bench/bench_ground.py [--quick] [--repeats N]
 """
@@ -28,6 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
+from fixtures_bags import Ros1BagLog  # noqa: E402
 from fixtures_mcap import write_cell_log, write_config  # noqa: E402
 
 ARM_HZ = 250.0
@@ -35,10 +38,10 @@ CAMERA_HZ = 30.0
 TRANSFORMS_PER_S = ARM_HZ * 6 + CAMERA_HZ * 2
 
 
-def write_log(path: Path, transforms: int) -> float:
+def write_log(path: Path, transforms: int, **kwargs) -> float:
     duration = transforms / TRANSFORMS_PER_S
     events = [(0.5, "start open_door"), (duration / 2, "grasp"), (duration - 1.0, "stop")]
-    write_cell_log(path, duration_s=duration, arm_hz=ARM_HZ, camera_hz=CAMERA_HZ, events=events)
+    write_cell_log(path, duration_s=duration, arm_hz=ARM_HZ, camera_hz=CAMERA_HZ, events=events, **kwargs)
     return duration
 
 
@@ -93,10 +96,18 @@ def main() -> None:
         duration = write_log(log, transforms)
         print(f"wrote {log.stat().st_size / 1e6:.1f} MB, {transforms:,} transforms, {duration:.0f} s of "
               f"recording in {time.perf_counter() - t:.1f} s")
+        bag = tmp_path / "cell.bag"
+        t = time.perf_counter()
+        write_log(bag, transforms, log_class=Ros1BagLog)
+        print(f"wrote the same transforms as a ROS 1 bag: {bag.stat().st_size / 1e6:.1f} MB in "
+              f"{time.perf_counter() - t:.1f} s")
         ground_cmd = [sys.executable, "-m", "symbolctl", "ground", str(log), "-c", str(config), "-o",
                       str(tmp_path / "trace.jsonl")]
+        bag_cmd = [sys.executable, "-m", "symbolctl", "ground", str(bag), "-c", str(config), "-o",
+                   str(tmp_path / "bag.jsonl")]
         process_s(ground_cmd)  # byte-code caches written, file in the page cache
-        times: dict[str, list[float]] = {name: [] for name in (*DECODE_LOOPS, "ground")}
+        process_s(bag_cmd)
+        times: dict[str, list[float]] = {name: [] for name in (*DECODE_LOOPS, "ground", "ground ROS 1 bag")}
         cpu: dict[str, list[float]] = {name: [] for name in times}
         messages = 0
         for _ in range(args.repeats):
@@ -108,6 +119,9 @@ def main() -> None:
             seconds, cpu_s, _ = process_s(ground_cmd)
             times["ground"].append(seconds)
             cpu["ground"].append(cpu_s)
+            seconds, cpu_s, _ = process_s(bag_cmd)
+            times["ground ROS 1 bag"].append(seconds)
+            cpu["ground ROS 1 bag"].append(cpu_s)
         median = {name: statistics.median(t) for name, t in times.items()}
         median_cpu = {name: statistics.median(t) for name, t in cpu.items()}
         for name in DECODE_LOOPS:
@@ -121,6 +135,12 @@ def main() -> None:
               f"{median_cpu['ground']:.2f} s CPU ({transforms / t_ground:,.0f} transforms/s)")
         print(f"ratio (a)/(b): {t_ref / t_ground:.1f}x wall, {median_cpu[reference] / median_cpu['ground']:.1f}x CPU "
               "(target >= 15x, whole processes, start-up included)")
+        t_bag, cpu_bag = median["ground ROS 1 bag"], median_cpu["ground ROS 1 bag"]
+        same = (tmp_path / "trace.jsonl").read_bytes().split(b"\n")[1:] == (tmp_path / "bag.jsonl").read_bytes().split(
+            b"\n")[1:]
+        print(f"(c) symbolctl ground, the same transforms as a ROS 1 bag: {t_bag:.2f} s, {cpu_bag:.2f} s CPU "
+              f"({transforms / t_bag:,.0f} transforms/s); (c)/(b): {t_bag / t_ground:.2f}x wall, "
+              f"{cpu_bag / median_cpu['ground']:.2f}x CPU (target <= 1.5x); the same trace: {same}")
         quarter = tmp_path / "quarter.mcap"
         write_log(quarter, transforms // 4)
         rss_q, rss_f = peak_rss_mb(quarter, config), peak_rss_mb(log, config)
