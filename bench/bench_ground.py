@@ -73,6 +73,29 @@ def process_s(cmd: list[str]) -> tuple[float, float, str]:
     return wall, after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime, out
 
 
+def bag_handover_cpu_s(bag: Path) -> dict[str, float]:
+    """CPU seconds to hand over every message of a ROS 1 bag: rosbags' `rosbag1.Reader`, against symbolctl's scan
+    (`logs/bags.py`), medians of 3 alternating rounds in this process."""
+    from rosbags.rosbag1 import Reader
+
+    from symbolctl.logs.bags import MessageBlock, Ros1BagScan
+
+    def rosbags_reader() -> int:
+        with Reader(bag) as r:
+            return sum(1 for _ in r.messages())
+
+    def scan() -> int:
+        return sum(len(b) for b in Ros1BagScan(bag).records() if isinstance(b, MessageBlock))
+
+    out: dict[str, list[float]] = {"rosbags rosbag1.Reader": [], "symbolctl Ros1BagScan": []}
+    for _ in range(3):
+        for name, loop in (("rosbags rosbag1.Reader", rosbags_reader), ("symbolctl Ros1BagScan", scan)):
+            t = time.process_time()
+            loop()
+            out[name].append(time.process_time() - t)
+    return {name: statistics.median(v) for name, v in out.items()}
+
+
 def peak_rss_mb(path: Path, config_path: Path) -> float:
     code = (f"import resource, sys; sys.path.insert(0, {str(ROOT)!r}); from symbolctl.config import load_config; "
             "from symbolctl.grounding.ground import ground_log; "
@@ -141,6 +164,8 @@ def main() -> None:
         print(f"(c) symbolctl ground, the same transforms as a ROS 1 bag: {t_bag:.2f} s, {cpu_bag:.2f} s CPU "
               f"({transforms / t_bag:,.0f} transforms/s); (c)/(b): {t_bag / t_ground:.2f}x wall, "
               f"{cpu_bag / median_cpu['ground']:.2f}x CPU (target <= 1.5x); the same trace: {same}")
+        handover = bag_handover_cpu_s(bag)
+        print("handing over the bag's messages: " + ", ".join(f"{name} {s:.2f} s CPU" for name, s in handover.items()))
         quarter = tmp_path / "quarter.mcap"
         write_log(quarter, transforms // 4)
         rss_q, rss_f = peak_rss_mb(quarter, config), peak_rss_mb(log, config)
