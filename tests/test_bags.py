@@ -349,3 +349,42 @@ def test_a_sqlite3_bag_without_message_definitions_reads_them_from_rosbags_type_
     con.commit()
     con.close()
     assert _records(ground_log([bag], config)) == reference
+
+
+def test_every_pose_schema_reads_from_bags_as_from_mcap(tmp_path: Path) -> None:
+    from fixtures_bags import Ros1BagLog
+
+    rng = np.random.default_rng(11)
+    cdr = tmp_path / "schemas.mcap"
+    with Ros2Log(cdr) as log:
+        for k in range(40):
+            t = T0 + k * 10_000_000
+            log.tf(t, [("world", "/base_link", rng.normal(size=3), rng.normal(size=4))])
+            log.transform_stamped("/tool/transform", t, ("base_link", "tool0", rng.normal(size=3), rng.normal(size=4)))
+            log.pose("/vision/workpiece/pose", t, "camera", rng.normal(size=3), rng.normal(size=4), stamp_ns=t - 5)
+            log.event(t, "waypoint")
+    reader = PoseLogReader([cdr])
+    want = _rows(reader, reader.read_all()[0])
+    assert len(want) == 120 and {r[2] for r in want} == {"base_link", "tool0", "workpiece"}
+    for bag in (ros2_bag(cdr, tmp_path / "schemas_sqlite3"), db3(cdr, tmp_path / "schemas.db3"),
+                ros2_bag(cdr, tmp_path / "schemas_mcap", "mcap", split=2)):
+        r = PoseLogReader([bag])
+        tr, events = r.read_all()
+        assert _rows(r, tr) == want and len(events) == 40, bag
+    # ROS 1 (no TransformStamped topic in ROS 1's fixtures): tf1's and tf2's /tf types and PoseStamped, against
+    # the same messages in a ROS 1 MCAP.
+    for i, tf_type in enumerate(("tf/tfMessage", "tf2_msgs/TFMessage")):
+        paths = (tmp_path / f"ros1_{i}.mcap", tmp_path / f"ros1_{i}.bag")
+        for path, cls in zip(paths, (Ros1Log, Ros1BagLog)):
+            with cls(path, tf_type=tf_type) as log:
+                for k in range(40):
+                    t = T0 + k * 10_000_000
+                    log.tf(t, [("world", "/base_link", (k, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))])
+                    log.pose("/vision/workpiece/pose", t, "camera", (0.0, k, 2.0), (0.0, 0.6, 0.0, 0.8))
+                    log.event(t, "waypoint")
+        rows = []
+        for path in paths:
+            r = PoseLogReader([path])
+            tr, events = r.read_all()
+            rows.append((_rows(r, tr), [(e.t_ns, e.kind) for e in events]))
+        assert rows[0] == rows[1] and len(rows[0][0]) == 80 and len(rows[0][1]) == 40
