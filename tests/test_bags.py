@@ -182,6 +182,9 @@ def test_an_input_of_no_format_read_says_what_its_first_bytes_show(cli, tmp_path
     for name, pattern in cases.items():
         err = _one_line_error(cli, ["ground", tmp_path / name, "-c", CONFIG, "-o", tmp_path / "out.jsonl"], tmp_path)
         assert re.search(pattern, err), (name, err)
+    # learn-skill takes logs as ground does, and says the same
+    err = _one_line_error(cli, ["learn-skill", tmp_path / "bag_dir", "-c", CONFIG, "-o", tmp_path / "lib"], tmp_path)
+    assert re.search(cases["bag_dir"], err), err
 
 
 def test_a_split_bag_with_a_missing_file_names_it(demos, cli, tmp_path: Path) -> None:
@@ -190,6 +193,13 @@ def test_a_split_bag_with_a_missing_file_names_it(demos, cli, tmp_path: Path) ->
     err = _one_line_error(cli, ["ground", bag, "-c", CONFIG, "-o", tmp_path / "out.jsonl"], tmp_path)
     assert re.search(r"split: split_1\.mcap is missing: metadata\.yaml lists 3 storage files \(split_0\.mcap, "
                      r"split_1\.mcap, split_2\.mcap\)", err), err
+    (bag / "split_1.mcap").write_bytes(b"#ROSBAG V2.0\n")
+    err = _one_line_error(cli, ["ground", bag, "-c", CONFIG, "-o", tmp_path / "out.jsonl"], tmp_path)
+    assert re.search(r"split_1\.mcap: metadata\.yaml says mcap storage, but the file is a ROS 1 bag", err), err
+    meta = (bag / "metadata.yaml").read_text()
+    (bag / "metadata.yaml").write_text(meta.replace("storage_identifier: mcap", "storage_identifier: sqlite3"))
+    err = _one_line_error(cli, ["ground", bag, "-c", CONFIG, "-o", tmp_path / "out.jsonl"], tmp_path)
+    assert re.search(r"split_0\.mcap: metadata\.yaml says sqlite3 storage, but the file is an MCAP file", err), err
     (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: [1, 2\n")
     err = _one_line_error(cli, ["ground", bag, "-c", CONFIG, "-o", tmp_path / "out.jsonl"], tmp_path)
     assert re.search(r"split/metadata\.yaml:\d+: not YAML", err), err

@@ -85,9 +85,10 @@ def first_bytes(path: Path, n: int = 16) -> bytes:
 
 
 def is_pose_log(path: Path) -> bool:
-    """Whether `path` is a log `ground` reads (an MCAP file, a ROS 1 bag, a ROS 2 bag directory or `.db3`)."""
+    """Whether `path` is a log `ground` reads (an MCAP file, a ROS 1 bag, a ROS 2 bag directory or `.db3`); any
+    directory counts (reading it then says what it is)."""
     if path.is_dir():
-        return (path / METADATA).exists()
+        return True
     if not path.exists():
         return path.suffix.lower() in (".mcap", ".bag", ".db3")
     return describe(first_bytes(path)) in ("an MCAP file", "a ROS 1 bag", "sqlite3")
@@ -158,7 +159,13 @@ def _bag_directory(path: Path) -> list[Source]:
     custom = info.get("custom_data")
     custom_data = tuple((str(k), str(v)) for k, v in custom.items()) if isinstance(custom, dict) else ()
     compressed = str(info.get("compression_mode") or "").lower() not in ("", "none")
-    if info.get("storage_identifier") != "mcap" or compressed:
+    storage = info.get("storage_identifier")
+    expected = {"mcap": "an MCAP file", "sqlite3": "sqlite3"}.get(storage) if not compressed else None
+    for f in files:
+        found = describe(first_bytes(f))
+        if expected is not None and found != expected:
+            raise PoseLogError(f"{f}: {METADATA} says {storage} storage, but the file is {found}")
+    if storage != "mcap" or compressed:
         return [Source(path, "rosbag2", custom_data)]
     starts = {}
     for entry in info.get("files") or []:  # per-file start times (rosbag2 metadata version 5 on)
