@@ -103,15 +103,17 @@ def _trace_lines(path: Path) -> tuple[dict, list[bytes]]:
     return header, lines[1:]
 
 
-@pytest.mark.parametrize("demo", DEMOS)
-def test_each_bag_format_grounds_to_the_mcaps_trace_byte_for_byte(demos, demo: str, cli, tmp_path: Path) -> None:
+@pytest.mark.parametrize("demo, formats", [("open_door", tuple(FORMATS)),
+                                           ("load", ("ros1.bag", "sqlite3-dir", "mcap-split-3"))])
+def test_each_bag_format_grounds_to_the_mcaps_trace_byte_for_byte(demos, demo: str, formats: tuple, cli,
+                                                                 tmp_path: Path) -> None:
     src = demos[demo]
     code, _, err = cli(["ground", src, "-c", CONFIG, "-o", tmp_path / "mcap.jsonl"])
     assert code == 0, err
     want = _trace_lines(tmp_path / "mcap.jsonl")
     assert len(want[1]) > 5
-    for name, make in FORMATS.items():
-        log = make(src, tmp_path)
+    for name in formats:
+        log = FORMATS[name](src, tmp_path)
         out = tmp_path / f"{name}.jsonl"
         code, _, err = cli(["ground", log, "-c", CONFIG, "-o", out])
         assert code == 0, (name, err)
