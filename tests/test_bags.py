@@ -400,3 +400,24 @@ def test_every_pose_schema_reads_from_bags_as_from_mcap(tmp_path: Path) -> None:
             tr, events = r.read_all()
             rows.append((_rows(r, tr), [(e.t_ns, e.kind) for e in events]))
         assert rows[0] == rows[1] and len(rows[0][0]) == 80 and len(rows[0][1]) == 40
+
+
+def test_ros1_joint_states_are_read_as_mcap_ros1_support_reads_them(tmp_path: Path) -> None:
+    from mcap.reader import make_reader
+    from mcap_ros1.decoder import DecoderFactory
+
+    from symbolctl.logs.cdr import ros1_joint_state
+    from symbolctl.logs.decoders import joint_state
+
+    path = tmp_path / "js_ros1.mcap"
+    cases = [([], []), (["a"], [1.5]), (["joint_1", "j2", "gripper_finger_joint"], [0.1, -2.0, 1e-300]),
+             (["abc", "defg"], [np.pi, -0.0])]
+    with Ros1Log(path) as log:
+        for k, (names, positions) in enumerate(cases):
+            log.joint_state(T0 + k, names, positions, stamp_ns=3_000_000_000 * 10**9 * (k % 2) + 10**9 * k + 7)
+    with open(path, "rb") as f:
+        decoded = list(make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages())
+    assert len(decoded) == len(cases)
+    for _, _, message, ros in decoded:
+        assert ros1_joint_state(message.data) == joint_state(ros)  # the same stamp, names and doubles
+    assert ros1_joint_state(bytes(20)) is None  # too short: the reference decoder's

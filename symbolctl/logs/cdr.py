@@ -253,3 +253,33 @@ def joint_state(msg: bytes) -> tuple[int, list[str], list[float]] | None:
     except (struct.error, UnicodeDecodeError):
         return None
     return sec * 1_000_000_000 + nsec, names, positions
+
+
+def ros1_joint_state(msg: bytes) -> tuple[int, list[str], list[float]] | None:
+    """A ROS 1 `sensor_msgs/JointState` as (stamp ns, names, positions), or None when it does not fit: as
+    `joint_state` for CDR. Its fields: header (uint32 seq, time: uint32 sec, uint32 nsec; string frame_id), string[]
+    name, float64[] position (velocity and effort are not read); no alignment, strings without NUL."""
+    n = len(msg)
+    try:
+        sec, nsec, length = struct.unpack_from("<III", msg, 4)
+        pos = 16 + length
+        (count,) = struct.unpack_from("<I", msg, pos)
+        pos += 4
+        if count > n // 4:
+            return None
+        names = []
+        for _ in range(count):
+            (length,) = struct.unpack_from("<I", msg, pos)
+            end = pos + 4 + length
+            if end > n:
+                return None
+            names.append(msg[pos + 4:end].decode())
+            pos = end
+        (m,) = struct.unpack_from("<I", msg, pos)
+        pos += 4
+        if pos + 8 * m > n:
+            return None
+        positions = list(struct.unpack_from(f"<{m}d", msg, pos))
+    except (struct.error, UnicodeDecodeError):
+        return None
+    return sec * 1_000_000_000 + nsec, names, positions

@@ -153,6 +153,7 @@ class _Channel:
     decode: Any = None  # the message decoder (bytes → message) of a pose or joint state channel
     joint_states: bool = False
     cdr_joint_states: bool = False  # read by `cdr.joint_state` first
+    ros1_joint_states: bool = False  # read by `cdr.ros1_joint_state` first
     description: TextDecoder | None = None
     read_any: bool = False  # a message of it was read (a JSON channel by fields is then a pose channel)
 
@@ -392,7 +393,7 @@ class PoseLogReader:
             self._indexed_looked_up.add(self.path)
             self._indexed_description(self.path)
         return _Channel(topic, index, joint_states=True, decode=self._message_decoder(factory, schema, topic),
-                        cdr_joint_states=message_encoding == "cdr")
+                        cdr_joint_states=message_encoding == "cdr", ros1_joint_states=message_encoding == "ros1")
 
     def _indexed_description(self, path: Path) -> None:
         """A URDF among the attachments and metadata the file's summary indexes (a file without one: none)."""
@@ -456,7 +457,8 @@ class PoseLogReader:
             return
         for s, n, t in zip(start.tolist(), length.tolist(), log_ns.tolist()):
             raw = data[s:s + n]
-            row = cdr.joint_state(raw) if ch.cdr_joint_states else None
+            row = (cdr.joint_state(raw) if ch.cdr_joint_states else
+                   cdr.ros1_joint_state(raw) if ch.ros1_joint_states else None)
             if row is None:
                 try:
                     row = joint_state(ch.decode(raw))
