@@ -151,7 +151,7 @@ def _xml_root(text: str, where: str) -> ET.Element:
         parser.Parse(text, True)
     except _EntityDeclared as exc:
         raise PoseLogError(f"{where}:{parser.CurrentLineNumber}: the URDF declares the XML entity {exc.args[0]!r}; "
-                           "entities are not expanded (urdfdom does not either)") from None
+                           "entities are not expanded") from None
     except expat.ExpatError as exc:
         raise PoseLogError(f"{where}:{exc.lineno}: the URDF is not XML: {expat.ErrorString(exc.code)} "
                            f"(column {exc.offset + 1})") from None
