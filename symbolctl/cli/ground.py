@@ -11,6 +11,7 @@ NAME = "ground"
 EPILOG = ("Examples:\n\n"
           "  symbolctl ground demo.mcap --config configs/machine_tending.yaml -o demo.jsonl\n\n"
           "  symbolctl ground demo.mcap -c configs/machine_tending.yaml --format mcap -o demo.symbols.mcap --json\n\n"
+          "  symbolctl ground pr2.bag -c pr2.yaml --urdf pr2.urdf        # a ROS 1 bag; a ROS 2 bag directory alike\n\n"
           "  symbolctl ground scene.yaml -c configs/machine_tending.yaml")
 
 
