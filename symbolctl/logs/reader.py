@@ -1,6 +1,7 @@
-"""Reading pose logs (MCAP): transforms and demonstration events, streamed chunk by chunk.
+"""Reading pose logs (MCAP, ROS 1 bags, ROS 2 bags): transforms and demonstration events, streamed chunk by chunk.
 
-`PoseLogReader` ties the pieces together: `symbolctl.logs.mcap_scan` reads the container,
+`PoseLogReader` ties the pieces together: `symbolctl.logs.mcap_scan` reads the container (and
+`symbolctl.logs.bags` the bags, into the same records),
 `symbolctl.logs.decoders` chooses each channel's decoder from its (encoding, schema) (what is read
 is listed there), `symbolctl.logs.cdr` reads ROS 2 messages in bulk, `symbolctl.logs.events` reads
 the events (on the events topic, default `/demo/events`).
@@ -47,11 +48,12 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from mcap.records import Channel, Schema
+from mcap.records import Channel, Metadata, Schema
 
+from symbolctl.config import tf2_frame_id
 from symbolctl.errors import GroundingError, PoseLogError, one_line
 from symbolctl.geometry.so3 import quaternion_norms
-from symbolctl.logs import cdr
+from symbolctl.logs import bags, cdr
 from symbolctl.logs.decoders import (
     EVENT_DECODERS,
     JOINT_STATE_DECODERS,
@@ -67,7 +69,7 @@ from symbolctl.logs.decoders import (
     schema_key,
 )
 from symbolctl.logs.events import EventParser, RawEvent, read_event
-from symbolctl.logs.mcap_scan import CorruptLog, McapScan, MessageBlock
+from symbolctl.logs.mcap_scan import CorruptLog, MessageBlock
 
 if TYPE_CHECKING:  # the URDF's module is imported only when a log has joint states
     from symbolctl.logs.urdf import Robot
@@ -151,6 +153,7 @@ class _Channel:
     decode: Any = None  # the message decoder (bytes → message) of a pose or joint state channel
     joint_states: bool = False
     cdr_joint_states: bool = False  # read by `cdr.joint_state` first
+    ros1_joint_states: bool = False  # read by `cdr.ros1_joint_state` first
     description: TextDecoder | None = None
     read_any: bool = False  # a message of it was read (a JSON channel by fields is then a pose channel)
 
@@ -164,10 +167,11 @@ def pose_topic_frame(topic: str) -> str:
 
 
 class PoseLogReader:
-    """Streams the transforms and events of one or more MCAP files, in file order.
+    """Streams the transforms and events of one or more pose logs, in file order.
 
     Args:
-        paths: MCAP files, read one after the other (e.g. the splits of one recording).
+        paths: MCAP files, ROS 1 bags, ROS 2 bag directories or `.db3` files, read one after the other (e.g. the
+            splits of one recording).
         topics: pose topics to read; None reads every topic with a pose schema.
         events_topic: the demonstration events topic (read if present).
         recover: on a truncated or corrupt file, keep what came before instead of failing.
@@ -195,7 +199,7 @@ class PoseLogReader:
         self.topics_read: set[str] = set()
         self.first_log_ns: int | None = None
         self.stats = ReadStats()
-        self.bytes_total = sum(p.stat().st_size for p in self.paths if p.exists())
+        self.bytes_total = sum(bags.size_of(p) for p in self.paths)
         self.bytes_done = 0
         self.path: Path | None = None  # the file being read
         self._schemas: dict[int, Any] = {}  # of the file being read
@@ -212,6 +216,7 @@ class PoseLogReader:
         self._joint_children: set[int] = set()  # frames placed by joint states
         self._other_children: set[int] = set()  # frames placed by anything else
         self._indexed_looked_up: set[Path] = set()
+        self._kind = "mcap"  # of the file being read (`bags.Source.kind`)
         if urdf is not None:
             self._set_robot(_read_urdf_file(Path(urdf)))
 
@@ -240,22 +245,27 @@ class PoseLogReader:
         return "; ".join(looking)
 
     def frame_id(self, name: str) -> int:
-        """The index of a frame name, adding it to the table."""
+        """The index of a frame name, adding it to the table; `/a` and `a` are one frame (`tf2_frame_id`)."""
         index = self._frame_index.get(name)
         if index is None:
-            index = self._frame_index[name] = len(self.frames)
-            self.frames.append(name)
+            stripped = tf2_frame_id(name)
+            index = self._frame_index.get(stripped)
+            if index is None:
+                index = self._frame_index[stripped] = len(self.frames)
+                self.frames.append(stripped)
+            self._frame_index[name] = index
         return index
 
     def frame_index(self, name: str) -> int | None:
         """The index of a frame name seen so far (in a transform), or None."""
-        return self._frame_index.get(name)
+        return self._frame_index.get(tf2_frame_id(name))
 
     def batches(self) -> Iterator[Batch]:
         """Yield one `Batch` per chunk of every file; check the chosen topics at the end."""
         for path in self.paths:
-            self.path = path
-            yield from self._file_batches(path)
+            for source in bags.sources(path):  # a ROS 2 bag directory: its files, in time order
+                self.path = source.path
+                yield from self._file_batches(source)
         if self.robot is not None and self.use_joint_states and self._joint_topics and (
                 self._joint_pending or self._robot_new):
             # The URDF came after the last joint states (an attachment at the end of a file without summary).
@@ -276,10 +286,15 @@ class PoseLogReader:
             events.extend(batch.events)
         return Transforms.concatenate(parts), events
 
-    def _file_batches(self, path: Path) -> Iterator[Batch]:
+    def _file_batches(self, source: bags.Source) -> Iterator[Batch]:
         """One file's batches; a corrupt file fails, or with `recover` ends where the corruption starts."""
         self._schemas, self._channels = {}, {}
-        scan = McapScan(path)
+        path = source.path
+        self._kind = source.kind
+        if source.custom_data:  # a ROS 2 bag's metadata.yaml custom_data: read as an MCAP metadata record
+            self._description_record(Metadata(name="custom_data", metadata=dict(source.custom_data)),
+                                     f"{(path if path.is_dir() else path.parent) / bags.METADATA}: custom_data")
+        scan = bags.scan(source)
         done_before = self.bytes_done
         records = scan.records()
         corrupt: CorruptLog | None = None
@@ -373,11 +388,12 @@ class PoseLogReader:
         """A joint states channel: read, and turned into transforms once a URDF is known."""
         self.topics_read.add(topic)
         self._joint_topics[topic] = index
-        if self.robot is None and self.path is not None and self.path not in self._indexed_looked_up:
+        if (self.robot is None and self.path is not None and self._kind == "mcap"
+                and self.path not in self._indexed_looked_up):
             self._indexed_looked_up.add(self.path)
             self._indexed_description(self.path)
         return _Channel(topic, index, joint_states=True, decode=self._message_decoder(factory, schema, topic),
-                        cdr_joint_states=message_encoding == "cdr")
+                        cdr_joint_states=message_encoding == "cdr", ros1_joint_states=message_encoding == "ros1")
 
     def _indexed_description(self, path: Path) -> None:
         """A URDF among the attachments and metadata the file's summary indexes (a file without one: none)."""
@@ -441,7 +457,8 @@ class PoseLogReader:
             return
         for s, n, t in zip(start.tolist(), length.tolist(), log_ns.tolist()):
             raw = data[s:s + n]
-            row = cdr.joint_state(raw) if ch.cdr_joint_states else None
+            row = (cdr.joint_state(raw) if ch.cdr_joint_states else
+                   cdr.ros1_joint_state(raw) if ch.ros1_joint_states else None)
             if row is None:
                 try:
                     row = joint_state(ch.decode(raw))
@@ -514,7 +531,7 @@ class PoseLogReader:
             rows = np.flatnonzero(block.channel == cid)
             if ch.event is not None:
                 event_rows.append((ch, rows))
-            elif ch.decoding is not None and ch.decoding.bulk_cdr:
+            elif ch.decoding is not None and (ch.decoding.bulk_cdr or ch.decoding.bulk_ros1):
                 parts.extend(self._bulk(ch, buf, data, block.start[rows], block.length[rows], log_ns[rows]))
             elif ch.decoding is not None:
                 parts.append(self._one_by_one(ch, data, block.start[rows], block.length[rows], log_ns[rows]))
@@ -535,10 +552,10 @@ class PoseLogReader:
 
     def _bulk(self, ch: _Channel, buf: np.ndarray, data: bytes, start: np.ndarray, length: np.ndarray,
               log_ns: np.ndarray) -> list[Transforms]:
-        """CDR messages by layout (`symbolctl.logs.cdr`); those it cannot read, one by one."""
+        """CDR or ROS 1 messages by layout (`symbolctl.logs.cdr`); those it cannot read, one by one."""
         assert ch.decoding is not None
         out: list[Transforms] = []
-        for layout, rows, block in cdr.layout_groups(ch.decoding.schema, buf, start, length):
+        for layout, rows, block in cdr.layout_groups(ch.decoding.schema, buf, start, length, ch.decoding.bulk_ros1):
             if layout is None:
                 out.append(self._one_by_one(ch, data, start[rows], length[rows], log_ns[rows]))
                 continue
