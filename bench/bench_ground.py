@@ -9,6 +9,11 @@ decoded message: the faster of the two), and (b) `symbolctl ground LOG -c CONFIG
 of several runs. Peak memory of grounding is measured in child processes for a quarter-length and a
 full-length log, to show it is flat in the file's length.
 
+The event-less row is a log as real recordings are (issue 22): the same cell with the arm at 100 Hz
+and no /demo/events, 1M transforms over 1,515 s, whose trace carries the TCP's kinematics for the
+`kinematic` segmenter. It prints the same ratio, the peak RSS of the whole `symbolctl ground`
+process (the trace's writing included) and the trace's size against the log's.
+
     .venv/bin/python bench/bench_ground.py [--quick] [--repeats N]
 """
 
@@ -31,14 +36,15 @@ sys.path.insert(0, str(ROOT / "tests"))
 from fixtures_mcap import write_cell_log, write_config  # noqa: E402
 
 ARM_HZ = 250.0
+EVENTLESS_ARM_HZ = 100.0
 CAMERA_HZ = 30.0
-TRANSFORMS_PER_S = ARM_HZ * 6 + CAMERA_HZ * 2
 
 
-def write_log(path: Path, transforms: int) -> float:
-    duration = transforms / TRANSFORMS_PER_S
-    events = [(0.5, "start open_door"), (duration / 2, "grasp"), (duration - 1.0, "stop")]
-    write_cell_log(path, duration_s=duration, arm_hz=ARM_HZ, camera_hz=CAMERA_HZ, events=events)
+def write_log(path: Path, transforms: int, events: bool = True) -> float:
+    arm_hz = ARM_HZ if events else EVENTLESS_ARM_HZ
+    duration = transforms / (arm_hz * 6 + CAMERA_HZ * 2)
+    marks = [(0.5, "start open_door"), (duration / 2, "grasp"), (duration - 1.0, "stop")] if events else []
+    write_cell_log(path, duration_s=duration, arm_hz=arm_hz, camera_hz=CAMERA_HZ, events=marks)
     return duration
 
 
@@ -79,54 +85,100 @@ def peak_rss_mb(path: Path, config_path: Path) -> float:
     return float(out.stdout.strip())
 
 
+def process_peak_rss_mb(args: list[str]) -> float:
+    """Peak RSS of a whole `symbolctl ARGS` process (its output written)."""
+    code = ("import resource, runpy, sys\n"
+            f"sys.argv = ['symbolctl', *{args!r}]\n"
+            "try:\n    runpy.run_module('symbolctl', run_name='__main__')\nexcept SystemExit as e:\n"
+            "    assert not e.code, e.code\n"
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)\n")
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=child_env(), capture_output=True, text=True,
+                         check=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def timed(log: Path, config: Path, trace: Path, repeats: int) -> tuple[dict[str, float], dict[str, float], int]:
+    """Medians of wall and CPU seconds of each decode loop and of `ground`, alternating; the message count."""
+    ground_cmd = [sys.executable, "-m", "symbolctl", "ground", str(log), "-c", str(config), "-o", str(trace)]
+    process_s(ground_cmd)  # byte-code caches written, file in the page cache
+    times: dict[str, list[float]] = {name: [] for name in (*DECODE_LOOPS, "ground")}
+    cpu: dict[str, list[float]] = {name: [] for name in times}
+    messages = 0
+    for _ in range(repeats):
+        for name, code in DECODE_LOOPS.items():
+            seconds, cpu_s, out = process_s([sys.executable, "-c", code, str(log)])
+            times[name].append(seconds)
+            cpu[name].append(cpu_s)
+            messages = int(out)
+        seconds, cpu_s, _ = process_s(ground_cmd)
+        times["ground"].append(seconds)
+        cpu["ground"].append(cpu_s)
+    return ({name: statistics.median(t) for name, t in times.items()},
+            {name: statistics.median(t) for name, t in cpu.items()}, messages)
+
+
+def eventless_row(tmp_path: Path, config: Path, transforms: int, repeats: int) -> None:
+    log = tmp_path / "eventless.mcap"
+    t = time.perf_counter()
+    duration = write_log(log, transforms, events=False)
+    print(f"\nevent-less: wrote {log.stat().st_size / 1e6:.1f} MB, {transforms:,} transforms, {duration:.0f} s of "
+          f"recording (arm at {EVENTLESS_ARM_HZ:g} Hz, no /demo/events) in {time.perf_counter() - t:.1f} s")
+    trace = tmp_path / "eventless.jsonl"
+    median, median_cpu, messages = timed(log, config, trace, repeats)
+    reference = min(DECODE_LOOPS, key=median.__getitem__)
+    t_ref, t_ground = median[reference], median["ground"]
+    rss = process_peak_rss_mb(["ground", str(log), "-c", str(config), "-o", str(trace)])
+    size, log_size = trace.stat().st_size, log.stat().st_size
+    print(f"(a) decode loop, whole process (the faster, {reference}): {t_ref:.2f} s, {median_cpu[reference]:.2f} s "
+          f"CPU ({messages:,} messages)")
+    print(f"(b) symbolctl ground, whole process:                {t_ground:.2f} s, {median_cpu['ground']:.2f} s CPU")
+    print(f"event-less ratio (a)/(b): {t_ref / t_ground:.1f}x wall, "
+          f"{median_cpu[reference] / median_cpu['ground']:.1f}x CPU (target >= 15x); peak RSS of the ground process "
+          f"{rss:.0f} MB (target <= 150 MB); trace {size / 1e6:.2f} MB = {size / log_size:.3f} of the log's "
+          f"{log_size / 1e6:.1f} MB (target <= 0.1)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="100k transforms instead of 1M")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--rows", choices=("both", "evented", "eventless"), default="both")
     args = ap.parse_args()
     transforms = 100_000 if args.quick else 1_000_000
     with tempfile.TemporaryDirectory() as tmp:
         tmp_path = Path(tmp)
         config = write_config(tmp_path)
-        log = tmp_path / "cell.mcap"
-        t = time.perf_counter()
-        duration = write_log(log, transforms)
-        print(f"wrote {log.stat().st_size / 1e6:.1f} MB, {transforms:,} transforms, {duration:.0f} s of "
-              f"recording in {time.perf_counter() - t:.1f} s")
-        ground_cmd = [sys.executable, "-m", "symbolctl", "ground", str(log), "-c", str(config), "-o",
-                      str(tmp_path / "trace.jsonl")]
-        process_s(ground_cmd)  # byte-code caches written, file in the page cache
-        times: dict[str, list[float]] = {name: [] for name in (*DECODE_LOOPS, "ground")}
-        cpu: dict[str, list[float]] = {name: [] for name in times}
-        messages = 0
-        for _ in range(args.repeats):
-            for name, code in DECODE_LOOPS.items():
-                seconds, cpu_s, out = process_s([sys.executable, "-c", code, str(log)])
-                times[name].append(seconds)
-                cpu[name].append(cpu_s)
-                messages = int(out)
-            seconds, cpu_s, _ = process_s(ground_cmd)
-            times["ground"].append(seconds)
-            cpu["ground"].append(cpu_s)
-        median = {name: statistics.median(t) for name, t in times.items()}
-        median_cpu = {name: statistics.median(t) for name, t in cpu.items()}
-        for name in DECODE_LOOPS:
-            print(f"    mcap-ros2-support {name + ' process:':36s} {median[name]:6.2f} s, "
-                  f"{median_cpu[name]:6.2f} s CPU ({messages / median[name]:,.0f} messages/s)")
-        reference = min(DECODE_LOOPS, key=median.__getitem__)
-        t_ref, t_ground = median[reference], median["ground"]
-        print(f"(a) mcap-ros2-support decode loop, whole process (the faster, {reference}): {t_ref:.2f} s, "
-              f"{median_cpu[reference]:.2f} s CPU ({transforms / t_ref:,.0f} transforms/s; {messages:,} messages)")
-        print(f"(b) symbolctl ground, whole process:                {t_ground:.2f} s, "
-              f"{median_cpu['ground']:.2f} s CPU ({transforms / t_ground:,.0f} transforms/s)")
-        print(f"ratio (a)/(b): {t_ref / t_ground:.1f}x wall, {median_cpu[reference] / median_cpu['ground']:.1f}x CPU "
-              "(target >= 15x, whole processes, start-up included)")
-        quarter = tmp_path / "quarter.mcap"
-        write_log(quarter, transforms // 4)
-        rss_q, rss_f = peak_rss_mb(quarter, config), peak_rss_mb(log, config)
-        print(f"peak RSS of ground: {rss_q:.0f} MB for {transforms // 4:,} transforms, "
-              f"{rss_f:.0f} MB for {transforms:,} (file {log.stat().st_size / 1e6:.0f} MB)")
+        if args.rows != "eventless":
+            evented_row(tmp_path, config, transforms, args.repeats)
+        if args.rows != "evented":
+            eventless_row(tmp_path, config, transforms, args.repeats)
 
+
+def evented_row(tmp_path: Path, config: Path, transforms: int, repeats: int) -> None:
+    log = tmp_path / "cell.mcap"
+    t = time.perf_counter()
+    duration = write_log(log, transforms)
+    print(f"wrote {log.stat().st_size / 1e6:.1f} MB, {transforms:,} transforms, {duration:.0f} s of "
+          f"recording in {time.perf_counter() - t:.1f} s")
+    trace = tmp_path / "trace.jsonl"
+    median, median_cpu, messages = timed(log, config, trace, repeats)
+    for name in DECODE_LOOPS:
+        print(f"    mcap-ros2-support {name + ' process:':36s} {median[name]:6.2f} s, "
+              f"{median_cpu[name]:6.2f} s CPU ({messages / median[name]:,.0f} messages/s)")
+    reference = min(DECODE_LOOPS, key=median.__getitem__)
+    t_ref, t_ground = median[reference], median["ground"]
+    print(f"(a) mcap-ros2-support decode loop, whole process (the faster, {reference}): {t_ref:.2f} s, "
+          f"{median_cpu[reference]:.2f} s CPU ({transforms / t_ref:,.0f} transforms/s; {messages:,} messages)")
+    print(f"(b) symbolctl ground, whole process:                {t_ground:.2f} s, "
+          f"{median_cpu['ground']:.2f} s CPU ({transforms / t_ground:,.0f} transforms/s)")
+    print(f"ratio (a)/(b): {t_ref / t_ground:.1f}x wall, {median_cpu[reference] / median_cpu['ground']:.1f}x CPU "
+          "(target >= 15x, whole processes, start-up included)")
+    print(f"trace {trace.stat().st_size / 1e6:.3f} MB = {trace.stat().st_size / log.stat().st_size:.4f} of the log")
+    quarter = tmp_path / "quarter.mcap"
+    write_log(quarter, transforms // 4)
+    rss_q, rss_f = peak_rss_mb(quarter, config), peak_rss_mb(log, config)
+    print(f"peak RSS of ground: {rss_q:.0f} MB for {transforms // 4:,} transforms, "
+          f"{rss_f:.0f} MB for {transforms:,} (file {log.stat().st_size / 1e6:.0f} MB)")
 
 if __name__ == "__main__":
     main()

@@ -77,7 +77,11 @@ def test_the_issue_reproduction_learns_one_skill_with_waypoints_at_default_setti
     code, _, err = cli(["ground", bare, "-c", CONFIG_PATH, "-o", trace])
     assert code == 0, err
     grounded = read_trace(trace)
-    assert grounded.events() == [] and len(grounded.pose_samples()) > 100
+    assert grounded.events() == [] and grounded.header["version"] == 2
+    stops = grounded.stops()
+    assert grounded.header["kinematics"]["samples"] > 100 and len(stops) > 2
+    assert all(s.kind == "still" and s.edge for s in (stops[0], stops[-1]))  # at the scan pose, at both ends
+    assert [s.t_ns for s in grounded.pose_samples()] == [grounded.header["time_range"][1]]  # the last poses
     code, out, err = cli(["learn-skill", trace, "-c", CONFIG_PATH, "-o", tmp_path / "lib", "--json"])
     assert code == 0, err
     (row,) = json.loads(out)["skills"]
@@ -92,22 +96,27 @@ def test_the_issue_reproduction_learns_one_skill_with_waypoints_at_default_setti
 
 # --- pose samples in traces ----------------------------------------------------------------------
 
-def test_ground_writes_pose_samples_only_without_start_stop_events(tmp_path: Path) -> None:
+def test_ground_writes_the_tcps_stops_only_without_start_stop_events(tmp_path: Path) -> None:
     config = load_config(write_config(tmp_path))
     with_events = ground_log([write_cell_log(tmp_path / "events.mcap", duration_s=3.0)], config)
-    assert with_events.events() and with_events.pose_samples() == []
+    assert with_events.events() and with_events.pose_samples() == [] and with_events.stops() == []
+    assert with_events.header["version"] == 1 and "kinematics" not in with_events.header
     bare = write_cell_log(tmp_path / "bare.mcap", duration_s=3.0, events=[(1.0, "grasp")])
     trace = ground_log([bare], config)
-    samples = trace.pose_samples()
-    assert [e.kind for e in trace.events()] == ["grasp"]
-    assert 100 <= len(samples) <= 3.0 * 1e9 / POSE_SAMPLE_PERIOD_NS + 1
-    periods = [(s.t_ns - trace.header["time_range"][0]) // POSE_SAMPLE_PERIOD_NS for s in samples]
-    assert periods == sorted(set(periods))  # one sample per 20 ms at most
-    assert set(samples[0].poses) == {e.name for e in config.entities}
+    assert [e.kind for e in trace.events()] == ["grasp"] and trace.header["version"] == 2
+    kinematics = trace.header["kinematics"]
+    assert kinematics["tool"] == "Gripper" and kinematics["missing"] is None
+    assert 100 <= kinematics["samples"] <= 3.0 * 1e9 / POSE_SAMPLE_PERIOD_NS + 1  # one sample per 20 ms at most
+    stops = trace.stops()
+    assert stops and all(set(s.poses) == {e.name for e in config.entities} for s in stops)
+    assert [s.t_ns for s in stops] == sorted(s.t_ns for s in stops)
+    (final,) = trace.pose_samples()
+    assert final.t_ns == trace.header["time_range"][1]
     for fmt in ("jsonl", "mcap"):
         path = tmp_path / f"bare.{fmt}"
         write_trace(trace, path, format=fmt)
-        assert read_trace(path).records == trace.records
+        back = read_trace(path)
+        assert back.records == trace.records and back.header == trace.header
 
 
 def test_a_bad_pose_sample_is_named_with_its_line(tmp_path: Path) -> None:

@@ -65,7 +65,10 @@ def test_mcap_round_trip_with_pose_topics(tmp_path: Path) -> None:
 
 @pytest.mark.parametrize("lines,match", [
     (['{"format": "other"}'], r"t\.jsonl:1: not a symbolctl trace"),
-    (['{"format": "symbolctl-trace", "version": 2}'], r"t\.jsonl:1: unsupported trace version 2"),
+    (['{"format": "symbolctl-trace", "version": 3}'],
+     r"t\.jsonl:1: unsupported trace version 3 \(this symbolctl reads versions 1, 2\)"),
+    (['{"format": "symbolctl-trace", "version": 2, "config": {}, "time_range": [0, 1], "entities": []}'],
+     r"t\.jsonl:1: a version 2 header needs 'kinematics'"),
     (['{"format": "symbolctl-trace", "version": 1, "config": {}, "time_range": [0, 1], "entities": []}',
       '{"t": 1, "type": "change", "add": [], "remove": []}'], r"t\.jsonl:2: the first record must be a full 'state'"),
     (['{"format": "symbolctl-trace", "version": 1, "config": {}, "time_range": [0, 1], "entities": []}',

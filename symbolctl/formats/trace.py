@@ -1,7 +1,7 @@
 """The trace: a grounded demonstration as ordered, timestamped symbolic states and events.
 
-JSON Lines format, version 1 (one JSON object per line, UTF-8, `\\n` line ends; `\\n` is the only
-line break: U+2028, U+2029 and U+0085 in strings are written escaped, and the reader splits on
+JSON Lines format, version 1 or 2 (one JSON object per line, UTF-8, `\\n` line ends; `\\n` is the
+only line break: U+2028, U+2029 and U+0085 in strings are written escaped, and the reader splits on
 `\\n` alone). JSON is strict: no NaN or Infinity, nesting at most `MAX_NESTING` levels (a trace
 needs 4).
 
@@ -22,13 +22,33 @@ Then records in time order (t in nanoseconds, the log's clock):
   "argument": "<skill name>"|null, "atoms": [...], "poses": {entity: {"position": [x, y, z],
   "orientation": [x, y, z, w]}}}` — a demonstration event, the full (debounced) state at that
   instant and every entity's world pose (ROS quaternion order).
+- `{"t": t, "type": "stop", ...}` — version 2 only, see below.
 - `{"t": t, "type": "poses", "poses": {entity: {"position": [...], "orientation": [...]}}}` — a
-  pose sample: every entity's world pose at t. Only in traces without start/stop events, whose
-  kinematics would otherwise be lost (the `kinematic` segmenter reads them): `ground` writes one
-  at the first evaluation instant of each `POSE_SAMPLE_PERIOD_NS` (20 ms) from the trace's first
-  instant, i.e. at most 50 per second (fewer when the log's poses change less often). A trace
-  with start/stop events has none, so its bytes are as they were before this record existed; a
-  reader that predates it refuses such a trace by name ("unknown record type 'poses'").
+  pose sample: every entity's world pose at t.
+
+A trace with start/stop events is version 1 and has no stops or pose samples, so its bytes are as
+they were before either record existed.
+
+Version 2 is the trace of a log without start/stop events: version 1 plus what the `kinematic`
+segmenter needs of the motion, which it finds in the TCP's pose samples (every entity's world pose at
+the first evaluation instant of each `POSE_SAMPLE_PERIOD_NS`, 20 ms, from the trace's first instant).
+`ground` takes those samples and writes, instead of them, the TCP's *stops* found in them
+(`symbolctl.grounding.motion`: the part of the segmentation that needs every sample and no option):
+the header gains `"kinematics": {"tool": entity|null, "samples": N, "missing": t|null,
+"lever_m": 0.1, "still_speed": 0.01, "dip": 0.3}` (after `interpolate`: the TCP, the number of pose
+samples, the first sample without the TCP's pose, and the thresholds the stops were found with),
+and each stop is a record:
+
+- `{"t": t, "type": "stop", "kind": "still", "last": t_last, "edge": bool, "poses": {...},
+  "last_poses": {...}, "mean_poses": {...}}` — the TCP still (below `still_speed`) from sample t to
+  sample t_last, every entity's pose at both, and each entity's mean pose over the spell's samples;
+  `edge`: the spell holds the first or the last sample;
+- `{"t": t, "type": "stop", "kind": "dip", "poses": {...}}` — a velocity minimum at sample t.
+
+Its one pose sample is every entity's world pose at the trace's last instant (what `plan --at`
+reads). A version 1 trace's pose samples, as `ground` wrote them before version 2, still read and
+segment to the same demonstrations. A reader that predates version 2 refuses such a trace by name
+("unsupported trace version 2").
 
 An atom is `[predicate, reference, target]`; atom lists are sorted; type predicates (`isA<Type>`)
 are not in traces. Keys are written in the order above and floats as Python's shortest
@@ -36,9 +56,9 @@ round-trip repr, so the same inputs give byte-identical files.
 
 MCAP format (`format="mcap"`): the header as metadata `symbolctl-trace` (key `header`), the state
 as JSON messages on `/symbolctl/state` (`{"atoms": full state, "add": [...], "remove": [...]}`,
-one per state or change record), events on `/symbolctl/events` (the JSONL event object), pose
-samples on `/symbolctl/poses` (the JSONL pose sample object), beside
-a copy of the source's pose and event topics, so Foxglove shows symbols next to the poses.
+one per state or change record), events on `/symbolctl/events` (the JSONL event object), stops on
+`/symbolctl/stops` and pose samples on `/symbolctl/poses` (their JSONL objects), beside a copy of
+the source's pose and event topics, so Foxglove shows symbols next to the poses.
 """
 
 from __future__ import annotations
@@ -60,9 +80,14 @@ if TYPE_CHECKING:
 
 FORMAT = "symbolctl-trace"
 VERSION = 1
+KINEMATICS_VERSION = 2  # a trace with stops (a log without start/stop events)
+VERSIONS = (VERSION, KINEMATICS_VERSION)
 STATE_TOPIC = "/symbolctl/state"
 EVENTS_TOPIC = "/symbolctl/events"
+STOPS_TOPIC = "/symbolctl/stops"
 POSES_TOPIC = "/symbolctl/poses"
+STOP_KINDS = ("still", "dip")
+KINEMATICS_THRESHOLDS = ("lever_m", "still_speed", "dip")  # the header's record of how the stops were found
 BOUNDARY_EVENTS = ("start", "stop")  # a trace with these marks its demonstrations; one without has pose samples
 POSE_SAMPLE_PERIOD_NS = 20_000_000  # 50 Hz: well above the bandwidth of a hand-guided arm's motion
 MAX_NESTING = 16
@@ -109,7 +134,24 @@ class PoseSample:
     poses: dict[str, PoseRecord]
 
 
-Record = StateRecord | ChangeRecord | Event | PoseSample
+@dataclass(frozen=True)
+class Stop:
+    """Where the TCP stops (version 2): still from sample `t_ns` to sample `last_ns`, or a velocity minimum
+    (`kind="dip"`, one sample), with every entity's pose at both ends and its mean over a still spell."""
+
+    t_ns: int
+    kind: str
+    last_ns: int
+    edge: bool
+    poses: dict[str, PoseRecord]
+    last_poses: dict[str, PoseRecord]
+    mean_poses: dict[str, PoseRecord]
+
+    def pose_maps(self) -> tuple[dict[str, PoseRecord], ...]:
+        return (self.poses, self.last_poses, self.mean_poses) if self.kind == "still" else (self.poses,)
+
+
+Record = StateRecord | ChangeRecord | Event | Stop | PoseSample
 
 
 @dataclass
@@ -154,6 +196,9 @@ class Trace:
     def pose_samples(self) -> list[PoseSample]:
         return [r for r in self.records if isinstance(r, PoseSample)]
 
+    def stops(self) -> list[Stop]:
+        return [r for r in self.records if isinstance(r, Stop)]
+
     def summary(self) -> dict[str, Any]:
         """Counts for the CLI's summary (`--json`)."""
         t0, t1 = self.header.get("time_range") or [0, 0]
@@ -180,12 +225,21 @@ def record_to_json(r: Record) -> dict[str, Any]:
         return {"t": r.t_ns, "type": "state", "atoms": _atoms(r.atoms)}
     if isinstance(r, ChangeRecord):
         return {"t": r.t_ns, "type": "change", "add": _atoms(r.add), "remove": _atoms(r.remove)}
-    poses = {name: {"position": [float(v) for v in p], "orientation": [float(v) for v in q]}
-             for name, (p, q) in r.poses.items()}
+    poses = _poses_json(r.poses)
     if isinstance(r, PoseSample):
         return {"t": r.t_ns, "type": "poses", "poses": poses}
+    if isinstance(r, Stop):
+        if r.kind == "dip":
+            return {"t": r.t_ns, "type": "stop", "kind": r.kind, "poses": poses}
+        return {"t": r.t_ns, "type": "stop", "kind": r.kind, "last": r.last_ns, "edge": r.edge, "poses": poses,
+                "last_poses": _poses_json(r.last_poses), "mean_poses": _poses_json(r.mean_poses)}
     return {"t": r.t_ns, "type": "event", "event": r.kind, "argument": r.argument, "atoms": _atoms(r.state),
             "poses": poses}
+
+
+def _poses_json(poses: dict[str, PoseRecord]) -> dict[str, Any]:
+    return {name: {"position": [float(v) for v in p], "orientation": [float(v) for v in q]}
+            for name, (p, q) in poses.items()}
 
 
 def _dumps(obj: Any) -> str:
@@ -217,6 +271,8 @@ _STATE_SCHEMA = {
 _EVENT_SCHEMA = {"title": "symbolctl.Event", "type": "object",
                  "properties": {"event": {"type": "string"}, "argument": {"type": ["string", "null"]}}}
 _POSES_SCHEMA = {"title": "symbolctl.Poses", "type": "object", "properties": {"poses": {"type": "object"}}}
+_STOP_SCHEMA = {"title": "symbolctl.Stop", "type": "object",
+                "properties": {"kind": {"type": "string"}, "poses": {"type": "object"}}}
 
 
 def _write_mcap(trace: Trace, path: Path) -> None:
@@ -231,11 +287,17 @@ def _write_mcap(trace: Trace, path: Path) -> None:
             "symbolctl.State", "jsonschema", _dumps(_STATE_SCHEMA).encode()))
         event_ch = w.register_channel(EVENTS_TOPIC, "json", w.register_schema(
             "symbolctl.Event", "jsonschema", _dumps(_EVENT_SCHEMA).encode()))
-        poses_ch = None
+        poses_ch = stops_ch = None
         state: State = frozenset()
         for r in trace.records:
             if isinstance(r, Event):
                 w.add_message(event_ch, r.t_ns, _dumps(record_to_json(r)).encode(), r.t_ns)
+                continue
+            if isinstance(r, Stop):
+                if stops_ch is None:  # registered only when used, as the pose samples' channel
+                    stops_ch = w.register_channel(STOPS_TOPIC, "json", w.register_schema(
+                        "symbolctl.Stop", "jsonschema", _dumps(_STOP_SCHEMA).encode()))
+                w.add_message(stops_ch, r.t_ns, _dumps(record_to_json(r)).encode(), r.t_ns)
                 continue
             if isinstance(r, PoseSample):
                 if poses_ch is None:  # registered only when used: a trace with events writes what it did
@@ -324,7 +386,7 @@ def parse_trace_lines(path: Path, lines: list[str]) -> Trace:
         if not line.strip():
             continue
         obj = _json_line(path, i, line)
-        record = _record(path, i, obj, not have_state)
+        record = _record(path, i, obj, not have_state, header["version"])
         if last_t is not None and record.t_ns < last_t:
             raise TraceError(f"{path}:{i}: records out of time order (t={record.t_ns} after t={last_t})")
         last_t = record.t_ns
@@ -367,12 +429,33 @@ def _nested_deeper_than(value: Any, limit: int, text: str) -> bool:
 def _check_header(path: Path, line: int, header: Any) -> None:
     if not isinstance(header, dict) or header.get("format") != FORMAT:
         raise TraceError(f"{path}:{line}: not a symbolctl trace (the header must have \"format\": \"{FORMAT}\")")
-    if header.get("version") != VERSION:
-        raise TraceError(f"{path}:{line}: unsupported trace version {header.get('version')!r} "
-                         f"(this symbolctl reads version {VERSION})")
+    version = header.get("version")
+    if version not in VERSIONS or isinstance(version, bool):
+        raise TraceError(f"{path}:{line}: unsupported trace version {version!r} "
+                         f"(this symbolctl reads versions {', '.join(map(str, VERSIONS))})")
     for key in ("config", "time_range", "entities"):
         if key not in header:
             raise TraceError(f"{path}:{line}: the header has no {key!r}")
+    if version == KINEMATICS_VERSION:
+        _check_kinematics(path, line, header.get("kinematics"))
+
+
+def _check_kinematics(path: Path, line: int, kin: Any) -> None:
+    """A version 2 header's `kinematics` (see the module docstring)."""
+    def integer(v: Any) -> bool:
+        return isinstance(v, int) and not isinstance(v, bool)
+
+    if not isinstance(kin, dict):
+        raise TraceError(f"{path}:{line}: a version 2 header needs 'kinematics' (an object)")
+    problems = [
+        ("tool", kin.get("tool") is None or isinstance(kin.get("tool"), str), "an entity name or null"),
+        ("samples", integer(kin.get("samples")) and kin["samples"] >= 0, "a count"),
+        ("missing", kin.get("missing") is None or integer(kin.get("missing")), "a time in nanoseconds or null"),
+        *((k, isinstance(kin.get(k), (int, float)) and not isinstance(kin.get(k), bool), "a number")
+          for k in KINEMATICS_THRESHOLDS)]
+    for key, ok, what in problems:
+        if not ok:
+            raise TraceError(f"{path}:{line}: the header's kinematics.{key} must be {what}")
 
 
 def _atom_list(path: Path, line: int, value: Any, key: str) -> State:
@@ -382,7 +465,7 @@ def _atom_list(path: Path, line: int, value: Any, key: str) -> State:
     return frozenset(tuple(a) for a in value)  # type: ignore[misc]
 
 
-def _record(path: Path, line: int, obj: Any, first: bool) -> Record:
+def _record(path: Path, line: int, obj: Any, first: bool, version: int) -> Record:
     if not isinstance(obj, dict):
         raise TraceError(f"{path}:{line}: a record must be a JSON object")
     t = obj.get("t")
@@ -406,13 +489,34 @@ def _record(path: Path, line: int, obj: Any, first: bool) -> Record:
         return Event(t, event, argument, _atom_list(path, line, obj.get("atoms"), "atoms"), _poses(path, line, obj))
     if kind == "poses":
         return PoseSample(t, _poses(path, line, obj))
-    raise TraceError(f"{path}:{line}: unknown record type {kind!r} (state, change, event or poses)")
+    if kind == "stop" and version == KINEMATICS_VERSION:
+        return _stop(path, line, t, obj)
+    raise TraceError(f"{path}:{line}: unknown record type {kind!r} ("
+                     + ("state, change, event, stop or poses)" if version == KINEMATICS_VERSION else
+                        "state, change, event or poses; a stop needs a version 2 trace)"))
 
 
-def _poses(path: Path, line: int, obj: dict[str, Any]) -> dict[str, PoseRecord]:
-    poses = obj.get("poses")
+def _stop(path: Path, line: int, t: int, obj: dict[str, Any]) -> Stop:
+    kind = obj.get("kind")
+    if kind not in STOP_KINDS:
+        raise TraceError(f"{path}:{line}: unknown stop kind {kind!r}; kinds are: {', '.join(STOP_KINDS)}")
+    poses = _poses(path, line, obj)
+    if kind == "dip":
+        return Stop(t, kind, t, False, poses, poses, poses)
+    last, edge = obj.get("last"), obj.get("edge")
+    if not isinstance(last, int) or isinstance(last, bool) or last < t:
+        raise TraceError(f"{path}:{line}: a still stop's 'last' must be an integer time in nanoseconds, not before "
+                         "its 't'")
+    if not isinstance(edge, bool):
+        raise TraceError(f"{path}:{line}: a still stop's 'edge' must be true or false")
+    return Stop(t, kind, last, edge, poses, _poses(path, line, obj, "last_poses"),
+                _poses(path, line, obj, "mean_poses"))
+
+
+def _poses(path: Path, line: int, obj: dict[str, Any], key: str = "poses") -> dict[str, PoseRecord]:
+    poses = obj.get(key)
     if not isinstance(poses, dict):
-        raise TraceError(f"{path}:{line}: 'poses' must map entities to poses")
+        raise TraceError(f"{path}:{line}: {key!r} must map entities to poses")
     out: dict[str, PoseRecord] = {}
     for name, pose in poses.items():
         try:
@@ -431,7 +535,7 @@ def _read_mcap(path: Path) -> Trace:
     from mcap.reader import make_reader
 
     header = None
-    topics = [STATE_TOPIC, EVENTS_TOPIC, POSES_TOPIC]
+    topics = [STATE_TOPIC, EVENTS_TOPIC, STOPS_TOPIC, POSES_TOPIC]
     rows: list[tuple[int, int, int, bytes]] = []
     try:
         with open(path, "rb") as f:
@@ -445,7 +549,7 @@ def _read_mcap(path: Path) -> Trace:
                 rows.append((message.log_time, topics.index(channel.topic), len(rows), message.data))
     except Exception as exc:
         raise TraceError(f"{path}: cannot read the trace MCAP: {exc}") from None
-    # State, then events, then pose samples at the same instant, as in the JSONL file.
+    # State, then events, stops and pose samples at the same instant, as in the JSONL file.
     rows.sort()
     lines: list[str] = []
     first = True
@@ -454,7 +558,7 @@ def _read_mcap(path: Path) -> Trace:
             text = data.decode("utf-8")
         except UnicodeDecodeError:
             raise TraceError(f"{path}: the message on {topics[kind]} at log time {t} ns is not UTF-8 text") from None
-        if kind > 0:  # an event or a pose sample: its JSONL object
+        if kind > 0:  # an event, a stop or a pose sample: its JSONL object
             lines.append(text)
             continue
         obj = _json_line(path, len(lines) + 2, text)
@@ -482,7 +586,8 @@ def check_trace_config(tr: Trace, config: Config, path: str | os.PathLike[str]) 
         if getattr(record, "kind", None) == "start" and not (record.argument or "").strip():
             raise TraceError(f"{_record_place(path, index)}: the start event at {record.t_ns / 1e9:.3f} s "
                              "has no skill name")
-        for name, (p, q) in getattr(record, "poses", {}).items():
+        pose_maps = record.pose_maps() if isinstance(record, Stop) else (getattr(record, "poses", {}),)
+        for name, (p, q) in (item for poses in pose_maps for item in poses.items()):
             if name not in names:
                 problem = f"pose of {name!r}, which is not an entity of config {config.name!r}"
             elif not all(math.isfinite(v) for v in (*p, *q)):
@@ -491,7 +596,8 @@ def check_trace_config(tr: Trace, config: Config, path: str | os.PathLike[str]) 
                 problem = f"pose of {name} has a zero quaternion"
             else:
                 continue
-            what = f"the {record.kind} event" if isinstance(record, Event) else "the pose sample"
+            what = (f"the {record.kind} event" if isinstance(record, Event) else
+                    f"the {record.kind} stop" if isinstance(record, Stop) else "the pose sample")
             raise TraceError(f"{_record_place(path, index)}: {what} at {record.t_ns / 1e9:.3f} s has a {problem}")
 
 

@@ -45,7 +45,7 @@ from symbolctl.formats.scene import load_scene
 from symbolctl.formats.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, State, StateRecord, Trace
 from symbolctl.geometry.pose import Pose
 from symbolctl.geometry.so3 import quaternion_norms
-from symbolctl.grounding import tftree
+from symbolctl.grounding import motion, tftree
 from symbolctl.symbols.relations import relation_atoms, relation_symbols, relative_pose
 
 if TYPE_CHECKING:
@@ -523,7 +523,8 @@ class _LogGrounding:
 
     def _keep_pose_samples(self, times: np.ndarray, poses: Poses) -> None:
         """Keep the poses at the first instant of each sample period, until an event marks a demonstration
-        (then the poses at its events are all the trace carries: see `formats.trace`)."""
+        (then the poses at its events are all the trace carries: see `formats.trace`). The samples are kept
+        as arrays, for the TCP's stops (`_kinematics`)."""
         if self._marks_demonstrations():
             self.pose_samples.clear()
             return
@@ -536,11 +537,24 @@ class _LogGrounding:
     def _marks_demonstrations(self) -> bool:
         return any(raw.kind in trace_format.BOUNDARY_EVENTS for raw, _ in self.events)
 
-    def _pose_sample_records(self) -> list[trace_format.PoseSample]:
-        if self._marks_demonstrations():
-            return []
-        return [trace_format.PoseSample(int(t), _pose_records(poses, k))
-                for times, poses in self.pose_samples for k, t in enumerate(times)]
+    def _kinematics(self) -> tuple[dict[str, Any], list[trace_format.Stop]]:
+        """The header's `kinematics` and the TCP's stops in the pose samples (trace version 2): what the
+        kinematic segmenter needs of them (`symbolctl.grounding.motion`)."""
+        tools = motion.tcp_entities(self.config)
+        tool = tools[0] if len(tools) == 1 else None
+        t = np.concatenate([times for times, _ in self.pose_samples]) if self.pose_samples else np.zeros(0, np.int64)
+        stops: list[trace_format.Stop] = []
+        missing = None
+        if tool is not None and len(t) >= 3:
+            poses = {name: (np.concatenate([block[name][0] for _, block in self.pose_samples]),
+                            np.concatenate([block[name][1] for _, block in self.pose_samples]))
+                     for name in self.pose_samples[0][1]}
+            placed = np.isfinite(poses[tool][0]).all(axis=1)
+            if placed.all():
+                stops = motion.find_stops(t, poses, tool)
+            else:
+                missing = int(t[np.argmin(placed)])
+        return {"tool": tool, "samples": len(t), "missing": missing, **motion.thresholds()}, stops
 
     def _entity_poses(self, times: np.ndarray, changes: dict[str, np.ndarray] | None = None) -> Poses:
         """The entities' world poses at `times`; `changes`, if given, receives the rows each pose may change at
@@ -620,7 +634,7 @@ class _LogGrounding:
                                  f"(all poses are known from t={self.t_ready} ns)")
         poses = self._entity_poses(times)
         for k, e in enumerate(events):
-            self.events.append((e, _pose_records(poses, k)))
+            self.events.append((e, motion.pose_records(poses, k)))
 
     def _raise_not_ready(self) -> None:
         r = self.reader
@@ -687,12 +701,20 @@ class _LogGrounding:
                     break
                 current = s
             events.append(Event(raw.t_ns, raw.kind, raw.argument, current, poses))
-        order = {StateRecord: 0, ChangeRecord: 0, Event: 1, trace_format.PoseSample: 2}
-        trace.records = sorted(records + events + self._pose_sample_records(), key=lambda r: (r.t_ns, order[type(r)]))
+        kinematics: dict[str, Any] | None = None
+        motion_records: list[Any] = []
+        if not self._marks_demonstrations():
+            # The TCP's stops, and the poses at the last instant (what `plan --at` reads of a trace).
+            kinematics, stops = self._kinematics()
+            final = trace_format.PoseSample(self.t_last, motion.pose_records(
+                {name: (p[None], q[None]) for name, (p, q) in self.last_poses.items()}, 0))
+            motion_records = [*stops, final]
+        order = {StateRecord: 0, ChangeRecord: 0, Event: 1, trace_format.Stop: 2, trace_format.PoseSample: 3}
+        trace.records = sorted(records + events + motion_records, key=lambda r: (r.t_ns, order[type(r)]))
         stats = self.reader.stats
         seen = set(self.reader.frames)
         trace.header = {
-            "format": FORMAT, "version": VERSION,
+            "format": FORMAT, "version": VERSION if kinematics is None else trace_format.KINEMATICS_VERSION,
             "config": {"name": self.config.name, "hash": self.config.hash,
                        "path": str(self.config.path) if self.config.path else None},
             "sources": [str(p) for p in self.paths],
@@ -702,6 +724,7 @@ class _LogGrounding:
             "min_dwell_s": float(self.opts["min_dwell"]),
             "rate_hz": None if self.opts["rate_hz"] is None else float(self.opts["rate_hz"]),
             "interpolate": bool(self.opts["interpolate"]),
+            **({} if kinematics is None else {"kinematics": kinematics}),
             "stats": {"renormalised": stats.renormalised, "skipped": stats.skipped, "truncated": stats.truncated,
                       "entities_never_seen": [e.name for e in self.config.entities
                                               if not e.is_world and e.frame not in seen]},
@@ -716,8 +739,3 @@ class _LogGrounding:
         trace.final_poses = self.last_poses
         return trace
 
-
-def _pose_records(poses: Poses, k: int) -> dict[str, tuple[tuple[float, ...], tuple[float, ...]]]:
-    """The `k`-th sample of every entity that has a pose then, as a trace record holds it."""
-    return {name: (tuple(p[k].tolist()), tuple(q[k].tolist())) for name, (p, q) in poses.items()
-            if np.isfinite(p[k]).all()}

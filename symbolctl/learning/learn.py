@@ -50,11 +50,12 @@ from symbolctl.formats import pddl
 from symbolctl.formats.trace import Event, PoseRecord, State
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
+from symbolctl.grounding import motion
 from symbolctl.learning.segment import Segment
 from symbolctl.skills import Skill, Waypoint
 from symbolctl.symbols import relations as symbols
 
-GRIPPER_TYPE = "Gripper"
+GRIPPER_TYPE = motion.TCP_TYPE
 # How far the object must move from its start position to clear a source no relation names: beyond
 # grasp jitter and camera noise (~1 mm), well under any deliberate lift.
 LIFT_CLEARANCE_M = 0.02
@@ -63,7 +64,7 @@ _GRIPPER_COMMAND = {"grasp": "close", "release": "open", "waypoint": None}
 
 def tool_entity(config: Config) -> str:
     """The entity whose pose is the TCP: the one of type `Gripper`."""
-    tools = [e.name for e in config.entities if e.type == GRIPPER_TYPE]
+    tools = motion.tcp_entities(config)
     if len(tools) != 1:
         raise LearningError(f"config {config.name}: the learner needs exactly one entity of type {GRIPPER_TYPE} "
                             f"(the TCP), found {len(tools)}")

@@ -1,0 +1,116 @@
+"""The TCP's stops in its pose samples: the part of the `kinematic` segmenter that needs every sample.
+
+The segmenter (`symbolctl.learning.segment`) cuts a log without start/stop events where the TCP rests
+at its scan pose, with waypoints where it stops. What it needs of the motion is the TCP's speed at
+every pose sample (the speed of its points within `LEVER`, 0.1 m, of it, `sqrt(v² + (LEVER·ω)²)`, by
+central differences), and from that, the *stops*: the *still* spells (the speed below `STILL_SPEED`,
+0.01 m/s) and the velocity minima (*dips*: local minima of the speed, not still, below `DIP`, 0.3,
+times the lower of the highest speeds on either side before the speed drops below the minimum
+again, so a slowdown counts and the ripple of a steady motion does not). None of this depends on the
+segmenter's options (`--rest-s`, `--scan-pose`), so `ground` finds the stops while grounding and writes
+them instead of the samples (trace version 2, `symbolctl.formats.trace`): each with every entity's
+pose at its first and last sample and, for a still spell, each entity's mean pose over it, which is
+all the segmenter reads of the samples. A trace's size then grows with the stops, not with its
+duration; the segmentation is, bit for bit, the one from the samples (the segmenter finds the stops
+of a version 1 trace's samples with the same function).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from symbolctl.formats.trace import PoseRecord, Stop
+from symbolctl.geometry import so3
+
+if TYPE_CHECKING:
+    from symbolctl.config import Config
+
+TCP_TYPE = "Gripper"  # the entity type whose pose is the TCP
+LEVER = 0.1          # m: a rotation counts as the speed of a point this far from the TCP
+STILL_SPEED = 0.01   # m/s
+DIP = 0.3
+
+Poses = Mapping[str, tuple[np.ndarray, np.ndarray]]
+
+
+def tcp_entities(config: Config) -> list[str]:
+    """The entities of type `TCP_TYPE` (a config for learning has one: the TCP)."""
+    return [e.name for e in config.entities if e.type == TCP_TYPE]
+
+
+def thresholds() -> dict[str, float]:
+    """The thresholds the stops are found with, as a version 2 trace's header records them."""
+    return {"lever_m": LEVER, "still_speed": STILL_SPEED, "dip": DIP}
+
+
+def tcp_speed(t: np.ndarray, position: np.ndarray, orientation: np.ndarray) -> np.ndarray:
+    """The speed (m/s) of the TCP's points within `LEVER` of it at each sample, by central differences."""
+    n = len(t)
+    before, after = np.maximum(np.arange(n) - 1, 0), np.minimum(np.arange(n) + 1, n - 1)
+    dt = (t[after] - t[before]) / 1e9
+    moved = np.linalg.norm(position[after] - position[before], axis=1)
+    turned = so3.angle(so3.multiply(so3.conjugate(orientation[before]), orientation[after]))
+    return np.hypot(moved, LEVER * turned) / dt
+
+
+def velocity_minima(speed: np.ndarray) -> list[int]:
+    """The local minima of `speed` (not still) below `DIP` times the lower of the highest speeds on either
+    side before the speed drops below the minimum again (its peaks, as a prominence measures them)."""
+    k = np.arange(1, len(speed) - 1)
+    minima = k[(speed[k] < speed[k - 1]) & (speed[k] <= speed[k + 1]) & (speed[k] >= STILL_SPEED)]
+    out = []
+    for i in minima.tolist():
+        m = speed[i]
+        lower_before, lower_after = np.flatnonzero(speed[:i] < m), np.flatnonzero(speed[i + 1:] < m)
+        start = lower_before[-1] + 1 if len(lower_before) else 0
+        end = i + 1 + lower_after[0] if len(lower_after) else len(speed)
+        before, after = speed[start:i].max(), speed[i + 1:end].max()
+        if m <= DIP * min(before, after):
+            out.append(i)
+    return out
+
+
+def pose_records(poses: Poses, k: int) -> dict[str, PoseRecord]:
+    """The `k`-th sample of every entity that has a pose then (finite), as a trace record holds it."""
+    return {name: (tuple(p[k].tolist()), tuple(q[k].tolist())) for name, (p, q) in poses.items()  # type: ignore[misc]
+            if np.isfinite(p[k]).all()}
+
+
+def mean_poses(poses: Poses, first: int, last: int) -> dict[str, PoseRecord]:
+    """Each entity's mean pose over samples `first`..`last`, of those with a pose at all of them (nothing moves
+    then; the mean quiets a camera's noise)."""
+    out: dict[str, PoseRecord] = {}
+    for name, (p_all, q_all) in poses.items():
+        if not np.isfinite(p_all[first:last + 1]).all():
+            continue
+        p = np.mean(p_all[first:last + 1].copy(), axis=0)
+        q = q_all[first:last + 1].copy()
+        q = np.mean(q * np.where(q @ q[0] < 0, -1.0, 1.0)[:, None], axis=0)  # one hemisphere: q and -q are one turn
+        out[name] = (tuple(p.tolist()), tuple((q / np.linalg.norm(q)).tolist()))  # type: ignore[assignment]
+    return out
+
+
+def find_stops(t: np.ndarray, poses: Poses, tool: str) -> list[Stop]:
+    """The TCP's still spells and velocity minima in pose samples, in time order.
+
+    Args:
+        t: the samples' times (N,), increasing.
+        poses: entity → (positions (N, 3), quaternions (N, 4)) in the world frame; NaN where an entity has no
+            pose; `tool` has a pose at every sample.
+        tool: the TCP entity.
+    """
+    position, orientation = poses[tool]
+    speed = tcp_speed(t, position, orientation)
+    n = len(t)
+    still = speed < STILL_SPEED
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], still.astype(np.int8), [0]])))
+    stops = [Stop(int(t[i]), "still", int(t[j - 1]), bool(i == 0 or j == n), pose_records(poses, i),
+                  pose_records(poses, j - 1), mean_poses(poses, i, j - 1))
+             for i, j in zip(edges[::2].tolist(), edges[1::2].tolist())]
+    for k in velocity_minima(speed):
+        at = pose_records(poses, k)
+        stops.append(Stop(int(t[k]), "dip", int(t[k]), False, at, at, at))
+    return sorted(stops, key=lambda s: s.t_ns)
