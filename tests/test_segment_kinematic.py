@@ -1,8 +1,10 @@
-"""Demonstrations without events: pose samples in traces, the kinematic segmenter, and the recorded skills
-learnt without their /demo/events as with them (issue 12, part 7)."""
+"""Demonstrations without events: the TCP's stops in traces (version 2; pose samples in version 1), the
+kinematic segmenter, and the recorded skills learnt without their /demo/events as with them (issue 12,
+part 7; issue 22)."""
 
 from __future__ import annotations
 
+import gzip
 import importlib.util
 import json
 import sys
@@ -11,7 +13,7 @@ from types import ModuleType
 
 import numpy as np
 import pytest
-from fixtures_mcap import write_cell_log, write_config
+from fixtures_mcap import CELL_CONFIG, write_cell_log, write_config
 
 from symbolctl.config import load_config
 from symbolctl.errors import TraceError
@@ -26,8 +28,10 @@ from symbolctl.formats.trace import (
     read_trace,
     write_trace,
 )
+from symbolctl.grounding import motion
 from symbolctl.grounding.ground import ground_log
 from symbolctl.grounding.initial_state import initial_scene
+from symbolctl.learning.learn import learn_skill
 from symbolctl.learning.segment import default_segmenter, segment
 from symbolctl.sim.cell import default_cell_path
 from symbolctl.sim.script import record_scripts
@@ -94,22 +98,45 @@ def test_the_issue_reproduction_learns_one_skill_with_waypoints_at_default_setti
     assert code == 0 and [r["skill"] for r in json.loads(out)["skills"]] == ["reorient_p6_p0"], err
 
 
-# --- pose samples in traces ----------------------------------------------------------------------
+def test_traces_of_the_old_version_segment_and_learn_as_the_new_ones(recorded: Path, tmp_path: Path) -> None:
+    """tests/data/*.eventless.v1.jsonl.gz: `symbolctl ground` at 14975d6 (before version 2) of the recordings
+    without /demo/events, every entity's pose every 20 ms; the stops found while grounding give the same
+    demonstrations, bit for bit, from a trace a tenth of the size or less."""
+    for skill in ("reorient_p6_p0", "load"):
+        old_path = tmp_path / f"{skill}.v1.jsonl"
+        old_path.write_bytes(gzip.decompress((ROOT / "tests/data" / f"{skill}.eventless.v1.jsonl.gz").read_bytes()))
+        old = read_trace(old_path)
+        assert old.header["version"] == 1 and len(old.pose_samples()) > 300 and not old.stops()
+        bare = compare_segmenters.without_topic(recorded / f"{skill}.mcap", tmp_path / f"{skill}.mcap")
+        new = ground_log([bare], CONFIG)
+        new_path = tmp_path / f"{skill}.v2.jsonl"
+        write_trace(new, new_path)
+        assert new_path.stat().st_size * 10 <= old_path.stat().st_size
+        assert [r for r in new.records if isinstance(r, (StateRecord, ChangeRecord))] == \
+            [r for r in old.records if isinstance(r, (StateRecord, ChangeRecord))]
+        assert new.header["kinematics"]["samples"] == len(old.pose_samples())
+        by_old = segment(old, tool="Gripper")
+        assert segment(new, tool="Gripper") == by_old == segment(read_trace(new_path), tool="Gripper")
+        assert [learn_skill(s, CONFIG) for s in segment(new, tool="Gripper")] == [learn_skill(s, CONFIG)
+                                                                                 for s in by_old]
+
+
+# --- the TCP's stops and pose samples in traces --------------------------------------------------
 
 def test_ground_writes_the_tcps_stops_only_without_start_stop_events(tmp_path: Path) -> None:
     config = load_config(write_config(tmp_path))
     with_events = ground_log([write_cell_log(tmp_path / "events.mcap", duration_s=3.0)], config)
     assert with_events.events() and with_events.pose_samples() == [] and with_events.stops() == []
     assert with_events.header["version"] == 1 and "kinematics" not in with_events.header
-    bare = write_cell_log(tmp_path / "bare.mcap", duration_s=3.0, events=[(1.0, "grasp")])
+    bare = write_cell_log(tmp_path / "bare.mcap", duration_s=5.0, events=[(1.0, "grasp")])
     trace = ground_log([bare], config)
     assert [e.kind for e in trace.events()] == ["grasp"] and trace.header["version"] == 2
     kinematics = trace.header["kinematics"]
     assert kinematics["tool"] == "Gripper" and kinematics["missing"] is None
-    assert 100 <= kinematics["samples"] <= 3.0 * 1e9 / POSE_SAMPLE_PERIOD_NS + 1  # one sample per 20 ms at most
-    stops = trace.stops()
-    assert stops and all(set(s.poses) == {e.name for e in config.entities} for s in stops)
-    assert [s.t_ns for s in stops] == sorted(s.t_ns for s in stops)
+    assert 200 <= kinematics["samples"] <= 5.0 * 1e9 / POSE_SAMPLE_PERIOD_NS + 1  # one sample per 20 ms at most
+    # The arm's sweeps slow down once in these 5 s (at 3.32 s) and never stop.
+    (dip,) = trace.stops()
+    assert dip.kind == "dip" and set(dip.poses) == {e.name for e in config.entities}
     (final,) = trace.pose_samples()
     assert final.t_ns == trace.header["time_range"][1]
     for fmt in ("jsonl", "mcap"):
@@ -117,6 +144,60 @@ def test_ground_writes_the_tcps_stops_only_without_start_stop_events(tmp_path: P
         write_trace(trace, path, format=fmt)
         back = read_trace(path)
         assert back.records == trace.records and back.header == trace.header
+
+
+def test_without_a_single_tcp_or_its_poses_the_trace_says_so_and_the_segmenter_why(tmp_path: Path) -> None:
+    config = load_config(write_config(tmp_path, CELL_CONFIG_NO_TCP))
+    trace = ground_log([write_cell_log(tmp_path / "bare.mcap", duration_s=2.0, events=[])], config)
+    assert trace.header["kinematics"]["tool"] is None and trace.stops() == []
+    with pytest.raises(TraceError, match=r"bare\.mcap: the trace holds the stops of no TCP, not of Gripper"):
+        segment(trace, tool="Gripper")
+    missing = v2(pick_and_place())
+    missing.header["kinematics"].update(missing=int(1.5e9))
+    with pytest.raises(TraceError, match=r"pick\.mcap: the pose sample at 1\.500 s has no pose of Gripper"):
+        segment(missing, tool="Gripper")
+    other = v2(pick_and_place())
+    other.header["kinematics"].update(still_speed=0.02)
+    with pytest.raises(TraceError, match=r"pick\.mcap: the trace's stops were found with other thresholds"):
+        segment(other, tool="Gripper")
+    few = v2(pick_and_place())
+    few.header["kinematics"].update(samples=2)
+    with pytest.raises(TraceError, match=r"pick\.mcap: no start/stop events, and no pose samples"):
+        segment(few, tool="Gripper")
+
+
+@pytest.mark.parametrize("record,match", [
+    ('{"t": 1, "type": "stop", "kind": "dip", "poses": {}}', r"t\.jsonl:3: unknown record type 'stop' \(.*a stop "
+                                                              r"needs a version 2 trace\)"),
+    ('{"t": 1, "type": "stop", "kind": "halt", "poses": {}}', r"t\.jsonl:3: unknown stop kind 'halt'"),
+    ('{"t": 1, "type": "stop", "kind": "still", "poses": {}}', r"t\.jsonl:3: a still stop's 'last' must be"),
+    ('{"t": 1, "type": "stop", "kind": "still", "last": 0, "edge": true, "poses": {}}', r"t\.jsonl:3: a still "
+                                                                                       r"stop's 'last' must be"),
+    ('{"t": 1, "type": "stop", "kind": "still", "last": 2, "edge": 1, "poses": {}}', r"t\.jsonl:3: .* 'edge' must"),
+    ('{"t": 1, "type": "stop", "kind": "still", "last": 2, "edge": true, "poses": {}, "last_poses": {}}',
+     r"t\.jsonl:3: 'mean_poses' must map entities to poses"),
+])
+def test_a_bad_stop_is_named_with_its_line(tmp_path: Path, record: str, match: str) -> None:
+    header = {"format": "symbolctl-trace", "version": 1 if "dip" in record else 2,
+              "config": {"name": CONFIG.name, "hash": CONFIG.hash, "path": None}, "time_range": [0, 1],
+              "entities": [], "kinematics": {"tool": "Gripper", "samples": 3, "missing": None, **motion.thresholds()}}
+    path = tmp_path / "t.jsonl"
+    path.write_text(json.dumps(header) + '\n{"t": 0, "type": "state", "atoms": []}\n' + record + "\n")
+    with pytest.raises(TraceError, match=match):
+        read_trace(path)
+
+
+def test_a_bad_pose_in_a_stop_is_named_with_its_line(tmp_path: Path) -> None:
+    path = tmp_path / "t.jsonl"
+    write_trace(v2(pick_and_place()), path)
+    lines = path.read_text().splitlines()
+    k = next(i for i, line in enumerate(lines) if '"kind":"still"' in line and '"edge":false' in line)
+    lines[k] = lines[k].replace('"mean_poses":{"WRF":{"position":[0.0,0.0,0.0],"orientation":[0.0,0.0,0.0,1.0]}',
+                                '"mean_poses":{"WRF":{"position":[0.0,0.0,0.0],"orientation":[0.0,0.0,0.0,0.0]}')
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(TraceError, match=rf"t\.jsonl:{k + 1}: the still stop at .* s has a pose of WRF has a zero "
+                                         "quaternion"):
+        check_trace_config(read_trace(path), CONFIG, path)
 
 
 def test_a_bad_pose_sample_is_named_with_its_line(tmp_path: Path) -> None:
@@ -138,6 +219,7 @@ def test_a_bad_pose_sample_is_named_with_its_line(tmp_path: Path) -> None:
 
 # --- the segmenter's rules on a synthetic demonstration ------------------------------------------
 
+CELL_CONFIG_NO_TCP = CELL_CONFIG.replace("type: Gripper", "type: Tool")
 HZ = 50
 SCAN = np.array([0.3, 0.0, 0.5])
 PICK = np.array([0.5, 0.0, 0.05])
@@ -182,6 +264,18 @@ def pick_and_place(corner_overlap_s: float = 0.1, start_s: float = 0.5, excursio
     return Trace(header=header, records=records)
 
 
+def v2(trace: Trace) -> Trace:
+    """A version 1 trace's pose samples replaced by their stops, as `ground` writes a version 2 trace."""
+    samples = trace.pose_samples()
+    t = np.array([s.t_ns for s in samples], np.int64)
+    poses = {name: (np.array([s.poses[name][0] for s in samples]), np.array([s.poses[name][1] for s in samples]))
+             for name in samples[0].poses}
+    records = [r for r in trace.records if not isinstance(r, PoseSample)] + motion.find_stops(t, poses, "Gripper")
+    header = {**trace.header, "version": 2,
+              "kinematics": {"tool": "Gripper", "samples": len(t), "missing": None, **motion.thresholds()}}
+    return Trace(header=header, records=sorted(records, key=lambda r: (r.t_ns, not isinstance(r, StateRecord))))
+
+
 def _kinds_and_times(trace: Trace, **options) -> list[tuple[str, float]]:
     (seg,) = segment(trace, tool="Gripper", **options)
     return [(e.kind, round(e.t_ns / 1e9, 2)) for e in seg.waypoints]
@@ -219,6 +313,25 @@ def test_gripper_events_in_the_trace_are_the_grasp_and_release() -> None:
     trace.records = sorted(trace.records + given, key=lambda r: r.t_ns)
     assert default_segmenter(trace) == "kinematic"
     assert [k for k in _kinds_and_times(trace) if k[0] != "waypoint"] == [("grasp", 2.3), ("release", 4.5)]
+
+
+@pytest.mark.parametrize("options", [{}, {"rest_s": 0.55}, {"scan_pose": list(SCAN)}])
+@pytest.mark.parametrize("made", [{}, {"corner_overlap_s": 0.35}, {"excursion": True}, {"start_s": 0.0}])
+def test_stops_in_the_trace_segment_as_the_samples_they_were_found_in(tmp_path: Path, made, options) -> None:
+    old = pick_and_place(**made)
+    path = tmp_path / "t.jsonl"
+    write_trace(v2(old), path)
+    new = read_trace(path)
+    assert new.pose_samples() == [] and new.stops()
+    assert _outcome(new, **options) == _outcome(old, **options)
+
+
+def _outcome(trace: Trace, **options) -> object:
+    """The segments, or the error's message."""
+    try:
+        return segment(trace, tool="Gripper", **options)
+    except TraceError as exc:
+        return str(exc)
 
 
 def test_an_excursion_that_changes_nothing_is_not_a_demonstration() -> None:
