@@ -393,3 +393,29 @@ def test_learn_skill_cli_refuses_a_malformed_scan_pose(tmp_path: Path, cli) -> N
     write_trace(pick_and_place(), trace)
     code, _, err = cli(["learn-skill", trace, "-c", CONFIG_PATH, "-o", tmp_path / "lib", "--scan-pose", "1,x,3"])
     assert code == 2 and "--scan-pose" in err and "X,Y,Z" in err and not (tmp_path / "lib").exists(), err
+
+
+def _velocity_minima_by_definition(speed: np.ndarray) -> list[int]:
+    """The velocity minima by their definition (as the segmenter computed them before issue 22): for each local
+    minimum, a scan of the whole curve for where the speed drops below it on either side."""
+    k = np.arange(1, len(speed) - 1)
+    minima = k[(speed[k] < speed[k - 1]) & (speed[k] <= speed[k + 1]) & (speed[k] >= motion.STILL_SPEED)]
+    out = []
+    for i in minima.tolist():
+        m = speed[i]
+        lower_before, lower_after = np.flatnonzero(speed[:i] < m), np.flatnonzero(speed[i + 1:] < m)
+        start = lower_before[-1] + 1 if len(lower_before) else 0
+        end = i + 1 + lower_after[0] if len(lower_after) else len(speed)
+        if m <= motion.DIP * min(speed[start:i].max(), speed[i + 1:end].max()):
+            out.append(i)
+    return out
+
+
+def test_velocity_minima_are_those_of_the_definition_index_for_index() -> None:
+    rng = np.random.default_rng(0)
+    for trial in range(310):
+        n = int(rng.integers(0, 80)) if trial < 300 else int(rng.integers(500, 1500))
+        curves = (rng.random(n), rng.integers(0, 5, n) / 10.0,  # ties and plateaus
+                  np.abs(np.sin(np.linspace(0.0, rng.random() * 60, n))) * rng.random(n) ** 0.2 + 0.02)
+        for speed in curves:
+            assert motion.velocity_minima(speed) == _velocity_minima_by_definition(speed), (trial, speed.tolist())

@@ -58,18 +58,46 @@ def tcp_speed(t: np.ndarray, position: np.ndarray, orientation: np.ndarray) -> n
 
 def velocity_minima(speed: np.ndarray) -> list[int]:
     """The local minima of `speed` (not still) below `DIP` times the lower of the highest speeds on either
-    side before the speed drops below the minimum again (its peaks, as a prominence measures them)."""
-    k = np.arange(1, len(speed) - 1)
+    side before the speed drops below the minimum again (its peaks, as a prominence measures them).
+
+    Each minimum's reach (how far the speed stays at or above it) is found by binary lifting over sparse
+    tables of range minima, and the peaks in it from sparse tables of range maxima: O(N log N) for N samples
+    however many minima there are (a noisy TCP has a local minimum every few samples; a scan of the whole
+    curve per minimum took seconds on an hour of them). Minima and maxima are exact, so the result is the
+    plain definition's, index for index (tested against it).
+    """
+    n = len(speed)
+    k = np.arange(1, n - 1)
     minima = k[(speed[k] < speed[k - 1]) & (speed[k] <= speed[k + 1]) & (speed[k] >= STILL_SPEED)]
-    out = []
-    for i in minima.tolist():
-        m = speed[i]
-        lower_before, lower_after = np.flatnonzero(speed[:i] < m), np.flatnonzero(speed[i + 1:] < m)
-        start = lower_before[-1] + 1 if len(lower_before) else 0
-        end = i + 1 + lower_after[0] if len(lower_after) else len(speed)
-        before, after = speed[start:i].max(), speed[i + 1:end].max()
-        if m <= DIP * min(before, after):
-            out.append(i)
+    if not len(minima):
+        return []
+    m = speed[minima]
+    lows, highs = [speed], [speed]
+    while 2 << (len(lows) - 1) <= n:
+        half = 1 << (len(lows) - 1)
+        lows.append(np.minimum(lows[-1][:-half], lows[-1][half:]))
+        highs.append(np.maximum(highs[-1][:-half], highs[-1][half:]))
+    # [start, end): the samples around each minimum at or above it (level L covers 2^L samples from an index).
+    start, end = minima.copy(), minima + 1
+    for level in reversed(range(len(lows))):
+        step = 1 << level
+        left = np.flatnonzero(start >= step)
+        left = left[lows[level][start[left] - step] >= m[left]]
+        start[left] -= step
+        right = np.flatnonzero(end + step <= n)
+        right = right[lows[level][end[right]] >= m[right]]
+        end[right] += step
+    before, after = _range_max(highs, start, minima), _range_max(highs, minima + 1, end)
+    return minima[m <= DIP * np.minimum(before, after)].tolist()
+
+
+def _range_max(highs: list[np.ndarray], lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """max(speed[lo:hi]) for each pair (hi > lo): the larger of two overlapping power-of-two ranges."""
+    levels = np.frexp((hi - lo).astype(np.float64))[1] - 1  # floor(log2(length)), exact for integers
+    out = np.empty(len(lo))
+    for level in np.unique(levels).tolist():
+        rows = np.flatnonzero(levels == level)
+        out[rows] = np.maximum(highs[level][lo[rows]], highs[level][hi[rows] - (1 << level)])
     return out
 
 
