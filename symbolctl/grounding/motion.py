@@ -95,7 +95,7 @@ def _range_max(highs: list[np.ndarray], lo: np.ndarray, hi: np.ndarray) -> np.nd
     """max(speed[lo:hi]) for each pair (hi > lo): the larger of two overlapping power-of-two ranges."""
     levels = np.frexp((hi - lo).astype(np.float64))[1] - 1  # floor(log2(length)), exact for integers
     out = np.empty(len(lo))
-    for level in np.unique(levels).tolist():
+    for level in range(int(levels.max()) + 1 if len(levels) else 0):  # not np.unique: its first call imports ~0.3 s
         rows = np.flatnonzero(levels == level)
         out[rows] = np.maximum(highs[level][lo[rows]], highs[level][hi[rows] - (1 << level)])
     return out
