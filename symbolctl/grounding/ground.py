@@ -539,16 +539,18 @@ class _LogGrounding:
 
     def _kinematics(self) -> tuple[dict[str, Any], list[trace_format.Stop]]:
         """The header's `kinematics` and the TCP's stops in the pose samples (trace version 2): what the
-        kinematic segmenter needs of them (`symbolctl.grounding.motion`)."""
+        kinematic segmenter needs of them (`symbolctl.grounding.motion`). Consumes the samples."""
         tools = motion.tcp_entities(self.config)
         tool = tools[0] if len(tools) == 1 else None
         t = np.concatenate([times for times, _ in self.pose_samples]) if self.pose_samples else np.zeros(0, np.int64)
         stops: list[trace_format.Stop] = []
         missing = None
         if tool is not None and len(t) >= 3:
-            poses = {name: (np.concatenate([block[name][0] for _, block in self.pose_samples]),
-                            np.concatenate([block[name][1] for _, block in self.pose_samples]))
-                     for name in self.pose_samples[0][1]}
+            poses = {}
+            for name in list(self.pose_samples[0][1]):  # an entity at a time: its blocks freed as it is joined
+                blocks = [block.pop(name) for _, block in self.pose_samples]
+                poses[name] = (np.concatenate([b[0] for b in blocks]), np.concatenate([b[1] for b in blocks]))
+                del blocks
             placed = np.isfinite(poses[tool][0]).all(axis=1)
             if placed.all():
                 stops = motion.find_stops(t, poses, tool)
