@@ -144,6 +144,11 @@ def test_ground_writes_the_tcps_stops_only_without_start_stop_events(tmp_path: P
         write_trace(trace, path, format=fmt)
         back = read_trace(path)
         assert back.records == trace.records and back.header == trace.header
+    # A plan from the trace starts from the poses at its last instant, as from the log.
+    _, poses = initial_scene(tmp_path / "bare.jsonl", config)
+    assert poses is not None and trace.final_poses is not None
+    for name, (p, q) in trace.final_poses.items():
+        assert poses[name][0].tolist() == p.tolist() and poses[name][1].tolist() == q.tolist()
 
 
 def test_without_a_single_tcp_or_its_poses_the_trace_says_so_and_the_segmenter_why(tmp_path: Path) -> None:
