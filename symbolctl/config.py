@@ -21,6 +21,7 @@ from typing import Any
 from symbolctl.errors import ConfigError
 from symbolctl.files import YamlDoc, load_yaml
 from symbolctl.symbols.partitions import PARTITIONS
+from symbolctl.values import MAX_LENGTH_M
 
 CONFIG_VERSION = 1
 DEFAULT_PARTITION = "stretched-adjusted"
@@ -236,8 +237,9 @@ def _parse_relations(doc: YamlDoc, items: Any, entities: list[Entity]) -> list[R
         threshold = item["threshold"]
         if isinstance(threshold, bool) or not isinstance(threshold, (int, float)):
             raise doc.error(at + ("threshold",), f"must be a number in metres, got {threshold!r}")
-        if not threshold > 0 or threshold == float("inf"):
-            raise doc.error(at + ("threshold",), f"must be a positive, finite distance in metres, got {threshold!r}")
+        if not 0 < threshold <= MAX_LENGTH_M:
+            raise doc.error(at + ("threshold",), f"must be a positive, finite distance in metres, at most "
+                            f"{MAX_LENGTH_M:g} m, got {threshold!r}")
         bins = []
         for key in ("position_bins", "orientation_bins"):
             value = item[key]

@@ -24,6 +24,10 @@ KeyPath = tuple[Any, ...]
 # collections nest at most MAX_DEPTH deep (symbolctl's files nest less than 10).
 MAX_ALIAS_NODES = 100_000
 MAX_DEPTH = 100
+# A YAML input is at most 10 MB (checked before it is read):
+# the machine-tending skill library is 40 kB, and a script of 10^6 steps (13 MB) took 1.7 GB and a minute to
+# record. URDFs share the cap.
+MAX_FILE_BYTES = 10_000_000
 # An error message echoes values from the file: longer ones are cut (a name of a megabyte is not read).
 MAX_MESSAGE_CHARS = 400
 
@@ -77,6 +81,7 @@ def load_yaml(path: str | os.PathLike[str], strict: bool = True) -> YamlDoc:
     """
     path = Path(path)
     try:
+        check_size(path)
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise _error(f"{path}: no such file") from None
@@ -104,6 +109,13 @@ def load_yaml(path: str | os.PathLike[str], strict: bool = True) -> YamlDoc:
     if node is not None:
         doc.data = _construct(path, node, (), doc.lines, yaml.constructor.SafeConstructor())
     return doc
+
+
+def check_size(path: Path, limit: int = MAX_FILE_BYTES) -> None:
+    """Refuse a file over `limit` bytes before reading it (`OSError` as `stat` raises it)."""
+    size = path.stat().st_size
+    if size > limit:
+        raise _error(f"{path}:1: {size:,} bytes, more than the {limit:,} bytes an input may have")
 
 
 # Parsed files symbolctl wrote, by the hash of their text: PyYAML builds a skill library's values in Python

@@ -188,7 +188,7 @@ def load_library(directory: str | os.PathLike[str]) -> SkillLibrary:
                        constants=_strings(doc, ("constants",), data.get("constants")), source=Path(directory))
     first: dict[str, int] = {}
     for i, item in enumerate(skills):
-        skill = _parse_skill(doc, ("skills", i), item)
+        skill = _parse_skill(doc, ("skills", i), item, lib.constants)
         if skill.name.lower() in first:
             raise doc.error(("skills", i, "name"), f"duplicate skill name {skill.name!r} "
                             f"(first at skills[{first[skill.name.lower()]}])")
@@ -217,7 +217,7 @@ _WAYPOINT_KINDS = ("waypoint", "grasp", "release", "home")
 _GRIPPER_COMMANDS = (None, "open", "close")
 
 
-def _parse_skill(doc: YamlDoc, at: KeyPath, item: Any) -> Skill:
+def _parse_skill(doc: YamlDoc, at: KeyPath, item: Any, constants: tuple[str, ...] = ()) -> Skill:
     if not isinstance(item, dict):
         raise doc.error(at, f"a skill must be a mapping, got {item!r}")
     missing = sorted(_SKILL_KEYS - _OPTIONAL_SKILL_KEYS - set(item))
@@ -236,6 +236,18 @@ def _parse_skill(doc: YamlDoc, at: KeyPath, item: Any) -> Skill:
     demonstrations = item.get("demonstrations") or []
     if not isinstance(demonstrations, list) or not all(isinstance(d, dict) for d in demonstrations):
         raise doc.error(at + ("demonstrations",), "must be a list of {source, t0_ns, t1_ns}")
+    # A waypoint, the object and the place are each given in a frame the step knows: a parameter or a constant.
+    frames = (*action.parameters, *constants)
+    for key, value in (("object", item["object"]), ("place_target", item["place_target"])):
+        if value is not None and value not in frames:
+            raise doc.error(at + (key,), f"{value!r} is neither a parameter of {name} nor a constant "
+                            f"({', '.join(frames)})")
+    for k, w in enumerate([*waypoints, *([final] if isinstance(final, dict) else [])]):
+        where = at + (("waypoints", k) if k < len(waypoints) else ("object_final",))
+        reference = w.get("reference") if isinstance(w, dict) else None
+        if isinstance(reference, str) and reference not in frames:
+            raise doc.error(where + ("reference",), f"{reference!r} is neither a parameter of {name} nor a "
+                            f"constant ({', '.join(frames)})")
     return Skill(
         name=name, action=action,
         demonstrated_with=_strings(doc, at + ("demonstrated_with",), item["demonstrated_with"]),

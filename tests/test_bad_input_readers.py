@@ -235,7 +235,7 @@ def test_plan_at_must_be_a_time(tmp_path, cli, at) -> None:
 @pytest.mark.parametrize("old,new,needle", [
     ("kind: grasp\n", "kind: fly\n", "kind: must be one of waypoint, grasp, release, home"),
     ("gripper: close\n", "gripper: shut\n", "gripper: must be open, close or null"),
-    ("position: [", "position: [.nan, ", "position: must be [x, y, z]"),
+    ("position: [", "position: [.nan, ", "position: expected [x, y, z]"),
 ])
 def test_a_malformed_skill_is_refused(tmp_path, old, new, needle) -> None:
     text = (LIBRARY / "skills.yaml").read_text()
@@ -252,7 +252,7 @@ def test_precondition_true_string_is_refused(tmp_path) -> None:
 
 
 @pytest.mark.parametrize("field,value,needle", [
-    ("position", [float("nan"), 0, 0], "must be finite"), ("position", [float("inf"), 0, 0], "must be finite"),
+    ("position", [float("nan"), 0, 0], "each finite"), ("position", [float("inf"), 0, 0], "each finite"),
     ("orientation", [0, 0, 0, 0], "zero quaternion"), ("orientation", [0, 0, 1], "a quaternion")])
 def test_a_waypoint_that_is_not_a_pose_is_refused(tmp_path, field, value, needle) -> None:
     doc = library_doc()

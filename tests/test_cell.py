@@ -75,14 +75,13 @@ def _write(tmp_path: Path, text: str) -> Path:
      "support 'shelf'"),
     ("box: [0.04, 0.04, 0.03]\n    stable_poses: [{name: flat, rotvec_deg: [0, 0, 0]}]\n    start: {pose: flat, "
      "at: slot_a2}", "box: [0.04, -0.04, 0.03]\n    start: {pose: flat, at: slot_a2}",
-     r"objects\.wp2\.box: expected finite positive numbers"),
+     r"objects\.wp2\.box: expected 3 numbers, each finite and from 0\.0001 to 1000 m; got \[0\.04, -0\.04"),
     ("size: [0.24, 0.14, 0.02], rgba: [0.3", "min: [0, 0, 0], max: [0.1, 0.1, 0], rgba: [0.3",
      r"fixtures\.tray_b\.boxes\[0\]\.max: expected max > min"),
     ("orientation: [1.0, 0.0, 0.0, 0.0]", "orientation: [1.0, 0.0, 0.0, 0.5]", r"arm\.scan_pose\.orientation: "
      "quaternion .x y z w. has norm 1.1180"),
     ("collision: {margin: 0.001}", "collision: {check: maybe}", r"collision\.check: expected true or false"),
-    ("collision: {margin: 0.001}", "collision: {margin: -0.001}", r"collision\.margin: expected finite positive "
-     "numbers"),
+    ("collision: {margin: 0.001}", "collision: {margin: -0.001}", r"collision\.margin: expected a number above 0"),
     ("collision: {margin: 0.001}", "collision: {allowed: stand}", r"collision\.allowed: expected a list of "
      r"\[name, name\] pairs"),
     ("collision: {margin: 0.001}", "collision: {allowed: [[stand, tray_a, tray_b]]}",

@@ -67,7 +67,7 @@ def test_example_near_a_boundary_warns(tmp_path, machine_config_path) -> None:
      "zero quaternion"),
     ("examples:\n  - {name: a, relation: [Gripper, Workpiece], scene: {Gripper: {position: [0, 0, .nan], "
      "orientation: [0, 0, 0, 1]}, Workpiece: {position: [0, 0, 0], orientation: [0, 0, 0, 1]}}}",
-     "must be finite"),
+     "each finite"),
     ("examples:\n  - {name: a, relation: [Gripper, Workpiece], scene: {Gripper: {position: [0, 0, 0], "
      "orientation: [0, 0, 0, 1]}}}", "the scene has no pose for 'Workpiece'"),
     ("examples:\n  - {name: a, relation: [Gripper, Workpiece], scene: {Robot: {position: [0, 0, 0], "

@@ -85,11 +85,22 @@ def main(argv: list[str] | None = None) -> None:
     Exit codes: a library error's own (2 for bad input, 3 for no plan), 2 for any other failure
     (1 is a negative verdict, never a crash), 130 on Ctrl-C, 143 on SIGTERM.
     """
-    import signal
-    import threading
+    import warnings
 
     args = sys.argv[1:] if argv is None else argv
     debug = "--debug" in args
+    with warnings.catch_warnings():
+        if not debug:
+            # One line on stderr: a library's warnings (numpy's floating-point ones) never reach the user; what
+            # matters is checked before use (`symbolctl.values`) and said in symbolctl's own words.
+            warnings.simplefilter("ignore")
+        _main(args, debug)
+
+
+def _main(args: list[str], debug: bool) -> None:
+    import signal
+    import threading
+
     # signal handlers can only be set from the main thread (an embedding program may call main elsewhere)
     handles_sigterm = threading.current_thread() is threading.main_thread()
     previous_sigterm = signal.signal(signal.SIGTERM, _raise_terminated) if handles_sigterm else None

@@ -11,7 +11,6 @@ world entity itself may be left out (it is the identity).
 
 from __future__ import annotations
 
-import math
 import os
 from typing import Any
 
@@ -21,6 +20,7 @@ from symbolctl.config import Config
 from symbolctl.files import KeyPath, YamlDoc, load_yaml
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
+from symbolctl.values import Values
 
 Scene = dict[str, Pose]
 
@@ -29,12 +29,7 @@ def parse_pose(doc: YamlDoc, at: KeyPath, value: Any) -> Pose:
     """A `{position, orientation}` mapping as a `Pose`: position (3,), unit quaternion (4,)."""
     if not isinstance(value, dict):
         raise doc.error(at, "a pose must be a mapping with 'position' and 'orientation'")
-    for key in value:
-        if key not in ("position", "orientation"):
-            raise doc.error(at + (key,), f"unknown key {key!r}; a pose has 'position' and 'orientation'")
-    for key in ("position", "orientation"):
-        if key not in value:
-            raise doc.error(at, f"missing field {key!r}")
+    Values(doc).mapping(at, value, ("position", "orientation"), ("position", "orientation"))
     position = parse_vector(doc, at + ("position",), value["position"], 3, "[x, y, z] in metres")
     q = parse_quaternion(doc, at + ("orientation",), value["orientation"])
     return Pose(position, q / _norm(q))
@@ -42,7 +37,7 @@ def parse_pose(doc: YamlDoc, at: KeyPath, value: Any) -> Pose:
 
 def parse_quaternion(doc: YamlDoc, at: KeyPath, value: Any) -> np.ndarray:
     """Four finite numbers [x, y, z, w], not all zero (as written: not normalised)."""
-    q = parse_vector(doc, at, value, 4, "a quaternion [x, y, z, w]")
+    q = parse_vector(doc, at, value, 4, "a quaternion [x, y, z, w]", "quaternion")
     if float(_norm(q)) < 1e-9:
         raise doc.error(at, "zero quaternion: not a rotation")
     return q
@@ -55,14 +50,9 @@ def _norm(q: np.ndarray) -> float:
     return norm if np.isfinite(norm) else float(so3.quaternion_norms(q[None])[0])
 
 
-def parse_vector(doc: YamlDoc, at: KeyPath, value: Any, size: int, what: str) -> np.ndarray:
-    """`size` finite numbers."""
-    if (not isinstance(value, list) or len(value) != size
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
-        raise doc.error(at, f"must be {what}, got {value!r}")
-    if not all(math.isfinite(v) for v in value):
-        raise doc.error(at, f"must be finite numbers, got {value!r}")
-    return np.asarray(value, dtype=np.float64)
+def parse_vector(doc: YamlDoc, at: KeyPath, value: Any, size: int, what: str, unit: str = "m") -> np.ndarray:
+    """`size` finite numbers within the range of `unit` (`symbolctl.values`: lengths within ±1 km)."""
+    return Values(doc).vector(at, value, size, unit, what)
 
 
 def parse_scene(doc: YamlDoc, at: KeyPath, data: Any, config: Config | None = None) -> Scene:

@@ -286,6 +286,8 @@ def _naming(where: object) -> Iterator[None]:
     try:
         yield
     except GroundingError as exc:
+        if str(where) in str(exc):  # named already (the reader's errors, or a nested `_naming`): once is enough
+            raise
         raise GroundingError(f"{where}: {exc}") from None
 
 

@@ -198,8 +198,11 @@ def _waypoints(segment: Segment, config: Config, tool: str, obj: str | None, tar
     phase = "approach"  # then "lift" after the grasp, then "place" once the object has cleared its source
     cleared = False  # whether the object had cleared its source at the previous waypoint
     for event in segment.waypoints:
-        if tool not in event.poses:
-            raise LearningError(f"{where}: the {event.kind} event at {event.t_ns / 1e9:.3f} s has no pose of {tool}")
+        # the object's pose too: without it the lift cannot be followed (the waypoints' frames would be guessed)
+        for entity in (tool, obj):
+            if entity is not None and entity not in event.poses:
+                raise LearningError(f"{where}: the {event.kind} event at {event.t_ns / 1e9:.3f} s has no pose of "
+                                    f"{entity}")
         if phase == "lift" and (cleared or event.kind != "waypoint" or _nearer_the_end(segment, obj, event)):
             phase = "place"
         if obj is None:

@@ -72,9 +72,97 @@ def _json_decoder(schema: Any) -> MessageDecoder:
     return json.loads
 
 
+# --- JSON messages: JSON Schema's types for their ROS types, checked before a field is used ---------------------
+# A spec is a field's type ("string", "number", "int32", "uint32"), a mapping of field → spec (each required), a
+# one-element list (an array of that spec) or `_TIME` (a stamp, whose fields are named per dialect: each optional).
+_WIDTHS = {"int32": (-2**31, 2**31 - 1), "uint32": (0, 2**32 - 1)}
+_TIME: dict[str, str] = {"sec": "int32", "nanosec": "uint32", "secs": "uint32", "nsec": "uint32", "nsecs": "uint32"}
+_FOX_TIME = {"sec": "uint32", "nsec": "uint32"}
+_VECTOR = {"x": "number", "y": "number", "z": "number"}
+_QUATERNION = {"x": "number", "y": "number", "z": "number", "w": "number"}
+_HEADER = {"stamp": _TIME, "frame_id": "string"}
+_TRANSFORM_STAMPED = {"header": _HEADER, "child_frame_id": "string",
+                      "transform": {"translation": _VECTOR, "rotation": _QUATERNION}}
+_FOX_FRAME_TRANSFORM = {"timestamp": _FOX_TIME, "parent_frame_id": "string", "child_frame_id": "string",
+                        "translation": _VECTOR, "rotation": _QUATERNION}
+JSON_TYPES: dict[str, Any] = {
+    ROS_TF: {"transforms": [_TRANSFORM_STAMPED]},
+    ROS_TRANSFORM: _TRANSFORM_STAMPED,
+    ROS_POSE: {"header": _HEADER, "pose": {"position": _VECTOR, "orientation": _QUATERNION}},
+    "foxglove.FrameTransform": _FOX_FRAME_TRANSFORM,
+    "foxglove.FrameTransforms": {"transforms": [_FOX_FRAME_TRANSFORM]},
+    "foxglove.PoseInFrame": {"timestamp": _FOX_TIME, "frame_id": "string",
+                             "pose": {"position": _VECTOR, "orientation": _QUATERNION}},
+    "sensor_msgs/msg/JointState": {"header": _HEADER, "name": ["string"], "position": ["number"]},
+}
+
+
+class BadField(ValueError):
+    """A JSON message's field of the wrong type; the message names the field."""
+
+
+def check_json(message: Any, spec: Any, at: str = "") -> Any:
+    """`message`, checked against `spec` (`JSON_TYPES`): raises `BadField` naming the first bad field."""
+    if isinstance(spec, str):
+        if spec == "string":
+            ok = isinstance(message, str)
+        else:
+            ok = isinstance(message, (int, float)) and not isinstance(message, bool)
+            if spec in _WIDTHS:
+                lo, hi = _WIDTHS[spec]
+                ok = ok and isinstance(message, int) and lo <= message <= hi
+        if not ok:
+            wanted = {"string": "a string (ROS string)", "number": "a number (ROS float64)"}.get(
+                spec, f"an integer that fits ROS {spec}")
+            got = repr(message) if isinstance(message, (int, float)) and not isinstance(message, bool) else \
+                _json_type(message)
+            raise BadField(f"{at or 'the message'}: expected {wanted}, got {got}"[:300])
+        return message
+    if isinstance(spec, list):
+        if not isinstance(message, list):
+            raise BadField(f"{at or 'the message'}: expected an array, got {_json_type(message)}")
+        for i, item in enumerate(message):
+            check_json(item, spec[0], f"{at}[{i}]")
+        return message
+    if not isinstance(message, dict):
+        raise BadField(f"{at or 'the message'}: expected an object, got {_json_type(message)}")
+    for key, field_spec in spec.items():
+        where = f"{at}.{key}" if at else key
+        if key in message:
+            check_json(message[key], field_spec, where)
+        elif spec is not _TIME and spec is not _FOX_TIME:
+            raise BadField(f"{where}: missing")
+    return message
+
+
+def _json_type(value: Any) -> str:
+    """A JSON value's type, as JSON Schema names it, with its article."""
+    return {dict: "an object", list: "an array", str: "a string", bool: "a boolean", type(None): "null"}.get(
+        type(value), "a number")
+
+
+def _checked(schema: str, transforms: Callable[[Any], list[TransformRow]]) -> Callable[[Any], list[TransformRow]]:
+    """`transforms` of a JSON message checked against its schema's types first."""
+    spec = JSON_TYPES[schema]
+    return lambda m: transforms(check_json(m, spec))
+
+
+def _json_joint_state_decoder(schema: Any) -> MessageDecoder:
+    spec = JSON_TYPES[ROS_JOINT_STATE]
+    return lambda raw: check_json(json.loads(raw), spec)
+
+
 def _ros1_decoder(schema: Any) -> MessageDecoder | None:
+    import logging
+
     from mcap_ros1.decoder import DecoderFactory
 
+    # Its genpy logs "Characters replaced when decoding…" on the "rosout" logger (stderr, through logging's
+    # last resort) for a string that is not UTF-8: a garbage message, which the reader reports as its own error.
+    rosout = logging.getLogger("rosout")
+    rosout.propagate = False
+    if not rosout.handlers:
+        rosout.addHandler(logging.NullHandler())
     return DecoderFactory().decoder_for("ros1", schema)
 
 
@@ -136,11 +224,11 @@ class NotAPose(ValueError):
     """A JSON message without the fields of any pose message."""
 
 
-def _json_transform_by_fields(m: Any) -> list[TransformRow]:
+def _json_transform_by_fields(m: Any, at: str = "") -> list[TransformRow]:
     if isinstance(m, dict) and "child_frame_id" in m and "transform" in m and "header" in m:
-        return _ros_transform(m)
+        return _ros_transform(check_json(m, JSON_TYPES[ROS_TRANSFORM], at))
     if isinstance(m, dict) and "parent_frame_id" in m and "child_frame_id" in m and "translation" in m:
-        return _fox_transform(m)
+        return _fox_transform(check_json(m, JSON_TYPES[FOX_TRANSFORM], at))
     raise NotAPose("no transform fields")
 
 
@@ -149,12 +237,13 @@ def _json_by_fields(m: Any) -> list[TransformRow]:
     if not isinstance(m, dict):
         raise NotAPose("not a JSON object")
     if isinstance(m.get("transforms"), list):
-        return [item for t in m["transforms"] for item in _json_transform_by_fields(t)]
+        return [item for i, t in enumerate(m["transforms"])
+                for item in _json_transform_by_fields(t, f"transforms[{i}]")]
     if isinstance(m.get("pose"), dict) and "position" in m["pose"]:
         if isinstance(m.get("header"), dict):
-            return _ros_pose(m)
+            return _ros_pose(check_json(m, JSON_TYPES[ROS_POSE]))
         if "frame_id" in m and "timestamp" in m:
-            return _fox_pose(m)
+            return _fox_pose(check_json(m, JSON_TYPES[FOX_POSE]))
     return _json_transform_by_fields(m)
 
 
@@ -189,12 +278,12 @@ POSE_DECODERS: dict[tuple[str, str], PoseDecoding] = {
     ("protobuf", FOX_TRANSFORM): PoseDecoding(FOX_TRANSFORM, _protobuf_decoder, _fox_transform),
     ("protobuf", FOX_TRANSFORMS): PoseDecoding(FOX_TRANSFORMS, _protobuf_decoder, _fox_transforms),
     ("protobuf", FOX_POSE): PoseDecoding(FOX_POSE, _protobuf_decoder, _fox_pose),
-    ("json", FOX_TRANSFORM): PoseDecoding(FOX_TRANSFORM, _json_decoder, _fox_transform),
-    ("json", FOX_TRANSFORMS): PoseDecoding(FOX_TRANSFORMS, _json_decoder, _fox_transforms),
-    ("json", FOX_POSE): PoseDecoding(FOX_POSE, _json_decoder, _fox_pose),
-    ("json", ROS_TF): PoseDecoding(ROS_TF, _json_decoder, _ros_tf),
-    ("json", ROS_TRANSFORM): PoseDecoding(ROS_TRANSFORM, _json_decoder, _ros_transform),
-    ("json", ROS_POSE): PoseDecoding(ROS_POSE, _json_decoder, _ros_pose),
+    ("json", FOX_TRANSFORM): PoseDecoding(FOX_TRANSFORM, _json_decoder, _checked(FOX_TRANSFORM, _fox_transform)),
+    ("json", FOX_TRANSFORMS): PoseDecoding(FOX_TRANSFORMS, _json_decoder, _checked(FOX_TRANSFORMS, _fox_transforms)),
+    ("json", FOX_POSE): PoseDecoding(FOX_POSE, _json_decoder, _checked(FOX_POSE, _fox_pose)),
+    ("json", ROS_TF): PoseDecoding(ROS_TF, _json_decoder, _checked(ROS_TF, _ros_tf)),
+    ("json", ROS_TRANSFORM): PoseDecoding(ROS_TRANSFORM, _json_decoder, _checked(ROS_TRANSFORM, _ros_transform)),
+    ("json", ROS_POSE): PoseDecoding(ROS_POSE, _json_decoder, _checked(ROS_POSE, _ros_pose)),
     ("ros1", ROS_TF): PoseDecoding(ROS_TF, _ros1_decoder, _ros_tf),
     ("ros1", ROS_TRANSFORM): PoseDecoding(ROS_TRANSFORM, _ros1_decoder, _ros_transform),
     ("ros1", ROS_POSE): PoseDecoding(ROS_POSE, _ros1_decoder, _ros_pose),
@@ -223,7 +312,7 @@ JointStateRow = tuple[int, list[str], list[float]]
 
 JOINT_STATE_DECODERS: dict[tuple[str, str], Callable[[Any], MessageDecoder | None]] = {
     ("cdr", ROS_JOINT_STATE): _ros2_decoder,
-    ("json", ROS_JOINT_STATE): _json_decoder,
+    ("json", ROS_JOINT_STATE): _json_joint_state_decoder,
     ("ros1", ROS_JOINT_STATE): _ros1_decoder,
 }
 

@@ -85,7 +85,10 @@ def json_event(raw: bytes) -> tuple[str, str | None]:
     if text is not None:
         return split_event(text)
     if isinstance(message, dict) and isinstance(message.get("event"), str):
-        return message["event"].strip(), message.get("argument")
+        argument = message.get("argument")
+        if argument is not None and not isinstance(argument, str):  # a skill's name, or nothing
+            raise ValueError(f"argument: expected a string or null, got {type(argument).__name__}")
+        return message["event"].strip(), argument
     raise ValueError("expected a string, {\"data\": text} or {\"event\": kind}")
 
 

@@ -50,6 +50,7 @@ import numpy as np
 from mcap.records import Channel, Schema
 
 from symbolctl.errors import GroundingError, PoseLogError, one_line
+from symbolctl.files import MAX_FILE_BYTES
 from symbolctl.geometry.so3 import quaternion_norms
 from symbolctl.logs import cdr
 from symbolctl.logs.decoders import (
@@ -68,6 +69,7 @@ from symbolctl.logs.decoders import (
 )
 from symbolctl.logs.events import EventParser, RawEvent, read_event
 from symbolctl.logs.mcap_scan import CorruptLog, McapScan, MessageBlock
+from symbolctl.values import MAX_LENGTH_M
 
 if TYPE_CHECKING:  # the URDF's module is imported only when a log has joint states
     from symbolctl.logs.urdf import Robot
@@ -625,6 +627,9 @@ def _read_urdf_file(path: Path) -> Robot:
     from symbolctl.logs.urdf import parse_urdf
 
     try:
+        if path.stat().st_size > MAX_FILE_BYTES:  # refused before it is read
+            raise PoseLogError(f"--urdf {path}: {path.stat().st_size:,} bytes, more than the {MAX_FILE_BYTES:,} "
+                               "bytes an input may have")
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise PoseLogError(f"--urdf {path}: no such file") from None
@@ -658,13 +663,17 @@ def _sanitise(tr: Transforms, reader: PoseLogReader) -> Transforms:
         return tr
     norm = quaternion_norms(tr.rotation)
     bad = ~(norm > 1e-9) | ~np.isfinite(norm)
-    if not np.isfinite(tr.translation).all():  # checked row by row only then: a reduction along rows is slow
-        bad |= ~np.all(np.isfinite(tr.translation), axis=1)
+    # A translation is finite and within ±1 km (`symbolctl.values`, as every length symbolctl reads); checked row by
+    # row only when one is not: a reduction along rows is slow.
+    if not (np.abs(tr.translation) <= MAX_LENGTH_M).all():
+        bad |= ~np.all(np.abs(tr.translation) <= MAX_LENGTH_M, axis=1)
     if bad.any():
         if not reader.skip_bad:
             i = int(np.flatnonzero(bad)[0])
             q = tr.rotation[i]
-            what = ("non-finite translation" if np.isfinite(norm[i]) and norm[i] > 1e-9 else
+            far = bool(np.isfinite(tr.translation[i]).all())
+            what = (f"translation beyond ±{MAX_LENGTH_M:g} m" if far and np.isfinite(norm[i]) and norm[i] > 1e-9 else
+                    "non-finite translation" if np.isfinite(norm[i]) and norm[i] > 1e-9 else
                     f"{'NaN' if np.isnan(q).any() else 'infinite' if np.isinf(q).any() else 'zero'} quaternion "
                     f"{q.tolist()}")
             raise GroundingError(

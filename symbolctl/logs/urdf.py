@@ -33,7 +33,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from symbolctl.errors import PoseLogError
+from symbolctl.files import MAX_FILE_BYTES
 from symbolctl.geometry import so3
+from symbolctl.values import problem_with, range_text
 
 MOVING = ("revolute", "continuous", "prismatic")
 TYPES = (*MOVING, "fixed", "floating", "planar")
@@ -109,20 +111,24 @@ def quaternion_from_rpy(roll: float, pitch: float, yaw: float) -> tuple[float, f
             cr * cp * cy + sr * sp * sy)
 
 
-def _floats(text: str | None, n: int, default: tuple[float, ...], what: str) -> tuple[float, ...]:
+def _floats(text: str | None, n: int, default: tuple[float, ...], what: str, unit: str = "m") -> tuple[float, ...]:
+    """`n` numbers of an attribute, each finite and within the range of `unit` (`symbolctl.values`)."""
     if text is None:
         return default
     try:
         values = tuple(float(x) for x in text.split())
     except ValueError:
         values = ()
-    if len(values) != n or not all(math.isfinite(v) for v in values):
-        raise ValueError(f"{what} {text!r} is not {n} finite numbers")
+    if len(values) != n or any(problem_with(v, unit) is not None for v in values):
+        raise ValueError(f"{what} {text[:80]!r} is not {n} finite numbers {range_text(unit)}")
     return values
 
 
 def parse_urdf(text: str, where: str) -> Robot:
     """A URDF's joints; a URDF that does not parse is a `PoseLogError` naming `where` and the joint."""
+    if len(text) > MAX_FILE_BYTES:
+        raise PoseLogError(f"{where}: the URDF has {len(text):,} characters, more than the {MAX_FILE_BYTES:,} an "
+                           "input may have")
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
@@ -141,7 +147,7 @@ def parse_urdf(text: str, where: str) -> Robot:
                 raise ValueError("it needs <parent link=...> and <child link=...>")
             origin = el.find("origin")
             xyz = _floats(origin.get("xyz") if origin is not None else None, 3, (0.0, 0.0, 0.0), "origin xyz")
-            rpy = _floats(origin.get("rpy") if origin is not None else None, 3, (0.0, 0.0, 0.0), "origin rpy")
+            rpy = _floats(origin.get("rpy") if origin is not None else None, 3, (0.0, 0.0, 0.0), "origin rpy", "rad")
             axis_el = el.find("axis")
             axis = np.array(_floats(axis_el.get("xyz") if axis_el is not None else None, 3, (1.0, 0.0, 0.0),
                                     "axis xyz"))

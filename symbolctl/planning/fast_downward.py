@@ -289,6 +289,11 @@ class Planner:
         """
         start = time.perf_counter()
         check_problem(problem, self.domain)
+        if problem.goal <= problem.init:
+            # A goal that already holds is a plan of no steps, whatever the translator: `direct` leaves a goal
+            # of static atoms (isA<Type>) empty, which the search refuses as a usage error.
+            done = time.perf_counter()
+            return PlanResult([], 0, True, (done - start) * 1e3, 0.0, (done - start) * 1e3, self.name, "")
         sas = without_operators(self._translator.translate(problem, self.translate_time_limit), forbidden)
         translated = time.perf_counter()
         try:

@@ -30,6 +30,7 @@ from symbolctl.files import load_yaml
 from symbolctl.formats import pddl
 from symbolctl.formats.scene import Scene, parse_scene
 from symbolctl.symbols import relations as symbols
+from symbolctl.symbols.predicates import POSITION_FAMILY, symbol_family
 
 _ATOM = re.compile(r"^\s*([A-Za-z][A-Za-z0-9_\-]*)\s*\(\s*([^()]*)\)\s*$")
 
@@ -53,8 +54,15 @@ def objects(config: Config) -> tuple[str, ...]:
     return tuple(e.name for e in config.entities if not e.is_world)
 
 
-def load_goal(path: str | os.PathLike[str], config: Config) -> frozenset[pddl.Atom]:
-    """Read a goal file (predicates, or a goal scene with relations)."""
+def load_goal(path: str | os.PathLike[str], config: Config,
+              library_predicates: Iterable[str] = ()) -> frozenset[pddl.Atom]:
+    """Read a goal file (predicates, or a goal scene with relations).
+
+    A predicate must be a symbol of the config (a type's `isA<Type>`, or a relation's position or
+    orientation symbol within its bins); the error lists the library's predicates (`library_predicates`),
+    which a goal can reach. A symbol of the config no skill mentions is no error here: the planner says
+    that no skill reaches it (exit 3).
+    """
     doc = load_yaml(path)
     data = doc.data
     if not isinstance(data, dict) or not ({"goal"} <= set(data) or {"scene", "relations"} <= set(data)):
@@ -75,6 +83,10 @@ def load_goal(path: str | os.PathLike[str], config: Config) -> frozenset[pddl.At
                 atom = parse_atom(str(item))
             except ValueError as exc:
                 raise doc.error(("goal", i), str(exc)) from None
+            if atom[0] not in types and not _is_symbol(atom[0], config):
+                known = sorted(set(library_predicates) | types, key=_natural)
+                raise doc.error(("goal", i), f"no predicate {atom[0]!r} in config {config.name!r} or the library; "
+                                f"the library's predicates are: {', '.join(known)}")
             for arg in atom[1:]:
                 if arg not in names:
                     raise doc.error(("goal", i), f"unknown entity {arg!r}; entities are: {', '.join(sorted(names))}")
@@ -104,6 +116,20 @@ def load_goal(path: str | os.PathLike[str], config: Config) -> frozenset[pddl.At
                             f"(farther than {relation.threshold:g} m): it cannot be a goal")
         goal.update(atoms)
     return frozenset(goal)
+
+
+def _is_symbol(predicate: str, config: Config) -> bool:
+    """Whether `predicate` is a position or orientation symbol some relation of the config can take."""
+    family = symbol_family(predicate)
+    if family is None:
+        return False
+    kind = "position_bins" if family[0] == POSITION_FAMILY else "orientation_bins"
+    return any(family[1] < getattr(r, kind) ** 3 for r in config.relations)
+
+
+def _natural(name: str) -> tuple[str, int]:
+    family = symbol_family(name)
+    return (name, -1) if family is None else (family[0], family[1])
 
 
 def _ground_relation(relation, scene: Scene, config: Config) -> list[pddl.Atom]:

@@ -62,7 +62,7 @@ def plan_files(scene: Path, library: Path, goal: Path, config: Config, config_pa
     if engine is None:
         planner.planner.prepare()  # `downward` starts up while the scene is grounded
     state, poses = initial_scene(scene, config, at)
-    goal_atoms = load_goal(goal, config)
+    goal_atoms = load_goal(goal, config, planner.domain.predicates)
     try:
         problem = planner.problem(state, goal_atoms)
         problem_text = pddl.problem_pddl(problem, planner.domain)

@@ -240,6 +240,20 @@ def read_plan(path: str | os.PathLike[str]) -> WaypointPlan:
         if (not isinstance(step, dict) or not isinstance(step.get("arguments"), list)
                 or not _is_atom([step.get("skill"), *step["arguments"]])):
             raise doc.error(("steps", i), "a step has a 'skill' name and its 'arguments' (a list of entities)")
+    # The other fields as the library's are checked: each of its type, before any is used.
+    library = data.get("library")
+    if library is not None and (not isinstance(library, str) or not library):
+        raise doc.error(("library",), f"must be the library's directory (a path), got {library!r}")
+    planner = data.get("planner")
+    if planner is not None and (not isinstance(planner, dict) or not isinstance(planner.get("name"), str)
+                                or not isinstance(planner.get("optimal"), bool)):
+        raise doc.error(("planner",), "must be {name: ..., optimal: true|false}")
+    if "initial_state" in data and (not isinstance(data["initial_state"], list)
+                                    or not all(_is_atom(a) for a in data["initial_state"])):
+        raise doc.error(("initial_state",), "must be a list of atoms [predicate, argument, ...]")
+    if "actions" in data and (not isinstance(data["actions"], list)
+                              or not all(isinstance(a, str) for a in data["actions"])):
+        raise doc.error(("actions",), "must be a list of actions, e.g. '(load gripper workpiece)'")
     poses = data.get("initial_poses")
     if poses is not None:
         from symbolctl.formats.scene import parse_pose

@@ -46,13 +46,14 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from scipy.spatial import ConvexHull, HalfspaceIntersection
+from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
 
 from symbolctl.errors import ConfigError, one_line
-from symbolctl.files import YamlDoc, load_yaml
+from symbolctl.files import load_yaml
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
 from symbolctl.sim.collision import has_ancestor
+from symbolctl.values import MIN_SIZE_M, Values, is_number
 
 DEFAULT_ROBOT = "a0509.xml"
 BUILT_IN_ROBOT = "built-in"
@@ -236,6 +237,9 @@ class CollisionRules:
     check: bool = True
     margin: float = 1e-3                           # m: a clearance below this is a contact
     allowed: tuple[tuple[str, str], ...] = ()      # body or geom names
+    # Where each allowed pair is written ("cell.yaml:12: collision.allowed[0]"): its names are checked
+    # against the compiled model (the arm's links are the robot MJCF's), `build_model`.
+    allowed_at: tuple[str, ...] = field(default=(), compare=False)
 
 
 @dataclass(frozen=True)
@@ -317,57 +321,8 @@ def _pose_key(name: str) -> str:
 _GREY = (0.6, 0.6, 0.6, 1.0)
 
 
-class ValueReader:
-    """Checks values of one cell.yaml, each error naming its line."""
-
-    def __init__(self, doc: YamlDoc) -> None:
-        self.doc = doc
-
-    def mapping(self, at: tuple[Any, ...], value: Any, allowed: set[str], required: set[str] = frozenset()
-                ) -> dict[str, Any]:
-        if not isinstance(value, dict):
-            raise self.doc.error(at, "expected a mapping")
-        unknown = sorted(set(map(str, value)) - allowed)
-        if unknown:
-            raise self.doc.error(at + (unknown[0],), f"unknown key (expected one of: {', '.join(sorted(allowed))})")
-        missing = sorted(required - set(value))
-        if missing:
-            raise self.doc.error(at, f"missing {missing[0]!r}")
-        return value
-
-    def vector(self, at: tuple[Any, ...], value: Any, n: int, positive: bool = False) -> np.ndarray:
-        ok = isinstance(value, list) and len(value) == n and all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
-        if not ok:
-            raise self.doc.error(at, f"expected a list of {n} numbers")
-        out = np.asarray(value, dtype=np.float64)
-        if not np.all(np.isfinite(out)) or (positive and np.any(out <= 0)):
-            raise self.doc.error(at, "expected finite" + (" positive" if positive else "") + " numbers")
-        return out
-
-    def number(self, at: tuple[Any, ...], value: Any, positive: bool = False) -> float:
-        if not isinstance(value, (int, float)) or isinstance(value, bool):
-            raise self.doc.error(at, "expected a number")
-        return float(self.vector(at, [value], 1, positive)[0])
-
-    def quaternion(self, at: tuple[Any, ...], value: Any) -> np.ndarray:
-        q = self.vector(at, value, 4)
-        norm = np.linalg.norm(q)
-        if abs(norm - 1) > 1e-3:
-            raise self.doc.error(at, f"quaternion (x y z w) has norm {norm:.4f}, expected 1")
-        return q / norm
-
-    def unit(self, at: tuple[Any, ...], value: Any) -> np.ndarray:
-        v = self.vector(at, value, 3)
-        norm = np.linalg.norm(v)
-        if norm < 1e-9:
-            raise self.doc.error(at, "expected a non-zero direction")
-        return v / norm
-
-    def name(self, at: tuple[Any, ...], value: Any) -> str:
-        if not isinstance(value, str) or not value.strip() or value != value.strip():
-            raise self.doc.error(at, "expected a name")
-        return value
+class ValueReader(Values):
+    """The shared value rules (`symbolctl.values`) and the cell's own compound values: poses, colours, boxes."""
 
     def pose(self, at: tuple[Any, ...], data: dict[str, Any]) -> Pose:
         """`position` (default 0) and `orientation` (default identity) of a mapping."""
@@ -379,10 +334,7 @@ class ValueReader:
     def rgba(self, at: tuple[Any, ...], data: dict[str, Any], default: tuple[float, ...]) -> tuple[float, ...]:
         if "rgba" not in data:
             return default
-        v = self.vector(at + ("rgba",), data["rgba"], 4)
-        if np.any(v < 0) or np.any(v > 1):
-            raise self.doc.error(at + ("rgba",), "expected 4 numbers from 0 to 1")
-        return tuple(float(x) for x in v)
+        return tuple(float(x) for x in self.vector(at + ("rgba",), data["rgba"], 4, "fraction"))
 
     def boxes(self, at: tuple[Any, ...], value: Any, frame: Pose, prefix: str) -> tuple[Box, ...]:
         if not isinstance(value, list) or not value:
@@ -394,13 +346,14 @@ class ValueReader:
             if "size" in item:
                 if "min" in item or "max" in item:
                     raise self.doc.error(where, "give either size (and position) or min and max")
-                size = self.vector(where + ("size",), item["size"], 3, positive=True)
+                size = self.vector(where + ("size",), item["size"], 3, "size")
                 local = self.pose(where, item)
             elif "min" in item and "max" in item:
                 lo = self.vector(where + ("min",), item["min"], 3)
                 hi = self.vector(where + ("max",), item["max"], 3)
-                if np.any(hi <= lo):
-                    raise self.doc.error(where + ("max",), "expected max > min on every axis")
+                if np.any(hi - lo < MIN_SIZE_M):
+                    raise self.doc.error(where + ("max",), "expected max > min on every axis (by "
+                                         f"{MIN_SIZE_M * 1e3:g} mm or more)")
                 size, local = hi - lo, Pose((lo + hi) / 2, np.array([0.0, 0.0, 0.0, 1.0]))
             else:
                 raise self.doc.error(where, "a box needs size (and position) or min and max")
@@ -473,7 +426,7 @@ def load_cell(path: str | os.PathLike[str]) -> Cell:
                     raise doc.error(cat + ("accepts", obj), "expected a list of stable pose names")
             capture = Capture(r.number(cat + ("radius",), c["radius"], positive=True),
                               float(np.deg2rad(r.number(cat + ("tolerance_deg",), c.get("tolerance_deg", 20.0),
-                                                        positive=True))),
+                                                        "deg", positive=True))),
                               {str(k): tuple(v) for k, v in accepts.items()})
         frames.append(Frame(name, parent @ r.pose(at, item), capture))
     frame_names = {f.name for f in frames}
@@ -524,8 +477,9 @@ def _collision(r: ValueReader, value: Any) -> CollisionRules:
             raise r.doc.error(at + ("allowed", i), "expected [name, name]")
         for k, name in enumerate(pair):
             r.name(at + ("allowed", i, k), name)
+    where = tuple(f"{r.doc.path}:{r.doc.line(at + ('allowed', i))}: collision.allowed[{i}]" for i in range(len(pairs)))
     return CollisionRules(check, r.number(at + ("margin",), value.get("margin", 1e-3), positive=True),
-                          tuple((str(a), str(b)) for a, b in pairs))
+                          tuple((str(a), str(b)) for a, b in pairs), where)
 
 
 def _section(r: ValueReader, data: dict[str, Any], key: str) -> dict[str, Any]:
@@ -539,16 +493,16 @@ def _object(r: ValueReader, at: tuple[Any, ...], name: str, item: Any, frames: s
             ) -> MovableObject:
     item = r.mapping(at, item, {"box", "bevel_depth", "frame_position", "frame_rotvec_deg", "stable_poses", "start",
                                 "rgba"}, {"box", "start"})
-    size = r.vector(at + ("box",), item["box"], 3, positive=True)
+    size = r.vector(at + ("box",), item["box"], 3, "size")
     bevel = None
     if "bevel_depth" in item:
-        bevel = r.number(at + ("bevel_depth",), item["bevel_depth"], positive=True)
+        bevel = r.number(at + ("bevel_depth",), item["bevel_depth"], "fraction", positive=True)
         if bevel >= 1:
             raise r.doc.error(at + ("bevel_depth",), "expected a fraction between 0 and 1")
     frame = Pose(r.vector(at + ("frame_position",), item["frame_position"], 3) if "frame_position" in item
                  else np.zeros(3),
                  so3.from_rotation_vector(np.deg2rad(r.vector(at + ("frame_rotvec_deg",), item["frame_rotvec_deg"],
-                                                              3)))[0]
+                                                              3, "deg")))[0]
                  if "frame_rotvec_deg" in item else np.array([0.0, 0.0, 0.0, 1.0]))
     if "stable_poses" in item:
         items = item["stable_poses"]
@@ -558,15 +512,20 @@ def _object(r: ValueReader, at: tuple[Any, ...], name: str, item: Any, frames: s
         for i, p in enumerate(items):
             where = at + ("stable_poses", i)
             p = r.mapping(where, p, {"name", "rotvec_deg"}, {"name", "rotvec_deg"})
-            rotvec = r.vector(where + ("rotvec_deg",), p["rotvec_deg"], 3)
+            rotvec = r.vector(where + ("rotvec_deg",), p["rotvec_deg"], 3, "deg")
             poses.append(StablePose(r.name(where + ("name",), str(p["name"])),
                                     so3.from_rotation_vector(np.deg2rad(rotvec))[0]))
         if len({_pose_key(p.name) for p in poses}) != len(poses):
             raise r.doc.error(at + ("stable_poses",), "two stable poses have the same name")
-        vertices = block_vertices(size, poses, bevel)
-    else:
-        vertices = block_vertices(size, (), None)
-        poses = stable_poses_of(vertices)
+    try:
+        if "stable_poses" in item:
+            vertices = block_vertices(size, poses, bevel)
+        else:
+            vertices = block_vertices(size, (), None)
+            poses = stable_poses_of(vertices)
+    except QhullError as exc:  # within the limits this is a shape too thin for Qhull's precision
+        shape = "the box and its bevels make" if bevel else "the box makes"
+        raise r.doc.error(at + ("box",), f"{shape} no solid shape (Qhull: {str(exc).split(':')[0]})") from None
     start = placement(r, at + ("start",), item["start"], frames, supports)
     obj = MovableObject(name, size, bevel, frame, tuple(poses), start, r.rgba(at, item, (0.9, 0.55, 0.1, 1.0)),
                         vertices)
@@ -601,7 +560,8 @@ def _articulation(r: ValueReader, at: tuple[Any, ...], name: str, item: Any, uni
     if joint == "hinge" and pivot is None:
         raise r.doc.error(at, "a hinge needs a pivot (a point on its axis)")
     to_si = (lambda v: v) if joint == "slide" else np.deg2rad
-    limits = r.vector(at + ("limits",), item["limits"], 2)
+    unit = "m" if joint == "slide" else "deg"
+    limits = r.vector(at + ("limits",), item["limits"], 2, unit)
     if limits[1] <= limits[0]:
         raise r.doc.error(at + ("limits",), "expected [lower, upper] with lower < upper")
     lo, hi = float(to_si(limits[0])), float(to_si(limits[1]))
@@ -610,21 +570,23 @@ def _articulation(r: ValueReader, at: tuple[Any, ...], name: str, item: Any, uni
         raise r.doc.error(at + ("states",), "expected state: joint value, e.g. {closed: 0.0, open: 0.4}")
     values = {}
     for key, v in states.items():
-        value = float(to_si(r.number(at + ("states", key), v)))
+        value = float(to_si(r.number(at + ("states", key), v, unit)))
         if not lo - 1e-9 <= value <= hi + 1e-9:
             raise r.doc.error(at + ("states", key), "outside the limits")
         values[str(key)] = value
     if not values:
         raise r.doc.error(at + ("states",), "expected at least one named state (e.g. open, closed)")
     start = item["start"]
-    if start not in values and not (isinstance(start, (int, float)) and not isinstance(start, bool)):
+    if start not in values and not is_number(start):
         raise r.doc.error(at + ("start",), f"expected a state ({', '.join(values)}) or a joint value")
+    if is_number(start) and not lo - 1e-9 <= float(to_si(r.number(at + ("start",), start, unit))) <= hi + 1e-9:
+        raise r.doc.error(at + ("start",), "outside the limits")
     base = r.pose(at, item)
     handle = r.mapping(at + ("handle",), item["handle"], {"position", "radius", "length", "axis"}, {"position"})
     part = Pose.identity()
     hd = Handle(r.vector(at + ("handle", "position"), handle["position"], 3),
-                r.number(at + ("handle", "radius"), handle.get("radius", 0.008), positive=True),
-                r.number(at + ("handle", "length"), handle.get("length", 0.08), positive=True),
+                r.number(at + ("handle", "radius"), handle.get("radius", 0.008), "size"),
+                r.number(at + ("handle", "length"), handle.get("length", 0.08), "size"),
                 r.unit(at + ("handle", "axis"), handle.get("axis", [0, 1, 0])))
     boxes = r.boxes(at + ("boxes",), item["boxes"], part, name)
     for i, b in enumerate(boxes):
@@ -774,6 +736,7 @@ def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
     if len(arm_joints) < 6:
         raise ConfigError(f"{path}: only {len(arm_joints)} joints between the root and site "
                           f"{site_name!r}; an arm needs 6 or more to reach a full pose")
+    _check_allowed(cell.collision, model)
     key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
     home = model.key_qpos[key].copy() if key >= 0 else model.qpos0.copy()
     mocap = {name: int(model.body_mocapid[model.body(name).id])
@@ -781,6 +744,18 @@ def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
              if model.body_mocapid[model.body(name).id] >= 0}
     return CellModel(model=model, tcp_site=site, chain=tuple(chain), arm_joints=tuple(arm_joints),
                      finger_joints=tuple(finger_joints), home=home, mocap=mocap)
+
+
+def _check_allowed(rules: CollisionRules, model: mujoco.MjModel) -> None:
+    """Every name of an allowed pair is a body or a geom of the cell or the arm (a typo allows nothing)."""
+    bodies = [model.body(b).name for b in range(1, model.nbody)]
+    known = set(bodies) | {model.geom(g).name for g in range(model.ngeom)}
+    for i, pair in enumerate(rules.allowed):
+        for name in pair:
+            if name not in known:
+                where = rules.allowed_at[i] if i < len(rules.allowed_at) else "collision.allowed"
+                raise ConfigError(one_line(f"{where}: no body or geom {name!r} in the cell or the arm (bodies: "
+                                           f"{', '.join(bodies)}; or a box's name)", 600))
 
 
 _BOX = mujoco.mjtGeom.mjGEOM_BOX

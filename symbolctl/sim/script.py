@@ -48,6 +48,7 @@ from symbolctl.geometry.pose import Pose
 from symbolctl.sim.cell import Cell, ValueReader, build_model, load_cell, placement
 from symbolctl.sim.record import TfRecorder
 from symbolctl.sim.simulator import GRASP_RADIUS, Simulator
+from symbolctl.values import MAX_DURATION_S, MAX_SCRIPT_STEPS
 
 SCRIPT_VERSION = 1
 DEFAULT_DWELL_S = 0.3
@@ -109,9 +110,7 @@ def load_script(path: str | os.PathLike[str], cell: Cell) -> Script:
     seed = data.get("seed", 0)
     if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed < 2**63:
         raise doc.error(("seed",), "expected a non-negative integer")
-    dwell = r.number(("dwell_s",), data.get("dwell_s", DEFAULT_DWELL_S))
-    if dwell < 0:
-        raise doc.error(("dwell_s",), "expected seconds >= 0")
+    dwell = r.number(("dwell_s",), data.get("dwell_s", DEFAULT_DWELL_S), "s")
     frames = frames_of(cell)
     static = {f.name for f in cell.frames}
     supports = {f.name for f in cell.fixtures} | {b.name for f in cell.fixtures for b in f.boxes}
@@ -140,6 +139,8 @@ def load_script(path: str | os.PathLike[str], cell: Cell) -> Script:
     if not isinstance(items, list) or not items:
         raise doc.error(("segments",), "expected a non-empty list of {skill, steps}")
     segments = []
+    steps_total = 0
+    seconds = dwell
     for i, item in enumerate(items):
         at = ("segments", i)
         item = r.mapping(at, item, {"skill", "steps"}, {"skill", "steps"})
@@ -149,8 +150,17 @@ def load_script(path: str | os.PathLike[str], cell: Cell) -> Script:
         steps = item["steps"]
         if not isinstance(steps, list) or not steps:
             raise doc.error(at + ("steps",), "expected a non-empty list of steps")
-        segments.append(Segment(skill, tuple(_step(r, at + ("steps", k), s, frames, joints)
-                                             for k, s in enumerate(steps)), at))
+        steps_total += len(steps)
+        if steps_total > MAX_SCRIPT_STEPS:
+            raise doc.error(at + ("steps",), f"more than {MAX_SCRIPT_STEPS:,} steps in the script (the limit)")
+        segment = Segment(skill, tuple(_step(r, at + ("steps", k), s, frames, joints) for k, s in enumerate(steps)),
+                          at)
+        # the time the script stands still (waits, and the dwell after each stop) is bounded as one duration is
+        seconds += dwell + sum(step.seconds for step in segment.steps)
+        if seconds > MAX_DURATION_S:
+            raise doc.error(at, f"the script waits more than {MAX_DURATION_S:g} s in all (the limit: dwell_s "
+                            "and every wait, up to this segment)")
+        segments.append(segment)
     return Script(doc, seed, dwell, arrange, tuple(segments))
 
 
@@ -180,10 +190,7 @@ def _step(r: ValueReader, at: tuple[Any, ...], value: Any, frames: set[str], joi
         raise r.doc.error(at, "expected one of: {move: {...}}, {wait: SECONDS}, grasp, release, scan_pose")
     (kind, body), = value.items()
     if kind == "wait":
-        seconds = r.number(at + ("wait",), body)
-        if seconds < 0:
-            raise r.doc.error(at + ("wait",), "expected seconds >= 0")
-        return Step("wait", at, seconds=seconds)
+        return Step("wait", at, seconds=r.number(at + ("wait",), body, "s"))
     if kind != "move":
         raise r.doc.error(at, f"unknown step {kind!r} (expected move, grasp, release, wait or scan_pose)")
     where = at + ("move",)
@@ -201,7 +208,8 @@ def _step(r: ValueReader, at: tuple[Any, ...], value: Any, frames: set[str], joi
         _check(r.doc, where + ("state",), owner.fraction, state)
     position = r.vector(where + ("position",), body["position"], 3) if "position" in body else np.zeros(3)
     if "orientation" in body:
-        orientation = r.vector(where + ("orientation",), body["orientation"], 4)
+        orientation = r.vector(where + ("orientation",), body["orientation"], 4, "quaternion",
+                               "a quaternion [x, y, z, w]")
         if abs(np.linalg.norm(orientation) - 1) > 1e-3:
             raise r.doc.error(where + ("orientation",), "expected a unit quaternion (x y z w)")
     elif frame == "tcp":

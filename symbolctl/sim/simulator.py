@@ -95,7 +95,8 @@ class Simulator:
             self.place(obj.name, obj.start)
         result = self.ik.solve(*cell.scan_pose, self.q)
         if not result.reached:
-            raise ReplayError(f"the scan pose is unreachable for this arm: {_residual(result)}")
+            raise ReplayError("the scan pose is unreachable for this arm: "
+                              f"{_residual(result, self.model, self.cm.arm_joints)}")
         self.q = result.q
         self.scan_q = self.q.copy()  # the arm's configuration at the scan pose: where it returns to
         self._update()
@@ -593,10 +594,11 @@ def _off(art: Articulation, state: str, seen: Pose) -> float:
     return float(np.linalg.norm(seen.position - want.position) + 0.1 * turn)
 
 
-def _residual(result: IkResult, model: mujoco.MjModel | None = None, joints: tuple[int, ...] = ()) -> str:
+def _residual(result: IkResult, model: mujoco.MjModel, joints: tuple[int, ...]) -> str:
+    """How far the IK got, and the arm joints (by name) it left at a limit."""
     text = (f"{result.position_error * 1000:.1f} mm and {np.rad2deg(result.angle_error):.2f} deg from the target "
             f"(tolerance 1 mm, 0.5 deg)")
     if result.at_limit:
-        names = [model.joint(joints[i]).name if model is not None and joints else str(i) for i in result.at_limit]
+        names = [model.joint(joints[i]).name for i in result.at_limit]
         text += f"; at the limit of {', '.join(names)}"
     return text
