@@ -205,7 +205,7 @@ def test_ground_scene_yaml_and_its_errors(tmp_path: Path) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text("Gripper: {position: [0.5, 0.1, 0.3], orientation: [0, 0, 0, 1]}\n"
                    "Workpiece: {position: [0.6, 0.1], orientation: [0, 0, 0, 1]}\n")
-    with pytest.raises(ConfigError, match=r"bad\.yaml:2: Workpiece\.position: must be \[x, y, z\] in metres"):
+    with pytest.raises(ConfigError, match=r"bad\.yaml:2: Workpiece\.position: expected \[x, y, z\] in metres"):
         ground_scene(bad, config)
     bad.write_text("Robot: {position: [0, 0, 0], orientation: [0, 0, 0, 1]}\n")
     with pytest.raises(ConfigError, match=r"bad\.yaml:1: Robot: unknown entity 'Robot'"):

@@ -30,7 +30,7 @@ from symbolctl.files import load_yaml
 from symbolctl.formats import pddl
 from symbolctl.formats.scene import Scene, parse_scene
 from symbolctl.symbols import relations as symbols
-from symbolctl.symbols.predicates import POSITION_FAMILY, symbol_family
+from symbolctl.symbols.predicates import ORIENTATION_FAMILY, POSITION_FAMILY, symbol_family
 
 _ATOM = re.compile(r"^\s*([A-Za-z][A-Za-z0-9_\-]*)\s*\(\s*([^()]*)\)\s*$")
 
@@ -83,13 +83,13 @@ def load_goal(path: str | os.PathLike[str], config: Config,
                 atom = parse_atom(str(item))
             except ValueError as exc:
                 raise doc.error(("goal", i), str(exc)) from None
-            if atom[0] not in types and not _is_symbol(atom[0], config):
-                known = sorted(set(library_predicates) | types, key=_natural)
-                raise doc.error(("goal", i), f"no predicate {atom[0]!r} in config {config.name!r} or the library; "
-                                f"the library's predicates are: {', '.join(known)}")
             for arg in atom[1:]:
                 if arg not in names:
                     raise doc.error(("goal", i), f"unknown entity {arg!r}; entities are: {', '.join(sorted(names))}")
+            if atom[0] not in types and not _is_symbol(atom[0], config):
+                where = "the library" if library_predicates else f"config {config.name!r}"
+                raise doc.error(("goal", i), f"no predicate {atom[0]!r}; those of {where} are "
+                                f"{_predicates_text(set(library_predicates) | types)}")
             arity = 1 if atom[0] in types else 2  # isA<Type>(entity), or a relation's (reference, target)
             if len(atom) - 1 != arity:
                 raise doc.error(("goal", i), f"{atom[0]} takes {arity} argument{'s' if arity > 1 else ''}, "
@@ -127,9 +127,15 @@ def _is_symbol(predicate: str, config: Config) -> bool:
     return any(family[1] < getattr(r, kind) ** 3 for r in config.relations)
 
 
-def _natural(name: str) -> tuple[str, int]:
-    family = symbol_family(name)
-    return (name, -1) if family is None else (family[0], family[1])
+def _predicates_text(predicates: set[str]) -> str:
+    """Predicates in short: the types, then each symbol family's indices (a library has hundreds of them)."""
+    types = sorted(p for p in predicates if symbol_family(p) is None)
+    parts = [", ".join(types)] if types else []
+    for family in (POSITION_FAMILY, ORIENTATION_FAMILY):
+        indices = sorted(k for f, k in filter(None, map(symbol_family, predicates)) if f == family)
+        parts.append(f"{family}_<k> for k in {', '.join(map(str, indices))}" if indices else
+                     f"{family}_<k> of the relations' bins")
+    return "; ".join(parts)
 
 
 def _ground_relation(relation, scene: Scene, config: Config) -> list[pddl.Atom]:
