@@ -184,8 +184,23 @@ def _compose(path: Path, text: str) -> yaml.Node | None:
     except yaml.YAMLError as exc:
         raise _yaml_error(path, text, exc) from None
     if node is not None:
-        _check_size(path, node)
+        if "&" in text:
+            _check_size(path, node)
+        else:  # no anchor, so no alias: only the nesting can be too deep (a walk 3x cheaper than `_check_size`'s)
+            _check_depth(path, node)
     return node
+
+
+def _check_depth(path: Path, root: yaml.Node) -> None:
+    stack = [(root, 1)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise _error(f"{path}:{node.start_mark.line + 1}: nested more than {MAX_DEPTH} levels deep")
+        if isinstance(node, yaml.MappingNode):
+            stack.extend((n, depth + 1) for pair in node.value for n in pair)
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend((n, depth + 1) for n in node.value)
 
 
 def _children(node: yaml.Node) -> list[yaml.Node]:
