@@ -28,6 +28,9 @@ MAX_DEPTH = 100
 # the machine-tending skill library is 40 kB, and a script of 10^6 steps (13 MB) took 1.7 GB and a minute to
 # record. URDFs share the cap.
 MAX_FILE_BYTES = 10_000_000
+# ...and at most 300,000 values (nodes): parsed, each takes about 550 bytes, and 10 MB of `[0,0,…]` is 5 million
+# of them (2.4 GB and two minutes). A script of 10^5 bare steps is 100,000; the machine-tending library 8,000.
+MAX_NODES = 300_000
 # An error message echoes values from the file: longer ones are cut (a name of a megabyte is not read).
 MAX_MESSAGE_CHARS = 400
 
@@ -96,6 +99,8 @@ def load_yaml(path: str | os.PathLike[str], strict: bool = True) -> YamlDoc:
             # symbolctl writes no anchors; only a file with one ("&") can expand, so only then is it measured.
             if "&" in text:
                 _compose(path, text)
+            else:
+                _check_nodes(path, text)
             try:
                 data = yaml.load(text, Loader=_LOADER)
             except yaml.YAMLError as exc:
@@ -177,8 +182,25 @@ def _yaml_error(path: Path, text: str, exc: yaml.YAMLError) -> ConfigError:
     return _error(f"{path}:{line}: invalid YAML: {problem}")
 
 
+def _check_nodes(path: Path, text: str) -> None:
+    """Refuse a text of more than MAX_NODES values, counted on the parser's events (no nodes are built)."""
+    if len(text) <= MAX_NODES:  # every value takes a character or more
+        return
+    count = 0
+    try:
+        for event in yaml.parse(text, Loader=_LOADER):
+            if isinstance(event, (yaml.ScalarEvent, yaml.CollectionStartEvent, yaml.AliasEvent)):
+                count += 1
+                if count > MAX_NODES:
+                    raise _error(f"{path}:{event.start_mark.line + 1}: more than {MAX_NODES:,} values in the file "
+                                 "(the limit)")
+    except yaml.YAMLError as exc:
+        raise _yaml_error(path, text, exc) from None
+
+
 def _compose(path: Path, text: str) -> yaml.Node | None:
-    """The node graph of `text`, checked against the caps on aliases and nesting."""
+    """The node graph of `text`, checked against the caps on values, aliases and nesting."""
+    _check_nodes(path, text)
     try:
         node = yaml.compose(text, Loader=_LOADER)
     except yaml.YAMLError as exc:

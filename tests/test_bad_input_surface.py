@@ -102,6 +102,13 @@ def test_2_a_script_over_the_size_limit_is_refused_before_it_is_read(cli, tmp_pa
     assert not (tmp_path / "out").exists()
 
 
+def test_2_a_yaml_file_of_millions_of_values_is_refused_before_they_are_built(cli, tmp_path) -> None:
+    # 9.8 MB, under the size limit, of 4.9 million values: parsed, 2.4 GB and 141 s before the limit on values
+    big = edited(tmp_path, SCRIPT, "seed: 0", "seed: [" + "0," * 4_900_000 + "0]")
+    code, _, err, _ = record(cli, tmp_path, big)
+    one_line_error(code, err, f"{big}:4: more than 300,000 values in the file (the limit)")
+
+
 def test_2_a_script_of_more_than_the_limit_of_steps_is_refused(tmp_path) -> None:
     steps = "      - grasp\n" * MAX_SCRIPT_STEPS  # bare steps: the cheapest to read (3 s for these 10^5)
     path = edited(tmp_path, SCRIPT, "      - scan_pose", steps + "      - scan_pose")
