@@ -14,6 +14,7 @@ import functools
 import io
 import json
 import math
+import re
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -314,6 +315,20 @@ def test_14_a_garbage_ros1_string_prints_nothing_of_mcap_ros1(tmp_path, capfd) -
     assert "Characters replaced" not in out + err
 
 
+@pytest.mark.parametrize("source,old,new,field", [
+    # found by the property suite: a list where a name is looked up gave "TypeError: unhashable type: 'list'"
+    (SCRIPT, "frame: slot_b1,", "frame: [slot_b1],", "segments[0].steps[4].move.frame: no frame ['slot_b1']"),
+    (SCRIPT, "wp1: {pose: flat, at: slot_a1}", "wp1: {pose: flat, at: [slot_a1]}", "arrange.wp1.at: no frame"),
+    (CELL, "start: {pose: flat, at: slot_a1}", "start: {pose: flat, support: [table]}",
+     "objects.wp1.start.support: no support"),
+    (CELL, "slot_a1: {fixture: tray_a,", "slot_a1: {fixture: [tray_a],", "frames.slot_a1.fixture: no fixture"),
+])
+def test_a_list_where_a_name_is_expected_is_a_clear_error(tmp_path, source, old, new, field) -> None:
+    bad = edited(tmp_path, source, old, new)
+    with pytest.raises(ConfigError, match=re.escape(f"{bad}:") + r"\d+: " + re.escape(field)):
+        load_script(bad, cell()) if source == SCRIPT else load_cell(bad)
+
+
 # --- 5, 9, 10, 11, 12: plans, traces, libraries and goals -----------------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -526,10 +541,12 @@ SUITE = settings(max_examples=40, deadline=None, derandomize=True, database=None
                  suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
-@SUITE
+@pytest.mark.parametrize("source", [CELL, ROOT / "symbolctl/sim/assets/cell.yaml"], ids=["kitting", "machine"])
+@settings(SUITE, max_examples=30)
 @given(data=st.data())
-def test_mutated_cells_load_build_and_place_or_are_refused_cleanly(data) -> None:
-    doc = data.draw(mutated(yaml.safe_load(CELL.read_text())))
+def test_mutated_cells_load_build_and_place_or_are_refused_cleanly(source, data) -> None:
+    """The machine-tending cell has what the kitting cell lacks: a door, a capture frame, a bevelled workpiece."""
+    doc = data.draw(mutated(yaml.safe_load(source.read_text())))
     with tempfile.TemporaryDirectory() as tmp, np.errstate(over="raise", invalid="raise", divide="raise"):
         path = Path(tmp) / "cell.yaml"
         if dump(path, doc):

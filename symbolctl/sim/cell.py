@@ -410,7 +410,7 @@ def load_cell(path: str | os.PathLike[str]) -> Cell:
         name = unique(at, name)
         parent = Pose.identity()
         if "fixture" in item:
-            if item["fixture"] not in fixture_poses:
+            if not isinstance(item["fixture"], str) or item["fixture"] not in fixture_poses:
                 raise doc.error(at + ("fixture",), f"no fixture {item['fixture']!r} "
                                 f"(there are: {', '.join(fixture_poses)})")
             parent = fixture_poses[item["fixture"]]
@@ -541,9 +541,9 @@ def placement(r: ValueReader, at: tuple[Any, ...], value: Any, frames: set[str],
     value = r.mapping(at, value, {"pose", "support", "at"}, {"pose"})
     if ("support" in value) == ("at" in value):
         raise r.doc.error(at, "give either support: FIXTURE_OR_BOX or at: FRAME")
-    if "support" in value and value["support"] not in supports:
+    if "support" in value and (not isinstance(value["support"], str) or value["support"] not in supports):
         raise r.doc.error(at + ("support",), f"no support {value['support']!r} (a fixture or one of its boxes)")
-    if "at" in value and value["at"] not in frames:
+    if "at" in value and (not isinstance(value["at"], str) or value["at"] not in frames):
         raise r.doc.error(at + ("at",), f"no frame {value['at']!r} (there are: {', '.join(sorted(frames)) or 'none'})")
     return Placement(str(value["pose"]), value.get("support"), value.get("at"))
 
@@ -577,7 +577,7 @@ def _articulation(r: ValueReader, at: tuple[Any, ...], name: str, item: Any, uni
     if not values:
         raise r.doc.error(at + ("states",), "expected at least one named state (e.g. open, closed)")
     start = item["start"]
-    if start not in values and not is_number(start):
+    if not (isinstance(start, str) and start in values) and not is_number(start):
         raise r.doc.error(at + ("start",), f"expected a state ({', '.join(values)}) or a joint value")
     if is_number(start) and not lo - 1e-9 <= float(to_si(r.number(at + ("start",), start, unit))) <= hi + 1e-9:
         raise r.doc.error(at + ("start",), "outside the limits")

@@ -196,7 +196,7 @@ def _step(r: ValueReader, at: tuple[Any, ...], value: Any, frames: set[str], joi
     where = at + ("move",)
     body = r.mapping(where, body, {"frame", "state", "position", "orientation", "approach", "label"})
     frame = body.get("frame", "world")
-    if frame not in frames:
+    if not isinstance(frame, str) or frame not in frames:
         raise r.doc.error(where + ("frame",), f"no frame {frame!r} in the cell "
                           f"(there are: {', '.join(sorted(frames))})")
     state = None

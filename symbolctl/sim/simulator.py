@@ -95,7 +95,7 @@ class Simulator:
             self.place(obj.name, obj.start)
         result = self.ik.solve(*cell.scan_pose, self.q)
         if not result.reached:
-            raise ReplayError("the scan pose is unreachable for this arm: "
+            raise ReplayError(f"{cell.path}: arm.scan_pose: the scan pose is unreachable for this arm: "
                               f"{_residual(result, self.model, self.cm.arm_joints)}")
         self.q = result.q
         self.scan_q = self.q.copy()  # the arm's configuration at the scan pose: where it returns to
