@@ -502,19 +502,22 @@ def mutated(draw, doc: Any) -> Any:
     doc = copy.deepcopy(doc)
     for _ in range(draw(st.integers(1, 3))):
         paths = key_paths(doc)
+        if not paths:  # everything deleted
+            break
         path = draw(st.sampled_from(paths))
         parent = functools.reduce(lambda node, key: node[key], path[:-1], doc)
         operation = draw(st.sampled_from(["replace", "replace", "extreme", "delete", "add"]))
+        value = copy.deepcopy(draw(VALUES))  # sampled values are shared objects: a list must not end up in itself
         if operation == "replace":
-            parent[path[-1]] = draw(VALUES)
+            parent[path[-1]] = value
         elif operation == "extreme":
             parent[path[-1]] = draw(EXTREMES)
         elif operation == "delete":
             del parent[path[-1]]
         elif isinstance(parent, dict):
-            parent[draw(REFERENCES | st.sampled_from(["extra", "name", "support", "at"]))] = draw(VALUES)
+            parent[draw(REFERENCES | st.sampled_from(["extra", "name", "support", "at"]))] = value
         else:
-            parent.append(draw(VALUES))
+            parent.append(value)
     return doc
 
 
@@ -586,3 +589,25 @@ def test_mutated_scripts_record_or_fail_in_one_line(data, tmp_path_factory) -> N
     else:
         assert err.getvalue().count("\n") == 1 and err.getvalue().startswith("error: "), err.getvalue()
         assert "--debug" not in err.getvalue() and not (tmp / "out").exists(), err.getvalue()
+
+
+@settings(SUITE, max_examples=25)
+@given(data=st.data())
+def test_mutated_json_messages_ground_or_are_refused_cleanly(data, tmp_path_factory) -> None:
+    """A JSON /tf message (with a schema or without) and an event mutated as the cells are: grounded, or one line."""
+    from symbolctl.config import load_config
+    from symbolctl.grounding.ground import ground_log
+
+    tmp = tmp_path_factory.mktemp("json")
+    path = tmp / "log.mcap"
+    with Ros2JsonLog(path, schemaless=data.draw(st.booleans())) as log:
+        for k in range(6):
+            t = T0 + k * 50_000_000
+            msg = {"transforms": [_ros_tf("world", "tcp", [0.1, 0, 0.3], Q, t),
+                                  _ros_tf("world", "workpiece", [0.2, 0, 0.1], Q, t),
+                                  _ros_tf("world", "door_marker", [0.3, 0, 0.1], Q, t)]}
+            log.write("/tf", "tf2_msgs/msg/TFMessage", t, data.draw(mutated(msg)) if k == 3 else msg)
+        log.write("/demo/events", "std_msgs/msg/String", T0, data.draw(mutated({"event": "start", "argument": "x"})))
+    config = load_config(write_config(tmp, CELL_CONFIG))
+    with np.errstate(over="raise", invalid="raise", divide="raise"):
+        assert_clean(lambda: ground_log([path], config), path)
