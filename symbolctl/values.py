@@ -114,11 +114,6 @@ class Values:
             raise self.doc.error(at, problem)
         return float(value)
 
-    def integer(self, at: KeyPath, value: Any, lo: int, hi: int) -> int:
-        if not isinstance(value, int) or isinstance(value, bool) or not lo <= value <= hi:
-            raise self.doc.error(at, f"expected a whole number from {lo:,} to {hi:,}, got {_short(value)}")
-        return value
-
     def quaternion(self, at: KeyPath, value: Any, tolerance: float = 1e-3) -> np.ndarray:
         """Four numbers x y z w of unit norm (within `tolerance`), normalised."""
         q = self.vector(at, value, 4, "quaternion", "a quaternion [x, y, z, w]")

@@ -26,7 +26,9 @@ Steps:
   backs off d metres along the tool's z axis. A "waypoint" event on arrival. `label` names it in errors.
 - `grasp` (close the gripper on the object or handle within 2 cm, event "grasp"), `release` ("release",
   open it: an object settles), `wait: SECONDS`, `scan_pose` (to the scan pose, no event).
-A segment must end at the scan pose. The recording is exactly what `symbolctl.sim.record` lays out:
+A segment must end at the scan pose. Each `wait` and `dwell_s`, and all of them together, are at most
+1 h, and a script has at most 10^5 steps (`symbolctl.values`: so that no script records for ever).
+The recording is exactly what `symbolctl.sim.record` lays out:
 ROS 2 `/tf_static`, `/tf` and `/demo/events`, with the camera noise of the simulator; the same script,
 cell, arm and seed give a byte-identical file.
 """
