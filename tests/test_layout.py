@@ -10,7 +10,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "symbolctl"
 
 # The layers, lowest first: a module may import from its own layer and from lower ones only. Shared
 # pieces first, then the pipeline: tune partitions, read logs, ground, learn, plan, replay.
-LAYERS = [{"errors"}, {"files"}, {"geometry"}, {"config", "symbols"}, {"logs"}, {"formats"}, {"tuning"},
+LAYERS = [{"errors"}, {"files"}, {"values"}, {"geometry"}, {"config", "symbols"}, {"logs"}, {"formats"}, {"tuning"},
           {"grounding"}, {"skills"}, {"learning"}, {"planning"}, {"teach"}, {"sim"}, {"replay"}, {"cli"}]
 STAGES = {name: i for i, layer in enumerate(LAYERS) for name in layer}
 
