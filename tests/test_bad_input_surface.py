@@ -95,6 +95,17 @@ def test_1_a_huge_wait_or_dwell_is_refused_before_recording(cli, tmp_path, old, 
     assert not (tmp_path / "out").exists() and stdout == ""
 
 
+def test_1_a_recording_stops_at_the_limit_of_simulated_time(cli, tmp_path, monkeypatch) -> None:
+    # Moves take simulated time too, so the recording itself is bounded. The limit is lowered to 3 s here (the
+    # script simulates 5.2 s): an hour takes minutes of recording.
+    import symbolctl.sim.script
+
+    monkeypatch.setattr(symbolctl.sim.script, "MAX_DURATION_S", 3.0)
+    code, _, err, _ = record(cli, tmp_path)
+    one_line_error(code, err, "move_wp1_a1_b1.yaml:", "the recording passes 3 s of simulated time (the limit)")
+    assert not (tmp_path / "out").exists()
+
+
 def test_2_a_script_over_the_size_limit_is_refused_before_it_is_read(cli, tmp_path) -> None:
     big = tmp_path / "big.yaml"
     big.write_text(SCRIPT.read_text() + "#" * MAX_FILE_BYTES + "\n")

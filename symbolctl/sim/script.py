@@ -266,6 +266,8 @@ def run_script(script: Script, sim: Simulator) -> None:
                 _do(sim, step, {"grasp": "close", "release": "open"}.get(after or ""))
             except ReplayError as exc:
                 raise doc.error(step.at, str(exc)) from None
+            if sim.t_ns > MAX_DURATION_S * 1e9:  # moves take time too: the waits alone are checked at load
+                raise doc.error(step.at, f"the recording passes {MAX_DURATION_S:g} s of simulated time (the limit)")
         if not sim.at_scan_pose():
             raise doc.error(segment.at + ("steps",), "the segment does not end at the scan pose (end it with "
                             "`- scan_pose`)")
