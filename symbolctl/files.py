@@ -29,7 +29,7 @@ MAX_DEPTH = 100
 # record. URDFs share the cap.
 MAX_FILE_BYTES = 10_000_000
 # ...and at most 300,000 values (nodes): parsed, each takes about 550 bytes, and 10 MB of `[0,0,…]` is 5 million
-# of them (2.4 GB and two minutes). A script of 10^5 bare steps is 100,000; the machine-tending library 8,000.
+# of them (2.4 GB and two minutes). A script of 10^5 bare steps is 100,000; the machine-tending library 4,504.
 MAX_NODES = 300_000
 # An error message echoes values from the file: longer ones are cut (a name of a megabyte is not read).
 MAX_MESSAGE_CHARS = 400
