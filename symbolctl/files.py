@@ -24,12 +24,11 @@ KeyPath = tuple[Any, ...]
 # collections nest at most MAX_DEPTH deep (symbolctl's files nest less than 10).
 MAX_ALIAS_NODES = 100_000
 MAX_DEPTH = 100
-# A YAML input is at most 10 MB (checked before it is read):
-# the machine-tending skill library is 40 kB, and a script of 10^6 steps (13 MB) took 1.7 GB and a minute to
-# record. URDFs share the cap.
+# A YAML input is at most 10 MB (checked before it is read): the machine-tending skill library is 40 kB, and
+# issue 24's script of 10^6 steps (13 MB) took 1.7 GB and a minute to record. URDFs share the cap.
 MAX_FILE_BYTES = 10_000_000
-# ...and at most 300,000 values (nodes): parsed, each takes about 550 bytes, and 10 MB of `[0,0,…]` is 5 million
-# of them (2.4 GB and two minutes). A script of 10^5 bare steps is 100,000; the machine-tending library 4,504.
+# ...and at most 300,000 values (nodes): read with their lines, 100,000 take 63 MB, and 10 MB of `[0,0,…]` is
+# 4.9 million of them (2.4 GB and 141 s). A script of 10^5 bare steps is 100,000; the machine-tending library 4,504.
 MAX_NODES = 300_000
 # An error message echoes values from the file: longer ones are cut (a name of a megabyte is not read).
 MAX_MESSAGE_CHARS = 400
