@@ -101,8 +101,37 @@ class BadField(ValueError):
     """A JSON message's field of the wrong type; the message names the field."""
 
 
+def _valid(message: Any, spec: Any) -> bool:
+    """Whether `message` fits `spec`: `check_json`'s test without the field paths (a third of its time)."""
+    if spec.__class__ is str:
+        if spec == "string":
+            return message.__class__ is str
+        if spec == "number":
+            return isinstance(message, (int, float)) and message.__class__ is not bool
+        lo, hi = _WIDTHS[spec]
+        return isinstance(message, int) and message.__class__ is not bool and lo <= message <= hi
+    if spec.__class__ is list:
+        return message.__class__ is list and all(_valid(item, spec[0]) for item in message)
+    if message.__class__ is not dict:
+        return False
+    optional = spec is _TIME or spec is _FOX_TIME
+    for key, field_spec in spec.items():
+        value = message.get(key, _ABSENT)
+        if value is _ABSENT:
+            if not optional:
+                return False
+        elif not _valid(value, field_spec):
+            return False
+    return True
+
+
+_ABSENT = object()
+
+
 def check_json(message: Any, spec: Any, at: str = "") -> Any:
     """`message`, checked against `spec` (`JSON_TYPES`): raises `BadField` naming the first bad field."""
+    if _valid(message, spec):  # the common case; only a bad message is walked again for its field
+        return message
     if isinstance(spec, str):
         if spec == "string":
             ok = isinstance(message, str)
