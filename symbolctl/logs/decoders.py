@@ -101,36 +101,49 @@ class BadField(ValueError):
     """A JSON message's field of the wrong type; the message names the field."""
 
 
-def _valid(message: Any, spec: Any) -> bool:
-    """Whether `message` fits `spec`: `check_json`'s test without the field paths (a third of its time)."""
-    if spec.__class__ is str:
+def _is_number(value: Any) -> bool:
+    return (value.__class__ is float or value.__class__ is int) or (
+        isinstance(value, (int, float)) and not isinstance(value, bool))
+
+
+def _test(spec: Any) -> Callable[[Any], bool]:
+    """Whether a message fits `spec`, as a function made once per spec: `check_json`'s test without the field
+    paths, and without looking at the spec again for every message (together a third of its time)."""
+    if isinstance(spec, str):
         if spec == "string":
-            return message.__class__ is str
+            return lambda m: m.__class__ is str
         if spec == "number":
-            return isinstance(message, (int, float)) and message.__class__ is not bool
+            return _is_number
         lo, hi = _WIDTHS[spec]
-        return isinstance(message, int) and message.__class__ is not bool and lo <= message <= hi
-    if spec.__class__ is list:
-        return message.__class__ is list and all(_valid(item, spec[0]) for item in message)
-    if message.__class__ is not dict:
-        return False
-    optional = spec is _TIME or spec is _FOX_TIME
-    for key, field_spec in spec.items():
-        value = message.get(key, _ABSENT)
-        if value is _ABSENT:
-            if not optional:
-                return False
-        elif not _valid(value, field_spec):
+        return lambda m: m.__class__ is int and lo <= m <= hi
+    if isinstance(spec, list):
+        item = _test(spec[0])
+        return lambda m: m.__class__ is list and all(map(item, m))
+    fields = [(key, _test(value)) for key, value in spec.items()]
+    optional = spec is _TIME or spec is _FOX_TIME  # a stamp's fields are named per dialect
+
+    def test(m: Any) -> bool:  # loops, not generators: this runs for every field of every message
+        if m.__class__ is not dict:
             return False
-    return True
+        for key, fits in fields:
+            if key in m:
+                if not fits(m[key]):
+                    return False
+            elif not optional:
+                return False
+        return True
+    return test
 
 
-_ABSENT = object()
+_TESTS: dict[int, Callable[[Any], bool]] = {}
 
 
 def check_json(message: Any, spec: Any, at: str = "") -> Any:
     """`message`, checked against `spec` (`JSON_TYPES`): raises `BadField` naming the first bad field."""
-    if _valid(message, spec):  # the common case; only a bad message is walked again for its field
+    test = _TESTS.get(id(spec))
+    if test is None:
+        test = _TESTS[id(spec)] = _test(spec)
+    if test(message):  # the common case; only a bad message is walked again for its field
         return message
     if isinstance(spec, str):
         if spec == "string":
