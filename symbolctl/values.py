@@ -96,13 +96,15 @@ class Values:
             raise self.doc.error(at, f"missing {missing[0]!r}")
         return value
 
-    def vector(self, at: KeyPath, value: Any, n: int, unit: str = "m", what: str | None = None) -> np.ndarray:
-        """`n` finite numbers, each in the range of `unit`."""
+    def vector(self, at: KeyPath, value: Any, n: int, unit: str = "m", what: str | None = None,
+               positive: bool = False) -> np.ndarray:
+        """`n` finite numbers, each in the range of `unit` (and with `positive`, above 0)."""
         if not isinstance(value, list) or len(value) != n or not all(is_number(v) for v in value):
             raise self.doc.error(at, f"expected {what or f'a list of {n} numbers'}, got {_short(value)}")
-        if any(problem_with(v, unit) is not None for v in value):
-            raise self.doc.error(at, f"expected {what or f'{n} numbers'}, each finite and {range_text(unit)}; got "
-                                 f"{_short(value)}")
+        if any(problem_with(v, unit) is not None or (positive and not v > 0) for v in value):
+            above = " and above 0" if positive else ""
+            raise self.doc.error(at, f"expected {what or f'{n} numbers'}, each finite{above} and {range_text(unit)}; "
+                                 f"got {_short(value)}")
         return np.asarray(value, dtype=np.float64)
 
     def number(self, at: KeyPath, value: Any, unit: str = "m", positive: bool = False) -> float:
