@@ -24,6 +24,12 @@ KeyPath = tuple[Any, ...]
 # collections nest at most MAX_DEPTH deep (symbolctl's files nest less than 10).
 MAX_ALIAS_NODES = 100_000
 MAX_DEPTH = 100
+# A YAML input is at most 10 MB (checked before it is read): the machine-tending skill library is 40 kB, and
+# issue 24's script of 10^6 steps (13 MB) took 1.7 GB and a minute to record. URDFs share the cap.
+MAX_FILE_BYTES = 10_000_000
+# ...and at most 300,000 values (nodes): read with their lines, 100,000 take 63 MB, and 10 MB of `[0,0,…]` is
+# 4.9 million of them (2.4 GB and 141 s). A script of 10^5 bare steps is 100,000; the machine-tending library 4,504.
+MAX_NODES = 300_000
 # An error message echoes values from the file: longer ones are cut (a name of a megabyte is not read).
 MAX_MESSAGE_CHARS = 400
 
@@ -77,6 +83,7 @@ def load_yaml(path: str | os.PathLike[str], strict: bool = True) -> YamlDoc:
     """
     path = Path(path)
     try:
+        check_size(path)
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise _error(f"{path}: no such file") from None
@@ -91,6 +98,8 @@ def load_yaml(path: str | os.PathLike[str], strict: bool = True) -> YamlDoc:
             # symbolctl writes no anchors; only a file with one ("&") can expand, so only then is it measured.
             if "&" in text:
                 _compose(path, text)
+            else:
+                _check_nodes(path, text)
             try:
                 data = yaml.load(text, Loader=_LOADER)
             except yaml.YAMLError as exc:
@@ -104,6 +113,13 @@ def load_yaml(path: str | os.PathLike[str], strict: bool = True) -> YamlDoc:
     if node is not None:
         doc.data = _construct(path, node, (), doc.lines, yaml.constructor.SafeConstructor())
     return doc
+
+
+def check_size(path: Path, limit: int = MAX_FILE_BYTES) -> None:
+    """Refuse a file over `limit` bytes before reading it (`OSError` as `stat` raises it)."""
+    size = path.stat().st_size
+    if size > limit:
+        raise _error(f"{path}:1: {size:,} bytes, more than the {limit:,} bytes an input may have")
 
 
 # Parsed files symbolctl wrote, by the hash of their text: PyYAML builds a skill library's values in Python
@@ -165,15 +181,47 @@ def _yaml_error(path: Path, text: str, exc: yaml.YAMLError) -> ConfigError:
     return _error(f"{path}:{line}: invalid YAML: {problem}")
 
 
+def _check_nodes(path: Path, text: str) -> None:
+    """Refuse a text of more than MAX_NODES values, counted on the parser's events (no nodes are built)."""
+    if len(text) <= MAX_NODES:  # every value takes a character or more
+        return
+    count = 0
+    try:
+        for event in yaml.parse(text, Loader=_LOADER):
+            if isinstance(event, (yaml.ScalarEvent, yaml.CollectionStartEvent, yaml.AliasEvent)):
+                count += 1
+                if count > MAX_NODES:
+                    raise _error(f"{path}:{event.start_mark.line + 1}: more than {MAX_NODES:,} values in the file "
+                                 "(the limit)")
+    except yaml.YAMLError as exc:
+        raise _yaml_error(path, text, exc) from None
+
+
 def _compose(path: Path, text: str) -> yaml.Node | None:
-    """The node graph of `text`, checked against the caps on aliases and nesting."""
+    """The node graph of `text`, checked against the caps on values, aliases and nesting."""
+    _check_nodes(path, text)
     try:
         node = yaml.compose(text, Loader=_LOADER)
     except yaml.YAMLError as exc:
         raise _yaml_error(path, text, exc) from None
     if node is not None:
-        _check_size(path, node)
+        if "&" in text:
+            _check_size(path, node)
+        else:  # no anchor, so no alias: only the nesting can be too deep (a walk 3x cheaper than `_check_size`'s)
+            _check_depth(path, node)
     return node
+
+
+def _check_depth(path: Path, root: yaml.Node) -> None:
+    stack = [(root, 1)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise _error(f"{path}:{node.start_mark.line + 1}: nested more than {MAX_DEPTH} levels deep")
+        if isinstance(node, yaml.MappingNode):
+            stack.extend((n, depth + 1) for pair in node.value for n in pair)
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend((n, depth + 1) for n in node.value)
 
 
 def _children(node: yaml.Node) -> list[yaml.Node]:

@@ -30,6 +30,7 @@ from symbolctl.files import load_yaml
 from symbolctl.formats import pddl
 from symbolctl.formats.scene import Scene, parse_scene
 from symbolctl.symbols import relations as symbols
+from symbolctl.symbols.predicates import ORIENTATION_FAMILY, POSITION_FAMILY, symbol_family
 
 _ATOM = re.compile(r"^\s*([A-Za-z][A-Za-z0-9_\-]*)\s*\(\s*([^()]*)\)\s*$")
 
@@ -53,8 +54,15 @@ def objects(config: Config) -> tuple[str, ...]:
     return tuple(e.name for e in config.entities if not e.is_world)
 
 
-def load_goal(path: str | os.PathLike[str], config: Config) -> frozenset[pddl.Atom]:
-    """Read a goal file (predicates, or a goal scene with relations)."""
+def load_goal(path: str | os.PathLike[str], config: Config,
+              library_predicates: Iterable[str] = ()) -> frozenset[pddl.Atom]:
+    """Read a goal file (predicates, or a goal scene with relations).
+
+    A predicate must be a symbol of the config (a type's `isA<Type>`, or a relation's position or
+    orientation symbol within its bins); the error lists the library's predicates (`library_predicates`),
+    which a goal can reach. A symbol of the config no skill mentions is no error here: the planner says
+    that no skill reaches it (exit 3).
+    """
     doc = load_yaml(path)
     data = doc.data
     if not isinstance(data, dict) or not ({"goal"} <= set(data) or {"scene", "relations"} <= set(data)):
@@ -78,6 +86,10 @@ def load_goal(path: str | os.PathLike[str], config: Config) -> frozenset[pddl.At
             for arg in atom[1:]:
                 if arg not in names:
                     raise doc.error(("goal", i), f"unknown entity {arg!r}; entities are: {', '.join(sorted(names))}")
+            if atom[0] not in types and not _is_symbol(atom[0], config):
+                where = "the library" if library_predicates else f"config {config.name!r}"
+                raise doc.error(("goal", i), f"no predicate {atom[0]!r}; those of {where} are "
+                                f"{_predicates_text(set(library_predicates) | types)}")
             arity = 1 if atom[0] in types else 2  # isA<Type>(entity), or a relation's (reference, target)
             if len(atom) - 1 != arity:
                 raise doc.error(("goal", i), f"{atom[0]} takes {arity} argument{'s' if arity > 1 else ''}, "
@@ -104,6 +116,26 @@ def load_goal(path: str | os.PathLike[str], config: Config) -> frozenset[pddl.At
                             f"(farther than {relation.threshold:g} m): it cannot be a goal")
         goal.update(atoms)
     return frozenset(goal)
+
+
+def _is_symbol(predicate: str, config: Config) -> bool:
+    """Whether `predicate` is a position or orientation symbol some relation of the config can take."""
+    family = symbol_family(predicate)
+    if family is None:
+        return False
+    kind = "position_bins" if family[0] == POSITION_FAMILY else "orientation_bins"
+    return any(family[1] < getattr(r, kind) ** 3 for r in config.relations)
+
+
+def _predicates_text(predicates: set[str]) -> str:
+    """Predicates in short: the types, then each symbol family's indices (a library has hundreds of them)."""
+    types = sorted(p for p in predicates if symbol_family(p) is None)
+    parts = [", ".join(types)] if types else []
+    for family in (POSITION_FAMILY, ORIENTATION_FAMILY):
+        indices = sorted(k for f, k in filter(None, map(symbol_family, predicates)) if f == family)
+        parts.append(f"{family}_<k> for k in {', '.join(map(str, indices))}" if indices else
+                     f"{family}_<k> of the relations' bins")
+    return "; ".join(parts)
 
 
 def _ground_relation(relation, scene: Scene, config: Config) -> list[pddl.Atom]:
