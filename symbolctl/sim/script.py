@@ -29,9 +29,11 @@ Steps:
 - `grasp` (close the gripper on the object or handle within 2 cm, event "grasp"), `release` ("release",
   open it: an object settles), `wait: SECONDS`, `scan_pose` (to the scan pose, no event).
 A segment must end at the scan pose. An object that ends inside another object or an articulation's box
-(after the arrangement, after a release) is an error naming both. The recording is exactly what
-`symbolctl.sim.record` lays out: ROS 2 `/tf_static`, `/tf` and `/demo/events`, with the camera noise
-of the simulator; the same script, cell, arm and seed give a byte-identical file.
+(after the arrangement, after a release) is an error naming both. Each `wait` and `dwell_s`, and all of
+them together, are at most 1 h, and a script has at most 10^5 steps (`symbolctl.values`: so that no
+script records for ever). The recording is exactly what `symbolctl.sim.record` lays out: ROS 2
+`/tf_static`, `/tf` and `/demo/events`, with the camera noise of the simulator; the same script, cell,
+arm and seed give a byte-identical file.
 """
 
 from __future__ import annotations
@@ -51,6 +53,7 @@ from symbolctl.geometry.pose import Pose
 from symbolctl.sim.cell import Cell, ValueReader, build_model, load_cell, placement
 from symbolctl.sim.record import TfRecorder
 from symbolctl.sim.simulator import GRASP_RADIUS, Simulator
+from symbolctl.values import MAX_DURATION_S, MAX_SCRIPT_STEPS
 
 SCRIPT_VERSION = 1
 DEFAULT_DWELL_S = 0.3
@@ -113,9 +116,7 @@ def load_script(path: str | os.PathLike[str], cell: Cell) -> Script:
     seed = data.get("seed", 0)
     if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed < 2**63:
         raise doc.error(("seed",), "expected a non-negative integer")
-    dwell = r.number(("dwell_s",), data.get("dwell_s", DEFAULT_DWELL_S))
-    if dwell < 0:
-        raise doc.error(("dwell_s",), "expected seconds >= 0")
+    dwell = r.number(("dwell_s",), data.get("dwell_s", DEFAULT_DWELL_S), "s")
     frames = frames_of(cell)
     static = {f.name for f in cell.frames}
     supports = cell.support_names()
@@ -144,6 +145,8 @@ def load_script(path: str | os.PathLike[str], cell: Cell) -> Script:
     if not isinstance(items, list) or not items:
         raise doc.error(("segments",), "expected a non-empty list of {skill, steps}")
     segments = []
+    steps_total = 0
+    seconds = dwell
     for i, item in enumerate(items):
         at = ("segments", i)
         item = r.mapping(at, item, {"skill", "arguments", "steps"}, {"skill", "steps"})
@@ -159,8 +162,17 @@ def load_script(path: str | os.PathLike[str], cell: Cell) -> Script:
         steps = item["steps"]
         if not isinstance(steps, list) or not steps:
             raise doc.error(at + ("steps",), "expected a non-empty list of steps")
-        segments.append(Segment(skill, tuple(_step(r, at + ("steps", k), s, frames, joints)
-                                             for k, s in enumerate(steps)), at, tuple(arguments)))
+        steps_total += len(steps)
+        if steps_total > MAX_SCRIPT_STEPS:
+            raise doc.error(at + ("steps",), f"more than {MAX_SCRIPT_STEPS:,} steps in the script (the limit)")
+        segment = Segment(skill, tuple(_step(r, at + ("steps", k), s, frames, joints) for k, s in enumerate(steps)),
+                          at, tuple(arguments))
+        # the time the script stands still (waits, and the dwell after each stop) is bounded as one duration is
+        seconds += dwell + sum(step.seconds for step in segment.steps)
+        if seconds > MAX_DURATION_S:
+            raise doc.error(at, f"the script waits more than {MAX_DURATION_S:g} s in all (the limit: dwell_s "
+                            "and every wait, up to this segment)")
+        segments.append(segment)
     return Script(doc, seed, dwell, arrange, tuple(segments))
 
 
@@ -190,16 +202,13 @@ def _step(r: ValueReader, at: tuple[Any, ...], value: Any, frames: set[str], joi
         raise r.doc.error(at, "expected one of: {move: {...}}, {wait: SECONDS}, grasp, release, scan_pose")
     (kind, body), = value.items()
     if kind == "wait":
-        seconds = r.number(at + ("wait",), body)
-        if seconds < 0:
-            raise r.doc.error(at + ("wait",), "expected seconds >= 0")
-        return Step("wait", at, seconds=seconds)
+        return Step("wait", at, seconds=r.number(at + ("wait",), body, "s"))
     if kind != "move":
         raise r.doc.error(at, f"unknown step {kind!r} (expected move, grasp, release, wait or scan_pose)")
     where = at + ("move",)
     body = r.mapping(where, body, {"frame", "state", "position", "orientation", "approach", "label"})
     frame = body.get("frame", "world")
-    if frame not in frames:
+    if not isinstance(frame, str) or frame not in frames:
         raise r.doc.error(where + ("frame",), f"no frame {frame!r} in the cell "
                           f"(there are: {', '.join(sorted(frames))})")
     state = None
@@ -211,7 +220,8 @@ def _step(r: ValueReader, at: tuple[Any, ...], value: Any, frames: set[str], joi
         _check(r.doc, where + ("state",), owner.fraction, state)
     position = r.vector(where + ("position",), body["position"], 3) if "position" in body else np.zeros(3)
     if "orientation" in body:
-        orientation = r.vector(where + ("orientation",), body["orientation"], 4)
+        orientation = r.vector(where + ("orientation",), body["orientation"], 4, "quaternion",
+                               "a quaternion [x, y, z, w]")
         if abs(np.linalg.norm(orientation) - 1) > 1e-3:
             raise r.doc.error(where + ("orientation",), "expected a unit quaternion (x y z w)")
     elif frame == "tcp":
@@ -274,6 +284,8 @@ def run_script(script: Script, sim: Simulator) -> None:
             if step.kind == "release":
                 _check_overlaps(doc, step.at, sim, released)
             released = sim.held
+            if sim.t_ns > MAX_DURATION_S * 1e9:  # moves take time too: the waits alone are checked at load
+                raise doc.error(step.at, f"the recording passes {MAX_DURATION_S:g} s of simulated time (the limit)")
         if not sim.at_scan_pose():
             raise doc.error(segment.at + ("steps",), "the segment does not end at the scan pose (end it with "
                             "`- scan_pose`)")
