@@ -1,7 +1,8 @@
 """Collision checking of joint-space motions with MuJoCo's own distance queries, for any MjModel.
 
 What is checked: the *moving* geoms (every geom on a body below one of the given joints, and the
-geoms of the bodies carried along, such as a grasped object) against the *static* ones (every
+geoms of the bodies carried along, such as a grasped object; of a robot that has collision geoms,
+contype or conaffinity set, those only, not its visual meshes) against the *static* ones (every
 geom not on the robot and not carried), except the allowed pairs. The robot's links are not
 checked against each other (self-collision is not checked here). Names are body names, or the
 geom's name for a geom on the world body (a fixture); allowed pairs are given in those names, or
@@ -108,6 +109,7 @@ class CollisionChecker:
         self.slide = np.array([model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE for j in self.joints])
         self.data = mujoco.MjData(model)
         self.checks = 0     # checks made by the last `first_contact` (what the resolution costs)
+        self.total = 0      # checks made since the checker was built (what a motion's budget counts)
         self.travel = 0.0   # and its L: the farthest a moving point can travel along the segment (m)
         joint_bodies = {int(model.jnt_bodyid[j]) for j in self.joints}
         root = min(joint_bodies, key=lambda b: self._depth(b))
@@ -116,8 +118,13 @@ class CollisionChecker:
         self._robot = {b for b in range(model.nbody) if has_ancestor(model, b, root)}
         self._moving_bodies = {b for b in range(model.nbody) if any(has_ancestor(model, b, jb) for jb in joint_bodies)}
         # Per geom, whether its body moves with the joints and whether it is part of the robot (fixed per model).
-        self._moving_geom = np.isin(model.geom_bodyid, sorted(self._moving_bodies))
         self._robot_geom = np.isin(model.geom_bodyid, sorted(self._robot))
+        # A robot that has collision geoms (contype or conaffinity set, as Menagerie's capsules) is checked
+        # with those only, not with its visual meshes (contype 0: MuJoCo's dynamics never collide them
+        # either, `sim.physics`); a robot with none (the built-in arm) with all of its geoms.
+        colliding = self._robot_geom & ((model.geom_contype != 0) | (model.geom_conaffinity != 0))
+        checked = colliding if colliding.any() else self._robot_geom
+        self._moving_geom = np.isin(model.geom_bodyid, sorted(self._moving_bodies)) & checked
         self._names = [self._name(g) for g in range(model.ngeom)]
         self._both_names = [(self._names[g], self._geom_name(g)) for g in range(model.ngeom)]
         self._pair_cache: dict[tuple[bytes, bytes, frozenset], _Pairs] = {}  # the pairs of one phase
@@ -221,6 +228,7 @@ class CollisionChecker:
             d.geom_xpos[geoms] = d.xpos[carrier] + rel_pos @ rot.T
             d.geom_xmat[geoms] = np.einsum("ij,gjk->gik", rot, rel_mat).reshape(-1, 9)
         self.checks += 1
+        self.total += 1
 
     def _clearance(self, q: np.ndarray, pairs: _Pairs, grips) -> tuple[float, tuple[int, int] | None]:
         """The smallest distance over `pairs` at `q` (up to LOOKAHEAD) and the pair at it."""

@@ -29,6 +29,10 @@ import numpy as np
 from symbolctl.geometry import so3
 
 POSITION_TOLERANCE = 1e-3          # m: a waypoint farther than this is not reached
+# The other goal configurations of one TCP pose (`alternatives`): for a 6-hinge arm the three branch flips and
+# their combinations (7 descents from seeds built from the goal), then this many seeded restarts.
+GOAL_RESTARTS = 16
+_DISTINCT = 0.05  # rad: two solutions nearer than this in every joint are the same configuration
 ANGLE_TOLERANCE = np.deg2rad(0.5)  # rad
 
 _CONVERGED_POSITION = 1e-5
@@ -86,6 +90,7 @@ class _RestartedIk:
         self.hinge = np.array([model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE for j in joints])
         self.restarts = restarts
         self.seed = seed
+        self.joint_ids = tuple(int(j) for j in joints)
         self._quat = np.zeros(4)
         self._local = np.zeros(3)
 
@@ -130,6 +135,105 @@ class _RestartedIk:
         if reached:
             return min(reached, key=lambda r: float(np.max(np.abs(r.q - q_start))))
         return min(results, key=lambda r: r.position_error + 0.1 * r.angle_error)
+
+    def alternatives(self, position: np.ndarray, quaternion: np.ndarray, goal: np.ndarray, q_start: np.ndarray
+                     ) -> list[tuple[str, np.ndarray]]:
+        """Other configurations reaching the pose `goal` reaches, each with how it was found, in the order
+        a motion planner should try them (the IK's budget for a goal: at most 7 + `GOAL_RESTARTS` descents
+        of at most 150 iterations each).
+
+        First the arm's other branches, for an arm of 6 hinges (the first three place the wrist, the
+        last three turn the tool): from `goal`, the shoulder turned half a turn, the elbow mirrored
+        about its straight angle (each with joint 2 turned back toward the wrist), alone and together,
+        each descended to the target, then each of those and `goal` with the wrist flipped (joint 4
+        and 6 turned half a turn, joint 5 negated) and descended again. Then `GOAL_RESTARTS` seeded
+        restarts (drawn as `solve` draws its own, from a generator of their own: the same call gives
+        the same list). Only converged solutions distinct from `goal` and from each other (by
+        `_DISTINCT` in some joint, unwrapped toward `q_start`).
+        """
+        target_p = np.asarray(position, dtype=np.float64)
+        q = np.asarray(quaternion, dtype=np.float64)
+        target_wxyz = so3.to_wxyz(q) / np.linalg.norm(q)
+        self._target(target_p, target_wxyz)
+        q_start = np.clip(np.asarray(q_start, dtype=np.float64), self.lower, self.upper)
+        found: list[tuple[str, np.ndarray]] = []
+        known = [np.asarray(goal, dtype=np.float64)]
+
+        def descend(seed: np.ndarray) -> np.ndarray | None:
+            result = self._unwrap(self._descend(np.clip(seed, self.lower, self.upper), target_p, target_wxyz), q_start)
+            return result.q if result.reached else None
+
+        def keep(how: str, q_new: np.ndarray | None) -> None:
+            if q_new is not None and all(np.max(np.abs(q_new - k)) > _DISTINCT for k in known):
+                known.append(q_new)
+                found.append((how, q_new))
+
+        if len(self.joint_ids) == 6 and bool(self.hinge.all()):
+            arms = [("", known[0])]
+            for how in ("shoulder", "elbow", "shoulder and elbow"):
+                seed = known[0].copy()
+                if "shoulder" in how:
+                    seed = self._shoulder_flipped(seed)
+                if "elbow" in how:
+                    seed = self._elbow_mirrored(seed)
+                q_new = descend(seed)
+                keep(f"{how} flipped", q_new)
+                if q_new is not None:
+                    arms.append((how, q_new))
+            for how, q_arm in arms:
+                seed = q_arm + np.array([0.0, 0.0, 0.0, np.pi, 0.0, np.pi])
+                seed[4] = -q_arm[4]
+                keep(f"{how + ' and ' if how else ''}wrist flipped", descend(seed))
+        rng = np.random.default_rng([self.seed, 1])
+        span_lo, span_hi = np.maximum(self.lower, -np.pi), np.minimum(self.upper, np.pi)
+        for k in range(GOAL_RESTARTS):
+            seed = q_start + rng.uniform(-1.0, 1.0, len(q_start)) if k % 2 == 0 else rng.uniform(span_lo, span_hi)
+            keep(f"restart {k + 1}", descend(seed))
+        return found
+
+    def _wrist_centre(self) -> np.ndarray:
+        """Where the wrist is at the configuration set last: the anchor of the fifth joint."""
+        return self.data.xanchor[self.joint_ids[4]].copy()
+
+    def _aimed(self, q: np.ndarray, index: int, point: np.ndarray) -> np.ndarray:
+        """`q` with joint `index` turned so that the wrist centre swings toward `point` about its axis."""
+        self._set(q)
+        anchor, axis = self.data.xanchor[self.joint_ids[index]], self.data.xaxis[self.joint_ids[index]]
+        a, b = self._wrist_centre() - anchor, point - anchor
+        a, b = a - (a @ axis) * axis, b - (b @ axis) * axis
+        out = q.copy()
+        out[index] += np.arctan2(axis @ np.cross(a, b), a @ b)
+        return out
+
+    def _shoulder_flipped(self, q: np.ndarray) -> np.ndarray:
+        """The seed of the other shoulder: joint 1 half a turn round, joint 2 aimed back at the wrist."""
+        self._set(q)
+        wrist = self._wrist_centre()
+        out = q.copy()
+        out[0] += np.pi if q[0] + np.pi <= self.upper[0] else -np.pi
+        return self._aimed(out, 1, wrist)
+
+    def _elbow_mirrored(self, q: np.ndarray) -> np.ndarray:
+        """The seed of the other elbow: joint 3 mirrored about the angle where the arm is straight
+        (the wrist farthest from joint 2: |wrist − joint 2|² = c0 + c1 cos q3 + c2 sin q3 for parallel
+        joints 2 and 3, fitted from three angles), joint 2 aimed back at the wrist."""
+        self._set(q)
+        wrist = self._wrist_centre()
+        d2 = []
+        for angle in (0.0, np.pi / 2, np.pi):
+            trial = q.copy()
+            trial[2] = angle
+            self._set(trial)
+            d2.append(float(np.sum((self._wrist_centre() - self.data.xanchor[self.joint_ids[1]]) ** 2)))
+        c0 = (d2[0] + d2[2]) / 2
+        straight = np.arctan2(d2[1] - c0, d2[0] - c0)
+        out = q.copy()
+        out[2] = 2 * straight - q[2]
+        for turn in (0.0, -2 * np.pi, 2 * np.pi):  # the same angle within the joint's range
+            if self.lower[2] <= out[2] + turn <= self.upper[2]:
+                out[2] += turn
+                break
+        return self._aimed(out, 1, wrist)
 
     def _unwrap(self, result: IkResult, q_ref: np.ndarray) -> IkResult:
         """The same TCP pose with each hinge turned by whole turns to lie nearest `q_ref` (in range)."""

@@ -45,14 +45,46 @@ BACK_OFF = 0.08      # m: how far the backed paths leave and reach their ends al
 SAMPLES = 300        # RRT-Connect's samples before it gives up
 STEP = 0.4           # rad: RRT-Connect's longest edge (each edge checked like any segment)
 SHORTCUTS = 60       # tries at joining two points of the sampled path directly
+# The collision checks (configurations checked, `CollisionChecker.total`) a waypoint may spend finding a path:
+# at most GOAL_BUDGET on each goal configuration (the costliest path of bench_motion's 9 replays and 20
+# demonstrations took 3,963), CHECK_BUDGET on all of them together. Counted, not timed, so that a run is the same
+# on any machine; at 0.1 to 0.2 ms a check here, a waypoint that cannot be reached fails within seconds.
+GOAL_BUDGET = 8_000
+CHECK_BUDGET = 24_000
 
 
-def collision_error(label: str, contact: Contact) -> CollisionError:
-    """The failed step's error: one line (the segment, the two bodies, the depth), and the same as data."""
-    return CollisionError(f"{label}: collision: {contact.describe()}", {
+class _Spent(Exception):
+    """A goal's `GOAL_BUDGET` is spent (`waypoint`: the waypoint's `CHECK_BUDGET` too)."""
+
+    def __init__(self, waypoint: bool) -> None:
+        super().__init__()
+        self.waypoint = waypoint
+
+
+@dataclass(frozen=True)
+class Tried:
+    """A goal configuration a waypoint tried and why it was not taken."""
+
+    how: str          # "the first" (the IK's answer), a branch ("wrist flipped"), or "restart K"
+    q: tuple[float, ...]
+    outcome: str      # "in collision at the goal: …" or "no path: …" (the straight segment's contact)
+
+    def describe(self) -> str:
+        return f"{self.how}: {self.outcome}"
+
+
+def collision_error(label: str, contact: Contact, tried: list[Tried] | None = None) -> CollisionError:
+    """The failed step's error: one line (the segment, the two bodies, the depth, then the goal
+    configurations tried and why each was not taken), and the same as data."""
+    text = f"{label}: collision: {contact.describe()}"
+    if tried:
+        text += (f"; no path (straight, {len(PATHS) - 1} ways around) to any of the {len(tried)} goal configurations "
+                 "tried: " + "; ".join(t.describe() for t in tried))
+    return CollisionError(text, {
         "segment": label, "moving": contact.moving, "static": contact.static, "moving_geom": contact.moving_geom,
         "static_geom": contact.static_geom, "depth_mm": round(contact.depth * 1000, 3),
-        "fraction": round(contact.fraction, 4)})
+        "fraction": round(contact.fraction, 4),
+        "tried": [{"how": t.how, "q": [round(v, 4) for v in t.q], "outcome": t.outcome} for t in tried or []]})
 
 
 @dataclass(frozen=True)
@@ -78,6 +110,9 @@ class CellCollisions:
         self.released: str | None = None  # what the gripper opened around at the end of the last segment
         self.found = dict.fromkeys(PATHS, 0)  # the paths taken around a collision, by kind
         self.seated = SEATED               # how deep a carried object may sit at a segment's ends (m)
+        self.goal_budget = GOAL_BUDGET     # collision checks per goal configuration (`reach`)
+        self.budget = CHECK_BUDGET         # and per waypoint
+        self._limits: tuple[int, int] | None = None  # the checker's totals at which they are spent
 
     def phase(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> Phase:
         """The allowed pairs of the segment q0 → q1, which ends with the gripper action `then`."""
@@ -99,10 +134,78 @@ class CellCollisions:
             allowed += [(g, self.released) for g in self.gripper]
         return Phase(carried, tuple(allowed))
 
+    def reach(self, q0: np.ndarray, goal: np.ndarray, pose: tuple[np.ndarray, np.ndarray], then: str | None = None
+              ) -> tuple[list[np.ndarray], Contact | None, list[Tried]]:
+        """A collision-free path from q0 to a configuration at the TCP pose `pose`: `goal` first (the IK's
+        answer: when a path leads there, the one `path` finds), then, when none does, its other
+        configurations (`ArmIk.alternatives`: the other branches, then seeded restarts; one in
+        collision itself is not tried), the first reachable one winning. Returns (the path's points,
+        None, []), or ([goal], the straight segment's first contact to `goal`, what was tried).
+
+        Within `GOAL_BUDGET` collision checks per goal and `CHECK_BUDGET` for the whole search.
+        """
+        end = self.checker.total + self.budget
+        tried: list[Tried] = []
+        first: Contact | None = None
+        candidates = None
+        how, q = "the first", goal
+        while True:
+            self._limits = (min(self.checker.total + self.goal_budget, end), end)
+            try:
+                at_goal = self._contact_at(q, then) if candidates is not None else None
+                if at_goal is not None:
+                    tried.append(Tried(how, tuple(q), f"in collision at the goal: {at_goal}"))
+                else:
+                    points, contact = self.path(q0, q, then)
+                    if contact is None:
+                        return points, None, []
+                    first = first or contact
+                    tried.append(Tried(how, tuple(q), self._why(q, then, contact)))
+            except _Spent as spent:
+                self._limits = None
+                if first is None:  # the first goal's straight contact, measured past the budget
+                    first = self.first_contact(q0, goal, then)
+                    assert first is not None  # `path` looks around only when the straight segment collides
+                at_goal = self._contact_at(q, then)
+                tried.append(Tried(how, tuple(q), (f"in collision at the goal: {at_goal}, and " if at_goal else "")
+                                   + "no path within the budget of "
+                                   + (f"{self.budget} checks for the waypoint" if spent.waypoint
+                                      else f"{self.goal_budget} checks for a goal")))
+                if spent.waypoint:
+                    break
+            finally:
+                self._limits = None
+            if candidates is None:
+                candidates = iter(self.sim.ik.alternatives(pose[0], pose[1], goal, q0))
+            nxt = next(candidates, None)
+            if nxt is None:
+                break
+            how, q = nxt
+        return [goal], first, tried
+
+    def _why(self, q1: np.ndarray, then: str | None, contact: Contact) -> str:
+        at_goal = self._contact_at(q1, then)
+        return f"in collision at the goal: {at_goal}" if at_goal is not None else f"no path: {contact.describe()}"
+
+    def _contact_at(self, q: np.ndarray, then: str | None) -> str | None:
+        """What configuration `q` touches that it may not ("wrist_2_link hits door (8.9 mm deep)"), or None."""
+        self._spend()
+        phase = self.phase(self.sim.q, q, then)
+        clearance, pair = self.checker.clearance(self.sim.data, q, carried=phase.carried, allowed=phase.allowed)
+        if clearance >= self.checker.margin or pair is None:
+            return None
+        how = f"{-clearance * 1000:.1f} mm deep" if clearance <= 0 else f"within {clearance * 1000:.1f} mm"
+        return f"{pair[0]} hits {pair[1]} ({how})"
+
+    def _spend(self) -> None:
+        if self._limits is not None and self.checker.total >= self._limits[0]:
+            raise _Spent(self.checker.total >= self._limits[1])
+
     def first_contact(self, q0: np.ndarray, q1: np.ndarray, then: str | None = None,
                       depth: bool = True) -> Contact | None:
         """The first contact of the segment q0 → q1 (None: collision-free); `depth`: whether its
         deepest penetration is measured (a way around only needs yes or no)."""
+        self._spend()
         phase = self.phase(q0, q1, then)
         return self.checker.first_contact(self.sim.data, q0, q1, carried=phase.carried, allowed=phase.allowed,
                                           depth=depth)
@@ -248,6 +351,7 @@ class CellCollisions:
 
     def collides_at(self, q: np.ndarray, then: str | None = None) -> bool:
         """Whether configuration `q` (the end of a segment from where the arm is) touches anything not allowed."""
+        self._spend()
         phase = self.phase(self.sim.q, q, then)
         clearance, _ = self.checker.clearance(self.sim.data, q, carried=phase.carried, allowed=phase.allowed)
         return clearance < self.checker.margin

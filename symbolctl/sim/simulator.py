@@ -461,12 +461,12 @@ class Simulator:
         q0, q1 = self.q.copy(), goal.copy()
         path = [q1]
         if guard is not None:
-            path, contact = guard.path(q0, q1, then)
+            path, contact, tried = guard.reach(q0, q1, (pose[0], pose[1]), then)
             guard.released = None
             if contact is not None:
                 self._follow(q0, q0 + contact.fraction * (q1 - q0))  # a snapshot now shows the contact
                 self._stopped_from = q0
-                raise collision_error(label, contact)
+                raise collision_error(label, contact, tried)
         self._follow(self.q.copy(), *path)
 
     def _follow(self, q0: np.ndarray, *points: np.ndarray) -> None:
