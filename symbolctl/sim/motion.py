@@ -138,9 +138,10 @@ class CellCollisions:
               ) -> tuple[list[np.ndarray], Contact | None, list[Tried]]:
         """A collision-free path from q0 to a configuration at the TCP pose `pose`: `goal` first (the IK's
         answer: when a path leads there, the one `path` finds), then, when none does, its other
-        configurations (`ArmIk.alternatives`: the other branches, then seeded restarts; one in
-        collision itself is not tried), the first reachable one winning. Returns (the path's points,
-        None, []), or ([goal], the straight segment's first contact to `goal`, what was tried).
+        configurations (`ArmIk.alternatives`: the other branches, then seeded restarts), the first
+        reachable one winning. A goal in collision itself is not looked for a path to (every way
+        around ends there). Returns (the path's points, None, []), or ([goal], the straight
+        segment's first contact to `goal`, what was tried).
 
         Within `GOAL_BUDGET` collision checks per goal and `CHECK_BUDGET` for the whole search.
         """
@@ -152,23 +153,25 @@ class CellCollisions:
         while True:
             self._limits = (min(self.checker.total + self.goal_budget, end), end)
             try:
-                at_goal = self._contact_at(q, then) if candidates is not None else None
-                if at_goal is not None:
+                at_goal = self._contact_at(q, then)
+                if at_goal is not None:  # every way around ends there: none is looked for
                     tried.append(Tried(how, tuple(q), f"in collision at the goal: {at_goal}"))
+                    if first is None:  # the first goal's: where the straight segment stops
+                        self._limits = None
+                        first = self.first_contact(q0, q, then)
+                        assert first is not None  # its last check is the goal's, with the same allowed pairs
                 else:
                     points, contact = self.path(q0, q, then)
                     if contact is None:
                         return points, None, []
                     first = first or contact
-                    tried.append(Tried(how, tuple(q), self._why(q, then, contact)))
+                    tried.append(Tried(how, tuple(q), f"no path: {contact.describe()}"))
             except _Spent as spent:
                 self._limits = None
                 if first is None:  # the first goal's straight contact, measured past the budget
                     first = self.first_contact(q0, goal, then)
                     assert first is not None  # `path` looks around only when the straight segment collides
-                at_goal = self._contact_at(q, then)
-                tried.append(Tried(how, tuple(q), (f"in collision at the goal: {at_goal}, and " if at_goal else "")
-                                   + "no path within the budget of "
+                tried.append(Tried(how, tuple(q), "no path within the budget of "
                                    + (f"{self.budget} checks for the waypoint" if spent.waypoint
                                       else f"{self.goal_budget} checks for a goal")))
                 if spent.waypoint:
@@ -182,10 +185,6 @@ class CellCollisions:
                 break
             how, q = nxt
         return [goal], first, tried
-
-    def _why(self, q1: np.ndarray, then: str | None, contact: Contact) -> str:
-        at_goal = self._contact_at(q1, then)
-        return f"in collision at the goal: {at_goal}" if at_goal is not None else f"no path: {contact.describe()}"
 
     def _contact_at(self, q: np.ndarray, then: str | None) -> str | None:
         """What configuration `q` touches that it may not ("wrist_2_link hits door (8.9 mm deep)"), or None."""

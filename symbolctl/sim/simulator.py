@@ -93,7 +93,9 @@ class Simulator:
             self.set_articulation(art.name, art.start)
         for obj in cell.objects:
             self.place(obj.name, obj.start)
-        result = self.ik.solve(*cell.scan_pose, self.q)
+        guard = self.collisions  # a redundant arm (a Panda) reaches the scan pose in configurations that collide
+        result = self.ik.solve(*cell.scan_pose, self.q,
+                               accept=None if guard is None else (lambda q: not guard.collides_at(q)))
         if not result.reached:
             raise ReplayError(f"the scan pose is unreachable for this arm: {_residual(result)}")
         self.q = result.q
