@@ -1,12 +1,15 @@
 """Collision-checked motion (`symbolctl.sim.motion`) on the machine-tending cell: which paths it takes, what it costs.
 
-    .venv/bin/python bench/bench_motion.py [--json]
+    .venv/bin/python bench/bench_motion.py [--json] [--quick] [--no-arms]
 
 The 20 demonstrations recorded from their scripts and the 9 replays (one from each stable pose,
 the committed library), with the cell's collision check: every segment the arm moves along, the
 kind of path that served it (`motion.PATHS`: straight, or which way around), the segments no path
 served (collisions: 0 for a shipped cell), and the time spent checking and finding paths against
-the whole run's. Times are wall clock on a shared machine: read ratios.
+the whole run's. Then the same 9 replays on the arms a user would bring (`arms.py`: the Menagerie
+UR5e bare and with its Robotiq 2F-85, a Franka Panda): goals reached, the longest replay, and each
+failed step's error (which contact, under which goal configurations). Times are wall clock on a
+shared machine: read ratios.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import arms
 from cell_replays import CELL, CONFIG, LIBRARY, replay_from_pose, skill_lists
 
 from symbolctl.planning.waypoints import TaskPlanner
@@ -68,23 +72,40 @@ def _record() -> dict[str, Any]:
         return tally.report(time.perf_counter() - t)
 
 
-def _replays(poses: list[int]) -> dict[str, Any]:
+def _replays(poses: list[int], robot: Path | None = None, tcp_site: str | None = None) -> dict[str, Any]:
     planner = TaskPlanner(load_library(LIBRARY), CONFIG)
-    reached = 0
+    reached, longest, failures, other = 0, 0.0, [], {}
     with _Tally() as tally:
         t = time.perf_counter()
         for i in poses:
-            reached += replay_from_pose(planner, Simulator.from_cell(CELL, seed=i), i).success
-        return {"goal reached": reached, **tally.report(time.perf_counter() - t)}
+            one = time.perf_counter()
+            sim = Simulator.from_cell(CELL, robot=robot, tcp_site=tcp_site, seed=i)
+            result = replay_from_pose(planner, sim, i)
+            longest = max(longest, time.perf_counter() - one)
+            reached += result.success
+            for how, n in sim.collisions.other_goals.items():
+                other[how] = other.get(how, 0) + n
+            if result.failure:
+                failures.append(f"Pose {i}: {result.failure}")
+        return {"goal reached": reached, "longest_s": round(longest, 2), "other goals taken": other,
+                "failures": failures,
+                **tally.report(time.perf_counter() - t)}
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--quick", action="store_true", help="3 replays (poses 0, 4, 8)")
+    parser.add_argument("--no-arms", action="store_true", help="the built-in arm only")
     args = parser.parse_args()
     poses = [0, 4, 8] if args.quick else list(range(9))
     report = {"20 demonstrations": _record(), f"{len(poses)} replays": _replays(poses)}
+    if not args.no_arms:
+        with tempfile.TemporaryDirectory(prefix="bench-arms-") as tmp:
+            for name, (robot, site) in (("UR5e + Robotiq 2F-85", arms.write_ur5e_2f85(Path(tmp))),
+                                        ("UR5e, bare flange", arms.ur5e()),
+                                        ("Franka Panda", arms.write_panda(Path(tmp)))):
+                report[f"{len(poses)} replays, {name} ({site})"] = _replays(poses, robot, site)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0
@@ -92,9 +113,15 @@ def main() -> int:
         paths = ", ".join(f"{k} {v}" for k, v in r["paths"].items() if v)
         print(f"{name}: {r['segments']} segments ({paths}); {len(r['collisions'])} collisions; "
               f"checking and paths {r['checking_s']:.1f} s of {r['total_s']:.1f} s"
-              + (f"; goal reached {r['goal reached']}/{len(poses)}" if "goal reached" in r else ""))
+              + (f"; goal reached {r['goal reached']}/{len(poses)}, the longest replay {r['longest_s']:.1f} s"
+                 if "goal reached" in r else "")
+              + (f"; another goal configuration than the IK's taken {sum(r['other goals taken'].values())} times ("
+                 + ", ".join(f"{k} {v}" for k, v in r["other goals taken"].items()) + ")"
+                 if r.get("other goals taken") else ""))
         for c in r["collisions"]:
-            print(f"    {c}")
+            print(f"    collision: {c}")
+        for f in r.get("failures", []):
+            print(f"    failed: {f}")
     return 0
 
 

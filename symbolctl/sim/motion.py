@@ -17,6 +17,13 @@ Allowed contacts follow the cell's objects and handles, not names in code:
   along its joint with the gripper: it is checked where it is at the segment's start, against the
   rest of the arm);
 - and the pairs the cell lists (`collision: allowed: [[a, b], …]`, body or geom names).
+
+The goal of a move is a TCP pose, not one configuration (`CellCollisions.reach`): when no path
+leads to the IK's answer, the pose's other configurations are tried (the arm's other branches,
+then seeded restarts: `ArmIk.alternatives`), the first one reachable winning; the next move starts
+from it. The search is bounded by counted collision checks (`GOAL_BUDGET` a goal, `CHECK_BUDGET` a
+waypoint), so that a step that cannot be done fails within seconds, the same way on any machine,
+and its error lists every goal configuration tried and why it was not taken.
 """
 
 from __future__ import annotations
@@ -110,6 +117,7 @@ class CellCollisions:
         self.released: str | None = None  # what the gripper opened around at the end of the last segment
         self.found = dict.fromkeys(PATHS, 0)  # the paths taken around a collision, by kind
         self.seated = SEATED               # how deep a carried object may sit at a segment's ends (m)
+        self.other_goals: dict[str, int] = {}  # the goal configurations other than the IK's first taken, by how
         self.goal_budget = GOAL_BUDGET     # collision checks per goal configuration (`reach`)
         self.budget = CHECK_BUDGET         # and per waypoint
         self._limits: tuple[int, int] | None = None  # the checker's totals at which they are spent
@@ -163,6 +171,8 @@ class CellCollisions:
                 else:
                     points, contact = self.path(q0, q, then)
                     if contact is None:
+                        if candidates is not None:
+                            self.other_goals[how] = self.other_goals.get(how, 0) + 1
                         return points, None, []
                     first = first or contact
                     tried.append(Tried(how, tuple(q), f"no path: {contact.describe()}"))
