@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -97,15 +98,21 @@ def main() -> int:
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--quick", action="store_true", help="3 replays (poses 0, 4, 8)")
     parser.add_argument("--no-arms", action="store_true", help="the built-in arm only")
+    parser.add_argument("--arms-only", action="store_true", help="the other arms only")
+    parser.add_argument("--unbounded", action="store_true",
+                        help="the other arms without the motion search's budget (motion.GOAL_BUDGET, CHECK_BUDGET)")
     args = parser.parse_args()
     poses = [0, 4, 8] if args.quick else list(range(9))
-    report = {"20 demonstrations": _record(), f"{len(poses)} replays": _replays(poses)}
+    report = {} if args.arms_only else {"20 demonstrations": _record(), f"{len(poses)} replays": _replays(poses)}
+    if args.unbounded:
+        motion.GOAL_BUDGET = motion.CHECK_BUDGET = sys.maxsize
     if not args.no_arms:
         with tempfile.TemporaryDirectory(prefix="bench-arms-") as tmp:
             for name, (robot, site) in (("UR5e + Robotiq 2F-85", arms.write_ur5e_2f85(Path(tmp))),
                                         ("UR5e, bare flange", arms.ur5e()),
                                         ("Franka Panda", arms.write_panda(Path(tmp)))):
-                report[f"{len(poses)} replays, {name} ({site})"] = _replays(poses, robot, site)
+                bound = ", unbounded search" if args.unbounded else ""
+                report[f"{len(poses)} replays, {name} ({site}){bound}"] = _replays(poses, robot, site)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0

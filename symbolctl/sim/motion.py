@@ -118,6 +118,7 @@ class CellCollisions:
         self.found = dict.fromkeys(PATHS, 0)  # the paths taken around a collision, by kind
         self.seated = SEATED               # how deep a carried object may sit at a segment's ends (m)
         self.other_goals: dict[str, int] = {}  # the goal configurations other than the IK's first taken, by how
+        self.at_goal: str | None = None    # what the goal of the last `path` that failed touches itself, if anything
         self.goal_budget = GOAL_BUDGET     # collision checks per goal configuration (`reach`)
         self.budget = CHECK_BUDGET         # and per waypoint
         self._limits: tuple[int, int] | None = None  # the checker's totals at which they are spent
@@ -161,13 +162,11 @@ class CellCollisions:
         while True:
             self._limits = (min(self.checker.total + self.goal_budget, end), end)
             try:
-                at_goal = self._contact_at(q, then)
-                if at_goal is not None:  # every way around ends there: none is looked for
+                # another goal in collision itself is not tried (the first's is found by `path`, after its straight
+                # segment, which costs nothing more when that is free)
+                at_goal = None if candidates is None else self._contact_at(q, then)
+                if at_goal is not None:
                     tried.append(Tried(how, tuple(q), f"in collision at the goal: {at_goal}"))
-                    if first is None:  # the first goal's: where the straight segment stops
-                        self._limits = None
-                        first = self.first_contact(q0, q, then)
-                        assert first is not None  # its last check is the goal's, with the same allowed pairs
                 else:
                     points, contact = self.path(q0, q, then)
                     if contact is None:
@@ -175,7 +174,8 @@ class CellCollisions:
                             self.other_goals[how] = self.other_goals.get(how, 0) + 1
                         return points, None, []
                     first = first or contact
-                    tried.append(Tried(how, tuple(q), f"no path: {contact.describe()}"))
+                    tried.append(Tried(how, tuple(q), f"in collision at the goal: {self.at_goal}" if self.at_goal
+                                       else f"no path: {contact.describe()}"))
             except _Spent as spent:
                 self._limits = None
                 if first is None:  # the first goal's straight contact, measured past the budget
@@ -231,11 +231,16 @@ class CellCollisions:
         `RAISE` above the higher end, over and down; backed off `BACK_OFF` along the tool's z at both ends (out of a
         handle or a holder first), alone and with the retracted path between; the tool turned first
         where it is, then moved; through the scan pose's configuration; and last a path sampled by
-        RRT-Connect (`SAMPLES`, `STEP`), shortcut.
+        RRT-Connect (`SAMPLES`, `STEP`), shortcut. None when q1 itself touches what it may not (from
+        where the arm is: `at_goal` says what), since every way around ends there.
         """
         contact = self.first_contact(q0, q1, then)
+        self.at_goal = None
         if contact is None:
             return [q1], None
+        self.at_goal = self._contact_at(q1, then)
+        if self.at_goal is not None:  # every way around ends there: none is looked for
+            return [q1], contact
         for name in PATHS[1:]:
             vias = getattr(self, f"_via_{name}")(q0, q1, then)
             if vias is None:
