@@ -88,6 +88,8 @@ def _replays(poses: list[int], robot: Path | None = None, tcp_site: str | None =
                 other[how] = other.get(how, 0) + n
             if result.failure:
                 failures.append(f"Pose {i}: {result.failure}")
+                failures += [f"    {s.skill}, {s.collision['segment']}, {t['how']}: {t['outcome']}"
+                             for s in result.steps if s.collision for t in s.collision["tried"]]
         return {"goal reached": reached, "longest_s": round(longest, 2), "other goals taken": other,
                 "failures": failures,
                 **tally.report(time.perf_counter() - t)}

@@ -59,7 +59,7 @@ def test_the_bare_ur5e_fails_in_one_attempt_naming_every_goal_configuration_it_t
     assert hows[0] == "the first" and {"shoulder flipped", "elbow flipped", "wrist flipped"} <= set(hows)
     assert len(hows) == len(set(hows)) >= 7
     assert all(t["outcome"].startswith("in collision at the goal: ") for t in tried)
-    assert "no path (straight, 7 ways around) to any of the" in step.note and "wrist flipped: in collision" in step.note
+    assert f"at 88% of the segment; {len(tried)} goal configurations tried: {len(tried)} in collision;" in step.note
     # the goal configurations are distinct
     qs = np.array([t["q"] for t in tried])
     assert all(np.max(np.abs(qs[i] - qs[j])) > 0.05 for i in range(len(qs)) for j in range(i))
@@ -118,4 +118,6 @@ def test_a_move_into_a_fixture_fails_within_its_budget_of_collision_checks() -> 
     with pytest.raises(CollisionError) as info:
         sim.move_through(Pose(np.array([0.4, -0.3, 0.03]), np.array([1.0, 0.0, 0.0, 0.0])), "into the stand")
     assert guard.checker.total - before <= guard.budget + 1_000  # the budget, and the contact measured after it
-    assert "the first: in collision at the goal:" in str(info.value)
+    assert info.value.details["tried"][0]["how"] == "the first"
+    assert info.value.details["tried"][0]["outcome"].startswith("in collision at the goal: finger_")
+    assert str(info.value).endswith(" goal configurations tried: " + f"{len(info.value.details['tried'])} in collision")

@@ -81,12 +81,15 @@ class Tried:
 
 
 def collision_error(label: str, contact: Contact, tried: list[Tried] | None = None) -> CollisionError:
-    """The failed step's error: one line (the segment, the two bodies, the depth, then the goal
-    configurations tried and why each was not taken), and the same as data."""
+    """The failed step's error: one line (the segment, the two bodies, the depth, then how many goal
+    configurations were tried and why they were not taken: short, an error line is cut at 300
+    characters), and the same as data, each configuration tried with how it was found and why not."""
     text = f"{label}: collision: {contact.describe()}"
     if tried:
-        text += (f"; no path (straight, {len(PATHS) - 1} ways around) to any of the {len(tried)} goal configurations "
-                 "tried: " + "; ".join(t.describe() for t in tried))
+        why = {"in collision": sum(t.outcome.startswith("in collision") for t in tried),
+               "no path": sum(t.outcome.startswith("no path:") for t in tried),
+               "over the budget": sum(t.outcome.startswith("no path within") for t in tried)}
+        text += f"; {len(tried)} goal configurations tried: " + ", ".join(f"{n} {k}" for k, n in why.items() if n)
     return CollisionError(text, {
         "segment": label, "moving": contact.moving, "static": contact.static, "moving_geom": contact.moving_geom,
         "static_geom": contact.static_geom, "depth_mm": round(contact.depth * 1000, 3),
