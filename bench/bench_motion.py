@@ -75,14 +75,15 @@ def _record() -> dict[str, Any]:
 
 def _replays(poses: list[int], robot: Path | None = None, tcp_site: str | None = None) -> dict[str, Any]:
     planner = TaskPlanner(load_library(LIBRARY), CONFIG)
-    reached, longest, failures, other = 0, 0.0, [], {}
+    reached, longest, longest_cpu, failures, other = 0, 0.0, 0.0, [], {}
     with _Tally() as tally:
         t = time.perf_counter()
         for i in poses:
-            one = time.perf_counter()
+            one, cpu = time.perf_counter(), time.process_time()
             sim = Simulator.from_cell(CELL, robot=robot, tcp_site=tcp_site, seed=i)
             result = replay_from_pose(planner, sim, i)
             longest = max(longest, time.perf_counter() - one)
+            longest_cpu = max(longest_cpu, time.process_time() - cpu)  # this process's: a shared machine's wall lies
             reached += result.success
             for how, n in sim.collisions.other_goals.items():
                 other[how] = other.get(how, 0) + n
@@ -90,7 +91,8 @@ def _replays(poses: list[int], robot: Path | None = None, tcp_site: str | None =
                 failures.append(f"Pose {i}: {result.failure}")
                 failures += [f"    {s.skill}, {s.collision['segment']}, {t['how']}: {t['outcome']}"
                              for s in result.steps if s.collision for t in s.collision["tried"]]
-        return {"goal reached": reached, "longest_s": round(longest, 2), "other goals taken": other,
+        return {"goal reached": reached, "longest_s": round(longest, 2), "longest_cpu_s": round(longest_cpu, 2),
+                "other goals taken": other,
                 "failures": failures,
                 **tally.report(time.perf_counter() - t)}
 
@@ -122,7 +124,8 @@ def main() -> int:
         paths = ", ".join(f"{k} {v}" for k, v in r["paths"].items() if v)
         print(f"{name}: {r['segments']} segments ({paths}); {len(r['collisions'])} collisions; "
               f"checking and paths {r['checking_s']:.1f} s of {r['total_s']:.1f} s"
-              + (f"; goal reached {r['goal reached']}/{len(poses)}, the longest replay {r['longest_s']:.1f} s"
+              + (f"; goal reached {r['goal reached']}/{len(poses)}, the longest replay {r['longest_s']:.1f} s "
+                 f"(the most CPU one took {r['longest_cpu_s']:.1f} s)"
                  if "goal reached" in r else "")
               + (f"; another goal configuration than the IK's taken {sum(r['other goals taken'].values())} times ("
                  + ", ".join(f"{k} {v}" for k, v in r["other goals taken"].items()) + ")"
