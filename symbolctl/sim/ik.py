@@ -139,8 +139,8 @@ class _RestartedIk:
     def alternatives(self, position: np.ndarray, quaternion: np.ndarray, goal: np.ndarray, q_start: np.ndarray
                      ) -> list[tuple[str, np.ndarray]]:
         """Other configurations reaching the pose `goal` reaches, each with how it was found, in the order
-        a motion planner should try them (the IK's budget for a goal: at most 7 + `GOAL_RESTARTS` descents
-        of at most 150 iterations each).
+        a motion planner should try them (the IK's budget for a waypoint's other goals: at most
+        7 + `GOAL_RESTARTS` descents of at most 150 iterations each).
 
         First the arm's other branches, for an arm of 6 hinges (the first three place the wrist, the
         last three turn the tool): from `goal`, the shoulder turned half a turn, the elbow mirrored
