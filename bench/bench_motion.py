@@ -46,7 +46,12 @@ class _Tally:
         def path(guard, q0, q1, then=None):
             before = dict(guard.found)
             t = time.perf_counter()
-            points, contact = tally._path(guard, q0, q1, then)
+            try:
+                points, contact = tally._path(guard, q0, q1, then)
+            except Exception:  # the search's budget spent (motion._Spent): no path served this segment either
+                tally.seconds += time.perf_counter() - t
+                tally.collisions.append("no path within the budget")
+                raise
             tally.seconds += time.perf_counter() - t
             if contact is not None:
                 tally.collisions.append(contact.describe())
