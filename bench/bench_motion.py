@@ -32,39 +32,38 @@ from symbolctl.skills import load_library
 
 
 class _Tally:
-    """Every `CellCollisions.path` call: its kind and its time."""
+    """Every waypoint's search (`CellCollisions.reach`): its time, and its contact when no path served it; and
+    every path found (`CellCollisions.path`): its kind."""
 
     def __init__(self) -> None:
         self.kinds = dict.fromkeys(motion.PATHS, 0)
         self.collisions: list[str] = []
         self.seconds = 0.0
-        self._path = motion.CellCollisions.path
+        self._path, self._reach = motion.CellCollisions.path, motion.CellCollisions.reach
 
     def __enter__(self) -> _Tally:
         tally = self
 
-        def path(guard, q0, q1, then=None):
-            before = dict(guard.found)
+        def reach(guard, q0, goal, pose, then=None):
             t = time.perf_counter()
-            try:
-                points, contact = tally._path(guard, q0, q1, then)
-            except Exception:  # the search's budget spent (motion._Spent): no path served this segment either
-                tally.seconds += time.perf_counter() - t
-                tally.collisions.append("no path within the budget")
-                raise
+            points, contact, tried = tally._reach(guard, q0, goal, pose, then)
             tally.seconds += time.perf_counter() - t
             if contact is not None:
                 tally.collisions.append(contact.describe())
-            else:
-                kind = next((k for k in motion.PATHS[1:] if guard.found[k] != before[k]), "straight")
-                tally.kinds[kind] += 1
+            return points, contact, tried
+
+        def path(guard, q0, q1, then=None):
+            before = dict(guard.found)
+            points, contact = tally._path(guard, q0, q1, then)
+            if contact is None:
+                tally.kinds[next((k for k in motion.PATHS[1:] if guard.found[k] != before[k]), "straight")] += 1
             return points, contact
 
-        motion.CellCollisions.path = path
+        motion.CellCollisions.reach, motion.CellCollisions.path = reach, path
         return self
 
     def __exit__(self, *exc: Any) -> None:
-        motion.CellCollisions.path = self._path
+        motion.CellCollisions.path, motion.CellCollisions.reach = self._path, self._reach
 
     def report(self, total_s: float) -> dict[str, Any]:
         return {"segments": sum(self.kinds.values()) + len(self.collisions), "paths": self.kinds,
