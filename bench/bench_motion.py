@@ -108,12 +108,12 @@ def main() -> int:
     parser.add_argument("--no-arms", action="store_true", help="the built-in arm only")
     parser.add_argument("--arms-only", action="store_true", help="the other arms only")
     parser.add_argument("--unbounded", action="store_true",
-                        help="the other arms without the motion search's budget (motion.GOAL_BUDGET, CHECK_BUDGET)")
+                        help="the other arms without the motion search's budgets (motion.*_BUDGET)")
     args = parser.parse_args()
     poses = [0, 4, 8] if args.quick else list(range(9))
     report = {} if args.arms_only else {"20 demonstrations": _record(), f"{len(poses)} replays": _replays(poses)}
     if args.unbounded:
-        motion.GOAL_BUDGET = motion.CHECK_BUDGET = sys.maxsize
+        motion.FIRST_GOAL_BUDGET = motion.GOAL_BUDGET = motion.CHECK_BUDGET = sys.maxsize
     if not args.no_arms:
         with tempfile.TemporaryDirectory(prefix="bench-arms-") as tmp:
             for name, (robot, site) in (("UR5e + Robotiq 2F-85", arms.write_ur5e_2f85(Path(tmp))),

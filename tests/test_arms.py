@@ -82,7 +82,7 @@ def test_the_branches_of_a_ur5e_reach_the_same_tcp_pose_and_are_found_the_same_w
 
 def test_when_no_path_leads_to_the_first_goal_configuration_another_wins_and_the_next_move_starts_there() -> None:
     # Over the machine's near side: the built-in arm's first configuration needs a way around (pulled in, 199
-    # checks); with a budget of 60 checks a goal, none is found, and the shoulder flipped goes straight there.
+    # checks); with a budget of 60 checks for it, none is found, and the shoulder flipped goes straight there.
     target = Pose(np.array([-0.212, 0.338, 0.519]), np.array([1.0, 0.0, 0.0, 0.0]))
     sim = Simulator.from_cell(CELL)
     sim.move_through(target, "over the machine")
@@ -90,7 +90,7 @@ def test_when_no_path_leads_to_the_first_goal_configuration_another_wins_and_the
     first = sim.q.copy()
 
     sim = Simulator.from_cell(CELL)
-    sim.collisions.goal_budget = 60
+    sim.collisions.first_goal_budget = 60
     alternatives = dict(sim.ik.alternatives(target.position, target.orientation, first, sim.q))
     sim.move_through(target, "over the machine")
     assert sim.collisions.other_goals == {"shoulder flipped": 1}

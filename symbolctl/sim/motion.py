@@ -21,9 +21,9 @@ Allowed contacts follow the cell's objects and handles, not names in code:
 The goal of a move is a TCP pose, not one configuration (`CellCollisions.reach`): when no path
 leads to the IK's answer, the pose's other configurations are tried (the arm's other branches,
 then seeded restarts: `ArmIk.alternatives`), the first one reachable winning; the next move starts
-from it. The search is bounded by counted collision checks (`GOAL_BUDGET` a goal, `CHECK_BUDGET` a
-waypoint), so that a step that cannot be done fails within seconds, the same way on any machine,
-and its error lists every goal configuration tried and why it was not taken.
+from it. The search is bounded by counted collision checks (`FIRST_GOAL_BUDGET` for the IK's
+answer, `GOAL_BUDGET` for each other, `CHECK_BUDGET` a waypoint), so that a step that cannot be
+done fails within seconds, the same way on any machine, and its error says what was tried.
 """
 
 from __future__ import annotations
@@ -53,11 +53,14 @@ SAMPLES = 300        # RRT-Connect's samples before it gives up
 STEP = 0.4           # rad: RRT-Connect's longest edge (each edge checked like any segment)
 SHORTCUTS = 60       # tries at joining two points of the sampled path directly
 # The collision checks (configurations checked, `CollisionChecker.total`) a waypoint may spend finding a path:
-# at most GOAL_BUDGET on each goal configuration (the costliest path of bench_motion's 9 replays and 20
-# demonstrations took 3,963), CHECK_BUDGET on all of them together. Counted, not timed, so that a run is the same
-# on any machine; at 0.1 to 0.2 ms a check here, a waypoint that cannot be reached fails within seconds.
+# FIRST_GOAL_BUDGET on the IK's answer (the costliest move of bench_motion's 9 replays and 20 demonstrations on
+# the built-in arm took 3,963; the UR5e with its 2F-85 needs RRT-Connect's 61,647 to change branch inside the
+# machine), GOAL_BUDGET on each other goal configuration, CHECK_BUDGET on all of them together. Counted, not
+# timed, so that a run is the same on any machine; at 0.1 to 0.2 ms a check here (quiet), a waypoint that cannot be
+# reached fails within about 10 s.
+FIRST_GOAL_BUDGET = 64_000
 GOAL_BUDGET = 8_000
-CHECK_BUDGET = 24_000
+CHECK_BUDGET = 72_000
 
 
 class _Spent(Exception):
@@ -122,7 +125,8 @@ class CellCollisions:
         self.seated = SEATED               # how deep a carried object may sit at a segment's ends (m)
         self.other_goals: dict[str, int] = {}  # the goal configurations other than the IK's first taken, by how
         self.at_goal: str | None = None    # what the goal of the last `path` that failed touches itself, if anything
-        self.goal_budget = GOAL_BUDGET     # collision checks per goal configuration (`reach`)
+        self.first_goal_budget = FIRST_GOAL_BUDGET  # collision checks for the IK's answer (`reach`)
+        self.goal_budget = GOAL_BUDGET     # for each other goal configuration
         self.budget = CHECK_BUDGET         # and per waypoint
         self._limits: tuple[int, int] | None = None  # the checker's totals at which they are spent
 
@@ -155,7 +159,8 @@ class CellCollisions:
         around ends there). Returns (the path's points, None, []), or ([goal], the straight
         segment's first contact to `goal`, what was tried).
 
-        Within `GOAL_BUDGET` collision checks per goal and `CHECK_BUDGET` for the whole search.
+        Within `FIRST_GOAL_BUDGET` collision checks for `goal`, `GOAL_BUDGET` for each other, and
+        `CHECK_BUDGET` for the whole search.
         """
         end = self.checker.total + self.budget
         tried: list[Tried] = []
@@ -163,7 +168,8 @@ class CellCollisions:
         candidates = None
         how, q = "the first", goal
         while True:
-            self._limits = (min(self.checker.total + self.goal_budget, end), end)
+            budget = self.first_goal_budget if candidates is None else self.goal_budget
+            self._limits = (min(self.checker.total + budget, end), end)
             try:
                 # another goal in collision itself is not tried (the first's is found by `path`, after its straight
                 # segment, which costs nothing more when that is free)
@@ -186,7 +192,7 @@ class CellCollisions:
                     assert first is not None  # `path` looks around only when the straight segment collides
                 tried.append(Tried(how, tuple(q), "no path within the budget of "
                                    + (f"{self.budget} checks for the waypoint" if spent.waypoint
-                                      else f"{self.goal_budget} checks for a goal")))
+                                      else f"{budget} checks for this goal")))
                 if spent.waypoint:
                     break
             finally:
