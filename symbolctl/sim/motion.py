@@ -17,6 +17,13 @@ Allowed contacts follow the cell's objects and handles, not names in code:
   along its joint with the gripper: it is checked where it is at the segment's start, against the
   rest of the arm);
 - and the pairs the cell lists (`collision: allowed: [[a, b], …]`, body or geom names).
+
+The goal of a move is a TCP pose, not one configuration (`CellCollisions.reach`): when no path
+leads to the IK's answer, the pose's other configurations are tried (the arm's other branches,
+then seeded restarts: `ArmIk.alternatives`), the first one reachable winning; the next move starts
+from it. The search is bounded by counted collision checks (`FIRST_GOAL_BUDGET` for the IK's
+answer, `GOAL_BUDGET` for each other, `CHECK_BUDGET` a waypoint), so that a step that cannot be
+done fails within seconds, the same way on any machine, and its error says what was tried.
 """
 
 from __future__ import annotations
@@ -45,14 +52,52 @@ BACK_OFF = 0.08      # m: how far the backed paths leave and reach their ends al
 SAMPLES = 300        # RRT-Connect's samples before it gives up
 STEP = 0.4           # rad: RRT-Connect's longest edge (each edge checked like any segment)
 SHORTCUTS = 60       # tries at joining two points of the sampled path directly
+# The collision checks (configurations checked, `CollisionChecker.total`) a waypoint may spend finding a path:
+# FIRST_GOAL_BUDGET on the IK's answer (the costliest move of bench_motion's 9 replays and 20 demonstrations on
+# the built-in arm took 3,963; the UR5e with its 2F-85 needs RRT-Connect's 61,647 to change branch inside the
+# machine), GOAL_BUDGET on each other goal configuration, CHECK_BUDGET on all of them together. Counted, not
+# timed, so that a run is the same on any machine; at 0.1 to 0.2 ms a check here (quiet), a waypoint that cannot be
+# reached fails within about 10 s.
+FIRST_GOAL_BUDGET = 64_000
+GOAL_BUDGET = 8_000
+CHECK_BUDGET = 72_000
 
 
-def collision_error(label: str, contact: Contact) -> CollisionError:
-    """The failed step's error: one line (the segment, the two bodies, the depth), and the same as data."""
-    return CollisionError(f"{label}: collision: {contact.describe()}", {
+class _Spent(Exception):
+    """A goal's `GOAL_BUDGET` is spent (`waypoint`: the waypoint's `CHECK_BUDGET` too)."""
+
+    def __init__(self, waypoint: bool) -> None:
+        super().__init__()
+        self.waypoint = waypoint
+
+
+@dataclass(frozen=True)
+class Tried:
+    """A goal configuration a waypoint tried and why it was not taken."""
+
+    how: str          # "the first" (the IK's answer), a branch ("wrist flipped"), or "restart K"
+    q: tuple[float, ...]
+    outcome: str      # "in collision at the goal: …" or "no path: …" (the straight segment's contact)
+
+    def describe(self) -> str:
+        return f"{self.how}: {self.outcome}"
+
+
+def collision_error(label: str, contact: Contact, tried: list[Tried] | None = None) -> CollisionError:
+    """The failed step's error: one line (the segment, the two bodies, the depth, then how many goal
+    configurations were tried and why they were not taken: short, an error line is cut at 300
+    characters), and the same as data, each configuration tried with how it was found and why not."""
+    text = f"{label}: collision: {contact.describe()}"
+    if tried:
+        why = {"in collision": sum(t.outcome.startswith("in collision") for t in tried),
+               "no path": sum(t.outcome.startswith("no path:") for t in tried),
+               "over the budget": sum(t.outcome.startswith("no path within") for t in tried)}
+        text += f"; {len(tried)} goal configurations tried: " + ", ".join(f"{n} {k}" for k, n in why.items() if n)
+    return CollisionError(text, {
         "segment": label, "moving": contact.moving, "static": contact.static, "moving_geom": contact.moving_geom,
         "static_geom": contact.static_geom, "depth_mm": round(contact.depth * 1000, 3),
-        "fraction": round(contact.fraction, 4)})
+        "fraction": round(contact.fraction, 4),
+        "tried": [{"how": t.how, "q": [round(v, 4) for v in t.q], "outcome": t.outcome} for t in tried or []]})
 
 
 @dataclass(frozen=True)
@@ -78,6 +123,12 @@ class CellCollisions:
         self.released: str | None = None  # what the gripper opened around at the end of the last segment
         self.found = dict.fromkeys(PATHS, 0)  # the paths taken around a collision, by kind
         self.seated = SEATED               # how deep a carried object may sit at a segment's ends (m)
+        self.other_goals: dict[str, int] = {}  # the goal configurations other than the IK's first taken, by how
+        self.at_goal: str | None = None    # what the goal of the last `path` that failed touches itself, if anything
+        self.first_goal_budget = FIRST_GOAL_BUDGET  # collision checks for the IK's answer (`reach`)
+        self.goal_budget = GOAL_BUDGET     # for each other goal configuration
+        self.budget = CHECK_BUDGET         # and per waypoint
+        self._limits: tuple[int, int] | None = None  # the checker's totals at which they are spent
 
     def phase(self, q0: np.ndarray, q1: np.ndarray, then: str | None) -> Phase:
         """The allowed pairs of the segment q0 → q1, which ends with the gripper action `then`."""
@@ -100,10 +151,80 @@ class CellCollisions:
             allowed += [(g, self.released) for g in self.gripper]
         return Phase(carried, tuple(allowed))
 
+    def reach(self, q0: np.ndarray, goal: np.ndarray, pose: tuple[np.ndarray, np.ndarray], then: str | None = None
+              ) -> tuple[list[np.ndarray], Contact | None, list[Tried]]:
+        """A collision-free path from q0 to a configuration at the TCP pose `pose`: `goal` first (the IK's
+        answer: when a path leads there, the one `path` finds), then, when none does, its other
+        configurations (`ArmIk.alternatives`: the other branches, then seeded restarts), the first
+        reachable one winning. A goal in collision itself is not looked for a path to (every way
+        around ends there). Returns (the path's points, None, []), or ([goal], the straight
+        segment's first contact to `goal`, what was tried).
+
+        Within `FIRST_GOAL_BUDGET` collision checks for `goal`, `GOAL_BUDGET` for each other, and
+        `CHECK_BUDGET` for the whole search.
+        """
+        end = self.checker.total + self.budget
+        tried: list[Tried] = []
+        first: Contact | None = None
+        candidates = None
+        how, q = "the first", goal
+        while True:
+            budget = self.first_goal_budget if candidates is None else self.goal_budget
+            self._limits = (min(self.checker.total + budget, end), end)
+            try:
+                # another goal in collision itself is not tried (the first's is found by `path`, after its straight
+                # segment, which costs nothing more when that is free)
+                at_goal = None if candidates is None else self._contact_at(q, then)
+                if at_goal is not None:
+                    tried.append(Tried(how, tuple(q), f"in collision at the goal: {at_goal}"))
+                else:
+                    points, contact = self.path(q0, q, then)
+                    if contact is None:
+                        if candidates is not None:
+                            self.other_goals[how] = self.other_goals.get(how, 0) + 1
+                        return points, None, []
+                    first = first or contact
+                    tried.append(Tried(how, tuple(q), f"in collision at the goal: {self.at_goal}" if self.at_goal
+                                       else f"no path: {contact.describe()}"))
+            except _Spent as spent:
+                self._limits = None
+                if first is None:  # the first goal's straight contact, measured past the budget
+                    first = self.first_contact(q0, goal, then)
+                    assert first is not None  # `path` looks around only when the straight segment collides
+                tried.append(Tried(how, tuple(q), "no path within the budget of "
+                                   + (f"{self.budget} checks for the waypoint" if spent.waypoint
+                                      else f"{budget} checks for this goal")))
+                if spent.waypoint:
+                    break
+            finally:
+                self._limits = None
+            if candidates is None:
+                candidates = iter(self.sim.ik.alternatives(pose[0], pose[1], goal, q0))
+            nxt = next(candidates, None)
+            if nxt is None:
+                break
+            how, q = nxt
+        return [goal], first, tried
+
+    def _contact_at(self, q: np.ndarray, then: str | None) -> str | None:
+        """What configuration `q` touches that it may not ("wrist_2_link hits door (8.9 mm deep)"), or None."""
+        self._spend()
+        phase = self.phase(self.sim.q, q, then)
+        clearance, pair = self.checker.clearance(self.sim.data, q, carried=phase.carried, allowed=phase.allowed)
+        if clearance >= self.checker.margin or pair is None:
+            return None
+        how = f"{-clearance * 1000:.1f} mm deep" if clearance <= 0 else f"within {clearance * 1000:.1f} mm"
+        return f"{pair[0]} hits {pair[1]} ({how})"
+
+    def _spend(self) -> None:
+        if self._limits is not None and self.checker.total >= self._limits[0]:
+            raise _Spent(self.checker.total >= self._limits[1])
+
     def first_contact(self, q0: np.ndarray, q1: np.ndarray, then: str | None = None,
                       depth: bool = True) -> Contact | None:
         """The first contact of the segment q0 → q1 (None: collision-free); `depth`: whether its
         deepest penetration is measured (a way around only needs yes or no)."""
+        self._spend()
         phase = self.phase(q0, q1, then)
         return self.checker.first_contact(self.sim.data, q0, q1, carried=phase.carried, allowed=phase.allowed,
                                           depth=depth)
@@ -120,11 +241,16 @@ class CellCollisions:
         `RAISE` above the higher end, over and down; backed off `BACK_OFF` along the tool's z at both ends (out of a
         handle or a holder first), alone and with the retracted path between; the tool turned first
         where it is, then moved; through the scan pose's configuration; and last a path sampled by
-        RRT-Connect (`SAMPLES`, `STEP`), shortcut.
+        RRT-Connect (`SAMPLES`, `STEP`), shortcut. None when q1 itself touches what it may not (from
+        where the arm is: `at_goal` says what), since every way around ends there.
         """
         contact = self.first_contact(q0, q1, then)
+        self.at_goal = None
         if contact is None:
             return [q1], None
+        self.at_goal = self._contact_at(q1, then)
+        if self.at_goal is not None:  # every way around ends there: none is looked for
+            return [q1], contact
         for name in PATHS[1:]:
             vias = getattr(self, f"_via_{name}")(q0, q1, then)
             if vias is None:
@@ -249,6 +375,7 @@ class CellCollisions:
 
     def collides_at(self, q: np.ndarray, then: str | None = None) -> bool:
         """Whether configuration `q` (the end of a segment from where the arm is) touches anything not allowed."""
+        self._spend()
         phase = self.phase(self.sim.q, q, then)
         clearance, _ = self.checker.clearance(self.sim.data, q, carried=phase.carried, allowed=phase.allowed)
         return clearance < self.checker.margin

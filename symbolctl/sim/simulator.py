@@ -128,7 +128,9 @@ class Simulator:
             self.set_articulation(art.name, art.start)
         for obj in start_order(cell.objects):
             self.place(obj.name, obj.start)
-        result = self.ik.solve(*cell.scan_pose, self.q)
+        guard = self.collisions  # a redundant arm (a Panda) reaches the scan pose in configurations that collide
+        result = self.ik.solve(*cell.scan_pose, self.q,
+                               accept=None if guard is None else (lambda q: not guard.collides_at(q)))
         if not result.reached:
             raise ReplayError(f"{cell.path}: arm.scan_pose: the scan pose is unreachable for this arm: "
                               f"{_residual(result, self.model, self.cm.arm_joints)}")
@@ -605,12 +607,12 @@ class Simulator:
         q0, q1 = self.q.copy(), goal.copy()
         path = [q1]
         if guard is not None:
-            path, contact = guard.path(q0, q1, then)
+            path, contact, tried = guard.reach(q0, q1, (pose[0], pose[1]), then)
             guard.released = None
             if contact is not None:
                 self._follow(q0, q0 + contact.fraction * (q1 - q0))  # a snapshot now shows the contact
                 self._stopped_from = q0
-                raise collision_error(label, contact)
+                raise collision_error(label, contact, tried)
         self._follow(self.q.copy(), *path)
 
     def _follow(self, q0: np.ndarray, *points: np.ndarray) -> None:
