@@ -10,7 +10,7 @@ marked failed in the observed symbolic state it was tried in. Every later plan m
 state avoids it (the same failure is never retried there); once the world has changed (a block
 taken off, a door opened) the planner may choose it again. When no plan from the observed state
 avoids the actions that failed in it, the run stops and `ReplayResult.failure` says which skills
-failed and why. Every retry is a replan, so `max_replans` bounds the attempts. The run succeeds
+failed and why (or, when a failure left the world where no plan starts, that failure). Every retry is a replan, so `max_replans` bounds the attempts. The run succeeds
 only when the goal state is observed at the end.
 
 Before each step its waypoints are resolved through the reference entities' *observed* poses
@@ -265,7 +265,7 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
             if queue is None:
                 result.failure = _failure(failed, state)
                 record.note = ((record.note + "; " if record.note else "")
-                               + ("no plan avoids the failed steps" if result.failure
+                               + ("no plan avoids the failed steps" if _failed_in(failed, state)
                                   else "no plan from the observed state"))
                 break
     result.final_state = _atoms(state)
@@ -281,11 +281,15 @@ def _failed_in(failed: dict[tuple[tuple[str, ...], frozenset], str], state: froz
 
 
 def _failure(failed: dict[tuple[tuple[str, ...], frozenset], str], state: frozenset) -> str | None:
-    """The line saying which steps failed in `state` and why, when no plan avoids them (None: none did)."""
+    """The line saying why the run stopped with no plan from `state`: the steps that failed in it, which no plan
+    avoids; or, when the world changed after a failure (a part dropped where no skill takes it), the last failure
+    and that no plan starts from where it left the world. None when nothing failed."""
     here = _failed_in(failed, state)
-    if not here:
-        return None
-    return "; ".join(here.values()) + "; no plan avoids " + ("it" if len(here) == 1 else "them")
+    if here:
+        return "; ".join(here.values()) + "; no plan avoids " + ("it" if len(here) == 1 else "them")
+    if failed:
+        return list(failed.values())[-1] + "; no plan from the state observed after it"
+    return None
 
 
 def _replan(planner: TaskPlanner, state: frozenset, goal: frozenset, result: ReplayResult,

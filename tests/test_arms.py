@@ -107,7 +107,9 @@ def test_a_franka_panda_from_a_package_opens_the_door_and_says_why_it_cannot_loa
     # link7 carries the TCP: its pose is the TCP's, the same in every configuration of the arm
     tried = result.steps[1].collision["tried"]
     assert len(tried) >= 2 and all(t["outcome"].startswith("in collision at the goal: panda0_link") for t in tried)
-    assert not result.success and result.failure.endswith("no plan avoids it")
+    # the failed load left the part where no skill takes it: no plan from there, and the failure says why
+    assert not result.success and result.failure.startswith("step 2, load(")
+    assert result.failure.endswith("; no plan from the state observed after it")
 
 
 def test_a_move_into_a_fixture_fails_within_its_budget_of_collision_checks() -> None:
