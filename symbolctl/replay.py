@@ -71,10 +71,13 @@ class Perturbation:
 
     def apply(self, sim: Any) -> None:
         kind, target = self.resolve(sim.cell)
-        if kind == "object":
-            sim.place(self.what, target)
-        else:
-            sim.set_articulation(self.what, target)
+        try:
+            if kind == "object":
+                sim.place(self.what, target)
+            else:
+                sim.set_articulation(self.what, target)
+        except ConfigError as exc:  # a place taken by then: known only when the step is done
+            raise ConfigError(f"--perturb {self.after_step}:{self.what}={self.value}: {exc}") from None
 
     def resolve(self, cell: Any) -> tuple[str, Any]:
         """("object", its `Placement`) or ("articulation", its state or joint value), checked against `cell`."""
@@ -323,6 +326,7 @@ def replay_plan_file(plan_path: Path, config: Config, config_path: Path, *, libr
     from symbolctl.sim.cell import default_cell_path
     from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE, load_library
 
+    default_cell = cell is None
     cell = cell or default_cell_path()
     waypoint_plan = read_plan(plan_path)
     lib_dir = library or (Path(waypoint_plan.library) if waypoint_plan.library else None)
@@ -341,6 +345,14 @@ def replay_plan_file(plan_path: Path, config: Config, config_path: Path, *, libr
         sim = Simulator.from_cell(cell, robot=robot, tcp_site=tcp_site, seed=seed)
     for p in parsed:
         p.check(sim.cell)
+    frames = sim.frame_poses()
+    for e in config.entities:
+        if e.frame not in frames:
+            sim.close()
+            hint = ("; without --cell the default (machine-tending) cell is used: give the plan's cell with --cell"
+                    if default_cell else "")
+            raise ConfigError(f"the simulated cell {sim.cell.name!r} ({cell}) has no frame {e.frame!r} for entity "
+                              f"{e.name}{hint}")
     try:
         poses = waypoint_plan.initial_poses()
         if poses is not None:

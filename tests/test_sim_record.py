@@ -156,10 +156,11 @@ def _move_skill() -> Skill:
                  tuple(Waypoint(kind, "WRF", p, down, gripper) for kind, p, gripper in poses), None)
 
 
-def test_replay_on_the_kitting_cell_puts_the_part_into_the_target_slot(config_path, tmp_path, cli) -> None:
+def _plan_wp1_to_b1(config_path: Path, directory: Path) -> Path:
+    """plan.yaml (and its library in `lib/`) in `directory`: WP1 from SlotA1 into SlotB1, one step."""
     config = load_config(config_path)
     library = SkillLibrary("kitting", config.name, config.hash, (config.world.name,), [_move_skill()])
-    save_library(library, tmp_path / "lib")
+    save_library(library, directory / "lib")
     sim = Simulator.from_cell(CELL)
     scene = observed_scene(sim, config)
     state = ground_scene(scene, config)
@@ -167,8 +168,14 @@ def test_replay_on_the_kitting_cell_puts_the_part_into_the_target_slot(config_pa
     planner = TaskPlanner(library, config)
     result = planner.plan(state, goal)
     assert [tuple(a) for a in result.actions] == [("move", "SlotA1", "SlotB1", "WP1")]
-    write_plan(waypoint_plan(planner, result, state, goal, scene, library_path=str(tmp_path / "lib")),
-               tmp_path / "plan.yaml")
+    write_plan(waypoint_plan(planner, result, state, goal, scene, library_path=str(directory / "lib")),
+               directory / "plan.yaml")
+    return directory / "plan.yaml"
+
+
+def test_replay_on_the_kitting_cell_puts_the_part_into_the_target_slot(config_path, tmp_path, cli) -> None:
+    config = load_config(config_path)
+    _plan_wp1_to_b1(config_path, tmp_path)
     code, out, err = cli(["replay", tmp_path / "plan.yaml", "-c", config_path, "--cell", CELL, "--json",
                           "--record", tmp_path / "run.mcap"])
     assert code == 0, err
@@ -177,6 +184,26 @@ def test_replay_on_the_kitting_cell_puts_the_part_into_the_target_slot(config_pa
     assert sorted(map(tuple, run["final_state"])) == [_in("SlotA2", "WP2"), _in("SlotB1", "WP1")]
     final = ground_log([tmp_path / "run.mcap"], config).states()[-1][1]
     assert final == {_in("SlotB1", "WP1"), _in("SlotA2", "WP2")}
+
+
+def test_a_perturbation_into_a_taken_place_is_refused_naming_both_parts(config_path, tmp_path, cli) -> None:
+    # WP1 is in SlotB1 after step 1: WP2 cannot go there too (it would be inside WP1)
+    plan = _plan_wp1_to_b1(config_path, tmp_path)
+    code, out, err = cli(["replay", plan, "-c", config_path, "--cell", CELL, "--perturb", "1:wp2=flat@slot_b1",
+                          "--record", tmp_path / "run.mcap"])
+    assert (code, out) == (2, "")
+    assert re.fullmatch(r"error: --perturb 1:wp2=flat@slot_b1: cannot put wp2 on slot_b1: wp2 would be \d+\.\d mm "
+                        r"inside wp1, which is there already \(put it on wp1, or move wp1 first\)\n", err), err
+    assert not (tmp_path / "run.mcap").exists()
+
+
+def test_replay_without_cell_says_the_default_cell_was_used(config_path, tmp_path, cli) -> None:
+    plan = _plan_wp1_to_b1(config_path, tmp_path)
+    code, out, err = cli(["replay", plan, "-c", config_path])
+    assert (code, out) == (2, "")
+    assert err.startswith("error: the simulated cell 'machine_tending' (") and err.endswith(
+        "has no frame 'slot_a1' for entity SlotA1; without --cell the default (machine-tending) cell is used: "
+        "give the plan's cell with --cell\n"), err
 
 
 def test_perturbations_name_the_cells_objects_and_articulations() -> None:

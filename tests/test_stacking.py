@@ -8,6 +8,7 @@ written without the learnt model), and a tower taken apart and built again on th
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -15,14 +16,14 @@ import numpy as np
 import pytest
 
 from symbolctl.config import load_config
-from symbolctl.errors import NoPlanError
+from symbolctl.errors import ConfigError, NoPlanError
 from symbolctl.grounding.ground import ground_log, ground_scene
 from symbolctl.learning.learn import learn_skill
 from symbolctl.learning.segment import segment
 from symbolctl.planning.problem import load_goal
 from symbolctl.planning.skillgraph import AWAY, skill_graph
 from symbolctl.planning.waypoints import TaskPlanner
-from symbolctl.replay import observed_scene, replay
+from symbolctl.replay import Perturbation, observed_scene, replay
 from symbolctl.sim import Simulator
 from symbolctl.sim.cell import Placement
 from symbolctl.sim.script import record_scripts
@@ -135,3 +136,67 @@ def test_the_demo_checks_see_a_doubled_place_and_a_leaning_tower() -> None:
     assert stacking.tower_error(tower, {k: np.asarray(v) for k, v in pads.items()}) == pytest.approx(0.0, abs=1e-9)
     tower["blk3"]["position"][0] += 0.012  # the top block 12 mm off
     assert stacking.tower_error(tower, {k: np.asarray(v) for k, v in pads.items()}) == pytest.approx(0.012)
+
+
+# --- what the simulator refuses: a block pressed into a block, a place already taken -----------------
+
+def _script(tmp_path: Path, arrange: str, lower: list[float]) -> Path:
+    """The demo's `stack` script with another arrangement and its lowering through the heights `lower`
+    (the TCP, at the carried block's centre, above blk1's centre)."""
+    text = (ROOT / "demos/stacking/scripts/stack_blk2_on_blk1.yaml").read_text()
+    head, _, rest = text.partition("arrange:\n")
+    rest = rest[rest.index("segments:"):]
+    moves = "".join(f"      - move: {{label: lower {z}, frame: blk1, position: [0, 0, {z}], "
+                    "orientation: [1, 0, 0, 0]}\n" for z in lower)
+    lowering = "      - move: {label: lower, frame: blk1, position: [0, 0, 0.042], orientation: [1, 0, 0, 0]}\n"
+    assert lowering in rest
+    path = tmp_path / "script.yaml"
+    path.write_text(head + "arrange:\n" + arrange + rest.replace(lowering, moves))
+    return path
+
+
+ON_PADS = "".join(f"  {block}: {{pose: flat, support: {pad}}}\n"
+                  for block, pad in zip(blocks_world.BLOCKS, blocks_world.PADS))
+
+
+@pytest.mark.parametrize("deep", [0.030, 0.025])  # 10 and 15 mm into blk1 (its top 20 mm above its centre)
+def test_a_carried_block_pressed_into_the_block_below_is_a_collision(tmp_path, cli, deep) -> None:
+    # Put down touching blk1 (allowed: at most 2 mm deep at the segment's ends), then pressed on into it:
+    # the allowance holds along the whole segment, and the release cannot hide the overlap.
+    script = _script(tmp_path, ON_PADS, [0.0405, deep])
+    code, out, err = cli(["sim", "record", script, "--cell", stacking.CELL, "-o", tmp_path / "out.mcap"])
+    assert code == 2 and out == ""
+    assert re.fullmatch(rf"error: {re.escape(str(script))}:\d+: segments\[0\]\.steps\[6\]: lower {deep}: collision: "
+                        r"blk2 hits blk1 \(\d+\.\d mm deep\) at \d+% of the segment\n", err), err
+    assert not (tmp_path / "out.mcap").exists()
+    # seated within the allowance it records, and blk2 ends on blk1
+    script = _script(tmp_path, ON_PADS, [0.0405, 0.039])
+    assert cli(["sim", "record", script, "--cell", stacking.CELL, "-o", tmp_path / "ok.mcap"])[0] == 0
+
+
+def test_a_block_is_not_put_where_another_block_already_is(tmp_path, cli) -> None:
+    sim = Simulator.from_cell(stacking.CELL)
+    sim.place("blk1", Placement("flat", support="blk3"))
+    taken = ("cannot put blk2 on {}: blk2 would be 40.0 mm inside {}, which is there already "
+             "(put it on blk1, or move blk1 first)")
+    # onto the block beneath or onto the pad beneath: the place is taken either way, the tower's top is free
+    for where, inside in (("blk3", "blk1"), ("pad_c", "blk3")):
+        with pytest.raises(ConfigError, match=re.escape(f"--perturb 1:blk2=flat@{where}: "
+                                                        + taken.format(where, inside))):
+            Perturbation.parse(f"1:blk2=flat@{where}").apply(sim)
+    assert sim.resting("blk2") == ("flat", "pad_b_plate") and sim.overlaps() == []  # nothing moved
+    Perturbation.parse("1:blk2=flat@blk1").apply(sim)  # on top of the tower: fine
+    assert sim.resting("blk2") == ("flat", "blk1")
+    # a script's arrangement: one line naming the line, nothing written
+    script = _script(tmp_path, "  blk3: {pose: flat, support: pad_c}\n  blk1: {pose: flat, support: blk3}\n"
+                     "  blk2: {pose: flat, support: blk3}\n", [0.042])
+    code, out, err = cli(["sim", "record", script, "--cell", stacking.CELL, "-o", tmp_path / "out.mcap"])
+    assert (code, out) == (2, "") and not (tmp_path / "out.mcap").exists()
+    where = rf"error: {re.escape(str(script))}:\d+: arrange\.blk2: "
+    assert re.fullmatch(where + re.escape(taken.format("blk3", "blk1")) + "\n", err), err
+    # a cell's start
+    cell = tmp_path / "cell.yaml"
+    cell.write_text(Path(stacking.CELL).read_text().replace("start: {pose: flat, support: pad_b}",
+                                                           "start: {pose: flat, support: pad_a}"))
+    with pytest.raises(ConfigError, match=re.escape(f"{cell}: objects.blk2.start: " + taken.format("pad_a", "blk1"))):
+        Simulator.from_cell(cell)

@@ -126,7 +126,8 @@ class CollisionChecker:
 
     def first_contact(self, data: mujoco.MjData, q0: np.ndarray, q1: np.ndarray, *,
                       carried: Mapping[str, str] | None = None,
-                      allowed: Iterable[tuple[str, str]] = (), depth: bool = True) -> Contact | None:
+                      allowed: Iterable[tuple[str, str]] = (), depth: bool = True,
+                      only: Iterable[tuple[str, str]] | None = None, deepest: float | None = None) -> Contact | None:
         """The first contact on the joint-space segment q0 → q1, or None.
 
         Args:
@@ -137,22 +138,27 @@ class CollisionChecker:
             allowed: pairs of names (as `Contact` gives them) that may touch.
             depth: whether to measure the contact's deepest penetration (stepping on at the margin's
                 resolution); without, its depth is the one where it was found (enough for a yes or no).
+            only: check only these pairs (names as in `allowed`).
+            deepest: with `only`, a contact is a penetration deeper than this (m) instead of a
+                clearance below the margin (pairs that may touch, but only so deep).
         """
         q0, q1 = np.asarray(q0, dtype=np.float64), np.asarray(q1, dtype=np.float64)
         moving, static, grips = self._setup(data, carried or {})
-        pairs = self._pairs(moving, static, allowed)
+        pairs = self._pairs(moving, static, allowed, only)
         self.checks, self.travel = 0, 0.0
         if len(pairs) == 0:
             return None
+        threshold = self.margin if deepest is None else -deepest
         speed = self.travel = self._speed(q0, q1, moving, grips)
         s = 0.0
         while True:
             clearance, pair = self._clearance(q0 + s * (q1 - q0), pairs, grips)
-            if clearance < self.margin:
-                return self._contact(q0, q1, s, speed if depth else 0.0, pair, grips, clearance)
+            if clearance < threshold:
+                return self._contact(q0, q1, s, speed if depth else 0.0, pair, grips, clearance, threshold)
             if s >= 1.0 or speed == 0.0:
                 return None
-            s = min(1.0, s + clearance / speed)
+            # no point gets deeper than the threshold by more than the margin before the next check
+            s = min(1.0, s + (clearance - threshold + self.margin) / speed)
 
     def clearance(self, data: mujoco.MjData, q: np.ndarray, *, carried: Mapping[str, str] | None = None,
                   allowed: Iterable[tuple[str, str]] = ()) -> tuple[float, tuple[str, str] | None]:
@@ -201,14 +207,17 @@ class CollisionChecker:
                 out.append(name)
         return out
 
-    def _pairs(self, moving: np.ndarray, static: np.ndarray, allowed: Iterable[tuple[str, str]]) -> _Pairs:
+    def _pairs(self, moving: np.ndarray, static: np.ndarray, allowed: Iterable[tuple[str, str]],
+               only: Iterable[tuple[str, str]] | None = None) -> _Pairs:
         # a pair is allowed by its bodies' names (as `Contact` gives them) or by its geoms' own names
         ok = frozenset(frozenset(p) for p in allowed)
-        key = (moving.tobytes(), static.tobytes(), ok)
+        chosen = None if only is None else frozenset(frozenset(p) for p in only)
+        key = (moving.tobytes(), static.tobytes(), ok, chosen)
         if key not in self._pair_cache:
             names = self._both_names
             pairs = [(a, b) for a in moving for b in static
-                     if not any(frozenset((x, y)) in ok for x in names[a] for y in names[b])]
+                     if not any(frozenset((x, y)) in ok for x in names[a] for y in names[b])
+                     and (chosen is None or any(frozenset((x, y)) in chosen for x in names[a] for y in names[b]))]
             self._pair_cache[key] = _Pairs.of(self.model, np.array(pairs, dtype=int).reshape(-1, 2))
         return self._pair_cache[key]
 
@@ -247,7 +256,7 @@ class CollisionChecker:
         return best, best_pair
 
     def _contact(self, q0: np.ndarray, q1: np.ndarray, s: float, speed: float, pair: tuple[int, int] | None,
-                 grips, found: float) -> Contact:
+                 grips, found: float, threshold: float) -> Contact:
         """The contact of `pair` first found at s (at distance `found`), with its deepest penetration
         while they stay in contact (speed 0: not looked for)."""
         assert pair is not None
@@ -256,7 +265,7 @@ class CollisionChecker:
         step = self.margin / speed if speed > 0 else 1.0
         while speed > 0:
             dist, _ = self._clearance(q0 + t * (q1 - q0), one, grips)
-            if dist >= self.margin:
+            if dist >= threshold:
                 break
             deepest = min(deepest, dist)
             if t >= 1.0:

@@ -13,6 +13,8 @@ Allowed contacts follow the cell's objects and handles, not names in code:
 - carry: a held object, and what rests on it, moves with the gripper (never checked against it); it may touch what it
   touches, at most `SEATED` (2 mm: the camera's error) deep, at either end of the segment: lifted
   off its support at the grasp, put down on a support or into a holder (the jaws) at the release;
+  and along the whole segment it goes no deeper into that than `SEATED` (pressed into a block it
+  was put down on, it collides);
 - handle: while the gripper holds an articulation's handle, the gripper against that part (it moves
   along its joint with the gripper: it is checked where it is at the segment's start, against the
   rest of the arm);
@@ -61,6 +63,7 @@ class Phase:
 
     carried: dict[str, str]
     allowed: tuple[tuple[str, str], ...]
+    seated: tuple[tuple[str, str], ...] = ()  # of `allowed`: the held object's, at most `SEATED` deep
 
 
 class CellCollisions:
@@ -84,12 +87,14 @@ class CellCollisions:
         sim = self.sim
         allowed = list(self.extra)
         carried: dict[str, str] = {}
+        seated: list[tuple[str, str]] = []
         if sim.held in sim.boxes:
             # what rests on the held object goes with it (`Simulator`): carried too, not an obstacle
             carried = {name: self.tcp_body for name in (sim.held, *(rider for rider, _ in sim._riders))}
             touching = [pair for q in (q0, q1) for pair in self.checker.touching(sim.data, q, carried=carried,
                                                                                deepest=self.seated)]
-            allowed += [(a, b) for a, b in touching if a == sim.held]
+            seated = [(a, b) for a, b in touching if a == sim.held]
+            allowed += seated
         elif sim.held is not None:
             allowed += [(g, sim.held) for g in self.gripper]
         if then == GRASP and sim.held is None:
@@ -98,15 +103,19 @@ class CellCollisions:
                 allowed += [(g, target if target in sim.boxes else f"{target}_handle") for g in self.gripper]
         if self.released is not None:
             allowed += [(g, self.released) for g in self.gripper]
-        return Phase(carried, tuple(allowed))
+        return Phase(carried, tuple(allowed), tuple(seated))
 
     def first_contact(self, q0: np.ndarray, q1: np.ndarray, then: str | None = None,
                       depth: bool = True) -> Contact | None:
         """The first contact of the segment q0 → q1 (None: collision-free); `depth`: whether its
         deepest penetration is measured (a way around only needs yes or no)."""
         phase = self.phase(q0, q1, then)
-        return self.checker.first_contact(self.sim.data, q0, q1, carried=phase.carried, allowed=phase.allowed,
-                                          depth=depth)
+        contact = self.checker.first_contact(self.sim.data, q0, q1, carried=phase.carried, allowed=phase.allowed,
+                                             depth=depth)
+        if contact is None and phase.seated:
+            contact = self.checker.first_contact(self.sim.data, q0, q1, carried=phase.carried, depth=depth,
+                                                 only=phase.seated, deepest=self.seated)
+        return contact
 
     def path(self, q0: np.ndarray, q1: np.ndarray, then: str | None = None) -> tuple[list[np.ndarray], Contact | None]:
         """A collision-free joint path from q0 to q1: the configurations after q0 (q1 last), and None;

@@ -127,7 +127,10 @@ class Simulator:
         for art in cell.articulations:
             self.set_articulation(art.name, art.start)
         for obj in start_order(cell.objects):
-            self.place(obj.name, obj.start)
+            try:
+                self.place(obj.name, obj.start)
+            except ConfigError as exc:
+                raise ConfigError(f"{cell.path}: objects.{obj.name}.start: {exc}") from None
         result = self.ik.solve(*cell.scan_pose, self.q)
         if not result.reached:
             raise ReplayError(f"the scan pose is unreachable for this arm: {_residual(result)}")
@@ -162,7 +165,9 @@ class Simulator:
 
         Raises:
             ConfigError: no such object, stable pose, support or frame; a support that rests on the object,
-                or an articulation's box that is not horizontal where the joint is.
+                or an articulation's box that is not horizontal where the joint is; a place taken: the
+                object (or what rests on it) would be inside another object or a moving part (nothing
+                is moved then).
         """
         obj = self.cell.object(name)
         stable = obj.stable_pose(placement.pose)
@@ -179,11 +184,28 @@ class Simulator:
                 # the frame marks the surface: the box rests on the support at (or just below) it
                 pose, _ = self._on_support(frame.pose.position + [0.0, 0.0, height], stable.quaternion, height,
                                            tolerance=0.01, exclude={name, *(rider for rider, _ in riders)})
+        before = dict(self.boxes), set(self.absent), self.held, self._grip, list(self._riders)
         self._let_go(name)
         self.absent.discard(name)
         self.boxes[name] = pose
         self._carry(pose, riders)
         self._update()
+        moved = {name, *(rider for rider, _ in riders)}
+        placed = set(self.boxes) | {b.name for a in self.cell.articulations for b in a.boxes}  # not: yet to come
+        taken = [(a, b, depth) if a in moved else (b, a, depth) for a, b, depth in self.overlaps()
+                 if (a in moved) != (b in moved) and a in placed and b in placed]
+        if taken:
+            self.boxes, self.absent, self.held, self._grip, self._riders = before
+            self._update()
+            mine, other, depth = taken[0]
+            hint = ""
+            if other in self.boxes:  # the top of what stands there: where it can go instead, if it is flat
+                top = max([other, *(rider for rider, _ in self._resting_on(other))],
+                          key=lambda n: self.boxes[n].position[2])
+                flat = any(support.name == top for support in self.supports(exclude={name}))
+                hint = f" (put it on {top}, or move {top} first)" if flat else f" (move {top} first)"
+            raise ConfigError(f"cannot put {name} on {placement.support or placement.at}: {mine} would be "
+                              f"{depth * 1000:.1f} mm inside {other}, which is there already{hint}")
 
     def remove(self, name: str) -> None:
         """Take object `name` out of the cell: the camera no longer sees it and the gripper cannot take
