@@ -88,7 +88,8 @@ def test_an_unreachable_step_without_another_route_fails_once_with_one_clear_lin
     out = capsys.readouterr().out
     assert info.value.code == 1
     line = "step 1, open_door(MachineDoor) failed: waypoint 1/8 (waypoint): unreachable: "
-    assert line in out and out.count("no plan avoids it") == 1 and "goal NOT reached after 1 steps, 1 replans" in out
+    assert line in out and out.count("no plan avoids it") == 1 and "goal NOT reached after 1 step, 1 replan," in out
+    assert "None" not in out  # planner_ms of a step not planned again: "-"
     with pytest.raises(SystemExit):
         main(args + ["--json"])
     result = json.loads(capsys.readouterr().out)

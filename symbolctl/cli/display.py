@@ -144,6 +144,11 @@ def print_tuning_report(report: Any, out: Console) -> None:
               f"(tolerance {report.tolerance_mm:g} mm / {report.tolerance_deg:g} deg)")
 
 
+def plural(count: int, noun: str) -> str:
+    """`count` and `noun`, plural unless one: "1 step", "3 steps"."""
+    return f"{count} {noun}{'' if count == 1 else 's'}"
+
+
 def print_rows(out: Console, rows: list[dict[str, Any]], columns: list[str]) -> None:
     """A plain table of dict rows."""
     table = _table()

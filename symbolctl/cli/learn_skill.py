@@ -90,7 +90,8 @@ def command(
     out_console = display.console()
     display.print_rows(out_console, result.learnt, ["skill", "outcome", "parameters", "precondition", "add",
                                                     "delete", "waypoints", "source"])
-    out_console.print(f"library: {len(result.library.skills)} skills; wrote {', '.join(result.written)}")
+    out_console.print(f"library: {display.plural(len(result.library.skills), 'skill')}; "
+                      f"wrote {', '.join(result.written)}")
     if drawn is not None:
         def names(nodes: list[str]) -> str:
             return ", ".join(drawn.labels.get(n, n) for n in nodes)

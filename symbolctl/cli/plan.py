@@ -80,7 +80,8 @@ def command(
         out = display.console()
         for i, action in enumerate(summary["actions"], 1):
             out.print(f"{i:3d}. {action}")
-        out.print(f"{summary['plan_length']} steps ({'optimal' if summary['optimal'] else 'not proven optimal'}, "
+        optimal = "optimal" if summary["optimal"] else "not proven optimal"
+        out.print(f"{display.plural(summary['plan_length'], 'step')} ({optimal}, "
                   f"{summary['planner']}), planner {summary['planner_ms']:.1f} ms; wrote {summary['output']} and "
                   f"{summary['problem']}")
         validation = summary["validation"]

@@ -66,13 +66,16 @@ def command(
         display.print_json({**result.to_dict(), "record": None if record is None else str(record)})
     else:
         out = display.console()
-        display.print_rows(out, [dataclasses.asdict(s) for s in result.steps],
-                           ["index", "skill", "arguments", "outcome", "planner_ms", "note"])
+        # planner_ms: "-" for a step not planned again (None in --json)
+        rows = [{**dataclasses.asdict(s), "planner_ms": "-" if s.planner_ms is None else s.planner_ms}
+                for s in result.steps]
+        display.print_rows(out, rows, ["index", "skill", "arguments", "outcome", "planner_ms", "note"])
         if result.failure:
             out.print(result.failure, markup=False, highlight=False, soft_wrap=True)
         verdict = "goal reached" if result.success else "goal NOT reached"
-        out.print(f"{verdict} after {len([s for s in result.steps if s.skill != '(replan)'])} steps, "
-                  f"{result.replans} replans, {result.seconds:.1f} s")
+        steps = len([s for s in result.steps if s.skill != "(replan)"])
+        out.print(f"{verdict} after {display.plural(steps, 'step')}, {display.plural(result.replans, 'replan')}, "
+                  f"{result.seconds:.1f} s")
         if result.snapshot_note:
             out.print(result.snapshot_note)
         elif result.snapshots:
