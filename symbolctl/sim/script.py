@@ -250,12 +250,13 @@ def run_script(script: Script, sim: Simulator) -> None:
             segment that does not end at the scan pose), naming the script's line.
     """
     doc = script.doc
-    for name, value in script.arrange.items():
+    order = list(script.arrange)
+    for i, (name, value) in enumerate(script.arrange.items()):
         try:
             if value is None:
                 sim.remove(name)
             elif name in {o.name for o in sim.cell.objects}:
-                sim.place(name, value)
+                sim.place(name, value, moving_later=order[i + 1:])  # in any order: what moves next frees its place
             else:
                 sim.set_articulation(name, value)
         except ConfigError as exc:

@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -158,10 +158,12 @@ class Simulator:
 
     # --- state set from outside (scene set-up, perturbations, scripts) ---------------------------
 
-    def place(self, name: str, placement: Placement) -> None:
+    def place(self, name: str, placement: Placement, moving_later: Collection[str] = ()) -> None:
         """Put object `name` in a stable pose: centred on a support's top face (`placement.support`: a
         fixture or its box, another object, an articulation's box), held by a capture frame, or at another
         frame's x, y on the support beneath it (`placement.at`). What rests on it goes with it.
+        `moving_later`: objects about to be put elsewhere (an arrangement's next ones): a place they, or
+        what rests on them, take now is not taken.
 
         Raises:
             ConfigError: no such object, stable pose, support or frame; a support that rests on the object,
@@ -192,6 +194,7 @@ class Simulator:
         self._update()
         moved = {name, *(rider for rider, _ in riders)}
         placed = set(self.boxes) | {b.name for a in self.cell.articulations for b in a.boxes}  # not: yet to come
+        placed -= {n for later in moving_later for n in (later, *(r for r, _ in self._resting_on(later)))} - moved
         taken = [(a, b, depth) if a in moved else (b, a, depth) for a, b, depth in self.overlaps()
                  if (a in moved) != (b in moved) and a in placed and b in placed]
         if taken:
