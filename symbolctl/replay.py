@@ -10,8 +10,9 @@ marked failed in the observed symbolic state it was tried in. Every later plan m
 state avoids it (the same failure is never retried there); once the world has changed (a block
 taken off, a door opened) the planner may choose it again. When no plan from the observed state
 avoids the actions that failed in it, the run stops and `ReplayResult.failure` says which skills
-failed and why (or, when a failure left the world where no plan starts, that failure). Every retry is a replan, so `max_replans` bounds the attempts. The run succeeds
-only when the goal state is observed at the end.
+failed and why (or, when a failure left the world where no plan starts, that failure). Every retry
+is a replan, so `max_replans` bounds the attempts. The run succeeds only when the goal state is
+observed at the end.
 
 Before each step its waypoints are resolved through the reference entities' *observed* poses
 (the plan's precomputed world waypoints are what it expected to see).
