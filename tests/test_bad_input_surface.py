@@ -322,7 +322,9 @@ def test_14_a_garbage_ros1_string_prints_nothing_of_mcap_ros1(tmp_path, capfd) -
     except SystemExit as exc:
         code = exc.code or 0
     out, err = capfd.readouterr()
-    assert code == 0 and err == "", err  # the frame is one no entity uses: grounded without it
+    # the frame is one no entity uses: grounded without it, and symbolctl's own warning (one line) says why
+    assert code == 0 and err == ("warning: frame '\ufffd\ufffd\ufffdpiece': its id in the log is not UTF-8 (the "
+                                 "bytes that are not were replaced by U+FFFD); a config cannot name it\n"), err
     assert "Characters replaced" not in out + err
 
 

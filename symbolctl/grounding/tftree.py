@@ -135,6 +135,10 @@ class TransformTree:
             edge = self.edges.get(c)
             if edge is None:
                 edge = self.edges[c] = _Edge(int(samples.parent[0]), bool(static.all()))
+                for f in (edge.parent, c):
+                    if "\ufffd" in self.names[f]:  # a decoder replaced bytes that are not UTF-8 (genpy does)
+                        self._warn("utf-8", f, f"frame {self.names[f]!r}: its id in the log is not UTF-8 (the bytes "
+                                   "that are not were replaced by U+FFFD); a config cannot name it")
             if edge.static and not static.all():
                 self._to_timed(c, edge)
             elif edge.static:
