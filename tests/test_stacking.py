@@ -167,7 +167,8 @@ def test_a_carried_block_pressed_into_the_block_below_is_a_collision(tmp_path, c
     code, out, err = cli(["sim", "record", script, "--cell", stacking.CELL, "-o", tmp_path / "out.mcap"])
     assert code == 2 and out == ""
     assert re.fullmatch(rf"error: {re.escape(str(script))}:\d+: segments\[0\]\.steps\[6\]: lower {deep}: collision: "
-                        r"blk2 hits blk1 \(\d+\.\d mm deep\) at \d+% of the segment\n", err), err
+                        r"blk2 hits blk1 \(\d+\.\d mm deep\) at \d+% of the segment; \d+ goal configurations tried: "
+                        r"\d+ in collision, \d+ no path\n", err), err  # the arm's other configurations too
     assert not (tmp_path / "out.mcap").exists()
     # seated within the allowance it records, and blk2 ends on blk1
     script = _script(tmp_path, ON_PADS, [0.0405, 0.039])
