@@ -10,8 +10,9 @@ marked failed in the observed symbolic state it was tried in. Every later plan m
 state avoids it (the same failure is never retried there); once the world has changed (a block
 taken off, a door opened) the planner may choose it again. When no plan from the observed state
 avoids the actions that failed in it, the run stops and `ReplayResult.failure` says which skills
-failed and why (or, when a failure left the world where no plan starts, that failure). Every retry is a replan, so `max_replans` bounds the attempts. The run succeeds
-only when the goal state is observed at the end.
+failed and why (or, when a failure left the world where no plan starts, that failure). Every retry
+is a replan, so `max_replans` bounds the attempts. The run succeeds only when the goal state is
+observed at the end.
 
 Before each step its waypoints are resolved through the reference entities' *observed* poses
 (the plan's precomputed world waypoints are what it expected to see).
@@ -71,10 +72,13 @@ class Perturbation:
 
     def apply(self, sim: Any) -> None:
         kind, target = self.resolve(sim.cell)
-        if kind == "object":
-            sim.place(self.what, target)
-        else:
-            sim.set_articulation(self.what, target)
+        try:
+            if kind == "object":
+                sim.place(self.what, target)
+            else:
+                sim.set_articulation(self.what, target)
+        except ConfigError as exc:  # a place taken by then: known only when the step is done
+            raise ConfigError(f"--perturb {self.after_step}:{self.what}={self.value}: {exc}") from None
 
     def resolve(self, cell: Any) -> tuple[str, Any]:
         """("object", its `Placement`) or ("articulation", its state or joint value), checked against `cell`."""
@@ -327,6 +331,7 @@ def replay_plan_file(plan_path: Path, config: Config, config_path: Path, *, libr
     from symbolctl.sim.cell import default_cell_path
     from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE, load_library
 
+    default_cell = cell is None
     cell = cell or default_cell_path()
     waypoint_plan = read_plan(plan_path)
     lib_dir = library or (Path(waypoint_plan.library) if waypoint_plan.library else None)
@@ -345,6 +350,14 @@ def replay_plan_file(plan_path: Path, config: Config, config_path: Path, *, libr
         sim = Simulator.from_cell(cell, robot=robot, tcp_site=tcp_site, seed=seed)
     for p in parsed:
         p.check(sim.cell)
+    frames = sim.frame_poses()
+    for e in config.entities:
+        if e.frame not in frames:
+            sim.close()
+            hint = ("; without --cell the default (machine-tending) cell is used: give the plan's cell with --cell"
+                    if default_cell else "")
+            raise ConfigError(f"the simulated cell {sim.cell.name!r} ({cell}) has no frame {e.frame!r} for entity "
+                              f"{e.name}{hint}")
     try:
         poses = waypoint_plan.initial_poses()
         if poses is not None:
