@@ -62,6 +62,11 @@ def unique(values: np.ndarray) -> np.ndarray:
     return ordered[keep]
 
 
+def _align(pos: int, k: int) -> int:
+    """`pos` rounded up to a multiple of `k` bytes after CDR's 4-byte encapsulation header (CDR aligns to it)."""
+    return 4 + (pos - 4 + k - 1) // k * k
+
+
 def cdr_layout(schema: str, msg: bytes) -> Layout | None:
     """Parse one little-endian CDR message of a ROS pose schema into its layout (None if it does not fit).
 
@@ -72,11 +77,8 @@ def cdr_layout(schema: str, msg: bytes) -> Layout | None:
     layout = Layout()
     n = len(msg)
 
-    def align(pos: int, k: int) -> int:
-        return 4 + (pos - 4 + k - 1) // k * k
-
     def string(pos: int) -> tuple[str, int]:
-        pos = align(pos, 4)
+        pos = _align(pos, 4)
         (length,) = struct.unpack_from("<I", msg, pos)
         end = pos + 4 + length
         if length < 1 or end > n or msg[end - 1] != 0:
@@ -85,13 +87,13 @@ def cdr_layout(schema: str, msg: bytes) -> Layout | None:
         return msg[pos + 4:end - 1].decode(), end
 
     def stamped(pos: int, has_child: bool) -> int:
-        pos = align(pos, 4)
+        pos = _align(pos, 4)
         stamp_at = pos
         parent, pos = string(pos + 8)
         child = None
         if has_child:
             child, pos = string(pos)
-        pos = align(pos, 8)
+        pos = _align(pos, 8)
         if pos + 56 > n:
             raise ValueError("short")
         layout.items.append((stamp_at, parent, child, pos))
@@ -224,29 +226,26 @@ def joint_state(msg: bytes) -> tuple[int, list[str], list[float]] | None:
         return None
     n = len(msg)
 
-    def align(pos: int, k: int) -> int:
-        return 4 + (pos - 4 + k - 1) // k * k
-
     try:
         sec, nsec, length = struct.unpack_from("<iII", msg, 4)
         pos = 16 + length
-        pos = align(pos, 4)
+        pos = _align(pos, 4)
         (count,) = struct.unpack_from("<I", msg, pos)
         pos += 4
         if count > n // 5:
             return None
         names = []
         for _ in range(count):
-            pos = align(pos, 4)
+            pos = _align(pos, 4)
             (length,) = struct.unpack_from("<I", msg, pos)
             end = pos + 4 + length
             if length < 1 or end > n or msg[end - 1] != 0:
                 return None
             names.append(msg[pos + 4:end - 1].decode())
             pos = end
-        pos = align(pos, 4)
+        pos = _align(pos, 4)
         (m,) = struct.unpack_from("<I", msg, pos)
-        pos = align(pos + 4, 8) if m else pos + 4
+        pos = _align(pos + 4, 8) if m else pos + 4
         if pos + 8 * m > n:
             return None
         positions = list(struct.unpack_from(f"<{m}d", msg, pos))
