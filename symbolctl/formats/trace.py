@@ -74,6 +74,7 @@ from symbolctl.errors import TraceError
 from symbolctl.files import atomic_path
 from symbolctl.geometry.pose import Pose
 from symbolctl.logs.events import EVENT_KINDS
+from symbolctl.values import is_number
 
 if TYPE_CHECKING:
     from symbolctl.config import Config
@@ -451,8 +452,7 @@ def _check_kinematics(path: Path, line: int, kin: Any) -> None:
         ("tool", kin.get("tool") is None or isinstance(kin.get("tool"), str), "an entity name or null"),
         ("samples", integer(kin.get("samples")) and kin["samples"] >= 0, "a count"),
         ("missing", kin.get("missing") is None or integer(kin.get("missing")), "a time in nanoseconds or null"),
-        *((k, isinstance(kin.get(k), (int, float)) and not isinstance(kin.get(k), bool), "a number")
-          for k in KINEMATICS_THRESHOLDS)]
+        *((k, is_number(kin.get(k)), "a number") for k in KINEMATICS_THRESHOLDS)]
     for key, ok, what in problems:
         if not ok:
             raise TraceError(f"{path}:{line}: the header's kinematics.{key} must be {what}")

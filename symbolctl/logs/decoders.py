@@ -102,6 +102,7 @@ class BadField(ValueError):
 
 
 def _is_number(value: Any) -> bool:
+    """`values.is_number`, its common cases (a float, an int) first: it runs for every number of every message."""
     return (value.__class__ is float or value.__class__ is int) or (
         isinstance(value, (int, float)) and not isinstance(value, bool))
 
@@ -149,14 +150,14 @@ def check_json(message: Any, spec: Any, at: str = "") -> Any:
         if spec == "string":
             ok = isinstance(message, str)
         else:
-            ok = isinstance(message, (int, float)) and not isinstance(message, bool)
+            ok = _is_number(message)
             if spec in _WIDTHS:
                 lo, hi = _WIDTHS[spec]
                 ok = ok and isinstance(message, int) and lo <= message <= hi
         if not ok:
             wanted = {"string": "a string (ROS string)", "number": "a number (ROS float64)"}.get(
                 spec, f"an integer that fits ROS {spec}")
-            got = repr(message) if isinstance(message, (int, float)) and not isinstance(message, bool) else \
+            got = repr(message) if _is_number(message) else \
                 _json_type(message)
             raise BadField(f"{at or 'the message'}: expected {wanted}, got {got}"[:300])
         return message
