@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import os
 import shlex
 import subprocess
@@ -27,6 +28,15 @@ def say(text: str = "") -> None:
 def shown(path: Path) -> Path:
     """A path as the demo prints it: relative to the repository when inside it."""
     return path.relative_to(ROOT) if path.is_relative_to(ROOT) else path
+
+
+def demo_paths(description: str, task: str) -> tuple[Path, Path]:
+    """A demo's `--out` and `--library` (out/<task> and domains/<task> unless given), resolved."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--out", type=Path, default=ROOT / "out" / task)
+    parser.add_argument("--library", type=Path, default=ROOT / "domains" / task)
+    args = parser.parse_args()
+    return args.out.resolve(), args.library.resolve()
 
 
 def symbolctl(*args: Any, expect: tuple[int, ...] = (0,), quiet: bool = False) -> subprocess.CompletedProcess:
@@ -57,8 +67,13 @@ def write_observed_scene(sim: Any, config: Config, path: Path, what: str) -> Pat
     return path
 
 
+def observed_states(replayed: dict[str, Any]) -> list[list[list[str]]]:
+    """Every state a `replay --json` run observed (atoms as lists): the final one, then each step's."""
+    return [replayed["final_state"]] + [s["observed_state"] for s in replayed["steps"]]
+
+
 def crowded_places(state: list[list[str]], config: Config, place: str, thing: str,
-            predicates: Collection[str] | None = None) -> list[str]:
+                   predicates: Collection[str] | None = None) -> list[str]:
     """The places (entities of type `place`) that two or more things (of type `thing`) are in, in a state
     (atoms as lists); with `predicates`, only atoms of those predicates count."""
     kind = {e.name: e.type for e in config.entities}

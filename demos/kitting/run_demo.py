@@ -16,7 +16,6 @@ Two trays, two slots each, two workpieces of one type (demos/kitting/cell.yaml):
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import json
 import sys
@@ -30,7 +29,16 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 sys.path.insert(0, str(HERE.parent))
 
-from demo_cli import crowded_places, say, shown, symbolctl, symbolctl_each, write_observed_scene  # noqa: E402
+from demo_cli import (  # noqa: E402
+    crowded_places,
+    demo_paths,
+    observed_states,
+    say,
+    shown,
+    symbolctl,
+    symbolctl_each,
+    write_observed_scene,
+)
 
 from symbolctl.config import load_config  # noqa: E402
 from symbolctl.files import write_atomic  # noqa: E402
@@ -50,9 +58,6 @@ SCRIPT = HERE / "scripts/move_wp1_a1_b1.yaml"
 SLOTS = ("slot_a1", "slot_a2", "slot_b1", "slot_b2")
 PARTS = ("wp1", "wp2")
 TOLERANCE = 0.01  # m: how near the part moved (or its slot) the grasp, lift and release must be
-
-
-
 
 
 def scene_file(path: Path, slots: dict[str, str], seed: int) -> Path:
@@ -95,11 +100,7 @@ def waypoint_misses(plan_path: Path, config: Any, slot_poses: dict[str, Pose]) -
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=ROOT / "out/kitting")
-    parser.add_argument("--library", type=Path, default=ROOT / "domains/kitting")
-    args = parser.parse_args()
-    out, library = args.out.resolve(), args.library.resolve()
+    out, library = demo_paths(__doc__.splitlines()[0], "kitting")
     t_start = time.perf_counter()
     config = load_config(CONFIG)
 
@@ -144,7 +145,7 @@ def main() -> int:
         replays.append(("replay", plan_path, "--config", CONFIG, "--cell", CELL, "--seed", i, "--json"))
     for row, proc in zip(rows, symbolctl_each(replays, expect=(0, 1))):
         replayed = json.loads(proc.stdout)
-        states = [replayed["final_state"]] + [s["observed_state"] for s in replayed["steps"]]
+        states = observed_states(replayed)
         crowded = sorted({slot for state in states for slot in crowded_places(state, config, "Slot", "Workpiece")})
         row.update(crowded=crowded, success=replayed["success"], replans=replayed["replans"])
     say(f"   {'start':16s} {'plan length':>11s} {'shortest (BFS)':>15s} {'two in a slot':>14s} "

@@ -13,7 +13,6 @@
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -26,7 +25,7 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 
 import skill_lists  # noqa: E402
-from demo_cli import say, shown, symbolctl, symbolctl_each, write_observed_scene  # noqa: E402
+from demo_cli import demo_paths, say, shown, symbolctl, symbolctl_each, write_observed_scene  # noqa: E402
 
 from symbolctl.config import load_config  # noqa: E402
 from symbolctl.files import write_atomic  # noqa: E402
@@ -41,8 +40,6 @@ CONFIG = ROOT / "configs/machine_tending.yaml"
 EXAMPLES = ROOT / "configs/machine_tending.examples.yaml"
 GOAL = ROOT / "configs/machine_tending.goal.yaml"
 CELL = default_cell_path()
-
-
 
 
 def scene_file(path: Path, pose: str, seed: int) -> Path:
@@ -74,11 +71,7 @@ def plan(scene: Path, library: Path, out: Path, expect: tuple[int, ...] = (0,)) 
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=ROOT / "out/machine_tending")
-    parser.add_argument("--library", type=Path, default=ROOT / "domains/machine_tending")
-    args = parser.parse_args()
-    out, library = args.out.resolve(), args.library.resolve()
+    out, library = demo_paths(__doc__.splitlines()[0], "machine_tending")
     t_start = time.perf_counter()
     config = load_config(CONFIG)
 

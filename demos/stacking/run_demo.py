@@ -18,7 +18,6 @@ Three pads, three 40 mm blocks of one type (demos/stacking/cell.yaml):
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -33,7 +32,16 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 
 import blocks_world  # noqa: E402
-from demo_cli import crowded_places, say, shown, symbolctl, symbolctl_each, write_observed_scene  # noqa: E402
+from demo_cli import (  # noqa: E402
+    crowded_places,
+    demo_paths,
+    observed_states,
+    say,
+    shown,
+    symbolctl,
+    symbolctl_each,
+    write_observed_scene,
+)
 
 from symbolctl.config import Config, load_config  # noqa: E402
 from symbolctl.files import write_atomic  # noqa: E402
@@ -92,11 +100,7 @@ def tower_error(final_scene: dict[str, Any], pads: dict[str, np.ndarray]) -> flo
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=ROOT / "out/stacking")
-    parser.add_argument("--library", type=Path, default=ROOT / "domains/stacking")
-    args = parser.parse_args()
-    out, library = args.out.resolve(), args.library.resolve()
+    out, library = demo_paths(__doc__.splitlines()[0], "stacking")
     t_start = time.perf_counter()
     config = load_config(CONFIG)
 
@@ -135,7 +139,7 @@ def main() -> int:
                for i, start in enumerate(STARTS)]
     for row, proc in zip(rows, symbolctl_each(replays, expect=(0, 1))):
         replayed = json.loads(proc.stdout)
-        states = [replayed["final_state"]] + [s["observed_state"] for s in replayed["steps"]]
+        states = observed_states(replayed)
         row.update(doubled=sorted({d for state in states for d in doubled(state, config)}),
                    success=replayed["success"], replans=replayed["replans"],
                    collisions=sum(s["collision"] is not None for s in replayed["steps"]),
