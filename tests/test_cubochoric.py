@@ -102,3 +102,11 @@ def test_w_zero_tie_break_follows_so3_canonical():
     c = cb.to_cube(q)
     np.testing.assert_array_equal(c[0], c[1])
     assert c[0, 1] > 0
+
+
+def test_angle_between_is_the_geodesic_angle_either_way_round():
+    a = so3.from_axis_angle(np.array([[0.0, 0, 1], [1.0, 0, 0]]), np.array([0.3, 2.0]))
+    b = so3.multiply(a, so3.from_axis_angle(np.array([[1.0, 1, 0], [0, 0, 1.0]]), np.array([0.5, 3.0])))
+    assert np.allclose(so3.angle_between(a, b), [0.5, 3.0])
+    assert np.allclose(so3.angle_between(b, a), [0.5, 3.0])
+    assert np.allclose(so3.angle_between(a, -a), 0.0)  # q and -q are one rotation

@@ -148,6 +148,11 @@ def angle(q: np.ndarray) -> np.ndarray:
     return 2.0 * np.arctan2(np.linalg.norm(q[:, :3], axis=1), np.abs(q[:, 3]))
 
 
+def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The angle (rad, in [0, π]) of the rotations from unit quaternions `a` to `b` (N, 4): their geodesic distance."""
+    return angle(multiply(conjugate(a), b))
+
+
 def from_axis_angle(axis: np.ndarray, theta: np.ndarray | float) -> np.ndarray:
     axis = np.asarray(axis, dtype=np.float64)
     axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True)

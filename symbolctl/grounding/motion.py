@@ -52,7 +52,7 @@ def tcp_speed(t: np.ndarray, position: np.ndarray, orientation: np.ndarray) -> n
     before, after = np.maximum(np.arange(n) - 1, 0), np.minimum(np.arange(n) + 1, n - 1)
     dt = (t[after] - t[before]) / 1e9
     moved = np.linalg.norm(position[after] - position[before], axis=1)
-    turned = so3.angle(so3.multiply(so3.conjugate(orientation[before]), orientation[after]))
+    turned = so3.angle_between(orientation[before], orientation[after])
     return np.hypot(moved, LEVER * turned) / dt
 
 

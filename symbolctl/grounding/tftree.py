@@ -150,7 +150,7 @@ class TransformTree:
         p, q, parent = tr.translation[last], tr.rotation[last], int(tr.parent[last])
         if len(edge.p):
             moved = float(np.linalg.norm(p - edge.p[0]))
-            turned = float(so3.angle(so3.multiply(so3.conjugate(edge.q[0]), q))[0])
+            turned = float(so3.angle_between(edge.q[0], q)[0])
             if moved > STATIC_JUMP_M or turned > STATIC_JUMP_RAD or parent != edge.parent:
                 self._warn("static", c, f"frame {self.names[c]!r}: a later static transform (parent "
                            f"{self.names[parent]!r}) moves it by {moved:.3f} m and {np.degrees(turned):.1f}°; "

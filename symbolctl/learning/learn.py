@@ -343,7 +343,7 @@ def _coarsest_relation_hint(segment: Segment, config: Config) -> str:
             continue
         before, after = (Pose.of(*poses[r.target]).relative_to(Pose.of(*poses[r.reference])) for poses in (a, b))
         moved = float(np.linalg.norm(after.position - before.position))
-        turned = float(np.rad2deg(so3.angle(so3.multiply(so3.conjugate(before.orientation), after.orientation))[0]))
+        turned = float(np.rad2deg(so3.angle_between(before.orientation, after.orientation)[0]))
         score = max(moved / (2 * r.threshold / r.position_bins), turned / (360.0 / r.orientation_bins))
         if best is None or score > best[0]:
             best = (score, r, moved, turned)

@@ -249,8 +249,7 @@ def _same_pose(a: Pose, b: Pose) -> bool:
         return False
     if np.isnan(a.orientation).any() or np.isnan(b.orientation).any():
         return True
-    turn = so3.multiply(so3.conjugate(a.orientation), b.orientation)
-    return bool(np.rad2deg(so3.angle(turn)[0]) <= SAME_POSE[1])
+    return bool(np.rad2deg(so3.angle_between(a.orientation, b.orientation)[0]) <= SAME_POSE[1])
 
 
 def _scan_pose(rests: list[Stop], tool: str) -> Pose:

@@ -172,7 +172,7 @@ class MovableObject:
 
     def nearest_stable_pose(self, box_quaternion: np.ndarray) -> tuple[StablePose, float]:
         """The stable pose nearest a box orientation, and the geodesic angle (rad) to it."""
-        angles = [so3.angle(so3.multiply(so3.conjugate(s.quaternion), box_quaternion))[0]
+        angles = [so3.angle_between(s.quaternion, box_quaternion)[0]
                   for s in self.stable_poses]
         k = int(np.argmin(angles))
         return self.stable_poses[k], float(angles[k])

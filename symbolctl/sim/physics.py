@@ -276,7 +276,7 @@ class PhysicsSimulator(Simulator):
             raise ReplayError(f"{label}: unreachable: {end.position_error * 1000:.1f} mm and "
                               f"{np.rad2deg(end.angle_error):.2f} deg from the target")
         q0, q1 = self.q.copy(), end.q
-        turn = float(so3.angle(so3.multiply(so3.conjugate(r0), r1))[0])
+        turn = float(so3.angle_between(r0, r1)[0])
         n = max(1, math.ceil(max(float(np.linalg.norm(p1 - p0)) / LINEAR_STEP, turn / LINEAR_TURN)))
         knots = [q0]
         for k in range(1, n + 1):
@@ -300,7 +300,7 @@ class PhysicsSimulator(Simulator):
         if self.held in self.boxes and self._grip is not None:
             now = self.boxes[self.held].relative_to(self._tcp())
             moved = float(np.linalg.norm(now.position - self._grip.position))
-            turned = float(so3.angle(so3.multiply(so3.conjugate(self._grip.orientation), now.orientation))[0])
+            turned = float(so3.angle_between(self._grip.orientation, now.orientation)[0])
             if moved > SLIP_POSITION or turned > SLIP_ANGLE:
                 name, self.held, self._grip = self.held, None, None
                 raise ReplayError(f"{label}: {name} slipped in the grasp (moved {moved * 1000:.0f} mm and turned "

@@ -281,7 +281,7 @@ class Simulator:
         p, q = self._tcp()
         scan = self.cell.scan_pose
         return bool(np.linalg.norm(p - scan.position) <= 1e-3
-                    and so3.angle(so3.multiply(so3.conjugate(scan.orientation), q))[0] <= np.deg2rad(0.5))
+                    and so3.angle_between(scan.orientation, q)[0] <= np.deg2rad(0.5))
 
     def move_through(self, pose: Pose, label: str, then: str | None = None) -> None:
         """Move the TCP to a world pose and record a "waypoint" event on arrival; `then` is the gripper
@@ -773,7 +773,7 @@ def _same_place(a: Any, b: Any) -> bool:
 def _off(art: Articulation, state: str, seen: Pose) -> float:
     """How far an observed marker is from where articulation `art` puts it at `state` (m, + 0.1 m per rad)."""
     want = art.part_pose(art.fraction(state))
-    turn = so3.angle(so3.multiply(so3.conjugate(want.orientation), seen.orientation))[0]
+    turn = so3.angle_between(want.orientation, seen.orientation)[0]
     return float(np.linalg.norm(seen.position - want.position) + 0.1 * turn)
 
 
