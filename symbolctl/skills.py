@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import itertools
 import os
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -391,9 +391,11 @@ def rename_action(action: pddl.Action, mapping: Mapping[str, str]) -> pddl.Actio
                    distinct=frozenset(pddl.distinct_pair(mapping[x], mapping[y]) for x, y in action.distinct))
 
 
-def _type_preserving(a: pddl.Action, b: pddl.Action) -> Iterator[dict[str, str]]:
+def _type_preserving(a: pddl.Action, b: pddl.Action,
+                     fits: Callable[[dict[str, str]], bool] | None = None) -> Iterator[dict[str, str]]:
     """Every bijection of `b`'s parameters onto `a`'s that keeps each parameter's types, in order:
-    `b`'s parameters in turn, each to `a`'s candidates in parameter order (the identity first)."""
+    `b`'s parameters in turn, each to `a`'s candidates in parameter order (the identity first). With
+    `fits`, a partial mapping it refuses is not extended."""
     types_a, types_b = parameter_types(a), parameter_types(b)
 
     def extend(i: int, mapping: dict[str, str]) -> Iterator[dict[str, str]]:
@@ -404,7 +406,8 @@ def _type_preserving(a: pddl.Action, b: pddl.Action) -> Iterator[dict[str, str]]
         for q in a.parameters:
             if q not in mapping.values() and types_a[q] == types_b[p]:
                 mapping[p] = q
-                yield from extend(i + 1, mapping)
+                if fits is None or fits(mapping):
+                    yield from extend(i + 1, mapping)
                 del mapping[p]
 
     if sorted(map(sorted, types_a.values())) == sorted(map(sorted, types_b.values())):
@@ -417,9 +420,7 @@ def role_bijections(a: pddl.Action, b: pddl.Action) -> list[dict[str, str]]:
     an effect atom whose arguments are all mapped is not one of `a`'s."""
     if (len(a.parameters), len(a.add), len(a.delete)) != (len(b.parameters), len(b.add), len(b.delete)):
         return []
-    types_a, types_b = parameter_types(a), parameter_types(b)
     params = set(b.parameters)
-    found: list[dict[str, str]] = []
 
     def fits(mapping: dict[str, str]) -> bool:
         for mine, theirs in ((b.add, a.add), (b.delete, a.delete)):
@@ -429,20 +430,7 @@ def role_bijections(a: pddl.Action, b: pddl.Action) -> list[dict[str, str]]:
                         return False
         return True
 
-    def extend(i: int, mapping: dict[str, str]) -> None:
-        if i == len(b.parameters):
-            found.append(dict(mapping))
-            return
-        p = b.parameters[i]
-        for q in a.parameters:
-            if q not in mapping.values() and types_a[q] == types_b[p]:
-                mapping[p] = q
-                if fits(mapping):
-                    extend(i + 1, mapping)
-                del mapping[p]
-
-    extend(0, {})
-    return found
+    return list(_type_preserving(a, b, fits))
 
 
 def role_bijection(a: pddl.Action, b: pddl.Action) -> dict[str, str] | None:
