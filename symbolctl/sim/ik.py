@@ -110,11 +110,7 @@ class _RestartedIk:
         `accept` (e.g. "not in collision"), a converged solution it refuses is taken only when
         every converged one is refused.
         """
-        target_p = np.asarray(position, dtype=np.float64)
-        q = np.asarray(quaternion, dtype=np.float64)
-        target_wxyz = so3.to_wxyz(q) / np.linalg.norm(q)
-        self._target(target_p, target_wxyz)
-        q_start = np.clip(np.asarray(q_start, dtype=np.float64), self.lower, self.upper)
+        target_p, target_wxyz, q_start = self._aim(position, quaternion, q_start)
         first = self._unwrap(self._descend(q_start, target_p, target_wxyz), q_start)
         if first.reached and (accept is None or accept(first.q)):
             return first
@@ -151,11 +147,7 @@ class _RestartedIk:
         the same list). Only converged solutions distinct from `goal` and from each other (by
         `_DISTINCT` in some joint, unwrapped toward `q_start`).
         """
-        target_p = np.asarray(position, dtype=np.float64)
-        q = np.asarray(quaternion, dtype=np.float64)
-        target_wxyz = so3.to_wxyz(q) / np.linalg.norm(q)
-        self._target(target_p, target_wxyz)
-        q_start = np.clip(np.asarray(q_start, dtype=np.float64), self.lower, self.upper)
+        target_p, target_wxyz, q_start = self._aim(position, quaternion, q_start)
         found: list[tuple[str, np.ndarray]] = []
         known = [np.asarray(goal, dtype=np.float64)]
 
@@ -234,6 +226,16 @@ class _RestartedIk:
                 out[2] += turn
                 break
         return self._aimed(out, 1, wrist)
+
+    def _aim(self, position: np.ndarray, quaternion: np.ndarray, q_start: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The target set for the descents (`_target`) as they take it, position and unit w x y z quaternion,
+        and `q_start` clipped into the joint ranges."""
+        target_p = np.asarray(position, dtype=np.float64)
+        q = np.asarray(quaternion, dtype=np.float64)
+        target_wxyz = so3.to_wxyz(q) / np.linalg.norm(q)
+        self._target(target_p, target_wxyz)
+        return target_p, target_wxyz, np.clip(np.asarray(q_start, dtype=np.float64), self.lower, self.upper)
 
     def _unwrap(self, result: IkResult, q_ref: np.ndarray) -> IkResult:
         """The same TCP pose with each hinge turned by whole turns to lie nearest `q_ref` (in range)."""
