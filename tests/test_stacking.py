@@ -81,12 +81,7 @@ def test_committed_library_is_what_make_demo_learns(library, tmp_path) -> None:
 
 
 def observe(on: dict[str, str], seed: int = 0) -> tuple[Simulator, frozenset]:
-    sim = Simulator.from_cell(stacking.CELL, seed=seed)
-    for block in on:
-        sim.remove(block)  # off the cell's start pads first: a block put on a pad lands on what is there
-    for block, under in blocks_world.bottom_up(blocks_world.arrangement(on)):
-        sim.place(block, Placement("flat", support=under))
-    sim.move_to_scan_pose()
+    sim = stacking.arranged(on, seed)
     return sim, ground_scene(observed_scene(sim, CONFIG), CONFIG)
 
 

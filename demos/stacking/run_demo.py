@@ -69,14 +69,20 @@ ON_PAD = 0.025                      # m: a block's centre above the pad's frame 
 TOLERANCE = 0.01                    # m: how near where it belongs each block of the tower must stand
 
 
-def scene_file(path: Path, on: dict[str, str], seed: int) -> Path:
-    """The scene the robot observes from its scan pose with the blocks arranged as `on`, as a scene YAML."""
+def arranged(on: dict[str, str], seed: int) -> Simulator:
+    """The simulated cell with the blocks arranged as `on` (block → what it stands on), the arm at its scan pose."""
     sim = Simulator.from_cell(CELL, seed=seed)
     for block in on:
         sim.remove(block)  # off the cell's start pads first: a block put on a pad lands on what is there
     for block, under in blocks_world.bottom_up(blocks_world.arrangement(on)):
         sim.place(block, Placement("flat", support=under))
     sim.move_to_scan_pose()
+    return sim
+
+
+def scene_file(path: Path, on: dict[str, str], seed: int) -> Path:
+    """The scene the robot observes from its scan pose with the blocks arranged as `on`, as a scene YAML."""
+    sim = arranged(on, seed)
     where = ", ".join(f"{block} on {under}" for block, under in sorted(on.items()))
     return write_observed_scene(sim, load_config(CONFIG), path, f"{where} (simulated camera, seed {seed})")
 
