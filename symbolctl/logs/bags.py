@@ -408,9 +408,7 @@ class Rosbag2Scan:
             raise PoseLogError(f"{self.path}: {what} a ROS 2 bag that can be read ({_first(exc)})") from None
         try:
             yield from self._records(reader)
-        except PoseLogError:
-            raise
-        except CorruptLog:
+        except (PoseLogError, CorruptLog):  # already say which file and what: as they are
             raise
         except Exception as exc:
             raise CorruptLog(f"{self.path}: the ROS 2 bag is corrupt: {_first(exc)}") from None
