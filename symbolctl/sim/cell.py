@@ -337,8 +337,7 @@ class Cell:
     def support_names(self) -> set[str]:
         """What `Placement.support` may name: a fixture or one of its boxes, an object (its top face), or an
         articulation's box (a drawer's floor: it carries what rests on it)."""
-        return ({f.name for f in self.fixtures} | {b.name for f in self.fixtures for b in f.boxes}
-                | {o.name for o in self.objects} | {b.name for a in self.articulations for b in a.boxes})
+        return _support_names(self.fixtures, [o.name for o in self.objects], self.articulations)
 
     def static_frames(self) -> dict[str, Pose]:
         """The frames published on `/tf_static` (world poses): the published fixtures, then the frames."""
@@ -478,8 +477,7 @@ def load_cell(path: str | os.PathLike[str]) -> Cell:
     for name, item in _section(r, data, "articulations").items():
         at = ("articulations", name)
         articulations.append(_articulation(r, at, unique(at, name), item, unique))
-    support_names = ({f.name for f in fixtures} | {b.name for f in fixtures for b in f.boxes}
-                     | set(map(str, objects_raw)) | {b.name for a in articulations for b in a.boxes})
+    support_names = _support_names(fixtures, list(map(str, objects_raw)), articulations)  # the objects: not read yet
 
     objects = []
     for name, item in objects_raw.items():
@@ -555,6 +553,13 @@ def start_order(objects: Sequence[MovableObject]) -> list[MovableObject]:
     for o in objects:
         add(o)
     return out
+
+
+def _support_names(fixtures: Sequence[Fixture], objects: Sequence[str], articulations: Sequence[Articulation]
+                   ) -> set[str]:
+    """`Cell.support_names`, from the cell's parts (`load_cell` checks the objects' starts before the cell is made)."""
+    return ({f.name for f in fixtures} | {b.name for f in fixtures for b in f.boxes} | set(objects)
+            | {b.name for a in articulations for b in a.boxes})
 
 
 def _section(r: ValueReader, data: dict[str, Any], key: str) -> dict[str, Any]:
