@@ -567,10 +567,14 @@ class Simulator:
         """The box at x, y of `p`, resting on the highest support beneath its lowest point (or left
         where it is when there is none), and that support; `exclude`: objects that are no support."""
         bottom = p[2] - height
-        beneath = [s for s in self.supports(exclude) if s.covers(p) and bottom >= s.top - tolerance]
-        support = max(beneath, key=lambda s: s.top, default=None)  # the first of the highest: a fixture's
+        support = self._support_beneath(p, bottom, tolerance, exclude)
         floor = support.top if support is not None else bottom
         return Pose(np.array([p[0], p[1], floor + height]), quaternion.copy()), support
+
+    def _support_beneath(self, p: np.ndarray, bottom: float, tolerance: float, exclude: set[str]) -> Support | None:
+        """The highest support under x, y of `p` whose top is at most `tolerance` above `bottom` (None: none)."""
+        beneath = [s for s in self.supports(exclude) if s.covers(p) and bottom >= s.top - tolerance]
+        return max(beneath, key=lambda s: s.top, default=None)  # the first of the highest: a fixture's
 
     def _support(self, name: str, placed: str, riders: set[str]) -> Support:
         """The support called `name` (a fixture's: its highest box) for object `placed`, or a `ConfigError`."""
@@ -601,9 +605,7 @@ class Simulator:
             if obj.name in self.boxes and obj.name not in self.absent and obj.name != self.held:
                 p, q = self.boxes[obj.name]
                 bottom = p[2] - rest_height(obj.vertices, q)
-                beneath = [s for s in self.supports(exclude={obj.name})
-                           if s.covers(p) and bottom >= s.top - RESTING]
-                support = max(beneath, key=lambda s: s.top, default=None)
+                support = self._support_beneath(p, bottom, RESTING, {obj.name})
                 if support is not None and support.owner is not None and bottom - support.top <= RESTING:
                     on[obj.name] = support.owner
         frame = self.boxes[name] if name in self.boxes else self.marker_pose(name)
