@@ -18,7 +18,6 @@ Three pads, three 40 mm blocks of one type (demos/stacking/cell.yaml):
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -33,7 +32,16 @@ sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(HERE.parent))
 
 import blocks_world  # noqa: E402
-from demo_cli import crowded_places, say, shown, symbolctl, symbolctl_each, write_observed_scene  # noqa: E402
+from demo_cli import (  # noqa: E402
+    crowded_places,
+    demo_paths,
+    observed_states,
+    say,
+    shown,
+    symbolctl,
+    symbolctl_each,
+    write_observed_scene,
+)
 
 from symbolctl.config import Config, load_config  # noqa: E402
 from symbolctl.files import write_atomic  # noqa: E402
@@ -61,14 +69,20 @@ ON_PAD = 0.025                      # m: a block's centre above the pad's frame 
 TOLERANCE = 0.01                    # m: how near where it belongs each block of the tower must stand
 
 
-def scene_file(path: Path, on: dict[str, str], seed: int) -> Path:
-    """The scene the robot observes from its scan pose with the blocks arranged as `on`, as a scene YAML."""
+def arranged(on: dict[str, str], seed: int) -> Simulator:
+    """The simulated cell with the blocks arranged as `on` (block → what it stands on), the arm at its scan pose."""
     sim = Simulator.from_cell(CELL, seed=seed)
     for block in on:
         sim.remove(block)  # off the cell's start pads first: a block put on a pad lands on what is there
     for block, under in blocks_world.bottom_up(blocks_world.arrangement(on)):
         sim.place(block, Placement("flat", support=under))
     sim.move_to_scan_pose()
+    return sim
+
+
+def scene_file(path: Path, on: dict[str, str], seed: int) -> Path:
+    """The scene the robot observes from its scan pose with the blocks arranged as `on`, as a scene YAML."""
+    sim = arranged(on, seed)
     where = ", ".join(f"{block} on {under}" for block, under in sorted(on.items()))
     return write_observed_scene(sim, load_config(CONFIG), path, f"{where} (simulated camera, seed {seed})")
 
@@ -92,11 +106,7 @@ def tower_error(final_scene: dict[str, Any], pads: dict[str, np.ndarray]) -> flo
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=ROOT / "out/stacking")
-    parser.add_argument("--library", type=Path, default=ROOT / "domains/stacking")
-    args = parser.parse_args()
-    out, library = args.out.resolve(), args.library.resolve()
+    out, library = demo_paths(__doc__.splitlines()[0], "stacking")
     t_start = time.perf_counter()
     config = load_config(CONFIG)
 
@@ -135,7 +145,7 @@ def main() -> int:
                for i, start in enumerate(STARTS)]
     for row, proc in zip(rows, symbolctl_each(replays, expect=(0, 1))):
         replayed = json.loads(proc.stdout)
-        states = [replayed["final_state"]] + [s["observed_state"] for s in replayed["steps"]]
+        states = observed_states(replayed)
         row.update(doubled=sorted({d for state in states for d in doubled(state, config)}),
                    success=replayed["success"], replans=replayed["replans"],
                    collisions=sum(s["collision"] is not None for s in replayed["steps"]),
