@@ -281,7 +281,7 @@ class Simulator:
         p, q = self._tcp()
         scan = self.cell.scan_pose
         return bool(np.linalg.norm(p - scan.position) <= 1e-3
-                    and so3.angle(so3.multiply(so3.conjugate(scan.orientation), q))[0] <= np.deg2rad(0.5))
+                    and so3.angle_between(scan.orientation, q)[0] <= np.deg2rad(0.5))
 
     def move_through(self, pose: Pose, label: str, then: str | None = None) -> None:
         """Move the TCP to a world pose and record a "waypoint" event on arrival; `then` is the gripper
@@ -567,10 +567,14 @@ class Simulator:
         """The box at x, y of `p`, resting on the highest support beneath its lowest point (or left
         where it is when there is none), and that support; `exclude`: objects that are no support."""
         bottom = p[2] - height
-        beneath = [s for s in self.supports(exclude) if s.covers(p) and bottom >= s.top - tolerance]
-        support = max(beneath, key=lambda s: s.top, default=None)  # the first of the highest: a fixture's
+        support = self._support_beneath(p, bottom, tolerance, exclude)
         floor = support.top if support is not None else bottom
         return Pose(np.array([p[0], p[1], floor + height]), quaternion.copy()), support
+
+    def _support_beneath(self, p: np.ndarray, bottom: float, tolerance: float, exclude: set[str]) -> Support | None:
+        """The highest support under x, y of `p` whose top is at most `tolerance` above `bottom` (None: none)."""
+        beneath = [s for s in self.supports(exclude) if s.covers(p) and bottom >= s.top - tolerance]
+        return max(beneath, key=lambda s: s.top, default=None)  # the first of the highest: a fixture's
 
     def _support(self, name: str, placed: str, riders: set[str]) -> Support:
         """The support called `name` (a fixture's: its highest box) for object `placed`, or a `ConfigError`."""
@@ -601,9 +605,7 @@ class Simulator:
             if obj.name in self.boxes and obj.name not in self.absent and obj.name != self.held:
                 p, q = self.boxes[obj.name]
                 bottom = p[2] - rest_height(obj.vertices, q)
-                beneath = [s for s in self.supports(exclude={obj.name})
-                           if s.covers(p) and bottom >= s.top - RESTING]
-                support = max(beneath, key=lambda s: s.top, default=None)
+                support = self._support_beneath(p, bottom, RESTING, {obj.name})
                 if support is not None and support.owner is not None and bottom - support.top <= RESTING:
                     on[obj.name] = support.owner
         frame = self.boxes[name] if name in self.boxes else self.marker_pose(name)
@@ -773,7 +775,7 @@ def _same_place(a: Any, b: Any) -> bool:
 def _off(art: Articulation, state: str, seen: Pose) -> float:
     """How far an observed marker is from where articulation `art` puts it at `state` (m, + 0.1 m per rad)."""
     want = art.part_pose(art.fraction(state))
-    turn = so3.angle(so3.multiply(so3.conjugate(want.orientation), seen.orientation))[0]
+    turn = so3.angle_between(want.orientation, seen.orientation)[0]
     return float(np.linalg.norm(seen.position - want.position) + 0.1 * turn)
 
 
