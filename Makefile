@@ -45,7 +45,7 @@ bench-quick: $(STAMP)
 	$(PY) bench/run.py --quick
 
 # Upgrade: every dependency to its newest release within pyproject.toml's ranges, then the environment to it.
-# Afterwards run `make repin` and `make test`, and check `git diff domains/` (see the README's "Upgrading").
+# Afterwards run `make repin` and `make test`, and check `git diff domains/` (see docs/upgrading.md).
 lock: | $(UV)
 	$(UV) lock --upgrade
 	$(MAKE) install

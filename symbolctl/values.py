@@ -1,7 +1,7 @@
 """The one set of rules for the values of the files people write: cells, scripts, scenes, configs, goals,
 and for what symbolctl reads back (skill libraries, plans), URDFs and JSON messages.
 
-Every number is finite and within a physical range (README, "Limits"), so that no value can make
+Every number is finite and within a physical range (docs/formats.md, "Limits"), so that no value can make
 the geometry overflow (a box of 1e300 m), hide a collision (a fixture of 1e160 m, whose distances
 square to infinity) or make the simulator run for ever (`wait: 1e9`):
 

@@ -71,7 +71,7 @@ def test_ros1_in_bulk_equals_mcap_ros1_support_bit_for_bit(tmp_path: Path) -> No
 
 # Bags of the shipped demonstrations: the same trace as the MCAP -----------------------------------------------
 
-DEMOS = ("open_door", "load")  # a few for the suite; all 20 were converted once by hand (README)
+DEMOS = ("open_door", "load")  # a few for the suite; all 20 were converted once by hand (docs/grounding.md)
 CONFIG = ROOT / "configs" / "machine_tending.yaml"
 FORMATS = {
     "ros1.bag": lambda src, d: ros1_bag(src, d / "ros1.bag"),

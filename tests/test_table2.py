@@ -190,7 +190,7 @@ def test_kernel_table2_at_50_bins_matches_the_haar_measure(partition):
     assert value < bound
 
 
-# The paper's Table 2 (10^8 rotations, 100³ symbols) and the README's figures for the other two
+# The paper's Table 2 (10^8 rotations, 100³ symbols) and docs/symbols.md's figures for the other two
 # (this kernel, seed 0): each a single draw around the derived expectation.
 TABLE2 = {"sphere-grid": (101.31, 101.30), "stretched-uniform": (47.19, 47.18), "stretched-adjusted": (24.63, 24.63),
           "haar-percentile": (None, 20.98), "cubochoric": (None, 10.00)}

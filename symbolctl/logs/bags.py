@@ -17,7 +17,7 @@ Why a scan of its own for ROS 1 and not rosbags' `rosbag1.Reader`: that one refu
 index (a recorder that was killed: "Bag is not indexed, reindex before reading"), and it parses the
 header of every message in Python; this scan reads a chunk's message headers with numpy when they
 share one layout (as every writer writes them), as `McapScan` does. Measured on bench/bench_ground.py's
-1M-transform log as a ROS 1 bag (README, Dependencies).
+1M-transform log as a ROS 1 bag (docs/dependencies.md).
 """
 
 from __future__ import annotations

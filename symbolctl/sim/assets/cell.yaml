@@ -56,7 +56,7 @@ objects:
     # dense it would be at [0.6, 0.7, 0.3] mm, and Pose 7 would tip: 4.5 mm outside its bevel). With it every
     # stable pose rests with its centre of mass >= 3.5 mm inside its face (`symbolctl sim check`). No bevel
     # depth alone does it: the Pose 7 bevel holds the centroid only when it cuts the -x face past its middle,
-    # and then Pose 5 tips (README, "Stable poses").
+    # and then Pose 5 tips (docs/replay.md, "sim check").
     centre_of_mass: [-0.009, -0.005, 0.002]
     # The workpiece reference frame (what the camera estimates) relative to the block's axes,
     # as a rotation vector. Chosen so that the 9 stable poses, seen from the TCP at the scan pose,
