@@ -9,6 +9,7 @@ planned from every arrangement of the two parts in the four slots.
 
 from __future__ import annotations
 
+import importlib.util
 import itertools
 from pathlib import Path
 
@@ -18,6 +19,7 @@ from fixtures_mcap import Ros2Log
 
 from symbolctl.config import load_config
 from symbolctl.errors import GroundingError, NoPlanError
+from symbolctl.formats.scene import load_scene
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
 from symbolctl.grounding.ground import ground_log, ground_scene
@@ -27,6 +29,7 @@ from symbolctl.planning.diagnosis import shortest_plan_length_bfs
 from symbolctl.planning.problem import load_goal
 from symbolctl.planning.skillgraph import AWAY, find_relation, skill_graph, to_dot
 from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan
+from symbolctl.sim import Simulator
 from symbolctl.skills import SkillLibrary, add_skill
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -238,3 +241,17 @@ def test_learn_skill_draws_the_chosen_position_relation(tmp_path: Path, cli) -> 
     code, _, err = cli(args[:-1] + [tmp_path / "other.dot", "--graph-relation", "tray_c,wp1"])
     assert code == 2 and "error: no relation (tray_c,wp1) in config kitting" in err
     assert not (tmp_path / "other.dot").exists()
+
+
+def test_the_demo_sets_up_every_start_arrangement(tmp_path) -> None:
+    # make demo's kitting runner puts wp1 where the cell starts wp2 (and the other way round): a slot a later
+    # part leaves is not a taken place (it was refused once, and only make demo showed it)
+    spec = importlib.util.spec_from_file_location("kitting_run_demo", ROOT / "demos/kitting/run_demo.py")
+    runner = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(runner)
+    config = load_config(runner.CONFIG)
+    slots = Simulator.from_cell(runner.CELL).frame_poses()
+    for i, (s1, s2) in enumerate(itertools.permutations(runner.SLOTS, 2)):
+        scene = load_scene(runner.scene_file(tmp_path / f"{i}.yaml", {"wp1": s1, "wp2": s2}, seed=i), config)
+        for part, slot in (("wp1", s1), ("wp2", s2)):
+            assert np.linalg.norm(scene[part][0][:2] - slots[slot][0][:2]) < 0.005, (part, slot)
