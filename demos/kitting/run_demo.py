@@ -63,9 +63,10 @@ TOLERANCE = 0.01  # m: how near the part moved (or its slot) the grasp, lift and
 def scene_file(path: Path, slots: dict[str, str], seed: int) -> Path:
     """The scene the robot observes from its scan pose with each part in its slot, as a scene YAML."""
     sim = Simulator.from_cell(CELL, seed=seed)
-    parts = list(slots)
-    for k, (part, slot) in enumerate(slots.items()):  # a slot the cell starts a later part in is not taken
-        sim.place(part, Placement("flat", at=slot), moving_later=parts[k + 1:])
+    for part in slots:
+        sim.remove(part)  # out of the cell's start slots first: a slot the cell starts another part in is free
+    for part, slot in slots.items():
+        sim.place(part, Placement("flat", at=slot))
     sim.move_to_scan_pose()
     where = ", ".join(f"{part} in {slot}" for part, slot in slots.items())
     return write_observed_scene(sim, load_config(CONFIG), path, f"{where} (simulated camera, seed {seed})")
