@@ -52,7 +52,8 @@ def _stamp(t_ns: int) -> dict[str, int]:
     return {"sec": t_ns // 1_000_000_000, "nanosec": t_ns % 1_000_000_000}
 
 
-def _ros_tf(parent: str, child: str, p: Sequence[float], q: Sequence[float], stamp_ns: int) -> dict[str, Any]:
+def ros_tf_message(parent: str, child: str, p: Sequence[float], q: Sequence[float], stamp_ns: int,
+                   ) -> dict[str, Any]:
     return {"header": {"stamp": _stamp(stamp_ns), "frame_id": parent}, "child_frame_id": child,
             "transform": {"translation": dict(zip("xyz", map(float, p))),
                           "rotation": dict(zip("xyzw", map(float, q)))}}
@@ -75,7 +76,7 @@ class Ros2Log:
 
     def tf(self, log_ns: int, transforms: Sequence[Tf], stamp_ns: int | None = None, topic: str = "/tf") -> None:
         stamp = log_ns if stamp_ns is None else stamp_ns
-        self.w.write_message(topic, self.tf_schema, {"transforms": [_ros_tf(*t, stamp) for t in transforms]},
+        self.w.write_message(topic, self.tf_schema, {"transforms": [ros_tf_message(*t, stamp) for t in transforms]},
                              log_time=log_ns, publish_time=log_ns)
 
     def tf_static(self, log_ns: int, transforms: Sequence[Tf], stamp_ns: int | None = None) -> None:
@@ -83,7 +84,7 @@ class Ros2Log:
 
     def transform_stamped(self, topic: str, log_ns: int, tf: Tf, stamp_ns: int | None = None) -> None:
         s = self.schema("geometry_msgs/msg/TransformStamped", TRANSFORM_STAMPED_DEF)
-        self.w.write_message(topic, s, _ros_tf(*tf, log_ns if stamp_ns is None else stamp_ns),
+        self.w.write_message(topic, s, ros_tf_message(*tf, log_ns if stamp_ns is None else stamp_ns),
                              log_time=log_ns, publish_time=log_ns)
 
     def pose(self, topic: str, log_ns: int, frame: str, p: Sequence[float], q: Sequence[float],
@@ -153,7 +154,8 @@ class Ros2JsonLog:
 
     def tf(self, log_ns: int, transforms: Sequence[Tf], stamp_ns: int | None = None, topic: str = "/tf") -> None:
         stamp = log_ns if stamp_ns is None else stamp_ns
-        self.write(topic, "tf2_msgs/msg/TFMessage", log_ns, {"transforms": [_ros_tf(*t, stamp) for t in transforms]})
+        self.write(topic, "tf2_msgs/msg/TFMessage", log_ns,
+                   {"transforms": [ros_tf_message(*t, stamp) for t in transforms]})
 
     def tf_static(self, log_ns: int, transforms: Sequence[Tf], stamp_ns: int | None = None) -> None:
         self.tf(log_ns, transforms, stamp_ns, topic="/tf_static")

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pytest
 import yaml
-from fixtures_mcap import CELL_CONFIG, Ros1Log, Ros2JsonLog, _ros_tf, write_config
+from fixtures_mcap import CELL_CONFIG, Ros1Log, Ros2JsonLog, ros_tf_message, write_config
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from mcap.reader import make_reader
@@ -34,7 +34,7 @@ from symbolctl.files import MAX_FILE_BYTES
 from symbolctl.sim.cell import build_model, load_cell
 from symbolctl.sim.ik import IkResult
 from symbolctl.sim.script import load_script
-from symbolctl.sim.simulator import Simulator, _residual
+from symbolctl.sim.simulator import Simulator, ik_residual
 from symbolctl.skills import load_library
 from symbolctl.values import MAX_SCRIPT_STEPS
 
@@ -193,9 +193,9 @@ def _json_log(path: Path, bad: Callable[[dict], None] | None = None) -> Path:
     with Ros2JsonLog(path) as log:
         for k in range(10):
             t = T0 + k * 50_000_000
-            msg = {"transforms": [_ros_tf("world", "tcp", [0.1, 0, 0.3], Q, t),
-                                  _ros_tf("world", "workpiece", [0.2, 0, 0.1], Q, t),
-                                  _ros_tf("world", "door_marker", [0.3, 0, 0.1], Q, t)]}
+            msg = {"transforms": [ros_tf_message("world", "tcp", [0.1, 0, 0.3], Q, t),
+                                  ros_tf_message("world", "workpiece", [0.2, 0, 0.1], Q, t),
+                                  ros_tf_message("world", "door_marker", [0.3, 0, 0.1], Q, t)]}
             if bad is not None and k == 5:
                 bad(msg)
             log.write("/tf", "tf2_msgs/msg/TFMessage", t, msg)
@@ -474,7 +474,7 @@ def test_15_values_near_the_float_limit_are_refused_without_numpy_warnings(cli, 
 
 def test_16_a_joint_at_its_limit_is_named() -> None:
     cm = build_model(cell())
-    text = _residual(IkResult(np.zeros(6), 0.01, 0.1, (2,)), cm.model, cm.arm_joints)
+    text = ik_residual(IkResult(np.zeros(6), 0.01, 0.1, (2,)), cm.model, cm.arm_joints)
     assert text.endswith(f"at the limit of {cm.model.joint(cm.arm_joints[2]).name}") and "of 2" not in text, text
 
 
@@ -616,9 +616,9 @@ def test_mutated_json_messages_ground_or_are_refused_cleanly(data, tmp_path_fact
     with Ros2JsonLog(path, schemaless=data.draw(st.booleans())) as log:
         for k in range(6):
             t = T0 + k * 50_000_000
-            msg = {"transforms": [_ros_tf("world", "tcp", [0.1, 0, 0.3], Q, t),
-                                  _ros_tf("world", "workpiece", [0.2, 0, 0.1], Q, t),
-                                  _ros_tf("world", "door_marker", [0.3, 0, 0.1], Q, t)]}
+            msg = {"transforms": [ros_tf_message("world", "tcp", [0.1, 0, 0.3], Q, t),
+                                  ros_tf_message("world", "workpiece", [0.2, 0, 0.1], Q, t),
+                                  ros_tf_message("world", "door_marker", [0.3, 0, 0.1], Q, t)]}
             log.write("/tf", "tf2_msgs/msg/TFMessage", t, data.draw(mutated(msg)) if k == 3 else msg)
         log.write("/demo/events", "std_msgs/msg/String", T0, data.draw(mutated({"event": "start", "argument": "x"})))
     config = load_config(write_config(tmp, CELL_CONFIG))

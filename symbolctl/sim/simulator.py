@@ -136,7 +136,7 @@ class Simulator:
                                accept=None if guard is None else (lambda q: not guard.collides_at(q)))
         if not result.reached:
             raise ReplayError(f"{cell.path}: arm.scan_pose: the scan pose is unreachable for this arm: "
-                              f"{_residual(result, self.model, self.cm.arm_joints)}")
+                              f"{ik_residual(result, self.model, self.cm.arm_joints)}")
         self.q = result.q
         self.scan_q = self.q.copy()  # the arm's configuration at the scan pose: where it returns to
         self._update()
@@ -629,7 +629,7 @@ class Simulator:
             result = self.ik.solve(pose[0], pose[1], self.q, extra_seeds=(self.cm.home[self._qadr],),
                                    accept=None if guard is None else (lambda q: not guard.collides_at(q, then)))
             if not result.reached:
-                raise ReplayError(f"{label}: unreachable: {_residual(result, self.model, self.cm.arm_joints)}")
+                raise ReplayError(f"{label}: unreachable: {ik_residual(result, self.model, self.cm.arm_joints)}")
             goal = result.q
         q0, q1 = self.q.copy(), goal.copy()
         path = [q1]
@@ -779,7 +779,7 @@ def _off(art: Articulation, state: str, seen: Pose) -> float:
     return float(np.linalg.norm(seen.position - want.position) + 0.1 * turn)
 
 
-def _residual(result: IkResult, model: mujoco.MjModel, joints: tuple[int, ...]) -> str:
+def ik_residual(result: IkResult, model: mujoco.MjModel, joints: tuple[int, ...]) -> str:
     """How far the IK got, and the arm joints (by name) it left at a limit."""
     text = (f"{result.position_error * 1000:.1f} mm and {np.rad2deg(result.angle_error):.2f} deg from the target "
             f"(tolerance 1 mm, 0.5 deg)")
