@@ -28,10 +28,10 @@ import mujoco
 import numpy as np
 from cell_replays import CELL, CONFIG, LIBRARY, replay_from_pose
 
+from symbolctl.formats.skills import load_library
 from symbolctl.planning.waypoints import TaskPlanner
 from symbolctl.sim import Simulator
 from symbolctl.sim.collision import CollisionChecker
-from symbolctl.skills import load_library
 
 FINGERS = ("finger_left", "finger_right")
 

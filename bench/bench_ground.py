@@ -103,7 +103,8 @@ def bag_handover_cpu_s(bag: Path) -> dict[str, float]:
 
 
 def peak_rss_mb(path: Path, config_path: Path) -> float:
-    code = (f"import resource, sys; sys.path.insert(0, {str(ROOT)!r}); from symbolctl.config import load_config; "
+    code = (f"import resource, sys; sys.path.insert(0, {str(ROOT)!r}); "
+            "from symbolctl.formats.config import load_config; "
             "from symbolctl.grounding.ground import ground_log; "
             f"ground_log([{str(path)!r}], load_config({str(config_path)!r})); "
             "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)")

@@ -29,14 +29,15 @@ from typing import Any
 import numpy as np
 from cell_replays import CELL, CONFIG, LIBRARY, replay_from_pose, skill_lists
 
+from symbolctl.commands.record import record_scripts
+from symbolctl.formats.skills import SkillLibrary, load_library, save_library
 from symbolctl.grounding.ground import ground_log
 from symbolctl.learning.learn import learn_skill
+from symbolctl.learning.merge import add_skill
 from symbolctl.learning.segment import segment
 from symbolctl.planning.waypoints import TaskPlanner
 from symbolctl.sim import Simulator, simulator
 from symbolctl.sim.ik import ArmIk, MinkArmIk
-from symbolctl.sim.script import record_scripts
-from symbolctl.skills import SkillLibrary, add_skill, load_library, save_library
 
 SOLVERS = {"mink": MinkArmIk, "damped least squares": ArmIk}
 

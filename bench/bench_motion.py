@@ -25,10 +25,10 @@ from typing import Any
 import arms
 from cell_replays import CELL, CONFIG, LIBRARY, replay_from_pose, skill_lists
 
+from symbolctl.commands.record import record_scripts
+from symbolctl.formats.skills import load_library
 from symbolctl.planning.waypoints import TaskPlanner
 from symbolctl.sim import Simulator, motion
-from symbolctl.sim.script import record_scripts
-from symbolctl.skills import load_library
 
 
 class _Tally:

@@ -20,10 +20,10 @@ from typing import Any
 
 from cell_replays import CELL, CONFIG, LIBRARY, replay_from_pose
 
+from symbolctl.formats.skills import load_library
 from symbolctl.planning.waypoints import TaskPlanner
 from symbolctl.sim import Simulator
 from symbolctl.sim.physics import PhysicsSimulator
-from symbolctl.skills import load_library
 
 
 def run(planner: TaskPlanner, pose: int, cls: type[Simulator]) -> dict[str, Any]:

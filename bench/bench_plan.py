@@ -172,12 +172,12 @@ def replan_ms(scenes: list[Path], repeats: int) -> dict[str, list[float]]:
     """`TaskPlanner.plan` from each pose in turn, as `replay` replans: 0.1 s after the previous plan (the arm
     moving; a skill takes seconds), which started the next search process. Beside it, alternating, the same
     with nothing started ahead, and with Fast Downward's translator too (the path before)."""
-    from symbolctl.config import load_config
+    from symbolctl.formats.config import load_config
+    from symbolctl.formats.goal import load_goal
+    from symbolctl.formats.skills import load_library
     from symbolctl.grounding.initial_state import initial_scene
-    from symbolctl.planning.problem import load_goal
     from symbolctl.planning.translators import FastDownwardTranslator
     from symbolctl.planning.waypoints import TaskPlanner
-    from symbolctl.skills import load_library
 
     config = load_config(ROOT / "configs/machine_tending.yaml")
     library = load_library(ROOT / "domains/machine_tending")

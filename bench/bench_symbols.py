@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 import symbolctl.symbols.relations as symbols
-from symbolctl.config import Relation
+from symbolctl.formats.config import Relation
 from symbolctl.geometry import so3
 from symbolctl.symbols.partitions import PARTITIONS
 

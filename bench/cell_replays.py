@@ -17,13 +17,14 @@ sys.path.insert(0, str(ROOT / "demos/machine_tending"))
 
 import skill_lists  # noqa: E402, F401  (re-exported: the benches import it from here)
 
-from symbolctl.config import load_config  # noqa: E402
+from symbolctl.execution.replay import ReplayResult, observed_scene, replay  # noqa: E402
+from symbolctl.formats.cell import Placement  # noqa: E402
+from symbolctl.formats.config import load_config  # noqa: E402
+from symbolctl.formats.goal import load_goal  # noqa: E402
 from symbolctl.grounding.ground import ground_scene  # noqa: E402
-from symbolctl.planning.problem import load_goal  # noqa: E402
 from symbolctl.planning.waypoints import TaskPlanner  # noqa: E402
-from symbolctl.replay import ReplayResult, observed_scene, replay  # noqa: E402
 from symbolctl.sim import Simulator  # noqa: E402
-from symbolctl.sim.cell import Placement, default_cell_path  # noqa: E402
+from symbolctl.sim.model import default_cell_path  # noqa: E402
 
 CONFIG = load_config(ROOT / "configs/machine_tending.yaml")
 GOAL = load_goal(ROOT / "configs/machine_tending.goal.yaml", CONFIG)

@@ -12,10 +12,10 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from symbolctl.config import Config
+from symbolctl.execution.replay import observed_scene
 from symbolctl.files import dump_yaml, write_atomic
-from symbolctl.planning.waypoints import pose_yaml
-from symbolctl.replay import observed_scene
+from symbolctl.formats.config import Config
+from symbolctl.formats.plan import pose_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 SYMBOLCTL = [sys.executable, "-m", "symbolctl"]

@@ -20,10 +20,10 @@ sys.path.insert(0, str(ROOT / "demos/machine_tending"))
 import skill_lists  # noqa: E402
 from test_bags import FORMATS  # noqa: E402
 
-from symbolctl.config import load_config  # noqa: E402
-from symbolctl.grounding.trace_file import ground_to_file  # noqa: E402
-from symbolctl.sim.cell import default_cell_path  # noqa: E402
-from symbolctl.sim.script import record_scripts  # noqa: E402
+from symbolctl.commands.ground import ground_to_file  # noqa: E402
+from symbolctl.commands.record import record_scripts  # noqa: E402
+from symbolctl.formats.config import load_config  # noqa: E402
+from symbolctl.sim.model import default_cell_path  # noqa: E402
 
 
 def _lines(path: Path) -> tuple[dict, list[bytes]]:

@@ -22,12 +22,13 @@ from pathlib import Path
 
 import pytest
 
-from symbolctl.config import load_config
 from symbolctl.formats import pddl
+from symbolctl.formats.config import load_config
+from symbolctl.formats.skills import SkillLibrary, load_library, save_library
 from symbolctl.formats.trace import Event, StateRecord, Trace
 from symbolctl.learning.learn import learn_skill
+from symbolctl.learning.merge import add_skill, rename_action, role_bijections
 from symbolctl.learning.segment import segment
-from symbolctl.skills import SkillLibrary, add_skill, load_library, rename_action, role_bijections, save_library
 from symbolctl.symbols.predicates import is_type_predicate
 
 DATA = Path(__file__).resolve().parent / "data/amlgym"

@@ -17,11 +17,11 @@ import arms  # noqa: E402
 from cell_replays import CELL, CONFIG, LIBRARY, replay_from_pose  # noqa: E402
 
 from symbolctl.errors import CollisionError  # noqa: E402
+from symbolctl.formats.cell import Placement  # noqa: E402
+from symbolctl.formats.skills import load_library  # noqa: E402
 from symbolctl.geometry.pose import Pose  # noqa: E402
 from symbolctl.planning.waypoints import TaskPlanner  # noqa: E402
 from symbolctl.sim import Simulator  # noqa: E402
-from symbolctl.sim.cell import Placement  # noqa: E402
-from symbolctl.skills import load_library  # noqa: E402
 
 
 @pytest.fixture(scope="module")

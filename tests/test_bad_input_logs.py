@@ -19,8 +19,8 @@ from fixtures_mcap import CELL_CONFIG, Ros2Log, write_cell_log, write_config
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
-from symbolctl.config import load_config
 from symbolctl.errors import SymbolctlError
+from symbolctl.formats.config import load_config
 from symbolctl.formats.trace import read_trace, write_trace
 from symbolctl.grounding.ground import ground_log
 
@@ -230,8 +230,8 @@ def test_cli_on_bad_logs(logs: dict, cli, tmp_path: Path, mutation: str) -> None
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A demonstration recorded on the simulated arm, as `make demo` records them."""
-    from symbolctl.sim.cell import default_cell_path
-    from symbolctl.sim.script import record_scripts
+    from symbolctl.commands.record import record_scripts
+    from symbolctl.sim.model import default_cell_path
 
     out = tmp_path_factory.mktemp("demo") / "open_door.mcap"
     record_scripts([ROOT / "demos/machine_tending/scripts/open_door.yaml"], out, default_cell_path())

@@ -23,16 +23,18 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from symbolctl.config import MAX_BINS, Config, load_config
 from symbolctl.errors import ConfigError, SymbolctlError
+from symbolctl.execution.replay import check_plan
 from symbolctl.files import MAX_ALIAS_NODES, MAX_DEPTH, load_yaml
 from symbolctl.formats import pddl
+from symbolctl.formats.config import MAX_BINS, Config, load_config
+from symbolctl.formats.examples import load_examples
+from symbolctl.formats.goal import load_goal
+from symbolctl.formats.plan import read_plan
+from symbolctl.formats.skills import library_to_yaml, load_library
 from symbolctl.grounding.initial_state import initial_scene
-from symbolctl.planning.problem import load_goal
-from symbolctl.planning.waypoints import TaskPlanner, read_plan
-from symbolctl.replay import check_plan
-from symbolctl.skills import library_to_yaml, load_library
-from symbolctl.tuning.report import load_examples, tuning_report
+from symbolctl.planning.waypoints import TaskPlanner
+from symbolctl.tuning.report import tuning_report
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs/machine_tending.yaml"

@@ -31,11 +31,12 @@ from mcap.writer import CompressionType
 
 from symbolctl.errors import ConfigError, SymbolctlError
 from symbolctl.files import MAX_FILE_BYTES
-from symbolctl.sim.cell import build_model, load_cell
+from symbolctl.formats.cell import load_cell
+from symbolctl.formats.script import load_script
+from symbolctl.formats.skills import load_library
 from symbolctl.sim.ik import IkResult
-from symbolctl.sim.script import load_script
+from symbolctl.sim.model import build_model
 from symbolctl.sim.simulator import Simulator, ik_residual
-from symbolctl.skills import load_library
 from symbolctl.values import MAX_SCRIPT_STEPS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -98,9 +99,9 @@ def test_1_a_huge_wait_or_dwell_is_refused_before_recording(cli, tmp_path, old, 
 def test_1_a_recording_stops_at_the_limit_of_simulated_time(cli, tmp_path, monkeypatch) -> None:
     # Moves take simulated time too, so the recording itself is bounded. The limit is lowered to 3 s here (the
     # script simulates 5.2 s): an hour takes minutes of recording.
-    import symbolctl.sim.script
+    import symbolctl.sim.perform
 
-    monkeypatch.setattr(symbolctl.sim.script, "MAX_DURATION_S", 3.0)
+    monkeypatch.setattr(symbolctl.sim.perform, "MAX_DURATION_S", 3.0)
     code, _, err, _ = record(cli, tmp_path)
     one_line_error(code, err, "move_wp1_a1_b1.yaml:", "the recording passes 3 s of simulated time (the limit)")
     assert not (tmp_path / "out").exists()
@@ -346,8 +347,8 @@ def test_a_list_where_a_name_is_expected_is_a_clear_error(tmp_path, source, old,
 
 @pytest.fixture(scope="module")
 def machine_plan(tmp_path_factory) -> Path:
-    from symbolctl.config import load_config
-    from symbolctl.planning.solve import plan_files
+    from symbolctl.commands.plan import plan_files
+    from symbolctl.formats.config import load_config
 
     tmp = tmp_path_factory.mktemp("plan")
     (tmp / "scene.yaml").write_text(SCENE)
@@ -372,10 +373,10 @@ def test_5_a_plan_s_fields_are_checked_before_use(cli, tmp_path, machine_plan, o
 
 @pytest.fixture(scope="module")
 def kitting_trace(tmp_path_factory) -> Path:
-    from symbolctl.config import load_config
+    from symbolctl.commands.record import record_scripts
+    from symbolctl.formats.config import load_config
     from symbolctl.formats.trace import write_trace
     from symbolctl.grounding.ground import ground_log
-    from symbolctl.sim.script import record_scripts
 
     tmp = tmp_path_factory.mktemp("trace")
     record_scripts([SCRIPT], tmp / "demo.mcap", CELL)
@@ -608,7 +609,7 @@ def test_mutated_scripts_record_or_fail_in_one_line(data, tmp_path_factory) -> N
 @given(data=st.data())
 def test_mutated_json_messages_ground_or_are_refused_cleanly(data, tmp_path_factory) -> None:
     """A JSON /tf message (with a schema or without) and an event mutated as the cells are: grounded, or one line."""
-    from symbolctl.config import load_config
+    from symbolctl.formats.config import load_config
     from symbolctl.grounding.ground import ground_log
 
     tmp = tmp_path_factory.mktemp("json")

@@ -13,7 +13,7 @@ import pytest
 from fixtures_bags import db3, ros1_bag, ros2_bag, unindexed
 from fixtures_mcap import CELL_CONFIG, CELL_URDF, Ros1Log, Ros2Log, write_cell_log, write_config
 
-from symbolctl.config import load_config
+from symbolctl.formats.config import load_config
 from symbolctl.formats.trace import record_to_json
 from symbolctl.geometry.so3 import quaternion_norms
 from symbolctl.grounding.ground import ground_log
@@ -87,8 +87,8 @@ FORMATS = {
 @pytest.fixture(scope="module")
 def demos(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """The demonstrations recorded on the simulated arm, as `make demo` records them (MCAP)."""
-    from symbolctl.sim.cell import default_cell_path
-    from symbolctl.sim.script import record_scripts
+    from symbolctl.commands.record import record_scripts
+    from symbolctl.sim.model import default_cell_path
 
     out = tmp_path_factory.mktemp("demos")
     record_scripts([ROOT / f"demos/machine_tending/scripts/{s}.yaml" for s in DEMOS], out, default_cell_path())
@@ -132,7 +132,7 @@ def test_rosbags_refuses_the_unindexed_bag_that_ground_reads(demos, tmp_path: Pa
 
 
 def test_learn_skill_and_plan_at_take_bags_as_they_take_mcap(demos, cli, tmp_path: Path) -> None:
-    from symbolctl.config import load_config
+    from symbolctl.formats.config import load_config
     from symbolctl.grounding.initial_state import initial_scene
 
     src = demos["open_door"]

@@ -11,20 +11,12 @@ import numpy as np
 import pytest
 
 from symbolctl.errors import ConfigError
+from symbolctl.formats.cell import Placement, load_cell
 from symbolctl.geometry import so3
+from symbolctl.geometry.blocks import block_vertices, mass_properties, rest_height, stable_poses_of, support_of
 from symbolctl.geometry.pose import Pose
 from symbolctl.sim import Simulator  # before any other mujoco import: it sets MUJOCO_GL
-from symbolctl.sim.cell import (
-    Placement,
-    block_vertices,
-    build_model,
-    default_cell_path,
-    load_cell,
-    mass_properties,
-    rest_height,
-    stable_poses_of,
-    support_of,
-)
+from symbolctl.sim.model import build_model, default_cell_path
 
 ROOT = Path(__file__).resolve().parents[1]
 KITTING = ROOT / "demos/kitting/cell.yaml"
@@ -323,14 +315,17 @@ def _named(path: Path) -> list[str]:
 
 
 def test_the_simulator_and_replay_name_no_machine_tending_frame() -> None:
-    sources = sorted((ROOT / "symbolctl/sim").glob("*.py")) + [ROOT / "symbolctl/replay.py"]
+    sources = sorted([*(ROOT / "symbolctl/sim").glob("*.py"), ROOT / "symbolctl/formats/cell.py",
+                      ROOT / "symbolctl/formats/script.py", *(ROOT / "symbolctl/execution").glob("*.py"),
+                      ROOT / "symbolctl/commands/replay.py", ROOT / "symbolctl/commands/record.py"])
     offences = [f"{path.name}: {name!r}" for path in sources for name in _named(path)
                 if MACHINE_TENDING_NAMES.search(name)]
     assert offences == []
 
 
 def test_an_absent_object_is_neither_seen_nor_grasped(kitting: Simulator, tmp_path: Path) -> None:
-    from symbolctl.sim.script import load_script, run_script
+    from symbolctl.formats.script import load_script
+    from symbolctl.sim.perform import run_script
 
     sim = Simulator(kitting.cell, kitting.cm)
     script = tmp_path / "without_wp2.yaml"

@@ -9,10 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from symbolctl.config import load_config
-from symbolctl.replay import observed_scene
+from symbolctl.execution.replay import observed_scene
+from symbolctl.formats.cell import Placement
+from symbolctl.formats.config import load_config
 from symbolctl.sim import Simulator
-from symbolctl.sim.cell import Placement, default_cell_path
+from symbolctl.sim.model import default_cell_path
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs/machine_tending.yaml"
@@ -89,7 +90,7 @@ def test_no_plan_exits_3_with_a_diagnosis_and_writes_nothing(tmp_path, scene_pos
     shutil.copytree(LIBRARY, lib)
     text = (lib / "skills.yaml").read_text()
     # Drop the bridges out of Pose 1's part of the graph (the paper's Test 3), by relearning without them.
-    from symbolctl.skills import load_library, save_library
+    from symbolctl.formats.skills import load_library, save_library
 
     library = load_library(lib)
     library.skills = [s for s in library.skills if s.name not in ("reorient_p1_p3", "reorient_p8_p2")]

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from symbolctl.config import load_config
 from symbolctl.errors import ConfigError
+from symbolctl.formats.config import load_config
 
 GOOD = """\
 version: 1
@@ -102,7 +102,7 @@ def test_two_world_frames(tmp_path: Path) -> None:
 
 def test_trivial_symbols_are_left_out() -> None:
     """A one-bin family is implied by the other: the state lists only what carries information (Fig. 8)."""
-    from symbolctl.config import Relation
+    from symbolctl.formats.config import Relation
 
     assert not Relation("G", "W", 0.7, 1, 5).emits_position
     assert Relation("G", "W", 0.7, 1, 5).emits_orientation

@@ -11,11 +11,13 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
+from symbolctl.commands.record import record_scripts
+from symbolctl.formats.script import load_script
 from symbolctl.geometry import so3
 from symbolctl.sim import Simulator
-from symbolctl.sim.cell import default_cell_path
+from symbolctl.sim.model import default_cell_path
+from symbolctl.sim.perform import run_script
 from symbolctl.sim.record import START_NS
-from symbolctl.sim.script import load_script, record_scripts, run_script
 
 ROOT = Path(__file__).resolve().parents[1]
 CELL = default_cell_path()

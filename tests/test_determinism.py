@@ -18,10 +18,11 @@ from pathlib import Path
 import pytest
 from fixtures_mcap import write_cell_log, write_config
 
-from symbolctl.config import load_config
-from symbolctl.replay import observed_scene
+from symbolctl.execution.replay import observed_scene
+from symbolctl.formats.cell import Placement
+from symbolctl.formats.config import load_config
 from symbolctl.sim import Simulator
-from symbolctl.sim.cell import Placement, default_cell_path
+from symbolctl.sim.model import default_cell_path
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs/machine_tending.yaml"

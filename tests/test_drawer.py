@@ -18,19 +18,22 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symbolctl.config import load_config
+from symbolctl.commands.record import record_scripts
 from symbolctl.errors import ConfigError
+from symbolctl.execution.replay import Perturbation, observed_scene, replay, set_up_scene
+from symbolctl.formats.cell import Placement
+from symbolctl.formats.config import load_config
+from symbolctl.formats.goal import load_goal
+from symbolctl.formats.plan import write_plan
+from symbolctl.formats.script import load_script
+from symbolctl.formats.skills import SkillLibrary, save_library
 from symbolctl.grounding.ground import ground_log, ground_scene
 from symbolctl.learning.learn import learn_skill
+from symbolctl.learning.merge import add_skill
 from symbolctl.learning.segment import segment
 from symbolctl.planning.diagnosis import shortest_plan_length_bfs
-from symbolctl.planning.problem import load_goal
-from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan, write_plan
-from symbolctl.replay import Perturbation, observed_scene, replay, set_up_scene
+from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan
 from symbolctl.sim import Simulator
-from symbolctl.sim.cell import Placement
-from symbolctl.sim.script import load_script, record_scripts
-from symbolctl.skills import SkillLibrary, add_skill, save_library
 
 DATA = Path(__file__).resolve().parent / "data/drawer"
 CELL = DATA / "cell.yaml"

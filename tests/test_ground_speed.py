@@ -106,7 +106,7 @@ def test_the_relation_kernel_is_used_only_when_numbas_import_pays(tmp_path, monk
     import types
 
     from symbolctl import symbols
-    from symbolctl.config import load_config
+    from symbolctl.formats.config import load_config
     from symbolctl.grounding import ground
     from symbolctl.symbols import relations
 

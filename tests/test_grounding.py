@@ -19,8 +19,8 @@ from fixtures_mcap import (
     write_config,
 )
 
-from symbolctl.config import load_config
 from symbolctl.errors import ConfigError, GroundingError, PoseLogError
+from symbolctl.formats.config import load_config
 from symbolctl.formats.trace import read_trace, write_trace
 from symbolctl.grounding.ground import DEFAULT_MIN_DWELL_S, ground_log, ground_poses, ground_scene
 

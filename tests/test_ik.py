@@ -8,8 +8,8 @@ import pytest
 
 from symbolctl.geometry import so3
 from symbolctl.sim import Simulator
-from symbolctl.sim.cell import default_cell_path
 from symbolctl.sim.ik import ArmIk, MinkArmIk
+from symbolctl.sim.model import default_cell_path
 
 DOWN = np.array([1.0, 0.0, 0.0, 0.0])  # tool z pointing down (the scan pose's orientation)
 

@@ -17,20 +17,21 @@ import numpy as np
 import pytest
 from fixtures_mcap import Ros2Log
 
-from symbolctl.config import load_config
 from symbolctl.errors import GroundingError, NoPlanError
+from symbolctl.formats.config import load_config
+from symbolctl.formats.goal import load_goal
 from symbolctl.formats.scene import load_scene
+from symbolctl.formats.skills import SkillLibrary
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
 from symbolctl.grounding.ground import ground_log, ground_scene
 from symbolctl.learning.learn import learn_skill
+from symbolctl.learning.merge import add_skill
 from symbolctl.learning.segment import segment
 from symbolctl.planning.diagnosis import shortest_plan_length_bfs
-from symbolctl.planning.problem import load_goal
 from symbolctl.planning.skillgraph import AWAY, find_relation, skill_graph, to_dot
 from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan
 from symbolctl.sim import Simulator
-from symbolctl.skills import SkillLibrary, add_skill
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG_PATH = ROOT / "demos/kitting/kitting.yaml"

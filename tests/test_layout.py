@@ -9,9 +9,11 @@ from pathlib import Path
 PACKAGE = Path(__file__).resolve().parents[1] / "symbolctl"
 
 # The layers, lowest first: a module may import from its own layer and from lower ones only. Shared
-# pieces first, then the pipeline: tune partitions, read logs, ground, learn, plan, replay.
-LAYERS = [{"errors"}, {"files"}, {"values"}, {"geometry"}, {"config", "symbols"}, {"logs"}, {"formats"}, {"tuning"},
-          {"grounding"}, {"skills"}, {"learning"}, {"planning"}, {"teach"}, {"sim"}, {"replay"}, {"cli"}]
+# pieces first; the relations config, which the symbols read and which names their partitions; then the
+# logs, the other file formats, the pipeline's stages (tune partitions, ground, learn, plan, the simulated
+# cell, replay), the commands, and the command line.
+LAYERS = [{"errors"}, {"files"}, {"values"}, {"geometry"}, {"formats.config", "symbols"}, {"logs"}, {"formats"},
+          {"tuning"}, {"grounding"}, {"learning"}, {"planning"}, {"sim"}, {"execution"}, {"commands"}, {"cli"}]
 STAGES = {name: i for i, layer in enumerate(LAYERS) for name in layer}
 
 
@@ -24,6 +26,8 @@ def _modules() -> dict[str, ast.Module]:
 
 
 def _stage(module: str) -> str:
+    if module == "symbolctl.formats.config" or module.startswith("symbolctl.formats.config."):
+        return "formats.config"
     return module.split(".")[1] if module.count(".") >= 1 else module
 
 

@@ -9,15 +9,16 @@ import numpy as np
 import pytest
 from pddl_parser import parse_domain
 
-from symbolctl.config import load_config
 from symbolctl.errors import LearningError, TraceError
 from symbolctl.formats import pddl
+from symbolctl.formats.config import load_config
+from symbolctl.formats.skills import SkillLibrary, library_to_yaml, load_library, save_library
 from symbolctl.formats.trace import Event, StateRecord, Trace, write_trace
 from symbolctl.geometry import so3
 from symbolctl.learning.learn import learn_skill
+from symbolctl.learning.merge import add_skill
 from symbolctl.learning.segment import segment
 from symbolctl.planning.skillgraph import skill_graph, to_dot
-from symbolctl.skills import SkillLibrary, add_skill, library_to_yaml, load_library, save_library
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = load_config(ROOT / "configs/machine_tending.yaml")

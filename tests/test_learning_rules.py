@@ -16,14 +16,15 @@ import numpy as np
 import pytest
 from pddl_parser import parse_domain
 
-from symbolctl.config import load_config
 from symbolctl.errors import LearningError, NoPlanError
 from symbolctl.formats import pddl
+from symbolctl.formats.config import load_config
+from symbolctl.formats.skills import SkillLibrary, library_to_yaml, load_library, save_library
 from symbolctl.learning.learn import learn_skill
+from symbolctl.learning.merge import add_skill
 from symbolctl.learning.segment import Segment
 from symbolctl.planning.diagnosis import shortest_plan_length_bfs
 from symbolctl.planning.relaxed import ground_task
-from symbolctl.skills import SkillLibrary, add_skill, library_to_yaml, load_library, save_library
 from symbolctl.symbols.relations import position_symbol
 
 PADS = ("pad_a", "pad_b", "pad_c")
@@ -382,8 +383,9 @@ def test_arguments_from_the_start_event_and_from_the_command_line(cli, tmp_path,
 
 def test_a_script_segment_names_its_arguments_in_the_start_event(tmp_path) -> None:
     from symbolctl.errors import ConfigError
-    from symbolctl.sim.cell import default_cell_path, load_cell
-    from symbolctl.sim.script import load_script
+    from symbolctl.formats.cell import load_cell
+    from symbolctl.formats.script import load_script
+    from symbolctl.sim.model import default_cell_path
 
     root = Path(__file__).resolve().parents[1]
     text = (root / "demos/machine_tending/scripts/load.yaml").read_text()

@@ -15,17 +15,18 @@ from pathlib import Path
 
 import pytest
 
-from symbolctl.config import load_config
+from symbolctl.commands.record import record_scripts
+from symbolctl.execution.replay import observed_scene
+from symbolctl.formats.cell import Placement
+from symbolctl.formats.config import load_config
+from symbolctl.formats.goal import load_goal
+from symbolctl.formats.skills import SkillLibrary, load_library
 from symbolctl.grounding.ground import ground_log, ground_scene
 from symbolctl.learning.learn import learn_skill
 from symbolctl.learning.segment import segment
-from symbolctl.planning.problem import load_goal
 from symbolctl.planning.waypoints import TaskPlanner
-from symbolctl.replay import observed_scene
 from symbolctl.sim import Simulator
-from symbolctl.sim.cell import Placement, default_cell_path
-from symbolctl.sim.script import record_scripts
-from symbolctl.skills import SkillLibrary, load_library
+from symbolctl.sim.model import default_cell_path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "demos/machine_tending"))

@@ -15,9 +15,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from symbolctl.config import load_config
 from symbolctl.errors import OutputError
 from symbolctl.files import atomic_path, check_outputs, write_all_atomic, write_atomic
+from symbolctl.formats.config import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "configs/machine_tending.yaml"
@@ -42,9 +42,10 @@ def one_error_line(code: int, err: str) -> None:
 @pytest.fixture(scope="module")
 def scene(tmp_path_factory) -> Path:
     """The machine-tending scene with the workpiece in Pose 1, as the camera sees it."""
-    from symbolctl.replay import observed_scene
+    from symbolctl.execution.replay import observed_scene
+    from symbolctl.formats.cell import Placement
     from symbolctl.sim import Simulator
-    from symbolctl.sim.cell import Placement, default_cell_path
+    from symbolctl.sim.model import default_cell_path
 
     sim = Simulator.from_cell(default_cell_path())
     sim.place("workpiece", Placement("Pose 1", support="stand"))
@@ -122,7 +123,7 @@ def test_replay_refuses_to_write_over_its_inputs(tmp_path, plan_file, cli) -> No
     lib_copy = tmp_path / "lib"
     shutil.copytree(LIBRARY, lib_copy)
     cell = tmp_path / "cell.yaml"
-    from symbolctl.sim.cell import default_cell_path
+    from symbolctl.sim.model import default_cell_path
 
     shutil.copy(default_cell_path(), cell)
     config = tmp_path / "cfg.yaml"
@@ -338,7 +339,7 @@ def test_plan_writes_plan_and_problem_all_or_nothing(failing, tmp_path, scene, m
 
 
 def test_failed_replay_records_nothing(tmp_path, plan_file, monkeypatch, cli) -> None:
-    import symbolctl.replay
+    import symbolctl.commands.replay
     from symbolctl.sim import TfRecorder
 
     aborted = []
@@ -353,7 +354,7 @@ def test_failed_replay_records_nothing(tmp_path, plan_file, monkeypatch, cli) ->
         raise RuntimeError("the arm controller crashed")
 
     monkeypatch.setattr(TfRecorder, "abort", abort)
-    monkeypatch.setattr(symbolctl.replay, "replay", crashing_replay)
+    monkeypatch.setattr(symbolctl.commands.replay, "replay", crashing_replay)
     code, _, err = cli(["replay", plan_file, "-c", CONFIG, "--record", tmp_path / "run.mcap"])
     one_error_line(code, err)
     assert "RuntimeError: the arm controller crashed" in err
@@ -442,7 +443,7 @@ def test_outputs_are_created_with_the_umask(umask, tmp_path, cell_log, scene, cl
 def test_snapshots_are_created_with_the_umask(umask, tmp_path) -> None:
     from symbolctl.sim import NoGLBackendError, Simulator
 
-    sim = Simulator.from_cell(__import__("symbolctl.sim.cell", fromlist=["x"]).default_cell_path())
+    sim = Simulator.from_cell(__import__("symbolctl.sim.model", fromlist=["x"]).default_cell_path())
     try:
         sim.render(tmp_path / "shot.png")
     except NoGLBackendError as exc:
@@ -463,8 +464,8 @@ def test_plans_in_one_directory_keep_their_own_problem(tmp_path, scene, cli) -> 
 
 
 def test_plan_stores_the_library_relative_to_itself(plan_file, tmp_path, monkeypatch) -> None:
-    from symbolctl.planning.waypoints import read_plan
-    from symbolctl.skills import load_library
+    from symbolctl.formats.plan import read_plan
+    from symbolctl.formats.skills import load_library
 
     stored = yaml.safe_load(plan_file.read_text())["library"]
     assert not Path(stored).is_absolute()
@@ -475,7 +476,8 @@ def test_plan_stores_the_library_relative_to_itself(plan_file, tmp_path, monkeyp
 
 
 def test_the_default_cell_ships_in_the_package(tmp_path) -> None:
-    from symbolctl.sim.cell import default_cell_path, load_cell
+    from symbolctl.formats.cell import load_cell
+    from symbolctl.sim.model import default_cell_path
 
     path = default_cell_path()
     assert path.is_file() and path.parent.parent == ROOT / "symbolctl" / "sim"
@@ -499,9 +501,9 @@ def test_the_package_build_carries_the_cell_and_replay_finds_it_outside_the_repo
     assert "symbolctl/sim/assets/cell.yaml" in names and "symbolctl/sim/assets/a0509.xml" in names
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    code = ("import inspect, symbolctl.cli.replay as replay, symbolctl.sim.cell as c\n"
+    code = ("import inspect, symbolctl.cli.replay as replay, symbolctl.sim.model as c, symbolctl.formats.cell as f\n"
             "assert inspect.signature(replay.command).parameters['cell'].default is None\n"
-            "print(c.default_cell_path(), len(c.load_cell(c.default_cell_path()).object('workpiece').stable_poses))\n")
+            "print(c.default_cell_path(), len(f.load_cell(c.default_cell_path()).object('workpiece').stable_poses))\n")
     run = subprocess.run([sys.executable, "-c", code], cwd=elsewhere, capture_output=True, text=True,
                          env={**os.environ, "PYTHONPATH": str(tmp_path / "site")})
     assert run.returncode == 0, run.stderr
@@ -554,12 +556,12 @@ def test_shell_completion_follows_typer(cli) -> None:
 
 
 def test_an_unexpected_exception_exits_2_in_one_line(monkeypatch, cli) -> None:
-    import symbolctl.config
+    import symbolctl.formats.config
 
     def boom(path):
         raise RuntimeError("line one\nline two")
 
-    monkeypatch.setattr(symbolctl.config, "load_config", boom)
+    monkeypatch.setattr(symbolctl.formats.config, "load_config", boom)
     code, _, err = cli(["evaluate-partition", CONFIG])
     one_error_line(code, err)
     assert err == "error: RuntimeError: line one line two (run with --debug for the traceback)\n"

@@ -14,17 +14,20 @@ import numpy as np
 import pytest
 
 from symbolctl.cli import main
-from symbolctl.config import load_config
 from symbolctl.errors import ReplayError
+from symbolctl.execution.replay import observed_scene
+from symbolctl.formats.cell import Placement
+from symbolctl.formats.config import load_config
+from symbolctl.formats.goal import load_goal
+from symbolctl.formats.plan import write_plan
+from symbolctl.formats.skills import load_library, save_library
+from symbolctl.geometry.blocks import mass_properties
 from symbolctl.geometry.pose import Pose
 from symbolctl.grounding.ground import ground_scene
-from symbolctl.planning.problem import load_goal
-from symbolctl.planning.waypoints import TaskPlanner, resolve_step, waypoint_plan, write_plan
-from symbolctl.replay import observed_scene
+from symbolctl.planning.waypoints import TaskPlanner, resolve_step, waypoint_plan
 from symbolctl.sim import physics
-from symbolctl.sim.cell import Placement, build_model, default_cell_path, mass_properties
+from symbolctl.sim.model import build_model, default_cell_path
 from symbolctl.sim.physics import PhysicsSimulator
-from symbolctl.skills import load_library, save_library
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG_PATH = ROOT / "configs/machine_tending.yaml"

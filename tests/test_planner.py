@@ -413,11 +413,11 @@ def shipped_task_planners(tmp_path):
     states of the 9 stable poses of the tuning examples."""
     import yaml
 
-    from symbolctl.config import load_config
+    from symbolctl.formats.config import load_config
+    from symbolctl.formats.goal import load_goal
+    from symbolctl.formats.skills import load_library
     from symbolctl.grounding.initial_state import initial_scene
-    from symbolctl.planning.problem import load_goal
     from symbolctl.planning.waypoints import TaskPlanner
-    from symbolctl.skills import load_library
 
     config = load_config(ROOT / "configs/machine_tending.yaml")
     library = load_library(ROOT / "domains/machine_tending")

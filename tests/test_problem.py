@@ -6,11 +6,12 @@ from pathlib import Path
 
 import pytest
 
-from symbolctl.config import load_config
 from symbolctl.errors import ConfigError, NoPlanError
 from symbolctl.formats import pddl
-from symbolctl.planning.problem import build_problem, load_goal, parse_atom
-from symbolctl.skills import load_library
+from symbolctl.formats.config import load_config
+from symbolctl.formats.goal import load_goal, parse_atom
+from symbolctl.formats.skills import load_library
+from symbolctl.planning.problem import build_problem
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = load_config(ROOT / "configs/machine_tending.yaml")

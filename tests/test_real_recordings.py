@@ -25,8 +25,8 @@ from fixtures_mcap import (
     write_config,
 )
 
-from symbolctl.config import load_config
 from symbolctl.errors import GroundingError, PoseLogError
+from symbolctl.formats.config import load_config
 from symbolctl.formats.trace import record_to_json
 from symbolctl.geometry import so3
 from symbolctl.grounding.ground import ground_log

@@ -14,15 +14,17 @@ from pathlib import Path
 import pytest
 
 from symbolctl.cli import main
-from symbolctl.config import load_config
 from symbolctl.errors import NoPlanError
+from symbolctl.execution.replay import Perturbation, observed_scene, replay
+from symbolctl.formats.cell import Placement
+from symbolctl.formats.config import load_config
+from symbolctl.formats.goal import load_goal
+from symbolctl.formats.plan import write_plan
+from symbolctl.formats.skills import SkillLibrary, Waypoint, load_library, save_library
 from symbolctl.grounding.ground import ground_scene
-from symbolctl.planning.problem import load_goal
-from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan, write_plan
-from symbolctl.replay import Perturbation, observed_scene, replay
+from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan
 from symbolctl.sim import Simulator
-from symbolctl.sim.cell import Placement, default_cell_path
-from symbolctl.skills import SkillLibrary, Waypoint, load_library, save_library
+from symbolctl.sim.model import default_cell_path
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG_PATH = ROOT / "configs/machine_tending.yaml"

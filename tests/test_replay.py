@@ -13,20 +13,23 @@ from pathlib import Path
 import pytest
 
 from symbolctl.cli import main
-from symbolctl.config import load_config
+from symbolctl.commands.record import record_scripts
+from symbolctl.execution.replay import Perturbation, observed_scene, replay, set_up_scene
 from symbolctl.formats import pddl
+from symbolctl.formats.cell import Placement
+from symbolctl.formats.config import load_config
+from symbolctl.formats.goal import load_goal
+from symbolctl.formats.plan import read_plan, write_plan
+from symbolctl.formats.skills import SkillLibrary, save_library
 from symbolctl.grounding.ground import ground_log, ground_scene
 from symbolctl.learning.learn import learn_skill
+from symbolctl.learning.merge import add_skill
 from symbolctl.learning.segment import segment
 from symbolctl.planning.diagnosis import shortest_plan_length_bfs
 from symbolctl.planning.engines import validate_plan
-from symbolctl.planning.problem import load_goal
-from symbolctl.planning.waypoints import TaskPlanner, read_plan, waypoint_plan, write_plan
-from symbolctl.replay import Perturbation, observed_scene, replay, set_up_scene
+from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan
 from symbolctl.sim import Simulator, TfRecorder
-from symbolctl.sim.cell import Placement, default_cell_path
-from symbolctl.sim.script import record_scripts
-from symbolctl.skills import SkillLibrary, add_skill, save_library
+from symbolctl.sim.model import default_cell_path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "demos/machine_tending"))

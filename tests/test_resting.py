@@ -13,11 +13,12 @@ import numpy as np
 import pytest
 
 from symbolctl.errors import ConfigError
+from symbolctl.execution.replay import Perturbation
+from symbolctl.formats.cell import Placement, load_cell
+from symbolctl.formats.script import load_script
 from symbolctl.geometry.pose import Pose
-from symbolctl.replay import Perturbation
 from symbolctl.sim import Simulator
-from symbolctl.sim.cell import Placement, load_cell
-from symbolctl.sim.script import load_script, run_script
+from symbolctl.sim.perform import run_script
 
 DATA = Path(__file__).resolve().parent / "data/resting"
 CELL = DATA / "blocks_cell.yaml"
@@ -30,7 +31,7 @@ def cell():
 
 
 def _sim(cell, seed: int = 0) -> Simulator:
-    from symbolctl.sim.cell import build_model
+    from symbolctl.sim.model import build_model
 
     return Simulator(cell, build_model(cell), seed=seed)
 

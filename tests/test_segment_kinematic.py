@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 from fixtures_mcap import CELL_CONFIG, write_cell_log, write_config
 
-from symbolctl.config import load_config
+from symbolctl.commands.record import record_scripts
 from symbolctl.errors import TraceError
+from symbolctl.formats.config import load_config
 from symbolctl.formats.trace import (
     POSE_SAMPLE_PERIOD_NS,
     ChangeRecord,
@@ -33,8 +34,7 @@ from symbolctl.grounding.ground import ground_log
 from symbolctl.grounding.initial_state import initial_scene
 from symbolctl.learning.learn import learn_skill
 from symbolctl.learning.segment import default_segmenter, segment
-from symbolctl.sim.cell import default_cell_path
-from symbolctl.sim.script import record_scripts
+from symbolctl.sim.model import default_cell_path
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG_PATH = ROOT / "configs/machine_tending.yaml"

@@ -11,9 +11,11 @@ import numpy as np
 import pytest
 
 from symbolctl.errors import ConfigError, ReplayError
+from symbolctl.formats.cell import CollisionRules, Placement
 from symbolctl.geometry import so3
+from symbolctl.geometry.blocks import rest_height
 from symbolctl.sim import NoGLBackendError, Simulator, render  # before any other mujoco import: it sets MUJOCO_GL
-from symbolctl.sim.cell import CollisionRules, Placement, default_cell_path, default_robot_path, rest_height
+from symbolctl.sim.model import default_cell_path, default_robot_path
 
 ROOT = Path(__file__).resolve().parents[1]
 CELL = default_cell_path()

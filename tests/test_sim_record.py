@@ -10,13 +10,14 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from symbolctl.config import load_config
+from symbolctl.execution.replay import observed_scene
 from symbolctl.formats import pddl
+from symbolctl.formats.config import load_config
+from symbolctl.formats.plan import write_plan
+from symbolctl.formats.skills import Skill, SkillLibrary, Waypoint, save_library
 from symbolctl.grounding.ground import ground_log, ground_scene
-from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan, write_plan
-from symbolctl.replay import observed_scene
+from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan
 from symbolctl.sim import Simulator
-from symbolctl.skills import Skill, SkillLibrary, Waypoint, save_library
 
 ROOT = Path(__file__).resolve().parents[1]
 KITTING = ROOT / "demos/kitting"
@@ -208,8 +209,9 @@ def test_replay_without_cell_says_the_default_cell_was_used(config_path, tmp_pat
 
 def test_perturbations_name_the_cells_objects_and_articulations() -> None:
     from symbolctl.errors import ConfigError
-    from symbolctl.replay import Perturbation
-    from symbolctl.sim.cell import Placement, default_cell_path, load_cell
+    from symbolctl.execution.replay import Perturbation
+    from symbolctl.formats.cell import Placement, load_cell
+    from symbolctl.sim.model import default_cell_path
 
     kitting, tending = load_cell(CELL), load_cell(default_cell_path())
     sim = Simulator.from_cell(CELL)
@@ -229,9 +231,10 @@ def test_perturbations_name_the_cells_objects_and_articulations() -> None:
 def test_a_move_relative_to_an_articulations_handle_at_a_state(tmp_path) -> None:
     import numpy as np
 
+    from symbolctl.formats.script import load_script
     from symbolctl.geometry import so3
-    from symbolctl.sim.cell import default_cell_path
-    from symbolctl.sim.script import load_script, target
+    from symbolctl.sim.model import default_cell_path
+    from symbolctl.sim.perform import target
 
     script = tmp_path / "door.yaml"
     script.write_text("version: 1\nsegments:\n  - skill: open_door\n    steps:\n"

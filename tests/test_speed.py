@@ -157,7 +157,7 @@ def test_a_written_file_parsed_once_is_read_back_from_the_cache_by_its_text(tmp_
 
     from symbolctl import files
     from symbolctl.errors import ConfigError
-    from symbolctl.skills import load_library
+    from symbolctl.formats.skills import load_library
 
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     parsed = load_library(ROOT / "domains/machine_tending")

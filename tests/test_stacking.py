@@ -15,19 +15,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symbolctl.config import load_config
+from symbolctl.commands.record import record_scripts
 from symbolctl.errors import ConfigError, NoPlanError
+from symbolctl.execution.replay import Perturbation, observed_scene, replay
+from symbolctl.formats.cell import Placement
+from symbolctl.formats.config import load_config
+from symbolctl.formats.goal import load_goal
+from symbolctl.formats.skills import SkillLibrary, save_library
 from symbolctl.grounding.ground import ground_log, ground_scene
 from symbolctl.learning.learn import learn_skill
+from symbolctl.learning.merge import add_skill
 from symbolctl.learning.segment import segment
-from symbolctl.planning.problem import load_goal
 from symbolctl.planning.skillgraph import AWAY, skill_graph
 from symbolctl.planning.waypoints import TaskPlanner
-from symbolctl.replay import Perturbation, observed_scene, replay
 from symbolctl.sim import Simulator
-from symbolctl.sim.cell import Placement
-from symbolctl.sim.script import record_scripts
-from symbolctl.skills import SkillLibrary, add_skill, save_library
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "demos/stacking"))

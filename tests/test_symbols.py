@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from symbolctl.config import Relation
+from symbolctl.formats.config import Relation
 from symbolctl.geometry import so3
 from symbolctl.symbols import relations as symbols
 from symbolctl.symbols.partitions import PARTITIONS, stretched_adjusted_boundaries
@@ -169,7 +169,7 @@ def test_planner_path_imports_neither_numba_nor_unified_planning() -> None:
     import sys
 
     code = ("import sys\n"
-            "from symbolctl.config import load_config\n"
+            "from symbolctl.formats.config import load_config\n"
             "from symbolctl.grounding.ground import ground_scene\n"
             "from symbolctl.planning.waypoints import TaskPlanner\n"
             "import symbolctl.cli\n"

@@ -9,8 +9,8 @@ from fixtures_mcap import write_cell_log, write_config
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from symbolctl.config import load_config
 from symbolctl.errors import TraceError
+from symbolctl.formats.config import load_config
 from symbolctl.formats.trace import ChangeRecord, Event, StateRecord, Trace, read_trace, write_trace
 from symbolctl.grounding.ground import ground_log
 

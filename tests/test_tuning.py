@@ -6,9 +6,10 @@ from pathlib import Path
 
 import pytest
 
-from symbolctl.config import load_config
 from symbolctl.errors import ConfigError
-from symbolctl.tuning.report import load_examples, tuning_report
+from symbolctl.formats.config import load_config
+from symbolctl.formats.examples import load_examples
+from symbolctl.tuning.report import tuning_report
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -1,5 +1,5 @@
 # The kitting cell: two trays with two slots each, two workpieces of one shape (format:
-# symbolctl/sim/cell.py). World frame = robot base (z up, the table top at z = 0). Lengths in
+# symbolctl/formats/cell.py). World frame = robot base (z up, the table top at z = 0). Lengths in
 # metres, angles in degrees, quaternions x y z w.
 version: 2
 name: kitting

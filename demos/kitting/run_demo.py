@@ -40,16 +40,17 @@ from demo_cli import (  # noqa: E402
     write_observed_scene,
 )
 
-from symbolctl.config import load_config  # noqa: E402
 from symbolctl.files import write_atomic  # noqa: E402
+from symbolctl.formats.cell import Placement  # noqa: E402
+from symbolctl.formats.config import load_config  # noqa: E402
+from symbolctl.formats.goal import load_goal  # noqa: E402
+from symbolctl.formats.plan import read_plan  # noqa: E402
+from symbolctl.formats.skills import load_library  # noqa: E402
 from symbolctl.geometry.pose import Pose  # noqa: E402
 from symbolctl.grounding.initial_state import initial_scene  # noqa: E402
 from symbolctl.planning.diagnosis import shortest_plan_length_bfs  # noqa: E402
-from symbolctl.planning.problem import load_goal  # noqa: E402
-from symbolctl.planning.waypoints import TaskPlanner, read_plan  # noqa: E402
+from symbolctl.planning.waypoints import TaskPlanner  # noqa: E402
 from symbolctl.sim import Simulator  # noqa: E402
-from symbolctl.sim.cell import Placement  # noqa: E402
-from symbolctl.skills import load_library  # noqa: E402
 
 CELL = HERE / "cell.yaml"
 CONFIG = HERE / "kitting.yaml"

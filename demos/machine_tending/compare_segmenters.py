@@ -30,14 +30,14 @@ sys.path.insert(0, str(HERE))
 
 import skill_lists  # noqa: E402
 
-from symbolctl.config import Config, load_config  # noqa: E402
+from symbolctl.commands.record import record_scripts  # noqa: E402
+from symbolctl.formats.config import Config, load_config  # noqa: E402
+from symbolctl.formats.skills import Skill, Waypoint  # noqa: E402
 from symbolctl.geometry import so3  # noqa: E402
 from symbolctl.grounding.ground import ground_log  # noqa: E402
 from symbolctl.learning.learn import learn_skill, tool_entity  # noqa: E402
 from symbolctl.learning.segment import segment  # noqa: E402
-from symbolctl.sim.cell import default_cell_path  # noqa: E402
-from symbolctl.sim.script import record_scripts  # noqa: E402
-from symbolctl.skills import Skill, Waypoint  # noqa: E402
+from symbolctl.sim.model import default_cell_path  # noqa: E402
 
 CONFIG = ROOT / "configs/machine_tending.yaml"
 EVENTS_TOPIC = "/demo/events"

@@ -13,8 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from symbolctl.files import dump_yaml, write_atomic
+from symbolctl.formats.cell import Cell, load_cell
 from symbolctl.geometry import so3
-from symbolctl.sim.cell import Cell, StablePose, default_cell_path, load_cell
+from symbolctl.geometry.blocks import StablePose
+from symbolctl.sim.model import default_cell_path
 
 HERE = Path(__file__).resolve().parent
 CELL = default_cell_path()

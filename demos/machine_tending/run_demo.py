@@ -27,14 +27,15 @@ sys.path.insert(0, str(HERE.parent))
 import skill_lists  # noqa: E402
 from demo_cli import demo_paths, say, shown, symbolctl, symbolctl_each, write_observed_scene  # noqa: E402
 
-from symbolctl.config import load_config  # noqa: E402
 from symbolctl.files import write_atomic  # noqa: E402
+from symbolctl.formats.cell import Placement, load_cell  # noqa: E402
+from symbolctl.formats.config import load_config  # noqa: E402
+from symbolctl.formats.goal import load_goal  # noqa: E402
+from symbolctl.formats.skills import load_library  # noqa: E402
 from symbolctl.planning.diagnosis import shortest_plan_length_bfs  # noqa: E402
-from symbolctl.planning.problem import load_goal  # noqa: E402
 from symbolctl.planning.waypoints import TaskPlanner  # noqa: E402
 from symbolctl.sim import Simulator  # noqa: E402
-from symbolctl.sim.cell import Placement, default_cell_path, load_cell  # noqa: E402
-from symbolctl.skills import load_library  # noqa: E402
+from symbolctl.sim.model import default_cell_path  # noqa: E402
 
 CONFIG = ROOT / "configs/machine_tending.yaml"
 EXAMPLES = ROOT / "configs/machine_tending.examples.yaml"

@@ -1,5 +1,5 @@
 # The stacking cell: three pads in a row on the table, three 40 mm cubes of one type (format:
-# symbolctl/sim/cell.py). World frame = robot base (z up, the table top at z = 0). Lengths in
+# symbolctl/formats/cell.py). World frame = robot base (z up, the table top at z = 0). Lengths in
 # metres, angles in degrees, quaternions x y z w.
 version: 2
 name: stacking

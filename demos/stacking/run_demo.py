@@ -43,10 +43,10 @@ from demo_cli import (  # noqa: E402
     write_observed_scene,
 )
 
-from symbolctl.config import Config, load_config  # noqa: E402
 from symbolctl.files import write_atomic  # noqa: E402
+from symbolctl.formats.cell import Placement  # noqa: E402
+from symbolctl.formats.config import Config, load_config  # noqa: E402
 from symbolctl.sim import Simulator  # noqa: E402
-from symbolctl.sim.cell import Placement  # noqa: E402
 
 CELL = HERE / "cell.yaml"
 CONFIG = HERE / "stacking.yaml"

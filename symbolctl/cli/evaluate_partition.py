@@ -72,8 +72,9 @@ def command(
 
     if config is None:
         raise typer.BadParameter("give a CONFIG file, or --uniformity", param_hint="CONFIG")
-    from symbolctl.config import load_config
-    from symbolctl.tuning.report import load_examples, tuning_report
+    from symbolctl.formats.config import load_config
+    from symbolctl.formats.examples import load_examples
+    from symbolctl.tuning.report import tuning_report
 
     cfg = load_config(config)
     example_list = load_examples(examples, cfg) if examples is not None else []

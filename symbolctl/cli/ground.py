@@ -58,8 +58,8 @@ def command(
     learn-skill's kinematic segmenter). Writes the trace atomically; prints a summary.
     """
     from symbolctl.cli import display
-    from symbolctl.config import load_config
-    from symbolctl.grounding import trace_file
+    from symbolctl.commands import ground as trace_file
+    from symbolctl.formats.config import load_config
 
     cfg = load_config(config)
     if fmt not in trace_file.FORMATS:

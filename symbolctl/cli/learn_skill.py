@@ -64,9 +64,9 @@ def command(
     depend on. Writes DIR/skills.yaml and DIR/domain.pddl; nothing on an error.
     """
     from symbolctl.cli import display
-    from symbolctl.config import load_config
+    from symbolctl.commands.learn import teach
+    from symbolctl.formats.config import load_config
     from symbolctl.formats.pddl import natural_key
-    from symbolctl.teach import teach
 
     if (problem_scene is None) != (goal is None):
         raise typer.BadParameter("--problem and --goal go together", param_hint="--problem/--goal")

@@ -57,9 +57,9 @@ def command(
 
     t_start = time.perf_counter()
     from symbolctl.cli import display
-    from symbolctl.config import load_config
+    from symbolctl.commands.plan import plan_files
     from symbolctl.errors import NoPlanError
-    from symbolctl.planning.solve import plan_files
+    from symbolctl.formats.config import load_config
 
     outcome = plan_files(scene, library, goal, load_config(config), config, output, at=at, engine=engine,
                          validate=validate, started=t_start, alias=alias, search=search, translator=translator,

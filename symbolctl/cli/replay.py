@@ -54,8 +54,8 @@ def command(
     import dataclasses
 
     from symbolctl.cli import display
-    from symbolctl.config import load_config
-    from symbolctl.replay import replay_plan_file
+    from symbolctl.commands.replay import replay_plan_file
+    from symbolctl.formats.config import load_config
 
     err = display.console(stderr=True)
     say = (lambda text: err.print(text)) if not as_json and err.is_terminal else None

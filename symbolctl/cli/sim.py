@@ -46,8 +46,8 @@ def record_command(
     import dataclasses
 
     from symbolctl.cli import display
-    from symbolctl.sim.cell import default_cell_path
-    from symbolctl.sim.script import record_scripts
+    from symbolctl.commands.record import record_scripts
+    from symbolctl.sim.model import default_cell_path
 
     done = record_scripts(scripts, output, cell or default_cell_path(), robot=robot, tcp_site=tcp_site, seed=seed)
     if as_json:
@@ -77,7 +77,7 @@ def check_command(
     an error naming the pose and its margin (exit 2); a computed one is dropped, with a note.
     """
     from symbolctl.cli import display
-    from symbolctl.sim.cell import load_cell
+    from symbolctl.formats.cell import load_cell
 
     loaded = load_cell(cell)
     objects = []

@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from symbolctl.config import Config
 from symbolctl.files import KeyPath, YamlDoc, load_yaml
+from symbolctl.formats.config import Config
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
 from symbolctl.values import Values

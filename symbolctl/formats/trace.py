@@ -77,7 +77,7 @@ from symbolctl.logs.events import EVENT_KINDS
 from symbolctl.values import is_number
 
 if TYPE_CHECKING:
-    from symbolctl.config import Config
+    from symbolctl.formats.config import Config
 
 FORMAT = "symbolctl-trace"
 VERSION = 1

@@ -38,9 +38,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from symbolctl.config import Config, Entity
 from symbolctl.errors import GroundingError
 from symbolctl.formats import trace as trace_format
+from symbolctl.formats.config import Config, Entity
 from symbolctl.formats.scene import load_scene
 from symbolctl.formats.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, State, StateRecord, Trace
 from symbolctl.geometry.pose import Pose

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from symbolctl.config import Config
 from symbolctl.errors import ConfigError
 from symbolctl.formats import trace
+from symbolctl.formats.config import Config
 from symbolctl.formats.scene import Scene, load_scene
 from symbolctl.formats.trace import State
 from symbolctl.grounding import ground

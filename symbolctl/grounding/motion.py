@@ -26,7 +26,7 @@ from symbolctl.formats.trace import PoseRecord, Stop
 from symbolctl.geometry import so3
 
 if TYPE_CHECKING:
-    from symbolctl.config import Config
+    from symbolctl.formats.config import Config
 
 TCP_TYPE = "Gripper"  # the entity type whose pose is the TCP
 LEVER = 0.1          # m: a rotation counts as the speed of a point this far from the TCP

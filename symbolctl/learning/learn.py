@@ -58,15 +58,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from symbolctl.config import Config
 from symbolctl.errors import LearningError
 from symbolctl.formats import pddl
+from symbolctl.formats.config import Config
+from symbolctl.formats.skills import Skill, Waypoint
 from symbolctl.formats.trace import Event, PoseRecord, State
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
 from symbolctl.grounding import motion
 from symbolctl.learning.segment import Segment
-from symbolctl.skills import Skill, Waypoint
 from symbolctl.symbols import relations as symbols
 
 GRIPPER_TYPE = motion.TCP_TYPE

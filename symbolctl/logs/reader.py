@@ -50,9 +50,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from mcap.records import Channel, Metadata, Schema
 
-from symbolctl.config import tf2_frame_id
 from symbolctl.errors import GroundingError, PoseLogError, one_line
 from symbolctl.files import MAX_FILE_BYTES
+from symbolctl.formats.config import tf2_frame_id
 from symbolctl.geometry.so3 import quaternion_norms
 from symbolctl.logs import bags, cdr
 from symbolctl.logs.decoders import (

@@ -20,11 +20,11 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 
-from symbolctl.config import Config, Relation
 from symbolctl.errors import ConfigError
 from symbolctl.formats import pddl
+from symbolctl.formats.config import Config, Relation
+from symbolctl.formats.skills import SkillLibrary
 from symbolctl.planning.symbol_graph import OnGraph, SymbolGraph
-from symbolctl.skills import SkillLibrary
 from symbolctl.symbols.predicates import FAMILIES, symbol_family
 
 AWAY = "away"  # the node of a position relation where none of its symbols holds

@@ -50,10 +50,12 @@ import mujoco
 import numpy as np
 
 from symbolctl.errors import ReplayError
+from symbolctl.formats.cell import Cell, load_cell
 from symbolctl.geometry import so3
+from symbolctl.geometry.blocks import mass_properties
 from symbolctl.geometry.pose import Pose
-from symbolctl.sim.cell import ARM_CONTACT, Cell, CellModel, build_model, load_cell, mass_properties
 from symbolctl.sim.collision import has_ancestor
+from symbolctl.sim.model import ARM_CONTACT, CellModel, build_model
 from symbolctl.sim.motion import collision_error
 from symbolctl.sim.simulator import GRIPPER_S, JOINT_SPEED, MIN_MOVE_S, TICK_NS, Simulator
 

@@ -1,6 +1,6 @@
 """The kinematic simulator of a cell: the arm moves through waypoints, objects follow the gripper.
 
-Generic over the cell's objects, articulations and frames (`symbolctl.sim.cell`). Nothing is
+Generic over the cell's objects, articulations and frames (`symbolctl.formats.cell`). Nothing is
 dynamic. The arm follows joint-space paths between IK solutions of its waypoints on a simulated
 clock (10 ms ticks); a grasped object moves rigidly with the TCP; a released one is held by a
 capture frame (e.g. the machine's jaws) when it is within the frame's radius in a stable pose the
@@ -36,22 +36,12 @@ import mujoco
 import numpy as np
 
 from symbolctl.errors import ConfigError, ReplayError
+from symbolctl.formats.cell import Articulation, Box, Cell, MovableObject, Placement, load_cell, start_order
 from symbolctl.geometry import so3
+from symbolctl.geometry.blocks import rest_height, top_face
 from symbolctl.geometry.pose import Pose
-from symbolctl.sim.cell import (
-    Articulation,
-    Box,
-    Cell,
-    CellModel,
-    MovableObject,
-    Placement,
-    build_model,
-    load_cell,
-    rest_height,
-    start_order,
-    top_face,
-)
 from symbolctl.sim.ik import ArmIk, IkResult
+from symbolctl.sim.model import CellModel, build_model
 from symbolctl.sim.motion import GRASP, RELEASE, CellCollisions, collision_error
 from symbolctl.sim.record import TfRecorder, Transform
 from symbolctl.sim.render import Snapshotter
@@ -150,7 +140,7 @@ class Simulator:
         the clock at 0.
 
         Args:
-            cell_yaml: the cell (`symbolctl.sim.cell.default_cell_path()`: the machine-tending cell).
+            cell_yaml: the cell (`symbolctl.sim.model.default_cell_path()`: the machine-tending cell).
             robot: an MJCF arm with its root at the world origin; None for the cell's arm.
             tcp_site: the name of the arm's TCP site (default: the cell's, or "tcp" with `robot`).
             seed: the seed of the camera noise and of the IK restarts.

@@ -14,7 +14,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from symbolctl.config import Config, Relation
+from symbolctl.formats.config import Config, Relation
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
 from symbolctl.symbols.partitions import get_partition

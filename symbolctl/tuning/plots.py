@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 
-from symbolctl.config import Config
 from symbolctl.files import atomic_path
+from symbolctl.formats.config import Config
 from symbolctl.symbols import relations as symbols
 from symbolctl.symbols.partitions import get_partition
 from symbolctl.tuning.report import example_relative_pose

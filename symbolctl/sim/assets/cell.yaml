@@ -1,4 +1,4 @@
-# The simulated machine-tending cell: the one source of its geometry (format: symbolctl/sim/cell.py).
+# The simulated machine-tending cell: the one source of its geometry (format: symbolctl/formats/cell.py).
 # World frame = robot base (z up, the table top at z = 0). Lengths in metres, angles in degrees,
 # quaternions x y z w. Read by the simulator (symbolctl.sim) and by make_examples.py.
 version: 2

@@ -1,4 +1,4 @@
-"""A cell for any task: its description read from cell.yaml (version 2), and the MuJoCo model built around an arm.
+"""A cell for any task: what it holds (`Cell`), read from cell.yaml (version 2).
 
 cell.yaml is the one source of a cell's numbers (DESIGN.md); the machine-tending cell's ships with the
 package (`assets/cell.yaml`, `default_cell_path()`). A cell has:
@@ -35,50 +35,43 @@ package (`assets/cell.yaml`, `default_cell_path()`). A cell has:
   names that may always touch (the contacts of grasping, carrying and releasing follow from the
   objects and handles, `sim.motion`).
 
-Lengths are metres, angles degrees, quaternions x y z w, and every name is unique in the cell. Every
-geom is a real box, mesh or capsule, named after its box, which the collision checker measures
-(MuJoCo's own distances); none collides in MuJoCo's dynamics (contype and conaffinity 0: the
-simulator is kinematic), and the objects and articulations are mocap bodies (so an arm's keyframes
-stay valid). The dynamic cell of `replay --physics` (`build_model(dynamics=...)`, `sim.physics`) is the
-same description with every geom colliding, free objects and jointed articulations.
+Lengths are metres, angles degrees, quaternions x y z w, and every name is unique in the cell.
+The MuJoCo model is built from a cell by `sim.model`.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import mujoco
 import numpy as np
-from scipy.spatial import ConvexHull, HalfspaceIntersection, QhullError
+from scipy.spatial import ConvexHull, QhullError
 
-from symbolctl.errors import ConfigError, one_line
+from symbolctl.errors import ConfigError
 from symbolctl.files import YamlDoc, load_yaml
 from symbolctl.geometry import so3
+from symbolctl.geometry.blocks import (
+    StablePose,
+    Support,
+    block_vertices,
+    mass_properties,
+    rest_faces,
+    stable_poses_of,
+    support_of,
+)
 from symbolctl.geometry.pose import Pose
-from symbolctl.sim.collision import has_ancestor
 from symbolctl.values import MIN_SIZE_M, Values, is_number
 
-DEFAULT_ROBOT = "a0509.xml"
 BUILT_IN_ROBOT = "built-in"
-DEFAULT_CELL = "cell.yaml"  # the machine-tending cell, shipped as package data beside the arm
 DEFAULT_TCP_SITE = "tcp"
 CELL_VERSION = 2
 _UPRIGHT = 1e-9  # a box whose z axis is this close to world z has a support face on top
 MIN_STABILITY_MM = 2.0  # default: a stable pose's centre of mass at least this far inside the face it rests on
-_ON_FACE = 1e-6  # m: a vertex this close to the lowest one touches the surface (rotation vectors in degrees)
 
 
-@dataclass(frozen=True)
-class StablePose:
-    """A rest orientation of an object's box on a flat surface (the box axes in the world frame)."""
-
-    name: str
-    quaternion: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -178,19 +171,6 @@ class MovableObject:
         return self.stable_poses[k], float(angles[k])
 
 
-@dataclass(frozen=True)
-class Support:
-    """What an object rests on in a stable pose: the support polygon (the convex hull of the vertices
-    that touch the surface, box axes) and the margin of the centre of mass's projection inside it (m:
-    its distance to the nearest edge; negative outside, by as much as it is beyond the farthest edge
-    it crosses)."""
-
-    polygon: np.ndarray  # (K, 3), box axes, in order around the face
-    margin: float
-
-    @property
-    def kind(self) -> str:
-        return {1: "corner", 2: "edge"}.get(len(self.polygon), "face")
 
 
 @dataclass(frozen=True)
@@ -707,270 +687,3 @@ def _articulation(r: ValueReader, at: tuple[Any, ...], name: str, item: Any, uni
         lower, upper = _about(axis, pivot, lo) @ base, _about(axis, pivot, hi) @ base
     return Articulation(name, joint, axis, pivot if pivot is not None else np.zeros(3), (lo, hi), base, values,
                         marker, hd, boxes, start, lower, upper)
-
-
-# --- an object's shape -------------------------------------------------------------------------
-
-def contact_normal(quaternion: np.ndarray) -> np.ndarray:
-    """The outward normal, in the box axes, of the face the box rests on with orientation `quaternion`."""
-    return so3.rotate(so3.conjugate(quaternion), np.array([0.0, 0.0, -1.0]))
-
-
-def block_vertices(size: np.ndarray, stable_poses: Any, bevel_depth: float | None) -> np.ndarray:
-    """Vertices (M, 3) of a box of `size`, with (given `bevel_depth`) one bevel per stable pose that rests
-    on no box face, its plane at `bevel_depth` of the way from the centre to the edge it cuts."""
-    half = np.asarray(size) / 2
-    planes = [np.concatenate([s * np.eye(3)[i], [-half[i]]]) for i in range(3) for s in (1.0, -1.0)]
-    if bevel_depth is not None:
-        for pose in stable_poses:
-            n = contact_normal(pose.quaternion)
-            if np.max(np.abs(n)) < 1 - 1e-9:
-                corner = np.sign(np.round(n, 9)) * half
-                planes.append(np.concatenate([n, [-bevel_depth * float(n @ corner)]]))
-    hs = HalfspaceIntersection(np.array(planes), np.zeros(3))
-    points = hs.intersections
-    return points[ConvexHull(points).vertices]
-
-
-def rest_faces(vertices: np.ndarray, centre_of_mass: np.ndarray) -> list[tuple[np.ndarray, StablePose, Support]]:
-    """Every face of the convex hull the shape can rest on, lowest centre first: (its outward normal in
-    the box axes, the shortest rotation turning it down as an unnamed stable pose, its `Support`)."""
-    hull = ConvexHull(vertices)
-    faces: dict[tuple[float, ...], float] = {}
-    for eq in hull.equations:
-        faces[tuple(np.round(eq[:3], 9))] = float(-eq[3])  # the face's distance from the centre
-    found = []
-    for normal, _ in sorted(faces.items(), key=lambda f: (f[1], f[0])):  # lowest centre first
-        q = _turn_down(np.array(normal))
-        found.append((np.array(normal), StablePose("", q), support_of(vertices, q, centre_of_mass)))
-    return found
-
-
-def stable_poses_of(vertices: np.ndarray, centre_of_mass: np.ndarray | None = None,
-                    min_margin: float = 0.0) -> list[StablePose]:
-    """The faces of the convex hull the shape rests on stably (its centre of mass, default the box's
-    centre, more than `min_margin` inside the face), lowest centre first: each as the shortest rotation
-    turning the face's normal down, named "Pose 0", "Pose 1", …"""
-    com = np.zeros(3) if centre_of_mass is None else centre_of_mass
-    stable = [pose for _, pose, support in rest_faces(vertices, com) if support.margin > max(min_margin, 1e-9)]
-    return [StablePose(f"Pose {i}", pose.quaternion) for i, pose in enumerate(stable)]
-
-
-def support_of(vertices: np.ndarray, quaternion: np.ndarray, centre_of_mass: np.ndarray) -> Support:
-    """The support polygon of the shape resting on a flat surface with orientation `quaternion`, and the
-    margin of its centre of mass inside it (`Support`)."""
-    q = np.asarray(quaternion)
-    world = so3.rotate(q[None], vertices)
-    touching = np.abs(world[:, 2] - world[:, 2].min()) < _ON_FACE
-    flat, com = world[touching][:, :2], so3.rotate(q, centre_of_mass)[:2]
-    try:
-        hull = ConvexHull(flat)
-    except QhullError:  # fewer than 3 points off one line: it stands on a corner or an edge
-        apart = np.linalg.norm(flat[:, None] - flat[None], axis=2)
-        i, j = np.unravel_index(int(np.argmax(apart)), apart.shape)  # the edge's ends (i == j: a corner)
-        polygon = vertices[touching][[i] if i == j else [i, j]]
-        a, b = flat[i], flat[j]
-        t = 0.0 if i == j else float(np.clip((com - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0))
-        return Support(polygon, -float(np.linalg.norm(com - (a + t * (b - a)))))
-    margin = float(np.min(-(hull.equations[:, :2] @ com + hull.equations[:, 2])))
-    return Support(vertices[touching][hull.vertices], margin)
-
-
-def mass_properties(vertices: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-    """Volume (m³), centroid (m) and inertia tensor per unit density about the centroid (m⁵) of the
-    convex solid `vertices` spans, uniformly dense: the sum over the tetrahedra from an inner point to
-    the hull's triangles."""
-    hull = ConvexHull(vertices)
-    inner = vertices.mean(axis=0)
-    tets = np.stack([np.broadcast_to(inner, (len(hull.simplices), 3)), *np.moveaxis(vertices[hull.simplices], 1, 0)],
-                    axis=1)  # (T, 4, 3)
-    edges = tets[:, 1:] - tets[:, :1]
-    volumes = np.abs(np.linalg.det(edges)) / 6
-    volume = float(volumes.sum())
-    centroid = (volumes[:, None] * tets.mean(axis=1)).sum(axis=0) / volume
-    # a tetrahedron's second moment ∫ r rᵀ dV = V/20 (Σ_i r_i r_iᵀ + (Σ_i r_i)(Σ_i r_i)ᵀ), about the centroid
-    r = tets - centroid
-    second = (volumes[:, None, None] / 20 * (np.einsum("tij,tik->tjk", r, r)
-                                              + np.einsum("tj,tk->tjk", r.sum(axis=1), r.sum(axis=1)))).sum(axis=0)
-    inertia = np.trace(second) * np.eye(3) - second
-    return volume, centroid, inertia
-
-
-def _turn_down(n: np.ndarray) -> np.ndarray:
-    down = np.array([0.0, 0.0, -1.0])
-    axis = np.cross(n, down)
-    if np.linalg.norm(axis) < 1e-12:
-        return np.array([0.0, 0.0, 0.0, 1.0]) if n @ down > 0 else np.array([1.0, 0.0, 0.0, 0.0])
-    return so3.from_axis_angle(axis / np.linalg.norm(axis), float(np.arccos(np.clip(n @ down, -1, 1))))
-
-
-def top_face(vertices: np.ndarray, pose: Pose, flat: float = 1e-4) -> tuple[float, np.ndarray] | None:
-    """The flat top face of a shape (`vertices` in its axes) at world `pose`: its height and its
-    corners' x, y (K, 2), the corners within `flat` of the top (0.1 mm: an object at rest under physics
-    may lean a little); None when the top is an edge or a corner (nothing rests on it)."""
-    world = so3.rotate(np.asarray(pose.orientation)[None], vertices) + pose.position
-    top = float(world[:, 2].max())
-    corners = world[world[:, 2] >= top - flat, :2]
-    if len(corners) < 3:
-        return None
-    try:
-        hull = ConvexHull(corners)
-    except QhullError:  # the corners are on a line: no face
-        return None
-    return top, corners[hull.vertices]
-
-
-def rest_height(vertices: np.ndarray, quaternion: np.ndarray) -> float:
-    """Height of the box's centre above the surface it rests on, rotated by `quaternion`."""
-    world = so3.rotate(np.asarray(quaternion)[None], vertices)
-    return float(-world[:, 2].min())
-
-
-# --- the MuJoCo model ------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class CellModel:
-    """The compiled model and where the simulator finds the arm and the cell in it."""
-
-    model: mujoco.MjModel
-    tcp_site: int
-    chain: tuple[int, ...]          # body ids from the arm's root to the TCP site's body
-    arm_joints: tuple[int, ...]     # joints on that chain (the IK's degrees of freedom)
-    finger_joints: tuple[int, ...]  # every other joint of the arm (slide fingers)
-    home: np.ndarray                # full qpos: the "home" keyframe, or qpos0
-    mocap: dict[str, int]           # object or articulation name → its mocap index
-
-
-def default_robot_path() -> Path:
-    return Path(str(resources.files("symbolctl.sim").joinpath("assets", DEFAULT_ROBOT)))
-
-
-def default_cell_path() -> Path:
-    """The machine-tending cell's file, wherever symbolctl is installed (the default of `replay --cell`)."""
-    return Path(str(resources.files("symbolctl.sim").joinpath("assets", DEFAULT_CELL)))
-
-
-def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
-                tcp_site: str | None = None, dynamics: Callable[[mujoco.MjSpec, Cell, str], None] | None = None
-                ) -> CellModel:
-    """Compile the cell around the arm in `robot` (an MJCF path; default the cell's arm).
-
-    With `dynamics` (`symbolctl.sim.physics.add_dynamics`), the same cell for MuJoCo's dynamics: every
-    geom collides, each object is a free body and each articulation a body on its joint (not mocap
-    bodies), and `dynamics(spec, cell, tcp_site)` adds what the arm needs (actuators, options) before it is compiled.
-
-    Raises:
-        ConfigError: the MJCF cannot be read or compiled, or has no site called `tcp_site`.
-    """
-    path = Path(robot) if robot is not None else (cell.robot or default_robot_path())
-    site_name = tcp_site or (cell.tcp_site if robot is None else DEFAULT_TCP_SITE)
-    try:
-        spec = mujoco.MjSpec.from_file(str(path))
-    except (ValueError, mujoco.FatalError) as exc:
-        raise ConfigError(f"{path}: cannot load the robot MJCF: {one_line(str(exc))}") from None
-    _add_cell(spec, cell, dynamic=dynamics is not None)
-    if dynamics is not None:
-        dynamics(spec, cell, site_name)
-    try:
-        model = spec.compile()
-    except (ValueError, mujoco.FatalError) as exc:
-        raise ConfigError(f"{path}: cannot compile the cell around this robot: {one_line(str(exc))}") from None
-    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site_name)
-    if site < 0:
-        raise ConfigError(f"{path}: no site named {site_name!r} (give the TCP site with --tcp-site)")
-    chain = []
-    body = int(model.site_bodyid[site])
-    while body != 0:
-        chain.append(body)
-        body = int(model.body_parentid[body])
-    chain.reverse()
-    robot_root = chain[0]
-    on_chain = set(chain)
-    arm_joints, finger_joints = [], []
-    for j in range(model.njnt):
-        body = int(model.jnt_bodyid[j])
-        if not has_ancestor(model, body, robot_root):
-            continue  # the cell's (an object's free joint, a door's slide)
-        if model.jnt_type[j] in (mujoco.mjtJoint.mjJNT_FREE, mujoco.mjtJoint.mjJNT_BALL):
-            raise ConfigError(f"{path}: joint {model.joint(j).name!r} is free or ball; "
-                              "an arm has hinge and slide joints only")
-        if body in on_chain:
-            arm_joints.append(j)
-        else:
-            finger_joints.append(j)
-    if len(arm_joints) < 6:
-        raise ConfigError(f"{path}: only {len(arm_joints)} joints between the root and site "
-                          f"{site_name!r}; an arm needs 6 or more to reach a full pose")
-    _check_allowed(cell.collision, model)
-    key = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_KEY, "home")
-    home = model.key_qpos[key].copy() if key >= 0 else model.qpos0.copy()
-    mocap = {name: int(model.body_mocapid[model.body(name).id])
-             for name in [o.name for o in cell.objects] + [a.name for a in cell.articulations]
-             if model.body_mocapid[model.body(name).id] >= 0}
-    return CellModel(model=model, tcp_site=site, chain=tuple(chain), arm_joints=tuple(arm_joints),
-                     finger_joints=tuple(finger_joints), home=home, mocap=mocap)
-
-
-def _check_allowed(rules: CollisionRules, model: mujoco.MjModel) -> None:
-    """Every name of an allowed pair is a body or a geom of the cell or the arm (a typo allows nothing)."""
-    bodies = [model.body(b).name for b in range(1, model.nbody)]
-    known = set(bodies) | {model.geom(g).name for g in range(model.ngeom)}
-    for i, pair in enumerate(rules.allowed):
-        for name in pair:
-            if name not in known:
-                where = rules.allowed_at[i] if i < len(rules.allowed_at) else "collision.allowed"
-                raise ConfigError(one_line(f"{where}: no body or geom {name!r} in the cell or the arm (bodies: "
-                                           f"{', '.join(bodies)}; or a box's name)", 600))
-
-
-_BOX = mujoco.mjtGeom.mjGEOM_BOX
-# Contact bits of the dynamic cell: a cell geom collides with the arm and with the cell, an arm geom
-# only with the cell (an arm's own links never collide: the motion planner keeps them apart).
-CELL_CONTACT = {"contype": 1, "conaffinity": 3}
-ARM_CONTACT = {"contype": 2, "conaffinity": 0}
-_KINEMATIC = {"contype": 0, "conaffinity": 0}
-
-
-def _geom(parent: Any, kind: Any = _BOX, dynamic: bool = False, **kwargs: Any) -> Any:
-    # Real geoms a collision checker can use; they collide in MuJoCo's dynamics only in the dynamic cell.
-    return parent.add_geom(type=kind, **(CELL_CONTACT if dynamic else _KINEMATIC), **kwargs)
-
-
-def _box_geom(parent: Any, box: Box, dynamic: bool) -> None:
-    _geom(parent, dynamic=dynamic, name=box.name, pos=box.pose.position, quat=so3.to_wxyz(box.pose.orientation),
-          size=box.size / 2, rgba=list(box.rgba))
-
-
-def _add_cell(spec: mujoco.MjSpec, cell: Cell, dynamic: bool = False) -> None:
-    world = spec.worldbody
-    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
-    world.add_light(name="cell_key", pos=[0.2, -0.8, 2.0], dir=[0.1, 0.4, -1.0], diffuse=[0.6, 0.6, 0.6])
-    for fixture in cell.fixtures:
-        for box in fixture.boxes:
-            _box_geom(world, box, dynamic)
-    for frame in cell.frames:
-        world.add_site(name=frame.name, pos=frame.pose.position, quat=so3.to_wxyz(frame.pose.orientation),
-                       size=[0.005, 0, 0], rgba=[0.1, 0.6, 0.2, 0.6])
-    for obj in cell.objects:
-        spec.add_mesh(name=f"{obj.name}_shape", uservert=obj.vertices.ravel().tolist())
-        body = world.add_body(name=obj.name, mocap=not dynamic, pos=[0, 0, -1])
-        if dynamic:
-            body.add_freejoint(name=obj.name)
-        _geom(body, mujoco.mjtGeom.mjGEOM_MESH, dynamic, name=f"{obj.name}_shape", meshname=f"{obj.name}_shape",
-              rgba=list(obj.rgba))
-    for art in cell.articulations:
-        body = world.add_body(name=art.name, mocap=not dynamic, pos=art.lower.position,
-                              quat=so3.to_wxyz(art.lower.orientation))
-        if dynamic:
-            # the joint at the lower limit's pose, in the body's frame; its value runs over the range from 0
-            inverse = art.lower.inverse()
-            body.add_joint(name=art.name, type=mujoco.mjtJoint.mjJNT_SLIDE if art.joint == "slide"
-                           else mujoco.mjtJoint.mjJNT_HINGE, axis=so3.rotate(inverse.orientation, art.axis),
-                           pos=inverse.apply(art.pivot) if art.joint == "hinge" else [0, 0, 0],
-                           range=[0.0, art.limits[1] - art.limits[0]], limited=mujoco.mjtLimited.mjLIMITED_TRUE)
-        for box in art.boxes:
-            _box_geom(body, box, dynamic)
-        h = art.handle
-        _geom(body, mujoco.mjtGeom.mjGEOM_CAPSULE, dynamic, name=f"{art.name}_handle",
-              size=[h.radius, h.length / 2, 0], pos=h.position, quat=so3.to_wxyz(so3.conjugate(_turn_down(-h.axis))),
-              rgba=[0.15, 0.15, 0.15, 1])

@@ -10,10 +10,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from symbolctl.config import Config, Relation
 from symbolctl.errors import ConfigError, LearningError
 from symbolctl.files import check_outputs
-from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE, SkillLibrary
+from symbolctl.formats.config import Config, Relation
+from symbolctl.formats.skills import DOMAIN_FILE, SKILLS_FILE, SkillLibrary
 
 GRAPH_SUFFIXES = (".png", ".dot")
 
@@ -38,7 +38,8 @@ def example_labels(config: Config, examples_path: Path | None, relation: Relatio
     """predicate name → example names, for the relation's symbols (to label graph nodes)."""
     if examples_path is None:
         return {}
-    from symbolctl.tuning.report import evaluate_relation, load_examples
+    from symbolctl.formats.examples import load_examples
+    from symbolctl.tuning.report import evaluate_relation
 
     mine = [e for e in load_examples(examples_path, config) if e.relation == (relation.reference, relation.target)]
     report = evaluate_relation(relation, mine, config.orientation_partition, 0.0, 0.0)
@@ -74,10 +75,11 @@ def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library:
     Nothing is written on any error; every output is checked first not to replace an input.
     """
     from symbolctl.formats import pddl
+    from symbolctl.formats.skills import load_library, save_library
     from symbolctl.grounding.initial_state import trace_of
     from symbolctl.learning.learn import learn_skill, tool_entity
+    from symbolctl.learning.merge import add_skill
     from symbolctl.learning.segment import segment
-    from symbolctl.skills import add_skill, load_library, save_library
 
     if library is not None:
         lib = load_library(library)
@@ -108,8 +110,9 @@ def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library:
     pddl.domain_pddl(domain)  # validates before anything is written
     also: dict[Path, Any] = {}  # written with the library, all or nothing
     if problem_path is not None and goal is not None:
+        from symbolctl.formats.goal import load_goal
         from symbolctl.grounding.initial_state import initial_scene
-        from symbolctl.planning.problem import build_problem, load_goal
+        from symbolctl.planning.problem import build_problem
 
         state, _ = initial_scene(problem_scene, config)
         also[problem_path] = pddl.problem_pddl(build_problem(domain, config, state, load_goal(goal, config)), domain)

@@ -11,10 +11,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from symbolctl.config import Config
 from symbolctl.errors import NoPlanError
 from symbolctl.files import check_outputs
-from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE
+from symbolctl.formats.config import Config
+from symbolctl.formats.skills import DOMAIN_FILE, SKILLS_FILE
 
 
 @dataclass
@@ -50,10 +50,11 @@ def plan_files(scene: Path, library: Path, goal: Path, config: Config, config_pa
     """
     t_start = time.perf_counter() if started is None else started
     from symbolctl.formats import pddl
+    from symbolctl.formats.goal import load_goal
+    from symbolctl.formats.plan import problem_path_of, write_plan
+    from symbolctl.formats.skills import load_library
     from symbolctl.grounding.initial_state import initial_scene
-    from symbolctl.planning.problem import load_goal
-    from symbolctl.planning.waypoints import TaskPlanner, problem_path_of, waypoint_plan, write_plan
-    from symbolctl.skills import load_library
+    from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan
 
     problem_path = problem_path_of(output)
     check_outputs([output, problem_path], [scene, goal, config_path, library / SKILLS_FILE, library / DOMAIN_FILE,

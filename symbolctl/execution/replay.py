@@ -36,12 +36,13 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from symbolctl.config import Config
 from symbolctl.errors import CollisionError, ConfigError, LearningError, NoPlanError, ReplayError
 from symbolctl.formats import pddl
+from symbolctl.formats.config import Config
+from symbolctl.formats.plan import WaypointPlan, pose_yaml
 from symbolctl.geometry.pose import Pose
 from symbolctl.grounding.ground import ground_scene
-from symbolctl.planning.waypoints import TaskPlanner, WaypointPlan, apply_step, pose_yaml, resolve_step
+from symbolctl.planning.waypoints import TaskPlanner, apply_step, resolve_step
 
 
 @dataclass(frozen=True)
@@ -82,7 +83,7 @@ class Perturbation:
 
     def resolve(self, cell: Any) -> tuple[str, Any]:
         """("object", its `Placement`) or ("articulation", its state or joint value), checked against `cell`."""
-        from symbolctl.sim.cell import Placement
+        from symbolctl.formats.cell import Placement
 
         if self.what in {o.name for o in cell.objects}:
             obj = cell.object(self.what)
@@ -304,72 +305,3 @@ def _replan(planner: TaskPlanner, state: frozenset, goal: frozenset, result: Rep
     except NoPlanError:
         return None, None
     return list(plan.actions), round(plan.translate_ms + plan.search_ms, 3)
-
-
-def replay_plan_file(plan_path: Path, config: Config, config_path: Path, *, library: Path | None = None,
-                     cell: Path | None = None, robot: Path | None = None, tcp_site: str | None = None,
-                     perturbations: Sequence[str] = (), record: Path | None = None, snapshots: Path | None = None,
-                     max_replans: int = 5, seed: int = 0, physics: bool = False,
-                     progress: Callable[[str], None] | None = None) -> ReplayResult:
-    """Replay `plan.yaml` on the simulated cell (what `symbolctl replay` does).
-
-    Args:
-        library: the skill library (default: the one the plan names).
-        cell, robot, tcp_site: the simulated cell (default: the machine-tending cell shipped with
-            symbolctl) and another MJCF arm.
-        perturbations: `Perturbation.parse` texts.
-        record: write the run as a ROS 2 MCAP (nothing is left of it when the replay fails).
-        snapshots: a directory for a PNG after each step.
-        physics: replay under MuJoCo's dynamics (`symbolctl.sim.physics`) instead of kinematics.
-
-    The plan is checked against the config and the library, and every output against the inputs,
-    before anything moves.
-    """
-    from symbolctl.files import check_outputs
-    from symbolctl.planning.waypoints import read_plan
-    from symbolctl.sim import Simulator, TfRecorder
-    from symbolctl.sim.cell import default_cell_path
-    from symbolctl.skills import DOMAIN_FILE, SKILLS_FILE, load_library
-
-    default_cell = cell is None
-    cell = cell or default_cell_path()
-    waypoint_plan = read_plan(plan_path)
-    lib_dir = library or (Path(waypoint_plan.library) if waypoint_plan.library else None)
-    if lib_dir is None:
-        raise ConfigError(f"{plan_path}: the plan names no library: give --library")
-    check_outputs([record], [plan_path, config_path, cell, robot, lib_dir / SKILLS_FILE, lib_dir / DOMAIN_FILE,
-                             lib_dir], directories=[snapshots])
-    planner = TaskPlanner(load_library(lib_dir), config)
-    check_plan(waypoint_plan, planner)
-    parsed = [Perturbation.parse(p) for p in perturbations]
-    if physics:
-        from symbolctl.sim.physics import PhysicsSimulator
-
-        sim = PhysicsSimulator.from_cell(cell, robot=robot, tcp_site=tcp_site, seed=seed)
-    else:
-        sim = Simulator.from_cell(cell, robot=robot, tcp_site=tcp_site, seed=seed)
-    for p in parsed:
-        p.check(sim.cell)
-    frames = sim.frame_poses()
-    for e in config.entities:
-        if e.frame not in frames:
-            sim.close()
-            hint = ("; without --cell the default (machine-tending) cell is used: give the plan's cell with --cell"
-                    if default_cell else "")
-            raise ConfigError(f"the simulated cell {sim.cell.name!r} ({cell}) has no frame {e.frame!r} for entity "
-                              f"{e.name}{hint}")
-    try:
-        poses = waypoint_plan.initial_poses()
-        if poses is not None:
-            set_up_scene(sim, config, poses)
-        if record is None:
-            return replay(planner, sim, waypoint_plan.actions, waypoint_plan.goal, perturbations=parsed,
-                          max_replans=max_replans, snapshots=snapshots, progress=progress)
-        with TfRecorder(record) as recorder:
-            sim.recorder = recorder
-            result = replay(planner, sim, waypoint_plan.actions, waypoint_plan.goal, perturbations=parsed,
-                            max_replans=max_replans, snapshots=snapshots, progress=progress)
-            sim.recorder = None
-        return result
-    finally:
-        sim.close()

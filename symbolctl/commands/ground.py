@@ -7,8 +7,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from symbolctl.config import Config
 from symbolctl.files import check_outputs
+from symbolctl.formats.config import Config
 
 if TYPE_CHECKING:  # for the scene's atoms' type only: grounding a log needs nothing of the PDDL writer
     from symbolctl.formats import pddl
