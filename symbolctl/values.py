@@ -16,24 +16,32 @@ square to infinity) or make the simulator run for ever (`wait: 1e9`):
 
 `Values` checks the values of one YAML document, each error naming its file, line and key
 (`YamlDoc.error`); `problem_with` is the same rule for a value without a document (a URDF
-attribute, a JSON message's field).
+attribute, a JSON message's field). Every reader of a YAML format shares its three rules:
+
+- a number is finite and in the range of its unit (above);
+- a quaternion x y z w is four such numbers of norm 1 within `QUATERNION_TOLERANCE` (`Values.quaternion`);
+- a mapping has only the keys its format allows (`check_keys`: "unknown key 'x'; allowed: a, b, c").
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 import numpy as np
 
 from symbolctl.files import KeyPath, YamlDoc
+from symbolctl.geometry.pose import Pose
 
 MAX_LENGTH_M = 1000.0
 MIN_SIZE_M = 1e-4
 MAX_ANGLE_DEG = 360.0
 MAX_DURATION_S = 3600.0
 MAX_SCRIPT_STEPS = 100_000
+# How far from 1 a written quaternion's norm may be. The files symbolctl writes round to 6 decimals (their
+# norms are within 1e-6 of 1) and a hand-written one to 3 or 4; a norm off by more is a typo, not a rotation.
+QUATERNION_TOLERANCE = 1e-3
 # The unit of a number: its name in messages, and its range (lo, hi).
 UNITS: dict[str, tuple[str, float, float]] = {
     "m": ("m", -MAX_LENGTH_M, MAX_LENGTH_M),
@@ -43,7 +51,7 @@ UNITS: dict[str, tuple[str, float, float]] = {
     "rad": ("rad", -math.radians(MAX_ANGLE_DEG), math.radians(MAX_ANGLE_DEG)),
     "s": ("s", 0.0, MAX_DURATION_S),
     "fraction": ("", 0.0, 1.0),
-    "quaternion": ("", -MAX_LENGTH_M, MAX_LENGTH_M),  # written as numbers of any scale; normalised after
+    "quaternion": ("", -MAX_LENGTH_M, MAX_LENGTH_M),  # its norm is then checked (QUATERNION_TOLERANCE)
 }
 
 
@@ -76,6 +84,19 @@ def problem_with(value: Any, unit: str) -> str | None:
     return None
 
 
+def check_keys(doc: YamlDoc, at: KeyPath, value: Mapping[Any, Any], allowed: Iterable[str],
+               required: Iterable[str] = ()) -> None:
+    """The one rule for a mapping's keys: the first key (in file order) not `allowed`, then the first `required`
+    one missing, is a `ConfigError` naming the file and line."""
+    allowed = set(allowed)
+    for key in value:
+        if key not in allowed:
+            raise doc.error(at + (key,), f"unknown key {key!r}; allowed: {', '.join(sorted(allowed))}")
+    for key in sorted(required):
+        if key not in value:
+            raise doc.error(at, f"missing field {key!r}")
+
+
 class Values:
     """Checks the values of one YAML document; every error is a `ConfigError` naming its line."""
 
@@ -84,17 +105,11 @@ class Values:
 
     def mapping(self, at: KeyPath, value: Any, allowed: Iterable[str], required: Iterable[str] = ()
                 ) -> dict[str, Any]:
-        """A mapping with only `allowed` keys (the first unknown one is named) and every `required` key."""
-        allowed, required = set(allowed), set(required)
+        """A mapping with only `allowed` keys and every `required` key (`check_keys`)."""
+        allowed = set(allowed)
         if not isinstance(value, dict):
             raise self.doc.error(at, f"expected a mapping with {', '.join(sorted(allowed))}")
-        unknown = sorted(map(str, set(value) - allowed))
-        if unknown:
-            raise self.doc.error(at + (unknown[0],),
-                                 f"unknown key {unknown[0]!r} (expected one of: {', '.join(sorted(allowed))})")
-        missing = sorted(required - set(value))
-        if missing:
-            raise self.doc.error(at, f"missing {missing[0]!r}")
+        check_keys(self.doc, at, value, allowed, required)
         return value
 
     def vector(self, at: KeyPath, value: Any, n: int, unit: str = "m", what: str | None = None,
@@ -117,13 +132,31 @@ class Values:
             raise self.doc.error(at, problem)
         return float(value)
 
-    def quaternion(self, at: KeyPath, value: Any, tolerance: float = 1e-3) -> np.ndarray:
-        """Four numbers x y z w of unit norm (within `tolerance`), normalised."""
+    def quaternion(self, at: KeyPath, value: Any, normalise: bool = True) -> np.ndarray:
+        """Four numbers x y z w of norm 1 within `QUATERNION_TOLERANCE`: normalised, or with `normalise=False`
+        as written (a skill library's waypoints, a script's moves: their values are kept bit for bit)."""
         q = self.vector(at, value, 4, "quaternion", "a quaternion [x, y, z, w]")
-        norm = float(np.linalg.norm(q))
-        if abs(norm - 1) > tolerance:
-            raise self.doc.error(at, f"quaternion (x y z w) has norm {norm:.4f}, expected 1")
-        return q / norm
+        norm = float(np.linalg.norm(q))  # no overflow: each number is within ±1 km's range
+        if norm < 1e-9:
+            raise self.doc.error(at, "zero quaternion: not a rotation")
+        if abs(norm - 1) > QUATERNION_TOLERANCE:
+            raise self.doc.error(at, f"quaternion (x y z w) has norm {norm:.4f}, expected 1 "
+                                 f"(within {QUATERNION_TOLERANCE:g})")
+        return q / norm if normalise else q
+
+    def position(self, at: KeyPath, value: Any) -> np.ndarray:
+        """A point or offset [x, y, z], each a length (within ±1 km)."""
+        return self.vector(at, value, 3, "m", "[x, y, z] in metres")
+
+    def pose(self, at: KeyPath, data: Mapping[str, Any], required: bool = False) -> Pose:
+        """The `position` and `orientation` of a mapping (a scene's entity, a cell's fixture): with
+        `required` both must be given, else they default to 0 and the identity."""
+        if required:
+            self.mapping(at, data, ("position", "orientation"), ("position", "orientation"))
+        p = self.position(at + ("position",), data["position"]) if "position" in data else np.zeros(3)
+        q = self.quaternion(at + ("orientation",), data["orientation"]) if "orientation" in data else \
+            np.array([0.0, 0.0, 0.0, 1.0])
+        return Pose(p, q)
 
     def unit(self, at: KeyPath, value: Any) -> np.ndarray:
         """A direction: three numbers, not all zero, normalised."""

@@ -31,7 +31,7 @@ from mcap.writer import CompressionType
 
 from symbolctl.errors import ConfigError, SymbolctlError
 from symbolctl.files import MAX_FILE_BYTES
-from symbolctl.formats.cell import load_cell
+from symbolctl.formats.cell_yaml import load_cell
 from symbolctl.formats.script import load_script
 from symbolctl.formats.skills import load_library
 from symbolctl.sim.ik import IkResult

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from symbolctl.errors import ConfigError
-from symbolctl.formats.cell import Placement, load_cell
+from symbolctl.formats.cell import Placement
+from symbolctl.formats.cell_yaml import load_cell
 from symbolctl.geometry import so3
 from symbolctl.geometry.blocks import block_vertices, mass_properties, rest_height, stable_poses_of, support_of
 from symbolctl.geometry.pose import Pose
@@ -316,6 +317,7 @@ def _named(path: Path) -> list[str]:
 
 def test_the_simulator_and_replay_name_no_machine_tending_frame() -> None:
     sources = sorted([*(ROOT / "symbolctl/sim").glob("*.py"), ROOT / "symbolctl/formats/cell.py",
+                      ROOT / "symbolctl/formats/cell_yaml.py",
                       ROOT / "symbolctl/formats/script.py", *(ROOT / "symbolctl/execution").glob("*.py"),
                       ROOT / "symbolctl/commands/replay.py", ROOT / "symbolctl/commands/record.py"])
     offences = [f"{path.name}: {name!r}" for path in sources for name in _named(path)

@@ -383,7 +383,7 @@ def test_arguments_from_the_start_event_and_from_the_command_line(cli, tmp_path,
 
 def test_a_script_segment_names_its_arguments_in_the_start_event(tmp_path) -> None:
     from symbolctl.errors import ConfigError
-    from symbolctl.formats.cell import load_cell
+    from symbolctl.formats.cell_yaml import load_cell
     from symbolctl.formats.script import load_script
     from symbolctl.sim.model import default_cell_path
 

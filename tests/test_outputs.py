@@ -476,7 +476,7 @@ def test_plan_stores_the_library_relative_to_itself(plan_file, tmp_path, monkeyp
 
 
 def test_the_default_cell_ships_in_the_package(tmp_path) -> None:
-    from symbolctl.formats.cell import load_cell
+    from symbolctl.formats.cell_yaml import load_cell
     from symbolctl.sim.model import default_cell_path
 
     path = default_cell_path()
@@ -501,7 +501,8 @@ def test_the_package_build_carries_the_cell_and_replay_finds_it_outside_the_repo
     assert "symbolctl/sim/assets/cell.yaml" in names and "symbolctl/sim/assets/a0509.xml" in names
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    code = ("import inspect, symbolctl.cli.replay as replay, symbolctl.sim.model as c, symbolctl.formats.cell as f\n"
+    code = ("import inspect, symbolctl.cli.replay as replay, symbolctl.sim.model as c\n"
+            "import symbolctl.formats.cell_yaml as f\n"
             "assert inspect.signature(replay.command).parameters['cell'].default is None\n"
             "print(c.default_cell_path(), len(f.load_cell(c.default_cell_path()).object('workpiece').stable_poses))\n")
     run = subprocess.run([sys.executable, "-c", code], cwd=elsewhere, capture_output=True, text=True,

@@ -14,7 +14,8 @@ import pytest
 
 from symbolctl.errors import ConfigError
 from symbolctl.execution.replay import Perturbation
-from symbolctl.formats.cell import Placement, load_cell
+from symbolctl.formats.cell import Placement
+from symbolctl.formats.cell_yaml import load_cell
 from symbolctl.formats.script import load_script
 from symbolctl.geometry.pose import Pose
 from symbolctl.sim import Simulator

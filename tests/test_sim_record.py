@@ -210,7 +210,8 @@ def test_replay_without_cell_says_the_default_cell_was_used(config_path, tmp_pat
 def test_perturbations_name_the_cells_objects_and_articulations() -> None:
     from symbolctl.errors import ConfigError
     from symbolctl.execution.replay import Perturbation
-    from symbolctl.formats.cell import Placement, load_cell
+    from symbolctl.formats.cell import Placement
+    from symbolctl.formats.cell_yaml import load_cell
     from symbolctl.sim.model import default_cell_path
 
     kitting, tending = load_cell(CELL), load_cell(default_cell_path())

@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from symbolctl.files import dump_yaml, write_atomic
-from symbolctl.formats.cell import Cell, load_cell
+from symbolctl.formats.cell import Cell
+from symbolctl.formats.cell_yaml import load_cell
 from symbolctl.geometry import so3
 from symbolctl.geometry.blocks import StablePose
 from symbolctl.sim.model import default_cell_path

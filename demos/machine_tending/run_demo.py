@@ -28,7 +28,8 @@ import skill_lists  # noqa: E402
 from demo_cli import demo_paths, say, shown, symbolctl, symbolctl_each, write_observed_scene  # noqa: E402
 
 from symbolctl.files import write_atomic  # noqa: E402
-from symbolctl.formats.cell import Placement, load_cell  # noqa: E402
+from symbolctl.formats.cell import Placement  # noqa: E402
+from symbolctl.formats.cell_yaml import load_cell  # noqa: E402
 from symbolctl.formats.config import load_config  # noqa: E402
 from symbolctl.formats.goal import load_goal  # noqa: E402
 from symbolctl.formats.skills import load_library  # noqa: E402

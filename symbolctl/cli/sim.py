@@ -77,7 +77,7 @@ def check_command(
     an error naming the pose and its margin (exit 2); a computed one is dropped, with a note.
     """
     from symbolctl.cli import display
-    from symbolctl.formats.cell import load_cell
+    from symbolctl.formats.cell_yaml import load_cell
 
     loaded = load_cell(cell)
     objects = []

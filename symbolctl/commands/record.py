@@ -9,7 +9,7 @@ from pathlib import Path
 
 from symbolctl.errors import ConfigError, OutputError
 from symbolctl.files import atomic_paths, check_outputs
-from symbolctl.formats.cell import load_cell
+from symbolctl.formats.cell_yaml import load_cell
 from symbolctl.formats.script import load_script
 from symbolctl.sim.model import build_model
 from symbolctl.sim.perform import run_script

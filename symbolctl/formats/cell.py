@@ -1,78 +1,35 @@
-"""A cell for any task: what it holds (`Cell`), read from cell.yaml (version 2).
+"""A cell for any task, as symbolctl holds it: its fixtures, frames, movable objects and articulations.
 
-cell.yaml is the one source of a cell's numbers (DESIGN.md); the machine-tending cell's ships with the
-package (`assets/cell.yaml`, `default_cell_path()`). A cell has:
-
-- `arm`: the robot (`built-in`, the A0509-like arm shipped here, or an MJCF path relative to the file;
-  `--robot` overrides it), the name of its TCP site, and its scan pose (TCP, world frame).
-- `fixtures`: named rigid things (table, machine housing, stand, trays), each a pose in the world and a
-  list of solid boxes in its frame (`size` + `position`/`orientation`, or `min`/`max` corners). A
-  fixture with `publish: true` is a TF frame (on `/tf_static`). The top face of every upright box is a
-  support surface: a released object comes to rest on the highest one beneath it (or on another
-  object's flat top face, or on an articulation's upright box: `sim.simulator`).
-- `frames`: named frames on fixtures (slots, marks, the jaws), published on `/tf_static`. A frame with
-  `capture:` holds an object released within `radius` of it in one of the stable poses it `accepts`
-  (within `tolerance_deg`), as the machine's jaws do.
-- `objects`: movable things the gripper picks, each a box (`box: [x, y, z]`; with `bevel_depth`, every
-  given stable pose that rests on no face of the box gets a bevel cut for it, as the machine-tending
-  workpiece has), the published frame's offset from the box axes (`frame_position`, `frame_rotvec_deg`),
-  its stable poses (each a rotation vector of the box on a flat surface; computed from the convex hull
-  when not given) and where it starts: `{pose, support}` centred on the top face of a fixture, a box,
-  another object or an articulation's box; or `{pose, at: FRAME}`, which puts the box's *centre* at a
-  holder frame (`capture:`), but on a plain frame puts its *bottom* there (it rests on the support
-  beneath the frame's x, y). The object's frame is published on `/tf` as a camera estimate.
-  Every stable pose is checked: the centre of mass (`centre_of_mass`, box axes, for a part not
-  uniformly dense; default the solid's centroid) must project at least `min_stability_mm` (default 2)
-  inside the face the pose rests on (its support polygon, `MovableObject.support`). A given pose under
-  it is an error naming the pose and its margin; a computed one is dropped, with a note (`notes`).
-- `articulations`: sliding or hinged parts (doors, drawers): `joint` (slide | hinge), `axis` (world),
-  `pivot` (hinge), `limits` (m or degrees from `pose`, the part's frame at joint value 0), named
-  `states`, the `marker` frame published on `/tf` (a camera estimate: the part's frame), the `handle`
-  the gripper takes it by, and its boxes.
-
-- `collision` (optional): `check` (default true: every motion of the arm is checked, `sim.motion`),
-  `margin` (m, default 0.001: a clearance below it is a contact) and `allowed`, pairs of body or geom
-  names that may always touch (the contacts of grasping, carrying and releasing follow from the
-  objects and handles, `sim.motion`).
-
-Lengths are metres, angles degrees, quaternions x y z w, and every name is unique in the cell.
-The MuJoCo model is built from a cell by `sim.model`.
+SI units (metres, radians), quaternions x y z w, world poses. Read from `cell.yaml` by
+`symbolctl.formats.cell_yaml.load_cell` (the file's keys and rules are described there); the MuJoCo
+model is built from a cell by `sim.model`.
 """
 
 from __future__ import annotations
 
-import os
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Protocol, TypeVar
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 from symbolctl.errors import ConfigError
-from symbolctl.files import YamlDoc, load_yaml
 from symbolctl.geometry import so3
-from symbolctl.geometry.blocks import (
-    StablePose,
-    Support,
-    block_vertices,
-    mass_properties,
-    rest_faces,
-    stable_poses_of,
-    support_of,
-)
+from symbolctl.geometry.blocks import StablePose, Support, support_of
 from symbolctl.geometry.pose import Pose
-from symbolctl.values import MIN_SIZE_M, Values, is_number
 
-BUILT_IN_ROBOT = "built-in"
 DEFAULT_TCP_SITE = "tcp"
-CELL_VERSION = 2
 _UPRIGHT = 1e-9  # a box whose z axis is this close to world z has a support face on top
 MIN_STABILITY_MM = 2.0  # default: a stable pose's centre of mass at least this far inside the face it rests on
 
 
+class _HasName(Protocol):
+    @property
+    def name(self) -> str: ...
 
+
+Named = TypeVar("Named", bound=_HasName)
 
 @dataclass(frozen=True)
 class Box:
@@ -156,9 +113,9 @@ class MovableObject:
 
     def stable_pose(self, name: str) -> StablePose:
         """The stable pose called `name` ("Pose 3"; "3" and "p3" are accepted too)."""
-        wanted = _pose_key(name)
+        wanted = stable_pose_key(name)
         for pose in self.stable_poses:
-            if _pose_key(pose.name) == wanted:
+            if stable_pose_key(pose.name) == wanted:
                 return pose
         names = ", ".join(p.name for p in self.stable_poses)
         raise ConfigError(f"{self.name}: no stable pose {name!r} (there are: {names})")
@@ -169,8 +126,6 @@ class MovableObject:
                   for s in self.stable_poses]
         k = int(np.argmin(angles))
         return self.stable_poses[k], float(angles[k])
-
-
 
 
 @dataclass(frozen=True)
@@ -219,7 +174,7 @@ class Articulation:
             p0, p1 = self.lower.position, self.upper.position
             return Pose(p0 + s * (p1 - p0), self.lower.orientation.copy())
         lo, hi = self.limits
-        return _about(self.axis, self.pivot, lo + s * (hi - lo)) @ self.base
+        return joint_pose(self.joint, self.axis, self.pivot, self.base, lo + s * (hi - lo))
 
     def along(self, point: np.ndarray) -> float:
         """Where `point` lies along the joint, as a fraction of the range (the handle's path)."""
@@ -242,9 +197,13 @@ class Articulation:
         return None
 
 
-def _about(axis: np.ndarray, pivot: np.ndarray, angle: float) -> Pose:
-    q = so3.from_axis_angle(axis, angle)
-    return Pose(pivot - so3.rotate(q, pivot), q)
+def joint_pose(joint: str, axis: np.ndarray, pivot: np.ndarray, base: Pose, value: float) -> Pose:
+    """An articulated part's frame at joint value `value` (m along `axis` for a slide, rad about the axis
+    through `pivot` for a hinge), from its frame `base` at value 0."""
+    if joint == "slide":
+        return Pose(base.position + value * axis, base.orientation)
+    q = so3.from_axis_angle(axis, value)
+    return Pose(pivot - so3.rotate(q, pivot), q) @ base
 
 
 @dataclass(frozen=True)
@@ -275,28 +234,16 @@ class Cell:
     collision: CollisionRules = CollisionRules()
 
     def object(self, name: str) -> MovableObject:
-        for o in self.objects:
-            if o.name == name:
-                return o
-        raise ConfigError(f"{self.path}: no object {name!r} (there are: {_names(self.objects)})")
+        return _named(self.path, "object", self.objects, name)
 
     def articulation(self, name: str) -> Articulation:
-        for a in self.articulations:
-            if a.name == name:
-                return a
-        raise ConfigError(f"{self.path}: no articulation {name!r} (there are: {_names(self.articulations)})")
+        return _named(self.path, "articulation", self.articulations, name)
 
     def frame(self, name: str) -> Frame:
-        for f in self.frames:
-            if f.name == name:
-                return f
-        raise ConfigError(f"{self.path}: no frame {name!r} (there are: {_names(self.frames)})")
+        return _named(self.path, "frame", self.frames, name)
 
     def fixture(self, name: str) -> Fixture:
-        for f in self.fixtures:
-            if f.name == name:
-                return f
-        raise ConfigError(f"{self.path}: no fixture {name!r} (there are: {_names(self.fixtures)})")
+        return _named(self.path, "fixture", self.fixtures, name)
 
     @property
     def supports(self) -> tuple[Box, ...]:
@@ -317,7 +264,7 @@ class Cell:
     def support_names(self) -> set[str]:
         """What `Placement.support` may name: a fixture or one of its boxes, an object (its top face), or an
         articulation's box (a drawer's floor: it carries what rests on it)."""
-        return _support_names(self.fixtures, [o.name for o in self.objects], self.articulations)
+        return support_names_of(self.fixtures, [o.name for o in self.objects], self.articulations)
 
     def static_frames(self) -> dict[str, Pose]:
         """The frames published on `/tf_static` (world poses): the published fixtures, then the frames."""
@@ -326,196 +273,19 @@ class Cell:
         return out
 
 
-def _names(items: Any) -> str:
-    return ", ".join(i.name for i in items) or "none"
+def _named(path: Path, what: str, items: Sequence[Named], name: str) -> Named:
+    """The item of `items` called `name`; a `ConfigError` naming the cell and the names there are."""
+    for item in items:
+        if item.name == name:
+            return item
+    raise ConfigError(f"{path}: no {what} {name!r} (there are: {', '.join(i.name for i in items) or 'none'})")
 
 
-def _pose_key(name: str) -> str:
-    text = str(name).strip().lower().replace(" ", "")
-    for prefix in ("pose", "p"):
-        if text.startswith(prefix) and text[len(prefix):].isdigit():
-            return text[len(prefix):]
-    return text
-
-
-# --- reading cell.yaml ------------------------------------------------------------------------
-
-_GREY = (0.6, 0.6, 0.6, 1.0)
-
-
-class ValueReader(Values):
-    """The shared value rules (`symbolctl.values`) and the cell's own compound values: poses, colours, boxes."""
-
-    def pose(self, at: tuple[Any, ...], data: dict[str, Any]) -> Pose:
-        """`position` (default 0) and `orientation` (default identity) of a mapping."""
-        p = self.vector(at + ("position",), data["position"], 3) if "position" in data else np.zeros(3)
-        q = self.quaternion(at + ("orientation",), data["orientation"]) if "orientation" in data else \
-            np.array([0.0, 0.0, 0.0, 1.0])
-        return Pose(p, q)
-
-    def rgba(self, at: tuple[Any, ...], data: dict[str, Any], default: tuple[float, ...]) -> tuple[float, ...]:
-        if "rgba" not in data:
-            return default
-        return tuple(float(x) for x in self.vector(at + ("rgba",), data["rgba"], 4, "fraction"))
-
-    def boxes(self, at: tuple[Any, ...], value: Any, frame: Pose, prefix: str) -> tuple[Box, ...]:
-        if not isinstance(value, list) or not value:
-            raise self.doc.error(at, "expected a non-empty list of boxes")
-        out = []
-        for i, item in enumerate(value):
-            where = at + (i,)
-            item = self.mapping(where, item, {"name", "size", "position", "orientation", "min", "max", "rgba"})
-            if "size" in item:
-                if "min" in item or "max" in item:
-                    raise self.doc.error(where, "give either size (and position) or min and max")
-                size = self.vector(where + ("size",), item["size"], 3, "size")
-                local = self.pose(where, item)
-            elif "min" in item and "max" in item:
-                lo = self.vector(where + ("min",), item["min"], 3)
-                hi = self.vector(where + ("max",), item["max"], 3)
-                if np.any(hi - lo < MIN_SIZE_M):
-                    raise self.doc.error(where + ("max",), "expected max > min on every axis (by "
-                                         f"{MIN_SIZE_M * 1e3:g} mm or more)")
-                size, local = hi - lo, Pose((lo + hi) / 2, np.array([0.0, 0.0, 0.0, 1.0]))
-            else:
-                raise self.doc.error(where, "a box needs size (and position) or min and max")
-            name = self.name(where + ("name",), item["name"]) if "name" in item else f"{prefix}_{i}"
-            out.append(Box(name, frame @ local, size, self.rgba(where, item, _GREY)))
-        return tuple(out)
-
-
-def load_cell(path: str | os.PathLike[str]) -> Cell:
-    """Read and check cell.yaml (version 2); a bad value is a `ConfigError` naming its line."""
-    doc = load_yaml(path)
-    r = ValueReader(doc)
-    data = r.mapping((), doc.data, {"version", "name", "arm", "fixtures", "frames", "objects", "articulations",
-                                    "collision"}, {"version", "arm"})
-    if data.get("version") != CELL_VERSION:
-        raise doc.error(("version",), f"unsupported cell version {data.get('version')!r} (expected {CELL_VERSION})")
-    arm = r.mapping(("arm",), data["arm"], {"robot", "tcp_site", "scan_pose"}, {"scan_pose"})
-    robot_text = arm.get("robot", BUILT_IN_ROBOT)
-    if not isinstance(robot_text, str) or not robot_text:
-        raise doc.error(("arm", "robot"), f"expected {BUILT_IN_ROBOT!r} or an MJCF path")
-    robot = None if robot_text == BUILT_IN_ROBOT else (Path(path).parent / robot_text)
-    scan = r.mapping(("arm", "scan_pose"), arm["scan_pose"], {"position", "orientation"}, {"position", "orientation"})
-    seen: dict[str, tuple[Any, ...]] = {}
-
-    def unique(at: tuple[Any, ...], name: Any) -> str:
-        name = r.name(at, name)
-        if name in seen or name in ("world", "tcp"):
-            raise doc.error(at, f"the name {name!r} is used twice in the cell" if name in seen else
-                            f"{name!r} is a frame of its own")
-        seen[name] = at
-        return name
-
-    fixtures = []
-    for name, item in _section(r, data, "fixtures").items():
-        at = ("fixtures", name)
-        item = r.mapping(at, item, {"position", "orientation", "boxes", "publish"}, {"boxes"})
-        name = unique(at, name)
-        frame = r.pose(at, item)
-        publish = item.get("publish", False)
-        if not isinstance(publish, bool):
-            raise doc.error(at + ("publish",), "expected true or false")
-        boxes = r.boxes(at + ("boxes",), item["boxes"], frame, name)
-        for i, b in enumerate(boxes):
-            if b.name != name:
-                unique(at + ("boxes", i, "name"), b.name)
-        fixtures.append(Fixture(name, frame, boxes, publish))
-    fixture_poses = {f.name: f.pose for f in fixtures}
-
-    objects_raw = _section(r, data, "objects")
-    frames = []
-    for name, item in _section(r, data, "frames").items():
-        at = ("frames", name)
-        item = r.mapping(at, item, {"fixture", "position", "orientation", "capture"})
-        name = unique(at, name)
-        parent = Pose.identity()
-        if "fixture" in item:
-            if not isinstance(item["fixture"], str) or item["fixture"] not in fixture_poses:
-                raise doc.error(at + ("fixture",), f"no fixture {item['fixture']!r} "
-                                f"(there are: {', '.join(fixture_poses)})")
-            parent = fixture_poses[item["fixture"]]
-        capture = None
-        if "capture" in item:
-            cat = at + ("capture",)
-            c = r.mapping(cat, item["capture"], {"radius", "tolerance_deg", "accepts"}, {"radius", "accepts"})
-            accepts = r.mapping(cat + ("accepts",), c["accepts"], set(map(str, objects_raw)))
-            if not accepts:
-                raise doc.error(cat + ("accepts",), "expected object: [stable pose names]")
-            for obj, names in accepts.items():
-                if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
-                    raise doc.error(cat + ("accepts", obj), "expected a list of stable pose names")
-            capture = Capture(r.number(cat + ("radius",), c["radius"], positive=True),
-                              float(np.deg2rad(r.number(cat + ("tolerance_deg",), c.get("tolerance_deg", 20.0),
-                                                        "deg", positive=True))),
-                              {str(k): tuple(v) for k, v in accepts.items()})
-        frames.append(Frame(name, parent @ r.pose(at, item), capture))
-    frame_names = {f.name for f in frames}
-    # read before the objects: an object may start on an articulation's box (a part in a drawer)
-    articulations = []
-    for name, item in _section(r, data, "articulations").items():
-        at = ("articulations", name)
-        articulations.append(_articulation(r, at, unique(at, name), item, unique))
-    support_names = _support_names(fixtures, list(map(str, objects_raw)), articulations)  # the objects: not read yet
-
-    objects = []
-    for name, item in objects_raw.items():
-        objects.append(_object(r, ("objects", name), unique(("objects", name), name), item, frame_names,
-                               support_names))
-    for f in frames:
-        if f.capture is not None:
-            for obj, names in f.capture.accepts.items():
-                o = next(o for o in objects if o.name == obj)
-                for n in names:
-                    try:
-                        o.stable_pose(n)
-                    except ConfigError as exc:
-                        raise doc.error(("frames", f.name, "capture", "accepts", obj), str(exc)) from None
-    _check_stacking(doc, objects)
-    cell_name = data.get("name", Path(path).stem)
-    if not isinstance(cell_name, str):
-        raise doc.error(("name",), "expected a name")
-    return Cell(
-        path=Path(path), name=cell_name, robot=robot,
-        tcp_site=r.name(("arm", "tcp_site"), arm.get("tcp_site", DEFAULT_TCP_SITE)),
-        scan_pose=Pose(r.vector(("arm", "scan_pose", "position"), scan["position"], 3),
-                       r.quaternion(("arm", "scan_pose", "orientation"), scan["orientation"])),
-        fixtures=tuple(fixtures), frames=tuple(frames), objects=tuple(objects), articulations=tuple(articulations),
-        collision=_collision(r, data.get("collision", {})))
-
-
-def _collision(r: ValueReader, value: Any) -> CollisionRules:
-    """`collision: {check: true, margin: 0.001, allowed: [[a, b], …]}` (each key optional)."""
-    at = ("collision",)
-    value = r.mapping(at, value, {"check", "margin", "allowed"})
-    check = value.get("check", True)
-    if not isinstance(check, bool):
-        raise r.doc.error(at + ("check",), "expected true or false")
-    pairs = value.get("allowed", [])
-    if not isinstance(pairs, list):
-        raise r.doc.error(at + ("allowed",), "expected a list of [name, name] pairs")
-    for i, pair in enumerate(pairs):
-        if not isinstance(pair, list) or len(pair) != 2:
-            raise r.doc.error(at + ("allowed", i), "expected [name, name]")
-        for k, name in enumerate(pair):
-            r.name(at + ("allowed", i, k), name)
-    where = tuple(f"{r.doc.path}:{r.doc.line(at + ('allowed', i))}: collision.allowed[{i}]" for i in range(len(pairs)))
-    return CollisionRules(check, r.number(at + ("margin",), value.get("margin", 1e-3), positive=True),
-                          tuple((str(a), str(b)) for a, b in pairs), where)
-
-
-def _check_stacking(doc: YamlDoc, objects: list[MovableObject]) -> None:
-    """An object may start on another object, never on itself or on one resting on it."""
-    on = {o.name: o.start.support for o in objects}
-    for o in objects:
-        chain, below = [o.name], on[o.name]
-        while below in on and len(chain) <= len(on):  # a cycle that misses `o` is found at its own objects
-            chain.append(below)
-            if below == o.name:
-                raise doc.error(("objects", o.name, "start", "support"), "an object cannot start on itself"
-                                if len(chain) == 2 else f"the objects start on each other: {' on '.join(chain)}")
-            below = on[below]
+def support_names_of(fixtures: Sequence[Fixture], objects: Sequence[str], articulations: Sequence[Articulation]
+                     ) -> set[str]:
+    """`Cell.support_names`, from the cell's parts (the reader checks the objects' starts before the cell is made)."""
+    return ({f.name for f in fixtures} | {b.name for f in fixtures for b in f.boxes} | set(objects)
+            | {b.name for a in articulations for b in a.boxes})
 
 
 def start_order(objects: Sequence[MovableObject]) -> list[MovableObject]:
@@ -535,155 +305,10 @@ def start_order(objects: Sequence[MovableObject]) -> list[MovableObject]:
     return out
 
 
-def _support_names(fixtures: Sequence[Fixture], objects: Sequence[str], articulations: Sequence[Articulation]
-                   ) -> set[str]:
-    """`Cell.support_names`, from the cell's parts (`load_cell` checks the objects' starts before the cell is made)."""
-    return ({f.name for f in fixtures} | {b.name for f in fixtures for b in f.boxes} | set(objects)
-            | {b.name for a in articulations for b in a.boxes})
-
-
-def _section(r: ValueReader, data: dict[str, Any], key: str) -> dict[str, Any]:
-    value = data.get(key, {})
-    if not isinstance(value, dict):
-        raise r.doc.error((key,), "expected a mapping of names")
-    return value
-
-
-def _object(r: ValueReader, at: tuple[Any, ...], name: str, item: Any, frames: set[str], supports: set[str]
-            ) -> MovableObject:
-    item = r.mapping(at, item, {"box", "bevel_depth", "frame_position", "frame_rotvec_deg", "stable_poses", "start",
-                                "rgba", "centre_of_mass", "min_stability_mm"}, {"box", "start"})
-    size = r.vector(at + ("box",), item["box"], 3, "size")
-    bevel = None
-    if "bevel_depth" in item:
-        bevel = r.number(at + ("bevel_depth",), item["bevel_depth"], "fraction", positive=True)
-        if bevel >= 1:
-            raise r.doc.error(at + ("bevel_depth",), "expected a fraction between 0 and 1")
-    frame = Pose(r.vector(at + ("frame_position",), item["frame_position"], 3) if "frame_position" in item
-                 else np.zeros(3),
-                 so3.from_rotation_vector(np.deg2rad(r.vector(at + ("frame_rotvec_deg",), item["frame_rotvec_deg"],
-                                                              3, "deg")))[0]
-                 if "frame_rotvec_deg" in item else np.array([0.0, 0.0, 0.0, 1.0]))
-    if "stable_poses" in item:
-        items = item["stable_poses"]
-        if not isinstance(items, list) or not items:
-            raise r.doc.error(at + ("stable_poses",), "expected a non-empty list")
-        poses = []
-        for i, p in enumerate(items):
-            where = at + ("stable_poses", i)
-            p = r.mapping(where, p, {"name", "rotvec_deg"}, {"name", "rotvec_deg"})
-            rotvec = r.vector(where + ("rotvec_deg",), p["rotvec_deg"], 3, "deg")
-            poses.append(StablePose(r.name(where + ("name",), str(p["name"])),
-                                    so3.from_rotation_vector(np.deg2rad(rotvec))[0]))
-        if len({_pose_key(p.name) for p in poses}) != len(poses):
-            raise r.doc.error(at + ("stable_poses",), "two stable poses have the same name")
-    try:
-        vertices = block_vertices(size, poses, bevel) if "stable_poses" in item else block_vertices(size, (), None)
-        com, com_given, min_mm, poses, notes = _stability(r, at, name, item, vertices,
-                                                          poses if "stable_poses" in item else None)
-    except QhullError as exc:  # within the limits this is a shape too thin for Qhull's precision
-        shape = "the box and its bevels make" if bevel else "the box makes"
-        raise r.doc.error(at + ("box",), f"{shape} no solid shape (Qhull: {str(exc).split(':')[0]})") from None
-    start = placement(r, at + ("start",), item["start"], frames, supports)
-    obj = MovableObject(name, size, bevel, frame, tuple(poses), start, r.rgba(at, item, (0.9, 0.55, 0.1, 1.0)),
-                        vertices, com, com_given, min_mm / 1000, tuple(notes))
-    try:
-        obj.stable_pose(start.pose)
-    except ConfigError as exc:
-        raise r.doc.error(at + ("start", "pose"), str(exc)) from None
-    return obj
-
-
-def _stability(r: ValueReader, at: tuple[Any, ...], name: str, item: dict[str, Any], vertices: np.ndarray,
-               poses: list[StablePose] | None) -> tuple[np.ndarray, bool, float, list[StablePose], list[str]]:
-    """The object's centre of mass (given or the solid's centroid), whether it was given, `min_stability_mm`, its
-    stable poses (given, each checked; or computed, those too near an edge dropped with a note) and the notes."""
-    com_given = "centre_of_mass" in item
-    com = r.vector(at + ("centre_of_mass",), item["centre_of_mass"], 3) if com_given else mass_properties(vertices)[1]
-    if com_given and np.any(ConvexHull(vertices).equations @ np.append(com, 1.0) >= 0):
-        raise r.doc.error(at + ("centre_of_mass",), "the centre of mass must lie inside the object")
-    min_mm = r.number(at + ("min_stability_mm",), item.get("min_stability_mm", MIN_STABILITY_MM), "mm", positive=True)
-    notes = []
-    if poses is None:
-        # computed: every face the centre of mass projects inside; those too near an edge are dropped
-        for normal, _, support in rest_faces(vertices, com):
-            if 1e-9 < support.margin < min_mm / 1000:
-                notes.append(f"{name}: the face with normal {np.round(normal, 3).tolist()} (box axes) is not a "
-                             f"stable pose: the centre of mass is {support.margin * 1000:.1f} mm inside it, "
-                             f"min_stability_mm is {min_mm:g}")
-        return com, com_given, min_mm, stable_poses_of(vertices, com, min_mm / 1000), notes
-    for i, pose in enumerate(poses):
-        support = support_of(vertices, pose.quaternion, com)
-        if support.margin < min_mm / 1000:
-            where = "only {:.1f} mm inside" if support.margin >= 0 else "{:.1f} mm outside"
-            raise r.doc.error(at + ("stable_poses", i), f"{pose.name} of {name} is not stable: its centre of mass "
-                              f"is {where.format(abs(support.margin) * 1000)} the {support.kind} it "
-                              f"rests on (min_stability_mm: {min_mm:g}; `symbolctl sim check` shows the margins)")
-    return com, com_given, min_mm, poses, notes
-
-
-def placement(r: ValueReader, at: tuple[Any, ...], value: Any, frames: set[str], supports: set[str]) -> Placement:
-    """`{pose: P, support: S}` or `{pose: P, at: FRAME}` (also what a script's arrangement uses); `supports`:
-    `Cell.support_names()`."""
-    value = r.mapping(at, value, {"pose", "support", "at"}, {"pose"})
-    if ("support" in value) == ("at" in value):
-        raise r.doc.error(at, "give either support: FIXTURE_OBJECT_OR_BOX or at: FRAME")
-    if "support" in value and (not isinstance(value["support"], str) or value["support"] not in supports):
-        raise r.doc.error(at + ("support",), f"no support {value['support']!r} (a fixture or one of its boxes, "
-                          "an object, or an articulation's box)")
-    if "at" in value and (not isinstance(value["at"], str) or value["at"] not in frames):
-        raise r.doc.error(at + ("at",), f"no frame {value['at']!r} (there are: {', '.join(sorted(frames)) or 'none'})")
-    return Placement(str(value["pose"]), value.get("support"), value.get("at"))
-
-
-def _articulation(r: ValueReader, at: tuple[Any, ...], name: str, item: Any, unique: Any) -> Articulation:
-    item = r.mapping(at, item, {"joint", "axis", "pivot", "limits", "position", "orientation", "states", "start",
-                                "marker", "handle", "boxes"},
-                     {"joint", "axis", "limits", "states", "start", "marker", "handle", "boxes"})
-    joint = item["joint"]
-    if joint not in ("slide", "hinge"):
-        raise r.doc.error(at + ("joint",), "expected slide or hinge")
-    axis = r.unit(at + ("axis",), item["axis"])
-    pivot = r.vector(at + ("pivot",), item["pivot"], 3) if joint == "hinge" and "pivot" in item else None
-    if joint == "hinge" and pivot is None:
-        raise r.doc.error(at, "a hinge needs a pivot (a point on its axis)")
-    to_si = (lambda v: v) if joint == "slide" else np.deg2rad
-    unit = "m" if joint == "slide" else "deg"
-    limits = r.vector(at + ("limits",), item["limits"], 2, unit)
-    if limits[1] <= limits[0]:
-        raise r.doc.error(at + ("limits",), "expected [lower, upper] with lower < upper")
-    lo, hi = float(to_si(limits[0])), float(to_si(limits[1]))
-    states = item["states"]
-    if not isinstance(states, dict):
-        raise r.doc.error(at + ("states",), "expected state: joint value, e.g. {closed: 0.0, open: 0.4}")
-    values = {}
-    for key, v in states.items():
-        value = float(to_si(r.number(at + ("states", key), v, unit)))
-        if not lo - 1e-9 <= value <= hi + 1e-9:
-            raise r.doc.error(at + ("states", key), "outside the limits")
-        values[str(key)] = value
-    if not values:
-        raise r.doc.error(at + ("states",), "expected at least one named state (e.g. open, closed)")
-    start = item["start"]
-    if not (isinstance(start, str) and start in values) and not is_number(start):
-        raise r.doc.error(at + ("start",), f"expected a state ({', '.join(values)}) or a joint value")
-    if is_number(start) and not lo - 1e-9 <= float(to_si(r.number(at + ("start",), start, unit))) <= hi + 1e-9:
-        raise r.doc.error(at + ("start",), "outside the limits")
-    base = r.pose(at, item)
-    handle = r.mapping(at + ("handle",), item["handle"], {"position", "radius", "length", "axis"}, {"position"})
-    part = Pose.identity()
-    hd = Handle(r.vector(at + ("handle", "position"), handle["position"], 3),
-                r.number(at + ("handle", "radius"), handle.get("radius", 0.008), "size"),
-                r.number(at + ("handle", "length"), handle.get("length", 0.08), "size"),
-                r.unit(at + ("handle", "axis"), handle.get("axis", [0, 1, 0])))
-    boxes = r.boxes(at + ("boxes",), item["boxes"], part, name)
-    for i, b in enumerate(boxes):
-        unique(at + ("boxes", i, "name"), b.name)
-    marker = unique(at + ("marker",), item["marker"])
-    if joint == "slide":
-        lower = Pose(base.position + lo * axis, base.orientation)
-        upper = Pose(base.position + hi * axis, base.orientation)
-    else:
-        lower, upper = _about(axis, pivot, lo) @ base, _about(axis, pivot, hi) @ base
-    return Articulation(name, joint, axis, pivot if pivot is not None else np.zeros(3), (lo, hi), base, values,
-                        marker, hd, boxes, start, lower, upper)
+def stable_pose_key(name: str) -> str:
+    """What a stable pose's name compares by: "Pose 3", "pose3", "p3" and "3" name one pose."""
+    text = str(name).strip().lower().replace(" ", "")
+    for prefix in ("pose", "p"):
+        if text.startswith(prefix) and text[len(prefix):].isdigit():
+            return text[len(prefix):]
+    return text

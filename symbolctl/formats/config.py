@@ -22,7 +22,7 @@ from typing import Any
 from symbolctl.errors import ConfigError
 from symbolctl.files import YamlDoc, load_yaml
 from symbolctl.symbols.partitions import PARTITIONS
-from symbolctl.values import MAX_LENGTH_M
+from symbolctl.values import MAX_LENGTH_M, check_keys
 
 CONFIG_VERSION = 1
 DEFAULT_PARTITION = "stretched-adjusted"
@@ -151,7 +151,7 @@ def parse_config(doc: YamlDoc) -> Config:
     data = doc.data
     if not isinstance(data, dict):
         raise doc.error((), "the config must be a mapping with 'entities' and 'relations'")
-    _check_keys(doc, (), data, _TOP_KEYS, required={"entities", "relations"})
+    check_keys(doc, (), data, _TOP_KEYS, required={"entities", "relations"})
     version = data.get("version", CONFIG_VERSION)
     if version != CONFIG_VERSION:
         raise doc.error(("version",), f"unsupported version {version!r} (this symbolctl reads {CONFIG_VERSION})")
@@ -173,7 +173,7 @@ def parse_config(doc: YamlDoc) -> Config:
 def _parse_learning(doc: YamlDoc, item: Any) -> dict[str, bool]:
     if not isinstance(item, dict):
         raise doc.error(("learning",), "must be a mapping, e.g. {places_must_be_free: false}")
-    _check_keys(doc, ("learning",), item, set(_LEARNING_KEYS), required=set())
+    check_keys(doc, ("learning",), item, _LEARNING_KEYS)
     out = {}
     for key in _LEARNING_KEYS:
         value = item.get(key, True)
@@ -193,7 +193,7 @@ def _parse_entities(doc: YamlDoc, items: Any) -> list[Entity]:
         at = ("entities", i)
         if not isinstance(item, dict):
             raise doc.error(at, "each entity must be a mapping with 'name' and 'frame'")
-        _check_keys(doc, at, item, _ENTITY_KEYS, required={"name", "frame"})
+        check_keys(doc, at, item, _ENTITY_KEYS, required={"name", "frame"})
         name = _identifier(doc, at + ("name",), item["name"])
         if name in names:
             raise doc.error(at + ("name",), f"duplicate entity name {name!r} (first at entities[{names[name]}])")
@@ -239,7 +239,7 @@ def _parse_relations(doc: YamlDoc, items: Any, entities: list[Entity]) -> list[R
         at = ("relations", i)
         if not isinstance(item, dict):
             raise doc.error(at, "each relation must be a mapping")
-        _check_keys(doc, at, item, _RELATION_KEYS, required=_RELATION_KEYS)
+        check_keys(doc, at, item, _RELATION_KEYS, required=_RELATION_KEYS)
         references = _relation_end(doc, at + ("reference",), item["reference"], entities)
         targets = _relation_end(doc, at + ("target",), item["target"], entities)
         by_type = isinstance(item["reference"], dict) or isinstance(item["target"], dict)
@@ -293,16 +293,6 @@ def _relation_end(doc: YamlDoc, at: tuple[Any, ...], value: Any, entities: list[
 
 def _end_text(value: Any) -> str:
     return f"{{type: {value['type']}}}" if isinstance(value, dict) else str(value)
-
-
-def _check_keys(doc: YamlDoc, at: tuple[Any, ...], item: dict[str, Any], allowed: set[str],
-                required: set[str]) -> None:
-    for key in item:
-        if key not in allowed:
-            raise doc.error(at + (key,), f"unknown key {key!r}; allowed: {', '.join(sorted(allowed))}")
-    for key in sorted(required):
-        if key not in item:
-            raise doc.error(at, f"missing field {key!r}")
 
 
 def _identifier(doc: YamlDoc, at: tuple[Any, ...], value: Any) -> str:

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from symbolctl.files import load_yaml
 from symbolctl.formats.config import Config
 from symbolctl.formats.scene import Scene, parse_scene
+from symbolctl.values import check_keys
 
 EXAMPLES_VERSION = 1
 
@@ -39,9 +40,7 @@ def load_examples(path: str | os.PathLike[str], config: Config) -> list[Example]
     data = doc.data
     if not isinstance(data, dict) or "examples" not in data:
         raise doc.error((), "an examples file is a mapping with an 'examples' list")
-    for key in data:
-        if key not in ("version", "config", "examples"):
-            raise doc.error((key,), f"unknown key {key!r}; allowed: config, examples, version")
+    check_keys(doc, (), data, ("version", "config", "examples"))
     if data.get("version", EXAMPLES_VERSION) != EXAMPLES_VERSION:
         raise doc.error(("version",), f"unsupported version {data['version']!r} (this symbolctl reads 1)")
     items = data["examples"]
@@ -53,12 +52,7 @@ def load_examples(path: str | os.PathLike[str], config: Config) -> list[Example]
         at = ("examples", i)
         if not isinstance(item, dict):
             raise doc.error(at, "each example is a mapping with name, relation and scene")
-        for key in item:
-            if key not in ("name", "label", "relation", "scene"):
-                raise doc.error(at + (key,), f"unknown key {key!r}; allowed: label, name, relation, scene")
-        for key in ("name", "relation", "scene"):
-            if key not in item:
-                raise doc.error(at, f"missing field {key!r}")
+        check_keys(doc, at, item, ("name", "label", "relation", "scene"), required=("name", "relation", "scene"))
         name = item["name"]
         if not isinstance(name, str) or not name:
             raise doc.error(at + ("name",), "must be a non-empty string")

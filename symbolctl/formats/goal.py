@@ -29,6 +29,7 @@ from symbolctl.formats.config import Config
 from symbolctl.formats.scene import Scene, parse_scene
 from symbolctl.symbols import relations as symbols
 from symbolctl.symbols.predicates import ORIENTATION_FAMILY, POSITION_FAMILY, symbol_family
+from symbolctl.values import check_keys
 
 _ATOM = re.compile(r"^\s*([A-Za-z][A-Za-z0-9_\-]*)\s*\(\s*([^()]*)\)\s*$")
 
@@ -60,10 +61,7 @@ def load_goal(path: str | os.PathLike[str], config: Config,
     data = doc.data
     if not isinstance(data, dict) or not ({"goal"} <= set(data) or {"scene", "relations"} <= set(data)):
         raise doc.error((), "a goal file has 'goal: [predicates]', or 'scene' and 'relations'")
-    allowed = {"goal"} if "goal" in data else {"scene", "relations"}
-    for key in data:
-        if key not in allowed:
-            raise doc.error((key,), f"unknown key {key!r}; allowed here: {', '.join(sorted(allowed))}")
+    check_keys(doc, (), data, {"goal"} if "goal" in data else {"scene", "relations"})
     names = {e.name for e in config.entities}
     if "goal" in data:
         items = data["goal"]

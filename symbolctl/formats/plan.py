@@ -39,9 +39,12 @@ from symbolctl.errors import PlanningError
 from symbolctl.files import dump_yaml, load_written, write_all_atomic
 from symbolctl.formats import pddl
 from symbolctl.geometry.pose import Pose
+from symbolctl.values import check_keys
 
 PLAN_FORMAT = "symbolctl-plan"
 PLAN_VERSION = 1
+_PLAN_KEYS = ("format", "version", "config", "library", "planner", "initial_state", "initial_poses", "goal", "actions",
+              "steps")
 
 
 def pose_yaml(pose: Pose) -> dict[str, list[float]]:
@@ -110,9 +113,7 @@ def write_plan(document: dict[str, Any], path: str | os.PathLike[str], problem_t
 def read_plan(path: str | os.PathLike[str]) -> WaypointPlan:
     doc = load_written(path, PLAN_FORMAT, PLAN_VERSION, "waypoint plan")
     data = doc.data
-    for key in ("config", "goal", "steps"):
-        if key not in data:
-            raise doc.error((), f"missing field {key!r}")
+    check_keys(doc, (), data, _PLAN_KEYS, required=("config", "goal", "steps"))
     config = data["config"]
     if not isinstance(config, dict) or not all(isinstance(config.get(k), str) for k in ("name", "hash")):
         raise doc.error(("config",), "must be {name: ..., hash: ...}: the config the plan was made with")

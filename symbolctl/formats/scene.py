@@ -5,8 +5,9 @@ Workpiece: {position: [0.4, -0.3, 0.055], orientation: [0.4248, -0.8562, -0.0588
 MachineDoor: {position: [0.35, 0.35, 0.35], orientation: [0, 0, 0, 1]}
 ```
 
-Positions in metres, orientations as quaternions x y z w (ROS order), all in the world frame. The
-world entity itself may be left out (it is the identity).
+Positions in metres, orientations as quaternions x y z w (ROS order) of norm 1 (within 0.001, then
+normalised: `symbolctl.values`), all in the world frame. The world entity itself may be left out (it is the
+identity).
 """
 
 from __future__ import annotations
@@ -14,11 +15,8 @@ from __future__ import annotations
 import os
 from typing import Any
 
-import numpy as np
-
 from symbolctl.files import KeyPath, YamlDoc, load_yaml
 from symbolctl.formats.config import Config
-from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
 from symbolctl.values import Values
 
@@ -29,30 +27,7 @@ def parse_pose(doc: YamlDoc, at: KeyPath, value: Any) -> Pose:
     """A `{position, orientation}` mapping as a `Pose`: position (3,), unit quaternion (4,)."""
     if not isinstance(value, dict):
         raise doc.error(at, "a pose must be a mapping with 'position' and 'orientation'")
-    Values(doc).mapping(at, value, ("position", "orientation"), ("position", "orientation"))
-    position = parse_vector(doc, at + ("position",), value["position"], 3, "[x, y, z] in metres")
-    q = parse_quaternion(doc, at + ("orientation",), value["orientation"])
-    return Pose(position, q / _norm(q))
-
-
-def parse_quaternion(doc: YamlDoc, at: KeyPath, value: Any) -> np.ndarray:
-    """Four finite numbers [x, y, z, w], not all zero (as written: not normalised)."""
-    q = parse_vector(doc, at, value, 4, "a quaternion [x, y, z, w]", "quaternion")
-    if float(_norm(q)) < 1e-9:
-        raise doc.error(at, "zero quaternion: not a rotation")
-    return q
-
-
-def _norm(q: np.ndarray) -> float:
-    """numpy's norm, except where squaring finite components overflows (1e308): then scaled."""
-    with np.errstate(over="ignore"):
-        norm = np.linalg.norm(q)
-    return norm if np.isfinite(norm) else float(so3.quaternion_norms(q[None])[0])
-
-
-def parse_vector(doc: YamlDoc, at: KeyPath, value: Any, size: int, what: str, unit: str = "m") -> np.ndarray:
-    """`size` finite numbers within the range of `unit` (`symbolctl.values`: lengths within ±1 km)."""
-    return Values(doc).vector(at, value, size, unit, what)
+    return Values(doc).pose(at, value, required=True)
 
 
 def parse_scene(doc: YamlDoc, at: KeyPath, data: Any, config: Config | None = None) -> Scene:
@@ -68,7 +43,6 @@ def parse_scene(doc: YamlDoc, at: KeyPath, data: Any, config: Config | None = No
     if config is not None:
         scene.setdefault(config.world.name, Pose.identity())
     return scene
-
 
 
 def load_scene(path: str | os.PathLike[str], config: Config) -> Scene:

@@ -47,9 +47,10 @@ import numpy as np
 
 from symbolctl.errors import ConfigError
 from symbolctl.files import YamlDoc, load_yaml
-from symbolctl.formats.cell import Cell, ValueReader, placement
+from symbolctl.formats.cell import Cell
+from symbolctl.formats.cell_yaml import placement
 from symbolctl.geometry.pose import Pose
-from symbolctl.values import MAX_DURATION_S, MAX_SCRIPT_STEPS
+from symbolctl.values import MAX_DURATION_S, MAX_SCRIPT_STEPS, Values
 
 SCRIPT_VERSION = 1
 DEFAULT_DWELL_S = 0.3
@@ -104,7 +105,7 @@ def frames_of(cell: Cell) -> set[str]:
 def load_script(path: str | os.PathLike[str], cell: Cell) -> Script:
     """Read and check a demonstration script against `cell`; a bad value is a `ConfigError` naming its line."""
     doc = load_yaml(path)
-    r = ValueReader(doc)
+    r = Values(doc)
     data = r.mapping((), doc.data, {"version", "seed", "dwell_s", "arrange", "segments"}, {"version", "segments"})
     if data["version"] != SCRIPT_VERSION:
         raise doc.error(("version",), f"unsupported script version {data['version']!r} (expected {SCRIPT_VERSION})")
@@ -188,7 +189,7 @@ def _state(doc: YamlDoc, at: tuple[Any, ...], value: Any) -> str | float:
 _BARE = ("grasp", "release", "scan_pose")
 
 
-def _step(r: ValueReader, at: tuple[Any, ...], value: Any, frames: set[str], joints: dict[str, Any]) -> Step:
+def _step(r: Values, at: tuple[Any, ...], value: Any, frames: set[str], joints: dict[str, Any]) -> Step:
     if isinstance(value, str):
         if value not in _BARE:
             raise r.doc.error(at, f"unknown step {value!r} (expected move, grasp, release, wait or scan_pose)")
@@ -213,12 +214,9 @@ def _step(r: ValueReader, at: tuple[Any, ...], value: Any, frames: set[str], joi
             raise r.doc.error(where + ("state",), "state: is for an articulation's marker or handle frame")
         state = _state(r.doc, where + ("state",), body["state"])
         _check(r.doc, where + ("state",), owner.fraction, state)
-    position = r.vector(where + ("position",), body["position"], 3) if "position" in body else np.zeros(3)
+    position = r.position(where + ("position",), body["position"]) if "position" in body else np.zeros(3)
     if "orientation" in body:
-        orientation = r.vector(where + ("orientation",), body["orientation"], 4, "quaternion",
-                               "a quaternion [x, y, z, w]")
-        if abs(np.linalg.norm(orientation) - 1) > 1e-3:
-            raise r.doc.error(where + ("orientation",), "expected a unit quaternion (x y z w)")
+        orientation = r.quaternion(where + ("orientation",), body["orientation"], normalise=False)
     elif frame == "tcp":
         orientation = np.array([0.0, 0.0, 0.0, 1.0])
     else:

@@ -45,6 +45,7 @@ from symbolctl.errors import ConfigError, LearningError
 from symbolctl.files import Content, KeyPath, YamlDoc, dump_yaml, load_written, write_all_atomic
 from symbolctl.formats import pddl
 from symbolctl.formats.config import Config
+from symbolctl.values import Values, check_keys
 
 FORMAT = "symbolctl-skills"
 VERSION = 1
@@ -258,19 +259,19 @@ def _parse_skill(doc: YamlDoc, at: KeyPath, item: Any, constants: tuple[str, ...
 
 def _waypoint(doc: YamlDoc, at: KeyPath, item: Any, final: bool = False) -> Waypoint:
     """A waypoint, or with `final` the `object_final` pose (no kind, no gripper)."""
-    from symbolctl.formats.scene import parse_quaternion, parse_vector
-
     keys = {"reference", "position", "orientation"} | (set() if final else {"kind", "gripper"})
-    if not isinstance(item, dict) or set(item) - keys or {"reference", "position", "orientation"} - set(item):
+    if not isinstance(item, dict):
         raise doc.error(at, f"must be a mapping with {', '.join(sorted(keys))}")
+    check_keys(doc, at, item, keys, required=("reference", "position", "orientation"))
     kind = "final" if final else item.get("kind")
     if not final and kind not in _WAYPOINT_KINDS:
         raise doc.error(at + ("kind",), f"must be one of {', '.join(_WAYPOINT_KINDS)}, got {kind!r}")
     gripper = item.get("gripper")
     if gripper not in _GRIPPER_COMMANDS:
         raise doc.error(at + ("gripper",), f"must be open, close or null, got {gripper!r}")
-    position = parse_vector(doc, at + ("position",), item["position"], 3, "[x, y, z] in metres")
-    orientation = parse_quaternion(doc, at + ("orientation",), item["orientation"])
+    values = Values(doc)
+    position = values.position(at + ("position",), item["position"])
+    orientation = values.quaternion(at + ("orientation",), item["orientation"], normalise=False)
     return Waypoint(kind=kind, reference=_string(doc, at + ("reference",), item["reference"]),
                     position=tuple(float(v) for v in position), orientation=tuple(float(v) for v in orientation),
                     gripper=gripper)
@@ -300,10 +301,11 @@ def _atoms(doc: YamlDoc, at: KeyPath, value: Any) -> frozenset[pddl.Atom]:
 
 
 def _free_places(doc: YamlDoc, at: KeyPath, value: Any) -> frozenset[pddl.FreePlace]:
-    if not isinstance(value, list) or not all(isinstance(f, dict) and set(f) == {"type", "place"} for f in value):
+    if not isinstance(value, list) or not all(isinstance(f, dict) for f in value):
         raise doc.error(at, f"must be a list of {{type: isA<Type>, place: [predicate, ...]}}, got {value!r}")
     out = set()
     for k, f in enumerate(value):
+        check_keys(doc, at + (k,), f, ("type", "place"), required=("type", "place"))
         place = _atoms(doc, at + (k, "place"), [f["place"]])
         out.add(pddl.FreePlace(_string(doc, at + (k, "type"), f["type"]), next(iter(place))))
     return frozenset(out)

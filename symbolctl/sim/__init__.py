@@ -12,7 +12,8 @@ import sys
 if sys.platform.startswith("linux") and "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
     os.environ["MUJOCO_GL"] = "egl"
 
-from symbolctl.formats.cell import Cell, load_cell  # noqa: E402
+from symbolctl.formats.cell import Cell  # noqa: E402
+from symbolctl.formats.cell_yaml import load_cell  # noqa: E402
 from symbolctl.sim.record import TfRecorder  # noqa: E402
 from symbolctl.sim.render import NoGLBackendError  # noqa: E402
 from symbolctl.sim.simulator import Simulator  # noqa: E402

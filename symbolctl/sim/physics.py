@@ -50,7 +50,8 @@ import mujoco
 import numpy as np
 
 from symbolctl.errors import ReplayError
-from symbolctl.formats.cell import Cell, load_cell
+from symbolctl.formats.cell import Cell
+from symbolctl.formats.cell_yaml import load_cell
 from symbolctl.geometry import so3
 from symbolctl.geometry.blocks import mass_properties
 from symbolctl.geometry.pose import Pose

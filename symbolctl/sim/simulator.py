@@ -36,7 +36,8 @@ import mujoco
 import numpy as np
 
 from symbolctl.errors import ConfigError, ReplayError
-from symbolctl.formats.cell import Articulation, Box, Cell, MovableObject, Placement, load_cell, start_order
+from symbolctl.formats.cell import Articulation, Box, Cell, MovableObject, Placement, start_order
+from symbolctl.formats.cell_yaml import load_cell
 from symbolctl.geometry import so3
 from symbolctl.geometry.blocks import rest_height, top_face
 from symbolctl.geometry.pose import Pose
