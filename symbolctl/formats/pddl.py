@@ -77,12 +77,12 @@ class Action:
     bound to different objects (each pair sorted, `natural_key` order)."""
 
     name: str
-    parameters: tuple[str, ...]
-    precondition: frozenset[Atom]
+    parameters: tuple[str, ...]                          # '?n0', '?n1', ...: the atoms' variables
+    precondition: frozenset[Atom]                        # over parameters and constants
     add: frozenset[Atom]
     delete: frozenset[Atom]
-    free_places: frozenset[FreePlace] = frozenset()
-    distinct: frozenset[tuple[str, str]] = frozenset()
+    free_places: frozenset[FreePlace] = frozenset()      # (forall (?x) (imply (isA<Type> ?x) (not place)))
+    distinct: frozenset[tuple[str, str]] = frozenset()   # (not (= ?a ?b))
 
 
 @dataclass(frozen=True)

@@ -140,13 +140,13 @@ class Stop:
     """Where the TCP stops (version 2): still from sample `t_ns` to sample `last_ns`, or a velocity minimum
     (`kind="dip"`, one sample), with every entity's pose at both ends and its mean over a still spell."""
 
-    t_ns: int
-    kind: str
-    last_ns: int
-    edge: bool
-    poses: dict[str, PoseRecord]
-    last_poses: dict[str, PoseRecord]
-    mean_poses: dict[str, PoseRecord]
+    t_ns: int                          # the first still sample (a dip's one)
+    kind: str                          # one of STOP_KINDS
+    last_ns: int                       # the last still sample (a dip: t_ns)
+    edge: bool                         # the spell holds the trace's first or last sample
+    poses: dict[str, PoseRecord]       # at t_ns
+    last_poses: dict[str, PoseRecord]  # at last_ns
+    mean_poses: dict[str, PoseRecord]  # each entity's mean over the spell
 
     def pose_maps(self) -> tuple[dict[str, PoseRecord], ...]:
         return (self.poses, self.last_poses, self.mean_poses) if self.kind == "still" else (self.poses,)
