@@ -11,7 +11,7 @@
    plan having started the next search process) beside the same replan with nothing started
    ahead and Fast Downward's translator (the path before).
 3. The whole `symbolctl plan` process beside the interpreter floor, `python -c "import numpy, yaml"` (and
-   `plan` with the skill library not yet in the cache of parsed files, `symbolctl.files`).
+   `plan` with the skill library not yet in the cache of parsed files, `symbolctl.inputs`).
 4. Growth: libraries of 10 skills over 10 poses and of 100 to 1,000 over 100 poses on the default path,
    with Fast Downward's translator beside it (same plan lengths); a table, and a picture in DIR.
 
@@ -211,7 +211,7 @@ def replan_ms(scenes: list[Path], repeats: int) -> dict[str, list[float]]:
 
 def process_ms(scenes: list[Path], tmp: Path, repeats: int) -> dict[str, list[float]]:
     """Wall time of whole processes, alternating: `symbolctl plan` from Pose 6 and the interpreter floor, and
-    `plan` with an empty cache of parsed files (`symbolctl.files`: the skill library parsed by PyYAML again)."""
+    `plan` with an empty cache of parsed files (`symbolctl.inputs`: the skill library parsed by PyYAML again)."""
     cold = "symbolctl plan, the skill library not in the cache"
     runs = {"symbolctl plan (default)": plan_command(scenes[6], tmp / "plan.yaml"),
             'floor: python -c "import numpy, yaml"': [sys.executable, "-c", "import numpy, yaml"],

@@ -12,7 +12,7 @@ square to infinity) or make the simulator run for ever (`wait: 1e9`):
 | an angle (degrees)        | within ±360° (`MAX_ANGLE_DEG`)           |
 | a duration                | 0 to 1 h (`MAX_DURATION_S`), also a script's total |
 | a script                  | at most 10^5 steps (`MAX_SCRIPT_STEPS`)  |
-| a YAML file, a URDF       | 10 MB (`files.MAX_FILE_BYTES`); YAML: 300,000 values (`files.MAX_NODES`) |
+| a YAML file, a URDF       | 10 MB (`inputs.MAX_FILE_BYTES`); YAML: 300,000 values (`inputs.MAX_NODES`) |
 
 `Values` checks the values of one YAML document, each error naming its file, line and key
 (`YamlDoc.error`); `problem_with` is the same rule for a value without a document (a URDF
@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from symbolctl.files import KeyPath, YamlDoc
 from symbolctl.geometry.pose import Pose
+from symbolctl.inputs import KeyPath, YamlDoc
 
 MAX_LENGTH_M = 1000.0
 MIN_SIZE_M = 1e-4

@@ -25,7 +25,6 @@ from hypothesis import strategies as st
 
 from symbolctl.errors import ConfigError, SymbolctlError
 from symbolctl.execution.replay import check_plan
-from symbolctl.files import MAX_ALIAS_NODES, MAX_DEPTH, load_yaml
 from symbolctl.formats import pddl
 from symbolctl.formats.config import MAX_BINS, Config, load_config
 from symbolctl.formats.examples import load_examples
@@ -33,6 +32,7 @@ from symbolctl.formats.goal import load_goal
 from symbolctl.formats.plan import read_plan
 from symbolctl.formats.skills import library_to_yaml, load_library
 from symbolctl.grounding.initial_state import initial_scene
+from symbolctl.inputs import MAX_ALIAS_NODES, MAX_DEPTH, load_yaml
 from symbolctl.planning.waypoints import TaskPlanner
 from symbolctl.tuning.report import tuning_report
 

@@ -30,10 +30,10 @@ from mcap.reader import make_reader
 from mcap.writer import CompressionType
 
 from symbolctl.errors import ConfigError, SymbolctlError
-from symbolctl.files import MAX_FILE_BYTES
 from symbolctl.formats.cell_yaml import load_cell
 from symbolctl.formats.script import load_script
 from symbolctl.formats.skills import load_library
+from symbolctl.inputs import MAX_FILE_BYTES
 from symbolctl.sim.ik import IkResult
 from symbolctl.sim.model import build_model
 from symbolctl.sim.simulator import Simulator, ik_residual

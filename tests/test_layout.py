@@ -12,8 +12,9 @@ PACKAGE = Path(__file__).resolve().parents[1] / "symbolctl"
 # pieces first; the relations config, which the symbols read and which names their partitions; then the
 # logs, the other file formats, the pipeline's stages (tune partitions, ground, learn, plan, the simulated
 # cell, replay), the commands, and the command line.
-LAYERS = [{"errors"}, {"files"}, {"geometry"}, {"values"}, {"formats.config", "symbols"}, {"logs"}, {"formats"},
-          {"tuning"}, {"grounding"}, {"learning"}, {"planning"}, {"sim"}, {"execution"}, {"commands"}, {"cli"}]
+LAYERS = [{"errors"}, {"files", "inputs"}, {"geometry"}, {"values"}, {"formats.config", "symbols"}, {"logs"},
+          {"formats"}, {"tuning"}, {"grounding"}, {"learning"}, {"planning"}, {"sim"}, {"execution"}, {"commands"},
+          {"cli"}]
 STAGES = {name: i for i, layer in enumerate(LAYERS) for name in layer}
 
 

@@ -155,7 +155,7 @@ def test_a_written_file_parsed_once_is_read_back_from_the_cache_by_its_text(tmp_
     by the hash of its text, so a changed file is parsed again, and a cache that cannot be read is ignored."""
     import yaml
 
-    from symbolctl import files
+    from symbolctl import inputs
     from symbolctl.errors import ConfigError
     from symbolctl.formats.skills import load_library
 
@@ -189,4 +189,4 @@ def test_a_written_file_parsed_once_is_read_back_from_the_cache_by_its_text(tmp_
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "not-a-directory"))
     (library / "skills.yaml").write_text(text + "\n")
     assert len(load_library(library).skills) == len(parsed.skills)
-    assert files._read_parsed(tmp_path / "none") is files._MISSING
+    assert inputs.read_cached(tmp_path / "none") is inputs.NOT_CACHED

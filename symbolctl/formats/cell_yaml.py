@@ -48,7 +48,6 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from symbolctl.errors import ConfigError
-from symbolctl.files import YamlDoc, load_yaml
 from symbolctl.formats.cell import (
     DEFAULT_TCP_SITE,
     MIN_STABILITY_MM,
@@ -76,6 +75,7 @@ from symbolctl.geometry.blocks import (
     support_of,
 )
 from symbolctl.geometry.pose import Pose
+from symbolctl.inputs import YamlDoc, load_yaml
 from symbolctl.values import MIN_SIZE_M, Values, is_number
 
 BUILT_IN_ROBOT = "built-in"

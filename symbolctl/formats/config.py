@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from symbolctl.errors import ConfigError
-from symbolctl.files import YamlDoc, load_yaml
+from symbolctl.inputs import YamlDoc, load_yaml
 from symbolctl.symbols.partitions import PARTITIONS
 from symbolctl.values import MAX_LENGTH_M, check_keys
 

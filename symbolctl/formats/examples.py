@@ -18,9 +18,9 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
-from symbolctl.files import load_yaml
 from symbolctl.formats.config import Config
 from symbolctl.formats.scene import Scene, parse_scene
+from symbolctl.inputs import load_yaml
 from symbolctl.values import check_keys
 
 EXAMPLES_VERSION = 1

@@ -23,10 +23,10 @@ import os
 import re
 from collections.abc import Iterable
 
-from symbolctl.files import load_yaml
 from symbolctl.formats import pddl
 from symbolctl.formats.config import Config
 from symbolctl.formats.scene import Scene, parse_scene
+from symbolctl.inputs import load_yaml
 from symbolctl.symbols import relations as symbols
 from symbolctl.symbols.predicates import ORIENTATION_FAMILY, POSITION_FAMILY, symbol_family
 from symbolctl.values import check_keys

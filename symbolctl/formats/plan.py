@@ -36,9 +36,10 @@ from typing import Any
 import numpy as np
 
 from symbolctl.errors import PlanningError
-from symbolctl.files import dump_yaml, load_written, write_all_atomic
+from symbolctl.files import dump_yaml, write_all_atomic
 from symbolctl.formats import pddl
 from symbolctl.geometry.pose import Pose
+from symbolctl.inputs import load_written
 from symbolctl.values import check_keys
 
 PLAN_FORMAT = "symbolctl-plan"

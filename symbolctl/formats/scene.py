@@ -15,9 +15,9 @@ from __future__ import annotations
 import os
 from typing import Any
 
-from symbolctl.files import KeyPath, YamlDoc, load_yaml
 from symbolctl.formats.config import Config
 from symbolctl.geometry.pose import Pose
+from symbolctl.inputs import KeyPath, YamlDoc, load_yaml
 from symbolctl.values import Values
 
 Scene = dict[str, Pose]

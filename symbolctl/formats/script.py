@@ -46,10 +46,10 @@ from typing import Any
 import numpy as np
 
 from symbolctl.errors import ConfigError
-from symbolctl.files import YamlDoc, load_yaml
 from symbolctl.formats.cell import Cell
 from symbolctl.formats.cell_yaml import placement
 from symbolctl.geometry.pose import Pose
+from symbolctl.inputs import YamlDoc, load_yaml
 from symbolctl.values import MAX_DURATION_S, MAX_SCRIPT_STEPS, Values
 
 SCRIPT_VERSION = 1

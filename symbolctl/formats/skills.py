@@ -42,9 +42,10 @@ from pathlib import Path
 from typing import Any
 
 from symbolctl.errors import ConfigError, LearningError
-from symbolctl.files import Content, KeyPath, YamlDoc, dump_yaml, load_written, write_all_atomic
+from symbolctl.files import Content, dump_yaml, write_all_atomic
 from symbolctl.formats import pddl
 from symbolctl.formats.config import Config
+from symbolctl.inputs import KeyPath, YamlDoc, load_written
 from symbolctl.values import Values, check_keys
 
 FORMAT = "symbolctl-skills"

@@ -51,9 +51,9 @@ import numpy as np
 from mcap.records import Channel, Metadata, Schema
 
 from symbolctl.errors import GroundingError, PoseLogError, one_line
-from symbolctl.files import MAX_FILE_BYTES
 from symbolctl.formats.config import tf2_frame_id
 from symbolctl.geometry.so3 import quaternion_norms
+from symbolctl.inputs import MAX_FILE_BYTES
 from symbolctl.logs import bags, cdr
 from symbolctl.logs.decoders import (
     EVENT_DECODERS,

@@ -35,8 +35,8 @@ from xml.parsers import expat
 import numpy as np
 
 from symbolctl.errors import PoseLogError
-from symbolctl.files import MAX_FILE_BYTES
 from symbolctl.geometry import so3
+from symbolctl.inputs import MAX_FILE_BYTES
 from symbolctl.values import problem_with, range_text
 
 MOVING = ("revolute", "continuous", "prismatic")

@@ -8,10 +8,10 @@ from typing import Any
 import numpy as np
 
 from symbolctl.errors import ConfigError, ReplayError
-from symbolctl.files import YamlDoc
 from symbolctl.formats.script import Move, Script, Step
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
+from symbolctl.inputs import YamlDoc
 from symbolctl.sim.simulator import GRASP_RADIUS, Simulator
 from symbolctl.values import MAX_DURATION_S
 
