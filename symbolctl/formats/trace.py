@@ -54,11 +54,7 @@ An atom is `[predicate, reference, target]`; atom lists are sorted; type predica
 are not in traces. Keys are written in the order above and floats as Python's shortest
 round-trip repr, so the same inputs give byte-identical files.
 
-MCAP format (`format="mcap"`): the header as metadata `symbolctl-trace` (key `header`), the state
-as JSON messages on `/symbolctl/state` (`{"atoms": full state, "add": [...], "remove": [...]}`,
-one per state or change record), events on `/symbolctl/events` (the JSONL event object), stops on
-`/symbolctl/stops` and pose samples on `/symbolctl/poses` (their JSONL objects), beside a copy of
-the source's pose and event topics, so Foxglove shows symbols next to the poses.
+The MCAP format (`format="mcap"`) holds the same records: `symbolctl.formats.trace_mcap`.
 """
 
 from __future__ import annotations
@@ -216,16 +212,17 @@ class Trace:
         }
 
 
-def _atoms(state: State) -> list[list[str]]:
+def atoms_json(state: State) -> list[list[str]]:
+    """A state's atoms as a trace writes them: lists, sorted."""
     return [list(a) for a in sorted(state)]
 
 
 def record_to_json(r: Record) -> dict[str, Any]:
     """A record as its JSONL object (keys in the documented order)."""
     if isinstance(r, StateRecord):
-        return {"t": r.t_ns, "type": "state", "atoms": _atoms(r.atoms)}
+        return {"t": r.t_ns, "type": "state", "atoms": atoms_json(r.atoms)}
     if isinstance(r, ChangeRecord):
-        return {"t": r.t_ns, "type": "change", "add": _atoms(r.add), "remove": _atoms(r.remove)}
+        return {"t": r.t_ns, "type": "change", "add": atoms_json(r.add), "remove": atoms_json(r.remove)}
     poses = _poses_json(r.poses)
     if isinstance(r, PoseSample):
         return {"t": r.t_ns, "type": "poses", "poses": poses}
@@ -234,7 +231,7 @@ def record_to_json(r: Record) -> dict[str, Any]:
             return {"t": r.t_ns, "type": "stop", "kind": r.kind, "poses": poses}
         return {"t": r.t_ns, "type": "stop", "kind": r.kind, "last": r.last_ns, "edge": r.edge, "poses": poses,
                 "last_poses": _poses_json(r.last_poses), "mean_poses": _poses_json(r.mean_poses)}
-    return {"t": r.t_ns, "type": "event", "event": r.kind, "argument": r.argument, "atoms": _atoms(r.state),
+    return {"t": r.t_ns, "type": "event", "event": r.kind, "argument": r.argument, "atoms": atoms_json(r.state),
             "poses": poses}
 
 
@@ -243,7 +240,8 @@ def _poses_json(poses: dict[str, PoseRecord]) -> dict[str, Any]:
             for name, (p, q) in poses.items()}
 
 
-def _dumps(obj: Any) -> str:
+def json_text(obj: Any) -> str:
+    """The JSON text of one line of a trace (or one of its MCAP messages): compact, strict, one line."""
     text = json.dumps(obj, separators=(",", ":"), ensure_ascii=False, allow_nan=False)
     if not text.isascii():  # the separators can only be inside strings, where the escape means the same
         for raw, escaped in _LINE_SEPARATORS:
@@ -254,99 +252,16 @@ def _dumps(obj: Any) -> str:
 def write_trace(trace: Trace, path: str | os.PathLike[str], format: str = "jsonl") -> None:
     """Write a trace atomically as JSON Lines or as MCAP (see the module docstring)."""
     if format == "jsonl":
-        lines = [_dumps(trace.header)] + [_dumps(record_to_json(r)) for r in trace.records]
+        lines = [json_text(trace.header)] + [json_text(record_to_json(r)) for r in trace.records]
         with atomic_path(path) as tmp:
             tmp.write_text("\n".join(lines) + "\n", encoding="utf-8")
     elif format == "mcap":
+        from symbolctl.formats.trace_mcap import write_trace_mcap  # the container's code, loaded when used
+
         with atomic_path(path) as tmp:
-            _write_mcap(trace, tmp)
+            write_trace_mcap(trace, tmp)
     else:
         raise TraceError(f"unknown trace format {format!r}; formats are: jsonl, mcap")
-
-
-_STATE_SCHEMA = {
-    "title": "symbolctl.State", "type": "object",
-    "properties": {"atoms": {"type": "array", "items": {"type": "array", "items": {"type": "string"}}},
-                   "add": {"type": "array"}, "remove": {"type": "array"}},
-}
-_EVENT_SCHEMA = {"title": "symbolctl.Event", "type": "object",
-                 "properties": {"event": {"type": "string"}, "argument": {"type": ["string", "null"]}}}
-_POSES_SCHEMA = {"title": "symbolctl.Poses", "type": "object", "properties": {"poses": {"type": "object"}}}
-_STOP_SCHEMA = {"title": "symbolctl.Stop", "type": "object",
-                "properties": {"kind": {"type": "string"}, "poses": {"type": "object"}}}
-
-
-def _write_mcap(trace: Trace, path: Path) -> None:
-    from mcap.writer import Writer
-
-    with open(path, "wb") as f:
-        w = Writer(f)
-        w.start(profile="", library="symbolctl")
-        w.add_metadata("symbolctl-trace", {"header": _dumps(trace.header)})
-        _copy_sources(trace, w)
-        state_ch = w.register_channel(STATE_TOPIC, "json", w.register_schema(
-            "symbolctl.State", "jsonschema", _dumps(_STATE_SCHEMA).encode()))
-        event_ch = w.register_channel(EVENTS_TOPIC, "json", w.register_schema(
-            "symbolctl.Event", "jsonschema", _dumps(_EVENT_SCHEMA).encode()))
-        poses_ch = stops_ch = None
-        state: State = frozenset()
-        for r in trace.records:
-            if isinstance(r, Event):
-                w.add_message(event_ch, r.t_ns, _dumps(record_to_json(r)).encode(), r.t_ns)
-                continue
-            if isinstance(r, Stop):
-                if stops_ch is None:  # registered only when used, as the pose samples' channel
-                    stops_ch = w.register_channel(STOPS_TOPIC, "json", w.register_schema(
-                        "symbolctl.Stop", "jsonschema", _dumps(_STOP_SCHEMA).encode()))
-                w.add_message(stops_ch, r.t_ns, _dumps(record_to_json(r)).encode(), r.t_ns)
-                continue
-            if isinstance(r, PoseSample):
-                if poses_ch is None:  # registered only when used: a trace with events writes what it did
-                    poses_ch = w.register_channel(POSES_TOPIC, "json", w.register_schema(
-                        "symbolctl.Poses", "jsonschema", _dumps(_POSES_SCHEMA).encode()))
-                w.add_message(poses_ch, r.t_ns, _dumps(record_to_json(r)).encode(), r.t_ns)
-                continue
-            if isinstance(r, StateRecord):
-                state, add, remove = r.atoms, r.atoms, frozenset()
-            else:
-                state, add, remove = (state - r.remove) | r.add, r.add, r.remove
-            msg = {"atoms": _atoms(state), "add": _atoms(add), "remove": _atoms(remove)}
-            w.add_message(state_ch, r.t_ns, _dumps(msg).encode(), r.t_ns)
-        w.finish()
-
-
-def _copy_sources(trace: Trace, w: Any) -> None:
-    """Copy the pose and event topics of the source logs (up to any truncation) into `w`."""
-    from mcap.records import Channel, Message, Schema
-    from mcap.stream_reader import StreamReader
-
-    topics = set(trace.header.get("topics", []))
-    for source in trace.header.get("sources", []):
-        schemas: dict[int, int] = {}
-        channels: dict[int, int | None] = {}
-        pending: dict[int, Schema] = {}
-        try:
-            with open(source, "rb") as f:
-                for rec in StreamReader(f).records:
-                    if isinstance(rec, Schema):
-                        pending[rec.id] = rec
-                    elif isinstance(rec, Channel) and rec.id not in channels:
-                        if rec.topic not in topics:
-                            channels[rec.id] = None
-                            continue
-                        if rec.schema_id and rec.schema_id not in schemas:
-                            s = pending[rec.schema_id]
-                            schemas[rec.schema_id] = w.register_schema(s.name, s.encoding, s.data)
-                        channels[rec.id] = w.register_channel(rec.topic, rec.message_encoding,
-                                                              schemas.get(rec.schema_id, 0))
-                    elif isinstance(rec, Message) and channels.get(rec.channel_id) is not None:
-                        w.add_message(channels[rec.channel_id], rec.log_time, rec.data, rec.publish_time,
-                                      rec.sequence)
-        except FileNotFoundError:
-            raise TraceError(f"{source}: the trace's source log is gone; cannot copy its pose topics") from None
-        except Exception:
-            # A truncated source was grounded with recover: copy what is intact, as grounding did.
-            pass
 
 
 def read_trace(path: str | os.PathLike[str]) -> Trace:
@@ -362,7 +277,9 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
     except OSError as exc:
         raise TraceError(f"{path}: cannot read: {exc}") from None
     if magic == MAGIC:
-        return _read_mcap(path)
+        from symbolctl.formats.trace_mcap import read_trace_mcap
+
+        return read_trace_mcap(path)
     lines = path.read_bytes().split(b"\n")  # not splitlines: it also breaks at U+2028, U+0085, ...
     if lines[-1] == b"":
         lines.pop()
@@ -378,7 +295,7 @@ def read_trace(path: str | os.PathLike[str]) -> Trace:
 def parse_trace_lines(path: Path, lines: list[str]) -> Trace:
     if not lines:
         raise TraceError(f"{path}:1: empty file, not a symbolctl trace")
-    header = _json_line(path, 1, lines[0])
+    header = parse_json_line(path, 1, lines[0])
     _check_header(path, 1, header)
     trace = Trace(header=header)
     have_state = False
@@ -386,7 +303,7 @@ def parse_trace_lines(path: Path, lines: list[str]) -> Trace:
     for i, line in enumerate(lines[1:], start=2):
         if not line.strip():
             continue
-        obj = _json_line(path, i, line)
+        obj = parse_json_line(path, i, line)
         record = _record(path, i, obj, not have_state, header["version"])
         if last_t is not None and record.t_ns < last_t:
             raise TraceError(f"{path}:{i}: records out of time order (t={record.t_ns} after t={last_t})")
@@ -396,7 +313,8 @@ def parse_trace_lines(path: Path, lines: list[str]) -> Trace:
     return trace
 
 
-def _json_line(path: Path, line: int, text: str) -> Any:
+def parse_json_line(path: Path, line: int, text: str) -> Any:
+    """One line's JSON value; invalid, non-finite or too deeply nested JSON is a `TraceError` at `path:line`."""
     try:
         value = json.loads(text, parse_constant=_no_constant)
     except json.JSONDecodeError as exc:
@@ -529,50 +447,6 @@ def _poses(path: Path, line: int, obj: dict[str, Any], key: str = "poses") -> di
             raise TraceError(f"{path}:{line}: pose of {name!r} needs 3 position and 4 orientation values")
         out[name] = (p, q)  # type: ignore[assignment]
     return out
-
-
-def _read_mcap(path: Path) -> Trace:
-    from mcap.reader import make_reader
-
-    header = None
-    topics = [STATE_TOPIC, EVENTS_TOPIC, STOPS_TOPIC, POSES_TOPIC]
-    rows: list[tuple[int, int, int, bytes]] = []
-    try:
-        with open(path, "rb") as f:
-            reader = make_reader(f)
-            for meta in reader.iter_metadata():
-                if meta.name == "symbolctl-trace":
-                    header = meta.metadata.get("header")
-            f.seek(0)
-            reader = make_reader(f)
-            for _, channel, message in reader.iter_messages(topics=topics):
-                rows.append((message.log_time, topics.index(channel.topic), len(rows), message.data))
-    except Exception as exc:
-        raise TraceError(f"{path}: cannot read the trace MCAP: {exc}") from None
-    # State, then events, stops and pose samples at the same instant, as in the JSONL file.
-    rows.sort()
-    lines: list[str] = []
-    first = True
-    for t, kind, _, data in rows:
-        try:
-            text = data.decode("utf-8")
-        except UnicodeDecodeError:
-            raise TraceError(f"{path}: the message on {topics[kind]} at log time {t} ns is not UTF-8 text") from None
-        if kind > 0:  # an event, a stop or a pose sample: its JSONL object
-            lines.append(text)
-            continue
-        obj = _json_line(path, len(lines) + 2, text)
-        keys = ("atoms",) if first else ("add", "remove")
-        if not isinstance(obj, dict) or any(k not in obj for k in keys):
-            raise TraceError(f"{path}: the message on {STATE_TOPIC} at log time {t} ns is not a state (it needs "
-                             f"{' and '.join(repr(k) for k in keys)})")
-        rec = ({"t": t, "type": "state", "atoms": obj["atoms"]} if first else
-               {"t": t, "type": "change", "add": obj["add"], "remove": obj["remove"]})
-        lines.append(json.dumps(rec))
-        first = False
-    if header is None:
-        raise TraceError(f"{path}: an MCAP without 'symbolctl-trace' metadata is not a symbolctl trace")
-    return parse_trace_lines(path, [header] + lines)
 
 
 def check_trace_config(tr: Trace, config: Config, path: str | os.PathLike[str]) -> None:
