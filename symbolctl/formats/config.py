@@ -22,7 +22,7 @@ from typing import Any
 from symbolctl.errors import ConfigError
 from symbolctl.inputs import YamlDoc, load_yaml
 from symbolctl.symbols.partitions import PARTITIONS
-from symbolctl.values import MAX_LENGTH_M, check_keys
+from symbolctl.values import MAX_LENGTH_M, check_keys, is_number, problem_with
 
 CONFIG_VERSION = 1
 DEFAULT_PARTITION = "stretched-adjusted"
@@ -248,9 +248,9 @@ def _parse_relations(doc: YamlDoc, items: Any, entities: list[Entity]) -> list[R
             raise doc.error(at + ("target",), "reference and target must be different entities" if not by_type
                             else "expands to no pair of distinct entities")
         threshold = item["threshold"]
-        if isinstance(threshold, bool) or not isinstance(threshold, (int, float)):
+        if not is_number(threshold):
             raise doc.error(at + ("threshold",), f"must be a number in metres, got {threshold!r}")
-        if not 0 < threshold <= MAX_LENGTH_M:
+        if problem_with(threshold, "m") is not None or not threshold > 0:
             raise doc.error(at + ("threshold",), f"must be a positive, finite distance in metres, at most "
                             f"{MAX_LENGTH_M:g} m, got {threshold!r}")
         bins = []
