@@ -25,7 +25,8 @@ from symbolctl.errors import ConfigError, NoPlanError, PlanningError
 from symbolctl.formats.pddl import Action, Domain, domain_pddl
 from symbolctl.planning.diagnosis import shortest_plan_length_bfs
 from symbolctl.planning.engines import plan_with_unified_planning, validate_plan
-from symbolctl.planning.fast_downward import Planner, alias_names, alias_search_options
+from symbolctl.planning.fast_downward import Planner
+from symbolctl.planning.search_configs import alias_names, alias_search_options
 
 ROOT = Path(__file__).resolve().parents[1]
 OBJECTS = ENTITIES + ("WRF",)  # the world frame is a domain constant: the planner leaves it out
@@ -207,9 +208,9 @@ def test_a_directory_the_search_cannot_use_is_one_error(domain, tmp_path, monkey
     """The planner's directory is unwritable (or gone): a PlanningError naming it, not an OSError."""
     planner = Planner(domain)
     gone = tmp_path / "gone"
-    monkeypatch.setattr(planner, "_directory", lambda: str(gone))
+    monkeypatch.setattr(planner.searches, "directory", lambda: str(gone))
     planner.prepare()  # errors are left to the plan
-    assert planner._spare is None
+    assert planner.searches.spare is None
     with pytest.raises(PlanningError, match=f"cannot make the search's plan pipe in {gone}: No such file"):
         planner.plan(OBJECTS, initial_state(0), GOAL)
 
@@ -295,10 +296,12 @@ def test_direct_grounds_once_per_object_set_and_sets_only_the_initial_state(doma
 
 
 def test_fast_downward_translations_are_kept_per_problem(domain, monkeypatch):
+    from fast_downward.translate import main as translate_main
+
     planner = Planner(domain, translator="fast-downward")
     calls = []
-    real = planner._translator._main.pddl_to_sas
-    monkeypatch.setattr(planner._translator._main, "pddl_to_sas", lambda task: calls.append(1) or real(task))
+    real = translate_main.pddl_to_sas
+    monkeypatch.setattr(translate_main, "pddl_to_sas", lambda task: calls.append(1) or real(task))
     first = planner.plan(OBJECTS, initial_state(4), GOAL)
     again = planner.plan(OBJECTS, initial_state(4), GOAL)
     other = planner.plan(OBJECTS, initial_state(5), GOAL)
@@ -312,17 +315,17 @@ def test_a_search_process_started_ahead_is_used_and_none_is_left_behind(domain, 
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     planner = Planner(domain)
     planner.prepare()
-    ahead = planner._spare.proc
+    ahead = planner.searches.spare.proc
     assert ahead.poll() is None  # waiting for its task
     assert planner.plan(OBJECTS, initial_state(6), GOAL).length == DISTANCE_TO_POSE_0[6] + 3
-    assert planner._spare is None and ahead.wait(timeout=30) == 0  # it exits once its plan is returned
+    assert planner.searches.spare is None and ahead.wait(timeout=30) == 0  # it exits once its plan is returned
     planner.prepare()
-    waiting = planner._spare.proc
+    waiting = planner.searches.spare.proc
     planner.close()
     assert waiting.poll() is not None and os.listdir(tmp_path) == []
     planner.prepare()
-    planner._spare.proc.kill()  # a process that died while it waited is replaced, not reported
-    planner._spare.proc.wait()
+    planner.searches.spare.proc.kill()  # a process that died while it waited is replaced, not reported
+    planner.searches.spare.proc.wait()
     assert planner.plan(OBJECTS, initial_state(6), GOAL).length == DISTANCE_TO_POSE_0[6] + 3
     planner.close()  # waits for the search that returned its plan to exit
     assert os.listdir(tmp_path) == []
@@ -334,24 +337,24 @@ def test_a_waiting_search_process_reads_the_start_of_the_next_task_ahead(domain,
     process, whole."""
     import tempfile
 
-    from symbolctl.planning import fast_downward
+    from symbolctl.planning.search_runner import SearchProcess
 
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     planner = Planner(domain, translator="direct")
     given = []
-    real_run = fast_downward._Search.run
-    monkeypatch.setattr(fast_downward._Search, "run",
+    real_run = SearchProcess.run
+    monkeypatch.setattr(SearchProcess, "run",
                         lambda search, task, timeout: given.append((search.given, task)) or real_run(search, task,
                                                                                                      timeout))
     assert planner.plan(OBJECTS, initial_state(6), GOAL).length == DISTANCE_TO_POSE_0[6] + 3
     planner.prepare()
-    ahead = planner._spare
+    ahead = planner.searches.spare
     start = ahead.given
     assert start.startswith(b"begin_version") and start.endswith(b"end_variable\n0\n")  # no mutex groups
     assert planner.plan(OBJECTS, initial_state(2), GOAL).length == DISTANCE_TO_POSE_0[2] + 3
     assert given[-1][0] == start and given[-1][1].startswith(start)  # the rest of it went to the same process
     planner.prepare()
-    spare = planner._spare
+    spare = planner.searches.spare
     with_spare = frozenset(initial_state(0)) | {("isAWorkpiece", "Spare")}
     assert planner.plan(OBJECTS + ("Spare",), with_spare, GOAL).length == DISTANCE_TO_POSE_0[0] + 3
     assert spare.proc.returncode is not None  # replaced: a new process, given the start of this task
@@ -373,8 +376,8 @@ def test_a_plan_starts_no_thread_and_its_process_is_reaped_later(domain, tmp_pat
     for pose in (6, 2, 4):
         time.sleep(0.5)  # the previous search has exited: it is reaped when the next process starts
         assert planner.plan(OBJECTS, initial_state(pose), GOAL).length == DISTANCE_TO_POSE_0[pose] + 3
-        assert threading.active_count() == threads and len(planner._finishing) == 1
-    returned = [search.proc for search in planner._finishing]
+        assert threading.active_count() == threads and len(planner.searches.finishing) == 1
+    returned = [search.proc for search in planner.searches.finishing]
     del planner
     gc.collect()
     assert all(proc.returncode is not None for proc in returned) and os.listdir(tmp_path) == []
@@ -440,9 +443,9 @@ def test_shipped_library_plans_as_short_as_with_fast_downwards_translator(tmp_pa
         lengths = {t: p.plan(state, goal).length for t, p in planners.items()}
         assert lengths == {"auto": shortest, "fast-downward": shortest}
     for planner in planners.values():  # each plan started the next replan's search process
-        assert planner.planner._spare is not None
+        assert planner.planner.searches.spare is not None
         planner.planner.close()
-        assert planner.planner._spare is None
+        assert planner.planner.searches.spare is None
 
 
 def test_a_generated_100_pose_library_plans_as_short_as_with_fast_downwards_translator():
