@@ -18,6 +18,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 from symbolctl.formats.pddl import (
+    Action,
     Atom,
     Domain,
     binds_distinct,
@@ -30,15 +31,27 @@ from symbolctl.formats.pddl import (
 
 @dataclass(frozen=True)
 class GroundAction:
-    """One instance of a domain action over concrete objects; `absent`: the atoms that must not hold
-    (its free places expanded over the objects)."""
+    """One instance of a domain action over concrete objects, named by its `step`, (name, *arguments), as plan
+    steps are; `absent`: the atoms that must not hold (its free places expanded over the objects)."""
 
-    name: str
-    args: tuple[str, ...]
+    step: tuple[str, ...]
     pre: frozenset[Atom]
     add: frozenset[Atom]
     delete: frozenset[Atom]
     absent: frozenset[Atom] = frozenset()
+
+    @classmethod
+    def of(cls, action: Action, args: tuple[str, ...], facts: frozenset[Atom]) -> GroundAction:
+        """`action` over `args`, its free places expanded over the objects whose type atom is in `facts`."""
+        return cls((action.name, *args), *ground_action(action, args), ground_free_places(action, args, facts))
+
+    @property
+    def name(self) -> str:
+        return self.step[0]
+
+    @property
+    def args(self) -> tuple[str, ...]:
+        return self.step[1:]
 
     def applicable(self, state: frozenset[Atom]) -> bool:
         return self.pre <= state and self.absent.isdisjoint(state)
@@ -92,10 +105,9 @@ def ground_task(domain: Domain, objects: Sequence[str], init: Iterable[Atom]) ->
             args = tuple(full[p] for p in action.parameters)
             if (i, args) in found or not binds_distinct(action, args):
                 continue
-            pre, add, delete = ground_action(action, args)
-            found[(i, args)] = GroundAction(action.name, args, pre, add, delete,
-                                            ground_free_places(action, args, init))
-            for atom in sorted_atoms(add):
+            instance = GroundAction.of(action, args, init)
+            found[(i, args)] = instance
+            for atom in sorted_atoms(instance.add):
                 reach(atom)
 
     for atom in sorted_atoms(init):
@@ -177,8 +189,7 @@ def ground_library(domain: Domain, objects: Sequence[str],
                 if binds_distinct(action, args):
                     instances.add(args)
         for args in sorted(instances, key=lambda xs: tuple(natural_key(x) for x in xs)):
-            out.append(GroundAction(action.name, args, *ground_action(action, args),
-                                    ground_free_places(action, args, init)))
+            out.append(GroundAction.of(action, args, init))
     return tuple(out)
 
 

@@ -238,7 +238,7 @@ class _GroundedSas:
             if not post:
                 continue
             prevail = sorted((v, val) for v, val in pre.items() if v not in post)
-            op = ["begin_operator", " ".join((g.name, *g.args)), str(len(prevail))]
+            op = ["begin_operator", " ".join(g.step), str(len(prevail))]
             op += [f"{v} {val}" for v, val in prevail]
             op.append(str(len(post)))
             op += [f"0 {v} {pre.get(v, -1)} {val}" for v, val in sorted(post.items())]
