@@ -41,7 +41,7 @@ def main() -> None:
     p_ref, p_t = rng.uniform(-0.35, 0.35, (n, 3)), rng.uniform(-0.35, 0.35, (n, 3))
     q_ref, q_t = so3.haar_random(rng, n), so3.haar_random(rng, n)
     relation = Relation("A", "B", 0.7, 3, 5)
-    kernel_batch = symbols._KERNEL_MIN_BATCH
+    kernel_batch = symbols.KERNEL_MIN_BATCH
     print(f"one relation (3 position / 5 orientation bins) over {n:,} pose pairs; median of {repeats}")
     print(f"{'partition':20s} {'kernel ns/pair':>15s} {'numpy ns/pair':>14s} {'ratio':>7s}")
     worst = 0.0
@@ -49,13 +49,13 @@ def main() -> None:
         def run(name: str = name) -> symbols.RelationSymbols:
             return symbols.relation_symbols(relation, p_ref, q_ref, p_t, q_t, name)
 
-        symbols._KERNEL_MIN_BATCH = kernel_batch
+        symbols.KERNEL_MIN_BATCH = kernel_batch
         fast = run()  # compiles (or loads the cache) outside the timing
         t_kernel = median_s(run, repeats)
-        symbols._KERNEL_MIN_BATCH = n + 1
+        symbols.KERNEL_MIN_BATCH = n + 1
         reference = run()
         t_numpy = median_s(run, max(1, repeats // 2))
-        symbols._KERNEL_MIN_BATCH = kernel_batch
+        symbols.KERNEL_MIN_BATCH = kernel_batch
         assert np.array_equal(fast.position, reference.position)
         assert np.array_equal(fast.orientation, reference.orientation)
         ns_k, ns_n = t_kernel / n * 1e9, t_numpy / n * 1e9

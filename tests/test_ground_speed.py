@@ -117,7 +117,7 @@ def test_the_relation_kernel_is_used_only_when_numbas_import_pays(tmp_path, monk
     monkeypatch.setitem(sys.modules, "symbolctl.symbols._relation_kernel", fake)
     # and on the package, where `from symbolctl.symbols import _relation_kernel` finds it once another test imported it
     monkeypatch.setattr(symbols, "_relation_kernel", fake, raising=False)
-    monkeypatch.setattr(relations, "_KERNEL_MIN_BATCH", 16)  # every batch of this short log is the kernel's size
+    monkeypatch.setattr(relations, "KERNEL_MIN_BATCH", 16)  # every batch of this short log is the kernel's size
     log = write_cell_log(tmp_path / "cell.mcap", duration_s=3.0, chunk_size=8192)
     config = load_config(write_config(tmp_path))
     assert ground.ground_log([log], config).states()

@@ -57,11 +57,10 @@ def test_agrees_with_a_large_monte_carlo_sample():
 
 
 def test_boundaries_are_computed_once_per_bin_count():
-    haar._boundaries.cache_clear()
-    haar.haar_percentile_boundaries(100)
-    haar.haar_percentile_boundaries(100)
-    info = haar._boundaries.cache_info()
-    assert (info.misses, info.hits) == (1, 1)
+    first = haar.haar_percentile_boundaries(100)
+    assert haar.haar_percentile_boundaries(100) is first  # the cached array, not computed again
+    assert haar.haar_percentile_boundaries(np.int64(100)) is first  # however the count is spelt
+    assert haar.haar_percentile_boundaries(99) is not first
 
 
 def test_rejects_zero_bins():

@@ -608,8 +608,13 @@ def test_a_recorder_that_fails_to_start_or_to_finish_leaves_nothing(tmp_path, mo
         with pytest.raises(OSError):
             record.TfRecorder(tmp_path / "run.mcap")
     assert list(tmp_path.iterdir()) == []
+
+    class WriterThatCannotFinish(record.Writer):
+        def finish(self):
+            raise OSError("no space left on device")
+
+    monkeypatch.setattr(record, "Writer", WriterThatCannotFinish)
     recorder = record.TfRecorder(tmp_path / "run.mcap")
-    monkeypatch.setattr(recorder._writer, "finish", broken_writer)
     with pytest.raises(OSError):
         recorder.close()
     assert list(tmp_path.iterdir()) == []

@@ -140,7 +140,7 @@ def test_margins() -> None:
 
 
 @pytest.mark.parametrize("partition", sorted(PARTITIONS))
-def test_batch_kernel_gives_the_numpy_symbols(partition: str, monkeypatch) -> None:
+def test_batch_kernel_gives_the_numpy_symbols(partition: str) -> None:
     """Big batches go through the fused numba kernel: pair for pair the same symbols as numpy."""
     rng = np.random.default_rng(11)
     n = 20_000
@@ -156,9 +156,7 @@ def test_batch_kernel_gives_the_numpy_symbols(partition: str, monkeypatch) -> No
         q_t[50:100] = so3.from_rotation_vector(np.stack([rng.choice(b, 50), np.zeros(50), np.zeros(50)], 1))
     for relation in (Relation("A", "B", 0.6, 4, 5), Relation("A", "B", 0.6, 1, 1)):
         fast = symbols.relation_symbols(relation, p_ref, q_ref, p_t, q_t, partition)
-        monkeypatch.setattr(symbols, "_KERNEL_MIN_BATCH", n + 1)
-        slow = symbols.relation_symbols(relation, p_ref, q_ref, p_t, q_t, partition)
-        monkeypatch.undo()
+        slow = symbols.relation_symbols(relation, p_ref, q_ref, p_t, q_t, partition, kernel=False)
         np.testing.assert_array_equal(fast.position, slow.position)
         np.testing.assert_array_equal(fast.orientation, slow.orientation)
         assert (fast.position >= 0).any() and (fast.position < 0).any()

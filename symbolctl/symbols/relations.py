@@ -21,7 +21,9 @@ from symbolctl.symbols.partitions import get_partition
 from symbolctl.symbols.predicates import orientation_predicate, position_predicate, type_predicate  # noqa: F401
 
 INACTIVE = -1
-_KERNEL_MIN_BATCH = 4096  # symbolctl.symbols._relation_kernel.MIN_BATCH (not imported: it imports numba)
+# The smallest batch `relation_symbols` gives the numba kernel: `symbolctl.symbols._relation_kernel.MIN_BATCH` (not
+# imported: it imports numba). Public as the seam a test lowers to send a short log through the kernel.
+KERNEL_MIN_BATCH = 4096
 
 
 def flat_index(ix: np.ndarray, iy: np.ndarray, iz: np.ndarray, n: int) -> np.ndarray:
@@ -87,7 +89,7 @@ def relation_symbols(relation: Relation, p_ref: np.ndarray, q_ref: np.ndarray, p
     and so do all with `kernel=False` (for a caller whose work is too small for numba's import to pay).
     """
     p_ref = np.asarray(p_ref, dtype=np.float64).reshape(-1, 3)
-    if kernel and len(p_ref) >= _KERNEL_MIN_BATCH:
+    if kernel and len(p_ref) >= KERNEL_MIN_BATCH:
         from symbolctl.symbols import _relation_kernel
 
         pos, ori = _relation_kernel.relation_symbols(
