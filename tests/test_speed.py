@@ -63,13 +63,13 @@ def commands():
                                   ["plan", "--no-such-option"], ["plan"], ["--help"], ["no-such-command"],
                                   ["sim", "--help"], ["sim", "record", "--help"]])
 def test_main_runs_an_app_of_the_one_command_named_and_it_answers_as_the_whole_app(args):
-    from symbolctl.cli import COMMANDS, GROUPS, _app_for
+    from symbolctl.cli import COMMANDS, GROUPS, app_for
 
     named = [c for c in COMMANDS + GROUPS if c.NAME in args]
-    assert list(typer.main.get_command(_app_for(args)).commands) == ([named[0].NAME] if named else
+    assert list(typer.main.get_command(app_for(args)).commands) == ([named[0].NAME] if named else
                                                                       [c.NAME for c in COMMANDS + GROUPS])
     whole = CliRunner().invoke(app, args, prog_name="symbolctl")
-    alone = CliRunner().invoke(_app_for(args), args, prog_name="symbolctl")
+    alone = CliRunner().invoke(app_for(args), args, prog_name="symbolctl")
     assert (alone.exit_code, alone.output) == (whole.exit_code, whole.output)
     assert whole.output.strip()
 

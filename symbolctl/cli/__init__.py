@@ -57,7 +57,7 @@ def _new_app(commands: tuple = COMMANDS, groups: tuple = GROUPS) -> typer.Typer:
 app = _new_app()
 
 
-def _app_for(args: list[str]) -> typer.Typer:
+def app_for(args: list[str]) -> typer.Typer:
     """The app with only the command `args` name, if they name one: typer builds the options of every
     command it has before it runs one, and that is most of its start-up."""
     name = next((a for a in args if not a.startswith("-")), None)
@@ -105,7 +105,7 @@ def _main(args: list[str], debug: bool) -> None:
     handles_sigterm = threading.current_thread() is threading.main_thread()
     previous_sigterm = signal.signal(signal.SIGTERM, _raise_terminated) if handles_sigterm else None
     try:
-        result = _app_for(args)(args=args, prog_name="symbolctl", standalone_mode=False)
+        result = app_for(args)(args=args, prog_name="symbolctl", standalone_mode=False)
         if isinstance(result, int) and result:  # typer.Exit(code) returns here without standalone mode
             sys.exit(result)
     except SymbolctlError as exc:
