@@ -69,10 +69,10 @@ def _message_record(channel: int, log_ns: int, payload: bytes) -> bytes:
 
 
 def _blocks(data: bytes, indexed: np.ndarray | None) -> list:
-    from symbolctl.logs.mcap_scan import MessageBlock, _chunk_records
+    from symbolctl.logs.mcap_scan import MessageBlock, chunk_records
 
     return [(b.start.tolist(), b.length.tolist(), b.channel.tolist(), b.log_ns.tolist()) if isinstance(b, MessageBlock)
-            else b for b in _chunk_records(data, 0, "chunk", indexed)]
+            else b for b in chunk_records(data, 0, "chunk", indexed)]
 
 
 def test_a_chunks_message_index_gives_the_records_a_walk_finds_and_a_wrong_one_is_not_used(monkeypatch):
@@ -117,7 +117,7 @@ def test_the_relation_kernel_is_used_only_when_numbas_import_pays(tmp_path, monk
     monkeypatch.setitem(sys.modules, "symbolctl.symbols._relation_kernel", fake)
     # and on the package, where `from symbolctl.symbols import _relation_kernel` finds it once another test imported it
     monkeypatch.setattr(symbols, "_relation_kernel", fake, raising=False)
-    monkeypatch.setattr(relations, "_KERNEL_MIN_BATCH", 16)  # every batch of this short log is the kernel's size
+    monkeypatch.setattr(relations, "KERNEL_MIN_BATCH", 16)  # every batch of this short log is the kernel's size
     log = write_cell_log(tmp_path / "cell.mcap", duration_s=3.0, chunk_size=8192)
     config = load_config(write_config(tmp_path))
     assert ground.ground_log([log], config).states()
