@@ -25,7 +25,7 @@ from symbolctl.geometry.blocks import mass_properties
 from symbolctl.geometry.pose import Pose
 from symbolctl.grounding.ground import ground_scene
 from symbolctl.planning.waypoints import TaskPlanner, resolve_step, waypoint_plan
-from symbolctl.sim import physics
+from symbolctl.sim import dynamics, physics
 from symbolctl.sim.model import build_model, default_cell_path
 from symbolctl.sim.physics import PhysicsSimulator
 
@@ -66,8 +66,8 @@ def test_the_part_is_a_free_body_carried_by_friction_and_put_back_on_its_support
     sim.execute_waypoints([{"pose": Pose(centre + [0, 0, 0.15], DOWN), "gripper": None},
                            {"pose": Pose(lifted, DOWN), "gripper": None}])
     carried = sim.boxes["workpiece"].position
-    assert carried[2] > centre[2] + 0.14 and np.linalg.norm(carried - sim._tcp().position) < 0.01
-    assert all(sim._touches(f, model.body("workpiece").id) for f in sim._finger_bodies)  # held by the fingers
+    assert carried[2] > centre[2] + 0.14 and np.linalg.norm(carried - sim.tcp().position) < 0.01
+    assert all(sim.touches(f, model.body("workpiece").id) for f in sim.finger_bodies)  # held by the fingers
     sim.execute_waypoints([{"pose": Pose(centre + [0, 0, 0.15], DOWN), "gripper": None},
                            {"pose": Pose(centre + [0, 0, 0.001], DOWN), "gripper": "open"},
                            {"pose": Pose(centre + [0, 0, 0.1], DOWN), "gripper": None}])
@@ -81,7 +81,7 @@ def test_the_part_drops_when_the_fingers_open_mid_air_and_settles_on_the_stand()
     sim.execute_waypoints([{"pose": Pose(centre + [0, 0, 0.08], DOWN), "gripper": None}])
     assert sim.boxes["workpiece"].position[2] > centre[2] + 0.07
     sim.gripper("open")  # 65 mm above the stand: it falls, and comes to rest by contact
-    assert sim.held is None and sim._object_speed("workpiece") < physics.SETTLED_SPEED
+    assert sim.held is None and sim.object_speed("workpiece") < physics.SETTLED_SPEED
     assert _on_the_stand(sim)
 
 
@@ -102,7 +102,7 @@ def test_the_gripper_slides_the_door_open_on_its_joint() -> None:
     sim.execute_waypoints([{"pose": Pose.of(w["position"], w["orientation"]), "gripper": w["gripper"],
                             "label": w["kind"]} for w in waypoints])
     # on its slide joint, pulled by the fingers around its handle: at open (0.4 m) within the lag allowed
-    assert sim.data.qpos[sim._art_adr["door"]] > 0.4 - physics.DOOR_LAG
+    assert sim.data.qpos[sim.model.jnt_qposadr[sim.model.joint("door").id]] > 0.4 - physics.DOOR_LAG
     assert np.allclose(sim.data.xpos[door][[0, 2]], [0.35, 0.35], atol=1e-6)
     assert ground_scene(observed_scene(sim, CONFIG), CONFIG) >= {("isInRelativePosition_46", "WRF", "MachineDoor")}
 
@@ -123,7 +123,7 @@ def physics_replays(tmp_path_factory) -> list[tuple[int, str, list]]:
     runs = []
     for observing in ([], ["--record", str(tmp / "run.mcap"), "--snapshots", str(tmp / "shots")]):
         out, path = io.StringIO(), []
-        sample = PhysicsSimulator._sample
+        sample = PhysicsSimulator.sample
 
         def logged(self, force: bool = False, path=path, sample=sample) -> None:
             if not force:  # once per tick (an event of a recording samples again, at the same time)
@@ -131,7 +131,7 @@ def physics_replays(tmp_path_factory) -> list[tuple[int, str, list]]:
             sample(self, force)
 
         with pytest.MonkeyPatch.context() as m, contextlib.redirect_stdout(out):
-            m.setattr(PhysicsSimulator, "_sample", logged)
+            m.setattr(PhysicsSimulator, "sample", logged)
             try:
                 main(["replay", str(tmp / "plan.yaml"), "--config", str(CONFIG_PATH), "--physics", "--json",
                       *observing])
@@ -187,11 +187,11 @@ def test_the_workpiece_stays_in_each_of_its_9_stable_poses_on_the_stand() -> Non
     obj = sim.cell.object("workpiece")
     volume, centroid, _ = mass_properties(obj.vertices)
     assert np.allclose(sim.model.body_ipos[body], obj.centre_of_mass) and sim.model.body_mass[body] == \
-        pytest.approx(physics.PART_DENSITY * volume)
+        pytest.approx(dynamics.PART_DENSITY * volume)
     for pose in obj.stable_poses:
         name, angle = _rests(sim, pose.name)
         assert name == pose.name and angle < 1.0, (pose.name, name, angle)
     # uniformly dense (its centre of mass the centroid, 4.5 mm outside Pose 7's face), Pose 7 tips onto Pose 0
     uniform = dataclasses.replace(sim.cell, objects=(dataclasses.replace(obj, centre_of_mass=centroid),))
-    assert _rests(PhysicsSimulator(uniform, build_model(uniform, dynamics=physics.add_dynamics), noise=False),
+    assert _rests(PhysicsSimulator(uniform, build_model(uniform, dynamics=dynamics.add_dynamics), noise=False),
                   "Pose 7")[0] == "Pose 0"

@@ -179,7 +179,7 @@ def _replay_joint_path(args: list[str], monkeypatch) -> tuple[list[tuple[int, tu
     import io
 
     path: list[tuple[int, tuple[float, ...]]] = []
-    sample = Simulator._sample
+    sample = Simulator.sample
 
     def logged(self, force: bool = False) -> None:
         if not force:  # once per tick (an event of a recording samples again, at the same time)
@@ -187,7 +187,7 @@ def _replay_joint_path(args: list[str], monkeypatch) -> tuple[list[tuple[int, tu
         sample(self, force)
 
     with monkeypatch.context() as m:
-        m.setattr(Simulator, "_sample", logged)
+        m.setattr(Simulator, "sample", logged)
         out = io.StringIO()
         with contextlib.redirect_stdout(out):
             main(args)

@@ -145,7 +145,7 @@ def test_a_block_on_a_block_is_carried_in_the_collision_checks(cell) -> None:
     sim.move_through(Pose(p + [0, 0, 0.05], down), "approach")
     sim.move_through(Pose(p, down), "grasp", then="close")
     sim.gripper("close")
-    assert sim.held == "blk1" and [r for r, _ in sim._riders] == ["blk2"]
+    assert sim.held == "blk1" and [r for r, _ in sim.world.riders] == ["blk2"]
     sim.move_through(Pose(p + [0, 0, 0.15], down), "lift")
     assert sim.boxes["blk2"].position[2] == pytest.approx(p[2] + 0.15 + SIDE, abs=1e-3)
 

@@ -10,7 +10,7 @@ from fixtures_mcap import world_pose_reference, write_cell_log
 
 from symbolctl.errors import GroundingError
 from symbolctl.geometry import so3
-from symbolctl.grounding.tftree import BrokenChain, TransformTree, slerp
+from symbolctl.grounding.tftree import BrokenChain, TransformTree
 from symbolctl.logs.reader import PoseLogReader, Transforms
 
 T0 = 1_700_000_000_000_000_000
@@ -61,7 +61,7 @@ def test_zero_order_hold_and_interpolation() -> None:
 def test_slerp_is_shortest_path_and_unit() -> None:
     q0 = np.array([[0.0, 0.0, 0.0, 1.0]])
     q1 = -so3.from_axis_angle(np.array([[1.0, 0.0, 0.0]]), np.array([0.4]))
-    q = slerp(q0, q1, np.array([0.5]))
+    q = so3.slerp(q0, q1, np.array([0.5]))
     np.testing.assert_allclose(so3.angle(q), [0.2], atol=1e-12)
     np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0)
 

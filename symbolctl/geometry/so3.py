@@ -153,6 +153,28 @@ def angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return angle(multiply(conjugate(a), b))
 
 
+def slerp(q0: np.ndarray, q1: np.ndarray, a: np.ndarray | float) -> np.ndarray:
+    """Spherical linear interpolation of unit quaternions (N, 4), or one (4,), by fractions `a` (N,), the short way.
+
+    The grounding's interpolated traces (`tftree`) are made with it, bit for bit: its operations stay as they are.
+    """
+    one = np.ndim(q0) == 1
+    q0, q1 = as_quaternions(q0), as_quaternions(q1)
+    a = np.asarray(a, dtype=np.float64).reshape(-1)
+    dot = np.einsum("ij,ij->i", q0, q1)
+    q1 = np.where(dot[:, None] < 0, -q1, q1)
+    dot = np.clip(np.abs(dot), -1.0, 1.0)
+    theta = np.arccos(dot)
+    s = np.sin(theta)
+    small = s < 1e-9
+    with np.errstate(invalid="ignore", divide="ignore"):
+        w0 = np.where(small, 1.0 - a, np.sin((1.0 - a) * theta) / s)
+        w1 = np.where(small, a, np.sin(a * theta) / s)
+    q = w0[:, None] * q0 + w1[:, None] * q1
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    return q[0] if one else q
+
+
 def from_axis_angle(axis: np.ndarray, theta: np.ndarray | float) -> np.ndarray:
     axis = np.asarray(axis, dtype=np.float64)
     axis = axis / np.linalg.norm(axis, axis=-1, keepdims=True)

@@ -321,7 +321,7 @@ class TransformTree:
         with np.errstate(invalid="ignore", divide="ignore"):
             a = np.where(span > 0, (times - t0) / span, 0.0)
         p = e.p[i0] + a[:, None] * (e.p[i1] - e.p[i0])
-        return Pose(p, slerp(e.q[i0], e.q[i1], a))
+        return Pose(p, so3.slerp(e.q[i0], e.q[i1], a))
 
     def _sample_index(self, c: int, times: np.ndarray) -> np.ndarray:
         """The index of a timed edge's latest sample at or before each of `times`."""
@@ -431,18 +431,3 @@ def held_rows(changes: np.ndarray, n: int) -> np.ndarray:
     """For each of `n` rows, the latest of the sorted rows `changes` (which start at 0) at or before it: each
     index repeated up to the next change (`searchsorted(changes, arange(n), "right") - 1`, in a third of its time)."""
     return np.repeat(np.arange(len(changes)), np.diff(changes, append=n))
-
-
-def slerp(q0: np.ndarray, q1: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """Spherical linear interpolation of unit quaternions (N, 4) by fractions a (N,), shortest path."""
-    dot = np.einsum("ij,ij->i", q0, q1)
-    q1 = np.where(dot[:, None] < 0, -q1, q1)
-    dot = np.clip(np.abs(dot), -1.0, 1.0)
-    theta = np.arccos(dot)
-    s = np.sin(theta)
-    small = s < 1e-9
-    with np.errstate(invalid="ignore", divide="ignore"):
-        w0 = np.where(small, 1.0 - a, np.sin((1.0 - a) * theta) / s)
-        w1 = np.where(small, a, np.sin(a * theta) / s)
-    q = w0[:, None] * q0 + w1[:, None] * q1
-    return q / np.linalg.norm(q, axis=1, keepdims=True)

@@ -60,7 +60,7 @@ def build_model(cell: Cell, robot: str | os.PathLike[str] | None = None,
                 ) -> CellModel:
     """Compile the cell around the arm in `robot` (an MJCF path; default the cell's arm).
 
-    With `dynamics` (`symbolctl.sim.physics.add_dynamics`), the same cell for MuJoCo's dynamics: every
+    With `dynamics` (`symbolctl.sim.dynamics.add_dynamics`), the same cell for MuJoCo's dynamics: every
     geom collides, each object is a free body and each articulation a body on its joint (not mocap
     bodies), and `dynamics(spec, cell, tcp_site)` adds what the arm needs (actuators, options) before it is compiled.
 

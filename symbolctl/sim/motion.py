@@ -141,7 +141,7 @@ class CellCollisions:
         seated: list[tuple[str, str]] = []
         if sim.held in sim.boxes:
             # what rests on the held object goes with it (`Simulator`): carried too, not an obstacle
-            carried = {name: self.tcp_body for name in (sim.held, *(rider for rider, _ in sim._riders))}
+            carried = {name: self.tcp_body for name in (sim.held, *(rider for rider, _ in sim.world.riders))}
             touching = [pair for q in (q0, q1) for pair in self.checker.touching(sim.data, q, carried=carried,
                                                                                deepest=self.seated)]
             seated = [(a, b) for a, b in touching if a == sim.held]

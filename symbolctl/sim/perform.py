@@ -12,7 +12,8 @@ from symbolctl.files import YamlDoc
 from symbolctl.formats.script import Move, Script, Step
 from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
-from symbolctl.sim.simulator import GRASP_RADIUS, Simulator
+from symbolctl.sim.simulator import Simulator
+from symbolctl.sim.world import GRASP_RADIUS
 from symbolctl.values import MAX_DURATION_S
 
 _Z = np.array([0.0, 0.0, 1.0])

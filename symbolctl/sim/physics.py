@@ -1,8 +1,9 @@
 """`replay --physics`: the cell under MuJoCo's dynamics instead of kinematics.
 
 The physics model is built from the same cell description as the kinematic one (`build_model` with
-`add_dynamics`), so any cell works: every geom collides (the arm with the cell, the cell with itself;
-the arm's own links do not, the motion planner keeps them apart), each object is a free body
+`sim.dynamics.add_dynamics`, where the contact and material parameters named below are), so any cell
+works: every geom collides (the arm with the cell, the cell with itself; the arm's own links do not,
+the motion planner keeps them apart), each object is a free body
 (aluminium, 2700 kg/m³), each articulation a body on its damped slide or hinge joint. Nothing is
 welded or coupled kinematically:
 
@@ -52,28 +53,17 @@ import numpy as np
 from symbolctl.errors import ReplayError
 from symbolctl.formats.cell import Cell, load_cell
 from symbolctl.geometry import so3
-from symbolctl.geometry.blocks import mass_properties
 from symbolctl.geometry.pose import Pose
 from symbolctl.sim.collision import has_ancestor
-from symbolctl.sim.model import ARM_CONTACT, CellModel, build_model
+from symbolctl.sim.dynamics import TIMESTEP, add_dynamics
+from symbolctl.sim.model import CellModel, build_model
 from symbolctl.sim.motion import collision_error
-from symbolctl.sim.simulator import GRIPPER_S, JOINT_SPEED, MIN_MOVE_S, TICK_NS, Simulator
+from symbolctl.sim.simulator import GRIPPER_S, JOINT_SPEED, MIN_MOVE_S, OUT_OF_SIGHT, TICK_NS, Simulator
 
-TIMESTEP = 0.002            # s: MuJoCo's step (5 per tick of the simulator's clock)
-NOSLIP_ITERATIONS = 2       # MuJoCo's noslip solver: no creep of a held part under its weight
 SUBSTEPS = round(TICK_NS * 1e-9 / TIMESTEP)
 BANDWIDTH_HZ = 20.0         # each arm joint's closed-loop natural frequency (critically damped)
-ARMATURE = 0.1              # kg·m²: an arm joint's rotor inertia where the MJCF gives none (the Panda's)
 FINGER_KP = 3000.0          # N/m: a finger's position gain (saturates FINGER_FORCE 7 mm past contact)
 FINGER_FORCE = 20.0         # N: a finger's force limit, the grip
-FINGER_FRICTION = (1.5, 0.02, 0.0001)  # sliding, torsional (m), rolling (m)
-COUPLING_SOLREF = (0.02, 1.0)           # the fingers' coupling: MuJoCo's default softness
-FINGER_SOLREF = (0.005, 1.0)           # stiff finger contacts (time constant s, damping ratio), as the Panda's fingers
-FINGER_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
-HOLDER_SOLREF = (0.05, 1.0)            # a holder's contacts: soft (MuJoCo's default is 0.02) ...
-HOLDER_SOLIMP = (0.3, 0.9, 0.005, 0.5, 2.0)  # ... and yielding over 5 mm
-PART_DENSITY = 2700.0       # kg/m³: the objects, aluminium
-JOINT_DAMPING = 20.0        # N·s/m (or N·m·s/rad): an articulation's joint
 SETTLE_S = 1.0              # s: the longest an arm waits at a segment's end to come to rest
 DROP_S = 2.0                # s: the longest a released part is given to come to rest
 SETTLED_Q = 2e-4            # rad (or m): the arm has arrived when within this of the segment's end ...
@@ -85,82 +75,6 @@ DOOR_LAG = 0.02             # m (or rad): a held articulation farther than this 
 LINEAR_STEP = 0.01          # m: a linear move's IK points are this far apart ...
 LINEAR_TURN = np.deg2rad(2.0)  # ... and turn the tool this much at most
 LINEAR_JUMP = 0.2           # rad: a joint moving farther between two of them is a jump between configurations
-_OUT_OF_SIGHT = np.array([0.0, 0.0, -10.0])
-
-
-def add_dynamics(spec: mujoco.MjSpec, cell: Cell, tcp_site: str) -> None:
-    """What MuJoCo's dynamics need beyond the cell (`build_model(dynamics=...)`): the options, the
-    arm's contacts, gravity compensation, armature and actuators (gains set by `PhysicsSimulator`),
-    the fingers' contacts and coupling, the objects' density and the articulations' damping."""
-    spec.option.timestep = TIMESTEP
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
-    spec.option.impratio = 10.0
-    spec.option.noslip_iterations = NOSLIP_ITERATIONS
-    cell_bodies = {o.name for o in cell.objects} | {a.name for a in cell.articulations}
-    robot = [b for top in spec.worldbody.bodies if top.name not in cell_bodies
-             for b in [top, *top.find_all(mujoco.mjtObj.mjOBJ_BODY)]]
-    geoms = [g for b in robot for g in b.geoms]
-    # the arm's collision geoms collide with the cell; an arm with none (the kinematic built-in arm) all of its geoms
-    colliding = [g for g in geoms if g.contype or g.conaffinity] or geoms
-    for g in geoms:
-        g.contype, g.conaffinity = (ARM_CONTACT["contype"], ARM_CONTACT["conaffinity"]) if g in colliding else (0, 0)
-    for actuator in list(spec.actuators):
-        spec.delete(actuator)  # the arm is driven by the actuators below only
-    site = spec.site(tcp_site)
-    chain = set()
-    body = site.parent if site is not None else None
-    while body is not None and body.name != "world":
-        chain.add(body.name)
-        body = body.parent
-    fingers = []
-    for b in robot:
-        b.gravcomp = 1.0
-        for joint in b.joints:
-            if b.name not in chain:
-                fingers.append(joint)
-            elif joint.type == mujoco.mjtJoint.mjJNT_HINGE and joint.armature == 0:
-                joint.armature = ARMATURE
-            spec.add_actuator(name=f"{joint.name}_position", target=joint.name,
-                              trntype=mujoco.mjtTrn.mjTRN_JOINT).set_to_position(kp=1.0, kv=0.0)
-        if b.name not in chain:
-            for g in b.geoms:
-                g.friction, g.condim = FINGER_FRICTION, 4
-                g.solref, g.solimp = FINGER_SOLREF, FINGER_SOLIMP
-                g.priority = 1  # a finger's contact takes the finger's parameters, not a mix with the part's
-    if len(fingers) == 2 and not spec.equalities:
-        # A parallel gripper's fingers move together (the Panda's equality, the 2F-85's linkage): independent
-        # force-limited fingers would let a held part float sideways between them. The coupling is soft
-        # (`COUPLING_SOLREF`), so that the fingers still close on both sides of a handle the TCP is a
-        # millimetre off (the handle cannot move; a rigid pair would touch it with one finger only).
-        spec.add_equality(type=mujoco.mjtEq.mjEQ_JOINT, name1=fingers[0].name, name2=fingers[1].name,
-                          solref=COUPLING_SOLREF, solimp=FINGER_SOLIMP)
-    for obj in cell.objects:
-        spec.geom(f"{obj.name}_shape").density = PART_DENSITY
-        if obj.com_given:
-            # a part not uniformly dense (cell.yaml's `centre_of_mass`): its mass and inertia are the uniform
-            # solid's, its weight acts at the given centre of mass (what decides whether a pose tips)
-            volume, _, inertia = mass_properties(obj.vertices)
-            body = spec.body(obj.name)
-            body.explicitinertial = True
-            body.mass = PART_DENSITY * volume
-            body.ipos = obj.centre_of_mass
-            body.fullinertia = PART_DENSITY * inertia[[0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2]]
-    reach = max((float(np.linalg.norm(o.size)) / 2 for o in cell.objects), default=0.0)
-    for frame in cell.frames:
-        if frame.capture is None:
-            continue
-        # A holder (the machine's jaws) is a clamp: it opens for the part, then closes on it. Its boxes near the
-        # frame are given compliant contacts (`HOLDER_SOLREF`), so that a part put down a few millimetres off
-        # in a slot exactly its width is pressed in, as an open vice would take it.
-        for box in (b for f in cell.fixtures for b in f.boxes):
-            local = so3.rotate(so3.conjugate(box.pose.orientation), frame.pose.position - box.pose.position)
-            outside = np.maximum(np.abs(local) - box.size / 2, 0.0)
-            if np.linalg.norm(outside) <= frame.capture.radius + reach:
-                geom = spec.geom(box.name)
-                geom.solref, geom.solimp, geom.priority = HOLDER_SOLREF, HOLDER_SOLIMP, 1
-    for art in cell.articulations:
-        spec.joint(art.name).damping = [JOINT_DAMPING, 0.0, 0.0]  # (linear, and two reserved)
 
 
 class PhysicsSimulator(Simulator):
@@ -170,7 +84,7 @@ class PhysicsSimulator(Simulator):
         m = cm.model
         self._arm_act = np.array([_actuator_of(m, j) for j in cm.arm_joints], dtype=int)
         self._finger_act = np.array([_actuator_of(m, j) for j in cm.finger_joints], dtype=int)
-        self._finger_bodies = tuple(int(m.jnt_bodyid[j]) for j in cm.finger_joints)
+        self.finger_bodies = tuple(int(m.jnt_bodyid[j]) for j in cm.finger_joints)
         self._object_adr = {o.name: int(m.jnt_qposadr[m.joint(o.name).id]) for o in cell.objects}
         self._object_dof = {o.name: int(m.jnt_dofadr[m.joint(o.name).id]) for o in cell.objects}
         self._art_adr = {a.name: int(m.jnt_qposadr[m.joint(a.name).id]) for a in cell.articulations}
@@ -231,19 +145,19 @@ class PhysicsSimulator(Simulator):
         """
         lo, hi = self._finger_range[:, 0], self._finger_range[:, 1]
         if action == "close":
-            target = self.grasp_target(self._tcp().position) if self.held is None else None
+            target = self.grasp_target(self.tcp().position) if self.held is None else None
             self._move_fingers(lo)
             if target is not None:
                 body = self.model.body(target).id
-                touching = [self._touches(f, body) for f in self._finger_bodies]
+                touching = [self.touches(f, body) for f in self.finger_bodies]
                 if not all(touching):
                     raise ReplayError(f"grasp: the fingers closed without holding {target} (touched by "
                                       f"{sum(touching)} of {len(touching)} fingers)")
-                self._hold(target, self._tcp())
+                self.world.hold(target, self.tcp())
             self.event("grasp")
         elif action == "open":
             self.event("release")
-            released, self.held, self._grip = self.held, None, None
+            released = self.world.release()
             self._move_fingers(hi)
             if released in self.boxes:
                 self._settle_objects(DROP_S)
@@ -271,7 +185,7 @@ class PhysicsSimulator(Simulator):
                 between configurations (the arm stays where it is).
             CollisionError: a piece of the line hits something.
         """
-        p0, r0 = self._tcp()
+        p0, r0 = self.tcp()
         p1, r1 = pose
         end = self.ik.solve(p1, r1, self.q, extra_seeds=(self.cm.home[self._qadr],))
         if not end.reached:
@@ -283,7 +197,7 @@ class PhysicsSimulator(Simulator):
         knots = [q0]
         for k in range(1, n + 1):
             s = k / n
-            result = self.ik.solve(p0 + s * (p1 - p0), _slerp(r0, r1, s), q0 + s * (q1 - q0),
+            result = self.ik.solve(p0 + s * (p1 - p0), so3.slerp(r0, r1, s), q0 + s * (q1 - q0),
                                    extra_seeds=(knots[-1],))
             jump = float(np.max(np.abs(result.q - knots[-1])))
             if not result.reached or jump > LINEAR_JUMP:
@@ -299,18 +213,19 @@ class PhysicsSimulator(Simulator):
 
     def _check_hold(self, label: str) -> None:
         """Fail the step when what the gripper holds did not follow it."""
-        if self.held in self.boxes and self._grip is not None:
-            now = self.boxes[self.held].relative_to(self._tcp())
-            moved = float(np.linalg.norm(now.position - self._grip.position))
-            turned = float(so3.angle_between(self._grip.orientation, now.orientation)[0])
+        grip = self.world.grip
+        if self.held in self.boxes and grip is not None:
+            now = self.boxes[self.held].relative_to(self.tcp())
+            moved = float(np.linalg.norm(now.position - grip.position))
+            turned = float(so3.angle_between(grip.orientation, now.orientation)[0])
             if moved > SLIP_POSITION or turned > SLIP_ANGLE:
-                name, self.held, self._grip = self.held, None, None
+                name = self.world.release()
                 raise ReplayError(f"{label}: {name} slipped in the grasp (moved {moved * 1000:.0f} mm and turned "
                                   f"{np.rad2deg(turned):.0f} deg relative to the TCP)")
         elif self.held in self.joints:
             art = self.cell.articulation(self.held)
-            s0, along0 = self._grip_joint
-            pulled = float(np.clip(s0 + art.along(self._tcp().position) - along0, 0.0, 1.0))
+            s0, along0 = self.world.grip_joint
+            pulled = float(np.clip(s0 + art.along(self.tcp().position) - along0, 0.0, 1.0))
             span = art.limits[1] - art.limits[0]
             if abs(pulled - self.joints[self.held]) * span > DOOR_LAG:
                 state = art.state_name(pulled)
@@ -376,7 +291,7 @@ class PhysicsSimulator(Simulator):
     def _settle_objects(self, seconds: float = SETTLE_S) -> None:
         """Run the clock until every object is at rest (at most `seconds`)."""
         for _ in range(round(seconds * 1e9 / TICK_NS)):
-            if all(self._object_speed(name) < SETTLED_SPEED for name in self.boxes if name not in self.absent):
+            if all(self.object_speed(name) < SETTLED_SPEED for name in self.boxes if name not in self.absent):
                 return
             self._tick()
 
@@ -389,7 +304,7 @@ class PhysicsSimulator(Simulator):
         d.qpos[self._finger_qadr] = self.fingers
         for name, pose in self.boxes.items():
             adr = self._object_adr[name]
-            d.qpos[adr:adr + 3] = pose.position if name not in self.absent else _OUT_OF_SIGHT
+            d.qpos[adr:adr + 3] = pose.position if name not in self.absent else OUT_OF_SIGHT
             d.qpos[adr + 3:adr + 7] = so3.to_wxyz(pose.orientation)
         for name, s in self.joints.items():
             art = self.cell.articulation(name)
@@ -404,7 +319,7 @@ class PhysicsSimulator(Simulator):
         self.t_ns += TICK_NS
         for name in self.absent:
             adr, dof = self._object_adr[name], self._object_dof[name]
-            self.data.qpos[adr:adr + 3] = _OUT_OF_SIGHT
+            self.data.qpos[adr:adr + 3] = OUT_OF_SIGHT
             self.data.qvel[dof:dof + 6] = 0.0
         for k in range(1, SUBSTEPS + 1):
             self._reference(self.t_ns - TICK_NS + k * TICK_NS // SUBSTEPS)  # where the arm should be after this step
@@ -412,7 +327,7 @@ class PhysicsSimulator(Simulator):
             mujoco.mj_step(self.model, self.data)
         mujoco.mj_kinematics(self.model, self.data)
         self._read_state()
-        self._sample()
+        self.sample()
 
     def _set_controls(self) -> None:
         d, m = self.data, self.model
@@ -435,18 +350,18 @@ class PhysicsSimulator(Simulator):
 
     def _measure_tracking(self) -> None:
         reference = self.ik.fk(self._q_ref)[0]
-        self.tracking_error = max(self.tracking_error, float(np.linalg.norm(self._tcp().position - reference)))
+        self.tracking_error = max(self.tracking_error, float(np.linalg.norm(self.tcp().position - reference)))
 
     def _arm_qvel(self) -> np.ndarray:
         return np.array([self.model.jnt_dofadr[j] for j in self.cm.arm_joints], dtype=int)
 
-    def _object_speed(self, name: str) -> float:
+    def object_speed(self, name: str) -> float:
         """The fastest speed of the object's points within 0.1 m of its centre (m/s)."""
         dof = self._object_dof[name]
         v = self.data.qvel[dof:dof + 6]
         return float(np.linalg.norm(v[:3]) + 0.1 * np.linalg.norm(v[3:]))
 
-    def _touches(self, body_a: int, body_b: int) -> bool:
+    def touches(self, body_a: int, body_b: int) -> bool:
         """Whether a geom of `body_a` (or below it) is in contact with a geom of `body_b`."""
         m, d = self.model, self.data
         for g1, g2 in zip(d.contact.geom1[:d.ncon], d.contact.geom2[:d.ncon]):
@@ -454,12 +369,6 @@ class PhysicsSimulator(Simulator):
             if (has_ancestor(m, ba, body_a) and bb == body_b) or (has_ancestor(m, bb, body_a) and ba == body_b):
                 return True
         return False
-
-
-def _slerp(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
-    """The rotation a fraction `s` of the way from quaternion `a` to `b` (x y z w), the short way."""
-    delta = so3.multiply(so3.conjugate(a), b)
-    return so3.multiply(a, so3.from_rotation_vector(s * so3.rotation_vector(delta[None]))[0])
 
 
 def _actuator_of(model: mujoco.MjModel, joint: int) -> int:
