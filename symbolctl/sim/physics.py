@@ -224,8 +224,7 @@ class PhysicsSimulator(Simulator):
                                   f"{np.rad2deg(turned):.0f} deg relative to the TCP)")
         elif self.held in self.joints:
             art = self.cell.articulation(self.held)
-            s0, along0 = self.world.grip_joint
-            pulled = float(np.clip(s0 + art.along(self.tcp().position) - along0, 0.0, 1.0))
+            pulled = self.world.pulled_to(self.tcp())
             span = art.limits[1] - art.limits[0]
             if abs(pulled - self.joints[self.held]) * span > DOOR_LAG:
                 state = art.state_name(pulled)

@@ -211,10 +211,14 @@ class World:
             self.boxes[self.held] = tcp @ self.grip
             self.carry(self.boxes[self.held], self.riders)
         elif self.held in self.joints:
-            s0, along0 = self.grip_joint
-            art = self.cell.articulation(self.held)
-            self.joints[self.held] = float(np.clip(s0 + art.along(tcp[0]) - along0, 0.0, 1.0))
-            self.carry(art.part_pose(self.joints[self.held]), self.riders)
+            self.joints[self.held] = self.pulled_to(tcp)
+            self.carry(self.marker_pose(self.held), self.riders)
+
+    def pulled_to(self, tcp: Pose) -> float:
+        """The fraction of its range the held articulation's handle is taken to by the TCP at `tcp`."""
+        assert self.held is not None
+        s0, along0 = self.grip_joint
+        return float(np.clip(s0 + self.cell.articulation(self.held).along(tcp.position) - along0, 0.0, 1.0))
 
     def settle(self, name: str) -> None:
         """Object `name`, released where it is, comes to rest (see the module docstring), with what rests on it."""
