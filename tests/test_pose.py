@@ -113,3 +113,17 @@ def test_mujoco_quaternion_order_round_trips(rng) -> None:
     assert np.array_equal(wxyz[:, 0], q[:, 3]) and np.array_equal(wxyz[:, 1:], q[:, :3])
     assert np.array_equal(so3.from_wxyz(wxyz), q)
     assert so3.to_wxyz([0.1, 0.2, 0.3, 0.9]).tolist() == [0.9, 0.1, 0.2, 0.3]
+
+
+def test_slerp_goes_the_short_way_at_a_constant_rate_and_one_pair_is_a_batch_row(rng) -> None:
+    # one slerp for the grounding's batches (tftree) and the physics' linear moves (one pair, one fraction)
+    a = so3.haar_random(rng, 20)
+    b = so3.multiply(a, so3.from_rotation_vector(rng.normal(0.0, 1.0, (20, 3))))
+    s = rng.uniform(0.0, 1.0, 20)
+    q = so3.slerp(a, -b, s)  # -b: the same rotation, the long way round as quaternions
+    np.testing.assert_allclose(so3.angle_between(a, q), s * so3.angle_between(a, b), atol=1e-9)
+    np.testing.assert_allclose(so3.angle_between(q, b), (1 - s) * so3.angle_between(a, b), atol=1e-9)
+    np.testing.assert_allclose(so3.angle_between(a, so3.slerp(a, b, np.zeros(20))), 0.0, atol=1e-9)
+    np.testing.assert_allclose(so3.angle_between(b, so3.slerp(a, b, np.ones(20))), 0.0, atol=1e-7)
+    for i in range(3):
+        assert np.array_equal(so3.slerp(a[i], b[i], s[i]), so3.slerp(a, b, s)[i])

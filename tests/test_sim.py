@@ -35,8 +35,18 @@ def sim(base_sim: Simulator) -> Simulator:
     return Simulator(base_sim.cell, base_sim.cm, seed=3)
 
 
+def test_the_simulator_is_its_arm_over_one_world_state_and_one_camera(sim: Simulator) -> None:
+    # the simulator's state is its world's (what scripts, replay and physics read), the frames its camera's
+    assert sim.boxes is sim.world.boxes and sim.joints is sim.world.joints and sim.absent is sim.world.absent
+    sim.gripper("close")  # at the scan pose, far from everything: holds nothing
+    assert sim.held is sim.world.held is None
+    assert sim.camera.world is sim.world and set(sim.scene()) == set(sim.camera.scene())
+    tcp = sim.frame_pose("tcp")
+    assert np.array_equal(tcp.position, sim.tcp().position) and np.array_equal(tcp.orientation, sim.tcp().orientation)
+
+
 def _angle_deg(q1: np.ndarray, q2: np.ndarray) -> float:
-    return float(np.rad2deg(so3.angle(so3.multiply(so3.conjugate(q1), q2))[0]))
+    return float(np.rad2deg(so3.angle_between(q1, q2)[0]))
 
 
 def _tool(z: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -108,12 +118,9 @@ def test_grasp_moves_the_workpiece_rigidly_with_the_tcp(sim: Simulator) -> None:
     turned = _tool([0, -1, -1], [1, 0, 0])
     sim.execute_waypoints([{"pose": (centre + [0.05, 0.02, 0.15], turned), "gripper": None}])
     tcp1, wp1 = sim.frame_poses()["tcp"], sim.object_pose(WP)
-    rel0 = so3.multiply(so3.conjugate(tcp0[1]), wp0[1])
-    rel1 = so3.multiply(so3.conjugate(tcp1[1]), wp1[1])
-    assert _angle_deg(rel0, rel1) < 1e-6
-    off0 = so3.rotate(so3.conjugate(tcp0[1]), wp0[0] - tcp0[0])
-    off1 = so3.rotate(so3.conjugate(tcp1[1]), wp1[0] - tcp1[0])
-    assert np.allclose(off0, off1, atol=1e-9)
+    rel0, rel1 = wp0.relative_to(tcp0), wp1.relative_to(tcp1)
+    assert _angle_deg(rel0.orientation, rel1.orientation) < 1e-6
+    assert np.allclose(rel0.position, rel1.position, atol=1e-9)
     assert np.linalg.norm(wp1[0] - centre - [0.05, 0.02, 0.15]) < 1e-3
     assert sim.resting(WP) is None
 
