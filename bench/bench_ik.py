@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 from cell_replays import CELL, CONFIG, LIBRARY, replay_from_pose, skill_lists
 
-from symbolctl.commands.record import record_scripts
+from symbolctl.commands.record import record
 from symbolctl.formats.skills import SkillLibrary, load_library, save_library
 from symbolctl.grounding.ground import ground_log
 from symbolctl.learning.learn import learn_skill
@@ -86,7 +86,7 @@ def _replays() -> int:
 
 
 def _record(out: Path) -> None:
-    record_scripts([skill_lists.script(skill) for skill in skill_lists.SKILLS], out, CELL)
+    record([skill_lists.script(skill) for skill in skill_lists.SKILLS], out, CELL)
 
 
 def _learn(demos: Path, out: Path) -> None:

@@ -25,7 +25,7 @@ from typing import Any
 import arms
 from cell_replays import CELL, CONFIG, LIBRARY, replay_from_pose, skill_lists
 
-from symbolctl.commands.record import record_scripts
+from symbolctl.commands.record import record
 from symbolctl.formats.skills import load_library
 from symbolctl.planning.waypoints import TaskPlanner
 from symbolctl.sim import Simulator, motion
@@ -73,7 +73,7 @@ class _Tally:
 def _record() -> dict[str, Any]:
     with _Tally() as tally, tempfile.TemporaryDirectory(prefix="bench-motion-") as tmp:
         t = time.perf_counter()
-        record_scripts([skill_lists.script(s) for s in skill_lists.SKILLS], Path(tmp), CELL)
+        record([skill_lists.script(s) for s in skill_lists.SKILLS], Path(tmp), CELL)
         return tally.report(time.perf_counter() - t)
 
 

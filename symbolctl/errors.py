@@ -17,6 +17,15 @@ class ConfigError(SymbolctlError):
     """A relations config, examples file, scene or goal file is malformed."""
 
 
+class OptionError(ConfigError):
+    """A command's option (`option`: its flag, or the argument's name) has a value or a combination the
+    command cannot use; the command line shows it as a usage error of that option."""
+
+    def __init__(self, option: str, message: str) -> None:
+        super().__init__(message)
+        self.option = option
+
+
 class PoseLogError(SymbolctlError):
     """A pose log (MCAP) cannot be read or is inconsistent."""
 

@@ -20,8 +20,8 @@ sys.path.insert(0, str(ROOT / "demos/machine_tending"))
 import skill_lists  # noqa: E402
 from test_bags import FORMATS  # noqa: E402
 
-from symbolctl.commands.ground import ground_to_file  # noqa: E402
-from symbolctl.commands.record import record_scripts  # noqa: E402
+from symbolctl.commands.ground import ground  # noqa: E402
+from symbolctl.commands.record import record  # noqa: E402
 from symbolctl.formats.config import load_config  # noqa: E402
 from symbolctl.sim.model import default_cell_path  # noqa: E402
 
@@ -34,22 +34,21 @@ def _lines(path: Path) -> tuple[dict, list[bytes]]:
 
 
 def main() -> int:
-    config_path = ROOT / "configs/machine_tending.yaml"
-    config = load_config(config_path)
+    config = load_config(ROOT / "configs/machine_tending.yaml")
     root = Path(tempfile.mkdtemp(prefix="bag_demos_"))
     different = 0
     try:
-        record_scripts([skill_lists.script(s) for s in skill_lists.SKILLS], root, default_cell_path())
+        record([skill_lists.script(s) for s in skill_lists.SKILLS], root, default_cell_path())
         for skill in skill_lists.SKILLS:
             d = root / skill
             d.mkdir()
             src = root / f"{skill}.mcap"
-            ground_to_file([src], config, config_path, d / "mcap.jsonl", "jsonl")
+            ground([src], config, output=d / "mcap.jsonl")
             want = _lines(d / "mcap.jsonl")
             results = []
             for name, make in FORMATS.items():
                 out = d / f"{name}.jsonl"
-                ground_to_file([make(src, d)], config, config_path, out, "jsonl")
+                ground([make(src, d)], config, output=out)
                 same = _lines(out) == want
                 different += not same
                 results.append(f"{name} {'same' if same else 'DIFFERENT'}")

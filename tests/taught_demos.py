@@ -66,11 +66,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--write", action="store_true", help=f"record and write {PINS.relative_to(ROOT)}")
     args = parser.parse_args()
-    from symbolctl.commands.record import record_scripts
+    from symbolctl.commands.record import record
     from symbolctl.sim.model import default_cell_path
 
     with tempfile.TemporaryDirectory() as tmp:
-        record_scripts([skill_lists.script(s) for s in skill_lists.SKILLS], Path(tmp), default_cell_path())
+        record([skill_lists.script(s) for s in skill_lists.SKILLS], Path(tmp), default_cell_path())
         got = digests(Path(tmp))
     pins = {"versions": versions(), "sha256": got}
     if args.write:

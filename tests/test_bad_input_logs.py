@@ -230,11 +230,11 @@ def test_cli_on_bad_logs(logs: dict, cli, tmp_path: Path, mutation: str) -> None
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A demonstration recorded on the simulated arm, as `make demo` records them."""
-    from symbolctl.commands.record import record_scripts
+    from symbolctl.commands.record import record
     from symbolctl.sim.model import default_cell_path
 
     out = tmp_path_factory.mktemp("demo") / "open_door.mcap"
-    record_scripts([ROOT / "demos/machine_tending/scripts/open_door.yaml"], out, default_cell_path())
+    record([ROOT / "demos/machine_tending/scripts/open_door.yaml"], out, default_cell_path())
     return out
 
 

@@ -347,13 +347,13 @@ def test_a_list_where_a_name_is_expected_is_a_clear_error(tmp_path, source, old,
 
 @pytest.fixture(scope="module")
 def machine_plan(tmp_path_factory) -> Path:
-    from symbolctl.commands.plan import plan_files
+    from symbolctl.commands.plan import plan
     from symbolctl.formats.config import load_config
 
     tmp = tmp_path_factory.mktemp("plan")
     (tmp / "scene.yaml").write_text(SCENE)
     (tmp / "goal.yaml").write_text('goal: ["isInRelativePosition_42(WRF, MachineDoor)"]\n')
-    plan_files(tmp / "scene.yaml", MT_LIBRARY, tmp / "goal.yaml", load_config(MT_CONFIG), MT_CONFIG, tmp / "plan.yaml")
+    plan(tmp / "scene.yaml", MT_LIBRARY, tmp / "goal.yaml", load_config(MT_CONFIG), tmp / "plan.yaml")
     return tmp / "plan.yaml"
 
 
@@ -373,13 +373,13 @@ def test_5_a_plan_s_fields_are_checked_before_use(cli, tmp_path, machine_plan, o
 
 @pytest.fixture(scope="module")
 def kitting_trace(tmp_path_factory) -> Path:
-    from symbolctl.commands.record import record_scripts
+    from symbolctl.commands.record import record
     from symbolctl.formats.config import load_config
     from symbolctl.formats.trace import write_trace
     from symbolctl.grounding.ground import ground_log
 
     tmp = tmp_path_factory.mktemp("trace")
-    record_scripts([SCRIPT], tmp / "demo.mcap", CELL)
+    record([SCRIPT], tmp / "demo.mcap", CELL)
     path = tmp / "demo.jsonl"
     write_trace(ground_log([tmp / "demo.mcap"], load_config(KITTING_CONFIG)), path)
     return path

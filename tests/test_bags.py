@@ -87,11 +87,11 @@ FORMATS = {
 @pytest.fixture(scope="module")
 def demos(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
     """The demonstrations recorded on the simulated arm, as `make demo` records them (MCAP)."""
-    from symbolctl.commands.record import record_scripts
+    from symbolctl.commands.record import record
     from symbolctl.sim.model import default_cell_path
 
     out = tmp_path_factory.mktemp("demos")
-    record_scripts([ROOT / f"demos/machine_tending/scripts/{s}.yaml" for s in DEMOS], out, default_cell_path())
+    record([ROOT / f"demos/machine_tending/scripts/{s}.yaml" for s in DEMOS], out, default_cell_path())
     return {s: out / f"{s}.mcap" for s in DEMOS}
 
 

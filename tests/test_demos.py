@@ -11,7 +11,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from symbolctl.commands.record import record_scripts
+from symbolctl.commands.record import record
 from symbolctl.formats.script import load_script
 from symbolctl.geometry import so3
 from symbolctl.sim import Simulator
@@ -119,7 +119,7 @@ def _read(path: Path) -> tuple[dict[str, int], list[tuple[int, str]], dict[tuple
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("demos")
-    record_scripts([rd.script("reorient_p6_p1"), rd.script("open_door")], out, CELL)
+    record([rd.script("reorient_p6_p1"), rd.script("open_door")], out, CELL)
     return out
 
 
@@ -170,9 +170,9 @@ def test_the_door_demonstration_moves_the_marker_along_y(recorded: Path, base_si
 
 
 def test_recording_is_deterministic_and_seeded(recorded: Path, tmp_path: Path) -> None:
-    (again,) = record_scripts([rd.script("reorient_p6_p1")], tmp_path / "again.mcap", CELL)
+    (again,) = record([rd.script("reorient_p6_p1")], tmp_path / "again.mcap", CELL).recordings
     assert Path(again.output).read_bytes() == (recorded / "reorient_p6_p1.mcap").read_bytes()
-    (other,) = record_scripts([rd.script("reorient_p6_p1")], tmp_path / "other.mcap", CELL, seed=1)
+    (other,) = record([rd.script("reorient_p6_p1")], tmp_path / "other.mcap", CELL, seed=1).recordings
     assert other.seed == 1 and Path(other.output).read_bytes() != Path(again.output).read_bytes()
 
 

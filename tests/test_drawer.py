@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symbolctl.commands.record import record_scripts
+from symbolctl.commands.record import record
 from symbolctl.errors import ConfigError
 from symbolctl.execution.replay import Perturbation, observed_scene, replay, set_up_scene
 from symbolctl.formats.cell import Placement
@@ -49,7 +49,7 @@ CLOSED, OPEN = ("isInRelativePosition_58", "world", "drawer"), ("isInRelativePos
 @pytest.fixture(scope="module")
 def demos(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("drawer_demos")
-    record_scripts([DATA / "scripts" / f"{s}.yaml" for s in SKILLS], out, CELL)
+    record([DATA / "scripts" / f"{s}.yaml" for s in SKILLS], out, CELL)
     return out
 
 
@@ -166,7 +166,7 @@ def test_a_drawer_moved_into_a_part_is_an_error_naming_both(tmp_path: Path) -> N
     script.write_text("version: 1\narrange:\n  part: {pose: flat, at: in_front}\n  drawer: open\n"
                       "segments:\n  - skill: wait\n    steps: [scan_pose]\n")
     with pytest.raises(ConfigError, match=re.escape(f"{script}:2: arrange: part ends inside drawer's box drawer_")):
-        record_scripts([script], tmp_path / "out.mcap", cell)
+        record([script], tmp_path / "out.mcap", cell)
     assert not (tmp_path / "out.mcap").exists()
     with pytest.raises(ConfigError, match="no support 'drawer_lid'"):
         load_script(_write(tmp_path, "version: 1\narrange:\n  part: {pose: flat, support: drawer_lid}\nsegments:\n"

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from symbolctl.commands.record import record_scripts
+from symbolctl.commands.record import record
 from symbolctl.execution.replay import observed_scene
 from symbolctl.formats.cell import Placement
 from symbolctl.formats.config import load_config
@@ -54,7 +54,7 @@ def load_demos(tmp_path_factory) -> dict[str, Path]:
     named = out / "scripts" / "load_named.yaml"
     named.parent.mkdir()
     named.write_text(script.read_text().replace("  - skill: load\n", "  - skill: load\n    arguments: [MachineDoor]\n"))
-    record_scripts([script, named], out, default_cell_path())
+    record([script, named], out, default_cell_path())
     return {"plain": out / "load.mcap", "named": out / "load_named.mcap"}
 
 

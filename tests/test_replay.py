@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 from symbolctl.cli import main
-from symbolctl.commands.record import record_scripts
+from symbolctl.commands.record import record
 from symbolctl.execution.replay import Perturbation, observed_scene, replay, set_up_scene
 from symbolctl.formats import pddl
 from symbolctl.formats.cell import Placement
@@ -45,7 +45,7 @@ POSES = [f"Pose {i}" for i in range(9)]
 @pytest.fixture(scope="session")
 def demos(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("demos")
-    record_scripts([skill_lists.script(s) for s in skill_lists.SKILLS], out, CELL)
+    record([skill_lists.script(s) for s in skill_lists.SKILLS], out, CELL)
     return out
 
 

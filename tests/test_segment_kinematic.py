@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from fixtures_mcap import CELL_CONFIG, write_cell_log, write_config
 
-from symbolctl.commands.record import record_scripts
+from symbolctl.commands.record import record
 from symbolctl.errors import TraceError
 from symbolctl.formats.config import load_config
 from symbolctl.formats.trace import (
@@ -61,7 +61,7 @@ compare_segmenters = _load("compare_segmenters")
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("demos")
-    record_scripts([compare_segmenters.skill_lists.script(s) for s in SKILLS], out, default_cell_path())
+    record([compare_segmenters.skill_lists.script(s) for s in SKILLS], out, default_cell_path())
     return out
 
 

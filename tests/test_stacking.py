@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symbolctl.commands.record import record_scripts
+from symbolctl.commands.record import record
 from symbolctl.errors import ConfigError, NoPlanError
 from symbolctl.execution.replay import Perturbation, observed_scene, replay
 from symbolctl.formats.cell import Placement
@@ -62,7 +62,7 @@ def test_the_true_blocks_world_finds_the_shortest_tower() -> None:
 @pytest.fixture(scope="module")
 def library(tmp_path_factory) -> SkillLibrary:
     demos = tmp_path_factory.mktemp("stacking")
-    record_scripts(list(stacking.SCRIPTS), demos, stacking.CELL)
+    record(list(stacking.SCRIPTS), demos, stacking.CELL)
     lib = SkillLibrary("stacking", CONFIG.name, CONFIG.hash, (CONFIG.world.name,))
     for script in stacking.SCRIPTS:
         (seg,) = segment(ground_log([demos / f"{script.stem}.mcap"], CONFIG))

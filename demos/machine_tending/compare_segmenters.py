@@ -30,7 +30,7 @@ sys.path.insert(0, str(HERE))
 
 import skill_lists  # noqa: E402
 
-from symbolctl.commands.record import record_scripts  # noqa: E402
+from symbolctl.commands.record import record  # noqa: E402
 from symbolctl.formats.config import Config, load_config  # noqa: E402
 from symbolctl.formats.skills import Skill, Waypoint  # noqa: E402
 from symbolctl.geometry import so3  # noqa: E402
@@ -104,7 +104,7 @@ def compare(skills: Sequence[str], demo_dir: Path) -> list[dict]:
     if missing:
         demo_dir.mkdir(parents=True, exist_ok=True)
         for skill in missing:
-            record_scripts([skill_lists.script(skill)], demo_dir / f"{skill}.mcap", default_cell_path())
+            record([skill_lists.script(skill)], demo_dir / f"{skill}.mcap", default_cell_path())
     config = load_config(CONFIG)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:

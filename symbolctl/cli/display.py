@@ -82,17 +82,6 @@ def progress_bar(description: str, total: int) -> Iterator[Callable[[int], None]
         yield lambda n: progress.advance(task, n)
 
 
-def byte_progress(advance: Callable[[int], None]) -> Callable[[int, int], None]:
-    """A reader's `progress(bytes read so far, total)` callback that advances a `progress_bar`."""
-    done = [0]
-
-    def progress(read: int, _total: int) -> None:
-        advance(read - done[0])
-        done[0] = read
-
-    return progress
-
-
 def _table() -> Any:
     from rich.table import Table
 

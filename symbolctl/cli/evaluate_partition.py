@@ -43,51 +43,21 @@ def command(
     With --uniformity: the paper's Table 2 (std of activation counts; lower is more uniform).
     """
     from symbolctl.cli import display
-    from symbolctl.files import check_outputs
-
-    check_outputs([plot], [config, examples])
-    if uniformity:
-        from symbolctl.symbols.partitions import PARTITIONS, get_partition
-        from symbolctl.tuning.uniformity import evaluate_uniformity, plot_uniformity
-
-        names = partition or list(PARTITIONS)
-        for name in names:
-            try:
-                get_partition(name)
-            except ValueError as exc:
-                raise typer.BadParameter(str(exc), param_hint="--partition") from None
-        with display.progress_bar(f"{samples:,} rotations x {len(names)} partitions", samples * len(names)) as advance:
-            try:
-                results = evaluate_uniformity(names, bins=bins, samples=samples, seed=seed, progress=advance,
-                                              keep_counts=plot is not None)
-            except ValueError as exc:  # e.g. more bins than the histograms can hold
-                raise typer.BadParameter(str(exc), param_hint="--bins/--samples") from None
-        if plot is not None:
-            plot_uniformity(results, plot)
-        if as_json:
-            display.print_json([r.to_dict() for r in results])
-        else:
-            display.print_uniformity(results, display.console())
-        return
-
-    if config is None:
-        raise typer.BadParameter("give a CONFIG file, or --uniformity", param_hint="CONFIG")
+    from symbolctl.commands.tune import tune
+    from symbolctl.errors import OptionError
     from symbolctl.formats.config import load_config
-    from symbolctl.formats.examples import load_examples
-    from symbolctl.tuning.report import tuning_report
 
-    cfg = load_config(config)
-    example_list = load_examples(examples, cfg) if examples is not None else []
-    report = tuning_report(cfg, example_list, tolerance_mm=tolerance_mm, tolerance_deg=tolerance_deg)
-    if plot is not None:
-        if not example_list:
-            raise typer.BadParameter("--plot needs --examples", param_hint="--plot")
-        from symbolctl.tuning.plots import plot_tuning
-
-        plot_tuning(cfg, example_list, plot)
+    try:
+        result = tune(None if config is None else load_config(config), examples=examples, tolerance_mm=tolerance_mm,
+                      tolerance_deg=tolerance_deg, uniformity=uniformity, partitions=partition, bins=bins,
+                      samples=samples, seed=seed, plot=plot, progress=display.progress_bar)
+    except OptionError as exc:
+        raise typer.BadParameter(str(exc), param_hint=exc.option) from None
     if as_json:
-        display.print_json(report.to_dict())
+        display.print_json(result.to_dict())
+    elif result.uniformity is not None:
+        display.print_uniformity(result.uniformity, display.console())
     else:
-        display.print_tuning_report(report, display.console())
-    if report.errors:
+        display.print_tuning_report(result.report, display.console())
+    if result.errors:
         raise typer.Exit(1)

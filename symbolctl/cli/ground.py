@@ -58,47 +58,32 @@ def command(
     learn-skill's kinematic segmenter). Writes the trace atomically; prints a summary.
     """
     from symbolctl.cli import display
-    from symbolctl.commands import ground as trace_file
+    from symbolctl.commands.ground import FORMATS, ground
     from symbolctl.formats.config import load_config
 
     cfg = load_config(config)
-    if fmt not in trace_file.FORMATS:
-        raise typer.BadParameter(f"unknown format {fmt!r}; {' or '.join(trace_file.FORMATS)}", param_hint="--format")
-    if len(inputs) == 1 and inputs[0].suffix.lower() in (".yaml", ".yml"):
-        atoms = trace_file.scene_atoms(inputs[0], cfg)
-        if as_json:
-            display.print_json({"scene": str(inputs[0]), "atoms": [list(a) for a in atoms]})
-        else:
-            for atom in atoms:
-                typer.echo(f"{atom[0]}({','.join(atom[1:])})")
-        return
+    if fmt not in FORMATS:
+        raise typer.BadParameter(f"unknown format {fmt!r}; {' or '.join(FORMATS)}", param_hint="--format")
     pose_frames = {}
     for spec in pose_frame or []:
         topic, sep, frame = spec.partition("=")
         if not sep or not topic or not frame:
             raise typer.BadParameter(f"{spec!r}: expected TOPIC=FRAME", param_hint="--pose-frame")
         pose_frames[topic] = frame
-    options = {} if min_dwell is None else {"min_dwell": min_dwell}
-    from symbolctl.logs.bags import size_of
-
-    total = sum(size_of(p) for p in inputs)
-    with display.progress_bar(f"grounding {inputs[0].name}", max(total, 1)) as advance:
-        summary = trace_file.ground_to_file(
-            inputs, cfg, config, output, fmt, topics=topics or None, start=start, end=end, rate_hz=rate,
-            interpolate=interpolate, events_topic=events_topic, skip_bad=skip_bad, recover=recover,
-            pose_frames=pose_frames or None, urdf=urdf, progress=display.byte_progress(advance), **options)
-    for warning in summary.get("warnings", []):
+    result = ground(inputs, cfg, output=output, fmt=fmt, topics=topics or None, start=start, end=end, rate_hz=rate,
+                    interpolate=interpolate, min_dwell=min_dwell, events_topic=events_topic,
+                    pose_frames=pose_frames or None, skip_bad=skip_bad, recover=recover, urdf=urdf,
+                    progress=display.progress_bar)
+    if result.atoms is not None:
+        if as_json:
+            display.print_json(result.to_dict())
+        else:
+            for atom in result.atoms:
+                typer.echo(f"{atom[0]}({','.join(atom[1:])})")
+        return
+    for warning in result.warnings:
         typer.echo(f"warning: {warning}", err=True)
-    if summary.get("renormalised_quaternions"):
-        typer.echo(f"warning: {summary['renormalised_quaternions']} quaternions were not unit length "
-                   "and were normalised", err=True)
-    if summary.get("truncated"):
-        typer.echo(f"warning: {summary['truncated']}", err=True)
-    absent = [e.name for e in cfg.entities if e.optional and e.name in summary["entities_never_seen"]]
-    if absent:
-        typer.echo(f"warning: optional {'entity' if len(absent) == 1 else 'entities'} {', '.join(absent)} never "
-                   f"{'appears' if len(absent) == 1 else 'appear'} in {', '.join(map(str, inputs))}: absent from "
-                   "the state", err=True)
+    summary = result.to_dict()
     if as_json:
         display.print_json(summary)
         return

@@ -64,9 +64,8 @@ def command(
     depend on. Writes DIR/skills.yaml and DIR/domain.pddl; nothing on an error.
     """
     from symbolctl.cli import display
-    from symbolctl.commands.learn import teach
+    from symbolctl.commands.learn import learn
     from symbolctl.formats.config import load_config
-    from symbolctl.formats.pddl import natural_key
 
     if (problem_scene is None) != (goal is None):
         raise typer.BadParameter("--problem and --goal go together", param_hint="--problem/--goal")
@@ -75,31 +74,18 @@ def command(
     except ValueError:
         raise typer.BadParameter(f"{scan_pose!r}: expected X,Y,Z or X,Y,Z,QX,QY,QZ,QW",
                                  param_hint="--scan-pose") from None
-    result = teach(traces, load_config(config), config, library=library, out=out, task=task, segmenter=segmenter,
+    result = learn(traces, load_config(config), library=library, out=out, task=task, segmenter=segmenter,
                    rest_s=rest_s, scan_pose=scan, name=name,
                    arguments=None if arguments is None else [a.strip() for a in arguments.split(",")],
                    replace_name=replace_name, problem_scene=problem_scene,
                    goal=goal, graph=graph, graph_relation=graph_relation, examples=examples)
-    drawn = result.graph
     if as_json:
-        display.print_json({"skills": result.learnt, "library_size": len(result.library.skills),
-                            "written": result.written,
-                            "graph_components": None if drawn is None else drawn.components(),
-                            "graph_stuck": None if drawn is None else drawn.stuck()})
+        display.print_json(result.to_dict())
         return
     out_console = display.console()
     display.print_rows(out_console, result.learnt, ["skill", "outcome", "parameters", "precondition", "add",
                                                     "delete", "waypoints", "source"])
     out_console.print(f"library: {display.plural(len(result.library.skills), 'skill')}; "
                       f"wrote {', '.join(result.written)}")
-    if drawn is not None:
-        def names(nodes: list[str]) -> str:
-            return ", ".join(drawn.labels.get(n, n) for n in nodes)
-
-        groups = drawn.components()
-        if len(groups) > 1:
-            out_console.print(f"the skill graph has {len(groups)} disconnected parts: "
-                              + " | ".join(names(g) for g in groups))
-        if drawn.stuck():
-            out_console.print(f"no skill sequence leads from {names(drawn.stuck())} to "
-                              f"{names(sorted(drawn.highlight, key=natural_key))}: teach a skill that bridges them")
+    for line in result.graph_findings():
+        out_console.print(line)

@@ -57,26 +57,22 @@ def command(
 
     t_start = time.perf_counter()
     from symbolctl.cli import display
-    from symbolctl.commands.plan import plan_files
+    from symbolctl.commands.plan import plan
     from symbolctl.errors import NoPlanError
     from symbolctl.formats.config import load_config
 
-    outcome = plan_files(scene, library, goal, load_config(config), config, output, at=at, engine=engine,
-                         validate=validate, started=t_start, alias=alias, search=search, translator=translator,
-                         invariant_candidates=invariant_candidates, translate_time_limit=translate_time_limit,
-                         search_time_limit=search_time_limit, memory_limit_mb=memory_limit)
-    if outcome.no_plan is not None:
-        reason, lines = outcome.no_plan
-        if as_json:
-            display.print_json({"plan": None, "reason": reason, "diagnosis": lines})
-        else:
-            for line in [reason, *lines]:
-                typer.echo(line, err=True)
-        raise typer.Exit(NoPlanError.exit_code)
-    summary = outcome.summary
+    outcome = plan(scene, library, goal, load_config(config), output, at=at, engine=engine, validate=validate,
+                   started=t_start, alias=alias, search=search, translator=translator,
+                   invariant_candidates=invariant_candidates, translate_time_limit=translate_time_limit,
+                   search_time_limit=search_time_limit, memory_limit_mb=memory_limit)
     if as_json:
-        display.print_json(summary)
+        display.print_json(outcome.to_dict())
+    elif outcome.no_plan is not None:
+        reason, lines = outcome.no_plan
+        for line in [reason, *lines]:
+            typer.echo(line, err=True)
     else:
+        summary = outcome.to_dict()
         out = display.console()
         for i, action in enumerate(summary["actions"], 1):
             out.print(f"{i:3d}. {action}")
@@ -87,5 +83,7 @@ def command(
         validation = summary["validation"]
         if validation is not None:
             out.print("validated by unified-planning" if validation["valid"] else f"INVALID: {validation['reason']}")
+    if outcome.no_plan is not None:
+        raise typer.Exit(NoPlanError.exit_code)
     if not outcome.valid:
         raise typer.Exit(1)

@@ -6,7 +6,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 
 NAME = "sim"
@@ -43,18 +42,15 @@ def record_command(
     recorded; an unknown frame or an unreachable waypoint is an error naming the script's line, and
     nothing is written. The same script and seed give a byte-identical file.
     """
-    import dataclasses
-
     from symbolctl.cli import display
-    from symbolctl.commands.record import record_scripts
-    from symbolctl.sim.model import default_cell_path
+    from symbolctl.commands.record import record
 
-    done = record_scripts(scripts, output, cell or default_cell_path(), robot=robot, tcp_site=tcp_site, seed=seed)
+    result = record(scripts, output, cell, robot=robot, tcp_site=tcp_site, seed=seed)
     if as_json:
-        display.print_json({"recordings": [dataclasses.asdict(r) for r in done]})
+        display.print_json(result.to_dict())
         return
     out = display.console()
-    for r in done:
+    for r in result.recordings:
         out.print(f"recorded {r.output}: {', '.join(r.skills)} ({r.duration_s:.1f} s simulated, "
                   f"{r.messages} messages, {r.bytes / 1000:.0f} kB, seed {r.seed})")
 
@@ -77,37 +73,24 @@ def check_command(
     an error naming the pose and its margin (exit 2); a computed one is dropped, with a note.
     """
     from symbolctl.cli import display
-    from symbolctl.formats.cell import load_cell
+    from symbolctl.commands.check_cell import check_cell
 
-    loaded = load_cell(cell)
-    objects = []
-    for obj in loaded.objects:
-        poses = []
-        for pose in obj.stable_poses:
-            support = obj.support(pose)
-            poses.append({"name": pose.name, "rests_on": support.kind, "margin_mm": round(support.margin * 1000, 2),
-                          "support_polygon_mm": np.round(support.polygon * 1000, 3).tolist()})
-        objects.append({"name": obj.name, "centre_of_mass_mm": (np.round(obj.centre_of_mass * 1000, 3) + 0.0).tolist(),
-                        "centre_of_mass": "given" if obj.com_given else "the solid's centroid",
-                        "min_stability_mm": round(obj.min_stability * 1000, 3), "stable_poses": poses,
-                        "notes": list(obj.notes)})
+    checked = check_cell(cell)
     if as_json:
-        display.print_json({"cell": str(cell), "objects": objects})
+        display.print_json(checked.to_dict())
         return
     out = display.console()
-    names = sorted({p["name"] for o in objects for p in o["stable_poses"]}, key=_pose_order)
-    rows = [{"object": o["name"], **{n: "" for n in names},
-             **{p["name"]: f"{p['margin_mm']:.1f}" for p in o["stable_poses"]}} for o in objects]
+    names = sorted({p.name for o in checked.objects for p in o.stable_poses}, key=_pose_order)
+    rows = [{"object": o.name, **{n: "" for n in names}, **{p.name: f"{p.margin_mm:.1f}" for p in o.stable_poses}}
+            for o in checked.objects]
     out.print(f"{cell}: the centre of mass's margin inside the face each stable pose rests on (mm)")
     display.print_rows(out, rows, ["object", *names])
-    for o in objects:
-        least = min(o["stable_poses"], key=lambda p: p["margin_mm"])
-        count = len(o["stable_poses"])
-        out.print(f"{o['name']}: {count} stable pose{'s' if count != 1 else ''}, the least margin "
-                  f"{least['margin_mm']:.1f} mm ({least['name']}; min_stability_mm {o['min_stability_mm']:g}); "
-                  f"centre of mass "
-                  f"{o['centre_of_mass_mm']} mm ({o['centre_of_mass']})")
-        for note in o["notes"]:
+    for o in checked.objects:
+        least, count = o.least, len(o.stable_poses)
+        out.print(f"{o.name}: {count} stable pose{'s' if count != 1 else ''}, the least margin "
+                  f"{least.margin_mm:.1f} mm ({least.name}; min_stability_mm {o.min_stability_mm:g}); "
+                  f"centre of mass {o.centre_of_mass_mm} mm ({o.centre_of_mass})")
+        for note in o.notes:
             out.print(f"note: {note}", markup=False, highlight=False)
 
 

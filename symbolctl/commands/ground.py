@@ -1,12 +1,14 @@
-"""Grounding files: pose logs into a trace file, or a scene file into its atoms (what `symbolctl ground` does)."""
+"""`symbolctl ground`: pose logs into a trace file, or a scene file into its atoms."""
 
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from symbolctl.commands import Advance, ProgressBar, no_progress
 from symbolctl.files import check_outputs
 from symbolctl.formats.config import Config
 
@@ -14,6 +16,31 @@ if TYPE_CHECKING:  # for the scene's atoms' type only: grounding a log needs not
     from symbolctl.formats import pddl
 
 FORMATS = ("jsonl", "mcap")
+SCENE_SUFFIXES = (".yaml", ".yml")
+
+
+@dataclass
+class GroundResult:
+    """What `ground` made.
+
+    Attributes:
+        summary: for pose logs, the trace written: its output path, counts, warnings and the topics
+            not read (what `--json` prints).
+        warnings: for pose logs, every warning, in order: the grounding's, renormalised quaternions,
+            a truncated file, optional entities never seen.
+        scene, atoms: for a scene file, its path and its state with the static type atoms, sorted.
+    """
+
+    summary: dict[str, Any] | None = None
+    warnings: list[str] = field(default_factory=list)
+    scene: Path | None = None
+    atoms: list[pddl.Atom] | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        if self.atoms is not None:
+            return {"scene": str(self.scene), "atoms": [list(a) for a in self.atoms]}
+        assert self.summary is not None
+        return self.summary
 
 
 def default_output(first_input: Path, fmt: str) -> Path:
@@ -29,21 +56,63 @@ def scene_atoms(path: str | os.PathLike[str], config: Config) -> list[pddl.Atom]
     return sorted(ground_scene(path, config) | type_atoms(config))
 
 
-def ground_to_file(inputs: Sequence[Path], config: Config, config_path: Path, output: Path | None, fmt: str,
-                   **options: Any) -> dict[str, Any]:
-    """Ground the logs (`ground_log`'s `options`) and write the trace atomically; its summary.
+def ground(inputs: Sequence[Path], config: Config, *, output: Path | None = None, fmt: str = "jsonl",
+           topics: Sequence[str] | None = None, start: float | None = None, end: float | None = None,
+           rate_hz: float | None = None, interpolate: bool = False, min_dwell: float | None = None,
+           events_topic: str = "/demo/events", pose_frames: Mapping[str, str] | None = None,
+           skip_bad: bool = False, recover: bool = False, urdf: Path | None = None,
+           progress: ProgressBar = no_progress) -> GroundResult:
+    """Ground one scene file (`.yaml`) into its atoms, or pose logs of one recording into a trace file.
 
-    The output (default: `default_output`) is checked before any work: it must not replace an
-    input, the config and a `--urdf` file included.
+    Args:
+        output: the trace file (default: `default_output`), written atomically; checked before any
+            work not to replace an input, the config and `urdf` included.
+        fmt: one of `FORMATS`.
+        topics, start, end, rate_hz, interpolate, min_dwell, events_topic, pose_frames, skip_bad,
+            recover, urdf: `grounding.ground.ground_log`'s (min_dwell None: its default).
+        progress: drawn over the bytes read.
     """
+    if len(inputs) == 1 and inputs[0].suffix.lower() in SCENE_SUFFIXES:
+        return GroundResult(scene=inputs[0], atoms=scene_atoms(inputs[0], config))
     from symbolctl.formats.trace import write_trace
     from symbolctl.grounding.ground import ground_log
+    from symbolctl.logs.bags import size_of
 
     output = output if output is not None else default_output(inputs[0], fmt)
-    urdf = options.get("urdf")
-    check_outputs([output], [*inputs, config_path, *([urdf] if urdf is not None else [])])
-    trace = ground_log(inputs, config, **options)
+    check_outputs([output], [*inputs, config.path, urdf])
+    options = {} if min_dwell is None else {"min_dwell": min_dwell}
+    total = sum(size_of(p) for p in inputs)
+    with progress(f"grounding {inputs[0].name}", max(total, 1)) as advance:
+        trace = ground_log(inputs, config, topics=topics, start=start, end=end, rate_hz=rate_hz,
+                           interpolate=interpolate, events_topic=events_topic, skip_bad=skip_bad, recover=recover,
+                           pose_frames=pose_frames, urdf=urdf, progress=_bytes_read(advance), **options)
     write_trace(trace, output, format=fmt)
     stats = trace.header.get("stats", {})
-    return {"output": str(output), **trace.summary(), "warnings": list(stats.get("warnings", [])),
-            "topics_not_read": dict(stats.get("topics_not_read", {}))}
+    summary = {"output": str(output), **trace.summary(), "warnings": list(stats.get("warnings", [])),
+               "topics_not_read": dict(stats.get("topics_not_read", {}))}
+    return GroundResult(summary=summary, warnings=_warnings(summary, config, inputs))
+
+
+def _bytes_read(advance: Advance) -> Callable[[int, int], None]:
+    """A reader's `progress(bytes read so far, total)` callback that advances a progress bar."""
+    done = [0]
+
+    def progress(read: int, _total: int) -> None:
+        advance(read - done[0])
+        done[0] = read
+
+    return progress
+
+
+def _warnings(summary: dict[str, Any], config: Config, inputs: Sequence[Path]) -> list[str]:
+    out = list(summary["warnings"])
+    if summary["renormalised_quaternions"]:
+        out.append(f"{summary['renormalised_quaternions']} quaternions were not unit length and were normalised")
+    if summary["truncated"]:
+        out.append(str(summary["truncated"]))
+    absent = [e.name for e in config.entities if e.optional and e.name in summary["entities_never_seen"]]
+    if absent:
+        one = len(absent) == 1
+        out.append(f"optional {'entity' if one else 'entities'} {', '.join(absent)} never "
+                   f"{'appears' if one else 'appear'} in {', '.join(map(str, inputs))}: absent from the state")
+    return out

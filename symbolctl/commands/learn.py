@@ -1,4 +1,4 @@
-"""Teaching, as `symbolctl learn-skill` does: traces in, a skill library out, written all or nothing.
+"""`symbolctl learn-skill`: traces in, a skill library out, written all or nothing.
 
 The library is `skills.yaml` and `domain.pddl`, with on request a problem file and the skill graph.
 """
@@ -19,8 +19,10 @@ GRAPH_SUFFIXES = (".png", ".dot")
 
 
 @dataclass
-class TeachResult:
-    """Attributes:
+class LearnResult:
+    """What `learn` wrote.
+
+    Attributes:
         library: the library as written.
         learnt: one row per demonstration: skill, outcome (added, merged, ...), parameters, counts of
             precondition/add/delete atoms and waypoints, and the source file.
@@ -32,6 +34,32 @@ class TeachResult:
     learnt: list[dict[str, Any]]
     written: list[str]
     graph: Any = None
+
+    def to_dict(self) -> dict[str, Any]:
+        drawn = self.graph
+        return {"skills": self.learnt, "library_size": len(self.library.skills), "written": self.written,
+                "graph_components": None if drawn is None else drawn.components(),
+                "graph_stuck": None if drawn is None else drawn.stuck()}
+
+    def graph_findings(self) -> list[str]:
+        """What the skill graph shows that needs a skill taught: its disconnected parts, and the symbols
+        from which no skill sequence leads to the ones other skills need (none without a graph)."""
+        drawn = self.graph
+        if drawn is None:
+            return []
+        from symbolctl.formats.pddl import natural_key
+
+        def names(nodes: list[str]) -> str:
+            return ", ".join(drawn.labels.get(n, n) for n in nodes)
+
+        out = []
+        groups = drawn.components()
+        if len(groups) > 1:
+            out.append(f"the skill graph has {len(groups)} disconnected parts: " + " | ".join(names(g) for g in groups))
+        if drawn.stuck():
+            out.append(f"no skill sequence leads from {names(drawn.stuck())} to "
+                       f"{names(sorted(drawn.highlight, key=natural_key))}: teach a skill that bridges them")
+        return out
 
 
 def example_labels(config: Config, examples_path: Path | None, relation: Relation) -> dict[str, str]:
@@ -50,13 +78,13 @@ def example_labels(config: Config, examples_path: Path | None, relation: Relatio
     return {k: " / ".join(v) for k, v in labels.items()}
 
 
-def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library: Path | None = None,
+def learn(traces: Sequence[Path], config: Config, *, library: Path | None = None,
           out: Path | None = None, task: str | None = None, segmenter: str | None = None,
           rest_s: float | None = None, scan_pose: Sequence[float] | None = None, name: str | None = None,
           arguments: Sequence[str] | None = None, replace_name: str | None = None,
           problem_scene: Path | None = None, goal: Path | None = None, graph: Path | None = None,
           graph_relation: str | None = None,
-          examples: Path | None = None) -> TeachResult:
+          examples: Path | None = None) -> LearnResult:
     """Learn every demonstration of `traces` into a new library, or into `library`, and write it.
 
     Args:
@@ -90,7 +118,7 @@ def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library:
     out_dir = out or library or Path("domains") / lib.task
     problem_path = out_dir / "problem.pddl" if problem_scene is not None else None
     check_outputs([out_dir / SKILLS_FILE, out_dir / DOMAIN_FILE, problem_path, graph],
-                  [*traces, config_path, examples, problem_scene, goal], directories=[out_dir])
+                  [*traces, config.path, examples, problem_scene, goal], directories=[out_dir])
     if graph is not None and graph.suffix.lower() not in GRAPH_SUFFIXES:
         raise ConfigError(f"{graph}: the skill graph is drawn as FILE.png or FILE.dot")
     read = [trace_of(path, config) for path in traces]
@@ -130,4 +158,4 @@ def teach(traces: Sequence[Path], config: Config, config_path: Path, *, library:
         graph_obj = drawn = skill_graph(lib, config, relation, example_labels(config, examples, relation))
         also[graph] = to_dot(drawn) if graph.suffix.lower() == ".dot" else (lambda tmp: plot_skill_graph(drawn, tmp))
     written = [str(p) for p in (*save_library(lib, out_dir, also), *also)]
-    return TeachResult(lib, rows, written, graph_obj)
+    return LearnResult(lib, rows, written, graph_obj)

@@ -1,4 +1,4 @@
-"""Planning from files, as `symbolctl plan` does: scene, goal and library in, plan.yaml and its problem out.
+"""`symbolctl plan`: scene, goal and library in, plan.yaml and its problem file out.
 
 When there is no plan, nothing is written and the outcome carries the diagnosis instead.
 """
@@ -19,7 +19,9 @@ from symbolctl.formats.skills import DOMAIN_FILE, SKILLS_FILE
 
 @dataclass
 class PlanOutcome:
-    """Attributes:
+    """What `plan` found: a plan (written), or why there is none (nothing written).
+
+    Attributes:
         summary: what `plan --json` prints: length, optimality, planner and its time, the actions,
             the files written, the validation (None unless asked for).
         no_plan: when there is no plan (nothing written): the reason and the diagnosis lines.
@@ -30,13 +32,21 @@ class PlanOutcome:
 
     @property
     def valid(self) -> bool:
+        """False only for a plan that unified-planning's validator refused."""
         validation = (self.summary or {}).get("validation")
         return validation is None or bool(validation["valid"])
 
+    def to_dict(self) -> dict[str, Any]:
+        if self.no_plan is not None:
+            reason, lines = self.no_plan
+            return {"plan": None, "reason": reason, "diagnosis": lines}
+        assert self.summary is not None
+        return self.summary
 
-def plan_files(scene: Path, library: Path, goal: Path, config: Config, config_path: Path, output: Path, *,
-               at: float | None = None, engine: str | None = None, validate: bool = False,
-               started: float | None = None, **planner_options: Any) -> PlanOutcome:
+
+def plan(scene: Path, library: Path, goal: Path, config: Config, output: Path = Path("plan.yaml"), *,
+         at: float | None = None, engine: str | None = None, validate: bool = False,
+         started: float | None = None, **planner_options: Any) -> PlanOutcome:
     """Plan from the scene (.yaml, a trace's last state, or an MCAP log at `at` s) to the goal.
 
     Args:
@@ -57,7 +67,7 @@ def plan_files(scene: Path, library: Path, goal: Path, config: Config, config_pa
     from symbolctl.planning.waypoints import TaskPlanner, waypoint_plan
 
     problem_path = problem_path_of(output)
-    check_outputs([output, problem_path], [scene, goal, config_path, library / SKILLS_FILE, library / DOMAIN_FILE,
+    check_outputs([output, problem_path], [scene, goal, config.path, library / SKILLS_FILE, library / DOMAIN_FILE,
                                            library])
     planner = TaskPlanner(load_library(library), config, **{k: v for k, v in planner_options.items() if v is not None})
     if engine is None:
