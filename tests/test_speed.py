@@ -7,14 +7,13 @@ import json
 from pathlib import Path
 
 import pytest
+import typer
 import typer.core
 import typer.main
 from cli_imports import imported_of, run_reporting_modules
-from typer._click.exceptions import BadParameter
-from typer._coercion import build_runtime_param
 from typer.testing import CliRunner
 
-from symbolctl.cli import app
+from symbolctl.cli import COMMANDS, GROUPS, PLAIN_COERCION, app, app_for, coercion
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENE = """\
@@ -63,21 +62,28 @@ def commands():
                                   ["plan", "--no-such-option"], ["plan"], ["--help"], ["no-such-command"],
                                   ["sim", "--help"], ["sim", "record", "--help"]])
 def test_main_runs_an_app_of_the_one_command_named_and_it_answers_as_the_whole_app(args):
-    from symbolctl.cli import COMMANDS, GROUPS, _app_for
-
     named = [c for c in COMMANDS + GROUPS if c.NAME in args]
-    assert list(typer.main.get_command(_app_for(args)).commands) == ([named[0].NAME] if named else
+    assert list(typer.main.get_command(app_for(args)).commands) == ([named[0].NAME] if named else
                                                                       [c.NAME for c in COMMANDS + GROUPS])
     whole = CliRunner().invoke(app, args, prog_name="symbolctl")
-    alone = CliRunner().invoke(_app_for(args), args, prog_name="symbolctl")
+    alone = CliRunner().invoke(app_for(args), args, prog_name="symbolctl")
     assert (alone.exit_code, alone.output) == (whole.exit_code, whole.output)
     assert whole.output.strip()
+
+
+def test_the_typer_internals_plain_coercion_replaces_are_the_ones_it_knows():
+    """typer has no public route around pydantic (symbolctl/cli/coercion.py says why): an upgrade of typer that
+    changes its internals leaves the CLI working but importing pydantic again, and fails here, first."""
+    assert PLAIN_COERCION, ("typer changed: symbolctl.cli.coercion no longer finds typer._coercion.build_runtime_param "
+                            "as typer.core's, or typer._param_types.coerce_cli_path; see its docstring")
+    param = typer.main.get_command(app).commands["plan"].params[0]
+    assert isinstance(typer.core.build_runtime_param(param.type_descriptor), coercion.PlainCoercion)
 
 
 def _coerced(runtime, param, value, ctx):
     try:
         return "value", repr(runtime.coerce(value, param=param, ctx=ctx))  # repr: nan is nan
-    except BadParameter as exc:
+    except typer.BadParameter as exc:
         return "error", exc.format_message()
 
 
@@ -86,7 +92,6 @@ def _coerced(runtime, param, value, ctx):
                                    12, 1.5, Path("p.yaml"), ["a", "b"]])
 def test_plain_coercion_gives_typers_own_results_and_errors(value, commands):
     """Every option of every command, against the pydantic adapter typer would have built."""
-    assert typer.core.build_runtime_param is not build_runtime_param  # symbolctl.cli installed it
     commands, ctx = commands
     for command in commands:
         for param in command.params:
@@ -94,7 +99,7 @@ def test_plain_coercion_gives_typers_own_results_and_errors(value, commands):
                                                                                          or param.multiple):
                 continue
             fast = typer.core.build_runtime_param(param.type_descriptor)
-            reference = build_runtime_param(param.type_descriptor)
+            reference = coercion.typers_coercion(param.type_descriptor)
             assert _coerced(fast, param, value, ctx) == _coerced(reference, param, value, ctx), (command.name,
                                                                                                 param.name)
 

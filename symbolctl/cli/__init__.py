@@ -16,7 +16,9 @@ from symbolctl import __version__
 from symbolctl.cli import coercion, evaluate_partition, ground, learn_skill, plan, replay, sim
 from symbolctl.errors import MAX_ERROR_CHARS, SymbolctlError, one_line
 
-coercion.install()  # typer's option values without importing pydantic, for the plain ones
+# typer's option values without importing pydantic, for the plain ones; False when typer's internals are not
+# the ones `coercion` knows (the CLI works, slower: tests/test_speed.py fails on it)
+PLAIN_COERCION = coercion.install()
 
 
 def _version(value: bool) -> None:
@@ -57,9 +59,10 @@ def _new_app(commands: tuple = COMMANDS, groups: tuple = GROUPS) -> typer.Typer:
 app = _new_app()
 
 
-def _app_for(args: list[str]) -> typer.Typer:
-    """The app with only the command `args` name, if they name one: typer builds the options of every
-    command it has before it runs one, and that is most of its start-up."""
+def app_for(args: list[str]) -> typer.Typer:
+    """The app with only the command `args` name, if they name one (else the whole `app`), which answers
+    `args` as the whole app does: typer builds the options of every command it has before it runs one,
+    and that is most of its start-up. `main` runs this one."""
     name = next((a for a in args if not a.startswith("-")), None)
     command = next((c for c in COMMANDS if c.NAME == name), None)
     group = next((g for g in GROUPS if g.NAME == name), None)
@@ -105,7 +108,7 @@ def _main(args: list[str], debug: bool) -> None:
     handles_sigterm = threading.current_thread() is threading.main_thread()
     previous_sigterm = signal.signal(signal.SIGTERM, _raise_terminated) if handles_sigterm else None
     try:
-        result = _app_for(args)(args=args, prog_name="symbolctl", standalone_mode=False)
+        result = app_for(args)(args=args, prog_name="symbolctl", standalone_mode=False)
         if isinstance(result, int) and result:  # typer.Exit(code) returns here without standalone mode
             sys.exit(result)
     except SymbolctlError as exc:

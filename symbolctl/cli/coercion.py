@@ -6,7 +6,15 @@ plain: a `str`, a `Path`, an `int` or a `float` written in decimals (or a list o
 a value `install` gives typer's own result without pydantic: a `Path` goes through typer's own
 path checks (`coerce_cli_path`), a number through typer's bounds. Anything else (a bad number, a
 bound not met, an unusual spelling, another type) goes to typer's adapter, so its errors read as
-typer's do. When typer's internals are not the ones this was written against, nothing is changed.
+typer's do.
+
+typer has no public route around its adapter: `parser=` builds one too (typer/_adapters.py:136-143),
+so does a plain `str` (:173-174), `click_type=` is gone, and only a bool flag skips coercion
+(typer/core.py:106-112). So this module is the one place that knows typer's internals: the function
+each parameter's coercion is built by (`typer._coercion.build_runtime_param`, which
+`typer.core._TyperParameter.get_runtime_param` looks up in `typer.core`) and its path checks. When
+typer's internals are not the ones this was written against, `install` changes nothing (symbolctl
+works, only slower) and returns False, which tests/test_speed.py turns into a failure naming them.
 """
 
 from __future__ import annotations
@@ -71,20 +79,45 @@ class PlainCoercion:
         return _NOT_PLAIN
 
 
-def install() -> None:
-    """Make typer build `PlainCoercion`s for the parameters of the command that runs."""
+def _typers_internals() -> tuple[Any, Any, Any] | None:
+    """typer.core, the function it builds a parameter's coercion with, and its path checks; None when
+    typer is not the one this module was written against."""
     try:
         import typer.core
         from typer._coercion import build_runtime_param
         from typer._param_types import coerce_cli_path
     except ImportError:
-        return
+        return None
     if getattr(typer.core, "build_runtime_param", None) is not build_runtime_param:
-        return
+        return None
+    return typer.core, build_runtime_param, coerce_cli_path
+
+
+_INTERNALS = _typers_internals()  # read before install() replaces typer.core's function
+
+
+def typers_coercion(descriptor: Any) -> Any:
+    """The coercion typer itself builds for a parameter's type descriptor (`param.type_descriptor`),
+    through its pydantic adapter: what `PlainCoercion` must agree with (tests/test_speed.py)."""
+    if _INTERNALS is None:
+        raise RuntimeError("typer's coercion internals are not the ones symbolctl.cli.coercion knows")
+    return _INTERNALS[1](descriptor)
+
+
+def install() -> bool:
+    """Make typer build `PlainCoercion`s for the parameters of the command that runs.
+
+    Returns:
+        True once installed; False (nothing changed) when typer's internals differ.
+    """
+    if _INTERNALS is None:
+        return False
+    core, build_runtime_param, coerce_cli_path = _INTERNALS
 
     def build(descriptor: Any) -> Any:
         if descriptor.file_annotation is not None:
             return build_runtime_param(descriptor)
         return PlainCoercion(descriptor, build_runtime_param, coerce_cli_path)
 
-    typer.core.build_runtime_param = build
+    core.build_runtime_param = build
+    return True
