@@ -33,25 +33,24 @@ def command(
     rest_s: Annotated[float | None, typer.Option("--rest-s", help="How long a rest lasts (s): the TCP still "
                                                  "(kinematic, default 0.2) or a state held (rests, default "
                                                  "2).")] = None,
-    scan_pose: Annotated[str | None, typer.Option("--scan-pose", help="kinematic: the TCP's scan pose, X,Y,Z or "
-                                                  "X,Y,Z,QX,QY,QZ,QW in the world frame (default: where it "
-                                                  "rests most).")] = None,
-    name: Annotated[str | None, typer.Option("--name", help="The skill name of demonstrations without a start "
-                                             "event (default: derived from the effects).")] = None,
-    arguments: Annotated[str | None, typer.Option("--arguments", help="ENTITY,ENTITY,...: the skill's first "
-                                                  "parameters, in order, for demonstrations without a start "
-                                                  "event (a start event names them: `start stack blk2 "
-                                                  "blk1`).")] = None,
-    replace_name: Annotated[str | None, typer.Option("--replace", help="Replace this skill of the library with "
-                                                     "the one learnt (one demonstration).")] = None,
+    scan_pose: Annotated[str | None, typer.Option("--scan-pose", metavar="POSE", help="kinematic: the TCP's scan "
+                                                  "pose, X,Y,Z or X,Y,Z,QX,QY,QZ,QW in the world frame (default: "
+                                                  "where it rests most).")] = None,
+    name: Annotated[str | None, typer.Option("--name", metavar="SKILL", help="The skill name of demonstrations "
+                                             "without a start event (default: derived from the effects).")] = None,
+    arguments: Annotated[str | None, typer.Option("--arguments", metavar="ENTITY,...", help="The skill's first "
+                                                  "parameters, in order, for demonstrations without a start event "
+                                                  "(a start event names them: `start stack blk2 blk1`).")] = None,
+    replace_name: Annotated[str | None, typer.Option("--replace", metavar="SKILL", help="Replace this skill of the "
+                                                     "library with the one learnt (one demonstration).")] = None,
     problem_scene: Annotated[Path | None, typer.Option("--problem", help="Also write problem.pddl from this "
                                                        "scene (.yaml scene, .jsonl trace or pose log)...")] = None,
     goal: Annotated[Path | None, typer.Option("--goal", help="...and this goal file (YAML).")] = None,
     graph: Annotated[Path | None, typer.Option("--graph", help="Draw the skill graph (Fig. 7): FILE.png or "
                                                "FILE.dot.")] = None,
-    graph_relation: Annotated[str | None, typer.Option("--graph-relation", help="REF,TARGET of the graph "
-                                                       "(default: the one with the most skill arcs; "
-                                                       "ties to the first with orientation bins).")] = None,
+    graph_relation: Annotated[str | None, typer.Option("--graph-relation", metavar="REF,TARGET", help="The "
+                                                       "relation of the graph (default: the one with the most skill "
+                                                       "arcs; ties to the first with orientation bins).")] = None,
     examples: Annotated[Path | None, typer.Option("--examples", help="Tuning examples: label graph "
                                                   "nodes.")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
