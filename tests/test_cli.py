@@ -71,3 +71,50 @@ def test_tuning_error_exits_1(tmp_path, machine_config_path, machine_examples_pa
 def test_missing_arguments_are_a_usage_error(command: str, cli) -> None:
     code, out, err = cli([command])
     assert code == 2 and "Usage:" in err and "Traceback" not in err and out == ""
+
+
+# The commands layer: what the command line calls is a Python function of typed inputs with a typed result.
+
+@pytest.mark.parametrize(("module", "function"), [("tune", "tune"), ("ground", "ground"), ("learn", "learn"),
+                                                  ("plan", "plan"), ("record", "record"),
+                                                  ("check_cell", "check_cell")])
+def test_each_command_module_has_one_function_named_after_the_command(module: str, function: str) -> None:
+    import importlib
+    import inspect
+
+    command = getattr(importlib.import_module(f"symbolctl.commands.{module}"), function)
+    parameters = inspect.signature(command).parameters
+    assert inspect.isfunction(command) and "config_path" not in parameters  # a Config knows its own .path
+
+
+def test_json_prints_the_command_functions_result(machine_config_path, machine_examples_path, cli) -> None:
+    from symbolctl.commands.check_cell import check_cell
+    from symbolctl.commands.tune import tune
+    from symbolctl.formats.config import load_config
+
+    code, out, _ = cli(["evaluate-partition", machine_config_path, "--examples", machine_examples_path, "--json"])
+    result = tune(load_config(machine_config_path), examples=machine_examples_path)
+    assert code == 0 and json.loads(out) == result.to_dict() and result.errors == []
+    cell = ROOT / "demos/kitting/cell.yaml"
+    code, out, _ = cli(["sim", "check", cell, "--json"])
+    checked = check_cell(cell)
+    assert code == 0 and json.loads(out) == checked.to_dict()
+    assert all(o.least.margin_mm == min(p.margin_mm for p in o.stable_poses) for o in checked.objects)
+
+
+def test_a_command_refuses_an_option_with_an_error_the_cli_shows_as_a_usage_error(tmp_path, machine_config_path,
+                                                                                  cli) -> None:
+    from symbolctl.commands.learn import learn
+    from symbolctl.commands.tune import tune
+    from symbolctl.errors import OptionError
+    from symbolctl.formats.config import load_config
+
+    with pytest.raises(OptionError, match="give a CONFIG file, or --uniformity") as info:
+        tune()
+    assert info.value.option == "CONFIG"
+    with pytest.raises(OptionError, match="--problem and --goal go together") as info:
+        learn([tmp_path / "t.jsonl"], load_config(machine_config_path), problem_scene=tmp_path / "scene.yaml")
+    assert info.value.option == "--problem/--goal"
+    code, out, err = cli(["learn-skill", tmp_path / "t.jsonl", "-c", machine_config_path, "--goal", "g.yaml"])
+    assert (code, out) == (2, "") and "Usage:" in err
+    assert "Invalid value for --problem/--goal: --problem and --goal go together" in err

@@ -1,6 +1,7 @@
 """The `symbolctl` command line: the app, one module per command, and `main`.
 
-Each command parses its options, makes one library call and prints the result. Library errors
+Each command parses its options, calls its function in `symbolctl.commands` and prints the result
+(`display`); an `OptionError` becomes a usage error of the option it names. Library errors
 (`symbolctl.errors`) are caught once, in `main`, and shown as one line with an exit code;
 `--debug` shows the traceback instead.
 """

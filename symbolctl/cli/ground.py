@@ -58,22 +58,24 @@ def command(
     learn-skill's kinematic segmenter). Writes the trace atomically; prints a summary.
     """
     from symbolctl.cli import display
-    from symbolctl.commands.ground import FORMATS, ground
+    from symbolctl.commands.ground import ground
+    from symbolctl.errors import OptionError
     from symbolctl.formats.config import load_config
 
     cfg = load_config(config)
-    if fmt not in FORMATS:
-        raise typer.BadParameter(f"unknown format {fmt!r}; {' or '.join(FORMATS)}", param_hint="--format")
     pose_frames = {}
     for spec in pose_frame or []:
         topic, sep, frame = spec.partition("=")
         if not sep or not topic or not frame:
             raise typer.BadParameter(f"{spec!r}: expected TOPIC=FRAME", param_hint="--pose-frame")
         pose_frames[topic] = frame
-    result = ground(inputs, cfg, output=output, fmt=fmt, topics=topics or None, start=start, end=end, rate_hz=rate,
-                    interpolate=interpolate, min_dwell=min_dwell, events_topic=events_topic,
-                    pose_frames=pose_frames or None, skip_bad=skip_bad, recover=recover, urdf=urdf,
-                    progress=display.progress_bar)
+    try:
+        result = ground(inputs, cfg, output=output, fmt=fmt, topics=topics or None, start=start, end=end,
+                        rate_hz=rate, interpolate=interpolate, min_dwell=min_dwell, events_topic=events_topic,
+                        pose_frames=pose_frames or None, skip_bad=skip_bad, recover=recover, urdf=urdf,
+                        progress=display.progress_bar)
+    except OptionError as exc:
+        raise typer.BadParameter(str(exc), param_hint=exc.option) from None
     if result.atoms is not None:
         if as_json:
             display.print_json(result.to_dict())

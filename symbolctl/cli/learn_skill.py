@@ -64,20 +64,22 @@ def command(
     """
     from symbolctl.cli import display
     from symbolctl.commands.learn import learn
+    from symbolctl.errors import OptionError
     from symbolctl.formats.config import load_config
 
-    if (problem_scene is None) != (goal is None):
-        raise typer.BadParameter("--problem and --goal go together", param_hint="--problem/--goal")
     try:
         scan = None if scan_pose is None else [float(v) for v in scan_pose.split(",")]
     except ValueError:
         raise typer.BadParameter(f"{scan_pose!r}: expected X,Y,Z or X,Y,Z,QX,QY,QZ,QW",
                                  param_hint="--scan-pose") from None
-    result = learn(traces, load_config(config), library=library, out=out, task=task, segmenter=segmenter,
-                   rest_s=rest_s, scan_pose=scan, name=name,
-                   arguments=None if arguments is None else [a.strip() for a in arguments.split(",")],
-                   replace_name=replace_name, problem_scene=problem_scene,
-                   goal=goal, graph=graph, graph_relation=graph_relation, examples=examples)
+    try:
+        result = learn(traces, load_config(config), library=library, out=out, task=task, segmenter=segmenter,
+                       rest_s=rest_s, scan_pose=scan, name=name,
+                       arguments=None if arguments is None else [a.strip() for a in arguments.split(",")],
+                       replace_name=replace_name, problem_scene=problem_scene,
+                       goal=goal, graph=graph, graph_relation=graph_relation, examples=examples)
+    except OptionError as exc:
+        raise typer.BadParameter(str(exc), param_hint=exc.option) from None
     if as_json:
         display.print_json(result.to_dict())
         return

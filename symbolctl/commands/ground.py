@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from symbolctl.commands import Advance, ProgressBar, no_progress
+from symbolctl.errors import OptionError
 from symbolctl.files import check_outputs
 from symbolctl.formats.config import Config
 
@@ -71,7 +72,12 @@ def ground(inputs: Sequence[Path], config: Config, *, output: Path | None = None
         topics, start, end, rate_hz, interpolate, min_dwell, events_topic, pose_frames, skip_bad,
             recover, urdf: `grounding.ground.ground_log`'s (min_dwell None: its default).
         progress: drawn over the bytes read.
+
+    Raises:
+        OptionError: `fmt` is not one of `FORMATS`.
     """
+    if fmt not in FORMATS:
+        raise OptionError("--format", f"unknown format {fmt!r}; {' or '.join(FORMATS)}")
     if len(inputs) == 1 and inputs[0].suffix.lower() in SCENE_SUFFIXES:
         return GroundResult(scene=inputs[0], atoms=scene_atoms(inputs[0], config))
     from symbolctl.formats.trace import write_trace

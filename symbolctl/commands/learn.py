@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from symbolctl.errors import ConfigError, LearningError
+from symbolctl.errors import ConfigError, LearningError, OptionError
 from symbolctl.files import check_outputs
 from symbolctl.formats.config import Config, Relation
 from symbolctl.formats.skills import DOMAIN_FILE, SKILLS_FILE, SkillLibrary
@@ -101,7 +101,12 @@ def learn(traces: Sequence[Path], config: Config, *, library: Path | None = None
             default: the first relation with orientation bins), nodes labelled by `examples`.
 
     Nothing is written on any error; every output is checked first not to replace an input.
+
+    Raises:
+        OptionError: `problem_scene` without `goal`, or `goal` without `problem_scene`.
     """
+    if (problem_scene is None) != (goal is None):
+        raise OptionError("--problem/--goal", "--problem and --goal go together")
     from symbolctl.formats import pddl
     from symbolctl.formats.skills import load_library, save_library
     from symbolctl.grounding.initial_state import trace_of
