@@ -3,8 +3,9 @@
 
 One module per command, each with one function named after it: `tune` (evaluate-partition), `ground`,
 `learn` (learn-skill), `plan`, `replay`, `record` (sim record) and `check_cell` (sim check). Each takes
-paths and a loaded `Config` (which knows its own `.path`), and returns a dataclass whose `to_dict()`
-is what `--json` prints.
+paths, and a loaded `Config` where it needs one (the config knows its own `.path`), and returns a
+dataclass whose `to_dict()` is what `--json` prints. An option a command cannot use is an
+`errors.OptionError` naming it.
 """
 
 from __future__ import annotations

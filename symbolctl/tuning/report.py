@@ -28,10 +28,6 @@ from symbolctl.symbols.partitions import get_partition
 MAX_SWEEP_BINS = 12
 
 
-
-
-
-
 @dataclass
 class ExampleResult:
     name: str
