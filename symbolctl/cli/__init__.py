@@ -1,6 +1,7 @@
 """The `symbolctl` command line: the app, one module per command, and `main`.
 
-Each command parses its options, makes one library call and prints the result. Library errors
+Each command parses its options, calls its function in `symbolctl.commands` and prints the result
+(`display`); an `OptionError` becomes a usage error of the option it names. Library errors
 (`symbolctl.errors`) are caught once, in `main`, and shown as one line with an exit code;
 `--debug` shows the traceback instead.
 """
@@ -16,7 +17,9 @@ from symbolctl import __version__
 from symbolctl.cli import coercion, evaluate_partition, ground, learn_skill, plan, replay, sim
 from symbolctl.errors import MAX_ERROR_CHARS, SymbolctlError, one_line
 
-coercion.install()  # typer's option values without importing pydantic, for the plain ones
+# typer's option values without importing pydantic, for the plain ones; False when typer's internals are not
+# the ones `coercion` knows (the CLI works, slower: tests/test_speed.py fails on it)
+PLAIN_COERCION = coercion.install()
 
 
 def _version(value: bool) -> None:
@@ -58,8 +61,9 @@ app = _new_app()
 
 
 def app_for(args: list[str]) -> typer.Typer:
-    """The app with only the command `args` name, if they name one: typer builds the options of every
-    command it has before it runs one, and that is most of its start-up."""
+    """The app with only the command `args` name, if they name one (else the whole `app`), which answers
+    `args` as the whole app does: typer builds the options of every command it has before it runs one,
+    and that is most of its start-up. `main` runs this one."""
     name = next((a for a in args if not a.startswith("-")), None)
     command = next((c for c in COMMANDS if c.NAME == name), None)
     group = next((g for g in GROUPS if g.NAME == name), None)

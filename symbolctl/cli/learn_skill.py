@@ -33,25 +33,24 @@ def command(
     rest_s: Annotated[float | None, typer.Option("--rest-s", help="How long a rest lasts (s): the TCP still "
                                                  "(kinematic, default 0.2) or a state held (rests, default "
                                                  "2).")] = None,
-    scan_pose: Annotated[str | None, typer.Option("--scan-pose", help="kinematic: the TCP's scan pose, X,Y,Z or "
-                                                  "X,Y,Z,QX,QY,QZ,QW in the world frame (default: where it "
-                                                  "rests most).")] = None,
-    name: Annotated[str | None, typer.Option("--name", help="The skill name of demonstrations without a start "
-                                             "event (default: derived from the effects).")] = None,
-    arguments: Annotated[str | None, typer.Option("--arguments", help="ENTITY,ENTITY,...: the skill's first "
-                                                  "parameters, in order, for demonstrations without a start "
-                                                  "event (a start event names them: `start stack blk2 "
-                                                  "blk1`).")] = None,
-    replace_name: Annotated[str | None, typer.Option("--replace", help="Replace this skill of the library with "
-                                                     "the one learnt (one demonstration).")] = None,
+    scan_pose: Annotated[str | None, typer.Option("--scan-pose", metavar="POSE", help="kinematic: the TCP's scan "
+                                                  "pose, X,Y,Z or X,Y,Z,QX,QY,QZ,QW in the world frame (default: "
+                                                  "where it rests most).")] = None,
+    name: Annotated[str | None, typer.Option("--name", metavar="SKILL", help="The skill name of demonstrations "
+                                             "without a start event (default: derived from the effects).")] = None,
+    arguments: Annotated[str | None, typer.Option("--arguments", metavar="ENTITY,...", help="The skill's first "
+                                                  "parameters, in order, for demonstrations without a start event "
+                                                  "(a start event names them: `start stack blk2 blk1`).")] = None,
+    replace_name: Annotated[str | None, typer.Option("--replace", metavar="SKILL", help="Replace this skill of the "
+                                                     "library with the one learnt (one demonstration).")] = None,
     problem_scene: Annotated[Path | None, typer.Option("--problem", help="Also write problem.pddl from this "
                                                        "scene (.yaml scene, .jsonl trace or pose log)...")] = None,
     goal: Annotated[Path | None, typer.Option("--goal", help="...and this goal file (YAML).")] = None,
     graph: Annotated[Path | None, typer.Option("--graph", help="Draw the skill graph (Fig. 7): FILE.png or "
                                                "FILE.dot.")] = None,
-    graph_relation: Annotated[str | None, typer.Option("--graph-relation", help="REF,TARGET of the graph "
-                                                       "(default: the one with the most skill arcs; "
-                                                       "ties to the first with orientation bins).")] = None,
+    graph_relation: Annotated[str | None, typer.Option("--graph-relation", metavar="REF,TARGET", help="The "
+                                                       "relation of the graph (default: the one with the most skill "
+                                                       "arcs; ties to the first with orientation bins).")] = None,
     examples: Annotated[Path | None, typer.Option("--examples", help="Tuning examples: label graph "
                                                   "nodes.")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
@@ -64,42 +63,30 @@ def command(
     depend on. Writes DIR/skills.yaml and DIR/domain.pddl; nothing on an error.
     """
     from symbolctl.cli import display
-    from symbolctl.commands.learn import teach
+    from symbolctl.commands.learn import learn
+    from symbolctl.errors import OptionError
     from symbolctl.formats.config import load_config
-    from symbolctl.formats.pddl import natural_key
 
-    if (problem_scene is None) != (goal is None):
-        raise typer.BadParameter("--problem and --goal go together", param_hint="--problem/--goal")
     try:
         scan = None if scan_pose is None else [float(v) for v in scan_pose.split(",")]
     except ValueError:
         raise typer.BadParameter(f"{scan_pose!r}: expected X,Y,Z or X,Y,Z,QX,QY,QZ,QW",
                                  param_hint="--scan-pose") from None
-    result = teach(traces, load_config(config), config, library=library, out=out, task=task, segmenter=segmenter,
-                   rest_s=rest_s, scan_pose=scan, name=name,
-                   arguments=None if arguments is None else [a.strip() for a in arguments.split(",")],
-                   replace_name=replace_name, problem_scene=problem_scene,
-                   goal=goal, graph=graph, graph_relation=graph_relation, examples=examples)
-    drawn = result.graph
+    try:
+        result = learn(traces, load_config(config), library=library, out=out, task=task, segmenter=segmenter,
+                       rest_s=rest_s, scan_pose=scan, name=name,
+                       arguments=None if arguments is None else [a.strip() for a in arguments.split(",")],
+                       replace_name=replace_name, problem_scene=problem_scene,
+                       goal=goal, graph=graph, graph_relation=graph_relation, examples=examples)
+    except OptionError as exc:
+        raise typer.BadParameter(str(exc), param_hint=exc.option) from None
     if as_json:
-        display.print_json({"skills": result.learnt, "library_size": len(result.library.skills),
-                            "written": result.written,
-                            "graph_components": None if drawn is None else drawn.components(),
-                            "graph_stuck": None if drawn is None else drawn.stuck()})
+        display.print_json(result.to_dict())
         return
     out_console = display.console()
     display.print_rows(out_console, result.learnt, ["skill", "outcome", "parameters", "precondition", "add",
                                                     "delete", "waypoints", "source"])
     out_console.print(f"library: {display.plural(len(result.library.skills), 'skill')}; "
                       f"wrote {', '.join(result.written)}")
-    if drawn is not None:
-        def names(nodes: list[str]) -> str:
-            return ", ".join(drawn.labels.get(n, n) for n in nodes)
-
-        groups = drawn.components()
-        if len(groups) > 1:
-            out_console.print(f"the skill graph has {len(groups)} disconnected parts: "
-                              + " | ".join(names(g) for g in groups))
-        if drawn.stuck():
-            out_console.print(f"no skill sequence leads from {names(drawn.stuck())} to "
-                              f"{names(sorted(drawn.highlight, key=natural_key))}: teach a skill that bridges them")
+    for line in result.graph_findings():
+        out_console.print(line)
