@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from fixtures_mcap import _ROS1_TYPES, Ros1Log
+from fixtures_mcap import ROS1_TYPES, Ros1Log, ros1_message_classes
 
 ROS1_TYPE_OF = {"tf2_msgs/msg/TFMessage": "tf2_msgs/TFMessage", "std_msgs/msg/String": "std_msgs/String",
                 "geometry_msgs/msg/PoseStamped": "geometry_msgs/PoseStamped",
@@ -89,26 +89,24 @@ def db3(src: Path, dst: Path) -> Path:
 
 class _Ros1Types:
     def __init__(self) -> None:
-        from mcap_ros1._vendor.genpy import dynamic
-        self.types: dict[str, Any] = {}
-        self.texts = {**_ROS1_TYPES, "tf2_msgs/TFMessage": _ROS1_TYPES["tf/tfMessage"]}
-        for name, text in self.texts.items():
-            self.types.update(dynamic.generate_dynamic(name, text))
+        self.texts = {**ROS1_TYPES, "tf2_msgs/TFMessage": ROS1_TYPES["tf/tfMessage"]}
+        self.types = ros1_message_classes(self.texts)
 
     def convert(self, ros2: Any, cls: Any) -> Any:
         """A ROS 2 message (mcap-ros2-support's) as the ROS 1 genpy message of `cls`, field by field."""
-        from mcap_ros1._vendor.genpy import Time
         out = cls()
+        # `__slots__` and `_slot_types` are the ROS 1 genpy message API (each field and its ROS type), spelt with
+        # an underscore by ROS 1 itself, not a private name of a library.
         for slot, kind in zip(cls.__slots__, cls._slot_types):
-            if kind == "time":
-                stamp = getattr(ros2, slot)
-                setattr(out, slot, Time(stamp.sec, stamp.nanosec))
+            if kind == "time":  # a genpy message's time field is a `genpy.Time` already: its public secs/nsecs
+                stamp, time = getattr(ros2, slot), getattr(out, slot)
+                time.secs, time.nsecs = stamp.sec, stamp.nanosec
                 continue
             if slot == "seq":
                 continue
             value = getattr(ros2, slot)
             base = kind.split("[")[0]
-            sub = self._class(base)
+            sub = self.message_class(base)
             if sub is None:
                 setattr(out, slot, list(value) if kind.endswith("]") else value)
             elif kind.endswith("]"):
@@ -117,7 +115,7 @@ class _Ros1Types:
                 setattr(out, slot, self.convert(value, sub))
         return out
 
-    def _class(self, base: str) -> Any:
+    def message_class(self, base: str) -> Any:
         if base == "time":
             return None
         for name in (base, f"std_msgs/{base}", f"geometry_msgs/{base}"):
@@ -169,6 +167,7 @@ def ros1_bag(src: Path, dst: Path, compression: str | None = None, tf_type: str 
     with w:
         for topic, caller, name, t, data in rows:
             if (topic, caller, name) not in conns:
+                # `_md5sum` (and `_type` below) are the ROS 1 genpy message API, spelt with an underscore by ROS 1.
                 pkg, _, base = name.partition("/")
                 conns[topic, caller, name] = w.add_connection(topic, f"{pkg}/msg/{base}", msgdef=types.texts[name],
                                                               md5sum=types.types[name]._md5sum, callerid=caller)
@@ -192,13 +191,10 @@ class Ros1BagLog(Ros1Log):
     by rosbags' ROS 1 writer; one connection per topic."""
 
     def __init__(self, path: Path, tf_type: str = "tf2_msgs/TFMessage") -> None:
-        from mcap_ros1._vendor.genpy import dynamic
         from rosbags.rosbag1 import Writer
         self.tf_type = tf_type
-        self.texts = {**_ROS1_TYPES, tf_type: _ROS1_TYPES["tf/tfMessage"]}
-        self.types: dict[str, Any] = {}
-        for name, text in self.texts.items():
-            self.types.update(dynamic.generate_dynamic(name, text))
+        self.texts = {**ROS1_TYPES, tf_type: ROS1_TYPES["tf/tfMessage"]}
+        self.types = ros1_message_classes(self.texts)
         self.bag = Writer(path)
         self.bag.open()
         self.conns: dict[str, Any] = {}
@@ -206,7 +202,7 @@ class Ros1BagLog(Ros1Log):
 
     def write_message(self, topic: str, msg: Any, log_time: int, publish_time: int) -> None:
         conn = self.conns.get(topic)
-        if conn is None:
+        if conn is None:  # `_type`, `_md5sum`: the ROS 1 genpy message API (see `ros1_bag`)
             pkg, _, base = msg._type.partition("/")
             conn = self.conns[topic] = self.bag.add_connection(topic, f"{pkg}/msg/{base}", msgdef=self.texts[msg._type],
                                                                md5sum=msg._md5sum, callerid="/fixtures")

@@ -67,12 +67,12 @@ class Ros2Log:
         self.file = open(path, "wb")
         self.w = Writer(self.file, chunk_size=chunk_size, **kwargs)
         self.tf_schema = self.w.register_msgdef("tf2_msgs/msg/TFMessage", TF_MESSAGE_DEF)
-        self._schemas: dict[str, Any] = {}
+        self.schemas: dict[str, Any] = {}
 
     def schema(self, name: str, text: str) -> Any:
-        if name not in self._schemas:
-            self._schemas[name] = self.w.register_msgdef(name, text)
-        return self._schemas[name]
+        if name not in self.schemas:
+            self.schemas[name] = self.w.register_msgdef(name, text)
+        return self.schemas[name]
 
     def tf(self, log_ns: int, transforms: Sequence[Tf], stamp_ns: int | None = None, topic: str = "/tf") -> None:
         stamp = log_ns if stamp_ns is None else stamp_ns
@@ -142,7 +142,7 @@ class Ros2JsonLog:
         self.schemaless = schemaless
         self.channels: dict[str, int] = {}
 
-    def _channel(self, topic: str, schema_name: str) -> int:
+    def channel(self, topic: str, schema_name: str) -> int:
         if topic not in self.channels:
             sid = 0 if self.schemaless else self.w.register_schema(
                 schema_name, "jsonschema", json.dumps({"title": schema_name, "type": "object"}).encode())
@@ -150,7 +150,7 @@ class Ros2JsonLog:
         return self.channels[topic]
 
     def write(self, topic: str, schema_name: str, log_ns: int, message: Any) -> None:
-        self.w.add_message(self._channel(topic, schema_name), log_ns, json.dumps(message).encode(), log_ns)
+        self.w.add_message(self.channel(topic, schema_name), log_ns, json.dumps(message).encode(), log_ns)
 
     def tf(self, log_ns: int, transforms: Sequence[Tf], stamp_ns: int | None = None, topic: str = "/tf") -> None:
         stamp = log_ns if stamp_ns is None else stamp_ns
@@ -192,7 +192,7 @@ class Ros2JsonLog:
 
 _ROS1_HEADER = "uint32 seq\ntime stamp\nstring frame_id\n"
 _ROS1_TRANSFORM_STAMPED = "Header header\nstring child_frame_id\nTransform transform\n"
-_ROS1_TYPES = {
+ROS1_TYPES = {
     "tf/tfMessage": _msgdef("geometry_msgs/TransformStamped[] transforms\n", [
         ("geometry_msgs/TransformStamped", _ROS1_TRANSFORM_STAMPED), ("std_msgs/Header", _ROS1_HEADER),
         ("geometry_msgs/Transform", _TRANSFORM), ("geometry_msgs/Vector3", _VECTOR3),
@@ -206,30 +206,42 @@ _ROS1_TYPES = {
 }
 
 
+def ros1_message_classes(texts: dict[str, str]) -> dict[str, Any]:
+    """The genpy message classes of ROS 1 message definitions {type: text}, and of the types they embed.
+
+    mcap-ros1-support's `Writer` takes genpy messages, and exports no way to make their classes: its
+    vendored genpy (`mcap_ros1._vendor.genpy`, which its own decoder uses when ROS 1's genpy is not
+    installed) is the one source of them, imported here alone.
+    """
+    from mcap_ros1._vendor.genpy import dynamic
+
+    types: dict[str, Any] = {}
+    for name, text in texts.items():
+        types.update(dynamic.generate_dynamic(name, text))
+    return types
+
+
 class Ros1Log:
     """A ROS 1 MCAP (as `mcap convert` makes of a bag) written with `mcap_ros1.writer.Writer`; /tf is
     `tf/tfMessage` (ROS 1's tf package) or, with `tf_type="tf2_msgs/TFMessage"`, tf2's."""
 
     def __init__(self, path: Path, tf_type: str = "tf/tfMessage") -> None:
-        from mcap_ros1._vendor.genpy import dynamic
         from mcap_ros1.writer import Writer
         self.file = open(path, "wb")
         self.w = Writer(self.file)
         self.tf_type = tf_type
-        texts = {**_ROS1_TYPES, tf_type: _ROS1_TYPES["tf/tfMessage"]}
-        self.types: dict[str, Any] = {}
-        for name, text in texts.items():
-            self.types.update(dynamic.generate_dynamic(name, text))
+        texts = {**ROS1_TYPES, tf_type: ROS1_TYPES["tf/tfMessage"]}
+        self.types = ros1_message_classes(texts)
 
-    def _header(self, msg: Any, stamp_ns: int, frame: str) -> None:
-        from mcap_ros1._vendor.genpy import Time
-        msg.header.stamp = Time(stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000)
+    def set_header(self, msg: Any, stamp_ns: int, frame: str) -> None:
+        # A genpy message's time field is a `genpy.Time` already: set its public secs/nsecs.
+        msg.header.stamp.secs, msg.header.stamp.nsecs = divmod(stamp_ns, 1_000_000_000)
         msg.header.frame_id = frame
 
-    def _transform(self, tf: Tf, stamp_ns: int) -> Any:
+    def transform_message(self, tf: Tf, stamp_ns: int) -> Any:
         parent, child, p, q = tf
         m = self.types["geometry_msgs/TransformStamped"]()
-        self._header(m, stamp_ns, parent)
+        self.set_header(m, stamp_ns, parent)
         m.child_frame_id = child
         for k, v in zip("xyz", p):
             setattr(m.transform.translation, k, float(v))
@@ -239,7 +251,7 @@ class Ros1Log:
 
     def tf(self, log_ns: int, transforms: Sequence[Tf], stamp_ns: int | None = None, topic: str = "/tf") -> None:
         m = self.types[self.tf_type]()
-        m.transforms = [self._transform(t, log_ns if stamp_ns is None else stamp_ns) for t in transforms]
+        m.transforms = [self.transform_message(t, log_ns if stamp_ns is None else stamp_ns) for t in transforms]
         self.w.write_message(topic, m, log_time=log_ns, publish_time=log_ns)
 
     def tf_static(self, log_ns: int, transforms: Sequence[Tf], stamp_ns: int | None = None) -> None:
@@ -248,7 +260,7 @@ class Ros1Log:
     def pose(self, topic: str, log_ns: int, frame: str, p: Sequence[float], q: Sequence[float],
              stamp_ns: int | None = None) -> None:
         m = self.types["geometry_msgs/PoseStamped"]()
-        self._header(m, log_ns if stamp_ns is None else stamp_ns, frame)
+        self.set_header(m, log_ns if stamp_ns is None else stamp_ns, frame)
         for k, v in zip("xyz", p):
             setattr(m.pose.position, k, float(v))
         for k, v in zip("xyzw", q):
@@ -263,7 +275,7 @@ class Ros1Log:
     def joint_state(self, log_ns: int, names: Sequence[str], positions: Sequence[float], stamp_ns: int | None = None,
                     topic: str = "/joint_states") -> None:
         m = self.types["sensor_msgs/JointState"]()
-        self._header(m, log_ns if stamp_ns is None else stamp_ns, "")
+        self.set_header(m, log_ns if stamp_ns is None else stamp_ns, "")
         m.name, m.position = list(names), [float(x) for x in positions]
         self.w.write_message(topic, m, log_time=log_ns, publish_time=log_ns)
 
@@ -318,7 +330,7 @@ class FoxgloveJsonLog:
         self.w.start(profile="", library="fixtures")
         self.channels: dict[str, int] = {}
 
-    def _channel(self, topic: str, schema: dict[str, Any] | None) -> int:
+    def channel(self, topic: str, schema: dict[str, Any] | None) -> int:
         if topic not in self.channels:
             sid = 0 if schema is None else self.w.register_schema(
                 schema["title"], "jsonschema", json.dumps(schema).encode())
@@ -326,7 +338,7 @@ class FoxgloveJsonLog:
         return self.channels[topic]
 
     def write(self, topic: str, schema: dict[str, Any] | None, log_ns: int, message: Any) -> None:
-        self.w.add_message(self._channel(topic, schema), log_ns, json.dumps(message).encode(), log_ns)
+        self.w.add_message(self.channel(topic, schema), log_ns, json.dumps(message).encode(), log_ns)
 
     def close(self) -> None:
         self.w.finish()

@@ -69,10 +69,10 @@ def _message_record(channel: int, log_ns: int, payload: bytes) -> bytes:
 
 
 def _blocks(data: bytes, indexed: np.ndarray | None) -> list:
-    from symbolctl.logs.mcap_scan import MessageBlock, _chunk_records
+    from symbolctl.logs.mcap_scan import MessageBlock, chunk_records
 
     return [(b.start.tolist(), b.length.tolist(), b.channel.tolist(), b.log_ns.tolist()) if isinstance(b, MessageBlock)
-            else b for b in _chunk_records(data, 0, "chunk", indexed)]
+            else b for b in chunk_records(data, 0, "chunk", indexed)]
 
 
 def test_a_chunks_message_index_gives_the_records_a_walk_finds_and_a_wrong_one_is_not_used(monkeypatch):

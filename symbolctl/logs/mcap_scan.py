@@ -126,7 +126,7 @@ class McapScan:
                     if self._loose:
                         yield self._flush_loose()
                     data, start_ns, where = self._chunk(body, offset)
-                    for item in _chunk_records(data, start_ns, where, _indexed_offsets(f, size)):
+                    for item in chunk_records(data, start_ns, where, _indexed_offsets(f, size)):
                         if isinstance(item, MessageBlock):  # the chunk's last item
                             self.bytes_done += 9 + length
                         yield item
@@ -153,7 +153,7 @@ class McapScan:
     def _flush_loose(self) -> MessageBlock:
         data = bytes(self._loose)
         self._loose.clear()
-        (block,) = _chunk_records(data, None, f"{self.path}: the messages outside chunks")  # only Message records
+        (block,) = chunk_records(data, None, f"{self.path}: the messages outside chunks")  # only Message records
         return block  # type: ignore[return-value]
 
     def _chunk(self, body: bytes, offset: int) -> tuple[bytes, int, str]:
@@ -188,7 +188,7 @@ class McapScan:
         return data, start, where
 
 
-def _chunk_records(data: bytes, chunk_start_ns: int | None, where: str,
+def chunk_records(data: bytes, chunk_start_ns: int | None, where: str,
                    indexed: np.ndarray | None = None) -> Iterator[Schema | Channel | MessageBlock]:
     """The Schema and Channel records of a chunk's records, in order, then its Message records as one block.
 
