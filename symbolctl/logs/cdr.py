@@ -22,6 +22,7 @@ ROS_TF = "tf2_msgs/msg/TFMessage"
 ROS_TRANSFORM = "geometry_msgs/msg/TransformStamped"
 ROS_POSE = "geometry_msgs/msg/PoseStamped"
 CDR_LE = b"\x00\x01"  # the encapsulation header of little-endian plain CDR
+_U32 = struct.Struct("<I")
 
 
 @dataclass
@@ -62,87 +63,84 @@ def unique(values: np.ndarray) -> np.ndarray:
     return ordered[keep]
 
 
-def _align(pos: int, k: int) -> int:
-    """`pos` rounded up to a multiple of `k` bytes after CDR's 4-byte encapsulation header (CDR aligns to it)."""
-    return 4 + (pos - 4 + k - 1) // k * k
+@dataclass(frozen=True)
+class _Wire:
+    """What CDR (XCDR1, little-endian) and ROS 1's serialization differ in, for the messages read here.
+
+    CDR: a 4-byte encapsulation header (its first two bytes say the byte order), then fields aligned to
+    their size relative to the end of that header; a string is a uint32 length (with the NUL), its bytes
+    and the NUL; a Header is time (int32 sec, uint32 nanosec), string frame_id. ROS 1: little-endian, no
+    header and no alignment; a string is a uint32 length and its bytes (no NUL); a Header is uint32 seq,
+    time (uint32 sec, uint32 nsec), string frame_id.
+    """
+
+    body: int  # where the fields start
+    aligned: bool
+    nul: bool  # a string ends with a NUL its length counts
+    seq: int  # bytes before a Header's stamp
+    header: struct.Struct  # a Header's stamp (sec, nanosec) and its frame_id's length
+    shortest_transform: int  # bytes of the shortest TransformStamped: what a TFMessage's count may be at most
+    shortest_string: int  # bytes of the shortest string: what a JointState's name count may be at most
+    padding: int  # bytes that may follow the last field
+
+    def align(self, pos: int, k: int) -> int:
+        """`pos` rounded up to a multiple of `k` bytes after the body's start (CDR aligns to it; ROS 1 does not)."""
+        return self.body + (pos - self.body + k - 1) // k * k if self.aligned else pos
+
+    def strings(self, msg: bytes, pos: int, count: int) -> tuple[list[str], list[int], int]:
+        """`count` strings one after the other from `pos` on (a string[], or one string): their texts, where each
+        one's length starts, and where the last ends; ValueError if one runs past the message or lacks its NUL."""
+        texts, starts = [], []
+        n, body, aligned, nul = len(msg), self.body, self.aligned, self.nul
+        unpack = _U32.unpack_from
+        for _ in range(count):  # locals only: a joint state reads a string per joint
+            if aligned:
+                pos = body + (pos - body + 3) // 4 * 4
+            (length,) = unpack(msg, pos)
+            end = pos + 4 + length
+            if end > n or (nul and (length < 1 or msg[end - 1] != 0)):
+                raise ValueError("bad string")
+            texts.append(msg[pos + 4:end - nul].decode())
+            starts.append(pos)
+            pos = end
+        return texts, starts, pos
+
+
+_CDR = _Wire(body=4, aligned=True, nul=True, seq=0, header=struct.Struct("<iII"), shortest_transform=60,
+             shortest_string=5, padding=7)
+_ROS1 = _Wire(body=0, aligned=False, nul=False, seq=4, header=struct.Struct("<III"), shortest_transform=76,
+              shortest_string=4, padding=0)
 
 
 def cdr_layout(schema: str, msg: bytes) -> Layout | None:
-    """Parse one little-endian CDR message of a ROS pose schema into its layout (None if it does not fit).
-
-    CDR (XCDR1): a 4-byte encapsulation header, then fields aligned to their size relative to the
-    end of that header; a string is a uint32 length (with the NUL), its bytes and the NUL.
-    """
-    fixed: list[range] = [range(0, 2)]
-    layout = Layout()
-    n = len(msg)
-
-    def string(pos: int) -> tuple[str, int]:
-        pos = _align(pos, 4)
-        (length,) = struct.unpack_from("<I", msg, pos)
-        end = pos + 4 + length
-        if length < 1 or end > n or msg[end - 1] != 0:
-            raise ValueError("bad string")
-        fixed.append(range(pos, end))
-        return msg[pos + 4:end - 1].decode(), end
-
-    def stamped(pos: int, has_child: bool) -> int:
-        pos = _align(pos, 4)
-        stamp_at = pos
-        parent, pos = string(pos + 8)
-        child = None
-        if has_child:
-            child, pos = string(pos)
-        pos = _align(pos, 8)
-        if pos + 56 > n:
-            raise ValueError("short")
-        layout.items.append((stamp_at, parent, child, pos))
-        return pos + 56
-
-    try:
-        if schema == ROS_TF:
-            (count,) = struct.unpack_from("<I", msg, 4)
-            fixed.append(range(4, 8))
-            if count > n // 60:
-                return None
-            pos = 8
-            for _ in range(count):
-                pos = stamped(pos, True)
-        else:
-            pos = stamped(4, schema == ROS_TRANSFORM)
-    except (ValueError, struct.error, UnicodeDecodeError):
-        return None
-    if n - pos > 7:  # more than alignment padding left: not the layout we know
-        return None
-    layout.fixed = np.concatenate([np.arange(r.start, r.stop) for r in fixed])
-    return layout
+    """Parse one little-endian CDR message of a ROS pose schema into its layout (None if it does not fit)."""
+    return _layout(_CDR, schema, msg)
 
 
 def ros1_layout(schema: str, msg: bytes) -> Layout | None:
-    """Parse one ROS 1 message of a ROS pose schema into its layout (None if it does not fit).
+    """Parse one ROS 1 message of a ROS pose schema into its layout (None if it does not fit). The Header's seq is
+    not part of the layout (it differs from message to message); the rest is as in `cdr_layout`."""
+    return _layout(_ROS1, schema, msg)
 
-    ROS 1's serialization: little-endian, no alignment; a string is a uint32 length and its bytes (no
-    NUL); a Header is uint32 seq, time (uint32 sec, uint32 nsec), string frame_id. The seq is not part
-    of the layout (it differs from message to message); the rest is as in `cdr_layout`.
-    """
-    fixed: list[range] = []
-    layout = Layout(unsigned_sec=True)
+
+def _layout(wire: _Wire, schema: str, msg: bytes) -> Layout | None:
+    """One message's layout: where its stamps and doubles sit, and which bytes define it (counts, strings)."""
+    fixed: list[range] = [range(0, 2)] if wire.body else []  # CDR's byte order
+    layout = Layout(unsigned_sec=wire is _ROS1)
     n = len(msg)
 
     def string(pos: int) -> tuple[str, int]:
-        (length,) = struct.unpack_from("<I", msg, pos)
-        end = pos + 4 + length
-        if end > n:
-            raise ValueError("bad string")
-        fixed.append(range(pos, end))
-        return msg[pos + 4:end].decode(), end
+        (text,), (at,), end = wire.strings(msg, pos, 1)
+        fixed.append(range(at, end))
+        return text, end
 
     def stamped(pos: int, has_child: bool) -> int:
-        stamp_at = pos + 4  # after the seq
-        parent, pos = string(pos + 12)
+        stamp_at = wire.align(pos, 4) + wire.seq
+        parent, pos = string(stamp_at + 8)
         child = None
         if has_child:
             child, pos = string(pos)
+        pos = wire.align(pos, 8)
         if pos + 56 > n:
             raise ValueError("short")
         layout.items.append((stamp_at, parent, child, pos))
@@ -150,18 +148,18 @@ def ros1_layout(schema: str, msg: bytes) -> Layout | None:
 
     try:
         if schema == ROS_TF:
-            (count,) = struct.unpack_from("<I", msg, 0)
-            fixed.append(range(0, 4))
-            if count > n // 76:  # the shortest TransformStamped: header 12 + two empty strings 8 + 56
+            (count,) = struct.unpack_from("<I", msg, wire.body)
+            fixed.append(range(wire.body, wire.body + 4))
+            if count > n // wire.shortest_transform:
                 return None
-            pos = 4
+            pos = wire.body + 4
             for _ in range(count):
                 pos = stamped(pos, True)
         else:
-            pos = stamped(0, schema == ROS_TRANSFORM)
-    except (ValueError, struct.error, UnicodeDecodeError):
+            pos = stamped(wire.body, schema == ROS_TRANSFORM)
+    except (ValueError, struct.error):  # a UnicodeDecodeError is a ValueError
         return None
-    if pos != n:  # no padding in ROS 1: anything left is not the layout we know
+    if n - pos > wire.padding:  # more than alignment padding left: not the layout we know
         return None
     layout.fixed = np.concatenate([np.arange(r.start, r.stop) for r in fixed])
     return layout
@@ -219,66 +217,34 @@ def joint_state(msg: bytes) -> tuple[int, list[str], list[float]] | None:
     """A little-endian CDR `sensor_msgs/msg/JointState` as (stamp ns, names, positions), or None when it does
     not fit (big-endian, or a layout this reads not): `struct`, about ten times faster than the reference decoder.
 
-    Its fields: header (stamp: int32 sec, uint32 nanosec; string frame_id), string[] name, float64[]
-    position (velocity and effort are not read). Alignment as in `cdr_layout`.
+    Its fields: header, string[] name, float64[] position (velocity and effort are not read).
     """
-    if msg[:2] != CDR_LE:
-        return None
-    n = len(msg)
-
-    try:
-        sec, nsec, length = struct.unpack_from("<iII", msg, 4)
-        pos = 16 + length
-        pos = _align(pos, 4)
-        (count,) = struct.unpack_from("<I", msg, pos)
-        pos += 4
-        if count > n // 5:
-            return None
-        names = []
-        for _ in range(count):
-            pos = _align(pos, 4)
-            (length,) = struct.unpack_from("<I", msg, pos)
-            end = pos + 4 + length
-            if length < 1 or end > n or msg[end - 1] != 0:
-                return None
-            names.append(msg[pos + 4:end - 1].decode())
-            pos = end
-        pos = _align(pos, 4)
-        (m,) = struct.unpack_from("<I", msg, pos)
-        pos = _align(pos + 4, 8) if m else pos + 4
-        if pos + 8 * m > n:
-            return None
-        positions = list(struct.unpack_from(f"<{m}d", msg, pos))
-    except (struct.error, UnicodeDecodeError):
-        return None
-    return sec * 1_000_000_000 + nsec, names, positions
+    return _joint_state(_CDR, msg) if msg[:2] == CDR_LE else None
 
 
 def ros1_joint_state(msg: bytes) -> tuple[int, list[str], list[float]] | None:
     """A ROS 1 `sensor_msgs/JointState` as (stamp ns, names, positions), or None when it does not fit: as
-    `joint_state` for CDR. Its fields: header (uint32 seq, time: uint32 sec, uint32 nsec; string frame_id), string[]
-    name, float64[] position (velocity and effort are not read); no alignment, strings without NUL."""
+    `joint_state` for CDR."""
+    return _joint_state(_ROS1, msg)
+
+
+def _joint_state(wire: _Wire, msg: bytes) -> tuple[int, list[str], list[float]] | None:
     n = len(msg)
     try:
-        sec, nsec, length = struct.unpack_from("<III", msg, 4)
-        pos = 16 + length
+        at = wire.body + wire.seq
+        sec, nsec, length = wire.header.unpack_from(msg, at)
+        pos = wire.align(at + 12 + length, 4)
         (count,) = struct.unpack_from("<I", msg, pos)
         pos += 4
-        if count > n // 4:
+        if count > n // wire.shortest_string:
             return None
-        names = []
-        for _ in range(count):
-            (length,) = struct.unpack_from("<I", msg, pos)
-            end = pos + 4 + length
-            if end > n:
-                return None
-            names.append(msg[pos + 4:end].decode())
-            pos = end
+        names, _, pos = wire.strings(msg, pos, count)
+        pos = wire.align(pos, 4)
         (m,) = struct.unpack_from("<I", msg, pos)
-        pos += 4
+        pos = wire.align(pos + 4, 8) if m else pos + 4
         if pos + 8 * m > n:
             return None
         positions = list(struct.unpack_from(f"<{m}d", msg, pos))
-    except (struct.error, UnicodeDecodeError):
+    except (ValueError, struct.error):  # a UnicodeDecodeError is a ValueError
         return None
     return sec * 1_000_000_000 + nsec, names, positions
