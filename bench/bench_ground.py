@@ -81,10 +81,11 @@ def process_s(cmd: list[str]) -> tuple[float, float, str]:
 
 def bag_handover_cpu_s(bag: Path) -> dict[str, float]:
     """CPU seconds to hand over every message of a ROS 1 bag: rosbags' `rosbag1.Reader`, against symbolctl's scan
-    (`logs/bags.py`), medians of 3 alternating rounds in this process."""
+    (`logs/ros1_bag.py`), medians of 3 alternating rounds in this process."""
     from rosbags.rosbag1 import Reader
 
-    from symbolctl.logs.bags import MessageBlock, Ros1BagScan
+    from symbolctl.logs.ros1_bag import Ros1BagScan
+    from symbolctl.logs.scanning import MessageBlock
 
     def rosbags_reader() -> int:
         with Reader(bag) as r:

@@ -69,7 +69,8 @@ def _message_record(channel: int, log_ns: int, payload: bytes) -> bytes:
 
 
 def _blocks(data: bytes, indexed: np.ndarray | None) -> list:
-    from symbolctl.logs.mcap_scan import MessageBlock, chunk_records
+    from symbolctl.logs.mcap_scan import chunk_records
+    from symbolctl.logs.scanning import MessageBlock
 
     return [(b.start.tolist(), b.length.tolist(), b.channel.tolist(), b.log_ns.tolist()) if isinstance(b, MessageBlock)
             else b for b in chunk_records(data, 0, "chunk", indexed)]
@@ -79,12 +80,13 @@ def test_a_chunks_message_index_gives_the_records_a_walk_finds_and_a_wrong_one_i
     import struct
 
     from symbolctl.logs import mcap_scan
+    from symbolctl.logs.scanning import CorruptLog
 
     records = [_message_record(c, 10 * i, b"x" * (i % 5)) for i, c in enumerate([1, 2, 1, 1, 3, 2])]
     data = b"".join(records)
     offsets = np.cumsum([0] + [len(r) for r in records[:-1]]).astype(np.uint64)
     walked = _blocks(data, None)
-    monkeypatch.setattr(mcap_scan, "_walk", lambda *a: (_ for _ in ()).throw(AssertionError("walked")))
+    monkeypatch.setattr(mcap_scan, "walk_records", lambda *a: (_ for _ in ()).throw(AssertionError("walked")))
     assert _blocks(data, offsets) == walked  # the index used, no walk
     monkeypatch.undo()
     for wrong in (offsets[:-1], offsets[1:], np.sort(np.r_[offsets, offsets[2]]), offsets + 1):
@@ -94,7 +96,7 @@ def test_a_chunks_message_index_gives_the_records_a_walk_finds_and_a_wrong_one_i
     assert with_schema[0].id == 7 and with_schema[1:] == _blocks(schema + data, None)[1:]
     short = struct.pack("<BQ", 0x05, 4) + b"abcd"
     for indexed in (None, np.array([0], np.uint64)):
-        with pytest.raises(mcap_scan.CorruptLog, match="shorter than a message header"):
+        with pytest.raises(CorruptLog, match="shorter than a message header"):
             _blocks(short, indexed)
 
 

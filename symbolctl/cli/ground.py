@@ -79,7 +79,7 @@ def command(
             raise typer.BadParameter(f"{spec!r}: expected TOPIC=FRAME", param_hint="--pose-frame")
         pose_frames[topic] = frame
     options = {} if min_dwell is None else {"min_dwell": min_dwell}
-    from symbolctl.logs.bags import size_of
+    from symbolctl.logs.scanning import size_of
 
     total = sum(size_of(p) for p in inputs)
     with display.progress_bar(f"grounding {inputs[0].name}", max(total, 1)) as advance:

@@ -32,7 +32,7 @@ def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | No
     if suffix in (".yaml", ".yml"):
         scene = load_scene(path, config)
         return ground.ground_scene(scene, config), scene
-    from symbolctl.logs.bags import is_pose_log  # the log modules, loaded only for a log
+    from symbolctl.logs.sources import is_pose_log  # the log modules, loaded only for a log
 
     if suffix != ".jsonl" and not is_pose_log(path):
         raise ConfigError(f"{path}: a scene is a .yaml scene, a .jsonl trace or a pose log (.mcap, ROS 1 .bag, "
@@ -50,9 +50,9 @@ def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | No
 
 
 def trace_of(path: str | os.PathLike[str], config: Config, end_s: float | None = None) -> trace.Trace:
-    """The trace of a pose log (MCAP, ROS 1 bag, ROS 2 bag: `bags.is_pose_log`), grounded with `config` up to
+    """The trace of a pose log (MCAP, ROS 1 bag, ROS 2 bag: `sources.is_pose_log`), grounded with `config` up to
     `end_s` seconds (default: its end), or of any other file read as a trace, checked to be made with `config`."""
-    from symbolctl.logs.bags import is_pose_log  # the log modules, loaded only for a log
+    from symbolctl.logs.sources import is_pose_log  # the log modules, loaded only for a log
 
     path = Path(path)
     if path.suffix.lower() != ".jsonl" and is_pose_log(path):

@@ -18,10 +18,8 @@ byte a file ends early, which the errors above and `--recover` need.
 
 from __future__ import annotations
 
-import os
 import struct
 from collections.abc import Generator, Iterator
-from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
@@ -32,6 +30,7 @@ from mcap.records import Attachment, Channel, Metadata, Schema
 
 from symbolctl.errors import PoseLogError
 from symbolctl.logs.cdr import gather
+from symbolctl.logs.scanning import CorruptLog, MessageBlock, decompress, open_log
 
 MAGIC = b"\x89MCAP0\r\n"
 """The bytes every MCAP file starts (and ends) with."""
@@ -39,40 +38,7 @@ MAGIC = b"\x89MCAP0\r\n"
 _RECORD = struct.Struct("<BQ")  # opcode u8, length u64
 _MESSAGE_HEADER = 22  # channel u16, sequence u32, log_time u64, publish_time u64
 _LOOSE_FLUSH = 1 << 20  # bytes of Message records outside chunks batched like a chunk
-
-
-class CorruptLog(Exception):
-    """The file ends early or a record is corrupt: `message` names where."""
-
-    def __init__(self, message: str) -> None:
-        super().__init__(message)
-        self.message = message
-
-
-@dataclass
-class MessageBlock:
-    """The Message records of one chunk (or of a run outside chunks), as arrays over the chunk's bytes.
-
-    Attributes:
-        data: the records' bytes (a decompressed chunk).
-        start: where each message's data starts in `data`.
-        length: each message's data length.
-        channel: each message's channel id.
-        log_ns: each message's log time.
-        chunk_start_ns: the chunk's first log time from its header (None outside chunks).
-        where: the file and chunk, for errors.
-    """
-
-    data: bytes
-    start: np.ndarray
-    length: np.ndarray
-    channel: np.ndarray
-    log_ns: np.ndarray
-    chunk_start_ns: int | None
-    where: str
-
-    def __len__(self) -> int:
-        return len(self.start)
+_CODECS = {"": None, "zstd": "zstd", "lz4": "lz4"}  # a chunk's compression → `decompress`'s codec
 
 
 def record_name(opcode: int) -> str:
@@ -97,16 +63,8 @@ class McapScan:
         self._loose = bytearray()
 
     def records(self) -> Iterator[Schema | Channel | Attachment | Metadata | MessageBlock]:
-        try:
-            f = open(self.path, "rb")
-        except FileNotFoundError:
-            raise PoseLogError(f"{self.path}: no such file") from None
-        except OSError as exc:
-            raise PoseLogError(f"{self.path}: cannot read: {exc}") from None
+        f, size = open_log(self.path, MAGIC, "not an MCAP file (it does not start with the MCAP magic bytes)")
         with f:
-            size = os.fstat(f.fileno()).st_size
-            if f.read(len(MAGIC)) != MAGIC:
-                raise PoseLogError(f"{self.path}: not an MCAP file (it does not start with the MCAP magic bytes)")
             offset = len(MAGIC)
             while True:
                 head = f.read(9)
@@ -168,21 +126,9 @@ class McapScan:
             raise CorruptLog(f"{self.path}: the chunk at byte {offset} is corrupt (its records run past its end)")
         records = body[40 + clen:40 + clen + rlen]
         where = f"{self.path}: the chunk at byte {offset} (log times {start}..{end} ns)"
-        try:
-            if compression == "zstd":
-                import zstandard
-                data = zstandard.ZstdDecompressor().decompress(records, max_output_size=size)
-            elif compression == "lz4":
-                import lz4.frame
-                data = lz4.frame.decompress(records)
-            elif compression == "":
-                data = records
-            else:
-                raise PoseLogError(f"{where} uses unsupported compression {compression!r}")
-        except PoseLogError:
-            raise
-        except Exception as exc:
-            raise CorruptLog(f"{where} cannot be decompressed ({exc})") from None
+        if compression not in _CODECS:
+            raise PoseLogError(f"{where} uses unsupported compression {compression!r}")
+        data = decompress(records, _CODECS[compression], where, size)
         if len(data) != size or (crc and crc32(data) != crc):
             raise CorruptLog(f"{where} is corrupt (size or CRC mismatch)")
         return data, start, where
@@ -200,7 +146,7 @@ def chunk_records(data: bytes, chunk_start_ns: int | None, where: str,
     """
     found = None if indexed is None else _indexed_records(data, indexed)
     if found is None:
-        found = yield from _walk(data, where)
+        found = yield from walk_records(data, where)
     off, lengths = found
     if not len(off):
         empty = np.zeros(0, np.int64)
@@ -255,9 +201,9 @@ def _indexed_records(data: bytes, off: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return off.astype(np.int64) + 9, length.astype(np.int64)
 
 
-def _walk(data: bytes, where: str) -> Generator[Schema | Channel, None, tuple[np.ndarray, np.ndarray]]:
+def walk_records(data: bytes, where: str) -> Generator[Schema | Channel, None, tuple[np.ndarray, np.ndarray]]:
     """Record by record: yield the Schema and Channel records; return the Message records' body offsets and
-    lengths."""
+    lengths (what `chunk_records` does when a chunk's MessageIndex records do not give them)."""
     unpack = _RECORD.unpack_from
     n = len(data)
     pos = 0

@@ -1,7 +1,8 @@
 """Reading pose logs (MCAP, ROS 1 bags, ROS 2 bags): transforms and demonstration events, streamed chunk by chunk.
 
-`PoseLogReader` ties the pieces together: `symbolctl.logs.mcap_scan` reads the container (and
-`symbolctl.logs.bags` the bags, into the same records),
+`PoseLogReader` ties the pieces together: `symbolctl.logs.sources` says what each input is and which
+scan reads it (`symbolctl.logs.mcap_scan` the MCAP container, `ros1_bag` and `rosbag2` the bags, into
+the same records: `symbolctl.logs.scanning`),
 `symbolctl.logs.decoders` chooses each channel's decoder from its (encoding, schema) (what is read
 is listed there), `symbolctl.logs.cdr` reads ROS 2 messages in bulk, `symbolctl.logs.events` reads
 the events (on the events topic, default `/demo/events`).
@@ -54,7 +55,7 @@ from symbolctl.errors import GroundingError, PoseLogError, one_line
 from symbolctl.files import MAX_FILE_BYTES
 from symbolctl.formats.config import tf2_frame_id
 from symbolctl.geometry.so3 import quaternion_norms
-from symbolctl.logs import bags, cdr
+from symbolctl.logs import cdr, sources
 from symbolctl.logs.decoders import (
     EVENT_DECODERS,
     JOINT_STATE_DECODERS,
@@ -70,7 +71,7 @@ from symbolctl.logs.decoders import (
     schema_key,
 )
 from symbolctl.logs.events import EventParser, RawEvent, read_event
-from symbolctl.logs.mcap_scan import CorruptLog, MessageBlock
+from symbolctl.logs.scanning import CorruptLog, MessageBlock, size_of
 from symbolctl.values import MAX_LENGTH_M
 
 if TYPE_CHECKING:  # the URDF's module is imported only when a log has joint states
@@ -201,7 +202,7 @@ class PoseLogReader:
         self.topics_read: set[str] = set()
         self.first_log_ns: int | None = None
         self.stats = ReadStats()
-        self.bytes_total = sum(bags.size_of(p) for p in self.paths)
+        self.bytes_total = sum(size_of(p) for p in self.paths)
         self.bytes_done = 0
         self.path: Path | None = None  # the file being read
         self._schemas: dict[int, Any] = {}  # of the file being read
@@ -218,7 +219,7 @@ class PoseLogReader:
         self._joint_children: set[int] = set()  # frames placed by joint states
         self._other_children: set[int] = set()  # frames placed by anything else
         self._indexed_looked_up: set[Path] = set()
-        self._kind = "mcap"  # of the file being read (`bags.Source.kind`)
+        self._kind = "mcap"  # of the file being read (`sources.Source.kind`)
         if urdf is not None:
             self._set_robot(_read_urdf_file(Path(urdf)))
 
@@ -265,7 +266,7 @@ class PoseLogReader:
     def batches(self) -> Iterator[Batch]:
         """Yield one `Batch` per chunk of every file; check the chosen topics at the end."""
         for path in self.paths:
-            for source in bags.sources(path):  # a ROS 2 bag directory: its files, in time order
+            for source in sources.sources(path):  # a ROS 2 bag directory: its files, in time order
                 self.path = source.path
                 yield from self._file_batches(source)
         if self.robot is not None and self.use_joint_states and self._joint_topics and (
@@ -288,15 +289,15 @@ class PoseLogReader:
             events.extend(batch.events)
         return Transforms.concatenate(parts), events
 
-    def _file_batches(self, source: bags.Source) -> Iterator[Batch]:
+    def _file_batches(self, source: sources.Source) -> Iterator[Batch]:
         """One file's batches; a corrupt file fails, or with `recover` ends where the corruption starts."""
         self._schemas, self._channels = {}, {}
         path = source.path
         self._kind = source.kind
         if source.custom_data:  # a ROS 2 bag's metadata.yaml custom_data: read as an MCAP metadata record
             self._description_record(Metadata(name="custom_data", metadata=dict(source.custom_data)),
-                                     f"{(path if path.is_dir() else path.parent) / bags.METADATA}: custom_data")
-        scan = bags.scan(source)
+                                     f"{(path if path.is_dir() else path.parent) / sources.METADATA}: custom_data")
+        scan = sources.scan(source)
         done_before = self.bytes_done
         records = scan.records()
         corrupt: CorruptLog | None = None
