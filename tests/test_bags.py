@@ -311,7 +311,7 @@ def test_a_urdf_with_double_dashes_in_comments_and_a_bom_loads(tmp_path: Path) -
     path = tmp_path / "pr2-like.urdf"
     path.write_bytes(b"\xef\xbb\xbf" + odd.encode())
     reader = PoseLogReader([], urdf=path)
-    assert reader.robot is not None and reader.robot.joints == plain.joints and len(plain.joints) > 3
+    assert reader.joints.robot is not None and reader.joints.robot.joints == plain.joints and len(plain.joints) > 3
 
 
 def test_a_billion_laughs_urdf_is_refused_at_its_first_entity_and_xml_errors_name_file_and_line(

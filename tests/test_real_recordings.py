@@ -32,7 +32,8 @@ from symbolctl.geometry import so3
 from symbolctl.grounding.ground import ground_log
 from symbolctl.grounding.tftree import TransformTree
 from symbolctl.logs.decoders import POSE_DECODERS, ROS_TF, decoder_for, schema_key
-from symbolctl.logs.reader import PoseLogReader, Transforms
+from symbolctl.logs.reader import PoseLogReader
+from symbolctl.logs.transforms import Transforms
 from symbolctl.logs.urdf import parse_urdf
 
 T0 = 1_700_000_000_000_000_000

@@ -11,7 +11,8 @@ from fixtures_mcap import world_pose_reference, write_cell_log
 from symbolctl.errors import GroundingError
 from symbolctl.geometry import so3
 from symbolctl.grounding.tftree import BrokenChain, TransformTree, slerp
-from symbolctl.logs.reader import PoseLogReader, Transforms
+from symbolctl.logs.reader import PoseLogReader
+from symbolctl.logs.transforms import Transforms
 
 T0 = 1_700_000_000_000_000_000
 

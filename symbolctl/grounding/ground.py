@@ -12,7 +12,7 @@ seconds). A relation none of whose values persisted that long takes its last val
 `start` and `end` are seconds from the log's first message; the trace covers [start, end] and its
 state at `start` uses the poses held from before it; a `start` after the log's last pose is an
 error. Events are dated by their log time. Times are on the trace's clock, the transforms' stamps
-(see `symbolctl.logs.reader` for the clock rule: log times moved onto it when they run on another
+(see `symbolctl.logs.clock` for the clock rule: log times moved onto it when they run on another
 clock, zero log times ignored), so `time_range` spans the poses, whatever the log times.
 
 The transform tree follows tf2's rules (`symbolctl.grounding.tftree`): what tf2 accepts is
@@ -343,7 +343,7 @@ class _LogGrounding:
                 self.last_log_ns = max(self.last_log_ns, batch.max_log_ns)
                 if self.opts["end"] is not None and reader.first_log_ns is not None:
                     # The chunks' log times are on the log's clock.
-                    reader.stop_after_ns = self._bound("end") - reader.log_to_trace(0) + REORDER_WINDOW_NS
+                    reader.stop_after_ns = self._bound("end") - reader.clock.log_to_trace(0) + REORDER_WINDOW_NS
                 if batch.max_log_ns >= 0:
                     self._wait_or_ground(batch.max_log_ns - REORDER_WINDOW_NS, len(batch.transforms))
             if progress is not None:
@@ -366,7 +366,7 @@ class _LogGrounding:
 
     def _bound(self, key: str) -> int:
         value = self.opts[key]
-        base = self.reader.log_to_trace(self.reader.first_log_ns or 0)
+        base = self.reader.clock.log_to_trace(self.reader.first_log_ns or 0)
         if value is None:
             return base - (1 << 61) if key == "start" else 1 << 62
         return base + _seconds_ns(value)
@@ -418,8 +418,8 @@ class _LogGrounding:
             return False
         self.chains, self.edges, self.t_ready, self.used = chains, edges, ready, present
         self.chains_version = self.tree.version
-        if not self.reader.joint_states_needed(edges):
-            self.reader.drop_joint_states()  # /tf has the links too (robot_state_publisher ran): no more decoding
+        if not self.reader.joints.needed(edges):
+            self.reader.joints.drop()  # /tf has the links too (robot_state_publisher ran): no more decoding
         return True
 
     def _wait_or_ground(self, until: int, transforms: int) -> None:
@@ -450,7 +450,7 @@ class _LogGrounding:
     def _evaluate(self, until: int, final: bool = False) -> None:
         """Ground the times up to `until` (log time less the reorder window; at the end, a sentinel)."""
         if self.chains is None and not self._resolve():
-            if not self.reader.waiting_for_urdf:  # joint states kept for a URDF still to come need the rest
+            if not self.reader.joints.waiting_for_urdf:  # joint states kept for a URDF still to come need the rest
                 self.tree.prune(until)
             return
         start, end = self._bound("start"), self._bound("end")

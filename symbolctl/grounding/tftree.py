@@ -41,8 +41,8 @@ from symbolctl.geometry import so3
 from symbolctl.geometry.pose import Pose
 from symbolctl.logs.cdr import unique
 
-if TYPE_CHECKING:  # the reader is not needed to hold transforms (the planner's path grounds scenes)
-    from symbolctl.logs.reader import Transforms
+if TYPE_CHECKING:  # the log modules are not needed to hold transforms (the planner's path grounds scenes)
+    from symbolctl.logs.transforms import Transforms
 
 MAX_CHAIN_DEPTH = 1000
 # A later static transform that moves its frame by more than this is warned about (re-latched

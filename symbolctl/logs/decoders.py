@@ -31,6 +31,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from symbolctl.errors import one_line
 from symbolctl.logs.cdr import ROS_POSE, ROS_TF, ROS_TRANSFORM
 from symbolctl.logs.events import (
     EventParser,
@@ -384,3 +385,9 @@ def decoder_for(table: dict[tuple[str, str], Any], message_encoding: str, schema
     """The entry of `table` for a channel's encoding and schema (or for any schema), or None."""
     entry = table.get((message_encoding, schema_key(schema_name)))
     return entry if entry is not None else table.get((message_encoding, ANY_SCHEMA))
+
+
+def first_line(exc: Exception) -> str:
+    """A third-party decoder's (or parser's) exception as a short single line, for the errors naming a message."""
+    lines = str(exc).strip().splitlines() or [type(exc).__name__]
+    return one_line(lines[0], 200)
