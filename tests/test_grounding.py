@@ -22,7 +22,8 @@ from fixtures_mcap import (
 from symbolctl.errors import ConfigError, GroundingError, PoseLogError
 from symbolctl.formats.config import load_config
 from symbolctl.formats.trace import read_trace, write_trace
-from symbolctl.grounding.ground import DEFAULT_MIN_DWELL_S, ground_log, ground_poses, ground_scene
+from symbolctl.grounding.ground import DEFAULT_MIN_DWELL_S, ground_log, ground_scene
+from symbolctl.grounding.states import ground_poses
 
 T0 = 1_700_000_000_000_000_000
 
@@ -362,7 +363,7 @@ def test_a_scene_quaternion_of_huge_components_normalises_without_warnings(tmp_p
 def test_relation_codes_held_between_the_rows_poses_change_at_are_the_codes_of_every_row(tmp_path):
     """`RelationCoder.codes` with each entity's change rows grounds a relation only where one of its entities
     moves: the same codes as grounding every row, an absent (NaN) entity included."""
-    from symbolctl.grounding.ground import RelationCoder
+    from symbolctl.grounding.states import RelationCoder
 
     config = load_config(write_config(tmp_path))
     rng = np.random.default_rng(14)
@@ -411,7 +412,7 @@ def test_grounding_in_blocks_of_batches_gives_the_trace_of_grounding_after_every
     config = load_config(write_config(tmp_path))
     traces = []
     for every in (0, 1 << 62):  # after every chunk; as late as the rule allows
-        monkeypatch.setattr(ground, "_GROUND_EVERY_TRANSFORMS", every)
+        monkeypatch.setattr(ground, "GROUND_EVERY_TRANSFORMS", every)
         trace = ground_log([path], config, min_dwell=0.0)
         write_trace(trace, tmp_path / f"{every}.jsonl")
         traces.append((tmp_path / f"{every}.jsonl").read_bytes())

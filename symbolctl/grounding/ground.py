@@ -40,13 +40,14 @@ import numpy as np
 
 from symbolctl.errors import GroundingError
 from symbolctl.formats import trace as trace_format
-from symbolctl.formats.config import Config, Entity
+from symbolctl.formats.config import Config
 from symbolctl.formats.scene import load_scene
-from symbolctl.formats.trace import FORMAT, VERSION, Atom, ChangeRecord, Event, State, StateRecord, Trace
+from symbolctl.formats.trace import FORMAT, VERSION, ChangeRecord, Event, State, StateRecord, Trace
 from symbolctl.geometry.pose import Pose
-from symbolctl.geometry.so3 import quaternion_norms
 from symbolctl.grounding import motion, tftree
-from symbolctl.symbols.relations import relation_atoms, relation_symbols, relative_pose
+from symbolctl.grounding.debounce import Debounce, state_records
+from symbolctl.grounding.entity_poses import EntityChains
+from symbolctl.grounding.states import RelationCoder, ground_poses
 
 if TYPE_CHECKING:
     from symbolctl.logs.events import RawEvent
@@ -58,7 +59,7 @@ REORDER_WINDOW_NS = 1_000_000_000
 # The times due are grounded once this many transforms have been read since the last grounding: fewer, larger
 # numpy calls (a chunk of bench/bench_ground.py's log holds ~10,600; at 32,768 the whole `ground` process takes
 # about a sixth less time than grounding after every chunk).
-_GROUND_EVERY_TRANSFORMS = 1 << 15
+GROUND_EVERY_TRANSFORMS = 1 << 15
 # --rate: a grid finer than the log's nanosecond clock repeats instants, one coarser than 1e-9 Hz
 # (a step of 31 years) has a single instant (and its step overflows a float), and a cap on the grid's
 # instants keeps a high rate over a long log from running for minutes (10^6 instants of the
@@ -76,117 +77,6 @@ _NUMPY_S_PER_PAIR = 0.55e-6
 # Times in seconds beyond this (~36 years) are clamped to it: as far past any log's end as needed.
 _MAX_SECONDS = (1 << 60) / 1e9
 
-Poses = dict[str, tuple[np.ndarray, np.ndarray]]
-_IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
-
-
-class RelationCoder:
-    """Each relation's (position, orientation) symbol pair as one integer code, and back to atoms.
-
-    `kernel`: whether large batches may go through the numba relation kernel (`relation_symbols`); `pairs`
-    counts the pose pairs grounded.
-    """
-
-    def __init__(self, config: Config, kernel: bool = True) -> None:
-        self.config = config
-        self.relations = config.relations
-        self.radix = [r.orientation_bins ** 3 + 1 for r in self.relations]
-        self.kernel = kernel
-        self.pairs = 0
-        self._atoms: dict[tuple[int, int], tuple[Atom, ...]] = {}
-
-    def codes(self, poses: Poses, changes: Mapping[str, np.ndarray] | None = None) -> np.ndarray:
-        """Codes (R, N) from world poses {entity: (positions (N, 3), quaternions (N, 4))}.
-
-        `changes` may give, per entity, the rows where its pose may differ from the row before (row 0 among
-        them; `tftree.TransformTree.world_poses`): a relation of two such entities is grounded at the rows
-        either changes, and its code held in between.
-        """
-        out = []
-        for r, radix in zip(self.relations, self.radix):
-            p_ref, q_ref = poses[r.reference]
-            p_t, q_t = poses[r.target]
-            n, rows = len(p_ref), None
-            if changes is not None and r.reference in changes and r.target in changes:
-                changed = np.zeros(n, bool)
-                changed[changes[r.reference]] = True
-                changed[changes[r.target]] = True
-                if not changed.all():
-                    rows = np.flatnonzero(changed)
-                    p_ref, q_ref, p_t, q_t = p_ref[rows], q_ref[rows], p_t[rows], q_t[rows]
-            # An optional entity absent from the log has NaN poses: its relations have no symbol (code 0).
-            f_ref, f_t = np.isfinite(p_ref), np.isfinite(p_t)  # by column: np.all along rows is slow in numpy
-            absent = ~(f_ref[:, 0] & f_ref[:, 1] & f_ref[:, 2] & f_t[:, 0] & f_t[:, 1] & f_t[:, 2])
-            if absent.any():
-                p_ref, q_ref, p_t, q_t = (np.where(absent[:, None], fill, v) for v, fill in
-                                          ((p_ref, 0.0), (q_ref, _IDENTITY), (p_t, 0.0), (q_t, _IDENTITY)))
-            s = relation_symbols(r, p_ref, q_ref, p_t, q_t, self.config.orientation_partition, self.kernel)
-            self.pairs += len(p_ref)
-            code = np.where(absent, 0, (s.position + 1) * radix + (s.orientation + 1))
-            out.append(code if rows is None else code[tftree.held_rows(rows, n)])
-        return np.stack(out)
-
-    def atoms(self, i: int, code: int) -> tuple[Atom, ...]:
-        key = (i, code)
-        if key not in self._atoms:
-            pos, ori = divmod(int(code), self.radix[i])
-            self._atoms[key] = tuple(relation_atoms(self.relations[i], pos - 1, ori - 1))
-        return self._atoms[key]
-
-    def state(self, codes: Sequence[int]) -> State:
-        return frozenset(a for i, c in enumerate(codes) for a in self.atoms(i, c))
-
-
-def ground_poses(config: Config, positions: Mapping[str, np.ndarray],
-                 quaternions: Mapping[str, np.ndarray]) -> list[State]:
-    """The state at each of N samples of world poses (the world entity defaults to the identity).
-
-    Args:
-        config: the relations config.
-        positions: entity → positions (N, 3) in the world frame.
-        quaternions: entity → unit quaternions (N, 4), x y z w.
-
-    Returns:
-        N states (frozensets of atoms), not debounced.
-    """
-    poses = _pose_arrays(config, positions, quaternions)
-    coder = RelationCoder(config)
-    codes = coder.codes(poses)
-    return [coder.state(codes[:, k]) for k in range(codes.shape[1])]
-
-
-def _pose_arrays(config: Config, positions: Mapping[str, Any], quaternions: Mapping[str, Any]) -> Poses:
-    needed = {r.reference for r in config.relations} | {r.target for r in config.relations}
-    n = None
-    poses: Poses = {}
-    for name in sorted(needed | set(positions)):
-        try:
-            entity = config.entity(name)
-        except KeyError:
-            raise GroundingError(f"unknown entity {name!r}; entities are: "
-                                 f"{', '.join(e.name for e in config.entities)}") from None
-        if name not in positions:
-            if entity.is_world or entity.optional:
-                continue
-            raise GroundingError(f"no pose for entity {name!r}")
-        p = np.asarray(positions[name], np.float64).reshape(-1, 3)
-        q = np.asarray(quaternions[name], np.float64).reshape(-1, 4)
-        norm = quaternion_norms(q)
-        if not np.all(norm > 1e-9) or not np.all(np.isfinite(norm)) or not np.all(np.isfinite(p)):
-            raise GroundingError(f"entity {name!r} has a zero or non-finite pose")
-        poses[name] = (p, q / norm[:, None])
-        n = len(p) if n is None else n
-        if len(p) != n or len(q) != n:
-            raise GroundingError(f"entity {name!r} has {len(p)} positions and {len(q)} orientations, "
-                                 f"others have {n}")
-    k = n or 1
-    world = config.world.name
-    if world not in poses:
-        poses[world] = (np.zeros((k, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (k, 1)))
-    for name in needed - set(poses):  # optional entities the scene leaves out: no atoms mention them
-        poses[name] = (np.full((k, 3), np.nan), np.full((k, 4), np.nan))
-    return poses
-
 
 def ground_scene(scene: Mapping[str, Pose] | str | os.PathLike[str], config: Config) -> State:
     """The state of one scene: a mapping entity → (position, quaternion), or a scene YAML path."""
@@ -195,43 +85,6 @@ def ground_scene(scene: Mapping[str, Pose] | str | os.PathLike[str], config: Con
     positions = {k: np.asarray(v[0], np.float64)[None] for k, v in scene.items()}
     quaternions = {k: np.asarray(v[1], np.float64)[None] for k, v in scene.items()}
     return ground_poses(config, positions, quaternions)[0]
-
-
-class _Debounce:
-    """One relation's code over time: accept a new value once it has lasted `dwell_ns`."""
-
-    def __init__(self, dwell_ns: int) -> None:
-        self.dwell_ns = dwell_ns
-        self.accepted: int | None = None
-        self.run_value: int | None = None
-        self.run_start = 0
-        self.changes: list[tuple[int, int, int]] = []
-
-    def feed(self, t: np.ndarray, c: np.ndarray) -> None:
-        starts = np.concatenate([[0], np.flatnonzero(c[1:] != c[:-1]) + 1])
-        for k in starts:
-            v, s = int(c[k]), int(t[k])
-            if v == self.run_value:
-                continue
-            if self.run_value is not None and s - self.run_start >= self.dwell_ns:
-                self._accept(self.run_value, self.run_start)
-            self.run_value, self.run_start = v, s
-
-    def finish(self, t_last: int) -> None:
-        if self.run_value is None:
-            return
-        if t_last - self.run_start >= self.dwell_ns or self.accepted is None:
-            self._accept(self.run_value, self.run_start)
-
-    def _accept(self, v: int, s: int) -> None:
-        if self.accepted is None:
-            self.accepted = v
-        elif v != self.accepted:
-            self.changes.append((s, self.accepted, v))
-            self.accepted = v
-
-    def initial(self) -> int:
-        return self.changes[0][1] if self.changes else int(self.accepted)  # type: ignore[arg-type]
 
 
 def ground_log(paths: Sequence[str | os.PathLike[str]], config: Config, *, topics: Sequence[str] | None = None,
@@ -307,14 +160,9 @@ class _LogGrounding:
                                     recover=opts["recover"], skip_bad=opts["skip_bad"],
                                     pose_frames=opts["pose_frames"], urdf=opts["urdf"])
         self.tree = tftree.TransformTree(self.reader.frames, interpolate=opts["interpolate"])
+        self.entities = EntityChains(config, self.reader, self.tree)
         self.coder = RelationCoder(config, kernel=False)  # until numba's import pays (`_ground`)
-        self.debounce = [_Debounce(_seconds_ns(opts["min_dwell"])) for _ in config.relations]
-        used = {r.reference for r in config.relations} | {r.target for r in config.relations}
-        self.used = [e for e in config.entities if e.name in used and not e.is_world]
-        self.chains: dict[int, list[int]] | None = None
-        self.chains_version = 0  # the tree's version the chains were resolved at
-        self.edges: list[int] = []
-        self.t_ready = 0
+        self.debounce = [Debounce(_seconds_ns(opts["min_dwell"])) for _ in config.relations]
         self.frontier = -(1 << 62)
         self.t_first: int | None = None
         self.t_last: int | None = None
@@ -326,8 +174,7 @@ class _LogGrounding:
         self.due_path: Path | None = None  # the file being read when it fell due (for errors)
         self.due_transforms = 0
         self.last_poses: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-        self.pose_samples: list[tuple[np.ndarray, Poses]] = []
-        self.last_sample_period = -1
+        self.pose_samples = motion.PoseSamples()
 
     def run(self, progress: Callable[[int, int], None] | None) -> Trace:
         reader = self.reader
@@ -337,8 +184,8 @@ class _LogGrounding:
                 self._ground_due()
             with _naming(reader.path):
                 self.tree.add(batch.transforms)
-                if self.chains is not None and self.tree.version != self.chains_version:
-                    self._resolve()  # a parent changed, or a static edge turned timed
+                if self.entities.stale:
+                    self.entities.resolve()  # a parent changed, or a static edge turned timed
                 self.pending.extend(batch.events)
                 self.last_log_ns = max(self.last_log_ns, batch.max_log_ns)
                 if self.opts["end"] is not None and reader.first_log_ns is not None:
@@ -353,7 +200,7 @@ class _LogGrounding:
         self._ground_due()
         with _naming(", ".join(map(str, self.paths))):
             self._evaluate(1 << 62, final=True)
-        if self.chains is None:
+        if self.entities.chains is None:
             self._raise_not_ready()
         if self.t_first is None:
             where = ", ".join(map(str, self.paths))
@@ -373,54 +220,8 @@ class _LogGrounding:
 
     def _data_end(self) -> int:
         """The last pose sample's time (with only static transforms: the last log time)."""
-        last = self.tree.last_time(self.edges)
-        return max(self.t_ready, self.last_log_ns) if last is None else last
-
-    def _frame(self, name: str) -> int:
-        """The index of a frame the log has (the resolved chains' frames have one)."""
-        frame = self.reader.frame_index(name)
-        assert frame is not None, name
-        return frame
-
-    def _root(self) -> int:
-        """The top of the world frame's tree: the world frame itself when nothing places it (the
-        usual case), else its topmost ancestor (e.g. `map` above a world entity `base_link`)."""
-        f = self._frame(self.config.world.frame)
-        seen: set[int] = set()
-        while f in self.tree.edges:
-            if f in seen:
-                raise GroundingError(f"the transforms above frame {self.config.world.frame!r} form a cycle")
-            seen.add(f)
-            f = self.tree.edges[f].parent
-        return f
-
-    def _resolve(self) -> bool:
-        """Find each used entity's chain to the tree's root (and the world frame's, if it is not
-        the root); False while a frame is missing."""
-        if self.reader.frame_index(self.config.world.frame) is None:
-            return False
-        root = self._root()
-        # An optional entity whose frame has not appeared by the time the others have is absent from
-        # this log: it is grounded like an entity no relation uses (NaN poses, no atoms).
-        present = [e for e in self.used if not e.optional or self.reader.frame_index(e.frame) is not None]
-        chains = {}
-        for e in [*present, self.config.world]:
-            frame = self.reader.frame_index(e.frame)
-            if frame is None:
-                return False
-            try:
-                chains[frame] = self.tree.chain(frame, root)
-            except tftree.BrokenChain:
-                return False
-        edges = self.tree.edges_reaching(list(chains), root)
-        ready = self.tree.ready_time(edges)
-        if ready is None:
-            return False
-        self.chains, self.edges, self.t_ready, self.used = chains, edges, ready, present
-        self.chains_version = self.tree.version
-        if not self.reader.joints.needed(edges):
-            self.reader.joints.drop()  # /tf has the links too (robot_state_publisher ran): no more decoding
-        return True
+        last = self.tree.last_time(self.entities.edges)
+        return max(self.entities.t_ready, self.last_log_ns) if last is None else last
 
     def _wait_or_ground(self, until: int, transforms: int) -> None:
         """The times up to `until` are due: ground them now, or with those of the next batches.
@@ -438,7 +239,7 @@ class _LogGrounding:
         o = self.opts
         may_wait = (self.t_first is not None and o["rate_hz"] is None and not o["interpolate"]
                     and o["start"] is None and o["end"] is None)
-        if not may_wait or self.due_transforms >= _GROUND_EVERY_TRANSFORMS:
+        if not may_wait or self.due_transforms >= GROUND_EVERY_TRANSFORMS:
             self._ground_due()
 
     def _ground_due(self) -> None:
@@ -449,7 +250,7 @@ class _LogGrounding:
 
     def _evaluate(self, until: int, final: bool = False) -> None:
         """Ground the times up to `until` (log time less the reorder window; at the end, a sentinel)."""
-        if self.chains is None and not self._resolve():
+        if self.entities.chains is None and not self.entities.resolve():
             if not self.reader.joints.waiting_for_urdf:  # joint states kept for a URDF still to come need the rest
                 self.tree.prune(until)
             return
@@ -460,7 +261,7 @@ class _LogGrounding:
             # may run on another clock than the stamps.
             self._ground_grid(min(hi, self._data_end()), start)
         else:
-            lo = max(self.frontier, self.t_ready - 1, start - 1)
+            lo = max(self.frontier, self.entities.t_ready - 1, start - 1)
             if final:
                 hi = min(hi, self._data_end())
             if hi > lo:
@@ -476,7 +277,7 @@ class _LogGrounding:
 
     def _ground_grid(self, hi: int, start: int) -> None:
         """Ground the `rate_hz` grid's instants up to `hi`, from the first instant every entity has a pose."""
-        first = max(self.t_ready, start)
+        first = max(self.entities.t_ready, start)
         if hi < first:
             return
         rate = self.opts["rate_hz"]
@@ -492,8 +293,8 @@ class _LogGrounding:
 
     def _change_times(self, lo: int, hi: int, start: int) -> np.ndarray:
         """The times in (lo, hi] an input pose changes, and the trace's first instant."""
-        first = max(self.t_ready, start)
-        times = self.tree.sample_times(self.edges, lo, hi)
+        first = max(self.entities.t_ready, start)
+        times = self.tree.sample_times(self.entities.edges, lo, hi)
         if lo < first <= hi and (not len(times) or times[0] != first):
             # The trace starts at `first` with the poses held from before it.
             times = np.concatenate([[first], times[times > first]])
@@ -501,7 +302,7 @@ class _LogGrounding:
 
     def _ground(self, times: np.ndarray) -> None:
         changes: dict[str, np.ndarray] = {}
-        poses = self._entity_poses(times, changes)
+        poses = self.entities.poses(times, changes)
         codes = self.coder.codes(poses, changes)
         if not self.coder.kernel and self._numba_pays():
             self.coder.kernel = True
@@ -512,7 +313,10 @@ class _LogGrounding:
         self.t_last = int(times[-1])
         self.last_poses = {name: (p[-1].copy(), q[-1].copy()) for name, (p, q) in poses.items()
                            if np.isfinite(p[-1]).all()}
-        self._keep_pose_samples(times, poses)
+        if self._marks_demonstrations():
+            self.pose_samples.clear()
+        else:
+            self.pose_samples.keep(times, poses, self.t_first)
 
     def _numba_pays(self) -> bool:
         """Whether the numba relation kernel pays for its import in the rest of this grounding: the pose pairs
@@ -523,120 +327,19 @@ class _LogGrounding:
         rest = self.coder.pairs * max(self.reader.bytes_total - done, 0) / done
         return rest * _NUMPY_S_PER_PAIR > _NUMBA_IMPORT_S
 
-    def _keep_pose_samples(self, times: np.ndarray, poses: Poses) -> None:
-        """Keep the poses at the first instant of each sample period, until an event marks a demonstration
-        (then the poses at its events are all the trace carries: see `formats.trace`). The samples are kept
-        as arrays, for the TCP's stops (`_kinematics`)."""
-        if self._marks_demonstrations():
-            self.pose_samples.clear()
-            return
-        period = (times - self.t_first) // trace_format.POSE_SAMPLE_PERIOD_NS
-        first = np.flatnonzero(np.diff(period, prepend=self.last_sample_period) > 0)
-        if len(first):
-            self.last_sample_period = int(period[first[-1]])
-            self.pose_samples.append((times[first], {name: (p[first], q[first]) for name, (p, q) in poses.items()}))
-
     def _marks_demonstrations(self) -> bool:
         return any(raw.kind in trace_format.BOUNDARY_EVENTS for raw, _ in self.events)
-
-    def _kinematics(self) -> tuple[dict[str, Any], list[trace_format.Stop]]:
-        """The header's `kinematics` and the TCP's stops in the pose samples (trace version 2): what the
-        kinematic segmenter needs of them (`symbolctl.grounding.motion`). Consumes the samples."""
-        tools = motion.tcp_entities(self.config)
-        tool = tools[0] if len(tools) == 1 else None
-        t = np.concatenate([times for times, _ in self.pose_samples]) if self.pose_samples else np.zeros(0, np.int64)
-        stops: list[trace_format.Stop] = []
-        missing = None
-        if tool is not None and len(t) >= 3:
-            poses = {}
-            for name in list(self.pose_samples[0][1]):  # an entity at a time: its blocks freed as it is joined
-                blocks = [block.pop(name) for _, block in self.pose_samples]
-                poses[name] = (np.concatenate([b[0] for b in blocks]), np.concatenate([b[1] for b in blocks]))
-                del blocks
-            placed = np.isfinite(poses[tool][0]).all(axis=1)
-            if placed.all():
-                stops = motion.find_stops(t, poses, tool)
-            else:
-                missing = int(t[np.argmin(placed)])
-        return {"tool": tool, "samples": len(t), "missing": missing, **motion.thresholds()}, stops
-
-    def _entity_poses(self, times: np.ndarray, changes: dict[str, np.ndarray] | None = None) -> Poses:
-        """The entities' world poses at `times`; `changes`, if given, receives the rows each pose may change at
-        (`RelationCoder.codes`), for the entities where they are known."""
-        assert self.chains is not None
-        if not self.tree.multi_parent:
-            return self._entity_poses_along(self.chains, times, changes)
-        # A frame with two parents (tf2: the parent of its latest sample): the chains of each run of
-        # times with the same parents.
-        root = self._root()
-        parts = []
-        for run in np.split(times, self.tree.parent_changes(times)):
-            try:
-                chains = {f: self.tree.chain(f, root, at=int(run[0])) for f in self.chains}
-            except tftree.BrokenChain as b:
-                raise GroundingError(f"frame {self.reader.frames[b.frame]!r} has no transform to the world frame "
-                                     f"{self.config.world.frame!r} at t={int(run[0])} ns, after a change of "
-                                     "parent") from None
-            parts.append(self._entity_poses_along(chains, run))
-        return {name: (np.concatenate([p[name][0] for p in parts]), np.concatenate([p[name][1] for p in parts]))
-                for name in parts[0]}
-
-    def _entity_poses_along(self, chains: dict[int, list[int]], times: np.ndarray,
-                            changes: dict[str, np.ndarray] | None = None) -> Poses:
-        frame_changes: dict[int, np.ndarray] = {}
-        in_root = self.tree.world_poses(chains, times, frame_changes)
-        n = len(times)
-        world_is_root = not chains or not chains.get(self._frame(self.config.world.frame))
-        changes = {} if changes is None else changes
-        poses: Poses = {}
-        for e in self.config.entities:
-            if e.is_world:
-                poses[e.name] = (np.zeros((n, 3)), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)))
-                changes[e.name] = np.zeros(1, np.intp)
-            elif e in self.used:
-                frame = self._frame(e.frame)
-                poses[e.name] = self._in_world(chains, in_root, in_root[frame])
-                if world_is_root and frame in frame_changes:
-                    changes[e.name] = frame_changes[frame]
-            else:
-                poses[e.name] = self._optional_pose(e, times, chains, in_root)
-        return poses
-
-    def _in_world(self, chains: dict[int, list[int]], in_root: dict[int, tuple[np.ndarray, np.ndarray]],
-                  pose: tuple[np.ndarray, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        """A pose in the tree root's frame expressed in the world entity's frame."""
-        world = self._frame(self.config.world.frame)
-        if not chains or not chains.get(world):
-            return pose
-        return relative_pose(*in_root[world], *pose)
-
-    def _optional_pose(self, e: Entity, times: np.ndarray, chains: dict[int, list[int]],
-                       in_root: dict[int, tuple[np.ndarray, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
-        """An entity no relation uses: its pose if its chain is complete, else NaN."""
-        n = len(times)
-        nan = (np.full((n, 3), np.nan), np.full((n, 4), np.nan))
-        frame = self.reader.frame_index(e.frame)
-        if frame is None:
-            return nan
-        try:
-            chain = self.tree.chain(frame, self._root(), at=int(times[0]))
-        except tftree.BrokenChain:
-            return nan
-        ready = self.tree.ready_time(chain)
-        if ready is None or ready > int(times[0]):
-            return nan
-        return self._in_world(chains, in_root, self.tree.world_poses({frame: chain}, times)[frame])
 
     def _event_poses(self, events: list[RawEvent]) -> None:
         if not events:
             return
         times = np.array([e.t_ns for e in events], np.int64)
-        early = times < self.t_ready
+        early = times < self.entities.t_ready
         if early.any():
             e = events[int(np.flatnonzero(early)[0])]
             raise GroundingError(f"event {e.kind!r} at t={e.t_ns} ns comes before every entity has a pose "
-                                 f"(all poses are known from t={self.t_ready} ns)")
-        poses = self._entity_poses(times)
+                                 f"(all poses are known from t={self.entities.t_ready} ns)")
+        poses = self.entities.poses(times)
         for k, e in enumerate(events):
             self.events.append((e, motion.pose_records(poses, k)))
 
@@ -645,17 +348,17 @@ class _LogGrounding:
         seen = ", ".join(sorted(r.frames)) or "none"
         where = ", ".join(map(str, self.paths))
         world = self.config.world
-        for e in [world] + self.used:
+        for e in [world] + self.entities.used:
             if r.frame_index(e.frame) is None and not e.optional:
                 skipped = r.skipped_pose_topics()
                 raise GroundingError(f"frame {e.frame!r} of entity {e.name} never appears in {where}; "
                                      f"frames seen: {seen}" + (f"; topics not read: {skipped}" if skipped else ""))
-        for e in self.used:
+        for e in self.entities.used:
             if r.frame_index(e.frame) is None:  # an optional entity absent from the log
                 continue
             try:
                 with _naming(where):
-                    chain = self.tree.chain(self._frame(e.frame), self._root())
+                    chain = self.tree.chain(self.entities.frame(e.frame), self.entities.root())
             except tftree.BrokenChain as b:
                 names = [r.frames[f] for f in b.chain] + [r.frames[b.frame]]
                 first = self.tree.edges[b.chain[0]].first_ns if b.chain else None
@@ -674,26 +377,7 @@ class _LogGrounding:
 
     def _trace(self) -> Trace:
         assert self.t_first is not None and self.t_last is not None
-        for d in self.debounce:
-            d.finish(self.t_last)
-        coder = self.coder
-        initial = [d.initial() for d in self.debounce]
-        state = coder.state(initial)
-        records: list[Any] = [StateRecord(self.t_first, state)]
-        changes = sorted((t, i, old, new) for i, d in enumerate(self.debounce) for t, old, new in d.changes)
-        k = 0
-        while k < len(changes):
-            t = changes[k][0]
-            add: set[Atom] = set()
-            remove: set[Atom] = set()
-            while k < len(changes) and changes[k][0] == t:
-                _, i, old, new = changes[k]
-                a_old, a_new = set(coder.atoms(i, old)), set(coder.atoms(i, new))
-                add |= a_new - a_old
-                remove |= a_old - a_new
-                k += 1
-            if add or remove:
-                records.append(ChangeRecord(t, frozenset(add), frozenset(remove)))
+        records: list[Any] = state_records(self.debounce, self.coder, self.t_first, self.t_last)
         trace = Trace(header={}, records=records)
         states = trace.states()
         events = []
@@ -709,7 +393,7 @@ class _LogGrounding:
         motion_records: list[Any] = []
         if not self._marks_demonstrations():
             # The TCP's stops, and the poses at the last instant (what `plan --at` reads of a trace).
-            kinematics, stops = self._kinematics()
+            kinematics, stops = self.pose_samples.kinematics(self.config)
             final = trace_format.PoseSample(self.t_last, motion.pose_records(
                 {name: (p[None], q[None]) for name, (p, q) in self.last_poses.items()}, 0))
             motion_records = [*stops, final]

@@ -18,11 +18,11 @@ of a version 1 trace's samples with the same function).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from symbolctl.formats.trace import PoseRecord, Stop
+from symbolctl.formats.trace import POSE_SAMPLE_PERIOD_NS, PoseRecord, Stop
 from symbolctl.geometry import so3
 
 if TYPE_CHECKING:
@@ -142,3 +142,45 @@ def find_stops(t: np.ndarray, poses: Poses, tool: str) -> list[Stop]:
         at = pose_records(poses, k)
         stops.append(Stop(int(t[k]), "dip", int(t[k]), False, at, at, at))
     return sorted(stops, key=lambda s: s.t_ns)
+
+
+class PoseSamples:
+    """The poses at the first instant of each sample period (`POSE_SAMPLE_PERIOD_NS`) of a log being grounded,
+    kept as arrays, for the TCP's stops (`kinematics`)."""
+
+    def __init__(self) -> None:
+        self.blocks: list[tuple[np.ndarray, dict[str, tuple[np.ndarray, np.ndarray]]]] = []
+        self.last_period = -1
+
+    def clear(self) -> None:
+        """Keep none: an event marks a demonstration (the poses at its events are all the trace carries)."""
+        self.blocks.clear()
+
+    def keep(self, times: np.ndarray, poses: Poses, t_first: int) -> None:
+        """Keep the samples of the periods `times` (increasing, later than those kept before) begin."""
+        period = (times - t_first) // POSE_SAMPLE_PERIOD_NS
+        first = np.flatnonzero(np.diff(period, prepend=self.last_period) > 0)
+        if len(first):
+            self.last_period = int(period[first[-1]])
+            self.blocks.append((times[first], {name: (p[first], q[first]) for name, (p, q) in poses.items()}))
+
+    def kinematics(self, config: Config) -> tuple[dict[str, Any], list[Stop]]:
+        """The trace header's `kinematics` and the TCP's stops in the samples (trace version 2): what the
+        kinematic segmenter needs of them. Consumes the samples."""
+        tools = tcp_entities(config)
+        tool = tools[0] if len(tools) == 1 else None
+        t = np.concatenate([times for times, _ in self.blocks]) if self.blocks else np.zeros(0, np.int64)
+        stops: list[Stop] = []
+        missing = None
+        if tool is not None and len(t) >= 3:
+            poses = {}
+            for name in list(self.blocks[0][1]):  # an entity at a time: its blocks freed as it is joined
+                blocks = [block.pop(name) for _, block in self.blocks]
+                poses[name] = (np.concatenate([b[0] for b in blocks]), np.concatenate([b[1] for b in blocks]))
+                del blocks
+            placed = np.isfinite(poses[tool][0]).all(axis=1)
+            if placed.all():
+                stops = find_stops(t, poses, tool)
+            else:
+                missing = int(t[np.argmin(placed)])
+        return {"tool": tool, "samples": len(t), "missing": missing, **thresholds()}, stops
