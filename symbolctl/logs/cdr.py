@@ -234,13 +234,13 @@ def _joint_state(wire: _Wire, msg: bytes) -> tuple[int, list[str], list[float]] 
         at = wire.body + wire.seq
         sec, nsec, length = wire.header.unpack_from(msg, at)
         pos = wire.align(at + 12 + length, 4)
-        (count,) = struct.unpack_from("<I", msg, pos)
+        (count,) = _U32.unpack_from(msg, pos)
         pos += 4
         if count > n // wire.shortest_string:
             return None
         names, _, pos = wire.strings(msg, pos, count)
         pos = wire.align(pos, 4)
-        (m,) = struct.unpack_from("<I", msg, pos)
+        (m,) = _U32.unpack_from(msg, pos)
         pos = wire.align(pos + 4, 8) if m else pos + 4
         if pos + 8 * m > n:
             return None
