@@ -1,18 +1,21 @@
 """What every scan of a log container shares: the `MessageBlock`s it yields, `CorruptLog`, opening its file, and
 decompressing its chunks.
 
-A scan (`McapScan`, `Ros1BagScan`, `Rosbag2Scan`) has `records()`, yielding Schema and Channel records
-(mcap's types, whatever the container) and `MessageBlock`s, `bytes_done` and `pending()`.
+A scan (`McapScan`, `Ros1BagScan`, `Rosbag2Scan`) is a `LogScan`: its records are mcap's Schema and
+Channel records whatever the container (an MCAP file's Attachment and Metadata records too), and
+`MessageBlock`s.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import BinaryIO
+from typing import BinaryIO, Protocol
 
 import numpy as np
+from mcap.records import Attachment, Channel, Metadata, Schema
 
 from symbolctl.errors import PoseLogError
 
@@ -49,6 +52,17 @@ class MessageBlock:
 
     def __len__(self) -> int:
         return len(self.start)
+
+
+class LogScan(Protocol):
+    """One input's records, in file order; `bytes_done`, the bytes scanned so far; after a `CorruptLog`, `pending()`
+    gives the messages read before the corruption and not yet yielded (everything before it is usable), or None."""
+
+    bytes_done: int
+
+    def records(self) -> Iterator[Schema | Channel | Attachment | Metadata | MessageBlock]: ...
+
+    def pending(self) -> MessageBlock | None: ...
 
 
 def cannot_read(path: Path, exc: OSError) -> PoseLogError:

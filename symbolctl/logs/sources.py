@@ -19,13 +19,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from symbolctl.errors import PoseLogError
 from symbolctl.logs.mcap_scan import MAGIC, McapScan
 from symbolctl.logs.ros1_bag import ROS1_MAGIC, Ros1BagScan
 from symbolctl.logs.rosbag2 import Rosbag2Scan
-from symbolctl.logs.scanning import cannot_read
+from symbolctl.logs.scanning import LogScan, cannot_read
 
 ROS1_ANY = b"#ROSBAG V"
 SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -95,8 +94,8 @@ def sources(path: Path) -> list[Source]:
                        "unknown")
 
 
-def scan(source: Source) -> Any:
-    """The scanner of a source: `records()`, `bytes_done` and `pending()`, as `McapScan`."""
+def scan(source: Source) -> LogScan:
+    """The scan that reads a source."""
     if source.kind == "mcap":
         return McapScan(source.path)
     if source.kind == "ros1":
