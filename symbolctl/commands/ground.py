@@ -82,7 +82,7 @@ def ground(inputs: Sequence[Path], config: Config, *, output: Path | None = None
         return GroundResult(scene=inputs[0], atoms=scene_atoms(inputs[0], config))
     from symbolctl.formats.trace import write_trace
     from symbolctl.grounding.ground import ground_log
-    from symbolctl.logs.bags import size_of
+    from symbolctl.logs.scanning import size_of
 
     output = output if output is not None else default_output(inputs[0], fmt)
     check_outputs([output], [*inputs, config.path, urdf])
