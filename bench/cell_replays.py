@@ -17,7 +17,7 @@ sys.path.insert(0, str(ROOT / "demos/machine_tending"))
 
 import skill_lists  # noqa: E402, F401  (re-exported: the benches import it from here)
 
-from symbolctl.execution.replay import ReplayResult, observed_scene, replay  # noqa: E402
+from symbolctl.execution.replay import ReplayResult, execute, observed_scene  # noqa: E402
 from symbolctl.formats.cell import Placement  # noqa: E402
 from symbolctl.formats.config import load_config  # noqa: E402
 from symbolctl.formats.goal import load_goal  # noqa: E402
@@ -39,4 +39,4 @@ def replay_from_pose(planner: TaskPlanner, sim: Simulator, pose: int, **options:
     sim.place("workpiece", Placement(f"Pose {pose}", support="stand"))
     sim.move_to_scan_pose()
     state = ground_scene(observed_scene(sim, CONFIG), CONFIG)
-    return replay(planner, sim, planner.plan(state, GOAL).actions, GOAL, **options)
+    return execute(planner, sim, planner.plan(state, GOAL).actions, GOAL, **options)

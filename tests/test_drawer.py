@@ -20,7 +20,7 @@ import pytest
 
 from symbolctl.commands.record import record_scripts
 from symbolctl.errors import ConfigError
-from symbolctl.execution.replay import Perturbation, observed_scene, replay, set_up_scene
+from symbolctl.execution.replay import Perturbation, execute, observed_scene, set_up_scene
 from symbolctl.formats.cell import Placement
 from symbolctl.formats.config import load_config
 from symbolctl.formats.goal import load_goal
@@ -103,7 +103,7 @@ def test_every_start_plans_shortest_and_replays_to_the_goal(planner, where: str,
     sim = Simulator.from_cell(CELL, seed=7)
     set_up_scene(sim, CONFIG, scene)  # as `replay` arranges the cell from the plan's poses: the part in the drawer
     assert sim.resting("part") == ("flat", where) and sim.articulation_state("drawer") == state
-    run = replay(planner, sim, plan.actions, GOALS[goal])
+    run = execute(planner, sim, plan.actions, GOALS[goal])
     assert run.success and run.replans == 0, run
     assert sim.resting("part") == ("flat", "drawer_floor" if goal == "put_away" else "tray")
 
@@ -117,7 +117,7 @@ def test_the_put_away_plan_replays_under_physics(planner) -> None:
     assert [a[0] for a in plan.actions] == ["open_drawer", "put_in", "close_drawer"]
     sim = PhysicsSimulator.from_cell(CELL, seed=11)
     set_up_scene(sim, CONFIG, scene)
-    run = replay(planner, sim, plan.actions, GOALS["put_away"])
+    run = execute(planner, sim, plan.actions, GOALS["put_away"])
     assert run.success and run.replans == 0 and [s.outcome for s in run.steps] == ["ok", "ok", "ok"], run
     # carried on the floor (its bottom on the floor's top, 12 mm up), not shoved along the table by a wall
     part, drawer = sim.boxes["part"], sim.marker_pose("drawer")

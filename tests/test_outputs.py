@@ -354,7 +354,7 @@ def test_failed_replay_records_nothing(tmp_path, plan_file, monkeypatch, cli) ->
         raise RuntimeError("the arm controller crashed")
 
     monkeypatch.setattr(TfRecorder, "abort", abort)
-    monkeypatch.setattr(symbolctl.commands.replay, "replay", crashing_replay)
+    monkeypatch.setattr(symbolctl.commands.replay, "execute", crashing_replay)
     code, _, err = cli(["replay", plan_file, "-c", CONFIG, "--record", tmp_path / "run.mcap"])
     one_error_line(code, err)
     assert "RuntimeError: the arm controller crashed" in err

@@ -15,7 +15,7 @@ import pytest
 
 from symbolctl.cli import main
 from symbolctl.errors import NoPlanError
-from symbolctl.execution.replay import Perturbation, observed_scene, replay
+from symbolctl.execution.replay import Perturbation, execute, observed_scene
 from symbolctl.formats.cell import Placement
 from symbolctl.formats.config import load_config
 from symbolctl.formats.goal import load_goal
@@ -67,7 +67,7 @@ def test_a_forbidden_ground_action_is_planned_around_with_either_translator(libr
 def test_an_unreachable_step_with_another_route_replays_by_the_other_route(library) -> None:
     planner = TaskPlanner(_unreachable(library, "reorient_p6_p0"), CONFIG)
     sim, state = _start("Pose 6")
-    run = replay(planner, sim, planner.plan(state, GOAL).actions, GOAL)
+    run = execute(planner, sim, planner.plan(state, GOAL).actions, GOAL)
     assert run.success and run.failure is None and run.replans == 1
     assert [(s.skill, s.outcome) for s in run.steps][:3] == [
         ("reorient_p6_p0", "failed"), ("reorient_p6_p2", "ok"), ("reorient_p2_p0", "ok")]
@@ -115,13 +115,13 @@ def test_a_failed_step_is_retried_once_the_world_has_changed(library) -> None:
     assert steps[0] == ("reorient_p6_p0", "Gripper", "Workpiece")
     # The door is opened after the failed step: the state differs, so the shortest plan (reorient_p6_p0
     # again, then load and close) may use the step that failed with the door closed.
-    run = replay(planner, sim, steps, GOAL, perturbations=[Perturbation.parse("1:door=open")])
+    run = execute(planner, sim, steps, GOAL, perturbations=[Perturbation.parse("1:door=open")])
     assert run.success and run.failure is None and run.replans == 1
     assert [(s.skill, s.outcome) for s in run.steps] == [
         ("reorient_p6_p0", "failed"), ("reorient_p6_p0", "ok"), ("load", "ok"), ("close_door", "ok")]
     assert "unreachable" in run.steps[0].note
     # Without the change it is avoided from the same state, as before: the route through Pose 2.
     sim, state = _start("Pose 6")
-    again = replay(planner, sim, steps, GOAL)
+    again = execute(planner, sim, steps, GOAL)
     assert again.success and [s.skill for s in again.steps][:3] == ["reorient_p6_p0", "reorient_p6_p2",
                                                                      "reorient_p2_p0"]

@@ -14,7 +14,7 @@ import pytest
 
 from symbolctl.cli import main
 from symbolctl.commands.record import record_scripts
-from symbolctl.execution.replay import Perturbation, observed_scene, replay, set_up_scene
+from symbolctl.execution.replay import Perturbation, execute, observed_scene, set_up_scene
 from symbolctl.formats import pddl
 from symbolctl.formats.cell import Placement
 from symbolctl.formats.config import load_config
@@ -99,7 +99,7 @@ def test_every_start_pose_plans_shortest_validates_and_replays(planner, i: int) 
     assert result.length == shortest_plan_length_bfs(planner.domain, problem.objects, problem.init, problem.goal)
     ok, reason = validate_plan(planner.planner.domain_text, pddl.problem_pddl(problem, planner.domain), result.actions)
     assert ok, reason
-    run = replay(planner, sim, result.actions, GOAL)
+    run = execute(planner, sim, result.actions, GOAL)
     assert run.success and run.replans == 0
     assert sim.resting("workpiece") == ("Pose 0", "jaws") and sim.marker_pose("door").position[1] < 0.4
 
@@ -108,7 +108,7 @@ def test_a_disturbance_is_recovered_by_replanning(planner, tmp_path) -> None:
     sim, state = start("Pose 6")
     result = planner.plan(state, GOAL)
     assert result.actions[0][0] == "reorient_p6_p0"
-    run = replay(planner, sim, result.actions, GOAL, perturbations=[Perturbation.parse("1:workpiece=Pose 5")])
+    run = execute(planner, sim, result.actions, GOAL, perturbations=[Perturbation.parse("1:workpiece=Pose 5")])
     assert run.success and run.replans == 1
     assert run.steps[0].outcome == "unexpected state"
     assert [s.skill for s in run.steps[1:3]] == ["reorient_p5_p7", "reorient_p7_p0"]
@@ -119,7 +119,7 @@ def test_replay_mcap_grounds_to_the_goal_state(planner, tmp_path) -> None:
     result = planner.plan(state, GOAL)
     with TfRecorder(tmp_path / "run.mcap") as recorder:
         sim.recorder = recorder
-        run = replay(planner, sim, result.actions, GOAL)
+        run = execute(planner, sim, result.actions, GOAL)
     assert run.success
     trace = ground_log([tmp_path / "run.mcap"], CONFIG)
     initial, final = trace.states()[0][1], trace.states()[-1][1]
@@ -164,7 +164,7 @@ def test_plan_from_a_recorded_run_at_a_time(planner, tmp_path) -> None:
     result = planner.plan(state, GOAL)
     with TfRecorder(tmp_path / "run.mcap") as recorder:
         sim.recorder = recorder
-        replay(planner, sim, result.actions, GOAL)
+        execute(planner, sim, result.actions, GOAL)
     early, poses = initial_scene(tmp_path / "run.mcap", CONFIG, at_s=0.5)
     assert ("isInRelativeOrientation_54", "Gripper", "Workpiece") in early
     assert abs(poses["Workpiece"][0][2] - 0.06) < 0.01

@@ -17,7 +17,7 @@ import pytest
 
 from symbolctl.commands.record import record_scripts
 from symbolctl.errors import ConfigError, NoPlanError
-from symbolctl.execution.replay import Perturbation, observed_scene, replay
+from symbolctl.execution.replay import Perturbation, execute, observed_scene
 from symbolctl.formats.cell import Placement
 from symbolctl.formats.config import load_config
 from symbolctl.formats.goal import load_goal
@@ -111,7 +111,7 @@ def test_the_skill_graph_shows_stack_and_unstack_between_two_blocks(library) -> 
 def test_a_tower_is_taken_apart_and_built_on_the_arm(planner) -> None:
     on = stacking.STARTS["tower to take apart"]
     sim, state = observe(on, seed=3)
-    run = replay(planner, sim, planner.plan(state, GOAL).actions, GOAL)
+    run = execute(planner, sim, planner.plan(state, GOAL).actions, GOAL)
     assert run.success and run.replans == 0 and [s.skill for s in run.steps] == ["unstack", "stack", "stack"]
     assert all(s.collision is None for s in run.steps)
     for observed in [s.observed_state for s in run.steps]:

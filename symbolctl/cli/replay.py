@@ -54,16 +54,16 @@ def command(
     import dataclasses
 
     from symbolctl.cli import display
-    from symbolctl.commands.replay import replay_plan_file
+    from symbolctl.commands.replay import replay
     from symbolctl.formats.config import load_config
 
     err = display.console(stderr=True)
     say = (lambda text: err.print(text)) if not as_json and err.is_terminal else None
-    result = replay_plan_file(plan, load_config(config), config, library=library, cell=cell, robot=robot,
-                              tcp_site=tcp_site, perturbations=perturb or [], record=record, snapshots=snapshots,
-                              max_replans=max_replans, seed=seed, physics=physics, progress=say)
+    result = replay(plan, load_config(config), library=library, cell=cell, robot=robot, tcp_site=tcp_site,
+                    perturbations=perturb or [], record=record, snapshots=snapshots, max_replans=max_replans,
+                    seed=seed, physics=physics, progress=say)
     if as_json:
-        display.print_json({**result.to_dict(), "record": None if record is None else str(record)})
+        display.print_json(result.to_dict())
     else:
         out = display.console()
         # planner_ms: "-" for a step not planned again (None in --json)

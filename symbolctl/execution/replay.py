@@ -14,8 +14,11 @@ failed and why (or, when a failure left the world where no plan starts, that fai
 is a replan, so `max_replans` bounds the attempts. The run succeeds only when the goal state is
 observed at the end.
 
-Before each step its waypoints are resolved through the reference entities' *observed* poses
-(the plan's precomputed world waypoints are what it expected to see).
+Before each step its waypoints are resolved through the reference entities' *observed* poses. The steps
+of a plan file bring their own waypoints (`planning.waypoints.plan_waypoints`: the file's world-frame
+waypoints mapped into their references' frames through the poses the plan expected): those are what
+is executed, so an edited waypoint goes where the edit put it. The steps of a replan take their
+skills' waypoints from the library.
 
 Perturbations (`--perturb`), by the cell's names: `K:workpiece=Pose 3` puts object `workpiece` into
 its stable pose "Pose 3" where the cell starts it (its start support or frame) after step K (1-based),
@@ -34,15 +37,20 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from symbolctl.errors import CollisionError, ConfigError, LearningError, NoPlanError, ReplayError
 from symbolctl.formats import pddl
 from symbolctl.formats.config import Config
 from symbolctl.formats.plan import WaypointPlan, pose_yaml
+from symbolctl.formats.skills import Waypoint
 from symbolctl.geometry.pose import Pose
 from symbolctl.grounding.ground import ground_scene
 from symbolctl.planning.waypoints import TaskPlanner, apply_step, resolve_step
+
+if TYPE_CHECKING:  # the type only: importing the simulator loads MuJoCo
+    from symbolctl.formats.cell import Cell, Placement
+    from symbolctl.sim import Simulator
 
 
 @dataclass(frozen=True)
@@ -64,14 +72,14 @@ class Perturbation:
             raise ConfigError(f"--perturb {spec!r}: expected K:OBJECT=POSE[@WHERE] or K:ARTICULATION=STATE (K >= 0)")
         return Perturbation(after, what, value)
 
-    def check(self, cell: Any) -> None:
+    def check(self, cell: Cell) -> None:
         """Refuse, before anything moves, a name, pose, place or state the cell does not have."""
         try:
             self.resolve(cell)
         except ConfigError as exc:
             raise ConfigError(f"--perturb {self.after_step}:{self.what}={self.value}: {exc}") from None
 
-    def apply(self, sim: Any) -> None:
+    def apply(self, sim: Simulator) -> None:
         kind, target = self.resolve(sim.cell)
         try:
             if kind == "object":
@@ -81,7 +89,7 @@ class Perturbation:
         except ConfigError as exc:  # a place taken by then: known only when the step is done
             raise ConfigError(f"--perturb {self.after_step}:{self.what}={self.value}: {exc}") from None
 
-    def resolve(self, cell: Any) -> tuple[str, Any]:
+    def resolve(self, cell: Cell) -> tuple[str, Placement | str | float]:
         """("object", its `Placement`) or ("articulation", its state or joint value), checked against `cell`."""
         from symbolctl.formats.cell import Placement
 
@@ -136,6 +144,7 @@ class ReplayResult:
     seconds: float = 0.0
     # the entities' poses as observed at the end (the camera's estimates): name → position, orientation
     final_scene: dict[str, dict[str, list[float]]] = field(default_factory=dict)
+    record: str | None = None  # where the run was recorded (`symbolctl replay --record`)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -155,7 +164,7 @@ def check_plan(plan: WaypointPlan, planner: TaskPlanner) -> None:
                               f"parameters, the step gives {len(arguments)} arguments")
 
 
-def observed_scene(sim: Any, config: Config) -> dict[str, Pose]:
+def observed_scene(sim: Simulator, config: Config) -> dict[str, Pose]:
     """The config's entities' world poses as the robot perceives them now."""
     frames = sim.scene()
     scene = {}
@@ -166,7 +175,7 @@ def observed_scene(sim: Any, config: Config) -> dict[str, Pose]:
     return scene
 
 
-def set_up_scene(sim: Any, config: Config, poses: dict[str, Pose]) -> None:
+def set_up_scene(sim: Simulator, config: Config, poses: dict[str, Pose]) -> None:
     """Arrange the simulated cell as a plan's initial scene had it: each entity's pose under its frame
     name, which the cell matches to its objects and articulation markers (`Simulator.arrange`)."""
     frame_of = {e.name: e.frame for e in config.entities}
@@ -177,11 +186,17 @@ def _atoms(state: frozenset) -> list[list[str]]:
     return [list(a) for a in pddl.sorted_atoms(state)]
 
 
-def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goal: frozenset[pddl.Atom], *,
-           perturbations: Sequence[Perturbation] = (), max_replans: int = 5,
-           snapshots: str | os.PathLike[str] | None = None,
-           progress: Callable[[str], None] | None = None) -> ReplayResult:
-    """Execute `steps` on `sim`, checking the observed state after each and replanning on a mismatch."""
+def execute(planner: TaskPlanner, sim: Simulator, steps: Sequence[tuple[str, ...]], goal: frozenset[pddl.Atom], *,
+            waypoints: Sequence[Sequence[Waypoint]] | None = None, perturbations: Sequence[Perturbation] = (),
+            max_replans: int = 5, snapshots: str | os.PathLike[str] | None = None,
+            progress: Callable[[str], None] | None = None) -> ReplayResult:
+    """Execute `steps` on `sim`, checking the observed state after each and replanning on a mismatch.
+
+    `waypoints`: each step's own, in their references' frames (a plan file's, `plan_waypoints`), executed
+    instead of its skill's; None: the skills'. A replan's steps take their skills'.
+    """
+    if waypoints is not None and len(waypoints) != len(steps):
+        raise ValueError(f"{len(waypoints)} steps' waypoints for {len(steps)} steps")
     t0 = time.perf_counter()
     config, library = planner.config, planner.library
     result = ReplayResult(success=False, goal=_atoms(goal), final_state=[],
@@ -209,7 +224,9 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
     scene = observed_scene(sim, config)
     state = ground_scene(scene, config)
     snapshot("00_start")
-    queue = list(steps)
+    # each step to do with its own waypoints (None: its skill's)
+    queue: list[tuple[tuple[str, ...], Sequence[Waypoint] | None]] = list(
+        zip(steps, [None] * len(steps) if waypoints is None else waypoints))
     done = 0
     # (ground action, the observed state it was tried in) → why it failed: plans from that state avoid it
     failed: dict[tuple[tuple[str, ...], frozenset], str] = {}
@@ -225,16 +242,16 @@ def replay(planner: TaskPlanner, sim: Any, steps: Sequence[tuple[str, ...]], goa
                 result.failure = _failure(failed, state)
                 break
             continue
-        step = queue.pop(0)
+        step, own = queue.pop(0)
         done += 1
         expected = apply_step(library, state, step)
         if progress is not None:
             progress(f"step {done}: {step[0]}({', '.join(step[1:])})")
         outcome, note, collision = "ok", "", None
         try:
-            waypoints, _ = resolve_step(library, config, step, scene)
+            world, _ = resolve_step(library, config, step, scene, own)
             sim.execute_waypoints([{"pose": Pose.of(w["position"], w["orientation"]),
-                                    "gripper": w["gripper"], "label": w["kind"]} for w in waypoints])
+                                    "gripper": w["gripper"], "label": w["kind"]} for w in world])
         except ReplayError as exc:
             outcome, note = "failed", str(exc)
             if isinstance(exc, CollisionError):
@@ -298,10 +315,12 @@ def _failure(failed: dict[tuple[tuple[str, ...], frozenset], str], state: frozen
 
 
 def _replan(planner: TaskPlanner, state: frozenset, goal: frozenset, result: ReplayResult,
-            failed: dict[tuple[tuple[str, ...], frozenset], str]) -> tuple[list[tuple[str, ...]] | None, float | None]:
+            failed: dict[tuple[tuple[str, ...], frozenset], str]
+            ) -> tuple[list[tuple[tuple[str, ...], None]] | None, float | None]:
+    """The new plan's steps (each with its skill's waypoints: None) and the planner's time, or (None, None)."""
     result.replans += 1
     try:
         plan = planner.plan(state, goal, forbidden=_failed_in(failed, state))
     except NoPlanError:
         return None, None
-    return list(plan.actions), round(plan.translate_ms + plan.search_ms, 3)
+    return [(tuple(a), None) for a in plan.actions], round(plan.translate_ms + plan.search_ms, 3)

@@ -22,6 +22,11 @@ steps:
       Workpiece: {position: [...], orientation: [...]}
 ```
 
+The waypoints are what `replay` executes: each was computed through the pose the plan expected its
+`reference` in before the step (`initial_poses`, or an earlier step's `expected_poses`), and is
+re-anchored to the reference's observed pose (`planning.waypoints.plan_waypoints`). A plan without
+poses (`initial_poses: null`, planned from a trace without them) has no waypoints nor expected poses.
+
 The problem file planned is written beside the plan, named after it (`plan.yaml`:
 `plan.problem.pddl`), so that plans in one directory keep their own.
 """
@@ -36,9 +41,10 @@ from typing import Any
 import numpy as np
 
 from symbolctl.errors import PlanningError
-from symbolctl.files import dump_yaml, load_written, write_all_atomic
+from symbolctl.files import KeyPath, YamlDoc, dump_yaml, load_written, write_all_atomic
 from symbolctl.formats import pddl
 from symbolctl.geometry.pose import Pose
+from symbolctl.values import Values
 
 PLAN_FORMAT = "symbolctl-plan"
 PLAN_VERSION = 1
@@ -82,6 +88,43 @@ class WaypointPlan:
         if poses is None:
             return None
         return {k: Pose.of(v["position"], v["orientation"]) for k, v in poses.items()}
+
+    def waypoints(self) -> list[list[PlanWaypoint]] | None:
+        """Each step's waypoints as the file gives them (world frame); None for a plan without poses."""
+        if self.data.get("initial_poses") is None:
+            return None
+        return [[PlanWaypoint(w["kind"], w["reference"], _unit_pose(w), w["gripper"]) for w in s["waypoints"]]
+                for s in self.steps]
+
+    def expected_poses(self) -> list[dict[str, Pose]] | None:
+        """The poses the plan expects the entities in before each step: `initial_poses`, each entity's then
+        replaced by the `expected_poses` of the last earlier step that moved it. None for a plan without poses."""
+        poses = self.data.get("initial_poses")
+        if poses is None:
+            return None
+        current = {k: _unit_pose(v) for k, v in poses.items()}
+        before = []
+        for step in self.steps:
+            before.append(dict(current))
+            current.update({k: _unit_pose(v) for k, v in step["expected_poses"].items()})
+        return before
+
+
+@dataclass(frozen=True)
+class PlanWaypoint:
+    """A step's waypoint as `plan.yaml` gives it: the TCP pose in the world frame, the entity (or the world) it
+    was resolved through, and the gripper command on arrival ("open", "close" or None)."""
+
+    kind: str
+    reference: str
+    pose: Pose
+    gripper: str | None
+
+
+def _unit_pose(value: dict[str, Any]) -> Pose:
+    """A pose read back (checked by `read_plan`), its quaternion normalised: the file rounds it to 6 decimals."""
+    q = np.asarray(value["orientation"], dtype=np.float64)
+    return Pose.of(value["position"], q / np.linalg.norm(q))
 
 
 def problem_path_of(plan_path: str | os.PathLike[str]) -> Path:
@@ -146,7 +189,43 @@ def read_plan(path: str | os.PathLike[str]) -> WaypointPlan:
             raise doc.error(("initial_poses",), "must map entities to poses")
         for name, pose in poses.items():
             parse_pose(doc, ("initial_poses", name), pose)
+    for i, step in enumerate(data["steps"]):
+        _check_step_waypoints(doc, ("steps", i), step, posed=poses is not None)
     return WaypointPlan(Path(path), data)
+
+
+_WAYPOINT_KEYS = ("kind", "reference", "position", "orientation", "gripper")
+
+
+def _check_step_waypoints(doc: YamlDoc, at: KeyPath, step: dict[str, Any], posed: bool) -> None:
+    """A step's `waypoints` and `expected_poses`, which `replay` executes and re-anchors with: in a plan with
+    `initial_poses` every step has both, in a plan without (nothing to re-anchor them with) none has them."""
+    from symbolctl.formats.scene import parse_pose
+
+    for key in ("waypoints", "expected_poses"):
+        if posed and key not in step:
+            raise doc.error(at, f"missing field {key!r} (the plan has initial_poses: each step gives its "
+                            "waypoints and expected_poses)")
+        if not posed and key in step:
+            raise doc.error(at + (key,), "the plan has no initial_poses to re-anchor waypoints with: "
+                            f"remove {key!r} or give initial_poses")
+    if not posed:
+        return
+    if not isinstance(step["waypoints"], list):
+        raise doc.error(at + ("waypoints",), "must be a list of waypoints {kind, reference, position, "
+                        "orientation, gripper}")
+    for j, waypoint in enumerate(step["waypoints"]):
+        here = at + ("waypoints", j)
+        Values(doc).mapping(here, waypoint, _WAYPOINT_KEYS, _WAYPOINT_KEYS)
+        Values(doc).name(here + ("kind",), waypoint["kind"])
+        Values(doc).name(here + ("reference",), waypoint["reference"])
+        if waypoint["gripper"] not in (None, "open", "close"):
+            raise doc.error(here + ("gripper",), f"must be open, close or null, got {waypoint['gripper']!r}")
+        parse_pose(doc, here, {k: waypoint[k] for k in ("position", "orientation")})
+    if not isinstance(step["expected_poses"], dict):
+        raise doc.error(at + ("expected_poses",), "must map entities to poses")
+    for name, pose in step["expected_poses"].items():
+        parse_pose(doc, at + ("expected_poses", name), pose)
 
 
 def _is_atom(value: Any) -> bool:

@@ -6,7 +6,8 @@ parsed once; each call grounds nothing from disk and starts only the `downward` 
 The plan is written as `plan.yaml` (`symbolctl.formats.plan`).
 
 Waypoints resolve through the reference entity's pose before the step: the observed scene for the
-first step, and for an entity an earlier step moved, its expected pose.
+first step, and for an entity an earlier step moved, its expected pose. Replaying a plan file maps its
+waypoints back into their references' frames (`plan_waypoints`) and out again through the observed poses.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 from symbolctl.errors import ConfigError
 from symbolctl.formats import pddl
 from symbolctl.formats.config import Config
-from symbolctl.formats.plan import PLAN_FORMAT, PLAN_VERSION, pose_yaml
+from symbolctl.formats.plan import PLAN_FORMAT, PLAN_VERSION, WaypointPlan, pose_yaml
 from symbolctl.formats.skills import SkillLibrary, Waypoint
 from symbolctl.geometry.pose import Pose
 from symbolctl.planning.fast_downward import Planner, PlanResult
@@ -77,9 +78,13 @@ def apply_step(library: SkillLibrary, state: State, step: tuple[str, ...]) -> St
 
 
 
-def resolve_step(library: SkillLibrary, config: Config, step: tuple[str, ...], poses: Mapping[str, Pose]
-                 ) -> tuple[list[dict[str, Any]], dict[str, Pose]]:
-    """A step's waypoints in the world frame, and the poses it is expected to leave its entities in."""
+def resolve_step(library: SkillLibrary, config: Config, step: tuple[str, ...], poses: Mapping[str, Pose],
+                 waypoints: Sequence[Waypoint] | None = None) -> tuple[list[dict[str, Any]], dict[str, Pose]]:
+    """A step's waypoints in the world frame, and the poses it is expected to leave its entities in.
+
+    `waypoints`: the step's own, in their reference entities' frames (a plan file's: `plan_waypoints`),
+    instead of its skill's.
+    """
     skill = library.skill(step[0])
     binding = dict(zip(skill.action.parameters, step[1:]))
     binding[config.world.name] = config.world.name
@@ -96,11 +101,45 @@ def resolve_step(library: SkillLibrary, config: Config, step: tuple[str, ...], p
         return (reference @ Pose.of(w.position, w.orientation)).canonical()
 
     waypoints = [{"kind": w.kind, "reference": binding.get(w.reference, w.reference), **pose_yaml(in_world(w)),
-                  "gripper": w.gripper} for w in skill.waypoints]
+                  "gripper": w.gripper} for w in (skill.waypoints if waypoints is None else waypoints)]
     moved: dict[str, Pose] = {}
     if skill.object is not None and skill.object_final is not None:
         moved[binding[skill.object]] = in_world(skill.object_final)
     return waypoints, moved
+
+
+def plan_waypoints(plan: WaypointPlan, config: Config) -> list[tuple[Waypoint, ...]] | None:
+    """The plan file's waypoints of each step, each in the frame of its reference entity: mapped out of the world
+    frame through the pose the plan expected that entity in before the step (`WaypointPlan.expected_poses`).
+    `resolve_step` maps them back through the poses observed then: an edited waypoint is executed where the
+    edit put it, relative to its reference. None for a plan without poses (it has no waypoints).
+
+    Raises:
+        ConfigError: a waypoint's reference is not an entity of `config` (nor its world), or the plan gives
+            no pose of it before the step.
+    """
+    steps, expected = plan.waypoints(), plan.expected_poses()
+    if steps is None or expected is None:
+        return None
+    entities = {e.name for e in config.entities}
+    out = []
+    for i, (waypoints, poses) in enumerate(zip(steps, expected)):
+        local = []
+        for j, w in enumerate(waypoints):
+            where = f"{plan.path}: steps[{i}].waypoints[{j}].reference"
+            if w.reference == config.world.name:
+                reference = Pose.identity()
+            elif w.reference not in entities:
+                raise ConfigError(f"{where}: {w.reference!r} is not an entity of the config {config.name}")
+            elif w.reference not in poses:
+                raise ConfigError(f"{where}: the plan gives no pose of {w.reference} before this step "
+                                  "(in initial_poses or an earlier step's expected_poses)")
+            else:
+                reference = poses[w.reference]
+            p, q = w.pose.relative_to(reference)
+            local.append(Waypoint(w.kind, w.reference, tuple(p.tolist()), tuple(q.tolist()), w.gripper))
+        out.append(tuple(local))
+    return out
 
 
 def waypoint_plan(planner: TaskPlanner, result: PlanResult, state: State, goal: Iterable[pddl.Atom],
