@@ -131,6 +131,22 @@ def test_plan_waypoints_are_re_anchored_to_the_observed_reference(planner, tmp_p
         np.testing.assert_allclose(got["orientation"], want.orientation, atol=2e-6)
 
 
+def test_a_plan_without_poses_replays_its_skills_waypoints(planner, tmp_path, capsys) -> None:
+    # Planned from a trace without poses: no waypoints in the file, the library's through the observed poses,
+    # and the cell as cell.yaml starts it (the workpiece in Pose 0 on the stand, as planned here).
+    path = tmp_path / "plan.yaml"
+    doc = _plan_file(planner, path, "Pose 0")
+    doc["initial_poses"] = None
+    for step in doc["steps"]:
+        del step["waypoints"], step["expected_poses"]
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    assert read_plan(path).waypoints() is None and plan_waypoints(read_plan(path), CONFIG) is None
+    code, out, _ = _replay([path, "--config", CONFIG_PATH, "--json"], capsys)
+    result = json.loads(out)
+    assert code == 0 and result["success"] and result["replans"] == 0
+    assert [s["skill"] for s in result["steps"]] == ["open_door", "load", "close_door"]
+
+
 @pytest.mark.parametrize(("edit", "message"), [
     (lambda doc: doc["steps"][0]["waypoints"][0].update(reference="Nothing"),
      "steps[0].waypoints[0].reference: 'Nothing' is not an entity of the config machine_tending"),

@@ -1,6 +1,8 @@
 """`symbolctl replay`: a plan file replayed on the simulated cell (`symbolctl.execution.replay`), with what
 it needs set up: the library, the cell and arm, the perturbations, the recording and the snapshots.
 
+    from pathlib import Path
+
     from symbolctl.commands.replay import replay
     from symbolctl.formats.config import load_config
 
