@@ -8,9 +8,7 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import pytest
 
@@ -174,29 +172,22 @@ def test_plan_from_a_recorded_run_at_a_time(planner, tmp_path) -> None:
     assert GOAL <= end and abs(poses["Workpiece"][0][0] - 0.5) < 0.01
 
 
-def _replay_path(args: list[str], monkeypatch) -> tuple[list[tuple[Any, ...]], dict | str]:
-    """`symbolctl replay ARGS`: the simulator's clock and the arm's joint configuration after every move and
-    gripper action, every scene it observed (the camera's estimates), and what it printed (with --json the
-    result, without what says where the run was recorded and the wall-clock figures)."""
+def _replay_joint_path(args: list[str], monkeypatch) -> tuple[list[tuple[int, tuple[float, ...]]], dict | str]:
+    """`symbolctl replay ARGS`: the arm's joint configuration at every tick of the clock, and what it printed
+    (with --json the result, without what says where the run was recorded and the wall-clock figures)."""
     import contextlib
     import io
 
-    path: list[tuple[Any, ...]] = []
+    path: list[tuple[int, tuple[float, ...]]] = []
+    sample = Simulator._sample
 
-    def logged(name: str) -> Callable[..., Any]:
-        method = getattr(Simulator, name)
-
-        def call(self: Simulator, *args: Any, **kwargs: Any) -> Any:
-            out = method(self, *args, **kwargs)
-            seen = None if out is None else sorted((k, *map(tuple, v)) for k, v in out.items())
-            path.append((name, self.t_ns, tuple(self.q.tolist()), seen))
-            return out
-
-        return call
+    def logged(self, force: bool = False) -> None:
+        if not force:  # once per tick (an event of a recording samples again, at the same time)
+            path.append((self.t_ns, tuple(self.q.tolist())))
+        sample(self, force)
 
     with monkeypatch.context() as m:
-        for name in ("move_through", "gripper", "move_to_scan_pose", "scene"):
-            m.setattr(Simulator, name, logged(name))
+        m.setattr(Simulator, "_sample", logged)
         out = io.StringIO()
         with contextlib.redirect_stdout(out):
             main(args)
@@ -219,12 +210,11 @@ def test_recording_and_snapshots_leave_the_replay_unchanged(planner, tmp_path, m
     write_plan(waypoint_plan(planner, planner.plan(state, GOAL), state, GOAL, observed_scene(sim, CONFIG),
                              library_path=str(tmp_path / "lib")), path)
     args = ["replay", str(path), "--config", str(ROOT / "configs/machine_tending.yaml"), "--seed", "7"]
-    plain, text = _replay_path(args, monkeypatch)
-    as_json, plain_result = _replay_path(args + ["--json"], monkeypatch)
-    observed, observed_result = _replay_path(
+    plain, text = _replay_joint_path(args, monkeypatch)
+    as_json, plain_result = _replay_joint_path(args + ["--json"], monkeypatch)
+    observed, observed_result = _replay_joint_path(
         args + ["--json", "--record", str(tmp_path / "run.mcap"), "--snapshots", str(tmp_path / "shots")],
         monkeypatch)
-    assert (tmp_path / "run.mcap").stat().st_size > 0 and len(plain) > 40 and "goal reached" in text
+    assert (tmp_path / "run.mcap").stat().st_size > 0 and len(plain) > 1000 and "goal reached" in text
     assert plain_result["success"] and observed_result == plain_result
-    # the same joint configuration at the same time after every move, the same scenes observed
-    assert as_json == plain and observed == plain
+    assert as_json == plain and observed == plain  # the same joint configuration at the same time, tick by tick
