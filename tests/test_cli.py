@@ -76,7 +76,7 @@ def test_missing_arguments_are_a_usage_error(command: str, cli) -> None:
 # The commands layer: what the command line calls is a Python function of typed inputs with a typed result.
 
 @pytest.mark.parametrize(("module", "function"), [("tune", "tune"), ("ground", "ground"), ("learn", "learn"),
-                                                  ("plan", "plan"), ("record", "record"),
+                                                  ("plan", "plan"), ("record", "record"), ("replay", "replay"),
                                                   ("check_cell", "check_cell")])
 def test_each_command_module_has_one_function_named_after_the_command(module: str, function: str) -> None:
     import importlib
