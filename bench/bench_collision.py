@@ -41,7 +41,7 @@ def _segments(pose: int, planner: TaskPlanner) -> tuple[Simulator, list[dict[str
     sim = Simulator.from_cell(CELL, seed=pose)
     sim.collisions = None
     segments: list[dict[str, Any]] = []
-    move = sim._move_to  # the one place the arm moves between IK solutions
+    move = sim.move_to  # the one place the arm moves between IK solutions
     skill = ["start"]
 
     def recorded(target, label: str, then: str | None = None, goal: np.ndarray | None = None) -> None:
@@ -52,7 +52,7 @@ def _segments(pose: int, planner: TaskPlanner) -> tuple[Simulator, list[dict[str
         segments.append({"data": before, "q0": q0, "q1": sim.q.copy(), "held": held, "label": label,
                          "skill": skill[0]})
 
-    sim._move_to = recorded
+    sim.move_to = recorded
     result = replay_from_pose(planner, sim, pose, progress=lambda text: skill.__setitem__(0, text.split(": ", 1)[1]))
     assert result.success, f"the replay from Pose {pose} failed"
     return sim, segments

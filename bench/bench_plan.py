@@ -201,7 +201,7 @@ def replan_ms(scenes: list[Path], repeats: int) -> dict[str, list[float]]:
             r = default.planner.plan_problem(default.problem(state, goal))
             out["nothing started ahead (direct)"].append(r.translate_ms + r.search_ms)
             time.sleep(0.1)
-            reference._translator = FastDownwardTranslator(reference.domain, reference.domain_text)  # no cache
+            reference.sas_translator = FastDownwardTranslator(reference.domain, reference.domain_text)  # no cache
             r = reference.plan_problem(default.problem(state, goal))
             out["nothing started ahead, Fast Downward's translator"].append(r.translate_ms + r.search_ms)
             default.planner.prepare()
@@ -254,7 +254,7 @@ def growth(quick: bool, repeats: int) -> list[dict]:
                 time.sleep(0.1)
                 results.append(default.plan(ENTITIES, initial_state(pose), GOAL))
                 ref = reference.plan_problem(reference.problem(ENTITIES, initial_state(pose), GOAL))
-                reference._translator = FastDownwardTranslator(domain, reference.domain_text)  # no cache
+                reference.sas_translator = FastDownwardTranslator(domain, reference.domain_text)  # no cache
                 reference_ms.append(ref.translate_ms + ref.search_ms)
                 lengths.append(results[-1].length)
                 reference_lengths.append(ref.length)

@@ -104,25 +104,22 @@ def test_the_relation_kernel_is_used_only_when_numbas_import_pays(tmp_path, monk
     """Batches of the kernel's size go to numpy while the pose pairs left to ground, projected from the bytes read,
     would take less time in numpy than importing numba (a 1M-transform log: ~350,000 pairs), and to the kernel
     once they would take more."""
-    import sys
-    import types
-
-    from symbolctl import symbols
     from symbolctl.formats.config import load_config
-    from symbolctl.grounding import ground
+    from symbolctl.grounding import ground, states
     from symbolctl.symbols import relations
 
-    def kernel(*args):
-        raise AssertionError("the numba kernel was called")
+    real = states.relation_symbols
 
-    fake = types.SimpleNamespace(relation_symbols=kernel)
-    monkeypatch.setitem(sys.modules, "symbolctl.symbols._relation_kernel", fake)
-    # and on the package, where `from symbolctl.symbols import _relation_kernel` finds it once another test imported it
-    monkeypatch.setattr(symbols, "_relation_kernel", fake, raising=False)
+    def numpy_only(relation, p_ref, q_ref, p_t, q_t, partition, kernel=True):
+        if kernel and len(p_ref) >= relations.KERNEL_MIN_BATCH:  # what relation_symbols sends to the kernel
+            raise AssertionError("the numba kernel was called")
+        return real(relation, p_ref, q_ref, p_t, q_t, partition, kernel)
+
+    monkeypatch.setattr(states, "relation_symbols", numpy_only)
     monkeypatch.setattr(relations, "KERNEL_MIN_BATCH", 16)  # every batch of this short log is the kernel's size
     log = write_cell_log(tmp_path / "cell.mcap", duration_s=3.0, chunk_size=8192)
     config = load_config(write_config(tmp_path))
     assert ground.ground_log([log], config).states()
-    monkeypatch.setattr(ground, "_NUMBA_IMPORT_S", 0.0)  # an import that always pays
+    monkeypatch.setattr(ground, "NUMBA_IMPORT_S", 0.0)  # an import that always pays
     with pytest.raises(AssertionError, match="kernel was called"):
         ground.ground_log([log], config)

@@ -7,8 +7,6 @@ import ast
 import re
 from pathlib import Path
 
-import pytest
-
 PACKAGE = Path(__file__).resolve().parents[1] / "symbolctl"
 TESTS = Path(__file__).resolve().parent
 
@@ -140,8 +138,6 @@ def test_the_check_of_private_reads_finds_each_spelling() -> None:
     assert _private_reads(tree) == [(1, "_spare"), (2, "_directory"), (3, "_y"), (4, "symbolctl.symbols._kernel")]
 
 
-@pytest.mark.xfail(strict=False, reason="the other engineers' tests of issue 23 are being moved to public seams on "
-                                        "their branches; strict once those branches are merged")
 def test_no_test_reads_a_private_attribute() -> None:
     offences = [f"{name}:{line}: {attribute}" for name, tree in _test_modules().items()
                 for line, attribute in _private_reads(tree)]

@@ -1,5 +1,6 @@
 """The plan drives the replay: `replay` executes plan.yaml's waypoints (re-anchored to the observed pose of each
-one's reference entity), so an edited waypoint is executed, never ignored; one it cannot re-anchor is refused.
+one's reference entity), so an edited waypoint is executed, never ignored; one it cannot re-anchor is refused, and
+so is an expected_state the library does not give.
 
 The committed library (what `make demo` learns: tests/test_replay.py checks it) and the machine-tending cell.
 """
@@ -165,4 +166,18 @@ def test_a_plan_waypoint_replay_cannot_execute_is_refused_before_anything_moves(
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
     code, _, err = _replay([path, "--config", CONFIG_PATH, "--record", tmp_path / "run.mcap"], capsys)
     assert code == 2 and err.count("\n") == 1 and message in err, err
+    assert not (tmp_path / "run.mcap").exists()
+
+
+def test_a_plan_whose_expected_state_the_library_does_not_give_is_refused(planner, tmp_path, capsys) -> None:
+    """The states replay checks its observations against are the library's; a plan showing others is refused, with
+    the first step that differs and how, instead of replayed against states it does not show."""
+    path = tmp_path / "plan.yaml"
+    doc = _plan_file(planner, path, "Pose 0")
+    dropped = doc["steps"][1]["expected_state"].pop(0)
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    code, _, err = _replay([path, "--config", CONFIG_PATH, "--record", tmp_path / "run.mcap"], capsys)
+    assert code == 2 and err.count("\n") == 1, err
+    assert (f"steps[1].expected_state: not what skill {doc['steps'][1]['skill']} gives "
+            f"(missing ({' '.join(dropped)}); extra nothing): plan again") in err
     assert not (tmp_path / "run.mcap").exists()

@@ -162,6 +162,32 @@ def check_plan(plan: WaypointPlan, planner: TaskPlanner) -> None:
         if len(arguments) != len(skill.action.parameters):
             raise ConfigError(f"{plan.path}: steps[{i}]: skill {skill.name} has {len(skill.action.parameters)} "
                               f"parameters, the step gives {len(arguments)} arguments")
+    _check_expected_states(plan, planner)
+
+
+def _check_expected_states(plan: WaypointPlan, planner: TaskPlanner) -> None:
+    """Each step's `expected_state` must be what the library's effects give: replay checks what it observes
+    against the library's, so a plan whose states say otherwise is refused (naming the first that differs)
+    rather than replayed against states it does not show."""
+    initial = plan.data.get("initial_state")
+    if initial is None:
+        return
+    state = frozenset(tuple(a) for a in initial)
+    for i, step in enumerate(plan.steps):
+        state = apply_step(planner.library, state, (step["skill"], *step["arguments"]))
+        written = step.get("expected_state")
+        if written is None:
+            continue
+        if not isinstance(written, list) or not all(isinstance(a, list) and a and all(isinstance(x, str) for x in a)
+                                                    for a in written):
+            raise ConfigError(f"{plan.path}: steps[{i}].expected_state: must be a list of atoms "
+                              "[predicate, argument, ...]")
+        shown = frozenset(tuple(a) for a in written)
+        if shown != state:
+            missing = " ".join(pddl.format_atom(a) for a in pddl.sorted_atoms(state - shown))
+            extra = " ".join(pddl.format_atom(a) for a in pddl.sorted_atoms(shown - state))
+            raise ConfigError(f"{plan.path}: steps[{i}].expected_state: not what skill {step['skill']} gives "
+                              f"(missing {missing or 'nothing'}; extra {extra or 'nothing'}): plan again")
 
 
 def observed_scene(sim: Simulator, config: Config) -> dict[str, Pose]:

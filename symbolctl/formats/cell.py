@@ -51,7 +51,7 @@ class Box:
 
     def covers(self, point: np.ndarray) -> bool:
         """Whether `point` lies above (or below) the box's footprint."""
-        local = so3.rotate(so3.conjugate(self.pose.orientation), point - self.pose.position)
+        local = self.pose.to_local(point)
         return bool(np.all(np.abs(local[:2]) <= self.size[:2] / 2))
 
 

@@ -72,8 +72,11 @@ class Pose(NamedTuple):
 
     def position_relative_to(self, reference: Pose) -> np.ndarray:
         """`relative_to(reference).position` alone (a relation with one orientation bin needs no orientation)."""
-        return so3.rotate(so3.conjugate(reference.orientation),
-                          np.asarray(self.position, dtype=np.float64) - reference.position)
+        return reference.to_local(self.position)
+
+    def to_local(self, points: np.ndarray) -> np.ndarray:
+        """Points (..., 3) given in the parent frame, in this pose's frame: the inverse of `apply`."""
+        return so3.rotate(so3.conjugate(self.orientation), np.asarray(points, dtype=np.float64) - self.position)
 
     def apply(self, points: np.ndarray) -> np.ndarray:
         """Points (..., 3) given in this pose's frame, mapped to its parent frame."""

@@ -72,7 +72,7 @@ _GRID_BLOCK = 1 << 13
 # The relation kernel's numba import takes ~0.45 s; a pose pair takes ~0.55 µs in numpy, ~0.03 µs in the kernel
 # (measured here): the kernel pays once a grounding has more than ~800,000 pairs left (bench/bench_ground.py's
 # 1M transforms make ~350,000).
-_NUMBA_IMPORT_S = 0.45
+NUMBA_IMPORT_S = 0.45
 _NUMPY_S_PER_PAIR = 0.55e-6
 # Times in seconds beyond this (~36 years) are clamped to it: as far past any log's end as needed.
 _MAX_SECONDS = (1 << 60) / 1e9
@@ -325,7 +325,7 @@ class _LogGrounding:
         if not done:
             return False
         rest = self.coder.pairs * max(self.reader.bytes_total - done, 0) / done
-        return rest * _NUMPY_S_PER_PAIR > _NUMBA_IMPORT_S
+        return rest * _NUMPY_S_PER_PAIR > NUMBA_IMPORT_S
 
     def _marks_demonstrations(self) -> bool:
         return any(raw.kind in trace_format.BOUNDARY_EVENTS for raw, _ in self.events)

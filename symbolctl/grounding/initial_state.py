@@ -48,7 +48,6 @@ def initial_scene(path: str | os.PathLike[str], config: Config, at_s: float | No
     return states[-1][1], poses
 
 
-
 def trace_of(path: str | os.PathLike[str], config: Config, end_s: float | None = None) -> trace.Trace:
     """The trace of a pose log (MCAP, ROS 1 bag, ROS 2 bag: `sources.is_pose_log`), grounded with `config` up to
     `end_s` seconds (default: its end), or of any other file read as a trace, checked to be made with `config`."""

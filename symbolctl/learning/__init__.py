@@ -1,1 +1,1 @@
-"""Learning: traces cut into demonstrations, each learnt into a skill."""
+"""Learning: traces cut into demonstrations, each learnt into a skill, merged into a library by role."""

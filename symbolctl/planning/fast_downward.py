@@ -113,7 +113,8 @@ class Planner:
         self.search_time_limit = search_time_limit
         self.memory_limit_mb = memory_limit_mb
         self.binary = Path(binary) if binary is not None else downward_binary()
-        self._translator = TRANSLATORS[self.translator](self.domain, self.domain_text, invariant_candidates)
+        # PDDL → SAS, the translator named `translator` (public: a benchmark replaces it to measure without its cache)
+        self.sas_translator = TRANSLATORS[self.translator](self.domain, self.domain_text, invariant_candidates)
         self._names = {n.lower(): n for n in self.domain.constants}
         # The direct translator writes the same start (its variables) for every task of an object set.
         self.searches = SearchRunner(self.binary, self.search_options, search_time_limit, memory_limit_mb,
@@ -160,7 +161,7 @@ class Planner:
             # of static atoms (isA<Type>) empty, which the search refuses as a usage error.
             done = time.perf_counter()
             return PlanResult([], 0, True, (done - start) * 1e3, 0.0, (done - start) * 1e3, self.name, "")
-        sas = without_operators(self._translator.translate(problem, self.translate_time_limit), forbidden)
+        sas = without_operators(self.sas_translator.translate(problem, self.translate_time_limit), forbidden)
         translated = time.perf_counter()
         try:
             raw = self.searches.search(sas)

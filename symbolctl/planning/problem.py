@@ -14,14 +14,6 @@ def objects(config: Config) -> tuple[str, ...]:
     return tuple(e.name for e in config.entities if not e.is_world)
 
 
-
-
-
-
-
-
-
-
 def build_problem(domain: pddl.Domain, config: Config, state: Iterable[pddl.Atom], goal: Iterable[pddl.Atom],
                   name: str = "task") -> pddl.Problem:
     """The problem for `domain`: the config's entities, the state plus type atoms, and the goal.

@@ -76,8 +76,6 @@ def apply_step(library: SkillLibrary, state: State, step: tuple[str, ...]) -> St
     return (frozenset(state) - delete) | add
 
 
-
-
 def resolve_step(library: SkillLibrary, config: Config, step: tuple[str, ...], poses: Mapping[str, Pose],
                  waypoints: Sequence[Waypoint] | None = None) -> tuple[list[dict[str, Any]], dict[str, Pose]]:
     """A step's waypoints in the world frame, and the poses it is expected to leave its entities in.

@@ -1,4 +1,5 @@
-"""Simulated cells: a kinematic arm in MuJoCo, its TF recorder, demonstration scripts and snapshots.
+"""Simulated cells: a kinematic arm in MuJoCo (world state, arm motion, camera), its TF recorder, scripts
+performed on it, and snapshots.
 
 Offscreen rendering needs a GL backend chosen before MuJoCo is first imported; on a Linux machine
 without a display the default is EGL (set `MUJOCO_GL` yourself to choose another).

@@ -31,8 +31,6 @@ DEFAULT_ROBOT = "a0509.xml"
 DEFAULT_CELL = "cell.yaml"  # the machine-tending cell, shipped as package data beside the arm
 
 
-
-
 @dataclass(frozen=True)
 class CellModel:
     """The compiled model and where the simulator finds the arm and the cell in it."""

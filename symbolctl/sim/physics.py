@@ -167,11 +167,11 @@ class PhysicsSimulator(Simulator):
         else:
             raise ReplayError(f"unknown gripper action {action!r} (expected 'open' or 'close')")
 
-    def _move_to(self, pose: Pose, label: str, then: str | None = None, goal: np.ndarray | None = None) -> None:
+    def move_to(self, pose: Pose, label: str, then: str | None = None, goal: np.ndarray | None = None) -> None:
         if self.held in self.joints:
             self._move_linearly(pose, label)
         else:
-            super()._move_to(pose, label, then, goal)
+            super().move_to(pose, label, then, goal)
         self._check_hold(label)
 
     def _move_linearly(self, pose: Pose, label: str) -> None:

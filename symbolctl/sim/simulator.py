@@ -175,7 +175,7 @@ class Simulator:
         if self._stopped_from is not None:
             self._follow(self.q.copy(), self._stopped_from)
             self._stopped_from = None
-        self._move_to(self.cell.scan_pose, "scan pose", goal=self.scan_q)
+        self.move_to(self.cell.scan_pose, "scan pose", goal=self.scan_q)
 
     def at_scan_pose(self) -> bool:
         """Whether the TCP is at the scan pose (within the IK's tolerance)."""
@@ -192,7 +192,7 @@ class Simulator:
             ReplayError: the pose is unreachable (`label` and the residual); the arm stays where it was.
             CollisionError: the motion hits something; the arm stops where it does.
         """
-        self._move_to(pose, label, {"close": GRASP, "open": RELEASE}.get(then or ""))
+        self.move_to(pose, label, {"close": GRASP, "open": RELEASE}.get(then or ""))
         self.event("waypoint")
 
     def execute_waypoints(self, waypoints: Sequence[WorldWaypoint]) -> None:
@@ -307,8 +307,9 @@ class Simulator:
 
     # --- internals ------------------------------------------------------------------------------
 
-    def _move_to(self, pose: Pose, label: str, then: str | None = None, goal: np.ndarray | None = None) -> None:
-        """Move the TCP to `pose` (to the arm configuration `goal` when given: no IK)."""
+    def move_to(self, pose: Pose, label: str, then: str | None = None, goal: np.ndarray | None = None) -> None:
+        """Move the TCP to `pose` (to the arm configuration `goal` when given: no IK), with no event: the one place
+        the arm moves between IK solutions (`move_through` and `move_to_scan_pose` go through it)."""
         guard = self.collisions
         if goal is None:
             result = self.ik.solve(pose[0], pose[1], self.q, extra_seeds=(self.cm.home[self._qadr],),
