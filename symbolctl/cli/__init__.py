@@ -11,6 +11,10 @@ from __future__ import annotations
 import sys
 from typing import Annotated, Any
 
+# numpy first: every command needs it, and imported before typer builds its app and rich its console it takes
+# ~25 ms less (its typing modules allocate much, and the cyclic GC walks whatever is alive: bench_plan's
+# `symbolctl plan` process: 2.01x the interpreter's floor with numpy imported later, 1.84x like this).
+import numpy  # noqa: F401
 import typer
 
 from symbolctl import __version__
