@@ -85,15 +85,15 @@ def command(
         return
     for warning in result.warnings:
         typer.echo(f"warning: {warning}", err=True)
-    summary = result.to_dict()
     if as_json:
-        display.print_json(summary)
+        display.print_json(result.to_dict())
         return
+    trace = result.trace
     out = display.console()
-    out.print(f"wrote {summary['output']}: {summary['records']} records, {summary['state_changes']} state changes, "
-              f"{summary['events']} events over {summary['duration_s']:.2f} s")
-    if summary["entities_never_seen"]:
-        out.print(f"entities never seen: {', '.join(summary['entities_never_seen'])}")
-    if summary.get("topics_not_read"):
-        out.print("topics not read: " + "; ".join(f"{t} ({why})" for t, why in summary["topics_not_read"].items()),
+    out.print(f"wrote {trace.output}: {trace.records} records, {trace.state_changes} state changes, "
+              f"{trace.events} events over {trace.duration_s:.2f} s")
+    if trace.entities_never_seen:
+        out.print(f"entities never seen: {', '.join(trace.entities_never_seen)}")
+    if trace.topics_not_read:
+        out.print("topics not read: " + "; ".join(f"{t} ({why})" for t, why in trace.topics_not_read.items()),
                   markup=False, highlight=False)

@@ -84,8 +84,8 @@ def command(
         display.print_json(result.to_dict())
         return
     out_console = display.console()
-    display.print_rows(out_console, result.learnt, ["skill", "outcome", "parameters", "precondition", "add",
-                                                    "delete", "waypoints", "source"])
+    display.print_rows(out_console, result.to_dict()["skills"], ["skill", "outcome", "parameters", "precondition",
+                                                                 "add", "delete", "waypoints", "source"])
     out_console.print(f"library: {display.plural(len(result.library.skills), 'skill')}; "
                       f"wrote {', '.join(result.written)}")
     for line in result.graph_findings():

@@ -72,17 +72,16 @@ def command(
         for line in [reason, *lines]:
             typer.echo(line, err=True)
     else:
-        summary = outcome.to_dict()
+        written = outcome.plan
         out = display.console()
-        for i, action in enumerate(summary["actions"], 1):
+        for i, action in enumerate(written.actions, 1):
             out.print(f"{i:3d}. {action}")
-        optimal = "optimal" if summary["optimal"] else "not proven optimal"
-        out.print(f"{display.plural(summary['plan_length'], 'step')} ({optimal}, "
-                  f"{summary['planner']}), planner {summary['planner_ms']:.1f} ms; wrote {summary['output']} and "
-                  f"{summary['problem']}")
-        validation = summary["validation"]
-        if validation is not None:
-            out.print("validated by unified-planning" if validation["valid"] else f"INVALID: {validation['reason']}")
+        optimal = "optimal" if written.optimal else "not proven optimal"
+        out.print(f"{display.plural(written.plan_length, 'step')} ({optimal}, {written.planner}), planner "
+                  f"{written.planner_ms:.1f} ms; wrote {written.output} and {written.problem}")
+        if written.validation is not None:
+            out.print("validated by unified-planning" if written.validation["valid"]
+                      else f"INVALID: {written.validation['reason']}")
     if outcome.no_plan is not None:
         raise typer.Exit(NoPlanError.exit_code)
     if not outcome.valid:

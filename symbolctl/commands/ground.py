@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -20,19 +21,36 @@ FORMATS = ("jsonl", "mcap")
 SCENE_SUFFIXES = (".yaml", ".yml")
 
 
-@dataclass
+@dataclass(frozen=True)
+class WrittenTrace:
+    """A trace grounded from pose logs and written, as `ground --json` prints it: its path, its counts
+    (`formats.trace.Trace.summary`), the grounding's warnings and the topics it did not read (and why)."""
+
+    output: str
+    records: int
+    state_changes: int
+    events: int
+    duration_s: float
+    entities_never_seen: list[str]
+    renormalised_quaternions: int
+    skipped: int
+    truncated: str | None
+    warnings: list[str]
+    topics_not_read: dict[str, str]
+
+
+@dataclass(frozen=True)
 class GroundResult:
     """What `ground` made.
 
     Attributes:
-        summary: for pose logs, the trace written: its output path, counts, warnings and the topics
-            not read (what `--json` prints).
+        trace: for pose logs, the trace written.
         warnings: for pose logs, every warning, in order: the grounding's, renormalised quaternions,
             a truncated file, optional entities never seen.
         scene, atoms: for a scene file, its path and its state with the static type atoms, sorted.
     """
 
-    summary: dict[str, Any] | None = None
+    trace: WrittenTrace | None = None
     warnings: list[str] = field(default_factory=list)
     scene: Path | None = None
     atoms: list[pddl.Atom] | None = None
@@ -40,8 +58,8 @@ class GroundResult:
     def to_dict(self) -> dict[str, Any]:
         if self.atoms is not None:
             return {"scene": str(self.scene), "atoms": [list(a) for a in self.atoms]}
-        assert self.summary is not None
-        return self.summary
+        assert self.trace is not None
+        return dataclasses.asdict(self.trace)
 
 
 def default_output(first_input: Path, fmt: str) -> Path:
@@ -94,9 +112,9 @@ def ground(inputs: Sequence[Path], config: Config, *, output: Path | None = None
                            pose_frames=pose_frames, urdf=urdf, progress=_bytes_read(advance), **options)
     write_trace(trace, output, format=fmt)
     stats = trace.header.get("stats", {})
-    summary = {"output": str(output), **trace.summary(), "warnings": list(stats.get("warnings", [])),
-               "topics_not_read": dict(stats.get("topics_not_read", {}))}
-    return GroundResult(summary=summary, warnings=_warnings(summary, config, inputs))
+    written = WrittenTrace(output=str(output), **trace.summary(), warnings=list(stats.get("warnings", [])),
+                           topics_not_read=dict(stats.get("topics_not_read", {})))
+    return GroundResult(trace=written, warnings=_warnings(written, config, inputs))
 
 
 def _bytes_read(advance: Advance) -> Callable[[int, int], None]:
@@ -110,13 +128,13 @@ def _bytes_read(advance: Advance) -> Callable[[int, int], None]:
     return progress
 
 
-def _warnings(summary: dict[str, Any], config: Config, inputs: Sequence[Path]) -> list[str]:
-    out = list(summary["warnings"])
-    if summary["renormalised_quaternions"]:
-        out.append(f"{summary['renormalised_quaternions']} quaternions were not unit length and were normalised")
-    if summary["truncated"]:
-        out.append(str(summary["truncated"]))
-    absent = [e.name for e in config.entities if e.optional and e.name in summary["entities_never_seen"]]
+def _warnings(trace: WrittenTrace, config: Config, inputs: Sequence[Path]) -> list[str]:
+    out = list(trace.warnings)
+    if trace.renormalised_quaternions:
+        out.append(f"{trace.renormalised_quaternions} quaternions were not unit length and were normalised")
+    if trace.truncated:
+        out.append(str(trace.truncated))
+    absent = [e.name for e in config.entities if e.optional and e.name in trace.entities_never_seen]
     if absent:
         one = len(absent) == 1
         out.append(f"optional {'entity' if one else 'entities'} {', '.join(absent)} never "

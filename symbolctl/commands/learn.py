@@ -5,17 +5,36 @@ The library is `skills.yaml` and `domain.pddl`, with on request a problem file a
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from symbolctl.errors import ConfigError, LearningError, OptionError
 from symbolctl.files import check_outputs
 from symbolctl.formats.config import Config, Relation
 from symbolctl.formats.skills import DOMAIN_FILE, SKILLS_FILE, SkillLibrary
 
+if TYPE_CHECKING:
+    from symbolctl.planning.skillgraph import SkillGraph
+
 GRAPH_SUFFIXES = (".png", ".dot")
+
+
+@dataclass(frozen=True)
+class LearntSkill:
+    """One demonstration learnt: its skill, what became of it in the library (added, merged, replaced,
+    duplicate of …), the entities it was demonstrated with, its model's size and where it came from."""
+
+    skill: str
+    outcome: str
+    parameters: list[str]
+    precondition: int
+    add: int
+    delete: int
+    waypoints: int
+    source: str
 
 
 @dataclass
@@ -24,20 +43,20 @@ class LearnResult:
 
     Attributes:
         library: the library as written.
-        learnt: one row per demonstration: skill, outcome (added, merged, ...), parameters, counts of
-            precondition/add/delete atoms and waypoints, and the source file.
+        learnt: one row per demonstration.
         written: the files written.
         graph: the skill graph, when one was asked for (`planning.skillgraph.SkillGraph`).
     """
 
     library: SkillLibrary
-    learnt: list[dict[str, Any]]
+    learnt: list[LearntSkill]
     written: list[str]
-    graph: Any = None
+    graph: SkillGraph | None = None
 
     def to_dict(self) -> dict[str, Any]:
         drawn = self.graph
-        return {"skills": self.learnt, "library_size": len(self.library.skills), "written": self.written,
+        return {"skills": [dataclasses.asdict(r) for r in self.learnt], "library_size": len(self.library.skills),
+                "written": self.written,
                 "graph_components": None if drawn is None else drawn.components(),
                 "graph_stuck": None if drawn is None else drawn.stuck()}
 
@@ -135,10 +154,9 @@ def learn(traces: Sequence[Path], config: Config, *, library: Path | None = None
     rows = []
     for skill in learnt:
         outcome = add_skill(lib, skill, replace_name)
-        rows.append({"skill": skill.name, "outcome": outcome, "parameters": list(skill.demonstrated_with),
-                     "precondition": len(skill.action.precondition), "add": len(skill.action.add),
-                     "delete": len(skill.action.delete), "waypoints": len(skill.waypoints),
-                     "source": skill.demonstrations[0]["source"]})
+        rows.append(LearntSkill(skill.name, outcome, list(skill.demonstrated_with), len(skill.action.precondition),
+                                len(skill.action.add), len(skill.action.delete), len(skill.waypoints),
+                                skill.demonstrations[0]["source"]))
     domain = lib.domain()
     pddl.domain_pddl(domain)  # validates before anything is written
     also: dict[Path, Any] = {}  # written with the library, all or nothing

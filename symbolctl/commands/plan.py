@@ -17,31 +17,53 @@ from symbolctl.formats.config import Config
 from symbolctl.formats.skills import DOMAIN_FILE, SKILLS_FILE
 
 
-@dataclass
+@dataclass(frozen=True)
+class WrittenPlan:
+    """A plan found and written, as `plan --json` prints it.
+
+    Attributes:
+        planner_ms: translating and searching; `total_ms`: the whole call (from `started`).
+        translator, translator_fallback: the translator used, and why it fell back (None with an engine).
+        actions: the steps as Fast Downward prints them; `output`, `problem`: the files written.
+        validation: unified-planning's verdict, `{valid, reason}`, when asked for.
+    """
+
+    plan_length: int
+    optimal: bool
+    planner: str
+    planner_ms: float
+    translator: str | None
+    translator_fallback: str | None
+    total_ms: float
+    actions: list[str]
+    output: str
+    problem: str
+    validation: dict[str, Any] | None
+
+
+@dataclass(frozen=True)
 class PlanOutcome:
     """What `plan` found: a plan (written), or why there is none (nothing written).
 
     Attributes:
-        summary: what `plan --json` prints: length, optimality, planner and its time, the actions,
-            the files written, the validation (None unless asked for).
-        no_plan: when there is no plan (nothing written): the reason and the diagnosis lines.
+        plan: the plan written, or None.
+        no_plan: when there is no plan: the reason and the diagnosis lines.
     """
 
-    summary: dict[str, Any] | None = None
+    plan: WrittenPlan | None = None
     no_plan: tuple[str, list[str]] | None = None
 
     @property
     def valid(self) -> bool:
         """False only for a plan that unified-planning's validator refused."""
-        validation = (self.summary or {}).get("validation")
-        return validation is None or bool(validation["valid"])
+        return self.plan is None or self.plan.validation is None or bool(self.plan.validation["valid"])
 
     def to_dict(self) -> dict[str, Any]:
         if self.no_plan is not None:
             reason, lines = self.no_plan
             return {"plan": None, "reason": reason, "diagnosis": lines}
-        assert self.summary is not None
-        return self.summary
+        assert self.plan is not None
+        return dataclasses.asdict(self.plan)
 
 
 def plan(scene: Path, library: Path, goal: Path, config: Config, output: Path = Path("plan.yaml"), *,
@@ -99,11 +121,10 @@ def plan(scene: Path, library: Path, goal: Path, config: Config, output: Path = 
         validation = {"valid": ok, "reason": why}
     document = waypoint_plan(planner, result, state, goal_atoms, poses, library_path=str(library))
     write_plan(document, output, problem_text)
-    return PlanOutcome(summary={
-        "plan_length": result.length, "optimal": result.optimal, "planner": result.planner,
-        "planner_ms": round(result.translate_ms + result.search_ms, 3),
-        "translator": None if engine is not None else planner.planner.translator,
-        "translator_fallback": None if engine is not None else planner.planner.translator_fallback,
-        "total_ms": round((time.perf_counter() - t_start) * 1e3, 1),
-        "actions": document["actions"], "output": str(output), "problem": str(problem_path),
-        "validation": validation})
+    return PlanOutcome(plan=WrittenPlan(
+        plan_length=result.length, optimal=result.optimal, planner=result.planner,
+        planner_ms=round(result.translate_ms + result.search_ms, 3),
+        translator=None if engine is not None else planner.planner.translator,
+        translator_fallback=None if engine is not None else planner.planner.translator_fallback,
+        total_ms=round((time.perf_counter() - t_start) * 1e3, 1),
+        actions=document["actions"], output=str(output), problem=str(problem_path), validation=validation))
