@@ -83,10 +83,8 @@ def _check_overlaps(doc: YamlDoc, at: tuple[Any, ...], sim: Simulator, released:
     (the object just `released` first)."""
     pairs = [(b, a, d) if b == released else (a, b, d) for a, b, d in sim.overlaps()]
     for name, other, depth in sorted(pairs, key=lambda pair: pair[0] != released):
-        owner = next((f"{a.name}'s box {other}" for a in sim.cell.articulations if other in {b.name for b in a.boxes}),
-                     other)
-        raise doc.error(at, f"{name} ends inside {owner} ({depth * 1000:.1f} mm deep): released over "
-                        "the edge of what is beneath it, or a part moved into it")
+        raise doc.error(at, f"{sim.overlap_text(name, other, depth)}: released over the edge of what is beneath it, "
+                        "or a part moved into it")
 
 
 def _do(sim: Simulator, step: Step, then: str | None) -> None:

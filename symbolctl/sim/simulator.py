@@ -151,6 +151,10 @@ class Simulator:
         """Objects inside another object or a moving part (`World.overlaps`)."""
         return self.world.overlaps()
 
+    def overlap_text(self, name: str, other: str, depth: float) -> str:
+        """An overlap as a user reads it, "blk3 ends inside blk1 (15.0 mm deep)" (`World.overlap_text`)."""
+        return self.world.overlap_text(name, other, depth)
+
     def articulation_state(self, name: str) -> str | None:
         """The named state an articulation is at, or None between states."""
         return self.world.articulation_state(name)

@@ -315,6 +315,13 @@ class World:
                     out.append((name, other, -float(distance)))
         return out
 
+    def overlap_text(self, name: str, other: str, depth: float) -> str:
+        """An overlap (`overlaps`) as a user reads it: "blk3 ends inside blk1 (15.0 mm deep)", an articulation's
+        box named with its articulation ("part ends inside drawer's box drawer_floor (…)")."""
+        owner = next((f"{a.name}'s box {other}" for a in self.cell.articulations if other in {b.name for b in a.boxes}),
+                     other)
+        return f"{name} ends inside {owner} ({depth * 1000:.1f} mm deep)"
+
     def articulation_state(self, name: str) -> str | None:
         """The named state an articulation is at ("open"), or None between states."""
         return self.cell.articulation(name).state_name(self.joints[name])
