@@ -11,8 +11,15 @@ state avoids it (the same failure is never retried there); once the world has ch
 taken off, a door opened) the planner may choose it again. When no plan from the observed state
 avoids the actions that failed in it, the run stops and `ReplayResult.failure` says which skills
 failed and why (or, when a failure left the world where no plan starts, that failure). Every retry
-is a replan, so `max_replans` bounds the attempts. The run succeeds only when the goal state is
-observed at the end.
+is a replan, so `max_replans` bounds the attempts. A step after which an object is inside another
+object or an articulation's box (deeper than `sim.world.OVERLAP`; one that was not so before the step)
+failed too, whatever the camera grounds: a release over the edge of what is beneath drops the object
+beside and into it. The object stays where it is, the step is marked failed as above, and the failure
+names both ("blk2 ends inside blk1 (16.0 mm deep)"). Under `--physics` the same check holds, but contacts
+push bodies apart (resting ones sit at most 0.4 mm in each other), so it guards against a body held inside
+another, not a release over an edge (the object tips off, and what is observed shows where it went).
+The run succeeds only when the goal state is observed at the end, with no object a step left inside
+another still there.
 
 Before each step its waypoints are resolved through the reference entities' *observed* poses. The steps
 of a plan file bring their own waypoints (`planning.waypoints.plan_waypoints`: the file's world-frame
@@ -256,6 +263,9 @@ def execute(planner: TaskPlanner, sim: Simulator, steps: Sequence[tuple[str, ...
     done = 0
     # (ground action, the observed state it was tried in) → why it failed: plans from that state avoid it
     failed: dict[tuple[tuple[str, ...], frozenset], str] = {}
+    # the objects a step left inside one another (the pair) → which step and how: the goal does not count with them
+    made_inside: dict[frozenset[str], str] = {}
+    frame_of = {e.name: e.frame for e in config.entities}
     while True:
         if not queue:
             if goal <= state:
@@ -274,8 +284,10 @@ def execute(planner: TaskPlanner, sim: Simulator, steps: Sequence[tuple[str, ...
         if progress is not None:
             progress(f"step {done}: {step[0]}({', '.join(step[1:])})")
         outcome, note, collision = "ok", "", None
+        inside_before = {frozenset(pair[:2]) for pair in sim.overlaps()}
+        moves: dict[str, Pose] = {}
         try:
-            world, _ = resolve_step(library, config, step, scene, own)
+            world, moves = resolve_step(library, config, step, scene, own)
             sim.execute_waypoints([{"pose": Pose.of(w["position"], w["orientation"]),
                                     "gripper": w["gripper"], "label": w["kind"]} for w in world])
         except ReplayError as exc:
@@ -283,13 +295,22 @@ def execute(planner: TaskPlanner, sim: Simulator, steps: Sequence[tuple[str, ...
             if isinstance(exc, CollisionError):
                 collision = exc.details
                 snapshot(f"{done:02d}_{step[0]}_collision")  # the arm where it stopped, at the contact
-            failed[tuple(step), state] = f"step {done}, {step[0]}({', '.join(step[1:])}) failed: {exc}"
             try:
                 sim.gripper("open")
                 sim.move_to_scan_pose()
             except ReplayError as again:
                 raise ReplayError(f"step {done} ({step[0]}) failed and the arm cannot get back to the scan "
                                   f"pose: {again}") from None
+        # An object the step left inside another is a physical failure too, whatever the camera grounds it as.
+        # It stays where it is (the world is what it is), and the arm is at the step's end, its scan pose.
+        inside = _ends_inside(sim, inside_before, {frame_of.get(name, name) for name in moves})
+        if inside:
+            outcome, note = "failed", "; ".join([*filter(None, [note]), *inside.values()])
+            snapshot(f"{done:02d}_{step[0]}_overlap")
+        label = f"step {done}, {step[0]}({', '.join(step[1:])})"
+        if outcome == "failed":
+            failed[tuple(step), state] = f"{label} failed: {note}"
+        made_inside.update({pair: f"{label}: {text}" for pair, text in inside.items()})
         for p in perturbations:
             if p.after_step == done:
                 p.apply(sim)
@@ -319,8 +340,24 @@ def execute(planner: TaskPlanner, sim: Simulator, steps: Sequence[tuple[str, ...
     result.final_state = _atoms(state)
     result.final_scene = {name: pose_yaml(pose) for name, pose in scene.items()}
     result.success = goal <= state
+    now_inside = {frozenset(pair[:2]) for pair in sim.overlaps()} if made_inside else set()
+    left = [how for pair, how in made_inside.items() if pair in now_inside]
+    if left:  # the world is not what its symbols say: part of why the run failed, or all of it
+        still = "still so at the end, from " + "; from ".join(left)
+        result.failure = f"{result.failure}; {still}" if result.failure else still
+        if result.success:
+            result.success = False
+            result.failure += "; the goal is observed, not reached"
     result.seconds = round(time.perf_counter() - t0, 3)
     return result
+
+
+def _ends_inside(sim: Simulator, before: set[frozenset[str]], moved: set[str]) -> dict[frozenset[str], str]:
+    """The objects inside one another now that were not `before` (the pairs), each as a line naming first the
+    object the step `moved` ("blk2 ends inside blk1 (15.0 mm deep)"), the moved object's first."""
+    new = [(b, a, d) if b in moved and a not in moved else (a, b, d) for a, b, d in sim.overlaps()
+           if frozenset((a, b)) not in before]
+    return {frozenset(p[:2]): sim.overlap_text(*p) for p in sorted(new, key=lambda p: p[0] not in moved)}
 
 
 def _failed_in(failed: dict[tuple[tuple[str, ...], frozenset], str], state: frozenset) -> dict[tuple[str, ...], str]:
