@@ -93,11 +93,11 @@ def main() -> int:
         target = demos / f"{missing[0]}.mcap" if len(missing) == 1 else demos
         symbolctl("sim", "record", *[skill_lists.script(s) for s in missing], "-o", target, quiet=len(missing) > 1)
         if len(missing) > 1:
-            say(f"$ symbolctl sim record {skill_lists.SCRIPTS.relative_to(ROOT)}/*.yaml -o {demos.relative_to(ROOT)}")
+            say(f"$ symbolctl sim record {shown(skill_lists.SCRIPTS)}/*.yaml -o {shown(demos)}")
         seconds = time.perf_counter() - t
-        say(f"   recorded {len(missing)} demonstrations into {demos.relative_to(ROOT)} in {seconds:.1f} s")
+        say(f"   recorded {len(missing)} demonstrations into {shown(demos)} in {seconds:.1f} s")
     else:
-        say(f"   reusing the {len(skill_lists.SKILLS)} demonstrations in {demos.relative_to(ROOT)}")
+        say(f"   reusing the {len(skill_lists.SKILLS)} demonstrations in {shown(demos)}")
 
     say("\n== 3. Grounding them and learning the skill library")
     traces = {skill: out / "traces" / f"{skill}.jsonl" for skill in skill_lists.SKILLS}
@@ -106,8 +106,8 @@ def main() -> int:
     symbolctl_each([("ground", demos / f"{skill}.mcap", "--config", CONFIG, "-o", traces[skill])
                     for skill in skill_lists.SKILLS])
     result = learn(list(traces.values()), library, "--graph", out / "skill_graph.png", "--examples", EXAMPLES)
-    say(f"$ symbolctl learn-skill {out.relative_to(ROOT)}/traces/*.jsonl --config configs/machine_tending.yaml "
-        f"--out {library.relative_to(ROOT) if library.is_relative_to(ROOT) else library} --graph ...")
+    say(f"$ symbolctl learn-skill {shown(out)}/traces/*.jsonl --config configs/machine_tending.yaml "
+        f"--out {shown(library)} --graph ...")
     say(f"   {result['library_size']} skills: {', '.join(r['skill'] for r in result['skills'])}")
 
     say("\n== 4. Planning and replaying from each of the 9 stable poses (goal: loaded, door closed)")
@@ -154,7 +154,7 @@ def main() -> int:
     say(f"   steps: {' -> '.join(s['skill'] for s in perturbed['steps'])}")
     say(f"   {perturbed['replans']} replan(s); goal reached: {perturbed['success']}"
         + (f"; {perturbed['snapshot_note']}" if perturbed.get("snapshot_note") else
-           f"; {len(perturbed['snapshots'])} snapshots in {(out / 'snapshots').relative_to(ROOT)}"))
+           f"; {len(perturbed['snapshots'])} snapshots in {shown(out / 'snapshots')}"))
     proc = symbolctl("ground", run, "--config", CONFIG, "-o", out / "runs/perturbed.jsonl", "--json")
     from symbolctl.formats.trace import read_trace
 
@@ -166,7 +166,7 @@ def main() -> int:
     kept = [traces[s] for s in skill_lists.SKILLS if s not in skill_lists.TEST3_MISSING]
     learnt3 = learn(kept, test3 / "library", "--graph", test3 / "skill_graph.png", "--examples", EXAMPLES)
     labels = {e["atoms"][0].split("(")[0]: e["name"] for e in gripper["examples"]}
-    say(f"   the skill graph ({(test3 / 'skill_graph.png').relative_to(ROOT)}): "
+    say(f"   the skill graph ({shown(test3 / 'skill_graph.png')}): "
         f"{', '.join(labels.get(n, n) for n in learnt3['graph_stuck'])} cannot reach Pose 0")
     code, diag = plan(out / "scenes/pose_1.yaml", test3 / "library", test3 / "plan.yaml", expect=(3,))
     say(f"   from Pose 1: exit {code}, {diag['reason']}")
@@ -188,13 +188,13 @@ def main() -> int:
         f"{after['plan_length']} steps")
 
     say(f"\nDone in {time.perf_counter() - t_start:.0f} s. Files:")
-    say(f"   skill library      {library.relative_to(ROOT) if library.is_relative_to(ROOT) else library}/"
+    say(f"   skill library      {shown(library)}/"
         "{skills.yaml, domain.pddl}")
     for label, path in (("skill graph", out / "skill_graph.png"), ("tuning plot", out / "tuning.png"),
                         ("Test 3 graph", test3 / "skill_graph.png"), ("demonstrations", demos),
                         ("traces", out / "traces"), ("plans", out / "plans"), ("perturbed run", run),
                         ("snapshots", out / "snapshots")):
-        say(f"   {label:18s} {path.relative_to(ROOT)}")
+        say(f"   {label:18s} {shown(path)}")
     ok = successes == 9 and all(r[2] for r in rows) and not any(r[6] for r in rows) and perturbed["success"]
     ok = ok and code == 3
     ok = ok and after["plan_length"] < before["plan_length"]
