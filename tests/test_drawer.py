@@ -177,3 +177,17 @@ def _write(tmp_path: Path, text: str) -> Path:
     path = tmp_path / "script.yaml"
     path.write_text(text)
     return path
+
+
+def test_a_perturbation_that_moves_the_drawer_into_a_part_is_refused_naming_both(tmp_path: Path) -> None:
+    """As a placement into a taken place is: the drawer would pass through the part standing in its way."""
+    cell = tmp_path / "cell.yaml"
+    cell.write_text(CELL.read_text().replace("objects:", "frames:\n  in_front: {position: [0.35, 0.16, 0.0]}\n"
+                                             "objects:", 1))
+    sim = Simulator.from_cell(cell)
+    sim.place("part", Placement("flat", at="in_front"))
+    assert sim.overlaps() == []
+    with pytest.raises(ConfigError, match=re.escape("--perturb 0:drawer=open: part ends inside drawer's box drawer_")
+                       ) as raised:
+        Perturbation.parse("0:drawer=open").apply(sim)
+    assert str(raised.value).endswith(": drawer would move into it (move part first)")

@@ -92,7 +92,13 @@ class Perturbation:
             if kind == "object":
                 sim.place(self.what, target)
             else:
+                before = {frozenset(pair[:2]) for pair in sim.overlaps()}
                 sim.set_articulation(self.what, target)
+                boxes = {b.name for b in sim.cell.articulation(self.what).boxes}
+                into = [pair for pair in sim.overlaps() if pair[1] in boxes and frozenset(pair[:2]) not in before]
+                if into:  # as `place` refuses a taken place: the part would pass through what is in its way
+                    raise ConfigError(f"{sim.overlap_text(*into[0])}: {self.what} would move into it (move "
+                                      f"{into[0][0]} first)")
         except ConfigError as exc:  # a place taken by then: known only when the step is done
             raise ConfigError(f"--perturb {self.after_step}:{self.what}={self.value}: {exc}") from None
 
