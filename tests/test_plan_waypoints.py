@@ -181,3 +181,13 @@ def test_a_plan_whose_expected_state_the_library_does_not_give_is_refused(planne
     assert (f"steps[1].expected_state: not what skill {doc['steps'][1]['skill']} gives "
             f"(missing ({' '.join(dropped)}); extra nothing): plan again") in err
     assert not (tmp_path / "run.mcap").exists()
+
+
+def test_an_expected_state_that_is_not_a_list_of_atoms_is_refused_at_its_line(planner, tmp_path, capsys) -> None:
+    path = tmp_path / "plan.yaml"
+    doc = _plan_file(planner, path, "Pose 0")
+    doc["steps"][1]["expected_state"] = [["isAGripper"], "Gripper"]
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    code, _, err = _replay([path, "--config", CONFIG_PATH], capsys)
+    assert code == 2 and err.count("\n") == 1, err
+    assert f"{path}:" in err and "steps[1].expected_state: must be a list of atoms [predicate, argument, ...]" in err

@@ -191,10 +191,6 @@ def _check_expected_states(plan: WaypointPlan, planner: TaskPlanner) -> None:
         written = step.get("expected_state")
         if written is None:
             continue
-        if not isinstance(written, list) or not all(isinstance(a, list) and a and all(isinstance(x, str) for x in a)
-                                                    for a in written):
-            raise ConfigError(f"{plan.path}: steps[{i}].expected_state: must be a list of atoms "
-                              "[predicate, argument, ...]")
         shown = frozenset(tuple(a) for a in written)
         if shown != state:
             missing = " ".join(pddl.format_atom(a) for a in pddl.sorted_atoms(state - shown))

@@ -168,6 +168,9 @@ def read_plan(path: str | os.PathLike[str]) -> WaypointPlan:
         if (not isinstance(step, dict) or not isinstance(step.get("arguments"), list)
                 or not _is_atom([step.get("skill"), *step["arguments"]])):
             raise doc.error(("steps", i), "a step has a 'skill' name and its 'arguments' (a list of entities)")
+        if "expected_state" in step and (not isinstance(step["expected_state"], list)
+                                         or not all(_is_atom(a) for a in step["expected_state"])):
+            raise doc.error(("steps", i, "expected_state"), "must be a list of atoms [predicate, argument, ...]")
     # The other fields as the library's are checked: each of its type, before any is used.
     library = data.get("library")
     if library is not None and (not isinstance(library, str) or not library):
